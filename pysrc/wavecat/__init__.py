@@ -1,0 +1,71 @@
+"""wavecat: physics and control of a wave-adaptive catamaran with inflatable gas-spring pontoons.
+
+Pure library (numpy, scipy, python-control), importable without any FMI tool. One module per part
+of the paper (Zhang et al., "Research on High-Speed Catamaran Motion Reduction with Semi-Active
+Control of Flexible Pontoon", 2023); each module's docstring lists the equations it implements:
+
+- `wavecat.params`   Table 1, eq (3) and eq (14)-(15) parameters, validation
+- `wavecat.plant`    eqs (2)-(4): state-space model
+- `wavecat.waves`    eq (3): filtered white noise, exact discretisation
+- `wavecat.lqr`      eqs (14)-(18): LQR design
+- `wavecat.analysis` Lyapunov RMS, reductions, eqs (19)-(21) fitness, Figure 3 sweep
+- `wavecat.simulate` time-domain cross-check (exact ZOH)
+- `wavecat.presets`  `paper-as-printed` and `paper-reported` scenarios
+
+The co-simulation master and the command line live in `wavecat.orchestrator`.
+"""
+
+from .analysis import (
+    Analysis,
+    Fitness,
+    KpSweep,
+    RmsResult,
+    analyze,
+    fitness,
+    kp_sweep,
+    reduction_pct,
+    stationary_covariance,
+    stationary_rms,
+)
+from .lqr import LqrResult, lqr_design, lqr_weights
+from .params import Interval, LqrWeights, ParameterError, Scenario, VesselParams, WaveParams
+from .plant import OUTPUTS, STATES, PlantModel, state_space
+from .presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, fit_reported, get_preset
+from .simulate import SimulationResult, simulate
+from .waves import WaveGenerator
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Analysis",
+    "Fitness",
+    "Interval",
+    "KpSweep",
+    "LqrResult",
+    "LqrWeights",
+    "OUTPUTS",
+    "PRESETS",
+    "ParameterError",
+    "PlantModel",
+    "REPORTED_FITNESS",
+    "REPORTED_REDUCTION_PCT",
+    "RmsResult",
+    "STATES",
+    "Scenario",
+    "SimulationResult",
+    "VesselParams",
+    "WaveGenerator",
+    "WaveParams",
+    "analyze",
+    "fit_reported",
+    "fitness",
+    "get_preset",
+    "kp_sweep",
+    "lqr_design",
+    "lqr_weights",
+    "reduction_pct",
+    "simulate",
+    "stationary_covariance",
+    "stationary_rms",
+    "state_space",
+]

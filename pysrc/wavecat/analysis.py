@@ -1,0 +1,240 @@
+"""Exact stationary statistics, performance reductions, the GA fitness (eqs 19-21) and Figure 3.
+
+Stationary RMS. With U = -K x (K = 0 for the passive suspension) the closed loop is
+x' = (A - B K) x + G omega. Its stationary covariance S solves the continuous Lyapunov equation::
+
+    (A - B K) S + S (A - B K)^T + G G^T = 0
+
+and RMS(y_i) = sqrt((C S C^T)_ii), RMS(U) = sqrt(K S K^T). This is exact: no time-domain
+simulation, no statistical error.
+
+Eq (19)-(21), read as in docs/paper-notes.md (the printed eq (19) and (21) say RMS(zs) and
+RMS(zs - w) where the text and the reported fitness 1.04732 mean RMS(zs'') and RMS(zu - w))::
+
+    O = RMS(zs'')/RMS(zs'')_p + RMS(zs - zu)/RMS(zs - zu)_p + RMS(zu - w)/RMS(zu - w)_p      (19)
+    0.01 < e_i < 1e6                                                                       (20)
+    each ratio < 1                                                                         (21)
+
+Penalty (the paper only says the value is "punished to make it far away from the minimum"):
+an infeasible candidate gets ``O + PENALTY * (1 + violation)``, with ``violation`` the sum of
+the ratio excesses ``max(0, r_i - 1)`` plus, for eq (20), the distance in decades outside the
+bounds. Since every feasible O is below 3 and every infeasible value is above PENALTY = 10,
+every infeasible candidate ranks behind every feasible one, and among infeasible ones the
+less-violating rank first, which guides the population towards feasibility. Non-finite RMS
+values (a failed evaluation) get ``FAILED_FITNESS``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+from .lqr import LqrResult, lqr_design
+from .params import Scenario
+from .plant import OUTPUTS, PlantModel, state_space
+
+__all__ = [
+    "PENALTY",
+    "FAILED_FITNESS",
+    "E_BOUNDS",
+    "RmsResult",
+    "Fitness",
+    "Analysis",
+    "KpSweep",
+    "stationary_covariance",
+    "stationary_rms",
+    "reduction_pct",
+    "fitness",
+    "analyze",
+    "kp_sweep",
+]
+
+PENALTY = 10.0
+"""Penalty scale for candidates violating eq (20) or (21); see the module docstring."""
+
+FAILED_FITNESS = 1.0e6
+"""Fitness of a candidate whose evaluation produced non-finite statistics."""
+
+E_BOUNDS = (0.01, 1.0e6)
+"""Eq (20): open bounds of each weighting coefficient e1, e2, e3."""
+
+
+class RmsResult(NamedTuple):
+    """Stationary RMS values of the three indicators and of the control force."""
+
+    acc: float  #: RMS of the cabin acceleration zs'' [m/s^2]
+    travel: float  #: RMS of the suspension travel zs - zu [m]
+    pontoon: float  #: RMS of the pontoon dynamic displacement zu - w [m]
+    U: float  #: RMS of the control force U [N]
+
+    def indicators(self) -> np.ndarray:
+        """The three indicators (acc, travel, pontoon) as an array."""
+        return np.array([self.acc, self.travel, self.pontoon])
+
+
+class Fitness(NamedTuple):
+    """Eq (19) value with the constraint status of eqs (20)-(21)."""
+
+    value: float  #: O of eq (19), penalised when infeasible
+    objective: float  #: O of eq (19) without penalty
+    ratios: tuple[float, float, float]  #: controlled / passive RMS of (acc, travel, pontoon)
+    feasible: bool  #: True when (20) and (21) hold
+
+
+class Analysis(NamedTuple):
+    """Result of `analyze`: passive vs LQR for one scenario."""
+
+    scenario: Scenario
+    plant: PlantModel
+    lqr: LqrResult
+    passive: RmsResult
+    controlled: RmsResult
+    reduction_pct: dict[str, float]  #: 100 (1 - controlled/passive) per indicator
+    fitness: Fitness
+
+
+class KpSweep(NamedTuple):
+    """Result of `kp_sweep` (Figure 3): passive RMS vs pontoon stiffness."""
+
+    kp: np.ndarray  #: pontoon stiffness [N/m]
+    acc: np.ndarray  #: RMS zs'' [m/s^2]
+    travel: np.ndarray  #: RMS zs - zu [m]
+    pontoon: np.ndarray  #: RMS zu - w [m]
+    force: np.ndarray  #: RMS of the dynamic pontoon force kp (zu - w) [N]
+
+
+def stationary_covariance(plant: PlantModel, K: np.ndarray | None = None) -> np.ndarray:
+    """Stationary state covariance S of x' = (A - B K) x + G omega (Lyapunov equation).
+
+    Parameters
+    ----------
+    plant : PlantModel
+    K : (1, 5) array_like, optional
+        State feedback U = -K x; None for the passive suspension (U = 0).
+
+    Raises
+    ------
+    ValueError
+        If the closed loop is not asymptotically stable (no stationary distribution).
+    """
+    Acl = _closed_loop(plant, K)
+    eig = np.linalg.eigvals(Acl)
+    if not np.all(eig.real < 0):
+        raise ValueError(f"closed loop is not stable (max Re(eig) = {eig.real.max():g} 1/s)")
+    S = scipy.linalg.solve_continuous_lyapunov(Acl, -plant.G @ plant.G.T)
+    return 0.5 * (S + S.T)
+
+
+def stationary_rms(plant: PlantModel, K: np.ndarray | None = None) -> RmsResult:
+    """Exact stationary RMS of y = [zs'', zs - zu, zu - w] and of U = -K x."""
+    S = stationary_covariance(plant, K)
+    y = np.sqrt(np.diag(plant.C @ S @ plant.C.T))
+    if K is None:
+        u = 0.0
+    else:
+        k = np.asarray(K, dtype=float).reshape(-1)
+        u = math.sqrt(float(k @ S @ k))
+    return RmsResult(float(y[0]), float(y[1]), float(y[2]), u)
+
+
+def reduction_pct(passive: RmsResult, controlled: RmsResult) -> dict[str, float]:
+    """Reduction 100 (1 - controlled / passive) [%] of each indicator."""
+    return {
+        name: float(100.0 * (1.0 - c / p))
+        for name, c, p in zip(OUTPUTS, controlled.indicators(), passive.indicators(), strict=True)
+    }
+
+
+def fitness(passive: RmsResult, controlled: RmsResult, e: tuple[float, float, float] | None = None) -> Fitness:
+    """GA fitness of eq (19) with constraints (20)-(21) and the documented penalty.
+
+    Parameters
+    ----------
+    passive, controlled : RmsResult
+        RMS of the passive and the controlled suspension (same wave).
+    e : (e1, e2, e3), optional
+        The candidate's weights, to check eq (20); None skips that check.
+
+    Returns
+    -------
+    Fitness
+    """
+    p = passive.indicators()
+    c = controlled.indicators()
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(p)) and np.all(p > 0)):
+        nan = (math.nan, math.nan, math.nan)
+        return Fitness(FAILED_FITNESS, math.nan, nan, False)
+    ratios = c / p
+    objective = float(ratios.sum())
+    violation = float(np.maximum(ratios - 1.0, 0.0).sum())
+    feasible = bool(np.all(ratios < 1.0))
+    if e is not None:
+        lo, hi = E_BOUNDS
+        for ei in e:
+            if not (lo < ei < hi):
+                feasible = False
+                violation += abs(math.log10(ei / (lo if ei <= lo else hi))) if ei > 0 else math.inf
+    value = objective if feasible else objective + PENALTY * (1.0 + violation)
+    if not math.isfinite(value):
+        value = FAILED_FITNESS
+    return Fitness(value, objective, tuple(float(r) for r in ratios), feasible)
+
+
+def analyze(scenario: Scenario | None = None) -> Analysis:
+    """Passive vs LQR-controlled stationary performance for a scenario (section 5).
+
+    Parameters
+    ----------
+    scenario : Scenario, optional
+        Default: the `paper-as-printed` preset values (`Scenario()`).
+
+    Returns
+    -------
+    Analysis
+        Named tuple with the plant, the LQR result, passive and controlled RMS, reductions in %
+        and the fitness of eq (19).
+    """
+    sc = scenario if scenario is not None else Scenario()
+    plant = state_space(sc.vessel, sc.wave)
+    design = lqr_design(plant, sc.weights)
+    passive = stationary_rms(plant)
+    controlled = stationary_rms(plant, design.K)
+    e = (sc.weights.e1, sc.weights.e2, sc.weights.e3)
+    return Analysis(
+        scenario=sc,
+        plant=plant,
+        lqr=design,
+        passive=passive,
+        controlled=controlled,
+        reduction_pct=reduction_pct(passive, controlled),
+        fitness=fitness(passive, controlled, e),
+    )
+
+
+def kp_sweep(kp_values: np.ndarray, scenario: Scenario | None = None) -> KpSweep:
+    """Figure 3: passive (U = 0) RMS of the indicators and of the dynamic pontoon force vs kp.
+
+    Parameters
+    ----------
+    kp_values : array_like
+        Pontoon stiffnesses [N/m], each > 0.
+    scenario : Scenario, optional
+        Other parameters (default `Scenario()`).
+    """
+    sc = scenario if scenario is not None else Scenario()
+    kp = np.asarray(kp_values, dtype=float)
+    rows = np.empty((kp.size, 3))
+    for i, k in enumerate(kp):
+        s = sc.replace(kp=float(k))
+        rows[i] = stationary_rms(state_space(s.vessel, s.wave)).indicators()
+    return KpSweep(kp=kp, acc=rows[:, 0], travel=rows[:, 1], pontoon=rows[:, 2], force=kp * rows[:, 2])
+
+
+def _closed_loop(plant: PlantModel, K: np.ndarray | None) -> np.ndarray:
+    if K is None:
+        return np.array(plant.A)
+    K = np.asarray(K, dtype=float).reshape(1, -1)
+    return plant.A - plant.B @ K

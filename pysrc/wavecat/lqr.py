@@ -1,0 +1,83 @@
+"""LQR design of the semi-active force: eqs (14)-(18).
+
+Eq (14), the output-weighted cost, and its state form eq (15)::
+
+    J = int_0^inf [ e1 (zs - zu)^2 + e2 (zu - w)^2 + e3 zs''^2 ] dt          (14)
+      = int_0^inf [ x^T Q x + U^T R U + 2 x^T N U ] dt                       (15)
+    Q = C^T E C,   E = diag(e3, e1, e2),   N = C^T E D  (= 0, since D = 0)
+
+Eqs (16)-(18): U = -K x with K = R^-1 B^T P and P the stabilising solution of the algebraic
+Riccati equation P A + A^T P - P B R^-1 B^T P + Q = 0. The Riccati equation is solved by
+`control.lqr` (python-control). The wave state w is not controllable but is stable
+(eigenvalue -2 pi f0), so (A, B) is stabilisable and the solution exists; K contains a gain on w
+(the controller measures the wave elevation, as the paper's full-state feedback U = -K x implies).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import control
+import numpy as np
+
+from .params import LqrWeights
+from .plant import PlantModel
+
+__all__ = ["LqrResult", "lqr_weights", "lqr_design"]
+
+
+class LqrResult(NamedTuple):
+    """Result of `lqr_design`."""
+
+    K: np.ndarray  #: (1, 5) feedback gain, U = -K x (eq 16-17) [N per state unit]
+    P: np.ndarray  #: (5, 5) stabilising Riccati solution (eq 18)
+    poles: np.ndarray  #: closed-loop eigenvalues of A - B K [1/s]
+    Q: np.ndarray  #: (5, 5) state weight C^T E C
+    R: np.ndarray  #: (1, 1) control weight
+    N: np.ndarray  #: (5, 1) cross weight C^T E D (zero)
+
+
+def lqr_weights(plant: PlantModel, weights: LqrWeights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Q, R, N of eq (15) from the output weights of eq (14).
+
+    Returns
+    -------
+    Q : (5, 5) ndarray
+        C^T E C with E = diag(e3, e1, e2).
+    R : (1, 1) ndarray
+    N : (5, 1) ndarray
+        C^T E D; exactly zero because D = 0.
+    """
+    E = np.diag([weights.e3, weights.e1, weights.e2])
+    Q = plant.C.T @ E @ plant.C
+    Q = 0.5 * (Q + Q.T)
+    N = plant.C.T @ E @ plant.D
+    return Q, np.array([[weights.R]]), N
+
+
+def lqr_design(plant: PlantModel, weights: LqrWeights) -> LqrResult:
+    """Optimal state feedback K of eqs (16)-(18) for the output weights of eq (14).
+
+    Parameters
+    ----------
+    plant : PlantModel
+        Eq (4) model from `wavecat.plant.state_space`.
+    weights : LqrWeights
+        e1, e2, e3 and R.
+
+    Returns
+    -------
+    LqrResult
+        Named tuple (K, P, poles, Q, R, N).
+
+    Examples
+    --------
+    >>> from wavecat import state_space, LqrWeights
+    >>> res = lqr_design(state_space(), LqrWeights())
+    >>> res.K.shape
+    (1, 5)
+    """
+    Q, R, N = lqr_weights(plant, weights)
+    K, P, poles = control.lqr(plant.A, plant.B, Q, R, N)
+    K = np.asarray(K, dtype=float).reshape(1, -1)
+    return LqrResult(K=K, P=np.asarray(P, dtype=float), poles=np.asarray(poles), Q=Q, R=R, N=N)
