@@ -22,7 +22,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-
 from wavecat.analysis import Analysis, analyze, kp_sweep
 from wavecat.params import ParameterError, Scenario, field_info
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
@@ -149,7 +148,8 @@ def format_table(a: Analysis) -> str:
     ]
     for key, label, unit in _INDICATORS:
         lines.append(
-            f"{label + ' [' + unit + ']':34s} {getattr(a.passive, key):12.5g} {getattr(a.controlled, key):12.5g}"
+            f"{label + ' [' + unit + ']':34s} "
+            f"{getattr(a.passive, key):12.5g} {getattr(a.controlled, key):12.5g}"
             f" {a.reduction_pct[key]:9.2f}% {REPORTED_REDUCTION_PCT[key]:7.2f}%"
         )
     lines.append(f"{'control force U [N]':34s} {a.passive.U:12.5g} {a.controlled.U:12.5g}")
@@ -167,7 +167,9 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 def _cmd_kp_sweep(args: argparse.Namespace) -> int:
     if not (0 < args.kp_min < args.kp_max and np.isfinite(args.kp_max)):
-        raise _UsageError(f"--kp-min {args.kp_min:g} / --kp-max {args.kp_max:g}: need 0 < kp-min < kp-max < inf")
+        raise _UsageError(
+            f"--kp-min {args.kp_min:g} / --kp-max {args.kp_max:g}: need 0 < kp-min < kp-max < inf"
+        )
     if args.points < 2:
         raise _UsageError(f"--points {args.points}: must be an integer in [2, inf)")
     sc = _scenario(args, skip=("kp",))

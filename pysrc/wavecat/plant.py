@@ -34,7 +34,7 @@ STATES = ("zs_dot", "zu_dot", "zs", "zu", "w")
 """State names in the paper's order, x = [zs', zu', zs, zu, w]."""
 
 OUTPUTS = ("acc", "travel", "pontoon")
-"""Output names, y = [zs'' (cabin acceleration), zs - zu (suspension travel), zu - w (pontoon displacement)]."""
+"""Output names: y = [zs'' (cabin acceleration), zs - zu (suspension travel), zu - w (pontoon)]."""
 
 
 class PlantModel(NamedTuple):

@@ -80,7 +80,7 @@ def fit_reported(
         return np.array([red[k] for k in keys]) - t
 
     sol = scipy.optimize.least_squares(residual, np.log10(start), xtol=1e-12, ftol=1e-12)
-    R, f0 = 10.0 ** sol.x
+    R, f0 = 10.0**sol.x
     red = analyze(sc.replace(R=R, f0=f0)).reduction_pct
     err = max(abs(red[k] - tgt[k]) for k in keys)
     return FitResult(float(R), float(f0), red, float(err if math.isfinite(err) else math.inf))

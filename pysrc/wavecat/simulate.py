@@ -15,7 +15,15 @@ Feedback U = -K x is applied either
   simulation step.
 
 The only differences from the exact stationary statistics are the hold of w over a step and the
-statistical error of a finite record.
+statistical error of a finite record. `long_run_rms` runs arbitrarily long records in bounded
+memory and reports the standard error of each RMS by batch means: the pontoon mode is lightly
+damped (decay time about 0.2 s), so the relative standard error is about 1.5 % at 600 s and
+falls as 1/sqrt(duration).
+
+The recursion is evaluated in blocks of `BLOCK` steps: within a block the zero-state response is
+one matrix product with the block-Toeplitz impulse response (Phi^j Gamma), and only the block
+start states are propagated sequentially. It is the same discrete system as the step-by-step
+recursion, with a different order of floating-point summation (agreement to ~1e-14 relative).
 """
 
 from __future__ import annotations
@@ -29,9 +37,11 @@ from .analysis import RmsResult
 from .plant import PlantModel
 from .waves import WaveGenerator
 
-__all__ = ["SimulationResult", "zoh_matrices", "simulate"]
+__all__ = ["SimulationResult", "LongRunRms", "zoh_matrices", "simulate", "long_run_rms"]
 
 _FEEDBACK = ("continuous", "zoh")
+BLOCK = 64
+"""Steps per block of the vectorised recursion."""
 
 
 class SimulationResult(NamedTuple):
@@ -114,16 +124,98 @@ def simulate(
     w = np.empty(n + 1)
     w[0] = wave_generator.w
     w[1:] = wave_generator.advance(step, n)
-    xm = np.zeros((n + 1, 4))
-    if x0 is not None:
-        xm[0] = np.asarray(x0, dtype=float)
-    # the recursion is inherently sequential; keep the inner loop lean
-    x = xm[0].copy()
-    for k in range(n):
-        x = Phi @ x + Gam * w[k]
-        xm[k + 1] = x
+    xm = np.empty((n + 1, 4))
+    xm[0] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
+    xm[1:] = _propagate(Phi, Gam, w[:-1], xm[0])
     X = np.column_stack([xm, w])
     y = X @ np.asarray(plant.C).T
     U = np.zeros(n + 1) if K is None else -(X @ np.asarray(K, dtype=float).reshape(-1))
     time = np.arange(n + 1) * step
     return SimulationResult(time=time, x=X, y=y, U=U)
+
+
+def _propagate(
+    Phi: np.ndarray, Gam: np.ndarray, w: np.ndarray, x0: np.ndarray, block: int = BLOCK
+) -> np.ndarray:
+    """States x[1..n] of x[k+1] = Phi x[k] + Gam w[k], k = 0..n-1, from x[0] = x0 (block evaluation)."""
+    n, d, m = w.shape[0], Phi.shape[0], block
+    P = np.empty((m + 1, d, d))
+    P[0] = np.eye(d)
+    for k in range(m):
+        P[k + 1] = Phi @ P[k]
+    imp = P[:m] @ Gam  # imp[k] = Phi^k Gam
+    H = np.zeros((m, d, m))  # zero-state response of step i of a block to input j <= i
+    for i in range(m):
+        H[i, :, : i + 1] = imp[i::-1].T
+    nb = -(-n // m)
+    W = np.zeros(nb * m)
+    W[:n] = w
+    Z = (H.reshape(m * d, m) @ W.reshape(nb, m).T).T.reshape(nb, m, d)
+    S = np.empty((nb, d))  # block start states
+    s = np.asarray(x0, dtype=float).copy()
+    Pm, last = P[m], Z[:, m - 1, :]
+    for b in range(nb):
+        S[b] = s
+        s = Pm @ s + last[b]
+    X = np.einsum("ikl,bl->bik", P[1:], S) + Z
+    return X.reshape(nb * m, d)[:n]
+
+
+class LongRunRms(NamedTuple):
+    """Result of `long_run_rms`."""
+
+    rms: RmsResult  #: RMS over the record (after the transient)
+    rel_se: RmsResult  #: relative standard error of each RMS (batch means)
+    duration: float  #: recorded duration after the transient [s]
+
+
+def long_run_rms(
+    plant: PlantModel,
+    wave_generator: WaveGenerator,
+    *,
+    step: float,
+    duration: float,
+    K: np.ndarray | None = None,
+    feedback: str = "continuous",
+    transient: float = 5.0,
+    batches: int = 40,
+) -> LongRunRms:
+    """Long-run time-domain RMS of y and U in bounded memory, with batch-means standard errors.
+
+    Parameters
+    ----------
+    plant, wave_generator, step, K, feedback
+        As in `simulate`.
+    duration : float
+        Recorded duration after the transient [s].
+    transient : float
+        Initial time discarded (the run starts from rest with a stationary wave) [s].
+    batches : int
+        Number of equal batches for the standard error (>= 2).
+    """
+    if batches < 2:
+        raise ValueError(f"batches = {batches!r} is invalid: must be an integer in [2, inf)")
+    n_skip = int(round(transient / step))
+    per_batch = max(1, int(round(duration / step / batches)))
+    Phi, Gam = zoh_matrices(plant, step, K, feedback)
+    C = np.asarray(plant.C)
+    Kv = np.zeros(5) if K is None else np.asarray(K, dtype=float).reshape(-1)
+    x = np.zeros(4)
+
+    def run(n: int) -> np.ndarray:
+        nonlocal x
+        w = np.empty(n + 1)
+        w[0] = wave_generator.w
+        w[1:] = wave_generator.advance(step, n)
+        xm = _propagate(Phi, Gam, w[:-1], x)
+        x = xm[-1]
+        X = np.column_stack([xm, w[1:]])
+        return np.column_stack([X @ C.T, X @ Kv])  # samples at t_1..t_n: y and -U
+
+    if n_skip:
+        run(n_skip)
+    ms = np.array([np.mean(run(per_batch) ** 2, axis=0) for _ in range(batches)])
+    mean_sq = ms.mean(axis=0)
+    se_rel = 0.5 * ms.std(axis=0, ddof=1) / np.sqrt(batches) / np.where(mean_sq > 0, mean_sq, 1.0)
+    r = np.sqrt(mean_sq)
+    return LongRunRms(RmsResult(*map(float, r)), RmsResult(*map(float, se_rel)), per_batch * batches * step)

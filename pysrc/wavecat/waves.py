@@ -22,6 +22,7 @@ import math
 from typing import Any
 
 import numpy as np
+import scipy.signal
 
 from .params import WaveParams
 
@@ -93,12 +94,11 @@ class WaveGenerator:
             coef = self._coef[h] = step_coefficients(self.wave, h)
         phi, sigma = coef
         xi = self._rng.standard_normal(n)
-        out = np.empty(n)
-        w = self.w
-        for k in range(n):
-            w = phi * w + sigma * xi[k]
-            out[k] = w
-        self.w = float(w)
+        if n == 1:
+            out = np.array([phi * self.w + sigma * xi[0]])
+        else:  # the same products and sum per sample: w[k+1] = phi w[k] + sigma xi[k]
+            out, _ = scipy.signal.lfilter([sigma], [1.0, -phi], xi, zi=[phi * self.w])
+        self.w = float(out[-1])
         return out
 
     def get_state(self) -> dict[str, Any]:
