@@ -1,0 +1,14 @@
+"""`make bench` works and its comparisons are of equal results."""
+
+import json
+
+from wavecat.orchestrator.bench import main
+
+
+def test_bench_quick_writes_json_and_markdown(tmp_path, capsys):
+    assert main(["--quick", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "bench.json").read_text())
+    r = report["results"]
+    assert r["zoh_recursion"]["max_abs_difference"] < 1e-12  # the two recursions compute the same states
+    assert r["analyze"]["seconds_per_evaluation"] > 0
+    assert "block-vectorised" in (tmp_path / "bench.md").read_text()

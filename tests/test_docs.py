@@ -1,0 +1,33 @@
+"""The README's results table and equation map stay true to the code."""
+
+import importlib
+import re
+
+from wavecat.orchestrator.report import results_markdown
+
+
+def test_readme_results_table_is_current(repo):
+    text = (repo / "README.md").read_text()
+    block = text.split("<!-- results:begin -->\n", 1)[1].split("\n<!-- results:end -->", 1)[0]
+    expected = results_markdown()
+    assert block == expected, (
+        "README results are stale; regenerate with: python -m wavecat.orchestrator.report"
+    )
+
+
+def test_readme_equation_map_names_real_objects(repo):
+    text = (repo / "README.md").read_text()
+    table = text.split("## Paper equations → code", 1)[1].split("\n## ", 1)[0]
+    names = set(re.findall(r"`(wavecat\.[\w.]+)`", table))
+    assert len(names) >= 12
+    for name in names:
+        module, attr = name.rsplit(".", 1)
+        assert hasattr(importlib.import_module(module), attr), name
+    for eq in ("(2)", "(3)", "(4)", "(14)", "(15)", "(16)-(18)", "(19)", "(20)", "(21)"):
+        assert f"eq {eq}" in table, eq
+
+
+def test_paper_notes_cover_the_known_ambiguities(repo):
+    notes = (repo / "docs" / "paper-notes.md").read_text()
+    for topic in ("square-root", "R = 0.01", "Eqs (19)-(21)", "Figure 3", "Table 1", "paper-reported"):
+        assert topic in notes, topic
