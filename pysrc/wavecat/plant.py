@@ -25,10 +25,20 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import scipy.linalg
 
 from .params import VesselParams, WaveParams
 
-__all__ = ["STATES", "OUTPUTS", "PlantModel", "state_space"]
+__all__ = [
+    "STATES",
+    "OUTPUTS",
+    "VESSEL_STATES",
+    "PlantModel",
+    "state_space",
+    "vessel_state_space",
+    "zoh_discretize",
+    "VesselIntegrator",
+]
 
 STATES = ("zs_dot", "zu_dot", "zs", "zu", "w")
 """State names in the paper's order, x = [zs', zu', zs, zu, w]."""
@@ -88,3 +98,81 @@ def state_space(vessel: VesselParams | None = None, wave: WaveParams | None = No
     for m in (A, B, G, C, D):
         m.setflags(write=False)
     return PlantModel(A, B, G, C, D)
+
+
+VESSEL_STATES = ("zs_dot", "zu_dot", "zs", "zu")
+"""States of the vessel alone (the mechanical part of eq 2), driven by the pontoon force F."""
+
+
+def vessel_state_space(vessel: VesselParams | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Eq (2) with the pontoon force as an input: xm' = Am xm + Bm F, xm = [zs', zu', zs, zu].
+
+    F = -kp (zu - w) + U is the vertical force of the pontoon on the pontoon mass (the vessel
+    FMU's input; the pontoon FMU computes it). Coordinates are deviations from the static
+    equilibrium, as in eq (2), so gravity does not appear.
+    """
+    p = vessel if vessel is not None else VesselParams()
+    ms, mu, ks, bs = p.ms, p.mu, p.ks, p.bs
+    A = np.array(
+        [
+            [-bs / ms, bs / ms, -ks / ms, ks / ms],
+            [bs / mu, -bs / mu, ks / mu, -ks / mu],
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+        ]
+    )
+    B = np.array([0.0, 1.0 / mu, 0.0, 0.0])
+    return A, B
+
+
+def zoh_discretize(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation: x[k+1] = Phi x[k] + Gamma u[k] for u held over h.
+
+    ``[[Phi, Gamma], [0, I]] = expm([[A, B], [0, 0]] h)``. B may be 1-D (one input) or 2-D.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    one_input = B.ndim == 1
+    B2 = B.reshape(-1, 1) if one_input else B
+    n, m = B2.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B2
+    E = scipy.linalg.expm(M * h)
+    Phi, Gam = E[:n, :n], E[:n, n:]
+    return Phi, (Gam[:, 0] if one_input else Gam)
+
+
+class VesselIntegrator:
+    """Exact stepping of the vessel (eq 2) under a force F held over each step.
+
+    Parameters
+    ----------
+    vessel : VesselParams
+    x0 : (4,) array_like, optional
+        Initial state [zs', zu', zs, zu] (default rest at equilibrium).
+
+    Notes
+    -----
+    The ZOH matrices are cached per step size, so steps of any (and varying) size are exact.
+    """
+
+    def __init__(self, vessel: VesselParams, x0=None):
+        self.vessel = vessel
+        self.A, self.B = vessel_state_space(vessel)
+        self.x = np.zeros(4) if x0 is None else np.array(x0, dtype=float).reshape(4)
+        self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def step(self, F: float, h: float) -> np.ndarray:
+        """Advance by h [s] with the pontoon force F [N] held; return the new state."""
+        mats = self._cache.get(h)
+        if mats is None:
+            if not (np.isfinite(h) and h > 0.0):
+                raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
+            mats = self._cache[h] = zoh_discretize(self.A, self.B, h)
+        Phi, Gam = mats
+        self.x = Phi @ self.x + Gam * F
+        return self.x
+
+    def acceleration(self) -> float:
+        """zs'' [m/s^2]: depends on the state only (the force acts on the pontoon mass)."""
+        return float(self.A[0] @ self.x)

@@ -31,10 +31,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg
 
 from .analysis import RmsResult
-from .plant import PlantModel
+from .plant import PlantModel, zoh_discretize
 from .waves import WaveGenerator
 
 __all__ = ["SimulationResult", "LongRunRms", "zoh_matrices", "simulate", "long_run_rms"]
@@ -76,17 +75,10 @@ def zoh_matrices(plant: PlantModel, h: float, K: np.ndarray | None = None, feedb
     Kv = np.zeros(5) if K is None else np.asarray(K, dtype=float).reshape(-1)
     Km, Kw = Kv[:4], Kv[4]
     if feedback == "continuous":
-        M = np.zeros((5, 5))
-        M[:4, :4] = Am - np.outer(Bm, Km)
-        M[:4, 4] = Aw - Bm * Kw
-        E = scipy.linalg.expm(M * h)
-        return E[:4, :4], E[:4, 4]
-    M = np.zeros((6, 6))
-    M[:4, :4], M[:4, 4], M[:4, 5] = Am, Aw, Bm
-    E = scipy.linalg.expm(M * h)
-    Phi, Gw, Gu = E[:4, :4], E[:4, 4], E[:4, 5]
+        return zoh_discretize(Am - np.outer(Bm, Km), Aw - Bm * Kw, h)
+    Phi, G = zoh_discretize(Am, np.column_stack([Aw, Bm]), h)
+    Gw, Gu = G[:, 0], G[:, 1]
     return Phi - np.outer(Gu, Km), Gw - Gu * Kw
-
 
 def simulate(
     plant: PlantModel,
