@@ -18,6 +18,19 @@
  * Logging: the inner instance always logs. The shim forwards messages of status fmi2Warning
  * and above always, and lower ones only when the host enabled logging (fmi2Instantiate's
  * loggingOn or fmi2SetDebugLogging), for the categories the host selected.
+ *
+ * Exit-time double free in pythonfmu 0.7.0 (Linux). Its library keeps a global
+ * std::shared_ptr<PyState> (instances hold no copy: createInstance assigns it to a by-value
+ * argument). The library is never unloaded: its STB_GNU_UNIQUE symbols make it NODELETE. At
+ * process exit the C++ static destructor releases the global, freeing PyState. Then the
+ * library's __attribute__((destructor)) calls finalizePythonInterpreter(), which assigns nullptr
+ * to the destroyed shared_ptr and releases the freed block again. The heap is corrupted
+ * ("corrupted double-linked list", exit code 134); how often depends on the heap layout,
+ * with or without this shim. The fix: right after loading the library, the shim registers an
+ * atexit handler that calls finalizePythonInterpreter() itself. atexit handlers run in reverse
+ * order, so it runs before the static destructor, while the shared_ptr is alive: PyState is
+ * released once, as pythonfmu intends, and both later releases find an empty pointer. The shim
+ * is linked with -z nodelete, so the handler's code stays mapped until exit.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -109,6 +122,11 @@ INNER_FUNCTIONS(DECLARE_POINTER)
 
 static void *inner_lib;
 static char load_error[2048];
+static void (*inner_finalize)(void); /* pythonfmu's finalizePythonInterpreter, if exported */
+
+static void release_python_state_at_exit(void) {
+    if (inner_finalize) inner_finalize();
+}
 
 __attribute__((constructor)) static void load_inner(void) {
     Dl_info info;
@@ -135,6 +153,8 @@ __attribute__((constructor)) static void load_inner(void) {
         return;                                                                                     \
     }
     INNER_FUNCTIONS(RESOLVE)
+    inner_finalize = (void (*)(void))dlsym(inner_lib, "finalizePythonInterpreter");
+    if (inner_finalize) atexit(release_python_state_at_exit);
 }
 
 /* ---- instances ---------------------------------------------------------------------------------- */

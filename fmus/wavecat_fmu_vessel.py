@@ -1,0 +1,65 @@
+"""VesselPlant FMU: cabin and pontoon masses of eq (2) under the pontoon force (wavecat.plant)."""
+
+from pythonfmu import DefaultExperiment
+from wavecat.params import Interval, VesselParams
+from wavecat.plant import VesselIntegrator
+from wavecat_fmu_support import TableSlave, Var, param
+
+_STATE = ("zs_dot", "zu_dot", "zs", "zu")
+
+
+class VesselPlant(TableSlave):
+    """ms zs'' = -ks (zs - zu) - bs (zs' - zu');  mu zu'' = ks (zs - zu) + bs (zs' - zu') + F."""
+
+    description = "Quarter-vessel 2-DOF model (eq 2) driven by the pontoon force; exact ZOH steps of any size"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
+    VARIABLES = (
+        param("ms"),
+        param("mu"),
+        param("ks"),
+        param("bs"),
+        Var("zs_start", "parameter", unit="m", start=0.01, valid=Interval(),
+            description="initial cabin displacement from equilibrium (default: released from 10 mm)"),
+        Var("zu_start", "parameter", unit="m", start=0.0, valid=Interval(),
+            description="initial pontoon mass displacement from equilibrium"),
+        Var("zs_dot_start", "parameter", unit="m/s", start=0.0, valid=Interval(), description="initial cabin velocity"),
+        Var("zu_dot_start", "parameter", unit="m/s", start=0.0, valid=Interval(),
+            description="initial pontoon mass velocity"),
+        Var("F", "input", unit="N", start=0.0,
+            description="vertical force of the pontoon on the pontoon mass, held over the step (from PontoonGasSpring)"),
+        Var("zs", "output", unit="m", description="cabin displacement"),
+        Var("zu", "output", unit="m", description="pontoon mass displacement"),
+        Var("zs_dot", "output", unit="m/s", description="cabin velocity"),
+        Var("zu_dot", "output", unit="m/s", description="pontoon mass velocity"),
+        Var("zs_ddot", "output", unit="m/s2", description="cabin acceleration (depends on the state only)"),
+        Var("travel", "output", unit="m", description="suspension travel zs - zu"),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._integ = VesselIntegrator(VesselParams(), self._x0())
+
+    def _x0(self):
+        return [float(self.zs_dot_start), float(self.zu_dot_start), float(self.zs_start), float(self.zu_start)]
+
+    def initialize(self):
+        vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs)
+        self._integ = VesselIntegrator(vessel, self._x0())
+        return None
+
+    def step(self, t, h):
+        self._integ.step(float(self.F), h)
+
+    zs_dot = property(lambda self: float(self._integ.x[0]))
+    zu_dot = property(lambda self: float(self._integ.x[1]))
+    zs = property(lambda self: float(self._integ.x[2]))
+    zu = property(lambda self: float(self._integ.x[3]))
+    zs_ddot = property(lambda self: self._integ.acceleration())
+    travel = property(lambda self: float(self._integ.x[2] - self._integ.x[3]))
+
+    def internal_state(self):
+        return {"x": [float(v) for v in self._integ.x]}
+
+    def restore_internal_state(self, state):
+        self.initialize()
+        self._integ.x[:] = state["x"]
