@@ -5,7 +5,12 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 OUT    ?= results
 
-.PHONY: venv test run bench lint clean
+FMU_DIR := build/fmus
+FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
+FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
+FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
+
+.PHONY: venv fmus test run bench lint clean
 
 venv: $(STAMP)
 
@@ -17,8 +22,14 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-test: venv
-	$(PY) -m pytest
+# The four FMUs (pythonfmu + completed modelDescription + native status shim); needs gcc.
+fmus: $(FMUS)
+
+$(FMUS) &: $(FMU_SOURCES) $(STAMP)
+	$(PY) -m wavecat.orchestrator.fmu_build --out $(FMU_DIR)
+
+test: venv fmus
+	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest
 
 # The main job on embedded defaults: passive vs LQR table (section 5) for both presets,
 # and the Figure-3 pontoon-stiffness sweep (PNG + CSV) in $(OUT)/.
@@ -27,12 +38,12 @@ run: venv
 	$(VENV)/bin/wavecat analyze --preset paper-reported
 	$(VENV)/bin/wavecat kp-sweep --out $(OUT)
 
-bench: venv
-	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench
+bench: venv fmus
+	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)
 
 lint: venv
-	$(VENV)/bin/ruff check pysrc orchestrator tests
-	$(VENV)/bin/ruff format --check pysrc orchestrator tests
+	$(VENV)/bin/ruff check pysrc orchestrator fmus tests
+	$(VENV)/bin/ruff format --check pysrc orchestrator fmus tests
 
 clean:
 	rm -rf build $(OUT) .pytest_cache

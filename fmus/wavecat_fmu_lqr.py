@@ -28,16 +28,32 @@ class LqrController(TableSlave):
         param("R"),
         *(param(n) for n in ("ms", "mu", "ks", "bs", "kp", "f0")),
         Var("enable", "parameter", "Boolean", start=True, description="false: U_cmd = 0 (passive suspension)"),
-        Var("use_K", "parameter", "Boolean", start=False,
-            description="true: use the gains K_* instead of designing K from e1, e2, e3, R"),
+        Var(
+            "use_K",
+            "parameter",
+            "Boolean",
+            start=False,
+            description="true: use the gains K_* instead of designing K from e1, e2, e3, R",
+        ),
         *(
-            Var(f"K_{s}", "parameter", unit=_GAIN_UNITS[s], start=0.0, valid=Interval(),
-                description=f"feedback gain on {s} used when use_K is true (U = -K x)")
+            Var(
+                f"K_{s}",
+                "parameter",
+                unit=_GAIN_UNITS[s],
+                start=0.0,
+                valid=Interval(),
+                description=f"feedback gain on {s} used when use_K is true (U = -K x)",
+            )
             for s in STATES
         ),
         *(Var(s, "input", unit=u, start=0.0, description=f"measured {d}") for s, (u, d) in _MEASURED.items()),
-        Var("U_cmd", "output", unit="N", depends_on=STATES,
-            description="force demand -K x from the inputs of the current communication point, held over the step"),
+        Var(
+            "U_cmd",
+            "output",
+            unit="N",
+            depends_on=STATES,
+            description="force demand -K x from the inputs of the current communication point, held over the step",
+        ),
     )
 
     def __init__(self, **kwargs):

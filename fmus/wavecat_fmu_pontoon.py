@@ -14,20 +14,46 @@ class PontoonGasSpring(TableSlave):
     description = "Inflatable pontoon between the pontoon mass and the water, with the semi-active force (eq 2)"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.001)
     VARIABLES = (
-        Var("mode", "parameter", "String", start="linear",
-            description="pontoon model: linear (equivalent stiffness kp; the gas spring of section 3 is to come)"),
+        Var(
+            "mode",
+            "parameter",
+            "String",
+            start="linear",
+            description="pontoon model: linear (equivalent stiffness kp; the gas spring of section 3 is to come)",
+        ),
         param("kp"),
-        Var("static_load", "parameter", unit="N", start=_DEFAULT.static_load, valid=Interval(0.0),
-            description="weight carried by the pontoon; static compression = static_load / kp"),
+        Var(
+            "static_load",
+            "parameter",
+            unit="N",
+            start=_DEFAULT.static_load,
+            valid=Interval(0.0),
+            description="weight carried by the pontoon; static compression = static_load / kp",
+        ),
         Var("w", "input", unit="m", start=0.0, description="wave elevation (from WaveSource)"),
         Var("zu", "input", unit="m", start=0.0, description="pontoon mass displacement (from VesselPlant)"),
         Var("U_cmd", "input", unit="N", start=0.0, description="semi-active force demanded by the controller"),
-        Var("F", "output", unit="N", depends_on=("w", "zu", "U_cmd"),
-            description="force on the pontoon mass: -kp (zu - w) + U_act"),
-        Var("U_act", "output", unit="N", depends_on=("U_cmd",),
-            description="semi-active force realised by the actuator (ideal actuator: U_cmd)"),
-        Var("compression", "output", unit="m", depends_on=("w", "zu"),
-            description="pontoon compression: static_load / kp - (zu - w); below 0 the pontoon leaves the water"),
+        Var(
+            "F",
+            "output",
+            unit="N",
+            depends_on=("w", "zu", "U_cmd"),
+            description="force on the pontoon mass: -kp (zu - w) + U_act",
+        ),
+        Var(
+            "U_act",
+            "output",
+            unit="N",
+            depends_on=("U_cmd",),
+            description="semi-active force realised by the actuator (ideal actuator: U_cmd)",
+        ),
+        Var(
+            "compression",
+            "output",
+            unit="m",
+            depends_on=("w", "zu"),
+            description="pontoon compression: static_load / kp - (zu - w); below 0 the pontoon leaves the water",
+        ),
     )
 
     def __init__(self, **kwargs):

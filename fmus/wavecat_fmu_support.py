@@ -202,4 +202,3 @@ class TableSlave(Fmi2Slave):
             setattr(self, name, value)
         self.initialized = state["initialized"]
         self.restore_internal_state(state["internal"])
-

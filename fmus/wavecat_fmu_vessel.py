@@ -18,15 +18,45 @@ class VesselPlant(TableSlave):
         param("mu"),
         param("ks"),
         param("bs"),
-        Var("zs_start", "parameter", unit="m", start=0.01, valid=Interval(),
-            description="initial cabin displacement from equilibrium (default: released from 10 mm)"),
-        Var("zu_start", "parameter", unit="m", start=0.0, valid=Interval(),
-            description="initial pontoon mass displacement from equilibrium"),
-        Var("zs_dot_start", "parameter", unit="m/s", start=0.0, valid=Interval(), description="initial cabin velocity"),
-        Var("zu_dot_start", "parameter", unit="m/s", start=0.0, valid=Interval(),
-            description="initial pontoon mass velocity"),
-        Var("F", "input", unit="N", start=0.0,
-            description="vertical force of the pontoon on the pontoon mass, held over the step (from PontoonGasSpring)"),
+        Var(
+            "zs_start",
+            "parameter",
+            unit="m",
+            start=0.01,
+            valid=Interval(),
+            description="initial cabin displacement from equilibrium (default: released from 10 mm)",
+        ),
+        Var(
+            "zu_start",
+            "parameter",
+            unit="m",
+            start=0.0,
+            valid=Interval(),
+            description="initial pontoon mass displacement from equilibrium",
+        ),
+        Var(
+            "zs_dot_start",
+            "parameter",
+            unit="m/s",
+            start=0.0,
+            valid=Interval(),
+            description="initial cabin velocity",
+        ),
+        Var(
+            "zu_dot_start",
+            "parameter",
+            unit="m/s",
+            start=0.0,
+            valid=Interval(),
+            description="initial pontoon mass velocity",
+        ),
+        Var(
+            "F",
+            "input",
+            unit="N",
+            start=0.0,
+            description="vertical force of the pontoon on the pontoon mass, held over the step (from PontoonGasSpring)",
+        ),
         Var("zs", "output", unit="m", description="cabin displacement"),
         Var("zu", "output", unit="m", description="pontoon mass displacement"),
         Var("zs_dot", "output", unit="m/s", description="cabin velocity"),
@@ -40,7 +70,12 @@ class VesselPlant(TableSlave):
         self._integ = VesselIntegrator(VesselParams(), self._x0())
 
     def _x0(self):
-        return [float(self.zs_dot_start), float(self.zu_dot_start), float(self.zs_start), float(self.zu_start)]
+        return [
+            float(self.zs_dot_start),
+            float(self.zu_dot_start),
+            float(self.zs_start),
+            float(self.zu_start),
+        ]
 
     def initialize(self):
         vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs)

@@ -11,7 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import shutil
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -33,7 +36,78 @@ def _median_seconds(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-def run(quick: bool = False) -> dict:
+_FMU_IO = {
+    "NullSlave": (("u",), ("y",)),
+    "WaveSource": ((), ("w", "w_dot")),
+    "PontoonGasSpring": (("w", "zu", "U_cmd"), ("F", "U_act", "compression")),
+    "VesselPlant": (("F",), ("zs", "zu", "zs_dot", "zu_dot", "zs_ddot", "travel")),
+    "LqrController": (("zs_dot", "zu_dot", "zs", "zu", "w"), ("U_cmd",)),
+}
+
+
+def _null_fmu(out_dir: Path) -> Path:
+    """Build the do-nothing pythonfmu FMU (plain pythonfmu: no shim, no wavecat) for the baseline."""
+    script = Path(__file__).resolve().parents[1] / "fmus" / "wavecat_fmu_null.py"
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool",
+                    "-d", str(out_dir)], check=True, capture_output=True)  # fmt: skip
+    return out_dir / "NullSlave.fmu"
+
+
+def fmu_costs(fmu_dir: Path, n: int, reps: int) -> dict:
+    """Microseconds per doStep, and per setReal(inputs) + doStep + getReal(outputs), via FMU2Slave."""
+    paths = {"NullSlave": _null_fmu(fmu_dir / "bench")}
+    paths.update({name: fmu_dir / f"{name}.fmu" for name in _FMU_IO if name != "NullSlave"})
+    out = {name: _fmu_cost(name, path, n, reps) for name, path in paths.items()}
+    base = out["NullSlave"]["set_doStep_get_us"]
+    for v in out.values():
+        v["ratio_to_null"] = v["set_doStep_get_us"] / base
+    return out
+
+
+def _fmu_cost(name: str, path: Path, n: int, reps: int) -> dict:
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    ins, outs = _FMU_IO[name]
+    vin, vout = [vr[v] for v in ins], [vr[v] for v in outs]
+    values = [0.001] * len(vin)
+    unzip = extract(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=name, instanceName="bench")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    h = 1e-3
+    clock = [0.0]
+
+    def step_only():
+        t = clock[0]
+        for k in range(n):
+            fmu.doStep(t + k * h, h)
+        clock[0] = t + n * h
+
+    def step_io():
+        t = clock[0]
+        for k in range(n):
+            if vin:
+                fmu.setReal(vin, values)
+            fmu.doStep(t + k * h, h)
+            fmu.getReal(vout)
+        clock[0] = t + n * h
+
+    cost = {
+        "doStep_us": 1e6 * _median_seconds(step_only, reps) / n,
+        "set_doStep_get_us": 1e6 * _median_seconds(step_io, reps) / n,
+    }
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzip, ignore_errors=True)
+    return cost
+
+
+def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
     reps = 3 if quick else 7
     sc = PRESETS["paper-as-printed"]
     a = analyze(sc)
@@ -97,6 +171,9 @@ def run(quick: bool = False) -> dict:
     )
     results["long_run_rms"] = {"simulated_seconds": dur, "wall_seconds": t, "realtime_factor": dur / t}
 
+    if fmu_dir is not None:
+        results["fmu_step"] = fmu_costs(fmu_dir, n=500 if quick else 3000, reps=reps)
+
     return {
         "wavecat": wavecat.__version__,
         "python": platform.python_version(),
@@ -110,10 +187,22 @@ def run(quick: bool = False) -> dict:
 def to_markdown(report: dict) -> str:
     r = report["results"]
     z, wv, lr, an = r["zoh_recursion"], r["wave_sampling"], r["long_run_rms"], r["analyze"]
+    fmu_lines = []
+    if "fmu_step" in r:
+        fmu_lines = [
+            "",
+            "FMU step cost through fmpy's FMU2Slave (1 ms steps; inputs set and outputs read each step):",
+            "",
+            "| FMU | doStep [µs] | setReal + doStep + getReal [µs] | vs do-nothing pythonfmu FMU |",
+            "|---|---|---|---|",
+            *(
+                f"| {name} | {v['doStep_us']:.1f} | {v['set_doStep_get_us']:.1f} | {v['ratio_to_null']:.2f}× |"
+                for name, v in r["fmu_step"].items()
+            ),
+        ]
     return "\n".join(
         [
-            f"# wavecat benchmarks (Python {report['python']}, {report['machine']}, "
-            f"median of {report['repeats']})",
+            f"# wavecat benchmarks (Python {report['python']}, {report['machine']}, median of {report['repeats']})",
             "",
             "| what | figure |",
             "|---|---|",
@@ -128,6 +217,7 @@ def to_markdown(report: dict) -> str:
             f"(**{wv['speedup_generator_vs_loop']:.1f}×**) |",
             f"| long-run RMS at 1 ms (LQR) | {lr['realtime_factor']:.0f}× real time "
             f"({lr['simulated_seconds']:.0f} s in {lr['wall_seconds']:.2f} s) |",
+            *fmu_lines,
             "",
         ]
     )
@@ -137,8 +227,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.bench", description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("results/bench"))
     parser.add_argument("--quick", action="store_true", help="fewer repeats, shorter runs")
+    parser.add_argument("--fmus", type=Path, default=None, help="folder with the built FMUs (make fmus)")
     args = parser.parse_args(argv)
-    report = run(args.quick)
+    report = run(args.quick, args.fmus)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "bench.json").write_text(json.dumps(report, indent=2))
     md = to_markdown(report)

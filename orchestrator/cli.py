@@ -167,9 +167,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 def _cmd_kp_sweep(args: argparse.Namespace) -> int:
     if not (0 < args.kp_min < args.kp_max and np.isfinite(args.kp_max)):
-        raise _UsageError(
-            f"--kp-min {args.kp_min:g} / --kp-max {args.kp_max:g}: need 0 < kp-min < kp-max < inf"
-        )
+        raise _UsageError(f"--kp-min {args.kp_min:g} / --kp-max {args.kp_max:g}: need 0 < kp-min < kp-max < inf")
     if args.points < 2:
         raise _UsageError(f"--points {args.points}: must be an integer in [2, inf)")
     sc = _scenario(args, skip=("kp",))

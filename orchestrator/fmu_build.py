@@ -140,7 +140,9 @@ def complete_model_description(xml_text: str, variables: Sequence, description: 
             ET.SubElement(node, "Unknown", index=str(index[v.name]), dependencies=_deps(index, v.depends_on))
         node = ET.SubElement(structure, "InitialUnknowns")
         for v in sorted(outputs, key=lambda v: index[v.name]):
-            ET.SubElement(node, "Unknown", index=str(index[v.name]), dependencies=_deps(index, (*v.depends_on, *params)))
+            ET.SubElement(
+                node, "Unknown", index=str(index[v.name]), dependencies=_deps(index, (*v.depends_on, *params))
+            )
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
 

@@ -25,9 +25,7 @@ def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, t
     for ax, (values, label) in zip(axes.flat, panels, strict=True):
         ax.plot(sweep.kp / 1e3, values, lw=2)
         if kp_nominal is not None:
-            ax.axvline(
-                kp_nominal / 1e3, color="grey", ls="--", lw=1, label=f"Table 1: kp = {kp_nominal:g} N/m"
-            )
+            ax.axvline(kp_nominal / 1e3, color="grey", ls="--", lw=1, label=f"Table 1: kp = {kp_nominal:g} N/m")
             ax.legend(loc="best", fontsize=8)
         ax.set_ylabel(label, fontsize=9)
         ax.grid(True, alpha=0.3)

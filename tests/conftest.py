@@ -1,8 +1,12 @@
 """Shared fixtures. Tests assert values derived independently of the code under test."""
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
+import wavecat  # noqa: F401  - the installed package first, before any FMU is loaded (docs/fmus.md)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -10,3 +14,35 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="session")
 def repo() -> Path:
     return REPO
+
+
+FMU_NAMES = ("WaveSource", "PontoonGasSpring", "VesselPlant", "LqrController")
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory) -> Path:
+    """The four FMUs: $WAVECAT_FMU_DIR (make test builds them there) or a fresh build.
+
+    The build runs in a subprocess: building imports the slave scripts, and a module imported at
+    build time would serve the FMUs of this process instead of their bundled copies.
+    """
+    given = os.environ.get("WAVECAT_FMU_DIR")
+    if given:
+        path = Path(given).resolve()
+    else:
+        path = tmp_path_factory.mktemp("fmus")
+        subprocess.run([sys.executable, "-m", "wavecat.orchestrator.fmu_build", "--out", str(path)], check=True)
+    missing = [n for n in FMU_NAMES if not (path / f"{n}.fmu").is_file()]
+    assert not missing, f"FMUs missing in {path}: {missing}"
+    return path
+
+
+@pytest.fixture(scope="session")
+def fmus(fmu_dir):
+    """Extracted FMUs by name (tests/fmu_util.Fmu)."""
+    from fmu_util import Fmu
+
+    loaded = {n: Fmu.load(fmu_dir / f"{n}.fmu") for n in FMU_NAMES}
+    yield loaded
+    for f in loaded.values():
+        f.cleanup()

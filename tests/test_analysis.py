@@ -68,14 +68,10 @@ def test_lyapunov_rms_matches_long_time_domain_run(preset, controlled):
 def test_simulate_matches_step_by_step_recursion_and_scipy_zoh():
     sc = PRESETS["paper-as-printed"]
     a = analyze(sc)
-    sim = simulate(
-        a.plant, WaveGenerator(sc.wave, seed=9), step=H, n_steps=3000, K=a.lqr.K, x0=[0.1, 0, 0.01, 0]
-    )
+    sim = simulate(a.plant, WaveGenerator(sc.wave, seed=9), step=H, n_steps=3000, K=a.lqr.K, x0=[0.1, 0, 0.01, 0])
     # independent discretisation of the continuous closed loop with w as the held input
     Acl = np.asarray(a.plant.A - a.plant.B @ a.lqr.K)
-    Ad, Bd, *_ = scipy.signal.cont2discrete(
-        (Acl[:4, :4], Acl[:4, 4:5], np.eye(4), np.zeros((4, 1))), H, "zoh"
-    )
+    Ad, Bd, *_ = scipy.signal.cont2discrete((Acl[:4, :4], Acl[:4, 4:5], np.eye(4), np.zeros((4, 1))), H, "zoh")
     x = np.array([0.1, 0, 0.01, 0])
     ref = [x]
     for wk in sim.x[:-1, 4]:

@@ -10,9 +10,7 @@ def test_readme_results_table_is_current(repo):
     text = (repo / "README.md").read_text()
     block = text.split("<!-- results:begin -->\n", 1)[1].split("\n<!-- results:end -->", 1)[0]
     expected = results_markdown()
-    assert block == expected, (
-        "README results are stale; regenerate with: python -m wavecat.orchestrator.report"
-    )
+    assert block == expected, "README results are stale; regenerate with: python -m wavecat.orchestrator.report"
 
 
 def test_readme_equation_map_names_real_objects(repo):

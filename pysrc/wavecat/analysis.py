@@ -148,9 +148,7 @@ def reduction_pct(passive: RmsResult, controlled: RmsResult) -> dict[str, float]
     }
 
 
-def fitness(
-    passive: RmsResult, controlled: RmsResult, e: tuple[float, float, float] | None = None
-) -> Fitness:
+def fitness(passive: RmsResult, controlled: RmsResult, e: tuple[float, float, float] | None = None) -> Fitness:
     """GA fitness of eq (19) with constraints (20)-(21) and the documented penalty.
 
     Parameters

@@ -53,7 +53,9 @@ class Interval:
 def _fmt(v: float) -> str:
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
-    return f"{v:g}"
+    if float(v).is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    return repr(float(v))
 
 
 POSITIVE = Interval(0.0, math.inf)
@@ -78,9 +80,7 @@ class ParameterError(ValueError):
     def __init__(self, owner: str, field: str, value: Any, valid: Interval, unit: str):
         self.owner, self.field, self.value, self.valid, self.unit = owner, field, value, valid, unit
         unit_txt = f" {unit}" if unit and unit != "1" else ""
-        super().__init__(
-            f"{owner}.{field} = {value!r}{unit_txt} is invalid: must be a finite number in {valid}"
-        )
+        super().__init__(f"{owner}.{field} = {value!r}{unit_txt} is invalid: must be a finite number in {valid}")
 
 
 def _param(default: float, unit: str, doc: str, valid: Interval = POSITIVE) -> Any:

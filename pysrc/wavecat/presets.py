@@ -31,9 +31,7 @@ REPORTED_FITNESS = 1.04732
 
 PRESETS: dict[str, Scenario] = {
     "paper-as-printed": Scenario(VesselParams(), WaveParams(), LqrWeights(), name="paper-as-printed"),
-    "paper-reported": Scenario(
-        VesselParams(), WaveParams(f0=0.03364), LqrWeights(R=9.258e-4), name="paper-reported"
-    ),
+    "paper-reported": Scenario(VesselParams(), WaveParams(f0=0.03364), LqrWeights(R=9.258e-4), name="paper-reported"),
 }
 
 

@@ -80,6 +80,7 @@ def zoh_matrices(plant: PlantModel, h: float, K: np.ndarray | None = None, feedb
     Gw, Gu = G[:, 0], G[:, 1]
     return Phi - np.outer(Gu, Km), Gw - Gu * Kw
 
+
 def simulate(
     plant: PlantModel,
     wave_generator: WaveGenerator,
@@ -126,9 +127,7 @@ def simulate(
     return SimulationResult(time=time, x=X, y=y, U=U)
 
 
-def _propagate(
-    Phi: np.ndarray, Gam: np.ndarray, w: np.ndarray, x0: np.ndarray, block: int = BLOCK
-) -> np.ndarray:
+def _propagate(Phi: np.ndarray, Gam: np.ndarray, w: np.ndarray, x0: np.ndarray, block: int = BLOCK) -> np.ndarray:
     """States x[1..n] of x[k+1] = Phi x[k] + Gam w[k], k = 0..n-1, from x[0] = x0 (block evaluation)."""
     n, d, m = w.shape[0], Phi.shape[0], block
     P = np.empty((m + 1, d, d))

@@ -1,0 +1,129 @@
+"""FMU packaging: modelDescription completion, validators, binaries, bundled resources."""
+
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+
+import pytest
+from conftest import FMU_NAMES
+from fmpy.validation import validate_fmu
+from wavecat.orchestrator.fmu_build import FMUS, UNITS, complete_model_description
+
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "fmus"))
+from wavecat.params import Interval  # noqa: E402
+from wavecat_fmu_support import Var  # noqa: E402
+
+RAW = """<?xml version="1.0" encoding="utf-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
+  <CoSimulation modelIdentifier="M"/>
+  <LogCategories><Category name="logAll"/></LogCategories>
+  <ModelVariables>
+    <ScalarVariable name="k" valueReference="0" causality="parameter" variability="fixed">
+      <Real start="2"/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="1" causality="input" variability="continuous">
+      <Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="2" causality="output" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="x" valueReference="3" causality="output" variability="continuous"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="3"/><Unknown index="4"/></Outputs></ModelStructure>
+</fmiModelDescription>"""
+
+TABLE = (
+    Var("k", "parameter", unit="N/m", description="gain", start=2.0, valid=Interval(0.0)),
+    Var("u", "input", unit="m", description="in", start=0.0),
+    Var("y", "output", unit="N", description="k u", depends_on=("u",)),
+    Var("x", "output", unit="m", description="state"),
+)
+
+
+def test_complete_model_description_adds_what_pythonfmu_omits():
+    root = ET.fromstring(complete_model_description(RAW, TABLE, "demo"))
+    assert root.get("description") == "demo"
+    children = [c.tag for c in root]
+    assert children.index("UnitDefinitions") == children.index("CoSimulation") + 1
+    units = {u.get("name"): u.find("BaseUnit").attrib for u in root.iter("Unit")}
+    assert units == {"N/m": {"kg": "1", "s": "-2"}, "m": {"m": "1"}, "N": {"kg": "1", "m": "1", "s": "-2"}}
+    sv = {s.get("name"): s for s in root.iter("ScalarVariable")}
+    assert sv["k"].find("Real").attrib == {"start": "2", "unit": "N/m", "min": "0"}
+    assert all(s.get("description") for s in sv.values())
+    outputs = {u.get("index"): u.get("dependencies") for u in root.find("ModelStructure/Outputs")}
+    assert outputs == {"3": "2", "4": ""}  # y feeds through from u; x depends on the state only
+    initial = {u.get("index"): u.get("dependencies") for u in root.find("ModelStructure/InitialUnknowns")}
+    assert initial == {"3": "1 2", "4": "1"}  # plus the parameter k
+
+
+def test_complete_model_description_rejects_mismatch_and_unknown_units():
+    with pytest.raises(ValueError, match="does not match"):
+        complete_model_description(RAW, TABLE[:3])
+    bad = (*TABLE[:3], Var("x", "output", unit="furlong/fortnight"))
+    with pytest.raises(ValueError, match="furlong"):
+        complete_model_description(RAW, bad)
+
+
+def test_unit_table_is_dimensionally_consistent():
+    # N = kg m / s2 and the derived units follow from it
+    assert UNITS["N/m"] == {"kg": 1, "s": -2} and UNITS["N.s/m"] == {"kg": 1, "s": -1}
+    assert UNITS["1/N2"] == {"kg": -2, "m": -2, "s": 4}
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmpy_validate_reports_nothing(fmu_dir, name):
+    assert validate_fmu(str(fmu_dir / f"{name}.fmu")) == []
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmutool_check_is_clean(fmu_dir, name):
+    exe = __import__("pathlib").Path(sys.executable).with_name("fmutool")
+    proc = subprocess.run([str(exe), "-input", str(fmu_dir / f"{name}.fmu"), "-check"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "No semantic error" in proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_model_description_is_complete(fmus, name):
+    md = fmus[name].md
+    cs = md.coSimulation
+    assert cs.modelIdentifier == name == md.modelName
+    assert not cs.needsExecutionTool
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.canHandleVariableCommunicationStepSize
+    assert md.defaultExperiment is not None and md.defaultExperiment.stepSize
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type == "Real":
+            assert v.unit, v.name
+    assert {u.variable.name for u in md.initialUnknowns} == {o.variable.name for o in md.outputs}
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_zip_layout(fmu_dir, name):
+    names = set(zipfile.ZipFile(fmu_dir / f"{name}.fmu").namelist())
+    assert f"binaries/linux64/{name}.so" in names and "binaries/linux64/libpythonfmu-export.so" in names
+    assert f"resources/{FMUS[name]}" in names and "resources/wavecat_fmu_support.py" in names
+    assert "resources/wavecat/plant.py" in names and "resources/requirements.txt" in names
+    assert not any("__pycache__" in n for n in names)
+    reqs = zipfile.ZipFile(fmu_dir / f"{name}.fmu").read("resources/requirements.txt").decode().split()
+    assert {r.split(">")[0] for r in reqs} == {"numpy", "scipy", "control"}
+
+
+def test_shim_is_the_fmu_binary(fmu_dir):
+    with zipfile.ZipFile(fmu_dir / "VesselPlant.fmu") as z:
+        shim = z.read("binaries/linux64/VesselPlant.so")
+        inner = z.read("binaries/linux64/libpythonfmu-export.so")
+    assert b"libpythonfmu-export.so" in shim  # the shim loads pythonfmu's binary from beside it
+    assert b"PySlaveInstance" in inner and len(shim) < len(inner)
+
+
+def test_direct_feedthrough_declarations(fmus):
+    def deps(name):
+        md = fmus[name].md
+        return {o.variable.name: sorted(d.name for d in (o.dependencies or [])) for o in md.outputs}
+
+    assert deps("PontoonGasSpring") == {
+        "F": ["U_cmd", "w", "zu"],
+        "U_act": ["U_cmd"],
+        "compression": ["w", "zu"],
+    }
+    assert deps("LqrController") == {"U_cmd": sorted(["zs_dot", "zu_dot", "zs", "zu", "w"])}
+    assert all(d == [] for d in deps("VesselPlant").values())  # no algebraic loop through the plant
+    assert all(d == [] for d in deps("WaveSource").values())

@@ -1,0 +1,102 @@
+"""`fmpy simulate` runs each FMU with its defaults; the bundled wavecat runs without an installed one."""
+
+import csv
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from wavecat.params import WaveParams
+from wavecat.waves import stationary_variance
+
+FMPY = str(Path(sys.executable).with_name("fmpy"))
+
+
+def _simulate(fmu: Path, out: Path, *args: str) -> dict[str, np.ndarray]:
+    proc = subprocess.run([FMPY, "simulate", str(fmu), "--output-file", str(out), *args],
+                          capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr  # includes a clean process exit
+    rows = list(csv.reader(out.open()))
+    header = [h.strip('"') for h in rows[0]]
+    data = np.array(rows[1:], dtype=float)
+    return {h: data[:, i] for i, h in enumerate(header)}
+
+
+def _input_file(path: Path, columns: dict[str, np.ndarray], time: np.ndarray) -> Path:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time", *columns])
+        for i, t in enumerate(time):
+            w.writerow([t, *(c[i] for c in columns.values())])
+    return path
+
+
+def test_wave_source_default_run(fmu_dir, tmp_path):
+    r = _simulate(fmu_dir / "WaveSource.fmu", tmp_path / "w.csv")
+    assert r["time"][-1] == pytest.approx(60.0)
+    std = np.sqrt(stationary_variance(WaveParams()))
+    assert 0.3 * std < np.std(r["w"]) < 2.0 * std  # a random sea of the documented size
+
+
+def test_vessel_plant_released_from_offset(fmu_dir, tmp_path):
+    r = _simulate(fmu_dir / "VesselPlant.fmu", tmp_path / "v.csv")
+    assert r["zs"][0] == pytest.approx(0.01) and r["travel"][0] == pytest.approx(0.01)
+    assert abs(r["travel"][-1]) < 1e-5  # the suspension oscillation has died out after 3 s
+    # with F = 0 the momentum is conserved: the centre of mass stays where it started
+    com = (13.5 * r["zs"] + 36.0 * r["zu"]) / 49.5
+    np.testing.assert_allclose(com, 13.5 * 0.01 / 49.5, rtol=1e-9)
+
+
+def test_pontoon_force_for_an_input_file(fmu_dir, tmp_path):
+    t = np.linspace(0.0, 10.0, 101)
+    zu = 0.01 * np.sin(t)
+    path = _input_file(tmp_path / "in.csv", {"w": np.zeros_like(t), "zu": zu, "U_cmd": 10.0 * t}, t)
+    r = _simulate(fmu_dir / "PontoonGasSpring.fmu", tmp_path / "p.csv", "--input-file", str(path),
+                  "--output-interval", "0.1")  # fmt: skip
+    # fmpy records after doStep, before it sets the next inputs: a feedthrough output recorded at
+    # t_k was computed from the inputs of t_(k-1) (and at t = 0 from those of t = 0)
+    t_in = np.maximum(r["time"] - 0.1, 0.0)
+    np.testing.assert_allclose(r["F"], -16000.0 * np.interp(t_in, t, zu) + 10.0 * t_in, atol=1e-9)
+
+
+def test_controller_minus_k_x_for_an_input_file(fmu_dir, tmp_path):
+    from wavecat.lqr import lqr_design
+    from wavecat.params import LqrWeights
+    from wavecat.plant import state_space
+
+    K = lqr_design(state_space(), LqrWeights()).K.ravel()
+    t = np.linspace(0.0, 10.0, 11)
+    zs = 0.001 * t
+    path = _input_file(tmp_path / "in.csv", {"zs": zs}, t)
+    r = _simulate(fmu_dir / "LqrController.fmu", tmp_path / "c.csv", "--input-file", str(path),
+                  "--output-interval", "1")  # fmt: skip
+    t_in = np.maximum(r["time"] - 1.0, 0.0)  # recorded one communication step after its inputs
+    np.testing.assert_allclose(r["U_cmd"], -K[2] * 0.001 * t_in, rtol=1e-9, atol=1e-12)
+
+
+BARE = textwrap.dedent(
+    """
+    import importlib.util, sys
+    sys.meta_path = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
+    sys.path = [p for p in sys.path if "pysrc" not in p]
+    assert importlib.util.find_spec("wavecat") is None, "wavecat must not be importable here"
+    from fmpy import simulate_fmu
+    fmus = sys.argv[1]
+    r = simulate_fmu(fmus + "/VesselPlant.fmu", stop_time=1.0, output_interval=1e-3)
+    w = simulate_fmu(fmus + "/WaveSource.fmu", stop_time=1.0, output_interval=1e-2)
+    c = simulate_fmu(fmus + "/LqrController.fmu", stop_time=0.1, output_interval=1e-2)
+    import wavecat
+    print(wavecat.__file__)
+    print(r["zs"][0], len(w), c["U_cmd"][-1])
+    """
+)
+
+
+def test_fmus_run_with_their_bundled_wavecat(fmu_dir, tmp_path):
+    proc = subprocess.run([sys.executable, "-c", BARE, str(fmu_dir)], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    where, values = proc.stdout.splitlines()[-2:]
+    assert "/resources/wavecat/__init__.py" in where  # imported from inside an extracted FMU
+    assert values.split()[0] == "0.01"

@@ -1,0 +1,104 @@
+"""Bad input never crashes the host: fmi2Error and one logged message naming variable, value, range."""
+
+import math
+
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmu_util import Instance
+
+FMI2_ERROR = 3
+
+
+def _init_error(inst, **params):
+    with pytest.raises(FMICallException) as info:
+        inst.init(**params)
+    assert info.value.status == FMI2_ERROR
+    errors = [m for m in inst.messages if m[0] == FMI2_ERROR]
+    assert len(errors) == 1, inst.messages
+    return errors[0][2]
+
+
+@pytest.mark.parametrize(
+    "name, params, needles",
+    [
+        ("VesselPlant", {"ms": -1.0}, ["ms", "-1.0", "(0, inf)", "kg"]),
+        ("VesselPlant", {"bs": math.nan}, ["bs", "nan", "(0, inf)"]),
+        ("WaveSource", {"f0": 0.0}, ["f0", "0.0", "(0, inf)", "Hz"]),
+        ("WaveSource", {"seed": -5}, ["seed", "-5", "[0, 2147483647]"]),
+        ("PontoonGasSpring", {"mode": "foo"}, ["mode", "'foo'", "linear"]),
+        ("PontoonGasSpring", {"kp": -3.0}, ["kp", "-3.0", "(0, inf)"]),
+        ("LqrController", {"R": 0.0}, ["R", "0.0", "(0, inf)"]),
+        ("LqrController", {"e2": -1.0}, ["e2", "-1.0", "[0, inf)"]),
+    ],
+)
+def test_invalid_parameter_at_initialization(fmus, name, params, needles):
+    inst = Instance(fmus[name])  # logging off: errors are reported anyway
+    message = _init_error(inst, **params)
+    for needle in needles:
+        assert needle in message, (needle, message)
+    assert message.startswith("inst: ")  # the instance name
+    # the instance survives: reset, valid parameters, and it runs
+    inst.slave.reset()
+    inst.messages.clear()
+    inst.init()
+    inst.step(0.0, 1e-3)
+    assert not [m for m in inst.messages if m[0] >= FMI2_ERROR]
+    inst.free()
+
+
+@pytest.mark.parametrize(
+    "name, inputs, bad",
+    [
+        ("PontoonGasSpring", {"w": math.nan}, "w"),
+        ("PontoonGasSpring", {"U_cmd": math.inf}, "U_cmd"),
+        ("VesselPlant", {"F": -math.inf}, "F"),
+        ("LqrController", {"zu": math.nan}, "zu"),
+    ],
+)
+def test_non_finite_input_at_do_step(fmus, name, inputs, bad):
+    inst = Instance(fmus[name])
+    inst.init()
+    inst.step(0.0, 1e-3)
+    inst.set(**inputs)
+    with pytest.raises(FMICallException) as info:
+        inst.step(1e-3, 1e-3)
+    assert info.value.status == FMI2_ERROR
+    ((status, _, message),) = [m for m in inst.messages if m[0] == FMI2_ERROR]
+    assert f"input {bad} = " in message and "t = 0.001 s" in message and "finite" in message
+    inst.free()
+
+
+def test_do_step_before_initialization_and_bad_step_size(fmus):
+    inst = Instance(fmus["VesselPlant"])
+    inst.slave.setupExperiment(startTime=0.0)
+    inst.slave.enterInitializationMode()
+    inst.set(ms=-1.0)
+    with pytest.raises(FMICallException):
+        inst.slave.exitInitializationMode()
+    inst.messages.clear()
+    with pytest.raises(FMICallException) as info:
+        inst.step(0.0, 1e-3)
+    assert info.value.status == FMI2_ERROR and "before a successful initialization" in inst.messages[-1][2]
+    inst.free()
+    inst = Instance(fmus["VesselPlant"], name="h")
+    inst.init()
+    with pytest.raises(FMICallException):
+        inst.step(0.0, -1e-3)
+    assert "communication step -0.001 s is invalid" in inst.messages[-1][2]
+    inst.free()
+
+
+def test_logging_switch_and_categories(fmus):
+    quiet = Instance(fmus["LqrController"], name="quiet", logging_on=False)
+    quiet.init()
+    assert quiet.messages == []  # the K report is an info message
+    quiet.free()
+    loud = Instance(fmus["LqrController"], name="loud", logging_on=True)
+    loud.init()
+    assert any("K = [" in m[2] for m in loud.messages)
+    loud.free()
+    filtered = Instance(fmus["LqrController"], name="filtered", logging_on=True)
+    filtered.slave.setDebugLogging(True, ["logStatusError"])
+    filtered.init()
+    assert filtered.messages == []
+    filtered.free()

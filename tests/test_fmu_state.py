@@ -1,0 +1,98 @@
+"""FMU state: rollback, serialisation into a fresh instance, fmi2Reset, many instantiate/free cycles."""
+
+import numpy as np
+import pytest
+from conftest import FMU_NAMES
+from fmu_util import Instance
+
+OUTPUTS = {
+    "WaveSource": ("w", "w_dot"),
+    "PontoonGasSpring": ("F", "U_act", "compression"),
+    "VesselPlant": ("zs", "zu", "zs_dot", "zu_dot", "zs_ddot", "travel"),
+    "LqrController": ("U_cmd",),
+}
+INPUTS = {
+    "WaveSource": (),
+    "PontoonGasSpring": ("w", "zu", "U_cmd"),
+    "VesselPlant": ("F",),
+    "LqrController": ("zs_dot", "zu_dot", "zs", "zu", "w"),
+}
+PARAMS = {
+    "WaveSource": {"seed": 11, "f0": 0.4},
+    "PontoonGasSpring": {"kp": 17000.0},
+    "VesselPlant": {"ms": 14.0, "zs_start": 0.02},
+    "LqrController": {"e1": 5000.0, "R": 0.002},
+}
+
+
+def _inputs(name, n, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(n, len(INPUTS[name]))) * 0.05
+
+
+def _run(inst, name, t0, steps, u):
+    out = []
+    t = t0
+    for h, row in zip(steps, u, strict=True):
+        inst.set(**dict(zip(INPUTS[name], row, strict=True)))
+        inst.step(t, h)
+        t += h
+        out.append(inst.get(*OUTPUTS[name]))
+    return np.array(out), t
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_rollback_and_serialised_state_reproduce_the_run(fmus, name):
+    steps = np.tile([1e-3, 2e-3, 4e-3], 100)
+    u = _inputs(name, 2 * len(steps))
+    inst = Instance(fmus[name])
+    inst.init(**PARAMS[name])
+    _, t1 = _run(inst, name, 0.0, steps, u[: len(steps)])
+    state = inst.slave.getFMUstate()
+    first, _ = _run(inst, name, t1, steps, u[len(steps) :])
+    inst.slave.setFMUstate(state)
+    again, _ = _run(inst, name, t1, steps, u[len(steps) :])
+    assert np.array_equal(first, again)
+
+    blob = inst.slave.serializeFMUstate(state)
+    inst.slave.freeFMUstate(state)
+    inst.free()
+    fresh = Instance(fmus[name], name="fresh")
+    restored = fresh.slave.deSerializeFMUstate(blob)
+    fresh.slave.setFMUstate(restored)
+    fresh.slave.freeFMUstate(restored)
+    third, _ = _run(fresh, name, t1, steps, u[len(steps) :])
+    fresh.free()
+    assert np.array_equal(first, third)
+    if name in ("WaveSource", "VesselPlant"):  # stateful: the second half differs from the first
+        assert not np.array_equal(first[0], first[-1])
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_reset_gives_the_trajectory_of_a_fresh_instance(fmus, name):
+    steps = np.full(200, 1e-3)
+    u = _inputs(name, len(steps), seed=5)
+    inst = Instance(fmus[name])
+    inst.init(**PARAMS[name])
+    first, _ = _run(inst, name, 0.0, steps, u)
+    inst.slave.reset()
+    inst.init(**PARAMS[name])
+    after_reset, _ = _run(inst, name, 0.0, steps, u)
+    inst.free()
+    fresh = Instance(fmus[name], name="fresh")
+    fresh.init(**PARAMS[name])
+    new, _ = _run(fresh, name, 0.0, steps, u)
+    fresh.free()
+    assert np.array_equal(first, after_reset) and np.array_equal(first, new)
+
+
+def test_thousand_instantiate_free_cycles(fmus):
+    values = set()
+    for k in range(1000):
+        inst = Instance(fmus["VesselPlant"], name=f"cycle{k}")
+        inst.init(zs_start=0.01)
+        inst.set(F=1.0)
+        inst.step(0.0, 1e-3)
+        values.add(inst.get("zs")[0])
+        inst.free()
+    assert len(values) == 1  # every cycle computed the same step
