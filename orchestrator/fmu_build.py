@@ -31,7 +31,17 @@ import zipfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-__all__ = ["FMUS", "UNITS", "complete_model_description", "build_shim", "build_fmu", "build_all", "main"]
+__all__ = [
+    "FMUS",
+    "UNITS",
+    "complete_model_description",
+    "build_shim",
+    "build_fmu",
+    "rewrite_fmu",
+    "build_all",
+    "datasheets_markdown",
+    "main",
+]
 
 REPO = Path(__file__).resolve().parents[1]
 FMU_SOURCES = REPO / "fmus"
@@ -204,23 +214,30 @@ def build_fmu(name: str, out_dir: Path, shim: Path | None) -> Path:
             canHandleVariableCommunicationStepSize="true",
         )
         sys.path.remove(str(stage))
-        target = out_dir / f"{name}.fmu"
-        tmp_target = out_dir / f".{name}.fmu.tmp"
-        linux_bin = f"binaries/linux64/{name}.so"
-        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(tmp_target, "w", zipfile.ZIP_DEFLATED) as dst:
-            for item in src.infolist():
-                data = src.read(item)
-                if item.filename == "modelDescription.xml":
-                    data = complete_model_description(
-                        data.decode("utf-8"), slave.VARIABLES, getattr(slave, "description", None)
-                    ).encode("utf-8")
-                    dst.writestr(item, data)
-                elif item.filename == linux_bin and shim is not None:
-                    dst.writestr("binaries/linux64/libpythonfmu-export.so", data)
-                    dst.writestr(item, shim.read_bytes())
-                elif "__pycache__" not in item.filename:
-                    dst.writestr(item, data)
-        tmp_target.replace(target)
+
+        def md_fix(xml: str) -> str:
+            return complete_model_description(xml, slave.VARIABLES, getattr(slave, "description", None))
+
+        target = rewrite_fmu(raw, out_dir / f"{name}.fmu", name, shim, md_fix)
+    return target
+
+
+def rewrite_fmu(raw: Path, target: Path, name: str, shim: Path | None, md_fix=None) -> Path:
+    """Copy the FMU `raw` to `target`: modelDescription through `md_fix`, the status shim installed
+    as binaries/linux64/<name>.so with pythonfmu's binary beside it, no __pycache__ entries."""
+    linux_bin = f"binaries/linux64/{name}.so"
+    tmp_target = target.with_name(f".{target.name}.tmp")
+    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(tmp_target, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml" and md_fix is not None:
+                dst.writestr(item, md_fix(data.decode("utf-8")).encode("utf-8"))
+            elif item.filename == linux_bin and shim is not None:
+                dst.writestr("binaries/linux64/libpythonfmu-export.so", data)
+                dst.writestr(item, shim.read_bytes())
+            elif "__pycache__" not in item.filename:
+                dst.writestr(item, data)
+    tmp_target.replace(target)
     return target
 
 
@@ -230,13 +247,47 @@ def build_all(out_dir: Path, names: Sequence[str] | None = None, shim: bool = Tr
     return [build_fmu(n, out_dir, shim_path) for n in (names or FMUS)]
 
 
+def datasheets_markdown() -> str:
+    """The variable table of every FMU as Markdown (docs/fmus.md shows it; a test keeps it current)."""
+    if str(FMU_SOURCES) not in sys.path:
+        sys.path.insert(0, str(FMU_SOURCES))
+    parts = []
+    for name, script in FMUS.items():
+        slave = _load_slave_class(FMU_SOURCES / script, name)
+        ex = slave.default_experiment
+        parts += [
+            f"### {name}",
+            "",
+            f"{slave.description}. Slave script `fmus/{script}`; default experiment 0 to {ex.stop_time:g} s, "
+            f"step {ex.step_size:g} s.",
+            "",
+            "| variable | causality | type | unit | start | valid range | feeds through from | description |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for v in slave.VARIABLES:
+            start = "" if v.start is None else (f"{v.start:.10g}" if isinstance(v.start, float) else str(v.start))
+            valid = "" if v.valid is None else str(v.valid)
+            ft = ", ".join(v.depends_on) if v.causality == "output" else ""
+            if v.causality == "output" and not ft:
+                ft = "(none: state only)"
+            parts.append(
+                f"| `{v.name}` | {v.causality} | {v.type} | {v.unit} | {start} | {valid} | {ft} | {v.description} |"
+            )
+        parts.append("")
+    return "\n".join(parts).rstrip() + "\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.fmu_build", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
     parser.add_argument("--out", type=Path, default=REPO / "build" / "fmus", help="output folder")
     parser.add_argument("--no-shim", action="store_true", help="keep pythonfmu's binary (no fmi2Error)")
+    parser.add_argument("--datasheets", action="store_true", help="print the variable tables as Markdown and exit")
     args = parser.parse_args(argv)
+    if args.datasheets:
+        print(datasheets_markdown(), end="")
+        return 0
     import wavecat  # noqa: F401  - the installed package first (see docs/fmus.md)
 
     for path in build_all(args.out, args.names or None, shim=not args.no_shim):

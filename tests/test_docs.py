@@ -29,3 +29,12 @@ def test_paper_notes_cover_the_known_ambiguities(repo):
     notes = (repo / "docs" / "paper-notes.md").read_text()
     for topic in ("square-root", "R = 0.01", "Eqs (19)-(21)", "Figure 3", "Table 1", "paper-reported"):
         assert topic in notes, topic
+
+
+def test_fmu_datasheets_are_current(repo):
+    from wavecat.orchestrator.fmu_build import datasheets_markdown
+
+    text = (repo / "docs" / "fmus.md").read_text()
+    block = text.split("<!-- datasheets:begin -->\n", 1)[1].split("<!-- datasheets:end -->", 1)[0]
+    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.fmu_build --datasheets"
+    assert block == datasheets_markdown(), hint

@@ -1,0 +1,59 @@
+"""pythonfmu 0.7.0 double-frees its PyState at process exit on Linux; the wavecat shim prevents it.
+
+The corruption aborts a process ("corrupted double-linked list", exit code 134) only for some heap
+layouts, so an exit-code test would pass by luck. valgrind reports the invalid access in
+pythonfmu's finalizePythonInterpreter deterministically. Both builds of the do-nothing FMU are
+checked: plain pythonfmu (the bug must show, or this test proves nothing) and with the shim.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from wavecat.orchestrator.fmu_build import build_shim, rewrite_fmu
+
+REPO = Path(__file__).resolve().parents[1]
+HOST = textwrap.dedent(
+    """
+    import sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(sys.argv[1])
+    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]), modelIdentifier="NullSlave", instanceName="x")
+    f.instantiate(); f.setupExperiment(startTime=0.0); f.enterInitializationMode(); f.exitInitializationMode()
+    f.doStep(0.0, 1e-3); f.terminate(); f.freeInstance()
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def null_fmus(tmp_path_factory):
+    out = tmp_path_factory.mktemp("null")
+    script = REPO / "fmus" / "wavecat_fmu_null.py"
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d",
+                    str(out)], check=True, capture_output=True)  # fmt: skip
+    plain = out / "NullSlave.fmu"
+    shimmed = rewrite_fmu(plain, out / "NullSlaveShim.fmu", "NullSlave", build_shim(out / "native"))
+    return plain, shimmed
+
+
+def _valgrind_log(fmu: Path, tmp: Path) -> str:
+    valgrind = shutil.which("valgrind")
+    assert valgrind, "valgrind is needed for this test (apt: valgrind)"
+    log = tmp / f"{fmu.stem}.vg"
+    env = dict(os.environ, PYTHONMALLOC="malloc")
+    proc = subprocess.run([valgrind, "--error-limit=no", f"--log-file={log}", sys.executable, "-c", HOST, str(fmu)],
+                          env=env, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return log.read_text()
+
+
+def test_shim_removes_the_exit_time_double_free(null_fmus, tmp_path):
+    plain, shimmed = null_fmus
+    assert "finalizePythonInterpreter" in _valgrind_log(plain, tmp_path)  # pythonfmu's own bug
+    assert "finalizePythonInterpreter" not in _valgrind_log(shimmed, tmp_path)
