@@ -1,9 +1,11 @@
 """LqrController FMU: U = -K x with K from the LQR design of eqs (14)-(18) (wavecat.lqr)."""
 
 from pythonfmu import DefaultExperiment
+
 from wavecat.lqr import lqr_design
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, state_space
+
 from wavecat_fmu_support import TableSlave, Var, param
 
 _GAIN_UNITS = {"zs_dot": "N.s/m", "zu_dot": "N.s/m", "zs": "N/m", "zu": "N/m", "w": "N/m"}

@@ -1,8 +1,10 @@
 """PontoonGasSpring FMU: the force of the pontoon on the pontoon mass (wavecat.pontoon)."""
 
 from pythonfmu import DefaultExperiment
+
 from wavecat.params import Interval
 from wavecat.pontoon import MODES, LinearPontoon
+
 from wavecat_fmu_support import TableSlave, Var, param
 
 _DEFAULT = LinearPontoon()

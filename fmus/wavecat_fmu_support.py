@@ -22,9 +22,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import wavecat
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+import wavecat
 from wavecat.params import Interval, field_info
 
 SUPPORT_VERSION = "0.1.0"

@@ -1,8 +1,10 @@
 """VesselPlant FMU: cabin and pontoon masses of eq (2) under the pontoon force (wavecat.plant)."""
 
 from pythonfmu import DefaultExperiment
+
 from wavecat.params import Interval, VesselParams
 from wavecat.plant import VesselIntegrator
+
 from wavecat_fmu_support import TableSlave, Var, param
 
 _STATE = ("zs_dot", "zu_dot", "zs", "zu")

@@ -1,8 +1,10 @@
 """WaveSource FMU: the wave elevation of eq (3) as filtered white noise (wavecat.waves)."""
 
 from pythonfmu import DefaultExperiment
+
 from wavecat.params import Interval, WaveParams
 from wavecat.waves import WaveGenerator, wave_rate
+
 from wavecat_fmu_support import TableSlave, Var, param
 
 

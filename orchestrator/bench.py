@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+
 import wavecat
 from wavecat.analysis import analyze
 from wavecat.presets import PRESETS

@@ -22,6 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
 from wavecat.analysis import Analysis, analyze, kp_sweep
 from wavecat.params import ParameterError, Scenario, field_info
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset

@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
 from wavecat.analysis import KpSweep  # noqa: E402
 
 __all__ = ["plot_kp_sweep"]

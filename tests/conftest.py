@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 import wavecat  # noqa: F401  - the installed package first, before any FMU is loaded (docs/fmus.md)
 
 REPO = Path(__file__).resolve().parents[1]

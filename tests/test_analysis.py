@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.signal
+
 from wavecat.analysis import (
     E_BOUNDS,
     FAILED_FITNESS,

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from wavecat.analysis import analyze
 from wavecat.orchestrator.cli import main
 from wavecat.presets import PRESETS

@@ -5,12 +5,14 @@ import math
 import numpy as np
 import pytest
 import scipy.signal
-from fmu_util import Instance
+
 from wavecat.lqr import lqr_design
 from wavecat.params import LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, VesselIntegrator, state_space, vessel_state_space
 from wavecat.pontoon import LinearPontoon
 from wavecat.waves import WaveGenerator, stationary_variance
+
+from fmu_util import Instance
 
 # irregular communication steps: the FMUs must be exact for any step size
 STEPS = np.array([1e-3, 2e-3, 5e-4, 1e-2, 1e-3, 3e-3] * 60)

@@ -6,12 +6,15 @@ import xml.etree.ElementTree as ET
 import zipfile
 
 import pytest
-from conftest import FMU_NAMES
 from fmpy.validation import validate_fmu
+
 from wavecat.orchestrator.fmu_build import FMUS, UNITS, complete_model_description
+
+from conftest import FMU_NAMES
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "fmus"))
 from wavecat.params import Interval  # noqa: E402
+
 from wavecat_fmu_support import Var  # noqa: E402
 
 RAW = """<?xml version="1.0" encoding="utf-8"?>

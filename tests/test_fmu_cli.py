@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from wavecat.params import WaveParams
 from wavecat.waves import stationary_variance
 

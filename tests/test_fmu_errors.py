@@ -4,6 +4,7 @@ import math
 
 import pytest
 from fmpy.fmi1 import FMICallException
+
 from fmu_util import Instance
 
 FMI2_ERROR = 3

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from conftest import FMU_NAMES
 from fmu_util import Instance
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.linalg
+
 from wavecat.lqr import lqr_design, lqr_weights
 from wavecat.params import LqrWeights, WaveParams
 from wavecat.plant import state_space

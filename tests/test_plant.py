@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from wavecat.lqr import lqr_weights
 from wavecat.params import LqrWeights, VesselParams, WaveParams
 from wavecat.plant import OUTPUTS, STATES, state_space

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+
 from wavecat.params import WaveParams
 from wavecat.waves import WaveGenerator, stationary_variance, step_coefficients
 
