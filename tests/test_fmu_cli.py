@@ -25,15 +25,6 @@ def _simulate(fmu: Path, out: Path, *args: str) -> dict[str, np.ndarray]:
     return {h: data[:, i] for i, h in enumerate(header)}
 
 
-def _input_file(path: Path, columns: dict[str, np.ndarray], time: np.ndarray) -> Path:
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time", *columns])
-        for i, t in enumerate(time):
-            w.writerow([t, *(c[i] for c in columns.values())])
-    return path
-
-
 def test_wave_source_default_run(fmu_dir, tmp_path):
     r = _simulate(fmu_dir / "WaveSource.fmu", tmp_path / "w.csv")
     assert r["time"][-1] == pytest.approx(60.0)
@@ -50,31 +41,48 @@ def test_vessel_plant_released_from_offset(fmu_dir, tmp_path):
     np.testing.assert_allclose(com, 13.5 * 0.01 / 49.5, rtol=1e-9)
 
 
-def test_pontoon_force_for_an_input_file(fmu_dir, tmp_path):
-    t = np.linspace(0.0, 10.0, 101)
-    zu = 0.01 * np.sin(t)
-    path = _input_file(tmp_path / "in.csv", {"w": np.zeros_like(t), "zu": zu, "U_cmd": 10.0 * t}, t)
+EXAMPLES = Path(__file__).resolve().parents[1] / "fmus" / "examples"
+
+
+def _read_input(path: Path) -> dict[str, np.ndarray]:
+    rows = list(csv.reader(path.open()))
+    data = np.array(rows[1:], dtype=float)
+    return {h: data[:, i] for i, h in enumerate(rows[0])}
+
+
+@pytest.mark.parametrize("name", ["PontoonGasSpring", "LqrController"])
+def test_defaults_alone_run(fmu_dir, tmp_path, name):
+    r = _simulate(fmu_dir / f"{name}.fmu", tmp_path / "d.csv")
+    assert r["time"][-1] == pytest.approx(10.0) and np.all(np.isfinite(np.column_stack(list(r.values()))))
+
+
+def test_pontoon_force_for_the_example_input_file(fmu_dir, tmp_path):
+    path = EXAMPLES / "pontoon_input.csv"  # the README's command
+    u = _read_input(path)
     r = _simulate(fmu_dir / "PontoonGasSpring.fmu", tmp_path / "p.csv", "--input-file", str(path),
                   "--output-interval", "0.1")  # fmt: skip
     # fmpy records after doStep, before it sets the next inputs: a feedthrough output recorded at
     # t_k was computed from the inputs of t_(k-1) (and at t = 0 from those of t = 0)
     t_in = np.maximum(r["time"] - 0.1, 0.0)
-    np.testing.assert_allclose(r["F"], -16000.0 * np.interp(t_in, t, zu) + 10.0 * t_in, atol=1e-9)
+    w, zu, U = (np.interp(t_in, u["time"], u[k]) for k in ("w", "zu", "U_cmd"))
+    np.testing.assert_allclose(r["F"], -16000.0 * (zu - w) + U, atol=1e-9)
+    np.testing.assert_allclose(r["U_act"], U, atol=1e-12)
 
 
-def test_controller_minus_k_x_for_an_input_file(fmu_dir, tmp_path):
+def test_controller_minus_k_x_for_the_example_input_file(fmu_dir, tmp_path):
     from wavecat.lqr import lqr_design
     from wavecat.params import LqrWeights
-    from wavecat.plant import state_space
+    from wavecat.plant import STATES, state_space
 
     K = lqr_design(state_space(), LqrWeights()).K.ravel()
-    t = np.linspace(0.0, 10.0, 11)
-    zs = 0.001 * t
-    path = _input_file(tmp_path / "in.csv", {"zs": zs}, t)
+    path = EXAMPLES / "controller_input.csv"
+    u = _read_input(path)
     r = _simulate(fmu_dir / "LqrController.fmu", tmp_path / "c.csv", "--input-file", str(path),
-                  "--output-interval", "1")  # fmt: skip
-    t_in = np.maximum(r["time"] - 1.0, 0.0)  # recorded one communication step after its inputs
-    np.testing.assert_allclose(r["U_cmd"], -K[2] * 0.001 * t_in, rtol=1e-9, atol=1e-12)
+                  "--output-interval", "0.5")  # fmt: skip
+    t_in = np.maximum(r["time"] - 0.5, 0.0)  # recorded one communication step after its inputs
+    x = np.column_stack([np.interp(t_in, u["time"], u[s]) for s in STATES])
+    np.testing.assert_allclose(r["U_cmd"], -(x @ K), rtol=1e-9, atol=1e-9)
+    assert np.abs(r["U_cmd"]).max() > 10.0  # a meaningful force, not zeros
 
 
 BARE = textwrap.dedent(
