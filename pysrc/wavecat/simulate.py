@@ -188,20 +188,14 @@ def long_run_rms(
         raise ValueError(f"batches = {batches!r} is invalid: must be an integer in [2, inf)")
     n_skip = int(round(transient / step))
     per_batch = max(1, int(round(duration / step / batches)))
-    Phi, Gam = zoh_matrices(plant, step, K, feedback)
-    C = np.asarray(plant.C)
-    Kv = np.zeros(5) if K is None else np.asarray(K, dtype=float).reshape(-1)
     x = np.zeros(4)
 
     def run(n: int) -> np.ndarray:
+        """n more steps, continuing from the last state; samples at t_1..t_n of [y, U]."""
         nonlocal x
-        w = np.empty(n + 1)
-        w[0] = wave_generator.w
-        w[1:] = wave_generator.advance(step, n)
-        xm = _propagate(Phi, Gam, w[:-1], x)
-        x = xm[-1]
-        X = np.column_stack([xm, w[1:]])
-        return np.column_stack([X @ C.T, X @ Kv])  # samples at t_1..t_n: y and -U
+        r = simulate(plant, wave_generator, step=step, n_steps=n, K=K, feedback=feedback, x0=x)
+        x = r.x[-1, :4]
+        return np.column_stack([r.y[1:], r.U[1:]])
 
     if n_skip:
         run(n_skip)
