@@ -1,0 +1,142 @@
+"""FMU instances for the master: fmpy's FMU2Slave for loading, raw fmi2 calls for stepping.
+
+`FmuInstance` extracts and instantiates one FMU. It forwards the FMU's log messages to Python
+logging (logger ``wavecat.fmu.<instance>``) and exposes the raw ctypes functions (``fmi2GetReal``,
+``fmi2SetReal``, ``fmi2DoStep``) that the master calls with preallocated buffers. Every status
+above fmi2Warning becomes a `CosimError`, whose message names the instance, the time, the call
+and the FMU's last error message.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import shutil
+from pathlib import Path
+from typing import Any
+
+from fmpy import calloc, extract, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+__all__ = ["CosimError", "FmuInstance", "STATUS"]
+
+STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_LEVELS = (logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL, logging.INFO)
+
+
+class CosimError(RuntimeError):
+    """A failed co-simulation: the message names the instance, the time and the variable or call."""
+
+    def __init__(self, instance: str, time: float, what: str, detail: str = ""):
+        self.instance, self.time, self.what, self.detail = instance, time, what, detail
+        text = f"{instance} at t = {time:.6g} s: {what}"
+        super().__init__(f"{text}: {detail}" if detail else text)
+
+
+class FmuInstance:
+    """One instantiated FMU.
+
+    Parameters
+    ----------
+    name : str
+        Instance name (used in log messages and errors).
+    path : Path
+        The ``.fmu`` file.
+    model_description : fmpy ModelDescription
+    unzip_dir : str, optional
+        An extraction of the FMU to share; by default the FMU is extracted for this instance.
+    """
+
+    def __init__(self, name: str, path: Path, model_description, unzip_dir: str | None = None):
+        self.name = name
+        self.md = model_description
+        self.owns_dir = unzip_dir is None
+        self.unzip_dir = extract(str(path)) if unzip_dir is None else unzip_dir
+        self.vars = {v.name: v for v in model_description.modelVariables}
+        self.last_error = ""
+        self.log = logging.getLogger(f"wavecat.fmu.{name}")
+        self._callbacks = fmi2CallbackFunctions()
+        self._logger_fn = fmi2CallbackLoggerTYPE(self._on_log)  # keep alive as long as the instance
+        self._callbacks.logger = self._logger_fn
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.slave = FMU2Slave(
+            guid=model_description.guid,
+            unzipDirectory=self.unzip_dir,
+            modelIdentifier=model_description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=self.log.isEnabledFor(logging.DEBUG))
+        self.c = self.slave.component
+        dll = self.slave.dll
+        self.get_real = dll.fmi2GetReal
+        self.set_real = dll.fmi2SetReal
+        self.do_step = dll.fmi2DoStep
+        self.alive = True
+
+    def _on_log(self, env, instance, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        if status >= 3:
+            self.last_error = text
+        self.log.log(_LEVELS[status] if 0 <= status < len(_LEVELS) else logging.ERROR, "%s", text)
+
+    def vr(self, names) -> Any:
+        """A preallocated ctypes array of the value references of `names`."""
+        refs = [self.vars[n].valueReference for n in names]
+        return (ctypes.c_uint * len(refs))(*refs)
+
+    def check(self, status: int, time: float, what: str) -> None:
+        """Raise CosimError for a status above fmi2Warning."""
+        if status > 1:
+            label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+            raise CosimError(self.name, time, f"{what} returned fmi2{label.capitalize()}", self.last_error)
+
+    def set_values(self, values: dict[str, Any], time: float) -> None:
+        """Set start values by name, with the setter of each variable's type."""
+        for name, value in values.items():
+            var = self.vars[name]
+            vr = [var.valueReference]
+            try:
+                if var.type == "Real":
+                    self.slave.setReal(vr, [float(value)])
+                elif var.type == "Integer":
+                    self.slave.setInteger(vr, [int(value)])
+                elif var.type == "Boolean":
+                    self.slave.setBoolean(vr, [bool(value)])
+                else:
+                    self.slave.setString(vr, [str(value)])
+            except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
+                raise CosimError(self.name, time, f"setting {name} = {value!r}", self.last_error or str(exc)) from None
+
+    def initialize(self, start: float, stop: float, values: dict[str, Any]) -> None:
+        """setupExperiment, start values, enter and exit initialization mode."""
+        for call, what in (
+            (lambda: self.slave.setupExperiment(startTime=start, stopTime=stop), "fmi2SetupExperiment"),
+            (lambda: self.set_values(values, start), None),
+            (self.slave.enterInitializationMode, "fmi2EnterInitializationMode"),
+            (self.slave.exitInitializationMode, "fmi2ExitInitializationMode"),
+        ):
+            try:
+                call()
+            except CosimError:
+                raise
+            except Exception as exc:  # noqa: BLE001
+                raise CosimError(self.name, start, what or "initialization", self.last_error or str(exc)) from None
+
+    def close(self) -> None:
+        """Terminate and free (errors during shutdown are logged, not raised); remove the extraction."""
+        if self.alive:
+            self.alive = False
+            for call in (self.slave.terminate, self.slave.freeInstance):
+                try:
+                    call()
+                except Exception as exc:  # noqa: BLE001
+                    self.log.warning("%s during shutdown: %s", call.__name__, exc)
+        if self.owns_dir:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)

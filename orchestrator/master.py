@@ -1,0 +1,299 @@
+"""The multi-rate co-simulation master: an explicit coupling schedule over an integer time grid.
+
+Time is an integer count k of base steps h (t_k = t0 + k h, no float accumulation). Component i
+steps every d_i base steps (its decimation factor). At base step k the *active* components are
+those with k mod d_i = 0; they are at a communication point. Connections transfer values only
+into active components, on communication points (libcosim's convention).
+
+Schedules (docs/coupling.md has the timing diagrams):
+
+``zero-delay`` (default, Gauss-Seidel)
+    Active components take their inputs in *dependency order*: a component whose output feeds
+    through from its inputs is served after its own sources. A sampled-data controller whose
+    samples are taken at t_k therefore acts over its whole step from t_k, and the pontoon force
+    at t_k uses zu(t_k), w(t_k) and U(t_k). Then every active component steps from t_k. The
+    coupling delay is zero; what remains is the hold of each value over its consumer's step.
+
+``jacobi``
+    All values transferred at step k are read *before* any input is set at step k: every
+    component steps on the values of the previous exchange, so feedthrough outputs arrive one
+    step late (the order-independent scheme of parallel masters).
+
+The schedule repeats with period L = lcm(d_i). It is precomputed as one list of transfers and one
+list of steps per phase k mod L, so the loop only calls preallocated raw fmi2 functions.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+from dataclasses import dataclass
+from math import lcm
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .execution import CosimError, FmuInstance
+from .ssp import Connection, System, SystemDescriptionError
+
+__all__ = ["SCHEDULES", "CosimResult", "Transfer", "feedthrough_order", "build_plan", "simulate_system"]
+
+SCHEDULES = ("zero-delay", "jacobi")
+log = logging.getLogger("wavecat.orchestrator")
+
+
+@dataclass
+class Transfer:
+    """Values of some outputs of one component copied to inputs of another."""
+
+    src: int
+    dst: int
+    outputs: tuple[str, ...]
+    inputs: tuple[str, ...]
+
+
+class CosimResult(NamedTuple):
+    """Result of `simulate_system`."""
+
+    data: np.ndarray  #: structured array: time, then "<component>.<variable>" per recorded output
+    system: str
+    schedule: str
+    steps: int  #: base steps completed
+    wall_seconds: float
+    error: str | None  #: None, or the CosimError message that stopped the run
+
+
+def feedthrough_order(system: System) -> list[str]:
+    """Components in dependency order: sources of feedthrough outputs before their consumers.
+
+    Raises
+    ------
+    SystemDescriptionError
+        If the feedthrough connections form a cycle (an algebraic loop).
+    """
+    names = list(system.components)
+    feeds = {n: _feedthrough_outputs(system, n) for n in names}
+    after: dict[str, set[str]] = {n: set() for n in names}
+    for con in system.connections:
+        if con.output in feeds[con.start] and con.start != con.end:
+            after[con.end].add(con.start)
+    order: list[str] = []
+    visiting: set[str] = set()
+
+    def visit(n: str, path: tuple[str, ...]) -> None:
+        if n in order:
+            return
+        if n in visiting:
+            cycle = " -> ".join((*path[path.index(n) :], n))
+            raise SystemDescriptionError(system.file, "Connections", f"algebraic loop through feedthrough: {cycle}")
+        visiting.add(n)
+        for m in sorted(after[n], key=names.index):
+            visit(m, (*path, n))
+        visiting.discard(n)
+        order.append(n)
+
+    for n in names:
+        visit(n, ())
+    return order
+
+
+def _feedthrough_outputs(system: System, component: str) -> set[str]:
+    md = system.components[component].model_description
+    return {u.variable.name for u in md.outputs if u.dependencies is None or len(u.dependencies) > 0}
+
+
+def build_plan(system: System, schedule: str) -> tuple[list[str], list[list[Transfer]], list[list[int]]]:
+    """The precomputed schedule: (component order, transfers per phase, active components per phase)."""
+    if schedule not in SCHEDULES:
+        raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
+    order = feedthrough_order(system)
+    index = {n: i for i, n in enumerate(order)}
+    dec = [system.components[n].decimation for n in order]
+    period = lcm(*dec)
+    grouped: dict[tuple[int, int], list[Connection]] = {}
+    for con in system.connections:
+        grouped.setdefault((index[con.start], index[con.end]), []).append(con)
+    by_dst: list[list[Transfer]] = [[] for _ in order]
+    for (s, d), cons in grouped.items():
+        by_dst[d].append(Transfer(s, d, tuple(c.output for c in cons), tuple(c.input for c in cons)))
+    transfers, active = [], []
+    for phase in range(period):
+        on = [i for i in range(len(order)) if phase % dec[i] == 0]
+        # zero-delay: serve consumers after their sources (order is the dependency order);
+        # jacobi: the same list, but the master reads all values before setting any
+        transfers.append([t for i in on for t in sorted(by_dst[i], key=lambda t: t.src)])
+        active.append(on)
+    return order, transfers, active
+
+
+def simulate_system(
+    system: System,
+    *,
+    stop_time: float | None = None,
+    schedule: str = "zero-delay",
+    output_interval: float | None = None,
+    start_values: dict[str, dict[str, Any]] | None = None,
+    record: list[str] | None = None,
+) -> CosimResult:
+    """Co-simulate `system` from its start time to `stop_time`.
+
+    Parameters
+    ----------
+    system : System
+        From `wavecat.orchestrator.ssp.read_system`.
+    stop_time : float, optional
+        Default: the system's DefaultExperiment stopTime.
+    schedule : {"zero-delay", "jacobi"}
+    output_interval : float, optional
+        Recording interval, an integer multiple of the base step (default: the base step).
+    start_values : dict, optional
+        ``{component: {variable: value}}`` applied after the system's parameter bindings.
+    record : list of str, optional
+        ``"component.variable"`` names to record (default: every output of every component).
+
+    Returns
+    -------
+    CosimResult
+        If an FMU fails or produces a non-finite output, the run stops, every FMU is terminated
+        and freed, `error` names the instance, the time and the variable, and `data` holds what
+        was recorded up to then.
+    """
+    base, t0 = system.base_step, system.start_time
+    stop = system.stop_time if stop_time is None else float(stop_time)
+    n_steps = int(round((stop - t0) / base))
+    if n_steps < 1 or not math.isfinite(stop):
+        raise ValueError(f"stop_time = {stop!r} s is invalid: must be > start time {t0!r} s by at least one base step")
+    every = 1 if output_interval is None else int(round(output_interval / base))
+    if every < 1 or abs(every * base - (output_interval or base)) > 1e-9 * base * every:
+        raise ValueError(
+            f"output_interval = {output_interval!r} s must be a positive multiple of the base step {base!r} s"
+        )
+    order, transfers, active = build_plan(system, schedule)
+    overrides = start_values or {}
+    for comp, values in overrides.items():
+        if comp not in system.components:
+            raise ValueError(f"unknown component {comp!r} in start values; components: {', '.join(system.components)}")
+        for name in values:
+            if name not in {v.name for v in system.components[comp].model_description.modelVariables}:
+                raise ValueError(f"{comp} has no variable {name!r}")
+    columns = record or [f"{n}.{u.variable.name}" for n in system.components
+                         for u in system.components[n].model_description.outputs]  # fmt: skip
+
+    instances: list[FmuInstance] = []
+    shared: dict[str, str] = {}
+    started = _time.perf_counter()
+    rows = np.empty((n_steps // every + 1, len(columns) + 1))
+    n_rows, k, error = 0, 0, None
+    try:
+        for name in order:
+            comp = system.components[name]
+            inst = FmuInstance(name, comp.source, comp.model_description, shared.get(str(comp.source)))
+            if inst.owns_dir:
+                shared[str(comp.source)] = inst.unzip_dir
+                inst.owns_dir = False  # removed once at the end
+            instances.append(inst)
+        for inst in instances:
+            inst.initialize(t0, stop, {**system.components[inst.name].parameters, **overrides.get(inst.name, {})})
+        rec = _recorder(instances, order, columns)
+        plan = [_compile(instances, ts, schedule) for ts in transfers]
+        steps = [[(instances[i], float(system.components[order[i]].decimation * base)) for i in on] for on in active]
+        period = len(plan)
+
+        # initial exchange: every connection once, in dependency order, after initialization, so
+        # that no component starts from the start values of its inputs (matters for jacobi)
+        _exchange(plan[0], t0, "zero-delay")  # phase 0 holds every component and every transfer
+        n_rows = rec(rows, 0, t0)
+        for k in range(n_steps):
+            t = t0 + k * base
+            phase = k % period
+            _exchange(plan[phase], t, schedule)
+            for inst, h in steps[phase]:
+                status = inst.do_step(inst.c, t, h, 1)
+                if status > 1:
+                    inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {h:g} s)")
+            if (k + 1) % every == 0:
+                n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
+        k = n_steps
+    except CosimError as exc:
+        error = str(exc)
+        log.error("co-simulation of %s stopped: %s", system.name, error)
+    finally:
+        for inst in instances:
+            inst.close()
+        for d in shared.values():
+            __import__("shutil").rmtree(d, ignore_errors=True)
+    dtype = [("time", "f8")] + [(c, "f8") for c in columns]
+    data = np.zeros(n_rows, dtype=dtype)
+    for j, (name, _) in enumerate(dtype):
+        data[name] = rows[:n_rows, j]
+    return CosimResult(data, system.name, schedule, k, _time.perf_counter() - started, error)
+
+
+def _compile(instances: list[FmuInstance], transfers: list[Transfer], schedule: str) -> list[tuple]:
+    import ctypes
+
+    ops = []
+    for tr in transfers:
+        src, dst = instances[tr.src], instances[tr.dst]
+        n = len(tr.outputs)
+        ops.append((src, src.vr(tr.outputs), dst, dst.vr(tr.inputs), n, (ctypes.c_double * n)(), tr.outputs))
+    return ops
+
+
+def _exchange(ops: list[tuple], t: float, schedule: str) -> None:
+    if schedule == "zero-delay":
+        for src, svr, dst, dvr, n, buf, names in ops:
+            st = src.get_real(src.c, svr, n, buf)
+            if st > 1:
+                src.check(st, t, f"fmi2GetReal({', '.join(names)})")
+            _finite(src, names, buf, t)
+            st = dst.set_real(dst.c, dvr, n, buf)
+            if st > 1:
+                dst.check(st, t, "fmi2SetReal")
+        return
+    for src, svr, _dst, _dvr, n, buf, names in ops:  # jacobi: read everything first ...
+        st = src.get_real(src.c, svr, n, buf)
+        if st > 1:
+            src.check(st, t, f"fmi2GetReal({', '.join(names)})")
+        _finite(src, names, buf, t)
+    for _src, _svr, dst, dvr, n, buf, _names in ops:  # ... then set
+        st = dst.set_real(dst.c, dvr, n, buf)
+        if st > 1:
+            dst.check(st, t, "fmi2SetReal")
+
+
+def _finite(src: FmuInstance, names: tuple[str, ...], buf, t: float) -> None:
+    for j in range(len(names)):
+        x = buf[j]
+        if x - x != 0.0:  # NaN or +-inf
+            raise CosimError(src.name, t, f"output {names[j]} = {x!r} is not finite")
+
+
+def _recorder(instances: list[FmuInstance], order: list[str], columns: list[str]):
+    import ctypes
+
+    by_comp: dict[str, list[tuple[int, str]]] = {}
+    for j, col in enumerate(columns):
+        comp, _, var = col.partition(".")
+        if comp not in order or var not in instances[order.index(comp)].vars:
+            raise ValueError(f"cannot record {col!r}: no such component variable")
+        by_comp.setdefault(comp, []).append((j, var))
+    groups = []
+    for comp, items in by_comp.items():
+        inst = instances[order.index(comp)]
+        n = len(items)
+        groups.append((inst, inst.vr([v for _, v in items]), n, (ctypes.c_double * n)(), [j + 1 for j, _ in items],
+                       tuple(v for _, v in items)))  # fmt: skip
+
+    def rec(rows: np.ndarray, i: int, t: float) -> int:
+        rows[i, 0] = t
+        for inst, vr, n, buf, cols, names in groups:
+            st = inst.get_real(inst.c, vr, n, buf)
+            if st > 1:
+                inst.check(st, t, "fmi2GetReal (recording)")
+            _finite(inst, names, buf, t)
+            rows[i, cols] = buf
+        return i + 1
+
+    return rec

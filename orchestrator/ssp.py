@@ -1,0 +1,342 @@
+"""System descriptions: SSP 1.0 files with Open Simulation Platform step-size annotations.
+
+A system is an SSP 1.0 SystemStructureDescription: an ``.ssd`` file in a folder, or a zipped
+``.ssp`` archive holding ``SystemStructure.ssd``. It is read here and validated against the FMUs'
+model descriptions. The OSP annotations (namespace ``http://opensimulationplatform.com/SSP/OSPAnnotations``)
+carry the rates, so that libcosim reads the same file with the same rates:
+
+- ``<ssd:DefaultExperiment>`` holds ``<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=.../>``;
+- each ``<ssd:Component>`` holds ``<osp:StepSizeHint value=.../>``, an integer multiple of the
+  base step (its *decimation factor*).
+
+Components name their FMU by a path relative to the ``.ssd`` file. Parameter values are inline
+``ssv:ParameterSet`` bindings. Connections join an output to an input by variable name.
+
+`read_system` raises `SystemDescriptionError` before any simulation, with one message that names
+the file, the element and the problem. It rejects: an unknown component or variable, a connection
+that does not go from an output to an input, an input connected twice, a type mismatch, a step
+that is not a positive integer multiple of the base step, and a parameter that is not a
+parameter.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fmpy import read_model_description
+
+__all__ = [
+    "NS",
+    "SystemDescriptionError",
+    "Component",
+    "Connection",
+    "System",
+    "read_system",
+    "write_ssd",
+]
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+OSP_ANNOTATION = "com.opensimulationplatform"
+_TYPES = ("Real", "Integer", "Boolean", "String")
+
+
+class SystemDescriptionError(ValueError):
+    """A system file that cannot be simulated; the message names file, element and problem."""
+
+    def __init__(self, file: Path | str, element: str, problem: str):
+        self.file, self.element, self.problem = str(file), element, problem
+        super().__init__(f"{file}: {element}: {problem}")
+
+
+@dataclass
+class Component:
+    """One FMU instance of a system."""
+
+    name: str
+    source: Path  #: absolute path of the FMU
+    step: float  #: communication step [s]
+    parameters: dict[str, Any] = field(default_factory=dict)  #: start values by variable name
+    decimation: int = 1  #: step / base step
+    model_description: Any = None  #: fmpy ModelDescription
+
+
+@dataclass(frozen=True)
+class Connection:
+    """An output of one component driving an input of another."""
+
+    start: str  #: component name
+    output: str  #: variable name
+    end: str  #: component name
+    input: str  #: variable name
+
+    def __str__(self) -> str:
+        return f"{self.start}.{self.output} -> {self.end}.{self.input}"
+
+
+@dataclass
+class System:
+    """A validated system: components in file order, connections, base step, default experiment."""
+
+    name: str
+    file: Path
+    base_step: float
+    start_time: float
+    stop_time: float
+    components: dict[str, Component]
+    connections: list[Connection]
+
+    def variable(self, component: str, name: str):
+        """The fmpy ScalarVariable `name` of `component`."""
+        return _variables(self.components[component])[name]
+
+
+def _variables(c: Component) -> dict[str, Any]:
+    return {v.name: v for v in c.model_description.modelVariables}
+
+
+def _tag(prefix: str, name: str) -> str:
+    return f"{{{NS[prefix]}}}{name}"
+
+
+def _osp(parent: ET.Element, name: str) -> ET.Element | None:
+    for ann in parent.iterfind("ssd:Annotations/ssc:Annotation", NS):
+        if ann.get("type") == OSP_ANNOTATION:
+            found = ann.find(f".//osp:{name}", NS)
+            if found is not None:
+                return found
+    return None
+
+
+def _float(file: Path, element: str, attr: str, text: str | None) -> float:
+    try:
+        value = float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise SystemDescriptionError(file, element, f"{attr} = {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise SystemDescriptionError(file, element, f"{attr} = {text!r} is not finite")
+    return value
+
+
+def read_system(path: Path | str) -> System:
+    """Read and validate an SSP 1.0 system (``.ssd`` file or ``.ssp`` archive).
+
+    Raises
+    ------
+    SystemDescriptionError
+        For any problem, before simulation (see the module docstring).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise SystemDescriptionError(path, "file", "does not exist")
+    if path.suffix == ".ssp":
+        tmp = Path(tempfile.mkdtemp(prefix="wavecat_ssp_"))
+        try:
+            with zipfile.ZipFile(path) as z:
+                z.extractall(tmp)
+        except zipfile.BadZipFile:
+            raise SystemDescriptionError(path, "archive", "is not a zip file") from None
+        ssd = tmp / "SystemStructure.ssd"
+        if not ssd.exists():
+            raise SystemDescriptionError(path, "archive", "has no SystemStructure.ssd")
+        return _read_ssd(ssd, shown=path)
+    return _read_ssd(path, shown=path)
+
+
+def _read_ssd(ssd: Path, shown: Path) -> System:
+    try:
+        root = ET.parse(ssd).getroot()
+    except ET.ParseError as exc:
+        raise SystemDescriptionError(shown, "XML", str(exc)) from None
+    if root.tag != _tag("ssd", "SystemStructureDescription"):
+        raise SystemDescriptionError(shown, root.tag, "is not an SSP 1.0 SystemStructureDescription")
+    system = root.find("ssd:System", NS)
+    if system is None:
+        raise SystemDescriptionError(shown, "SystemStructureDescription", "has no System")
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    if experiment is None:
+        raise SystemDescriptionError(shown, "SystemStructureDescription", "has no DefaultExperiment")
+    algo = _osp(experiment, "FixedStepAlgorithm")
+    if algo is None:
+        raise SystemDescriptionError(shown, "DefaultExperiment", "has no osp:FixedStepAlgorithm baseStepSize")
+    base = _float(shown, "osp:FixedStepAlgorithm", "baseStepSize", algo.get("baseStepSize"))
+    if base <= 0:
+        raise SystemDescriptionError(shown, "osp:FixedStepAlgorithm", f"baseStepSize = {base!r} must be > 0")
+    start = _float(shown, "DefaultExperiment", "startTime", experiment.get("startTime", "0"))
+    stop = _float(shown, "DefaultExperiment", "stopTime", experiment.get("stopTime"))
+
+    components: dict[str, Component] = {}
+    for el in system.iterfind("ssd:Elements/ssd:Component", NS):
+        name = el.get("name")
+        where = f"Component {name!r}"
+        if not name or name in components:
+            raise SystemDescriptionError(shown, where, "needs a unique name")
+        source = el.get("source")
+        if not source:
+            raise SystemDescriptionError(shown, where, "has no source")
+        fmu = (ssd.parent / source).resolve()
+        if not fmu.is_file():
+            raise SystemDescriptionError(shown, where, f"source {source!r} not found (looked for {fmu})")
+        hint = _osp(el, "StepSizeHint")
+        step = base if hint is None else _float(shown, where, "StepSizeHint", hint.get("value"))
+        ratio = step / base
+        decimation = round(ratio)
+        if decimation < 1 or abs(ratio - decimation) > 1e-9 * ratio:
+            raise SystemDescriptionError(
+                shown, where, f"step {step!r} s is not a positive integer multiple of the base step {base!r} s"
+            )
+        comp = Component(name, fmu, step, decimation=decimation)
+        try:
+            comp.model_description = read_model_description(str(fmu))
+        except Exception as exc:  # noqa: BLE001 - any unreadable FMU is a description error
+            raise SystemDescriptionError(shown, where, f"cannot read {fmu.name}: {exc}") from None
+        if comp.model_description.coSimulation is None:
+            raise SystemDescriptionError(shown, where, f"{fmu.name} is not a Co-Simulation FMU")
+        comp.parameters = _parameters(shown, where, el, comp)
+        components[name] = comp
+
+    connections: list[Connection] = []
+    driven: dict[tuple[str, str], Connection] = {}
+    for el in system.iterfind("ssd:Connections/ssd:Connection", NS):
+        con = Connection(el.get("startElement", ""), el.get("startConnector", ""), el.get("endElement", ""),
+                         el.get("endConnector", ""))  # fmt: skip
+        where = f"Connection {con}"
+        for comp_name, var_name, want in ((con.start, con.output, "output"), (con.end, con.input, "input")):
+            if comp_name not in components:
+                raise SystemDescriptionError(shown, where, f"unknown component {comp_name!r}")
+            var = _variables(components[comp_name]).get(var_name)
+            if var is None:
+                raise SystemDescriptionError(shown, where, f"{comp_name} has no variable {var_name!r}")
+            if var.causality != want:
+                raise SystemDescriptionError(
+                    shown, where, f"{comp_name}.{var_name} is a {var.causality}, not an {want}"
+                )
+        t_out = _variables(components[con.start])[con.output].type
+        t_in = _variables(components[con.end])[con.input].type
+        if t_out != t_in:
+            raise SystemDescriptionError(shown, where, f"type mismatch: {t_out} output to {t_in} input")
+        key = (con.end, con.input)
+        if key in driven:
+            raise SystemDescriptionError(
+                shown, where, f"input {con.end}.{con.input} is already driven by {driven[key]}"
+            )
+        driven[key] = con
+        connections.append(con)
+    return System(root.get("name") or system.get("name") or ssd.stem, shown, base, start, stop, components, connections)
+
+
+def _parameters(shown: Path, where: str, el: ET.Element, comp: Component) -> dict[str, Any]:
+    variables = _variables(comp)
+    values: dict[str, Any] = {}
+    for p in el.iterfind("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet/"
+                         "ssv:Parameters/ssv:Parameter", NS):  # fmt: skip
+        name = p.get("name")
+        var = variables.get(name)
+        if var is None:
+            raise SystemDescriptionError(
+                shown, f"{where} parameter {name!r}", f"{comp.source.name} has no such variable"
+            )
+        if var.causality not in ("parameter", "input"):
+            raise SystemDescriptionError(shown, f"{where} parameter {name!r}", f"is a {var.causality}, not a parameter")
+        typed = next((c for c in p if c.tag in {_tag("ssv", t) for t in _TYPES}), None)
+        if typed is None:
+            raise SystemDescriptionError(shown, f"{where} parameter {name!r}", "has no typed value")
+        kind = typed.tag.split("}")[1]
+        if kind != var.type:
+            raise SystemDescriptionError(
+                shown, f"{where} parameter {name!r}", f"type mismatch: {kind} value for a {var.type}"
+            )
+        values[name] = _typed(shown, f"{where} parameter {name!r}", kind, typed.get("value"))
+    return values
+
+
+def _typed(shown: Path, where: str, kind: str, text: str | None) -> Any:
+    if kind == "Real":
+        return _float(shown, where, "value", text)
+    if kind == "Integer":
+        try:
+            return int(text)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise SystemDescriptionError(shown, where, f"value {text!r} is not an integer") from None
+    if kind == "Boolean":
+        if text not in ("true", "false", "1", "0"):
+            raise SystemDescriptionError(shown, where, f"value {text!r} is not a boolean")
+        return text in ("true", "1")
+    return text or ""
+
+
+def write_ssd(
+    path: Path,
+    name: str,
+    components: list[tuple[str, str, float, dict[str, Any]]],
+    connections: list[tuple[str, str, str, str]],
+    base_step: float,
+    stop_time: float,
+    start_time: float = 0.0,
+) -> Path:
+    """Write an SSP 1.0 ``.ssd`` with OSP rate annotations (the shipped systems are made by this).
+
+    Parameters
+    ----------
+    components : list of (name, source relative to the file, step [s], {parameter: value})
+    connections : list of (start component, output, end component, input)
+    """
+    for prefix, uri in NS.items():
+        ET.register_namespace(prefix, uri)
+    root = ET.Element(_tag("ssd", "SystemStructureDescription"), {"version": "1.0", "name": name})
+    system = ET.SubElement(root, _tag("ssd", "System"), {"name": name})
+    elements = ET.SubElement(system, _tag("ssd", "Elements"))
+    used: dict[str, dict[str, str]] = {}  # component -> {connector: kind}, in order of first use
+    for s, o, e, i in connections:
+        used.setdefault(s, {})[o] = "output"
+        used.setdefault(e, {})[i] = "input"
+    for comp_name, source, step, params in components:
+        c = ET.SubElement(elements, _tag("ssd", "Component"), {"name": comp_name, "source": source})
+        if used.get(comp_name):
+            conns = ET.SubElement(c, _tag("ssd", "Connectors"))
+            for var, kind in used[comp_name].items():
+                cn = ET.SubElement(conns, _tag("ssd", "Connector"), {"name": var, "kind": kind})
+                ET.SubElement(cn, _tag("ssc", "Real"))
+        if params:
+            pv = ET.SubElement(ET.SubElement(ET.SubElement(c, _tag("ssd", "ParameterBindings")),
+                                             _tag("ssd", "ParameterBinding")), _tag("ssd", "ParameterValues"))  # fmt: skip
+            pset = ET.SubElement(pv, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{comp_name}_parameters"})
+            plist = ET.SubElement(pset, _tag("ssv", "Parameters"))
+            for pname, value in params.items():
+                p = ET.SubElement(plist, _tag("ssv", "Parameter"), {"name": pname})
+                if isinstance(value, bool):
+                    ET.SubElement(p, _tag("ssv", "Boolean"), {"value": "true" if value else "false"})
+                elif isinstance(value, int):
+                    ET.SubElement(p, _tag("ssv", "Integer"), {"value": str(value)})
+                elif isinstance(value, float):
+                    ET.SubElement(p, _tag("ssv", "Real"), {"value": repr(value)})
+                else:
+                    ET.SubElement(p, _tag("ssv", "String"), {"value": str(value)})
+        ann = ET.SubElement(ET.SubElement(c, _tag("ssd", "Annotations")), _tag("ssc", "Annotation"),
+                            {"type": OSP_ANNOTATION})  # fmt: skip
+        ET.SubElement(ann, _tag("osp", "StepSizeHint"), {"value": repr(float(step))})
+    cons = ET.SubElement(system, _tag("ssd", "Connections"))
+    for s, o, e, i in connections:
+        ET.SubElement(cons, _tag("ssd", "Connection"),
+                      {"startElement": s, "startConnector": o, "endElement": e, "endConnector": i})  # fmt: skip
+    exp = ET.SubElement(root, _tag("ssd", "DefaultExperiment"), {"startTime": repr(float(start_time)),
+                                                                 "stopTime": repr(float(stop_time))})  # fmt: skip
+    ann = ET.SubElement(ET.SubElement(exp, _tag("ssd", "Annotations")), _tag("ssc", "Annotation"),
+                        {"type": OSP_ANNOTATION})  # fmt: skip
+    algo = ET.SubElement(ann, _tag("osp", "Algorithm"))
+    ET.SubElement(algo, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(float(base_step)),
+                                                            "numWorkerThreads": "0"})  # fmt: skip
+    ET.indent(root, space="  ")
+    path = Path(path)
+    path.write_text(ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n")
+    return path

@@ -1,0 +1,196 @@
+"""The co-simulated loop as a discrete-time system: exact trajectories and exact statistics.
+
+A co-simulation of wave, pontoon, vessel and controller (the FMUs of this project) does not solve
+eq (4) exactly. The pontoon force F = -kp (zu - w) + U is held over each base step h (the vessel
+integrates eq (2) exactly under a held F). The controller's U = -K x is sampled every d base
+steps and held. The coupling schedule decides which values each part sees. This module writes
+that loop as a linear periodic recursion s[k+1] = M[k mod d] s[k] + n xi[k]. With it,
+
+- `CoupledLoop.run` gives the exact trajectory for a given wave series, the reference that a
+  co-simulation must reproduce to rounding error;
+- `CoupledLoop.stationary_rms` gives the exact stationary RMS of the *recorded* samples, by a
+  Lyapunov equation of the map lifted over one controller period. Its difference from
+  `wavecat.analysis.stationary_rms` is the coupling bias: how the held force and the held,
+  sampled control change the statistics (for example the effect of a 10 ms controller).
+
+Schedules (same names as the orchestrator's):
+
+``zero-delay``
+    at t_k the controller (if sampling) computes U from x(t_k), the pontoon computes F from zu(t_k),
+    w(t_k) and U, and the vessel steps under that F.
+``jacobi``
+    every part reads the values of the previous exchange: the vessel steps under the F the pontoon
+    computed at t_(k-1), the pontoon uses the U the controller last produced before t_k.
+
+State s = [zs', zu', zs, zu, w, F_pontoon, U_controller]. The recorded outputs at t_(k+1) are
+the vessel's indicators from s[k+1] and the controller's held U.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .analysis import RmsResult
+from .lqr import lqr_design
+from .params import Scenario
+from .plant import state_space, vessel_state_space, zoh_discretize
+from .waves import step_coefficients
+
+__all__ = ["SCHEDULES", "CoupledLoop"]
+
+SCHEDULES = ("zero-delay", "jacobi")
+_N = 7  # state size
+ZS_D, ZU_D, ZS, ZU, W, FP, UC = range(_N)
+
+
+class CoupledLoop:
+    """The co-simulated wave-pontoon-vessel(-controller) loop at base step h.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    h : float
+        Base step [s] (vessel, pontoon and wave).
+    controller_decimation : int
+        The controller steps every d base steps (d h seconds).
+    schedule : {"zero-delay", "jacobi"}
+    controlled : bool
+        False: passive suspension (no controller, U = 0).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        h: float,
+        controller_decimation: int = 1,
+        schedule: str = "zero-delay",
+        controlled: bool = True,
+    ):
+        if schedule not in SCHEDULES:
+            raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
+        if int(controller_decimation) != controller_decimation or controller_decimation < 1:
+            raise ValueError(f"controller_decimation = {controller_decimation!r} must be an integer >= 1")
+        self.scenario, self.h, self.d = scenario, float(h), int(controller_decimation)
+        self.schedule, self.controlled = schedule, controlled
+        A, B = vessel_state_space(scenario.vessel)
+        self.Phi, self.Gam = zoh_discretize(A, B, self.h)
+        self.acc_row = A[0]
+        self.phi, self.sigma = step_coefficients(scenario.wave, self.h)
+        self.kp = scenario.vessel.kp
+        self.K = (
+            lqr_design(state_space(scenario.vessel, scenario.wave), scenario.weights).K.ravel()
+            if controlled
+            else np.zeros(5)
+        )
+        self.maps = [self._map(p) for p in range(self.d)]
+        self.noise = np.zeros(_N)
+        self.noise[W] = self.sigma
+
+    def _step(self, s: np.ndarray, w_next: float, phase: int) -> np.ndarray:
+        """One base step of the loop (linear in s and w_next)."""
+        xm, w = s[:4], s[W]
+        out = np.zeros(_N)
+        sampling = self.controlled and phase == 0
+        if not self.controlled:  # passive: U = 0 throughout
+            s = s.copy()
+            s[UC] = 0.0
+        if self.schedule == "zero-delay":
+            u = -float(self.K @ s[:5]) if sampling else s[UC]
+            f = -self.kp * (xm[3] - w) + u
+            out[FP], out[UC] = f, u
+        else:  # jacobi: the vessel gets the pontoon's previous F; the pontoon the controller's previous U
+            f = s[FP]
+            out[FP] = -self.kp * (xm[3] - w) + s[UC]
+            out[UC] = -float(self.K @ s[:5]) if sampling else s[UC]
+        out[:4] = self.Phi @ xm + self.Gam * f
+        out[W] = w_next
+        return out
+
+    def _map(self, phase: int) -> np.ndarray:
+        M = np.column_stack([self._step(np.eye(_N)[j], 0.0, phase) for j in range(_N)])
+        M[W, W] = self.phi  # w[k+1] = phi w[k] + sigma xi[k]; the noise enters through `noise`
+        return M
+
+    def initial_state(self, w0: float, x0: Sequence[float] | None = None) -> np.ndarray:
+        """s[0]: vessel at x0 (default rest), wave at w0, and the values of the master's initial
+        exchange at t0: the controller has sampled x(t0) and the pontoon has computed F(t0)."""
+        s = np.zeros(_N)
+        s[:4] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
+        s[W] = w0
+        s[UC] = -float(self.K @ s[:5]) if self.controlled else 0.0
+        s[FP] = -self.kp * (s[ZU] - w0) + s[UC]
+        return s
+
+    def run(self, w: np.ndarray, x0: Sequence[float] | None = None) -> dict[str, np.ndarray]:
+        """Trajectory for the wave samples w[0..n] (w[k] at t_k); recorded outputs at t_0..t_n.
+
+        Returns
+        -------
+        dict with "time", "acc", "travel", "pontoon", "U", "F" and the states "zs_dot", "zu_dot",
+        "zs", "zu", "w".
+        """
+        n = len(w) - 1
+        S = np.empty((n + 1, _N))
+        S[0] = self.initial_state(float(w[0]), x0)
+        for k in range(n):
+            S[k + 1] = self._step(S[k], float(w[k + 1]), k % self.d)
+        out = self._outputs(S)
+        out["time"] = np.arange(n + 1) * self.h
+        return out
+
+    def _outputs(self, S: np.ndarray) -> dict[str, np.ndarray]:
+        return {
+            "zs_dot": S[:, ZS_D],
+            "zu_dot": S[:, ZU_D],
+            "zs": S[:, ZS],
+            "zu": S[:, ZU],
+            "w": S[:, W],
+            "acc": S[:, :4] @ self.acc_row,
+            "travel": S[:, ZS] - S[:, ZU],
+            "pontoon": S[:, ZU] - S[:, W],
+            "U": S[:, UC],
+            "F": S[:, FP],
+        }
+
+    def stationary_rms(self) -> RmsResult:
+        """Exact stationary RMS of the recorded samples, averaged over the controller period."""
+        P = np.eye(_N)
+        Q = np.zeros((_N, _N))
+        nn = np.outer(self.noise, self.noise)
+        for M in self.maps:  # lift over one period: s[k+d] = P s[k] + noise
+            P = M @ P
+            Q = M @ Q @ M.T + nn
+        S = _discrete_lyapunov(P, Q)
+        rows = np.zeros((4, _N))
+        rows[0, :4] = self.acc_row
+        rows[1, ZS], rows[1, ZU] = 1.0, -1.0
+        rows[2, ZU], rows[2, W] = 1.0, -1.0
+        rows[3, UC] = 1.0
+        var = np.zeros(4)
+        for M in self.maps:  # samples at every phase of the period
+            S = M @ S @ M.T + nn
+            var += np.einsum("ij,jk,ik->i", rows, S, rows)
+        rms = np.sqrt(var / self.d)
+        return RmsResult(*(float(v) for v in rms))
+
+    def __repr__(self) -> str:
+        return (
+            f"CoupledLoop(h={self.h:g} s, controller every {self.d} steps, {self.schedule}, "
+            f"{'LQR' if self.controlled else 'passive'})"
+        )
+
+
+def _discrete_lyapunov(P: np.ndarray, Q: np.ndarray, tol: float = 1e-15) -> np.ndarray:
+    """S = sum_k P^k Q P^kT by Smith's doubling (robust for slow modes |lambda| -> 1)."""
+    if np.max(np.abs(np.linalg.eigvals(P))) >= 1.0:
+        raise ValueError("the co-simulated loop is not stable at this step size")
+    S, A = Q.copy(), P.copy()
+    for _ in range(64):
+        dS = A @ S @ A.T
+        S = S + dS
+        A = A @ A
+        if np.abs(dS).max() <= tol * np.abs(S).max():
+            return 0.5 * (S + S.T)
+    raise ValueError("the stationary covariance of the co-simulated loop did not converge")
