@@ -308,8 +308,8 @@ def write_ssd(
                 cn = ET.SubElement(conns, _tag("ssd", "Connector"), {"name": var, "kind": kind})
                 ET.SubElement(cn, _tag("ssc", "Real"))
         if params:
-            pv = ET.SubElement(ET.SubElement(ET.SubElement(c, _tag("ssd", "ParameterBindings")),
-                                             _tag("ssd", "ParameterBinding")), _tag("ssd", "ParameterValues"))  # fmt: skip
+            bindings = ET.SubElement(c, _tag("ssd", "ParameterBindings"))
+            pv = ET.SubElement(ET.SubElement(bindings, _tag("ssd", "ParameterBinding")), _tag("ssd", "ParameterValues"))
             pset = ET.SubElement(pv, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{comp_name}_parameters"})
             plist = ET.SubElement(pset, _tag("ssv", "Parameters"))
             for pname, value in params.items():
