@@ -218,9 +218,9 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
             if var is None:
                 raise SystemDescriptionError(shown, where, f"{comp_name} has no variable {var_name!r}")
             if var.causality != want:
-                raise SystemDescriptionError(
-                    shown, where, f"{comp_name}.{var_name} is a {var.causality}, not an {want}"
-                )
+                article = "an" if var.causality[0] in "aeiou" else "a"
+                problem = f"{comp_name}.{var_name} is {article} {var.causality}, not an {want}"
+                raise SystemDescriptionError(shown, where, problem)
         t_out = _variables(components[con.start])[con.output].type
         t_in = _variables(components[con.end])[con.input].type
         if t_out != t_in:

@@ -47,3 +47,13 @@ def fmus(fmu_dir):
     yield loaded
     for f in loaded.values():
         f.cleanup()
+
+
+@pytest.fixture(scope="session")
+def systems_dir(fmu_dir, tmp_path_factory) -> Path:
+    """The shipped systems, written against the FMUs of `fmu_dir` (absolute sources)."""
+    from wavecat.orchestrator.systems import write_systems
+
+    out = tmp_path_factory.mktemp("systems")
+    write_systems(out, fmu_prefix=str(fmu_dir))
+    return out

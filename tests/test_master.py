@@ -1,0 +1,130 @@
+"""The multi-rate master: exact against the discrete model of the co-simulated loop, and its failure modes."""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from wavecat.analysis import analyze
+from wavecat.orchestrator import execution
+from wavecat.orchestrator.master import SCHEDULES, feedthrough_order, simulate_system
+from wavecat.orchestrator.ssp import SystemDescriptionError, read_system, write_ssd
+from wavecat.presets import PRESETS
+from wavecat.sampled import CoupledLoop
+
+CASES = [("semi_active", 10, True), ("semi_active_single_rate", 1, True), ("passive", 1, False)]
+
+
+@pytest.mark.parametrize("schedule", SCHEDULES)
+@pytest.mark.parametrize("system, decimation, controlled", CASES)
+def test_cosimulation_equals_the_discrete_loop(systems_dir, system, decimation, controlled, schedule):
+    r = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=4.0, schedule=schedule)
+    assert r.error is None and r.steps == 4000
+    d = r.data
+    np.testing.assert_array_equal(d["time"], np.arange(4001) * 0.001)  # integer time grid
+    ref = CoupledLoop(PRESETS["paper-as-printed"], 0.001, decimation, schedule, controlled).run(d["wave.w"])
+    pairs = [("vessel.zs_ddot", "acc"), ("vessel.travel", "travel"), ("vessel.zu", "zu"), ("pontoon.F", "F")]
+    if controlled:
+        pairs.append(("controller.U_cmd", "U"))
+    for col, key in pairs:
+        scale = np.abs(ref[key]).max()
+        np.testing.assert_allclose(d[col], ref[key], rtol=0, atol=1e-12 * scale, err_msg=col)
+
+
+def test_schedules_differ_and_the_controller_holds(systems_dir):
+    s = read_system(systems_dir / "semi_active.ssd")
+    zd = simulate_system(s, stop_time=1.0).data
+    jc = simulate_system(s, stop_time=1.0, schedule="jacobi").data
+    diff = np.abs(zd["vessel.zs_ddot"] - jc["vessel.zs_ddot"]).max() / np.abs(zd["vessel.zs_ddot"]).max()
+    assert 1e-4 < diff < 0.5
+    # the controller samples at t_0, t_10, ...; its output, recorded after each base step, holds
+    # over t_(10j+1) .. t_(10j+10) and changes between blocks
+    blocks = zd["controller.U_cmd"][1:1001].reshape(100, 10)
+    assert np.all(blocks == blocks[:, :1]) and np.all(np.diff(blocks[:, 0]) != 0)
+
+
+def test_exact_coupling_bias_of_the_cosimulated_loop():
+    sc = PRESETS["paper-as-printed"]
+    a = analyze(sc)
+    lqr = np.array(CoupledLoop(sc, 0.001, 1).stationary_rms()) / np.array(a.controlled) - 1
+    assert np.all(np.abs(lqr) < 0.01), lqr  # single-rate LQR: within 1 % of the Lyapunov values
+    passive = np.array(CoupledLoop(sc, 0.001, 1, controlled=False).stationary_rms())[:3] / np.array(a.passive)[:3] - 1
+    assert np.all((0.015 < passive) & (passive < 0.03)), passive  # held spring force: +2 to +3 % (docs/coupling.md)
+    half = np.array(CoupledLoop(sc, 0.0005, 1, controlled=False).stationary_rms())[:3] / np.array(a.passive)[:3] - 1
+    assert np.all(np.abs(half) < 0.6 * np.abs(passive))  # the bias is O(h)
+
+
+def test_long_cosimulation_matches_the_exact_discrete_statistics(systems_dir):
+    sc = PRESETS["paper-as-printed"]
+    r = simulate_system(read_system(systems_dir / "semi_active_single_rate.ssd"), stop_time=305.0)
+    d = r.data[r.data["time"] >= 5.0]
+    y = np.column_stack([d["vessel.zs_ddot"], d["vessel.travel"], d["vessel.zu"] - d["wave.w"], d["controller.U_cmd"]])
+    got = np.sqrt(np.mean(y**2, axis=0))
+    batches = (y[: len(y) // 30 * 30] ** 2).reshape(30, -1, 4).mean(axis=1)
+    se = 0.5 * batches.std(axis=0, ddof=1) / math.sqrt(30) / batches.mean(axis=0)
+    exact = np.array(CoupledLoop(sc, 0.001, 1).stationary_rms())
+    assert np.all(np.abs(got / exact - 1) < 4 * se), (got / exact - 1, se)
+
+
+def test_fmu_error_at_initialization_stops_the_run(systems_dir, caplog, monkeypatch):
+    closed = []
+    original = execution.FmuInstance.close
+    monkeypatch.setattr(execution.FmuInstance, "close", lambda self: (closed.append(self.name), original(self)))
+    with caplog.at_level(logging.ERROR):
+        r = simulate_system(read_system(systems_dir / "semi_active.ssd"), stop_time=1.0,
+                            start_values={"vessel": {"ms": -1.0}})  # fmt: skip
+    assert r.error.startswith("vessel at t = 0 s: fmi2ExitInitializationMode")
+    assert "ms = -1.0 kg is invalid" in r.error and len(r.data) == 0
+    assert sorted(closed) == ["controller", "pontoon", "vessel", "wave"]
+    assert any(rec.name == "wavecat.fmu.vessel" and "ms = -1.0" in rec.getMessage() for rec in caplog.records)
+
+
+@pytest.fixture(scope="module")
+def counter_fmu(tmp_path_factory):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = tmp_path_factory.mktemp("counter")
+    script = Path(__file__).parent / "data" / "wavecat_test_counter.py"
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d",
+                    str(out)], check=True, capture_output=True)  # fmt: skip
+    return out / "CounterSlave.fmu"
+
+
+def test_non_finite_output_stops_the_run_and_keeps_the_record(fmu_dir, counter_fmu, tmp_path, monkeypatch):
+    closed = []
+    original = execution.FmuInstance.close
+    monkeypatch.setattr(execution.FmuInstance, "close", lambda self: (closed.append(self.name), original(self)))
+    comps = [("count", str(counter_fmu), 0.001, {}), ("pontoon", f"{fmu_dir}/PontoonGasSpring.fmu", 0.001, {})]
+    path = write_ssd(tmp_path / "nan.ssd", "nan", comps, [("count", "y", "pontoon", "w")], 0.001, 1.0)
+    r = simulate_system(read_system(path), record=["count.y", "pontoon.F"])
+    assert r.error == "count at t = 0.5 s: output y = nan is not finite"
+    assert len(r.data) == 500 and r.data["time"][-1] == pytest.approx(0.499)
+    assert np.all(np.isfinite(r.data["pontoon.F"]))
+    assert sorted(closed) == ["count", "pontoon"]
+
+
+def test_bad_options(systems_dir):
+    s = read_system(systems_dir / "semi_active.ssd")
+    with pytest.raises(ValueError, match="schedule = 'gauss'"):
+        simulate_system(s, schedule="gauss")
+    with pytest.raises(ValueError, match="unknown component 'ship'"):
+        simulate_system(s, start_values={"ship": {"ms": 1.0}})
+    with pytest.raises(ValueError, match="vessel has no variable 'mass'"):
+        simulate_system(s, start_values={"vessel": {"mass": 1.0}})
+    with pytest.raises(ValueError, match="output_interval"):
+        simulate_system(s, output_interval=0.0015)
+    with pytest.raises(ValueError, match="stop_time"):
+        simulate_system(s, stop_time=0.0)
+
+
+def test_dependency_order_and_algebraic_loops(systems_dir, fmu_dir, tmp_path):
+    order = feedthrough_order(read_system(systems_dir / "semi_active.ssd"))
+    assert order.index("controller") < order.index("pontoon") < order.index("vessel")
+    comps = [("pontoon", f"{fmu_dir}/PontoonGasSpring.fmu", 0.001, {}),
+             ("controller", f"{fmu_dir}/LqrController.fmu", 0.001, {})]  # fmt: skip
+    cons = [("pontoon", "F", "controller", "zs"), ("controller", "U_cmd", "pontoon", "U_cmd")]
+    with pytest.raises(SystemDescriptionError, match="algebraic loop through feedthrough: pontoon -> controller"):
+        feedthrough_order(read_system(write_ssd(tmp_path / "loop.ssd", "loop", comps, cons, 0.001, 1.0)))
