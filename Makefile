@@ -31,12 +31,15 @@ $(FMUS) &: $(FMU_SOURCES) $(STAMP)
 test: venv fmus
 	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest
 
-# The main job on embedded defaults: passive vs LQR table (section 5) for both presets,
-# and the Figure-3 pontoon-stiffness sweep (PNG + CSV) in $(OUT)/.
-run: venv
+# The main job on embedded defaults: passive vs LQR table (section 5) for both presets from the
+# analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
+# same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/.
+run: venv fmus
 	$(VENV)/bin/wavecat analyze --preset paper-as-printed
 	$(VENV)/bin/wavecat analyze --preset paper-reported
 	$(VENV)/bin/wavecat kp-sweep --out $(OUT)
+	$(VENV)/bin/wavecat compare --preset paper-as-printed --out $(OUT)
+	$(VENV)/bin/wavecat compare --preset paper-reported --out $(OUT)
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)

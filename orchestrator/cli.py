@@ -8,6 +8,8 @@ Examples
     wavecat analyze --preset paper-reported --json
     wavecat analyze --R 0.001 --kp 20000         # any Table 1 / eq (3) / eq (14) value
     wavecat kp-sweep --out results               # Figure 3 as PNG + CSV
+    wavecat simulate orchestrator/systems/semi_active.ssd --stop-time 60 --set controller.R=0.001
+    wavecat compare --preset paper-reported --out results     # Figures 16-17: passive vs LQR co-simulated
 
 Exit codes: 0 success, 2 invalid command line or parameter value (one line on stderr).
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -55,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=__doc__.split("Examples\n--------\n::\n", 1)[1].split("Exit codes")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log FMU and master messages (-v: info, -vv: FMU debug logging)")  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser(
@@ -80,6 +85,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     p.add_argument("--json", action="store_true", help="print the sweep as one JSON object")
     p.set_defaults(func=_cmd_kp_sweep)
+
+    p = sub.add_parser(
+        "simulate",
+        help="co-simulate an SSP system of FMUs (multi-rate)",
+        description="Co-simulate an SSP 1.0 system (.ssd or .ssp) with the multi-rate master; writes the "
+        "recorded outputs as CSV (fmpy's format).",
+    )
+    p.add_argument("system", type=Path, help="SSP system file (.ssd, or a zipped .ssp)")
+    p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="start value of a variable (repeatable), e.g. controller.e1=1000")  # fmt: skip
+    p.add_argument("--stop-time", type=float, default=None, help="stop time [s] (default: the system's)")
+    p.add_argument("--schedule", default="zero-delay", help="coupling schedule: zero-delay (default) or jacobi")
+    p.add_argument("--output-interval", type=float, default=None, help="recording interval [s] (default: base step)")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "compare",
+        help="passive vs semi-active co-simulation on the same wave (Figures 16-17)",
+        description="Co-simulate passive.ssd and semi_active.ssd with a preset's parameters and the same "
+        "wave seed; print the RMS table and reductions beside the exact predictions; write JSON, CSV "
+        "and Figures 16-17 (PNG).",
+    )
+    p.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
+    p.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
+    p.add_argument("--stop-time", type=float, default=300.0, help="co-simulated time [s] (default 300)")
+    p.add_argument("--transient", type=float, default=5.0, help="initial time left out of the RMS [s] (default 5)")
+    p.add_argument("--schedule", default="zero-delay", help="coupling schedule: zero-delay (default) or jacobi")
+    p.add_argument("--seed", type=int, default=None, help="wave seed (default: the systems')")
+    p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE", help="extra start values")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_compare)
     return parser
 
 
@@ -191,9 +230,143 @@ def _cmd_kp_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_sets(items: Sequence[str]) -> dict[str, dict[str, str]]:
+    values: dict[str, dict[str, str]] = {}
+    for item in items:
+        target, sep, value = item.partition("=")
+        comp, dot, var = target.partition(".")
+        if not sep or not dot or not comp or not var:
+            raise _UsageError(f"--set {item!r}: expected COMPONENT.VARIABLE=VALUE")
+        values.setdefault(comp, {})[var] = value
+    return values
+
+
+def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
+    typed: dict[str, dict] = {}
+    for comp, values in raw.items():
+        if comp not in system.components:
+            raise _UsageError(f"--set {comp}.*: unknown component {comp!r}; components: {', '.join(system.components)}")
+        for var, text in values.items():
+            variables = {v.name: v for v in system.components[comp].model_description.modelVariables}
+            if var not in variables:
+                raise _UsageError(f"--set {comp}.{var}: {comp} has no variable {var!r}")
+            kind = variables[var].type
+            try:
+                if kind == "Real":
+                    value = float(text)
+                elif kind == "Integer":
+                    value = int(text)
+                elif kind == "Boolean":
+                    if text.lower() not in ("true", "false", "1", "0"):
+                        raise ValueError
+                    value = text.lower() in ("true", "1")
+                else:
+                    value = text
+            except ValueError:
+                raise _UsageError(f"--set {comp}.{var}={text}: not a valid {kind}") from None
+            typed.setdefault(comp, {})[var] = value
+    return typed
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from fmpy.util import write_csv
+
+    from .master import SCHEDULES, simulate_system
+    from .ssp import SystemDescriptionError, read_system
+
+    if args.schedule not in SCHEDULES:
+        raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
+    try:
+        system = read_system(args.system)
+    except SystemDescriptionError as exc:
+        raise _UsageError(str(exc)) from None
+    values = _typed_sets(system, _parse_sets(args.set))
+    try:
+        result = simulate_system(system, stop_time=args.stop_time, schedule=args.schedule,
+                                 output_interval=args.output_interval, start_values=values)  # fmt: skip
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    args.out.mkdir(parents=True, exist_ok=True)
+    csv_path = args.out / f"{system.name}.csv"
+    write_csv(str(csv_path), result.data)
+    d = result.data
+    rms = {n: float(np.sqrt(np.mean(d[n] ** 2))) for n in d.dtype.names[1:]} if len(d) else {}
+    summary = {
+        "system": system.name,
+        "schedule": result.schedule,
+        "stop_time": float(d["time"][-1]) if len(d) else None,
+        "steps": result.steps,
+        "wall_seconds": result.wall_seconds,
+        "csv": str(csv_path),
+        "rms": rms,
+        "error": result.error,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        per = f" ({1e6 * result.wall_seconds / result.steps:.1f} us/step)" if result.steps else ""
+        print(f"{system.name}: {result.steps} base steps of {system.base_step:g} s ({result.schedule}) in "
+              f"{result.wall_seconds:.2f} s{per}; wrote {csv_path}")  # fmt: skip
+        for name, value in rms.items():
+            print(f"  RMS {name:24s} {value:.6g}")
+        if result.error:
+            print(f"stopped: {result.error}")
+    if result.error:
+        print(f"wavecat simulate: error: {result.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare_systems, write_comparison
+    from .master import SCHEDULES
+    from .ssp import SystemDescriptionError, read_system
+    from .systems import SYSTEMS_DIR
+
+    if args.preset not in PRESETS:
+        raise _UsageError(f"--preset {args.preset}: must be one of {', '.join(PRESETS)}")
+    if args.schedule not in SCHEDULES:
+        raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
+    if not (np.isfinite(args.stop_time) and 0 <= args.transient < args.stop_time):
+        raise _UsageError(
+            f"--transient {args.transient:g} / --stop-time {args.stop_time:g}: need 0 <= transient < stop"
+        )
+    if args.seed is not None and not 0 <= args.seed < 2**31:
+        raise _UsageError(f"--seed {args.seed}: must be an integer in [0, 2147483647]")
+    systems = args.systems or SYSTEMS_DIR
+    try:
+        system = read_system(systems / "semi_active.ssd")
+        read_system(systems / "passive.ssd")
+    except SystemDescriptionError as exc:
+        raise _UsageError(str(exc)) from None
+    overrides = _typed_sets(system, _parse_sets(args.set))
+    try:
+        cmp = compare_systems(args.preset, systems_dir=systems, stop_time=args.stop_time, transient=args.transient,
+                              schedule=args.schedule, seed=args.seed, overrides=overrides)  # fmt: skip
+    except RuntimeError as exc:
+        print(f"wavecat compare: error: {exc}", file=sys.stderr)
+        return 1
+    paths = write_comparison(cmp, args.out)
+    if args.json:
+        print(json.dumps({**cmp.as_dict(), "files": {k: str(v) for k, v in paths.items()}}))
+        return 0
+    print(f"Co-simulation {cmp.preset} ({cmp.schedule}, {cmp.stop_time:g} s, RMS after {cmp.transient:g} s):")
+    print(f"{'indicator':34s} {'passive':>10s} {'LQR':>10s} {'reduction':>10s} {'exact loop':>11s} "
+          f"{'Lyapunov':>9s} {'paper':>7s}")  # fmt: skip
+    for key, label, unit in _INDICATORS:
+        print(f"{label + ' [' + unit + ']':34s} {getattr(cmp.passive, key):10.4g} {getattr(cmp.controlled, key):10.4g}"
+              f" {cmp.reduction_pct[key]:9.2f}% {cmp.discrete['reduction_pct'][key]:10.2f}%"
+              f" {cmp.lyapunov['reduction_pct'][key]:8.2f}% {REPORTED_REDUCTION_PCT[key]:6.2f}%")  # fmt: skip
+    print(f"{'control force U [N]':34s} {cmp.passive.U:10.4g} {cmp.controlled.U:10.4g}")
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    level = {0: logging.CRITICAL, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
+    logging.basicConfig(level=level, format="%(name)s %(levelname)s: %(message)s", force=True)
     try:
         return args.func(args)
     except _UsageError as exc:

@@ -39,3 +39,57 @@ def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, t
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+_LABELS = {
+    "acc": ("cabin acceleration zs''", "m/s²", 1.0),
+    "travel": ("suspension travel zs−zu", "mm", 1e3),
+    "pontoon": ("pontoon displacement zu−w", "mm", 1e3),
+}
+
+
+def plot_time_histories(passive: dict, controlled: dict, path: Path, window=(5.0, 15.0), title: str = "") -> Path:
+    """Figure 16: the three indicators, passive vs semi-active, over a time window."""
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    t = passive["time"]
+    keep = (t >= window[0]) & (t <= window[1])
+    for ax, key in zip(axes, _LABELS, strict=True):
+        label, unit, scale = _LABELS[key]
+        ax.plot(t[keep], scale * passive[key][keep], lw=1, label="passive")
+        ax.plot(t[keep], scale * controlled[key][keep], lw=1, label="semi-active LQR")
+        ax.set_ylabel(f"{label} [{unit}]", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title or "Figure 16: time histories")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_comparison_bars(cmp, path: Path) -> Path:
+    """Figure 17: RMS of the indicators, semi-active relative to passive, beside the exact predictions."""
+    keys = list(_LABELS)
+    cosim = [1 - cmp.reduction_pct[k] / 100 for k in keys]
+    lyap = [1 - cmp.lyapunov["reduction_pct"][k] / 100 for k in keys]
+    disc = [1 - cmp.discrete["reduction_pct"][k] / 100 for k in keys]
+    import numpy as np
+
+    x = np.arange(len(keys))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.bar(x - 0.27, [1, 1, 1], 0.18, label="passive", color="0.7")
+    ax.bar(x - 0.09, cosim, 0.18, label="semi-active, co-simulation")
+    ax.bar(x + 0.09, disc, 0.18, label="semi-active, exact co-simulated loop")
+    ax.bar(x + 0.27, lyap, 0.18, label="semi-active, continuous model (Lyapunov)")
+    for xi, v in zip(x, cosim, strict=True):
+        ax.text(xi - 0.09, v + 0.02, f"−{100 * (1 - v):.1f}%", ha="center", fontsize=8)
+    ax.set_xticks(x, [_LABELS[k][0] for k in keys], fontsize=9)
+    ax.set_ylabel("RMS relative to passive")
+    ax.set_ylim(0, 1.45)
+    ax.legend(fontsize=8, loc="upper center", ncol=2)
+    ax.set_title(f"Figure 17 ({cmp.preset}): semi-active vs passive")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

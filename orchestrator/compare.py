@@ -1,0 +1,155 @@
+"""Passive vs semi-active co-simulation on the same wave (section 5, Figures 16-17).
+
+`compare_systems` co-simulates ``passive.ssd`` and ``semi_active.ssd`` with a preset's parameters and
+the same wave seed (common random numbers), and returns the RMS of the three indicators after a
+transient, the reductions, and beside them the two exact predictions:
+
+- ``lyapunov``: the continuous model of eq (4) (`wavecat.analysis`);
+- ``discrete``: the co-simulated loop itself, with its held force and sampled controller
+  (`wavecat.sampled.CoupledLoop`). A long enough co-simulation converges to this value.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wavecat.analysis import RmsResult, analyze, reduction_pct
+from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
+from wavecat.sampled import CoupledLoop
+
+from .master import CosimResult, simulate_system
+from .ssp import read_system
+from .systems import SYSTEMS_DIR, components
+
+__all__ = ["INDICATORS", "Comparison", "indicator_series", "compare_systems", "write_comparison"]
+
+INDICATORS = ("acc", "travel", "pontoon")
+
+
+class Comparison(NamedTuple):
+    """Result of `compare_systems`."""
+
+    preset: str
+    schedule: str
+    stop_time: float
+    transient: float
+    passive: RmsResult
+    controlled: RmsResult
+    reduction_pct: dict[str, float]
+    lyapunov: dict[str, Any]  #: {"passive", "controlled", "reduction_pct"} of the continuous model
+    discrete: dict[str, Any]  #: the same for the exact co-simulated loop
+    runs: dict[str, CosimResult]  #: "passive", "controlled"
+
+    def as_dict(self) -> dict[str, Any]:
+        def rms(r):
+            return {"acc": r.acc, "travel": r.travel, "pontoon": r.pontoon, "U": r.U}
+
+        return {
+            "preset": self.preset,
+            "schedule": self.schedule,
+            "stop_time": self.stop_time,
+            "transient": self.transient,
+            "passive": rms(self.passive),
+            "controlled": rms(self.controlled),
+            "reduction_pct": self.reduction_pct,
+            "paper_reduction_pct": REPORTED_REDUCTION_PCT,
+            "lyapunov": self.lyapunov,
+            "discrete": self.discrete,
+            "wall_seconds": {k: r.wall_seconds for k, r in self.runs.items()},
+        }
+
+
+def indicator_series(data: np.ndarray) -> dict[str, np.ndarray]:
+    """acc = zs'', travel = zs - zu, pontoon = zu - w, U from a recorded co-simulation."""
+    out = {"time": data["time"], "acc": data["vessel.zs_ddot"], "travel": data["vessel.travel"],
+           "pontoon": data["vessel.zu"] - data["wave.w"]}  # fmt: skip
+    out["U"] = data["controller.U_cmd"] if "controller.U_cmd" in data.dtype.names else np.zeros_like(data["time"])
+    return out
+
+
+def _rms(data: np.ndarray, transient: float) -> RmsResult:
+    s = indicator_series(data)
+    keep = s["time"] >= transient
+    return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in ("acc", "travel", "pontoon", "U")))
+
+
+def _pack(passive: RmsResult, controlled: RmsResult) -> dict[str, Any]:
+    return {
+        "passive": dict(zip(INDICATORS, passive.indicators().tolist(), strict=True)),
+        "controlled": dict(zip(INDICATORS, controlled.indicators().tolist(), strict=True)),
+        "reduction_pct": reduction_pct(passive, controlled),
+    }
+
+
+def compare_systems(
+    preset: str = "paper-as-printed",
+    *,
+    systems_dir: Path = SYSTEMS_DIR,
+    stop_time: float = 300.0,
+    transient: float = 5.0,
+    schedule: str = "zero-delay",
+    seed: int | None = None,
+    overrides: dict[str, dict[str, Any]] | None = None,
+) -> Comparison:
+    """Co-simulate passive and semi-active with `preset`'s parameters on the same wave."""
+    if not 0.0 <= transient < stop_time:
+        raise ValueError(f"transient = {transient!r} s is invalid: must be in [0, stop_time = {stop_time!r} s)")
+    sc = PRESETS[preset]
+    runs: dict[str, CosimResult] = {}
+    decimation = 1
+    for key, name in (("passive", "passive"), ("controlled", "semi_active")):
+        system = read_system(systems_dir / f"{name}.ssd")
+        step = system.components["controller"].step if "controller" in system.components else None
+        if step is not None:
+            decimation = system.components["controller"].decimation
+        values = {c: dict(p) for c, _, _, p in components(sc, step)}
+        if seed is not None:
+            values["wave"]["seed"] = int(seed)
+        for comp, vals in (overrides or {}).items():
+            if comp in system.components:
+                values.setdefault(comp, {}).update(vals)
+        runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
+        if runs[key].error:
+            raise RuntimeError(f"{name}: {runs[key].error}")
+    passive, controlled = (_rms(runs[k].data, transient) for k in ("passive", "controlled"))
+    a = analyze(sc)
+    h = read_system(systems_dir / "passive.ssd").base_step
+    disc = (
+        CoupledLoop(sc, h, 1, schedule, controlled=False).stationary_rms(),
+        CoupledLoop(sc, h, decimation, schedule, controlled=True).stationary_rms(),
+    )
+    reductions = reduction_pct(passive, controlled)
+    return Comparison(preset, schedule, stop_time, transient, passive, controlled, reductions,
+                      _pack(a.passive, a.controlled), _pack(*disc), runs)  # fmt: skip
+
+
+def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:
+    """JSON, CSV (indicator time histories) and Figures 16-17 as PNG into `out`."""
+    from .plots import plot_comparison_bars, plot_time_histories
+
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"compare_{cmp.preset}"
+    paths = {
+        "json": out / f"{stem}.json",
+        "csv": out / f"{stem}.csv",
+        "figure16": out / f"figure16_{cmp.preset}.png",
+        "figure17": out / f"figure17_{cmp.preset}.png",
+    }
+    paths["json"].write_text(json.dumps(cmp.as_dict(), indent=2))
+    p, c = (indicator_series(cmp.runs[k].data) for k in ("passive", "controlled"))
+    with paths["csv"].open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time", *(f"passive.{k}" for k in INDICATORS), *(f"controlled.{k}" for k in INDICATORS),
+                    "controlled.U"])  # fmt: skip
+        for i in range(len(p["time"])):
+            w.writerow([f"{p['time'][i]:.6f}", *(f"{p[k][i]:.9g}" for k in INDICATORS),
+                        *(f"{c[k][i]:.9g}" for k in INDICATORS), f"{c['U'][i]:.9g}"])  # fmt: skip
+    plot_time_histories(p, c, paths["figure16"], window=(cmp.transient, cmp.transient + window),
+                        title=f"Figure 16 ({cmp.preset}, co-simulation, {cmp.schedule})")  # fmt: skip
+    plot_comparison_bars(cmp, paths["figure17"])
+    return paths
