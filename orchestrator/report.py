@@ -5,7 +5,7 @@ from __future__ import annotations
 from wavecat.analysis import analyze
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT
 
-__all__ = ["results_markdown"]
+__all__ = ["results_markdown", "coupling_markdown"]
 
 
 def results_markdown() -> str:
@@ -31,5 +31,43 @@ def results_markdown() -> str:
     return "\n".join(lines)
 
 
+def coupling_markdown(h: float = 0.001, controller_decimation: int = 10) -> str:
+    """Exact effect of the co-simulation coupling on the stationary RMS (docs/coupling.md).
+
+    Each row is the exact stationary RMS of the co-simulated loop (`wavecat.sampled.CoupledLoop`)
+    relative to the continuous model of eq (4) (Lyapunov), in percent.
+    """
+    from wavecat.sampled import CoupledLoop
+
+    lines = [
+        "| preset | loop | h [ms] | controller step [ms] | schedule | acc | travel | pontoon | U |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, sc in PRESETS.items():
+        a = analyze(sc)
+        cases = [
+            ("passive", h, 1, "zero-delay", False),
+            ("passive", h, 1, "jacobi", False),
+            ("passive", h / 2, 1, "zero-delay", False),
+            ("LQR", h, 1, "zero-delay", True),
+            ("LQR", h, 1, "jacobi", True),
+            ("LQR", h, controller_decimation, "zero-delay", True),
+            ("LQR", h, controller_decimation, "jacobi", True),
+        ]
+        for loop, step, dec, sched, ctrl in cases:
+            exact = CoupledLoop(sc, step, dec, sched, ctrl).stationary_rms()
+            ref = a.controlled if ctrl else a.passive
+            dev = [100 * (getattr(exact, k) / getattr(ref, k) - 1) for k in ("acc", "travel", "pontoon")]
+            u = f"{100 * (exact.U / ref.U - 1):+.2f}" if ctrl else "–"
+            lines.append(
+                f"| `{name}` | {loop} | {1e3 * step:g} | {1e3 * step * dec:g} | {sched} | "
+                + " | ".join(f"{d:+.2f}" for d in dev)
+                + f" | {u} |"
+            )
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     print(results_markdown())
+    print()
+    print(coupling_markdown())

@@ -38,3 +38,10 @@ def test_fmu_datasheets_are_current(repo):
     block = text.split("<!-- datasheets:begin -->\n", 1)[1].split("<!-- datasheets:end -->", 1)[0]
     hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.fmu_build --datasheets"
     assert block == datasheets_markdown(), hint
+
+
+def test_coupling_table_is_current(repo):
+    from wavecat.orchestrator.report import coupling_markdown
+
+    text = (repo / "docs" / "coupling.md").read_text()
+    assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.report"

@@ -1,0 +1,92 @@
+"""`wavecat simulate` and `wavecat compare`: output contracts, files, one-line errors."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from wavecat.orchestrator.cli import main
+
+
+def run(capsys, *argv):
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_simulate_writes_fmpy_csv_and_json(capsys, systems_dir, tmp_path):
+    rc, out, err = run(capsys, "simulate", systems_dir / "semi_active.ssd", "--stop-time", "0.5",
+                       "--set", "controller.R=0.001", "--set", "wave.seed=7", "--output-interval", "0.01",
+                       "--out", tmp_path, "--json")  # fmt: skip
+    assert rc == 0 and err == ""
+    d = json.loads(out)
+    assert d["error"] is None and d["steps"] == 500 and d["schedule"] == "zero-delay"
+    rows = list(csv.reader(open(d["csv"])))
+    assert rows[0][0] == "time" and "controller.U_cmd" in rows[0] and len(rows) == 52  # header + 51 samples
+    assert np.isfinite(d["rms"]["vessel.zs_ddot"])
+
+
+def test_simulate_reports_fmu_failure_with_exit_1(capsys, systems_dir, tmp_path):
+    rc, out, err = run(capsys, "simulate", systems_dir / "passive.ssd", "--stop-time", "0.1", "--set", "vessel.ms=-2",
+                       "--out", tmp_path)  # fmt: skip
+    assert rc == 1
+    assert err.strip() == ("wavecat simulate: error: vessel at t = 0 s: fmi2ExitInitializationMode: "
+                           "vessel: ms = -2.0 kg is invalid: must be a finite number in (0, inf)")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--set", "controller.Q=1"], "controller has no variable 'Q'"),
+        (["--set", "ship.ms=1"], "unknown component 'ship'"),
+        (["--set", "wave.seed=1.5"], "wave.seed=1.5: not a valid Integer"),
+        (["--set", "controller"], "expected COMPONENT.VARIABLE=VALUE"),
+        (["--schedule", "gauss"], "--schedule gauss: must be one of zero-delay, jacobi"),
+        (["--output-interval", "0.0015"], "output_interval"),
+    ],
+)
+def test_simulate_usage_errors_exit_2_with_one_line(capsys, systems_dir, tmp_path, extra, needle):
+    rc, out, err = run(capsys, "simulate", systems_dir / "semi_active.ssd", "--stop-time", "0.1", "--out", tmp_path,
+                       *extra)  # fmt: skip
+    assert rc == 2 and out == "" and err.count("\n") == 1 and needle in err, err
+
+
+def test_simulate_malformed_system_exits_2(capsys, tmp_path):
+    bad = tmp_path / "bad.ssd"
+    bad.write_text("<notssp/>")
+    rc, _, err = run(capsys, "simulate", bad)
+    assert rc == 2 and err.count("\n") == 1 and "is not an SSP 1.0 SystemStructureDescription" in err
+
+
+def test_compare_json_files_and_plots(capsys, systems_dir, tmp_path):
+    rc, out, err = run(capsys, "compare", "--systems", systems_dir, "--stop-time", "20", "--transient", "2",
+                       "--out", tmp_path, "--json")  # fmt: skip
+    assert rc == 0, err
+    d = json.loads(out)
+    for group in ("passive", "controlled"):
+        assert set(d[group]) >= {"acc", "travel", "pontoon"}
+    assert set(d["reduction_pct"]) == {"acc", "travel", "pontoon"}
+    for k in ("acc", "travel", "pontoon"):
+        assert d["reduction_pct"][k] == pytest.approx(100 * (1 - d["controlled"][k] / d["passive"][k]))
+    # 20 s is short, but the reductions on a common wave are already close to the exact loop's
+    assert abs(d["reduction_pct"]["acc"] - d["discrete"]["reduction_pct"]["acc"]) < 5
+    for key in ("json", "csv", "figure16", "figure17"):
+        assert (tmp_path / d["files"][key].split("/")[-1]).is_file()
+    assert open(d["files"]["figure16"], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--preset", "nope"], "--preset nope"),
+        (["--transient", "50", "--stop-time", "10"], "need 0 <= transient < stop"),
+        (["--seed", "-1"], "--seed -1"),
+    ],
+)
+def test_compare_usage_errors(capsys, systems_dir, extra, needle):
+    rc, out, err = run(capsys, "compare", "--systems", systems_dir, *extra)
+    assert rc == 2 and err.count("\n") == 1 and needle in err, err
