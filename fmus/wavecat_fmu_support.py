@@ -130,9 +130,34 @@ class TableSlave(Fmi2Slave):
                 kw["setter"] = None
             self.register_variable(cls(var.name, **kw))
         self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input" and v.type == "Real")
+        self._stale = True  # outputs read before initialization ends are computed from the start values
+        for kind in ("real", "integer", "boolean", "string"):
+            setattr(self, f"set_{kind}", self._mark(getattr(self, f"set_{kind}")))
 
     def _getter(self, name: str):
-        return lambda: getattr(self, name)
+        def get():
+            if self._stale:
+                self._preview()
+            return getattr(self, name)
+
+        return get
+
+    def _preview(self) -> None:
+        """Before initialization ends, outputs follow the current start values (FMI InitialUnknowns)."""
+        self._stale = False
+        if self.check_parameters() is None:
+            try:
+                self.initialize()
+            except ValueError:
+                pass  # reported once, at fmi2ExitInitializationMode
+
+    def _mark(self, setter):
+        def set_values(vrs, values):
+            setter(vrs, values)
+            if not self.initialized:
+                self._stale = True
+
+        return set_values
 
     # -- errors ----------------------------------------------------------------------------------
     def reject(self, message: str) -> None:
@@ -162,6 +187,7 @@ class TableSlave(Fmi2Slave):
             self.initialized = False
             return
         self.initialized = True
+        self._stale = False
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self.initialized:
@@ -203,3 +229,4 @@ class TableSlave(Fmi2Slave):
             setattr(self, name, value)
         self.initialized = state["initialized"]
         self.restore_internal_state(state["internal"])
+        self._stale = False

@@ -114,20 +114,28 @@ class FmuInstance:
             except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
                 raise CosimError(self.name, time, f"setting {name} = {value!r}", self.last_error or str(exc)) from None
 
+    def enter_initialization(self, start: float, stop: float, values: dict[str, Any]) -> None:
+        """setupExperiment, start values, enterInitializationMode."""
+        self._call(lambda: self.slave.setupExperiment(startTime=start, stopTime=stop), start, "fmi2SetupExperiment")
+        self.set_values(values, start)
+        self._call(self.slave.enterInitializationMode, start, "fmi2EnterInitializationMode")
+
+    def exit_initialization(self, start: float) -> None:
+        """exitInitializationMode."""
+        self._call(self.slave.exitInitializationMode, start, "fmi2ExitInitializationMode")
+
     def initialize(self, start: float, stop: float, values: dict[str, Any]) -> None:
         """setupExperiment, start values, enter and exit initialization mode."""
-        for call, what in (
-            (lambda: self.slave.setupExperiment(startTime=start, stopTime=stop), "fmi2SetupExperiment"),
-            (lambda: self.set_values(values, start), None),
-            (self.slave.enterInitializationMode, "fmi2EnterInitializationMode"),
-            (self.slave.exitInitializationMode, "fmi2ExitInitializationMode"),
-        ):
-            try:
-                call()
-            except CosimError:
-                raise
-            except Exception as exc:  # noqa: BLE001
-                raise CosimError(self.name, start, what or "initialization", self.last_error or str(exc)) from None
+        self.enter_initialization(start, stop, values)
+        self.exit_initialization(start)
+
+    def _call(self, call, time: float, what: str) -> None:
+        try:
+            call()
+        except CosimError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
+            raise CosimError(self.name, time, what, self.last_error or str(exc)) from None
 
     def close(self) -> None:
         """Terminate and free (errors during shutdown are logged, not raised); remove the extraction."""

@@ -19,6 +19,25 @@ Schedules (docs/coupling.md has the timing diagrams):
     component steps on the values of the previous exchange, so feedthrough outputs arrive one
     step late (the order-independent scheme of parallel masters).
 
+``libcosim``
+    libcosim's fixed-step algorithm (libcosim 0.11, as libcosimpy 0.0.6 runs it), reproduced so
+    that its results can be checked to rounding error. Values are cached: outputs are read right
+    after a component's step, and inputs are written right before its next step. After base step n,
+    a connection transfers the cached output to the cached input when (n + 1) is a multiple of
+    lcm(d_source, d_target). Initialization: every component enters initialization mode, N
+    rounds (N = number of components) of "write pending inputs, read outputs, transfer all"
+    follow, every component leaves initialization mode, its outputs are read, and every
+    connection transfers once. A 10 ms controller feeding a 1 ms pontoon thus acts 10 ms late.
+
+``ecos``
+    Ecos's algorithm (ecospy 0.7.2), reproduced the same way. Also cached, but after every base
+    step *every* connection transfers, and then every component, stepped or not, gets its pending
+    inputs written and its outputs read. Feedthrough outputs therefore follow their inputs every
+    base step (a 10 ms controller's U follows the 1 ms plant), and every connection carries a
+    one-step delay. Ecos hands each component the *base* step in fmi2DoStep, whatever its
+    decimation. Its initialization is libcosim's, followed by one more "write inputs, read
+    outputs" of every component.
+
 The schedule repeats with period L = lcm(d_i). It is precomputed as one list of transfers and one
 list of steps per phase k mod L, so the loop only calls preallocated raw fmi2 functions.
 """
@@ -39,7 +58,8 @@ from .ssp import Connection, System, SystemDescriptionError
 
 __all__ = ["SCHEDULES", "CosimResult", "Transfer", "feedthrough_order", "build_plan", "simulate_system"]
 
-SCHEDULES = ("zero-delay", "jacobi")
+SCHEDULES = ("zero-delay", "jacobi", "libcosim", "ecos")
+CACHED_SCHEDULES = ("libcosim", "ecos")
 log = logging.getLogger("wavecat.orchestrator")
 
 
@@ -194,7 +214,21 @@ def simulate_system(
                 inst.owns_dir = False  # removed once at the end
             instances.append(inst)
         for inst in instances:
-            inst.initialize(t0, stop, {**system.components[inst.name].parameters, **overrides.get(inst.name, {})})
+            inst.enter_initialization(t0, stop, {**system.components[inst.name].parameters,
+                                                 **overrides.get(inst.name, {})})  # fmt: skip
+        if schedule in CACHED_SCHEDULES:
+            cached = _Cached(system, order, instances, ecos=schedule == "ecos")
+            cached.initialize(t0)
+            rec = _recorder(instances, order, columns)
+            n_rows = rec(rows, 0, t0)
+            for k in range(n_steps):
+                cached.step(k, t0 + k * base)
+                if (k + 1) % every == 0:
+                    n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
+            k = n_steps
+            raise _Done
+        for inst in instances:
+            inst.exit_initialization(t0)
         rec = _recorder(instances, order, columns)
         plan = [_compile(instances, ts, schedule) for ts in transfers]
         steps = [[(instances[i], float(system.components[order[i]].decimation * base)) for i in on] for on in active]
@@ -215,6 +249,8 @@ def simulate_system(
             if (k + 1) % every == 0:
                 n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
         k = n_steps
+    except _Done:
+        pass
     except CosimError as exc:
         error = str(exc)
         log.error("co-simulation of %s stopped: %s", system.name, error)
@@ -228,6 +264,94 @@ def simulate_system(
     for j, (name, _) in enumerate(dtype):
         data[name] = rows[:n_rows, j]
     return CosimResult(data, system.name, schedule, k, _time.perf_counter() - started, error)
+
+
+class _Done(Exception):
+    """The cached-schedule loop finished (leaves the try block of `simulate_system`)."""
+
+
+class _Cached:
+    """Cached value transfer as libcosim does it (see the module docstring)."""
+
+    def __init__(self, system: System, order: list[str], instances: list[FmuInstance], ecos: bool = False):
+        import ctypes
+
+        self.ecos = ecos
+        self.instances = instances
+        self.base = system.base_step
+        index = {n: i for i, n in enumerate(order)}
+        self.dec = [system.components[n].decimation for n in order]
+        outs: list[list[str]] = [[] for _ in order]
+        ins: list[list[str]] = [[] for _ in order]
+        for con in system.connections:
+            if con.output not in outs[index[con.start]]:
+                outs[index[con.start]].append(con.output)
+            ins[index[con.end]].append(con.input)
+        self.out_names = outs
+        self.out_vr = [inst.vr(o) for inst, o in zip(instances, outs, strict=True)]
+        self.in_vr = [inst.vr(i) for inst, i in zip(instances, ins, strict=True)]
+        self.out_cache = [(ctypes.c_double * len(o))() for o in outs]
+        self.in_cache = [(ctypes.c_double * len(i))() for i in ins]
+        self.links = []  # (period, src, src position, dst, dst position)
+        for con in system.connections:
+            s, d = index[con.start], index[con.end]
+            self.links.append((lcm(self.dec[s], self.dec[d]), s, outs[s].index(con.output), d,
+                               ins[d].index(con.input)))  # fmt: skip
+        self.pending = [False] * len(order)
+
+    def _read(self, i: int, t: float) -> None:
+        inst, n = self.instances[i], len(self.out_names[i])
+        if n:
+            st = inst.get_real(inst.c, self.out_vr[i], n, self.out_cache[i])
+            if st > 1:
+                inst.check(st, t, "fmi2GetReal")
+            _finite(inst, tuple(self.out_names[i]), self.out_cache[i], t)
+
+    def _write(self, i: int, t: float) -> None:
+        inst, n = self.instances[i], len(self.in_cache[i])
+        if n and self.pending[i]:
+            st = inst.set_real(inst.c, self.in_vr[i], n, self.in_cache[i])
+            if st > 1:
+                inst.check(st, t, "fmi2SetReal")
+
+    def _transfer(self, n_next: int | None) -> None:
+        for period, s, sp, d, dp in self.links:
+            if n_next is None or n_next % period == 0:
+                self.in_cache[d][dp] = self.out_cache[s][sp]
+                self.pending[d] = True
+
+    def initialize(self, t0: float) -> None:
+        for _ in range(len(self.instances)):
+            for i in range(len(self.instances)):
+                self._write(i, t0)
+                self._read(i, t0)
+            self._transfer(None)
+        for i, inst in enumerate(self.instances):
+            inst.exit_initialization(t0)
+            self._read(i, t0)
+        self._transfer(None)
+        if self.ecos:
+            self._refresh_all(t0)
+
+    def _refresh_all(self, t: float) -> None:
+        for i in range(len(self.instances)):
+            self._write(i, t)
+            self._read(i, t)
+
+    def step(self, n: int, t: float) -> None:
+        for i, inst in enumerate(self.instances):
+            if n % self.dec[i] == 0:
+                self._write(i, t)
+                h = self.base if self.ecos else self.dec[i] * self.base
+                status = inst.do_step(inst.c, t, h, 1)
+                if status > 1:
+                    inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {h:g} s)")
+                self._read(i, t)
+        if self.ecos:
+            self._transfer(None)
+            self._refresh_all(t + self.base)
+        else:
+            self._transfer(n + 1)
 
 
 def _compile(instances: list[FmuInstance], transfers: list[Transfer], schedule: str) -> list[tuple]:

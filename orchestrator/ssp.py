@@ -1,9 +1,10 @@
 """System descriptions: SSP 1.0 files with Open Simulation Platform step-size annotations.
 
-A system is an SSP 1.0 SystemStructureDescription: an ``.ssd`` file in a folder, or a zipped
-``.ssp`` archive holding ``SystemStructure.ssd``. It is read here and validated against the FMUs'
-model descriptions. The OSP annotations (namespace ``http://opensimulationplatform.com/SSP/OSPAnnotations``)
-carry the rates, so that libcosim reads the same file with the same rates:
+A system is an SSP 1.0 SystemStructureDescription: an ``.ssd`` file, a folder holding
+``SystemStructure.ssd``, or a zipped ``.ssp`` archive holding ``SystemStructure.ssd``. It is read
+here and validated against the FMUs' model descriptions. The OSP annotations (namespace
+``http://opensimulationplatform.com/SSP/OSPAnnotations``) carry the rates, so that libcosim reads
+the same file with the same rates:
 
 - ``<ssd:DefaultExperiment>`` holds ``<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=.../>``;
 - each ``<ssd:Component>`` holds ``<osp:StepSizeHint value=.../>``, an integer multiple of the
@@ -48,6 +49,9 @@ NS = {
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
 OSP_ANNOTATION = "com.opensimulationplatform"
+PARAMETER_SET = "initial"
+"""Name of every component's inline ParameterSet. libcosim applies inline sets whatever their name;
+Ecos applies the sets of one name, given to its init (``EcosSimulation.init(0, "initial")``)."""
 _TYPES = ("Real", "Integer", "Boolean", "String")
 
 
@@ -139,6 +143,10 @@ def read_system(path: Path | str) -> System:
     path = Path(path)
     if not path.exists():
         raise SystemDescriptionError(path, "file", "does not exist")
+    if path.is_dir():  # the folder form: <folder>/SystemStructure.ssd (what Ecos reads)
+        if not (path / "SystemStructure.ssd").is_file():
+            raise SystemDescriptionError(path, "folder", "has no SystemStructure.ssd")
+        return _read_ssd(path / "SystemStructure.ssd", shown=path)
     if path.suffix == ".ssp":
         tmp = Path(tempfile.mkdtemp(prefix="wavecat_ssp_"))
         try:
@@ -310,7 +318,7 @@ def write_ssd(
         if params:
             bindings = ET.SubElement(c, _tag("ssd", "ParameterBindings"))
             pv = ET.SubElement(ET.SubElement(bindings, _tag("ssd", "ParameterBinding")), _tag("ssd", "ParameterValues"))
-            pset = ET.SubElement(pv, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{comp_name}_parameters"})
+            pset = ET.SubElement(pv, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
             plist = ET.SubElement(pset, _tag("ssv", "Parameters"))
             for pname, value in params.items():
                 p = ET.SubElement(plist, _tag("ssv", "Parameter"), {"name": pname})

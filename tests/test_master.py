@@ -8,7 +8,7 @@ import pytest
 
 from wavecat.analysis import analyze
 from wavecat.orchestrator import execution
-from wavecat.orchestrator.master import SCHEDULES, feedthrough_order, simulate_system
+from wavecat.orchestrator.master import feedthrough_order, simulate_system
 from wavecat.orchestrator.ssp import SystemDescriptionError, read_system, write_ssd
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop
@@ -16,7 +16,7 @@ from wavecat.sampled import CoupledLoop
 CASES = [("semi_active", 10, True), ("semi_active_single_rate", 1, True), ("passive", 1, False)]
 
 
-@pytest.mark.parametrize("schedule", SCHEDULES)
+@pytest.mark.parametrize("schedule", ["zero-delay", "jacobi"])
 @pytest.mark.parametrize("system, decimation, controlled", CASES)
 def test_cosimulation_equals_the_discrete_loop(systems_dir, system, decimation, controlled, schedule):
     r = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=4.0, schedule=schedule)
