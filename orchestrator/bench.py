@@ -108,6 +108,68 @@ def _fmu_cost(name: str, path: Path, n: int, reps: int) -> dict:
     return cost
 
 
+def cosim_speed(system_file: Path, stop_time: float) -> dict:
+    """Stepping cost of one system, side by side: the orchestrator (each schedule), the bare FMU
+    calls the orchestrator makes (replayed in a loop with no master logic), libcosim and Ecos."""
+    import ctypes
+
+    from .engines import run_in_subprocess
+    from .execution import FmuInstance
+    from .master import _Direct, feedthrough_order, simulate_system
+    from .ssp import read_system
+
+    system = read_system(system_file)
+    n = int(round(stop_time / system.base_step))
+    out: dict[str, float] = {}
+    for schedule in ("zero-delay", "jacobi", "libcosim", "ecos"):
+        r = simulate_system(system, stop_time=stop_time, schedule=schedule, output_interval=stop_time,
+                            record=["vessel.zs"])  # fmt: skip
+        out[f"orchestrator_{schedule}"] = r.wall_seconds / stop_time
+    order = feedthrough_order(system)
+    insts = [FmuInstance(c, system.components[c].source, system.components[c].model_description) for c in order]
+    try:
+        for inst in insts:
+            inst.enter_initialization(0.0, stop_time, system.components[inst.name].parameters)
+        plan = _Direct(system, order, insts, zero_delay=True)
+        plan.initialize(0.0)
+        calls = []
+        for ops, steps in plan.phases:
+            seq = []
+            for op in ops:
+                i, inst = op[1], insts[op[1]]
+                if op[0] == "get":
+                    seq.append(
+                        (inst.get_real, (inst.c, plan.out_vr[i][op[2]], plan.out_n[i][op[2]], plan.out_buf[i][op[2]]))
+                    )
+                else:
+                    seq.append((inst.set_real, (inst.c, plan.in_vr[i], plan.in_n[i], plan.in_buf[i])))
+            calls.append((seq, steps))
+        period = len(calls)
+        t0 = time.perf_counter()
+        for k in range(n):
+            seq, steps = calls[k % period]
+            for f, a in seq:
+                f(*a)
+            ct = ctypes.c_double(k * system.base_step)
+            for inst, h in steps:
+                inst.do_step(inst.c, ct, h, 1)
+        out["raw_fmu_calls"] = (time.perf_counter() - t0) / stop_time
+    finally:
+        for inst in insts:
+            inst.close()
+    for engine in ("libcosim", "ecos"):
+        r = run_in_subprocess(engine, system_file, stop_time, ["vessel.zs"])
+        out[engine] = float(r["wall_seconds"]) / stop_time
+    return {
+        "system": system.name,
+        "simulated_seconds": stop_time,
+        "base_steps": n,
+        "wall_seconds_per_simulated_second": out,
+        "orchestrator_vs_libcosim": out["orchestrator_zero-delay"] / out["libcosim"],
+        "orchestrator_overhead_over_raw_calls": out["orchestrator_zero-delay"] / out["raw_fmu_calls"] - 1,
+    }
+
+
 def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
     reps = 3 if quick else 7
     sc = PRESETS["paper-as-printed"]
@@ -174,6 +236,11 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
 
     if fmu_dir is not None:
         results["fmu_step"] = fmu_costs(fmu_dir, n=500 if quick else 3000, reps=reps)
+        from .systems import write_systems
+
+        systems = fmu_dir / "bench" / "systems"
+        write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
+        results["cosim"] = cosim_speed(systems / "semi_active.ssd", 2.0 if quick else 20.0)
 
     return {
         "wavecat": wavecat.__version__,
@@ -200,6 +267,21 @@ def to_markdown(report: dict) -> str:
                 f"| {name} | {v['doStep_us']:.1f} | {v['set_doStep_get_us']:.1f} | {v['ratio_to_null']:.2f}× |"
                 for name, v in r["fmu_step"].items()
             ),
+        ]
+    if "cosim" in r:
+        c = r["cosim"]
+        w = c["wall_seconds_per_simulated_second"]
+        fmu_lines += [
+            "",
+            f"Co-simulation of `{c['system']}` ({c['simulated_seconds']:g} s, {c['base_steps']} base steps of 1 ms; "
+            "wall seconds per simulated second, measured one after the other in this run):",
+            "",
+            "| runner | s / simulated s | µs / base step |",
+            "|---|---|---|",
+            *(f"| {k} | {v:.4f} | {1e6 * v / 1000:.1f} |" for k, v in w.items()),
+            "",
+            f"Orchestrator (zero-delay) / libcosim: **{c['orchestrator_vs_libcosim']:.2f}×**; "
+            f"orchestrator overhead over its bare FMU calls: **{100 * c['orchestrator_overhead_over_raw_calls']:.0f} %**.",
         ]
     return "\n".join(
         [

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from fmpy import calloc, extract, free
+from fmpy import freeLibrary as fmpy_free_library
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -73,11 +74,15 @@ class FmuInstance:
             instanceName=name,
         )
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=self.log.isEnabledFor(logging.DEBUG))
-        self.c = self.slave.component
-        dll = self.slave.dll
-        self.get_real = dll.fmi2GetReal
-        self.set_real = dll.fmi2SetReal
-        self.do_step = dll.fmi2DoStep
+        # the hot path: a second handle on the FMU binary, whose functions carry no argtypes (fmpy's
+        # keep theirs), called with ready ctypes arguments: about 1 us less per call than through
+        # argtypes conversion. Callers pass c_void_p, arrays, c_size_t, c_double and int.
+        self._raw = ctypes.CDLL(self.slave.dll._name)
+        self.get_real, self.set_real, self.do_step = (self._raw.fmi2GetReal, self._raw.fmi2SetReal,
+                                                      self._raw.fmi2DoStep)  # fmt: skip
+        for fn in (self.get_real, self.set_real, self.do_step):
+            fn.restype = ctypes.c_int
+        self.c = ctypes.c_void_p(self.slave.component)
         self.alive = True
 
     def _on_log(self, env, instance, status, category, message) -> None:
@@ -146,5 +151,6 @@ class FmuInstance:
                     call()
                 except Exception as exc:  # noqa: BLE001
                     self.log.warning("%s during shutdown: %s", call.__name__, exc)
+            fmpy_free_library(self._raw._handle)  # our second handle on the binary
         if self.owns_dir:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)

@@ -44,33 +44,23 @@ list of steps per phase k mod L, so the loop only calls preallocated raw fmi2 fu
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import math
 import time as _time
-from dataclasses import dataclass
 from math import lcm
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from .execution import CosimError, FmuInstance
-from .ssp import Connection, System, SystemDescriptionError
+from .ssp import System, SystemDescriptionError
 
-__all__ = ["SCHEDULES", "CosimResult", "Transfer", "feedthrough_order", "build_plan", "simulate_system"]
+__all__ = ["SCHEDULES", "CosimResult", "feedthrough_order", "simulate_system"]
 
 SCHEDULES = ("zero-delay", "jacobi", "libcosim", "ecos")
 CACHED_SCHEDULES = ("libcosim", "ecos")
 log = logging.getLogger("wavecat.orchestrator")
-
-
-@dataclass
-class Transfer:
-    """Values of some outputs of one component copied to inputs of another."""
-
-    src: int
-    dst: int
-    outputs: tuple[str, ...]
-    inputs: tuple[str, ...]
 
 
 class CosimResult(NamedTuple):
@@ -80,7 +70,8 @@ class CosimResult(NamedTuple):
     system: str
     schedule: str
     steps: int  #: base steps completed
-    wall_seconds: float
+    wall_seconds: float  #: wall time of the stepping loop (recording included)
+    setup_seconds: float  #: wall time of loading, instantiating and initializing the FMUs
     error: str | None  #: None, or the CosimError message that stopped the run
 
 
@@ -121,30 +112,6 @@ def feedthrough_order(system: System) -> list[str]:
 def _feedthrough_outputs(system: System, component: str) -> set[str]:
     md = system.components[component].model_description
     return {u.variable.name for u in md.outputs if u.dependencies is None or len(u.dependencies) > 0}
-
-
-def build_plan(system: System, schedule: str) -> tuple[list[str], list[list[Transfer]], list[list[int]]]:
-    """The precomputed schedule: (component order, transfers per phase, active components per phase)."""
-    if schedule not in SCHEDULES:
-        raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
-    order = feedthrough_order(system)
-    index = {n: i for i, n in enumerate(order)}
-    dec = [system.components[n].decimation for n in order]
-    period = lcm(*dec)
-    grouped: dict[tuple[int, int], list[Connection]] = {}
-    for con in system.connections:
-        grouped.setdefault((index[con.start], index[con.end]), []).append(con)
-    by_dst: list[list[Transfer]] = [[] for _ in order]
-    for (s, d), cons in grouped.items():
-        by_dst[d].append(Transfer(s, d, tuple(c.output for c in cons), tuple(c.input for c in cons)))
-    transfers, active = [], []
-    for phase in range(period):
-        on = [i for i in range(len(order)) if phase % dec[i] == 0]
-        # zero-delay: serve consumers after their sources (order is the dependency order);
-        # jacobi: the same list, but the master reads all values before setting any
-        transfers.append([t for i in on for t in sorted(by_dst[i], key=lambda t: t.src)])
-        active.append(on)
-    return order, transfers, active
 
 
 def simulate_system(
@@ -189,7 +156,9 @@ def simulate_system(
         raise ValueError(
             f"output_interval = {output_interval!r} s must be a positive multiple of the base step {base!r} s"
         )
-    order, transfers, active = build_plan(system, schedule)
+    if schedule not in SCHEDULES:
+        raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
+    order = feedthrough_order(system)
     overrides = start_values or {}
     for comp, values in overrides.items():
         if comp not in system.components:
@@ -204,7 +173,7 @@ def simulate_system(
     shared: dict[str, str] = {}
     started = _time.perf_counter()
     rows = np.empty((n_steps // every + 1, len(columns) + 1))
-    n_rows, k, error = 0, 0, None
+    n_rows, k, error, setup, loop_started = 0, 0, None, 0.0, 0.0
     try:
         for name in order:
             comp = system.components[name]
@@ -216,41 +185,19 @@ def simulate_system(
         for inst in instances:
             inst.enter_initialization(t0, stop, {**system.components[inst.name].parameters,
                                                  **overrides.get(inst.name, {})})  # fmt: skip
-        if schedule in CACHED_SCHEDULES:
-            cached = _Cached(system, order, instances, ecos=schedule == "ecos")
-            cached.initialize(t0)
-            rec = _recorder(instances, order, columns)
-            n_rows = rec(rows, 0, t0)
-            for k in range(n_steps):
-                cached.step(k, t0 + k * base)
-                if (k + 1) % every == 0:
-                    n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
-            k = n_steps
-            raise _Done
-        for inst in instances:
-            inst.exit_initialization(t0)
+        coupling = (_Cached(system, order, instances, ecos=schedule == "ecos") if schedule in CACHED_SCHEDULES
+                    else _Direct(system, order, instances, zero_delay=schedule == "zero-delay"))  # fmt: skip
+        coupling.initialize(t0)
         rec = _recorder(instances, order, columns)
-        plan = [_compile(instances, ts, schedule) for ts in transfers]
-        steps = [[(instances[i], float(system.components[order[i]].decimation * base)) for i in on] for on in active]
-        period = len(plan)
-
-        # initial exchange: every connection once, in dependency order, after initialization, so
-        # that no component starts from the start values of its inputs (matters for jacobi)
-        _exchange(plan[0], t0, "zero-delay")  # phase 0 holds every component and every transfer
         n_rows = rec(rows, 0, t0)
+        setup = _time.perf_counter() - started
+        loop_started = _time.perf_counter()
+        step = coupling.step
         for k in range(n_steps):
-            t = t0 + k * base
-            phase = k % period
-            _exchange(plan[phase], t, schedule)
-            for inst, h in steps[phase]:
-                status = inst.do_step(inst.c, t, h, 1)
-                if status > 1:
-                    inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {h:g} s)")
+            step(k, t0 + k * base)
             if (k + 1) % every == 0:
                 n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
         k = n_steps
-    except _Done:
-        pass
     except CosimError as exc:
         error = str(exc)
         log.error("co-simulation of %s stopped: %s", system.name, error)
@@ -263,19 +210,14 @@ def simulate_system(
     data = np.zeros(n_rows, dtype=dtype)
     for j, (name, _) in enumerate(dtype):
         data[name] = rows[:n_rows, j]
-    return CosimResult(data, system.name, schedule, k, _time.perf_counter() - started, error)
-
-
-class _Done(Exception):
-    """The cached-schedule loop finished (leaves the try block of `simulate_system`)."""
+    loop = _time.perf_counter() - loop_started if loop_started else 0.0
+    return CosimResult(data, system.name, schedule, k, loop, setup if loop_started else 0.0, error)
 
 
 class _Cached:
     """Cached value transfer as libcosim does it (see the module docstring)."""
 
     def __init__(self, system: System, order: list[str], instances: list[FmuInstance], ecos: bool = False):
-        import ctypes
-
         self.ecos = ecos
         self.instances = instances
         self.base = system.base_step
@@ -292,6 +234,8 @@ class _Cached:
         self.in_vr = [inst.vr(i) for inst, i in zip(instances, ins, strict=True)]
         self.out_cache = [(ctypes.c_double * len(o))() for o in outs]
         self.in_cache = [(ctypes.c_double * len(i))() for i in ins]
+        self.out_n = [ctypes.c_size_t(len(o)) for o in outs]
+        self.in_n = [ctypes.c_size_t(len(i)) for i in ins]
         self.links = []  # (period, src, src position, dst, dst position)
         for con in system.connections:
             s, d = index[con.start], index[con.end]
@@ -302,7 +246,7 @@ class _Cached:
     def _read(self, i: int, t: float) -> None:
         inst, n = self.instances[i], len(self.out_names[i])
         if n:
-            st = inst.get_real(inst.c, self.out_vr[i], n, self.out_cache[i])
+            st = inst.get_real(inst.c, self.out_vr[i], self.out_n[i], self.out_cache[i])
             if st > 1:
                 inst.check(st, t, "fmi2GetReal")
             _finite(inst, tuple(self.out_names[i]), self.out_cache[i], t)
@@ -310,7 +254,7 @@ class _Cached:
     def _write(self, i: int, t: float) -> None:
         inst, n = self.instances[i], len(self.in_cache[i])
         if n and self.pending[i]:
-            st = inst.set_real(inst.c, self.in_vr[i], n, self.in_cache[i])
+            st = inst.set_real(inst.c, self.in_vr[i], self.in_n[i], self.in_cache[i])
             if st > 1:
                 inst.check(st, t, "fmi2SetReal")
 
@@ -343,7 +287,7 @@ class _Cached:
             if n % self.dec[i] == 0:
                 self._write(i, t)
                 h = self.base if self.ecos else self.dec[i] * self.base
-                status = inst.do_step(inst.c, t, h, 1)
+                status = inst.do_step(inst.c, ctypes.c_double(t), ctypes.c_double(h), 1)
                 if status > 1:
                     inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {h:g} s)")
                 self._read(i, t)
@@ -354,37 +298,103 @@ class _Cached:
             self._transfer(n + 1)
 
 
-def _compile(instances: list[FmuInstance], transfers: list[Transfer], schedule: str) -> list[tuple]:
-    import ctypes
+class _Direct:
+    """zero-delay and jacobi: at most one fmi2SetReal and one fmi2GetReal per component and base step.
 
-    ops = []
-    for tr in transfers:
-        src, dst = instances[tr.src], instances[tr.dst]
-        n = len(tr.outputs)
-        ops.append((src, src.vr(tr.outputs), dst, dst.vr(tr.inputs), n, (ctypes.c_double * n)(), tr.outputs))
-    return ops
+    Each component's connected outputs are split into state-only ones (no declared dependency on
+    an input) and feedthrough ones, each with a buffer. Inputs are gathered from those buffers
+    into one buffer per component. A phase of the schedule is a list of operations:
+    ("get", i, feedthrough?) and ("set", i), followed by the steps of the active components.
+    """
 
+    def __init__(self, system: System, order: list[str], instances: list[FmuInstance], zero_delay: bool):
+        self.instances = instances
+        self.base = system.base_step
+        n = len(order)
+        index = {name: i for i, name in enumerate(order)}
+        self.dec = [system.components[name].decimation for name in order]
+        feeds = [_feedthrough_outputs(system, name) for name in order]
+        outs: list[list[list[str]]] = [[[], []] for _ in order]  # [state-only, feedthrough]
+        ins: list[list[str]] = [[] for _ in order]
+        for con in system.connections:
+            s, d = index[con.start], index[con.end]
+            group = outs[s][1 if con.output in feeds[s] else 0]
+            if con.output not in group:
+                group.append(con.output)
+            ins[d].append(con.input)
+        self.out_names = outs
+        self.out_vr = [[inst.vr(g) for g in og] for inst, og in zip(instances, outs, strict=True)]
+        self.out_buf = [[(ctypes.c_double * len(g))() for g in og] for og in outs]
+        self.out_n = [[ctypes.c_size_t(len(g)) for g in og] for og in outs]
+        self.in_vr = [inst.vr(i) for inst, i in zip(instances, ins, strict=True)]
+        self.in_buf = [(ctypes.c_double * len(i))() for i in ins]
+        self.in_n = [ctypes.c_size_t(len(i)) for i in ins]
+        self.route: list[list[tuple]] = [[] for _ in order]  # (input position, source buffer, position)
+        for con in system.connections:
+            s, d = index[con.start], index[con.end]
+            kind = 1 if con.output in feeds[s] else 0
+            self.route[d].append((ins[d].index(con.input), self.out_buf[s][kind], outs[s][kind].index(con.output)))
+        period = lcm(*self.dec)
+        self.phases = []
+        for p in range(period):
+            active = [i for i in range(n) if p % self.dec[i] == 0]
+            stepped = [i for i in range(n) if (p - 1) % period % self.dec[i] == 0]  # active one base step ago
+            ops: list[tuple] = []
+            if zero_delay:
+                ops += [("get", i, 0) for i in stepped if outs[i][0]]
+                for i in active:  # dependency order
+                    if ins[i]:
+                        ops.append(("set", i))
+                    if outs[i][1]:
+                        ops.append(("get", i, 1))
+            else:
+                ops += [("get", i, kind) for i in stepped for kind in (0, 1) if outs[i][kind]]
+                ops += [("set", i) for i in active if ins[i]]
+            steps = [(instances[i], ctypes.c_double(self.dec[i] * self.base)) for i in active]
+            self.phases.append((ops, steps))
+        self.all_ops = [("get", i, 0) for i in range(n) if outs[i][0]]
+        for i in range(n):
+            if ins[i]:
+                self.all_ops.append(("set", i))
+            if outs[i][1]:
+                self.all_ops.append(("get", i, 1))
 
-def _exchange(ops: list[tuple], t: float, schedule: str) -> None:
-    if schedule == "zero-delay":
-        for src, svr, dst, dvr, n, buf, names in ops:
-            st = src.get_real(src.c, svr, n, buf)
-            if st > 1:
-                src.check(st, t, f"fmi2GetReal({', '.join(names)})")
-            _finite(src, names, buf, t)
-            st = dst.set_real(dst.c, dvr, n, buf)
-            if st > 1:
-                dst.check(st, t, "fmi2SetReal")
-        return
-    for src, svr, _dst, _dvr, n, buf, names in ops:  # jacobi: read everything first ...
-        st = src.get_real(src.c, svr, n, buf)
-        if st > 1:
-            src.check(st, t, f"fmi2GetReal({', '.join(names)})")
-        _finite(src, names, buf, t)
-    for _src, _svr, dst, dvr, n, buf, _names in ops:  # ... then set
-        st = dst.set_real(dst.c, dvr, n, buf)
-        if st > 1:
-            dst.check(st, t, "fmi2SetReal")
+    def initialize(self, t0: float) -> None:
+        for inst in self.instances:
+            inst.exit_initialization(t0)
+        # initial exchange: every connection once, in dependency order, so that no component
+        # starts from the start values of its inputs (matters for jacobi)
+        self._run(self.all_ops, t0)
+
+    def _run(self, ops: list[tuple], t: float) -> None:
+        for op in ops:
+            i = op[1]
+            inst = self.instances[i]
+            if op[0] == "get":
+                kind = op[2]
+                buf = self.out_buf[i][kind]
+                st = inst.get_real(inst.c, self.out_vr[i][kind], self.out_n[i][kind], buf)
+                if st > 1:
+                    inst.check(st, t, f"fmi2GetReal({', '.join(self.out_names[i][kind])})")
+                total = sum(buf)
+                if total - total != 0.0:  # NaN or +-inf among the values
+                    _finite(inst, tuple(self.out_names[i][kind]), buf, t)
+            else:
+                buf = self.in_buf[i]
+                for pos, src, src_pos in self.route[i]:
+                    buf[pos] = src[src_pos]
+                st = inst.set_real(inst.c, self.in_vr[i], self.in_n[i], buf)
+                if st > 1:
+                    inst.check(st, t, "fmi2SetReal")
+
+    def step(self, k: int, t: float) -> None:
+        ops, steps = self.phases[k % len(self.phases)]
+        self._run(ops, t)
+        ct = ctypes.c_double(t)
+        for inst, h in steps:
+            status = inst.do_step(inst.c, ct, h, 1)
+            if status > 1:
+                inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {h.value:g} s)")
 
 
 def _finite(src: FmuInstance, names: tuple[str, ...], buf, t: float) -> None:
@@ -395,8 +405,6 @@ def _finite(src: FmuInstance, names: tuple[str, ...], buf, t: float) -> None:
 
 
 def _recorder(instances: list[FmuInstance], order: list[str], columns: list[str]):
-    import ctypes
-
     by_comp: dict[str, list[tuple[int, str]]] = {}
     for j, col in enumerate(columns):
         comp, _, var = col.partition(".")
@@ -407,8 +415,9 @@ def _recorder(instances: list[FmuInstance], order: list[str], columns: list[str]
     for comp, items in by_comp.items():
         inst = instances[order.index(comp)]
         n = len(items)
-        groups.append((inst, inst.vr([v for _, v in items]), n, (ctypes.c_double * n)(), [j + 1 for j, _ in items],
-                       tuple(v for _, v in items)))  # fmt: skip
+        names = tuple(v for _, v in items)
+        cols = [j + 1 for j, _ in items]
+        groups.append((inst, inst.vr(names), ctypes.c_size_t(n), (ctypes.c_double * n)(), cols, names))
 
     def rec(rows: np.ndarray, i: int, t: float) -> int:
         rows[i, 0] = t
