@@ -281,7 +281,8 @@ def to_markdown(report: dict) -> str:
             *(f"| {k} | {v:.4f} | {1e6 * v / 1000:.1f} |" for k, v in w.items()),
             "",
             f"Orchestrator (zero-delay) / libcosim: **{c['orchestrator_vs_libcosim']:.2f}×**; "
-            f"orchestrator overhead over its bare FMU calls: **{100 * c['orchestrator_overhead_over_raw_calls']:.0f} %**.",
+            "orchestrator overhead over its bare FMU calls: "
+            f"**{100 * c['orchestrator_overhead_over_raw_calls']:.0f} %**.",
         ]
     return "\n".join(
         [
