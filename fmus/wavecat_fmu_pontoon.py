@@ -50,6 +50,13 @@ class PontoonGasSpring(TableSlave):
             description="semi-active force realised by the actuator (ideal actuator: U_cmd)",
         ),
         Var(
+            "stiffness",
+            "output",
+            unit="N/m",
+            depends_on=("w", "zu"),
+            description="tangent stiffness -dF/dzu; connect to VesselPlant.stiffness for an implicit contact",
+        ),
+        Var(
             "compression",
             "output",
             unit="m",
@@ -78,6 +85,10 @@ class PontoonGasSpring(TableSlave):
     @property
     def F(self):
         return self._model.force(float(self.zu), float(self.w), self.U_act)
+
+    @property
+    def stiffness(self):
+        return self._model.stiffness(float(self.zu), float(self.w))
 
     @property
     def compression(self):

@@ -11,7 +11,7 @@ _STATE = ("zs_dot", "zu_dot", "zs", "zu")
 
 
 class VesselPlant(TableSlave):
-    """ms zs'' = -ks (zs - zu) - bs (zs' - zu');  mu zu'' = ks (zs - zu) + bs (zs' - zu') + F."""
+    """ms zs'' = -ks (zs - zu) - bs (zs' - zu');  mu zu'' = ks (zs - zu) + bs (zs' - zu') + F(t)."""
 
     description = "Quarter-vessel 2-DOF model (eq 2) driven by the pontoon force; exact ZOH steps of any size"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
@@ -59,6 +59,14 @@ class VesselPlant(TableSlave):
             start=0.0,
             description="vertical force of the pontoon on the pontoon mass, held over the step (from PontoonGasSpring)",
         ),
+        Var(
+            "stiffness",
+            "input",
+            unit="N/m",
+            start=0.0,
+            description="tangent stiffness -dF/dzu of the pontoon: within a step the force is F - stiffness "
+            "(zu(t) - zu(t_k)), an implicit contact; 0 holds F",
+        ),
         Var("zs", "output", unit="m", description="cabin displacement"),
         Var("zu", "output", unit="m", description="pontoon mass displacement"),
         Var("zs_dot", "output", unit="m/s", description="cabin velocity"),
@@ -85,7 +93,7 @@ class VesselPlant(TableSlave):
         return None
 
     def step(self, t, h):
-        self._integ.step(float(self.F), h)
+        self._integ.step(float(self.F), h, float(self.stiffness))
 
     zs_dot = property(lambda self: float(self._integ.x[0]))
     zu_dot = property(lambda self: float(self._integ.x[1]))

@@ -40,29 +40,30 @@ def coupling_markdown(h: float = 0.001, controller_decimation: int = 10) -> str:
     from wavecat.sampled import CoupledLoop
 
     lines = [
-        "| preset | loop | h [ms] | controller step [ms] | schedule | acc | travel | pontoon | U |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| preset | loop | contact | h [ms] | controller step [ms] | schedule | acc | travel | pontoon | U |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, sc in PRESETS.items():
         a = analyze(sc)
         cases = [
-            ("passive", h, 1, "zero-delay", False),
-            ("passive", h, 1, "jacobi", False),
-            ("passive", h / 2, 1, "zero-delay", False),
-            ("LQR", h, 1, "zero-delay", True),
-            ("LQR", h, 1, "jacobi", True),
-            ("LQR", h, controller_decimation, "zero-delay", True),
-            ("LQR", h, controller_decimation, "jacobi", True),
+            ("passive", False, h, 1, "zero-delay", False),
+            ("passive", False, h / 2, 1, "zero-delay", False),
+            ("passive", True, h, 1, "zero-delay", False),
+            ("passive", True, h, 1, "jacobi", False),
+            ("LQR", False, h, 1, "zero-delay", True),
+            ("LQR", True, h, 1, "zero-delay", True),
+            ("LQR", True, h, 1, "jacobi", True),
+            ("LQR", True, h, controller_decimation, "zero-delay", True),
+            ("LQR", True, h, controller_decimation, "jacobi", True),
         ]
-        for loop, step, dec, sched, ctrl in cases:
-            exact = CoupledLoop(sc, step, dec, sched, ctrl).stationary_rms()
+        for loop, stiff, step, dec, sched, ctrl in cases:
+            exact = CoupledLoop(sc, step, dec, sched, ctrl, stiffness=stiff).stationary_rms()
             ref = a.controlled if ctrl else a.passive
             dev = [100 * (getattr(exact, k) / getattr(ref, k) - 1) for k in ("acc", "travel", "pontoon")]
             u = f"{100 * (exact.U / ref.U - 1):+.2f}" if ctrl else "–"
             lines.append(
-                f"| `{name}` | {loop} | {1e3 * step:g} | {1e3 * step * dec:g} | {sched} | "
-                + " | ".join(f"{d:+.2f}" for d in dev)
-                + f" | {u} |"
+                f"| `{name}` | {loop} | {'stiffness' if stiff else 'held F'} | {1e3 * step:g} | {1e3 * step * dec:g} | "
+                f"{sched} | " + " | ".join(f"{d:+.2f}" for d in dev) + f" | {u} |"
             )
     return "\n".join(lines)
 

@@ -55,7 +55,12 @@ def components(
 
 def connections(controlled: bool) -> list[tuple[str, str, str, str]]:
     """(start, output, end, input) of the system."""
-    cons = [("wave", "w", "pontoon", "w"), ("vessel", "zu", "pontoon", "zu"), ("pontoon", "F", "vessel", "F")]
+    cons = [
+        ("wave", "w", "pontoon", "w"),
+        ("vessel", "zu", "pontoon", "zu"),
+        ("pontoon", "F", "vessel", "F"),
+        ("pontoon", "stiffness", "vessel", "stiffness"),  # implicit contact (docs/coupling.md)
+    ]
     if controlled:
         cons += [("vessel", s, "controller", s) for s in ("zs_dot", "zu_dot", "zs", "zu")]
         cons += [("wave", "w", "controller", "w"), ("controller", "U_cmd", "pontoon", "U_cmd")]

@@ -92,6 +92,33 @@ def test_vessel_plant_equals_integrator_and_independent_zoh(fmus):
     inst.free()
 
 
+def test_vessel_plant_with_contact_stiffness(fmus):
+    """With the pontoon's stiffness connected, the vessel integrates F - k (zu(t) - zu_k) exactly:
+    the same as eq (2) with the spring k inside the plant (an independent ZOH of that system)."""
+    rng = np.random.default_rng(4)
+    vessel, k = VesselParams(), 16000.0
+    inst = Instance(fmus["VesselPlant"])
+    inst.init(zs_start=0.01)
+    integ = VesselIntegrator(vessel, [0.0, 0.0, 0.01, 0.0])
+    A, B = vessel_state_space(vessel)
+    Ak = A - np.outer(B, [0, 0, 0, k])  # the spring inside the plant
+    x_ref = np.array([0.0, 0.0, 0.01, 0.0])
+    t = 0.0
+    for h in STEPS[:120]:
+        w = float(rng.normal() * 0.01)
+        F = -k * (x_ref[3] - w)  # the pontoon's force at the step start
+        inst.set(F=F, stiffness=k)
+        inst.step(t, h)
+        t += h
+        x = integ.step(F, h, k)
+        Ad, Bd, *_ = scipy.signal.cont2discrete((Ak, B.reshape(-1, 1), np.eye(4), np.zeros((4, 1))), h, "zoh")
+        x_ref = Ad @ x_ref + Bd[:, 0] * (k * w)  # input k w held: the spring pulls towards the held w
+        got = np.array(inst.get("zs_dot", "zu_dot", "zs", "zu"))
+        np.testing.assert_allclose(got, x, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(got, x_ref, rtol=1e-9, atol=1e-12)
+    inst.free()
+
+
 def test_pontoon_equals_linear_pontoon(fmus):
     rng = np.random.default_rng(2)
     inst = Instance(fmus["PontoonGasSpring"])
@@ -100,7 +127,8 @@ def test_pontoon_equals_linear_pontoon(fmus):
     for k in range(200):
         w, zu, U = rng.normal(scale=[0.02, 0.02, 50.0])
         inst.set(w=w, zu=zu, U_cmd=U)  # outputs feed through at the same communication point
-        F, U_act, c = inst.get("F", "U_act", "compression")
+        F, U_act, c, k = inst.get("F", "U_act", "compression", "stiffness")
+        assert k == 20000.0
         assert F == pytest.approx(model.force(zu, w, U), rel=1e-12, abs=1e-12)
         assert F == pytest.approx(-20000.0 * (zu - w) + U, rel=1e-12, abs=1e-12)
         assert U_act == U and c == pytest.approx(500.0 / 20000.0 - (zu - w), rel=1e-12)

@@ -125,6 +125,7 @@ def test_direct_feedthrough_declarations(fmus):
     assert deps("PontoonGasSpring") == {
         "F": ["U_cmd", "w", "zu"],
         "U_act": ["U_cmd"],
+        "stiffness": ["w", "zu"],
         "compression": ["w", "zu"],
     }
     assert deps("LqrController") == {"U_cmd": sorted(["zs_dot", "zu_dot", "zs", "zu", "w"])}

@@ -8,14 +8,14 @@ from fmu_util import Instance
 
 OUTPUTS = {
     "WaveSource": ("w", "w_dot"),
-    "PontoonGasSpring": ("F", "U_act", "compression"),
+    "PontoonGasSpring": ("F", "U_act", "stiffness", "compression"),
     "VesselPlant": ("zs", "zu", "zs_dot", "zu_dot", "zs_ddot", "travel"),
     "LqrController": ("U_cmd",),
 }
 INPUTS = {
     "WaveSource": (),
     "PontoonGasSpring": ("w", "zu", "U_cmd"),
-    "VesselPlant": ("F",),
+    "VesselPlant": ("F", "stiffness"),
     "LqrController": ("zs_dot", "zu_dot", "zs", "zu", "w"),
 }
 PARAMS = {

@@ -48,11 +48,19 @@ def test_exact_coupling_bias_of_the_cosimulated_loop():
     sc = PRESETS["paper-as-printed"]
     a = analyze(sc)
     lqr = np.array(CoupledLoop(sc, 0.001, 1).stationary_rms()) / np.array(a.controlled) - 1
-    assert np.all(np.abs(lqr) < 0.01), lqr  # single-rate LQR: within 1 % of the Lyapunov values
-    passive = np.array(CoupledLoop(sc, 0.001, 1, controlled=False).stationary_rms())[:3] / np.array(a.passive)[:3] - 1
-    assert np.all((0.015 < passive) & (passive < 0.03)), passive  # held spring force: +2 to +3 % (docs/coupling.md)
-    half = np.array(CoupledLoop(sc, 0.0005, 1, controlled=False).stationary_rms())[:3] / np.array(a.passive)[:3] - 1
-    assert np.all(np.abs(half) < 0.6 * np.abs(passive))  # the bias is O(h)
+    assert np.all(np.abs(lqr) < 0.005), lqr  # single-rate LQR (stiffness-coupled): within 0.5 % of Lyapunov
+
+    def passive(h, stiffness):
+        r = CoupledLoop(sc, h, 1, controlled=False, stiffness=stiffness).stationary_rms()
+        return np.array(r)[:3] / np.array(a.passive)[:3] - 1
+
+    held = passive(0.001, False)
+    assert np.all((0.015 < held) & (held < 0.03)), held  # a held spring force: +2 to +3 % (docs/coupling.md)
+    assert np.all(np.abs(passive(0.0005, False)) < 0.6 * np.abs(held))  # the bias is O(h)
+    coupled = passive(0.001, True)
+    assert np.all(np.abs(coupled) < 0.005), coupled  # the stiffness-corrected contact: below 0.5 %
+    held_lqr = np.array(CoupledLoop(sc, 0.001, 1, stiffness=False).stationary_rms()) / np.array(a.controlled) - 1
+    assert np.all(np.abs(lqr) <= np.abs(held_lqr) + 1e-4)
 
 
 def test_long_cosimulation_matches_the_exact_discrete_statistics(systems_dir):

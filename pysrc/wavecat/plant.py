@@ -143,7 +143,7 @@ def zoh_discretize(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, 
 
 
 class VesselIntegrator:
-    """Exact stepping of the vessel (eq 2) under a force F held over each step.
+    """Exact stepping of the vessel (eq 2) under the pontoon force, held or stiffness-corrected.
 
     Parameters
     ----------
@@ -153,7 +153,10 @@ class VesselIntegrator:
 
     Notes
     -----
-    The ZOH matrices are cached per step size, so steps of any (and varying) size are exact.
+    With a tangent stiffness k = -dF/dzu from the pontoon, the force within a step is
+    F(t) = F_k - k (zu(t) - zu_k): the contact is integrated implicitly, and a stiff pontoon no
+    longer makes the explicit coupling error of a held force (docs/coupling.md). k = 0 holds F.
+    The ZOH matrices are cached per (step size, stiffness), so steps of any size are exact.
     """
 
     def __init__(self, vessel: VesselParams, x0=None):
@@ -162,15 +165,29 @@ class VesselIntegrator:
         self.x = np.zeros(4) if x0 is None else np.array(x0, dtype=float).reshape(4)
         self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
-    def step(self, F: float, h: float) -> np.ndarray:
-        """Advance by h [s] with the pontoon force F [N] held; return the new state."""
-        mats = self._cache.get(h)
+    def step(self, F: float, h: float, stiffness: float = 0.0) -> np.ndarray:
+        """Advance by h [s] under F(t) = F - stiffness (zu(t) - zu(t_k)); return the new state.
+
+        Parameters
+        ----------
+        F : float
+            Pontoon force at the start of the step [N].
+        h : float
+            Step [s].
+        stiffness : float
+            Tangent stiffness -dF/dzu of the pontoon [N/m]; 0 holds F over the step.
+        """
+        key = (h, stiffness)
+        mats = self._cache.get(key)
         if mats is None:
             if not (np.isfinite(h) and h > 0.0):
                 raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
-            mats = self._cache[h] = zoh_discretize(self.A, self.B, h)
+            if len(self._cache) > 256:  # a varying stiffness (gas spring) must not grow the cache forever
+                self._cache.clear()
+            A = self.A - np.outer(self.B, [0.0, 0.0, 0.0, stiffness]) if stiffness else self.A
+            mats = self._cache[key] = zoh_discretize(A, self.B, h)
         Phi, Gam = mats
-        self.x = Phi @ self.x + Gam * F
+        self.x = Phi @ self.x + Gam * (F + stiffness * self.x[3])
         return self.x
 
     def acceleration(self) -> float:

@@ -61,3 +61,7 @@ class LinearPontoon:
     def compression(self, zu: float, w: float) -> float:
         """x_static - (zu - w) [m]."""
         return self.static_compression - (zu - w)
+
+    def stiffness(self, zu: float, w: float) -> float:
+        """Tangent stiffness -dF/dzu [N/m] (here kp); the vessel uses it to couple F implicitly."""
+        return self.kp

@@ -1,8 +1,10 @@
 """The co-simulated loop as a discrete-time system: exact trajectories and exact statistics.
 
 A co-simulation of wave, pontoon, vessel and controller (the FMUs of this project) does not solve
-eq (4) exactly. The pontoon force F = -kp (zu - w) + U is held over each base step h (the vessel
-integrates eq (2) exactly under a held F). The controller's U = -K x is sampled every d base
+eq (4) exactly. The vessel integrates eq (2) exactly over each base step h under the pontoon force
+of the step's start, F = -kp (zu - w) + U. It holds F, or, with the pontoon's tangent stiffness
+k = kp connected (``stiffness=True``, as in the shipped systems), it applies
+F - k (zu(t) - zu(t_k)), which couples the stiff contact implicitly. The controller's U = -K x is sampled every d base
 steps and held. The coupling schedule decides which values each part sees. This module writes
 that loop as a linear periodic recursion s[k+1] = M[k mod d] s[k] + n xi[k]. With it,
 
@@ -58,6 +60,9 @@ class CoupledLoop:
     schedule : {"zero-delay", "jacobi"}
     controlled : bool
         False: passive suspension (no controller, U = 0).
+    stiffness : bool
+        True: the vessel receives the pontoon's tangent stiffness (implicit contact coupling);
+        False: F is held over the step.
     """
 
     def __init__(
@@ -67,18 +72,20 @@ class CoupledLoop:
         controller_decimation: int = 1,
         schedule: str = "zero-delay",
         controlled: bool = True,
+        stiffness: bool = True,
     ):
         if schedule not in SCHEDULES:
             raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
         if int(controller_decimation) != controller_decimation or controller_decimation < 1:
             raise ValueError(f"controller_decimation = {controller_decimation!r} must be an integer >= 1")
         self.scenario, self.h, self.d = scenario, float(h), int(controller_decimation)
-        self.schedule, self.controlled = schedule, controlled
+        self.schedule, self.controlled, self.stiffness = schedule, controlled, stiffness
         A, B = vessel_state_space(scenario.vessel)
-        self.Phi, self.Gam = zoh_discretize(A, B, self.h)
+        self.kp = scenario.vessel.kp
+        self.k = self.kp if stiffness else 0.0
+        self.Phi, self.Gam = zoh_discretize(A - np.outer(B, [0.0, 0.0, 0.0, self.k]), B, self.h)
         self.acc_row = A[0]
         self.phi, self.sigma = step_coefficients(scenario.wave, self.h)
-        self.kp = scenario.vessel.kp
         self.K = (
             lqr_design(state_space(scenario.vessel, scenario.wave), scenario.weights).K.ravel()
             if controlled
@@ -104,7 +111,7 @@ class CoupledLoop:
             f = s[FP]
             out[FP] = -self.kp * (xm[3] - w) + s[UC]
             out[UC] = -float(self.K @ s[:5]) if sampling else s[UC]
-        out[:4] = self.Phi @ xm + self.Gam * f
+        out[:4] = self.Phi @ xm + self.Gam * (f + self.k * xm[3])
         out[W] = w_next
         return out
 
@@ -178,7 +185,7 @@ class CoupledLoop:
     def __repr__(self) -> str:
         return (
             f"CoupledLoop(h={self.h:g} s, controller every {self.d} steps, {self.schedule}, "
-            f"{'LQR' if self.controlled else 'passive'})"
+            f"{'LQR' if self.controlled else 'passive'}, {'stiffness-coupled' if self.stiffness else 'held F'})"
         )
 
 
