@@ -136,3 +136,22 @@ def test_dependency_order_and_algebraic_loops(systems_dir, fmu_dir, tmp_path):
     cons = [("pontoon", "F", "controller", "zs"), ("controller", "U_cmd", "pontoon", "U_cmd")]
     with pytest.raises(SystemDescriptionError, match="algebraic loop through feedthrough: pontoon -> controller"):
         feedthrough_order(read_system(write_ssd(tmp_path / "loop.ssd", "loop", comps, cons, 0.001, 1.0)))
+
+
+@pytest.mark.parametrize("system, controlled", [("passive", False), ("semi_active_single_rate", True)])
+def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(systems_dir, system, controlled):
+    """3000 s at 1 ms: relative standard error ~0.6 %, exact coupling bias <= 0.2 % (docs/coupling.md)."""
+    sc = PRESETS["paper-as-printed"]
+    r = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=3005.0, output_interval=0.005,
+                        record=["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"])  # fmt: skip
+    assert r.error is None
+    d = r.data[r.data["time"] >= 5.0]
+    y = np.column_stack([d["vessel.zs_ddot"], d["vessel.travel"], d["vessel.zu"] - d["wave.w"]])
+    got = np.sqrt(np.mean(y**2, axis=0))
+    a = analyze(sc)
+    lyapunov = np.array(a.controlled if controlled else a.passive)[:3]
+    assert np.all(np.abs(got / lyapunov - 1) < 0.02), got / lyapunov - 1
+    batches = (y[: len(y) // 40 * 40] ** 2).reshape(40, -1, 3).mean(axis=1)
+    se = 0.5 * batches.std(axis=0, ddof=1) / math.sqrt(40) / batches.mean(axis=0)
+    exact = np.array(CoupledLoop(sc, 0.001, 1, controlled=controlled).stationary_rms())[:3]
+    assert np.all(np.abs(got / exact - 1) < 4 * se), (got / exact - 1, se)
