@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import shutil
 import statistics
@@ -121,10 +122,20 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     system = read_system(system_file)
     n = int(round(stop_time / system.base_step))
     out: dict[str, float] = {}
+    from . import native
+
     for schedule in ("zero-delay", "jacobi", "libcosim", "ecos"):
         r = simulate_system(system, stop_time=stop_time, schedule=schedule, output_interval=stop_time,
                             record=["vessel.zs"])  # fmt: skip
         out[f"orchestrator_{schedule}"] = r.wall_seconds / stop_time
+    os.environ["WAVECAT_NATIVE"] = "0"  # the same plan through the Python loop
+    native.stepper.cache_clear()
+    try:
+        r = simulate_system(system, stop_time=stop_time, output_interval=stop_time, record=["vessel.zs"])
+        out["orchestrator_zero-delay_python_loop"] = r.wall_seconds / stop_time
+    finally:
+        del os.environ["WAVECAT_NATIVE"]
+        native.stepper.cache_clear()
     order = feedthrough_order(system)
     insts = [FmuInstance(c, system.components[c].source, system.components[c].model_description) for c in order]
     try:
@@ -167,6 +178,7 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
         "wall_seconds_per_simulated_second": out,
         "orchestrator_vs_libcosim": out["orchestrator_zero-delay"] / out["libcosim"],
         "orchestrator_overhead_over_raw_calls": out["orchestrator_zero-delay"] / out["raw_fmu_calls"] - 1,
+        "python_loop_vs_libcosim": out["orchestrator_zero-delay_python_loop"] / out["libcosim"],
     }
 
 
@@ -281,8 +293,10 @@ def to_markdown(report: dict) -> str:
             *(f"| {k} | {v:.4f} | {1e6 * v / 1000:.1f} |" for k, v in w.items()),
             "",
             f"Orchestrator (zero-delay) / libcosim: **{c['orchestrator_vs_libcosim']:.2f}×**; "
-            "orchestrator overhead over its bare FMU calls: "
-            f"**{100 * c['orchestrator_overhead_over_raw_calls']:.0f} %**.",
+            "orchestrator overhead over its bare FMU calls through ctypes: "
+            f"**{100 * c['orchestrator_overhead_over_raw_calls']:+.0f} %** (negative: the C kernel makes the "
+            "same calls without ctypes); the Python loop alone: "
+            f"{c['python_loop_vs_libcosim']:.2f}× libcosim.",
         ]
     return "\n".join(
         [

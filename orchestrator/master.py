@@ -54,6 +54,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .execution import CosimError, FmuInstance
+from .native import stepper
 from .ssp import System, SystemDescriptionError
 
 __all__ = ["SCHEDULES", "CosimResult", "feedthrough_order", "simulate_system"]
@@ -192,11 +193,18 @@ def simulate_system(
         n_rows = rec(rows, 0, t0)
         setup = _time.perf_counter() - started
         loop_started = _time.perf_counter()
-        step = coupling.step
-        for k in range(n_steps):
-            step(k, t0 + k * base)
-            if (k + 1) % every == 0:
-                n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
+        kernel = stepper() if isinstance(coupling, _Direct) else None
+        if kernel is not None:  # the same calls from C (bit-identical), in chunks between records
+            run = coupling.native(kernel)
+            for k in range(0, n_steps, every):
+                run(k, min(every, n_steps - k), t0)
+                n_rows = rec(rows, n_rows, t0 + min(k + every, n_steps) * base)
+        else:
+            step = coupling.step
+            for k in range(n_steps):
+                step(k, t0 + k * base)
+                if (k + 1) % every == 0:
+                    n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
         k = n_steps
     except CosimError as exc:
         error = str(exc)
@@ -386,6 +394,68 @@ class _Direct:
                 st = inst.set_real(inst.c, self.in_vr[i], self.in_n[i], buf)
                 if st > 1:
                     inst.check(st, t, "fmi2SetReal")
+
+    def native(self, kernel):
+        """A runner of n base steps from k through the C kernel (same calls as `step`)."""
+        from .native import WsOp
+
+        flat, starts, keep = [], [0], []
+        for ops, steps in self.phases:
+            for op in ops:
+                i, inst = op[1], self.instances[op[1]]
+                w = WsOp()
+                w.component = inst.c.value
+                w.tag = len(flat)
+                if op[0] == "get":
+                    kind = op[2]
+                    w.kind, w.fn = 0, ctypes.cast(inst.get_real, ctypes.c_void_p).value
+                    vr, buf = self.out_vr[i][kind], self.out_buf[i][kind]
+                else:
+                    w.kind, w.fn = 1, ctypes.cast(inst.set_real, ctypes.c_void_p).value
+                    vr, buf = self.in_vr[i], self.in_buf[i]
+                    pos = (ctypes.c_int * len(self.route[i]))(*[r[0] for r in self.route[i]])
+                    src = (ctypes.c_void_p * len(self.route[i]))(
+                        *[ctypes.addressof(r[1]) + 8 * r[2] for r in self.route[i]]
+                    )
+                    w.n_route, w.route_pos, w.route_src = (
+                        len(self.route[i]),
+                        ctypes.addressof(pos),
+                        ctypes.addressof(src),
+                    )
+                    keep += [pos, src]
+                w.vr, w.n, w.buf = ctypes.addressof(vr), len(buf), ctypes.addressof(buf)
+                flat.append((w, op))
+            for inst, h in steps:
+                w = WsOp()
+                w.kind, w.tag, w.fn = 2, len(flat), ctypes.cast(inst.do_step, ctypes.c_void_p).value
+                w.component, w.h = inst.c.value, h.value
+                flat.append((w, ("step", self.instances.index(inst))))
+            starts.append(len(flat))
+        ops_array = (WsOp * len(flat))(*[w for w, _ in flat])
+        starts_array = (ctypes.c_int * len(starts))(*starts)
+        fail_k, fail_j = ctypes.c_long(), ctypes.c_int()
+        n_phases, base = len(self.phases), self.base
+        meta = [op for _, op in flat]
+
+        def run(k0: int, n: int, t0: float) -> None:
+            st = kernel(ops_array, starts_array, n_phases, k0, n, t0, base, ctypes.byref(fail_k), ctypes.byref(fail_j))
+            if st == 0:
+                return
+            op, t = meta[fail_j.value], t0 + fail_k.value * base
+            i = op[1]
+            inst = self.instances[i]
+            if op[0] == "get":
+                names = tuple(self.out_names[i][op[2]])
+                if st < 0:
+                    _finite(inst, names, self.out_buf[i][op[2]], t)
+                inst.check(st, t, f"fmi2GetReal({', '.join(names)})")
+            elif op[0] == "set":
+                inst.check(st, t, "fmi2SetReal")
+            h = self.dec[i] * base
+            inst.check(st, t, f"fmi2DoStep(t = {t:.6g} s, h = {h:g} s)")
+
+        run.keep = (ops_array, starts_array, keep)  # the kernel reads these buffers
+        return run
 
     def step(self, k: int, t: float) -> None:
         ops, steps = self.phases[k % len(self.phases)]

@@ -155,3 +155,38 @@ def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(systems_dir,
     se = 0.5 * batches.std(axis=0, ddof=1) / math.sqrt(40) / batches.mean(axis=0)
     exact = np.array(CoupledLoop(sc, 0.001, 1, controlled=controlled).stationary_rms())[:3]
     assert np.all(np.abs(got / exact - 1) < 4 * se), (got / exact - 1, se)
+
+
+@pytest.fixture
+def python_loop(monkeypatch):
+    """Run the master's Python loop instead of the C kernel."""
+    from wavecat.orchestrator import native
+
+    monkeypatch.setenv("WAVECAT_NATIVE", "0")
+    native.stepper.cache_clear()
+    yield
+    native.stepper.cache_clear()
+
+
+@pytest.mark.parametrize("schedule", ["zero-delay", "jacobi"])
+@pytest.mark.parametrize("system", ["passive", "semi_active", "semi_active_single_rate"])
+def test_native_kernel_is_bit_identical_to_the_python_loop(systems_dir, system, schedule, monkeypatch):
+    from wavecat.orchestrator import native
+
+    assert native.stepper() is not None  # gcc is on every machine that builds the FMUs
+    s = read_system(systems_dir / f"{system}.ssd")
+    fast = simulate_system(s, stop_time=1.0, schedule=schedule).data
+    monkeypatch.setenv("WAVECAT_NATIVE", "0")
+    native.stepper.cache_clear()
+    try:
+        slow = simulate_system(s, stop_time=1.0, schedule=schedule).data
+    finally:
+        native.stepper.cache_clear()
+    assert all(np.array_equal(fast[n], slow[n]) for n in fast.dtype.names)
+
+
+def test_non_finite_output_in_the_python_loop(fmu_dir, counter_fmu, tmp_path, python_loop):
+    comps = [("count", str(counter_fmu), 0.001, {}), ("pontoon", f"{fmu_dir}/PontoonGasSpring.fmu", 0.001, {})]
+    path = write_ssd(tmp_path / "nan.ssd", "nan", comps, [("count", "y", "pontoon", "w")], 0.001, 1.0)
+    r = simulate_system(read_system(path), record=["count.y", "pontoon.F"])
+    assert r.error == "count at t = 0.5 s: output y = nan is not finite" and len(r.data) == 500
