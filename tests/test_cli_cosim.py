@@ -34,6 +34,7 @@ def test_simulate_reports_fmu_failure_with_exit_1(capsys, systems_dir, tmp_path)
     rc, out, err = run(capsys, "simulate", systems_dir / "passive.ssd", "--stop-time", "0.1", "--set", "vessel.ms=-2",
                        "--out", tmp_path)  # fmt: skip
     assert rc == 1
+    assert (tmp_path / "passive.csv").read_text().startswith('"time"')  # what was recorded is written
     assert err.strip() == ("wavecat simulate: error: vessel at t = 0 s: fmi2ExitInitializationMode: "
                            "vessel: ms = -2.0 kg is invalid: must be a finite number in (0, inf)")  # fmt: skip
 
