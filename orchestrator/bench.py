@@ -14,8 +14,6 @@ import os
 import platform
 import shutil
 import statistics
-import subprocess
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -49,10 +47,9 @@ _FMU_IO = {
 
 def _null_fmu(out_dir: Path) -> Path:
     """Build the do-nothing pythonfmu FMU (plain pythonfmu: no shim, no wavecat) for the baseline."""
-    script = Path(__file__).resolve().parents[1] / "fmus" / "wavecat_fmu_null.py"
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool",
-                    "-d", str(out_dir)], check=True, capture_output=True)  # fmt: skip
-    return out_dir / "NullSlave.fmu"
+    from .fmu_build import FMU_SOURCES, build_plain
+
+    return build_plain(FMU_SOURCES / "wavecat_fmu_null.py", out_dir)
 
 
 def fmu_costs(fmu_dir: Path, n: int, reps: int) -> dict:

@@ -93,13 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
         "recorded outputs as CSV (fmpy's format).",
     )
     p.add_argument("system", type=Path, help="SSP system file (.ssd, or a zipped .ssp)")
-    p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
-                   help="start value of a variable (repeatable), e.g. controller.e1=1000")  # fmt: skip
     p.add_argument("--stop-time", type=float, default=None, help="stop time [s] (default: the system's)")
-    p.add_argument("--schedule", default="zero-delay", help="coupling schedule: zero-delay (default) or jacobi")
     p.add_argument("--output-interval", type=float, default=None, help="recording interval [s] (default: base step)")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_cosim_options(p)
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser(
@@ -113,13 +109,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
     p.add_argument("--stop-time", type=float, default=300.0, help="co-simulated time [s] (default 300)")
     p.add_argument("--transient", type=float, default=5.0, help="initial time left out of the RMS [s] (default 5)")
-    p.add_argument("--schedule", default="zero-delay", help="coupling schedule: zero-delay (default) or jacobi")
     p.add_argument("--seed", type=int, default=None, help="wave seed (default: the systems')")
-    p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE", help="extra start values")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_cosim_options(p)
     p.set_defaults(func=_cmd_compare)
     return parser
+
+
+def _add_cosim_options(p: argparse.ArgumentParser) -> None:
+    from .master import SCHEDULES
+
+    p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="start value of a variable (repeatable), e.g. controller.e1=1000")  # fmt: skip
+    p.add_argument("--schedule", default="zero-delay", help=f"coupling schedule: {', '.join(SCHEDULES)}")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def _add_scenario_options(p: argparse.ArgumentParser, skip: Sequence[str] = ()) -> None:

@@ -241,6 +241,20 @@ def rewrite_fmu(raw: Path, target: Path, name: str, shim: Path | None, md_fix=No
     return target
 
 
+def build_plain(script: Path, out_dir: Path) -> Path:
+    """Build a plain pythonfmu FMU from `script` (no completion, no shim): test and benchmark FMUs."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="wavecat_plain_") as tmp:
+        cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d", tmp]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"pythonfmu build of {script.name} failed: {proc.stderr.strip()[-1000:]}")
+        (fmu,) = Path(tmp).glob("*.fmu")
+        target = out_dir / fmu.name
+        shutil.move(str(fmu), target)
+    return target
+
+
 def build_all(out_dir: Path, names: Sequence[str] | None = None, shim: bool = True) -> list[Path]:
     """Build the named FMUs (default: all four) into out_dir."""
     shim_path = build_shim(out_dir / "native") if shim else None

@@ -57,3 +57,11 @@ def systems_dir(fmu_dir, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("systems")
     write_systems(out, fmu_prefix=str(fmu_dir))
     return out
+
+
+@pytest.fixture(scope="session")
+def counter_fmu(tmp_path_factory) -> Path:
+    """Test-only FMU (tests/data/wavecat_test_counter.py): an Integer output, and y = NaN from t = 0.5 s."""
+    from wavecat.orchestrator.fmu_build import build_plain
+
+    return build_plain(Path(__file__).parent / "data" / "wavecat_test_counter.py", tmp_path_factory.mktemp("counter"))

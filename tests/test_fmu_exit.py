@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from wavecat.orchestrator.fmu_build import build_shim, rewrite_fmu
+from wavecat.orchestrator.fmu_build import build_plain, build_shim, rewrite_fmu
 
 REPO = Path(__file__).resolve().parents[1]
 HOST = textwrap.dedent(
@@ -34,10 +34,7 @@ HOST = textwrap.dedent(
 @pytest.fixture(scope="module")
 def null_fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("null")
-    script = REPO / "fmus" / "wavecat_fmu_null.py"
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d",
-                    str(out)], check=True, capture_output=True)  # fmt: skip
-    plain = out / "NullSlave.fmu"
+    plain = build_plain(REPO / "fmus" / "wavecat_fmu_null.py", out)
     shimmed = rewrite_fmu(plain, out / "NullSlaveShim.fmu", "NullSlave", build_shim(out / "native"))
     return plain, shimmed
 

@@ -88,19 +88,6 @@ def test_fmu_error_at_initialization_stops_the_run(systems_dir, caplog, monkeypa
     assert any(rec.name == "wavecat.fmu.vessel" and "ms = -1.0" in rec.getMessage() for rec in caplog.records)
 
 
-@pytest.fixture(scope="module")
-def counter_fmu(tmp_path_factory):
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    out = tmp_path_factory.mktemp("counter")
-    script = Path(__file__).parent / "data" / "wavecat_test_counter.py"
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d",
-                    str(out)], check=True, capture_output=True)  # fmt: skip
-    return out / "CounterSlave.fmu"
-
-
 def test_non_finite_output_stops_the_run_and_keeps_the_record(fmu_dir, counter_fmu, tmp_path, monkeypatch):
     closed = []
     original = execution.FmuInstance.close

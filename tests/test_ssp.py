@@ -89,19 +89,6 @@ def test_malformed_files_fail_with_one_message(systems_dir, tmp_path, old, new, 
     assert "\n" not in msg
 
 
-@pytest.fixture(scope="module")
-def counter_fmu(tmp_path_factory):
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    out = tmp_path_factory.mktemp("counter")
-    script = Path(__file__).parent / "data" / "wavecat_test_counter.py"
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d",
-                    str(out)], check=True, capture_output=True)  # fmt: skip
-    return out / "CounterSlave.fmu"
-
-
 def test_type_mismatch_and_direction(fmu_dir, counter_fmu, tmp_path):
     comps = [("count", str(counter_fmu), 0.001, {}), ("pontoon", f"{fmu_dir}/PontoonGasSpring.fmu", 0.001, {})]
     path = write_ssd(tmp_path / "t.ssd", "t", comps, [("count", "n", "pontoon", "w")], 0.001, 1.0)
