@@ -2,7 +2,7 @@
 
 from pythonfmu import DefaultExperiment
 
-from wavecat.lqr import lqr_design
+from wavecat.lqr import control_force, lqr_design
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, state_space
 
@@ -80,7 +80,7 @@ class LqrController(TableSlave):
     def U_cmd(self):
         if not self.enable:
             return 0.0
-        return -sum(k * float(getattr(self, s)) for k, s in zip(self._K, STATES, strict=True))
+        return control_force(self._K, [float(getattr(self, s)) for s in STATES])
 
     def internal_state(self):
         return {"K": list(self._K)}

@@ -47,6 +47,7 @@ from __future__ import annotations
 import ctypes
 import logging
 import math
+import shutil
 import time as _time
 from math import lcm
 from typing import Any, NamedTuple
@@ -213,7 +214,7 @@ def simulate_system(
         for inst in instances:
             inst.close()
         for d in shared.values():
-            __import__("shutil").rmtree(d, ignore_errors=True)
+            shutil.rmtree(d, ignore_errors=True)
     dtype = [("time", "f8")] + [(c, "f8") for c in columns]
     data = np.zeros(n_rows, dtype=dtype)
     for j, (name, _) in enumerate(dtype):

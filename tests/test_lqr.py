@@ -59,3 +59,11 @@ def test_presets_gains_stabilise():
         res = lqr_design(state_space(sc.vessel, sc.wave), sc.weights)
         assert res.K.shape == (1, 5) and np.all(np.isfinite(res.K))
         assert np.all(res.poles.real < 0)
+
+
+def test_control_force_is_eq16():
+    from wavecat.lqr import control_force
+
+    K = [1.0, -2.0, 3.0, -4.0, 5.0]
+    x = [0.1, 0.2, 0.3, 0.4, 0.5]
+    assert control_force(K, x) == pytest.approx(-(0.1 - 0.4 + 0.9 - 1.6 + 2.5), rel=1e-15)

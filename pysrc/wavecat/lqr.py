@@ -23,7 +23,7 @@ import numpy as np
 from .params import LqrWeights
 from .plant import PlantModel
 
-__all__ = ["LqrResult", "lqr_weights", "lqr_design"]
+__all__ = ["LqrResult", "lqr_weights", "lqr_design", "control_force"]
 
 
 class LqrResult(NamedTuple):
@@ -81,3 +81,8 @@ def lqr_design(plant: PlantModel, weights: LqrWeights) -> LqrResult:
     K, P, poles = control.lqr(plant.A, plant.B, Q, R, N)
     K = np.asarray(K, dtype=float).reshape(1, -1)
     return LqrResult(K=K, P=np.asarray(P, dtype=float), poles=np.asarray(poles), Q=Q, R=R, N=N)
+
+
+def control_force(K, x) -> float:
+    """Eq (16): U = -K x [N] for a gain K and a state x = [zs', zu', zs, zu, w] (sequences of 5)."""
+    return -float(np.dot(K, x))
