@@ -131,8 +131,13 @@ class TableSlave(Fmi2Slave):
             self.register_variable(cls(var.name, **kw))
         self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input" and v.type == "Real")
         self._stale = True  # outputs read before initialization ends are computed from the start values
-        for kind in ("real", "integer", "boolean", "string"):
+        for kind in ("integer", "boolean", "string"):
             setattr(self, f"set_{kind}", self._mark(getattr(self, f"set_{kind}")))
+        # fast paths of fmi2GetReal/fmi2SetReal (the hot path of every master): no per-value type
+        # checks or lambdas; a value reference that is not a Real raises TypeError as in pythonfmu
+        self._real_names = {vr: v.name for vr, v in self.vars.items() if isinstance(v, Real)}
+        outputs = {v.name for v in self.VARIABLES if v.causality == "output"}
+        self._real_settable = {vr: n for vr, n in self._real_names.items() if n not in outputs}
 
     def _getter(self, name: str):
         def get():
@@ -141,6 +146,27 @@ class TableSlave(Fmi2Slave):
             return getattr(self, name)
 
         return get
+
+    def get_real(self, vrs):
+        if self._stale:
+            self._preview()
+        names = self._real_names
+        try:
+            return [float(getattr(self, names[vr])) for vr in vrs]
+        except KeyError as exc:
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!") from None
+
+    def set_real(self, vrs, values):
+        names = self._real_settable
+        for vr, value in zip(vrs, values, strict=True):
+            name = names.get(vr)
+            if name is None:
+                what = f"output {self._real_names[vr]}" if vr in self._real_names else f"valueReference {vr}"
+                self.reject(f"{self.instance_name}: {what} cannot be set (not a Real parameter or input)")
+                continue
+            setattr(self, name, value)
+        if not self.initialized:
+            self._stale = True
 
     def _preview(self) -> None:
         """Before initialization ends, outputs follow the current start values (FMI InitialUnknowns)."""

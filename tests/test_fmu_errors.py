@@ -103,3 +103,14 @@ def test_logging_switch_and_categories(fmus):
     filtered.init()
     assert filtered.messages == []
     filtered.free()
+
+
+def test_setting_an_output_is_an_error_not_a_crash(fmus):
+    inst = Instance(fmus["VesselPlant"])
+    inst.init()
+    with pytest.raises(FMICallException) as info:
+        inst.slave.setReal([fmus["VesselPlant"].vr["zs"]], [1.0])
+    assert info.value.status == FMI2_ERROR
+    assert "output zs cannot be set" in inst.messages[-1][2]
+    inst.step(0.0, 1e-3)  # the instance goes on
+    inst.free()
