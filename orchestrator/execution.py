@@ -129,11 +129,6 @@ class FmuInstance:
         """exitInitializationMode."""
         self._call(self.slave.exitInitializationMode, start, "fmi2ExitInitializationMode")
 
-    def initialize(self, start: float, stop: float, values: dict[str, Any]) -> None:
-        """setupExperiment, start values, enter and exit initialization mode."""
-        self.enter_initialization(start, stop, values)
-        self.exit_initialization(start)
-
     def _call(self, call, time: float, what: str) -> None:
         try:
             call()
