@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat.analysis import RmsResult, analyze, reduction_pct
+from wavecat.params import Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
 from wavecat.sampled import CoupledLoop
 
@@ -26,7 +27,7 @@ from .master import CosimResult, simulate_system
 from .ssp import read_system
 from .systems import SYSTEMS_DIR, components
 
-__all__ = ["INDICATORS", "Comparison", "indicator_series", "compare_systems", "write_comparison"]
+__all__ = ["INDICATORS", "Comparison", "indicator_series", "indicator_rms", "compare_systems", "write_comparison"]
 
 INDICATORS = ("acc", "travel", "pontoon")
 
@@ -72,7 +73,8 @@ def indicator_series(data: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def _rms(data: np.ndarray, transient: float) -> RmsResult:
+def indicator_rms(data: np.ndarray, transient: float) -> RmsResult:
+    """RMS of acc, travel, pontoon and U over the samples at t >= transient of a co-simulation."""
     s = indicator_series(data)
     keep = s["time"] >= transient
     return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in ("acc", "travel", "pontoon", "U")))
@@ -95,11 +97,16 @@ def compare_systems(
     schedule: str = "zero-delay",
     seed: int | None = None,
     overrides: dict[str, dict[str, Any]] | None = None,
+    scenario: Scenario | None = None,
 ) -> Comparison:
-    """Co-simulate passive and semi-active with `preset`'s parameters on the same wave."""
+    """Co-simulate passive and semi-active with `preset`'s parameters on the same wave.
+
+    `scenario`, if given, replaces the preset's values (for example the preset with GA-tuned
+    weights); `preset` is then only the label. The exact predictions use the same scenario.
+    """
     if not 0.0 <= transient < stop_time:
         raise ValueError(f"transient = {transient!r} s is invalid: must be in [0, stop_time = {stop_time!r} s)")
-    sc = PRESETS[preset]
+    sc = scenario if scenario is not None else PRESETS[preset]
     runs: dict[str, CosimResult] = {}
     decimation = 1
     for key, name in (("passive", "passive"), ("controlled", "semi_active")):
@@ -116,7 +123,7 @@ def compare_systems(
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
             raise RuntimeError(f"{name}: {runs[key].error}")
-    passive, controlled = (_rms(runs[k].data, transient) for k in ("passive", "controlled"))
+    passive, controlled = (indicator_rms(runs[k].data, transient) for k in ("passive", "controlled"))
     a = analyze(sc)
     h = read_system(systems_dir / "passive.ssd").base_step
     disc = (

@@ -125,6 +125,10 @@ class FmuInstance:
         self.set_values(values, start)
         self._call(self.slave.enterInitializationMode, start, "fmi2EnterInitializationMode")
 
+    def reset(self, time: float) -> None:
+        """fmi2Reset: back to the state after instantiation, ready for `enter_initialization`."""
+        self._call(self.slave.reset, time, "fmi2Reset")
+
     def exit_initialization(self, start: float) -> None:
         """exitInitializationMode."""
         self._call(self.slave.exitInitializationMode, start, "fmi2ExitInitializationMode")

@@ -58,7 +58,7 @@ from .execution import CosimError, FmuInstance
 from .native import stepper
 from .ssp import System, SystemDescriptionError
 
-__all__ = ["SCHEDULES", "CosimResult", "feedthrough_order", "simulate_system"]
+__all__ = ["SCHEDULES", "CosimResult", "Simulation", "feedthrough_order", "simulate_system"]
 
 SCHEDULES = ("zero-delay", "jacobi", "libcosim", "ecos")
 CACHED_SCHEDULES = ("libcosim", "ecos")
@@ -116,6 +116,195 @@ def _feedthrough_outputs(system: System, component: str) -> set[str]:
     return {u.variable.name for u in md.outputs if u.dependencies is None or len(u.dependencies) > 0}
 
 
+class Simulation:
+    """A system whose FMUs stay loaded between runs: extracted and instantiated once, reset after.
+
+    `simulate_system` is one run of a Simulation. Repeated runs, as an optimiser makes them, cost
+    no extraction and no instantiation: after the first run each FMU gets ``fmi2Reset`` and its
+    start values again. A run that fails frees its instances; the next run instantiates anew.
+
+    Parameters
+    ----------
+    system : System
+        From `wavecat.orchestrator.ssp.read_system`.
+    schedule : {"zero-delay", "jacobi", "libcosim", "ecos"}
+    record : list of str, optional
+        ``"component.variable"`` names to record (default: every output of every component).
+
+    Examples
+    --------
+    >>> with Simulation(read_system("orchestrator/systems/semi_active.ssd")) as sim:  # doctest: +SKIP
+    ...     for e3 in (10.0, 20.0):
+    ...         r = sim.run(stop_time=5.0, start_values={"controller": {"e3": e3}})
+    """
+
+    def __init__(self, system: System, *, schedule: str = "zero-delay", record: list[str] | None = None):
+        if schedule not in SCHEDULES:
+            raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
+        self.system, self.schedule = system, schedule
+        self.order = feedthrough_order(system)
+        self.columns = record or [f"{n}.{u.variable.name}" for n in system.components
+                                  for u in system.components[n].model_description.outputs]  # fmt: skip
+        for col in self.columns:
+            comp, _, var = col.partition(".")
+            if comp not in system.components or var not in {
+                v.name for v in system.components[comp].model_description.modelVariables
+            }:
+                raise ValueError(f"cannot record {col!r}: no such component variable")
+        self.runs = 0
+        self._instances: list[FmuInstance] | None = None
+        self._dirs: dict[str, str] = {}  # FMU source -> extraction, shared by its instances
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _instantiate(self) -> list[FmuInstance]:
+        instances = []
+        try:
+            for name in self.order:
+                comp = self.system.components[name]
+                inst = FmuInstance(name, comp.source, comp.model_description, self._dirs.get(str(comp.source)))
+                if inst.owns_dir:
+                    self._dirs[str(comp.source)] = inst.unzip_dir
+                    inst.owns_dir = False  # removed in close()
+                instances.append(inst)
+        except BaseException:
+            for inst in instances:
+                inst.close()
+            raise
+        return instances
+
+    def _free(self) -> None:
+        for inst in self._instances or []:
+            inst.close()
+        self._instances = None
+
+    def close(self) -> None:
+        """Free every instance and remove the extracted FMUs."""
+        self._free()
+        for d in self._dirs.values():
+            shutil.rmtree(d, ignore_errors=True)
+        self._dirs.clear()
+
+    def run(
+        self,
+        *,
+        stop_time: float | None = None,
+        output_interval: float | None = None,
+        start_values: dict[str, dict[str, Any]] | None = None,
+        timeout: float | None = None,
+    ) -> CosimResult:
+        """One co-simulation from the system's start time to `stop_time`.
+
+        Parameters
+        ----------
+        stop_time : float, optional
+            Default: the system's DefaultExperiment stopTime.
+        output_interval : float, optional
+            Recording interval, an integer multiple of the base step (default: the base step).
+        start_values : dict, optional
+            ``{component: {variable: value}}`` applied after the system's parameter bindings.
+        timeout : float, optional
+            Wall-clock limit of the stepping loop [s]; a run over it stops with an error.
+
+        Returns
+        -------
+        CosimResult
+            If an FMU fails, produces a non-finite output or the timeout passes, the run stops,
+            `error` names the instance, the time and the variable, and `data` holds what was
+            recorded up to then.
+        """
+        system = self.system
+        base, t0 = system.base_step, system.start_time
+        stop = system.stop_time if stop_time is None else float(stop_time)
+        n_steps = int(round((stop - t0) / base))
+        if n_steps < 1 or not math.isfinite(stop):
+            raise ValueError(
+                f"stop_time = {stop!r} s is invalid: must be > start time {t0!r} s by at least one base step"
+            )
+        every = 1 if output_interval is None else int(round(output_interval / base))
+        if every < 1 or abs(every * base - (output_interval or base)) > 1e-9 * base * every:
+            raise ValueError(
+                f"output_interval = {output_interval!r} s must be a positive multiple of the base step {base!r} s"
+            )
+        if timeout is not None and not timeout > 0:
+            raise ValueError(f"timeout = {timeout!r} s is invalid: must be > 0")
+        overrides = start_values or {}
+        for comp, values in overrides.items():
+            if comp not in system.components:
+                raise ValueError(
+                    f"unknown component {comp!r} in start values; components: {', '.join(system.components)}"
+                )
+            for name in values:
+                if name not in {v.name for v in system.components[comp].model_description.modelVariables}:
+                    raise ValueError(f"{comp} has no variable {name!r}")
+        columns = self.columns
+        started = _time.perf_counter()
+        rows = np.empty((-(-n_steps // every) + 1, len(columns) + 1))
+        n_rows, k, error, setup, loop_started = 0, 0, None, 0.0, 0.0
+        try:
+            if self._instances is None:
+                self._instances = self._instantiate()
+            else:
+                for inst in self._instances:
+                    inst.reset(t0)
+            instances = self._instances
+            self.runs += 1
+            for inst in instances:
+                inst.enter_initialization(t0, stop, {**system.components[inst.name].parameters,
+                                                     **overrides.get(inst.name, {})})  # fmt: skip
+            if self.schedule in CACHED_SCHEDULES:
+                coupling = _Cached(system, self.order, instances, ecos=self.schedule == "ecos")
+            else:
+                coupling = _Direct(system, self.order, instances, zero_delay=self.schedule == "zero-delay")
+            coupling.initialize(t0)
+            groups = _record_groups(instances, self.order, columns)
+            n_rows = _record(groups, rows, 0, t0)
+            setup = _time.perf_counter() - started
+            loop_started = _time.perf_counter()
+            deadline = math.inf if timeout is None else loop_started + timeout
+            kernel = stepper() if isinstance(coupling, _Direct) else None
+            if kernel is not None:  # the same calls from C (bit-identical), recording included
+                run = coupling.native(kernel, groups, rows, every, n_steps)
+                chunk = max(1, min(n_steps, 2000))
+                for k in range(0, n_steps, chunk):
+                    try:
+                        n_rows = run(k, min(chunk, n_steps - k), t0, n_rows)
+                    except CosimError:
+                        n_rows = run.rows_done.value  # what the kernel recorded before the failure
+                        raise
+                    if _time.perf_counter() > deadline:
+                        raise CosimError(system.name, t0 + min(k + chunk, n_steps) * base,
+                                         f"timeout: the run took over {timeout:g} s")  # fmt: skip
+            else:
+                step = coupling.step
+                for k in range(n_steps):
+                    step(k, t0 + k * base)
+                    if (k + 1) % every == 0 or k + 1 == n_steps:
+                        n_rows = _record(groups, rows, n_rows, t0 + (k + 1) * base)
+                        if _time.perf_counter() > deadline:
+                            raise CosimError(
+                                system.name, t0 + (k + 1) * base, f"timeout: the run took over {timeout:g} s"
+                            )
+            k = n_steps
+        except CosimError as exc:
+            error = str(exc)
+            log.error("co-simulation of %s stopped: %s", system.name, error)
+            self._free()
+        except BaseException:
+            self._free()
+            raise
+        dtype = [("time", "f8")] + [(c, "f8") for c in columns]
+        data = np.zeros(n_rows, dtype=dtype)
+        for j, (name, _) in enumerate(dtype):
+            data[name] = rows[:n_rows, j]
+        loop = _time.perf_counter() - loop_started if loop_started else 0.0
+        return CosimResult(data, system.name, self.schedule, k, loop, setup if loop_started else 0.0, error)
+
+
 def simulate_system(
     system: System,
     *,
@@ -124,8 +313,9 @@ def simulate_system(
     output_interval: float | None = None,
     start_values: dict[str, dict[str, Any]] | None = None,
     record: list[str] | None = None,
+    timeout: float | None = None,
 ) -> CosimResult:
-    """Co-simulate `system` from its start time to `stop_time`.
+    """Co-simulate `system` once from its start time to `stop_time` (a one-run `Simulation`).
 
     Parameters
     ----------
@@ -133,13 +323,15 @@ def simulate_system(
         From `wavecat.orchestrator.ssp.read_system`.
     stop_time : float, optional
         Default: the system's DefaultExperiment stopTime.
-    schedule : {"zero-delay", "jacobi"}
+    schedule : {"zero-delay", "jacobi", "libcosim", "ecos"}
     output_interval : float, optional
         Recording interval, an integer multiple of the base step (default: the base step).
     start_values : dict, optional
         ``{component: {variable: value}}`` applied after the system's parameter bindings.
     record : list of str, optional
         ``"component.variable"`` names to record (default: every output of every component).
+    timeout : float, optional
+        Wall-clock limit of the stepping loop [s].
 
     Returns
     -------
@@ -148,79 +340,9 @@ def simulate_system(
         and freed, `error` names the instance, the time and the variable, and `data` holds what
         was recorded up to then.
     """
-    base, t0 = system.base_step, system.start_time
-    stop = system.stop_time if stop_time is None else float(stop_time)
-    n_steps = int(round((stop - t0) / base))
-    if n_steps < 1 or not math.isfinite(stop):
-        raise ValueError(f"stop_time = {stop!r} s is invalid: must be > start time {t0!r} s by at least one base step")
-    every = 1 if output_interval is None else int(round(output_interval / base))
-    if every < 1 or abs(every * base - (output_interval or base)) > 1e-9 * base * every:
-        raise ValueError(
-            f"output_interval = {output_interval!r} s must be a positive multiple of the base step {base!r} s"
-        )
-    if schedule not in SCHEDULES:
-        raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
-    order = feedthrough_order(system)
-    overrides = start_values or {}
-    for comp, values in overrides.items():
-        if comp not in system.components:
-            raise ValueError(f"unknown component {comp!r} in start values; components: {', '.join(system.components)}")
-        for name in values:
-            if name not in {v.name for v in system.components[comp].model_description.modelVariables}:
-                raise ValueError(f"{comp} has no variable {name!r}")
-    columns = record or [f"{n}.{u.variable.name}" for n in system.components
-                         for u in system.components[n].model_description.outputs]  # fmt: skip
-
-    instances: list[FmuInstance] = []
-    shared: dict[str, str] = {}
-    started = _time.perf_counter()
-    rows = np.empty((n_steps // every + 1, len(columns) + 1))
-    n_rows, k, error, setup, loop_started = 0, 0, None, 0.0, 0.0
-    try:
-        for name in order:
-            comp = system.components[name]
-            inst = FmuInstance(name, comp.source, comp.model_description, shared.get(str(comp.source)))
-            if inst.owns_dir:
-                shared[str(comp.source)] = inst.unzip_dir
-                inst.owns_dir = False  # removed once at the end
-            instances.append(inst)
-        for inst in instances:
-            inst.enter_initialization(t0, stop, {**system.components[inst.name].parameters,
-                                                 **overrides.get(inst.name, {})})  # fmt: skip
-        coupling = (_Cached(system, order, instances, ecos=schedule == "ecos") if schedule in CACHED_SCHEDULES
-                    else _Direct(system, order, instances, zero_delay=schedule == "zero-delay"))  # fmt: skip
-        coupling.initialize(t0)
-        rec = _recorder(instances, order, columns)
-        n_rows = rec(rows, 0, t0)
-        setup = _time.perf_counter() - started
-        loop_started = _time.perf_counter()
-        kernel = stepper() if isinstance(coupling, _Direct) else None
-        if kernel is not None:  # the same calls from C (bit-identical), in chunks between records
-            run = coupling.native(kernel)
-            for k in range(0, n_steps, every):
-                run(k, min(every, n_steps - k), t0)
-                n_rows = rec(rows, n_rows, t0 + min(k + every, n_steps) * base)
-        else:
-            step = coupling.step
-            for k in range(n_steps):
-                step(k, t0 + k * base)
-                if (k + 1) % every == 0:
-                    n_rows = rec(rows, n_rows, t0 + (k + 1) * base)
-        k = n_steps
-    except CosimError as exc:
-        error = str(exc)
-        log.error("co-simulation of %s stopped: %s", system.name, error)
-    finally:
-        for inst in instances:
-            inst.close()
-        for d in shared.values():
-            shutil.rmtree(d, ignore_errors=True)
-    dtype = [("time", "f8")] + [(c, "f8") for c in columns]
-    data = np.zeros(n_rows, dtype=dtype)
-    for j, (name, _) in enumerate(dtype):
-        data[name] = rows[:n_rows, j]
-    loop = _time.perf_counter() - loop_started if loop_started else 0.0
-    return CosimResult(data, system.name, schedule, k, loop, setup if loop_started else 0.0, error)
+    with Simulation(system, schedule=schedule, record=record) as sim:
+        return sim.run(stop_time=stop_time, output_interval=output_interval, start_values=start_values,
+                       timeout=timeout)  # fmt: skip
 
 
 class _Cached:
@@ -396,8 +518,9 @@ class _Direct:
                 if st > 1:
                     inst.check(st, t, "fmi2SetReal")
 
-    def native(self, kernel):
-        """A runner of n base steps from k through the C kernel (same calls as `step`)."""
+    def native(self, kernel, groups: list[tuple], rows: np.ndarray, every: int, n_total: int):
+        """A runner of n base steps from k through the C kernel (same calls as `step`), which
+        records into `rows` (C-contiguous float64) as `_record` does."""
         from .native import WsOp
 
         flat, starts, keep = [], [0], []
@@ -437,12 +560,30 @@ class _Direct:
         fail_k, fail_j = ctypes.c_long(), ctypes.c_int()
         n_phases, base = len(self.phases), self.base
         meta = [op for _, op in flat]
+        assert rows.flags.c_contiguous and rows.dtype == np.float64
+        rec_ops = (WsOp * max(1, len(groups)))()
+        for r, (inst, vr, n, buf, cols, _) in enumerate(groups):
+            pos = (ctypes.c_int * len(cols))(*cols)
+            keep.append(pos)
+            w = rec_ops[r]
+            w.kind, w.tag, w.fn = 0, -1 - r, ctypes.cast(inst.get_real, ctypes.c_void_p).value
+            w.component, w.vr, w.n, w.buf = inst.c.value, ctypes.addressof(vr), n.value, ctypes.addressof(buf)
+            w.route_pos = ctypes.addressof(pos)
+        stride, rows_ptr, n_rows = rows.shape[1], rows.ctypes.data, ctypes.c_long()
 
-        def run(k0: int, n: int, t0: float) -> None:
-            st = kernel(ops_array, starts_array, n_phases, k0, n, t0, base, ctypes.byref(fail_k), ctypes.byref(fail_j))
+        def run(k0: int, n: int, t0: float, rows_done: int) -> int:
+            n_rows.value = rows_done
+            st = kernel(ops_array, starts_array, n_phases, k0, n, t0, base, rec_ops, len(groups), every, n_total,
+                        rows_ptr, stride, ctypes.byref(n_rows), ctypes.byref(fail_k), ctypes.byref(fail_j))  # fmt: skip
             if st == 0:
-                return
-            op, t = meta[fail_j.value], t0 + fail_k.value * base
+                return n_rows.value
+            t = t0 + fail_k.value * base
+            if fail_j.value < 0:  # a recording call
+                inst, _, _, buf, _, names = groups[-1 - fail_j.value]
+                if st < 0:
+                    _finite(inst, names, buf, t)
+                inst.check(st, t, "fmi2GetReal (recording)")
+            op = meta[fail_j.value]
             i = op[1]
             inst = self.instances[i]
             if op[0] == "get":
@@ -455,7 +596,8 @@ class _Direct:
             h = self.dec[i] * base
             inst.check(st, t, f"fmi2DoStep(t = {t:.6g} s, h = {h:g} s)")
 
-        run.keep = (ops_array, starts_array, keep)  # the kernel reads these buffers
+        run.rows_done = n_rows
+        run.keep = (ops_array, starts_array, keep, rec_ops, rows)  # the kernel reads these buffers
         return run
 
     def step(self, k: int, t: float) -> None:
@@ -475,12 +617,11 @@ def _finite(src: FmuInstance, names: tuple[str, ...], buf, t: float) -> None:
             raise CosimError(src.name, t, f"output {names[j]} = {x!r} is not finite")
 
 
-def _recorder(instances: list[FmuInstance], order: list[str], columns: list[str]):
+def _record_groups(instances: list[FmuInstance], order: list[str], columns: list[str]) -> list[tuple]:
+    """Per recorded component: (instance, vr array, count, buffer, row columns, names)."""
     by_comp: dict[str, list[tuple[int, str]]] = {}
     for j, col in enumerate(columns):
         comp, _, var = col.partition(".")
-        if comp not in order or var not in instances[order.index(comp)].vars:
-            raise ValueError(f"cannot record {col!r}: no such component variable")
         by_comp.setdefault(comp, []).append((j, var))
     groups = []
     for comp, items in by_comp.items():
@@ -489,15 +630,15 @@ def _recorder(instances: list[FmuInstance], order: list[str], columns: list[str]
         names = tuple(v for _, v in items)
         cols = [j + 1 for j, _ in items]
         groups.append((inst, inst.vr(names), ctypes.c_size_t(n), (ctypes.c_double * n)(), cols, names))
+    return groups
 
-    def rec(rows: np.ndarray, i: int, t: float) -> int:
-        rows[i, 0] = t
-        for inst, vr, n, buf, cols, names in groups:
-            st = inst.get_real(inst.c, vr, n, buf)
-            if st > 1:
-                inst.check(st, t, "fmi2GetReal (recording)")
-            _finite(inst, names, buf, t)
-            rows[i, cols] = buf
-        return i + 1
 
-    return rec
+def _record(groups: list[tuple], rows: np.ndarray, i: int, t: float) -> int:
+    rows[i, 0] = t
+    for inst, vr, n, buf, cols, names in groups:
+        st = inst.get_real(inst.c, vr, n, buf)
+        if st > 1:
+            inst.check(st, t, "fmi2GetReal (recording)")
+        _finite(inst, names, buf, t)
+        rows[i, cols] = buf
+    return i + 1

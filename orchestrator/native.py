@@ -75,6 +75,13 @@ def stepper():
         ctypes.c_long,
         ctypes.c_double,
         ctypes.c_double,
+        ctypes.POINTER(WsOp),
+        ctypes.c_int,
+        ctypes.c_long,
+        ctypes.c_long,
+        ctypes.c_void_p,
+        ctypes.c_long,
+        ctypes.POINTER(ctypes.c_long),
         ctypes.POINTER(ctypes.c_long),
         ctypes.POINTER(ctypes.c_int),
     ]

@@ -22,6 +22,7 @@ parameter.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tempfile
 import xml.etree.ElementTree as ET
@@ -33,6 +34,7 @@ from typing import Any
 from fmpy import read_model_description
 
 __all__ = [
+    "retime",
     "NS",
     "SystemDescriptionError",
     "Component",
@@ -103,6 +105,36 @@ class System:
     def variable(self, component: str, name: str):
         """The fmpy ScalarVariable `name` of `component`."""
         return _variables(self.components[component])[name]
+
+
+def retime(system: System, base_step: float | None = None, steps: dict[str, float] | None = None) -> System:
+    """A copy of `system` with another base step and component steps (default: each component's own).
+
+    Raises
+    ------
+    SystemDescriptionError
+        If a step is not a positive integer multiple of the base step, or names no component.
+    """
+    base = system.base_step if base_step is None else float(base_step)
+    if not (math.isfinite(base) and base > 0):
+        raise SystemDescriptionError(system.file, "base step", f"{base!r} s must be > 0")
+    steps = dict(steps or {})
+    for name in steps:
+        if name not in system.components:
+            raise SystemDescriptionError(system.file, "steps", f"unknown component {name!r}")
+    comps = {}
+    for name, c in system.components.items():
+        step = float(steps.get(name, c.step))
+        ratio = step / base
+        d = round(ratio)
+        if d < 1 or abs(ratio - d) > 1e-9 * ratio:
+            raise SystemDescriptionError(
+                system.file,
+                f"Component {name!r}",
+                f"step {step!r} s is not a positive integer multiple of the base step {base!r} s",
+            )
+        comps[name] = dataclasses.replace(c, step=step, decimation=d, parameters=dict(c.parameters))
+    return dataclasses.replace(system, base_step=base, components=comps, connections=list(system.connections))
 
 
 def _variables(c: Component) -> dict[str, Any]:

@@ -27,11 +27,15 @@ typedef struct {
 } ws_op;
 
 /* Base steps k0 .. k0 + n - 1; phase p runs ops[phase_start[p] .. phase_start[p + 1]).
+   Recording: after base step k, if (k + 1) is a multiple of rec_every or equals k_total, row
+   *n_rows of rows (stride doubles) gets the time t0 + (k + 1) base in column 0 and the values of
+   the n_rec fmi2GetReal operations rec[] in the columns rec[r].route_pos[0 .. n - 1].
    Returns 0, an FMI status above fmi2Warning, or -1 for a non-finite output; then *fail_step
-   and *fail_op tell where. */
+   and *fail_op tell where (a recording operation r is reported as fail_op = -1 - r). */
 __attribute__((visibility("default"))) int ws_run(const ws_op *ops, const int *phase_start, int n_phases,
-                                                  long k0, long n, double t0, double base, long *fail_step,
-                                                  int *fail_op) {
+                                                  long k0, long n, double t0, double base, const ws_op *rec,
+                                                  int n_rec, long rec_every, long k_total, double *rows,
+                                                  long stride, long *n_rows, long *fail_step, int *fail_op) {
     for (long k = k0; k < k0 + n; ++k) {
         const int p = (int)(k % n_phases);
         const double t = t0 + (double)k * base;
@@ -57,6 +61,28 @@ __attribute__((visibility("default"))) int ws_run(const ws_op *ops, const int *p
                 *fail_op = j;
                 return st;
             }
+        }
+        if (n_rec > 0 && ((k + 1) % rec_every == 0 || k + 1 == k_total)) {
+            double *row = rows + (*n_rows) * stride;
+            row[0] = t0 + (double)(k + 1) * base;
+            for (int r = 0; r < n_rec; ++r) {
+                const ws_op *op = &rec[r];
+                int st = ((get_fn)op->fn)(op->component, op->vr, op->n, op->buf);
+                if (st <= 1)
+                    for (size_t i = 0; i < op->n; ++i) {
+                        if (!isfinite(op->buf[i])) {
+                            st = -1;
+                            break;
+                        }
+                        row[op->route_pos[i]] = op->buf[i];
+                    }
+                if (st > 1 || st < 0) {
+                    *fail_step = k + 1;
+                    *fail_op = -1 - r;
+                    return st;
+                }
+            }
+            ++*n_rows;
         }
     }
     return 0;

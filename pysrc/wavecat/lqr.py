@@ -19,11 +19,12 @@ from typing import NamedTuple
 
 import control
 import numpy as np
+import scipy.linalg
 
 from .params import LqrWeights
 from .plant import PlantModel
 
-__all__ = ["LqrResult", "lqr_weights", "lqr_design", "control_force"]
+__all__ = ["LqrResult", "lqr_weights", "lqr_design", "lqr_gain", "control_force"]
 
 
 class LqrResult(NamedTuple):
@@ -81,6 +82,17 @@ def lqr_design(plant: PlantModel, weights: LqrWeights) -> LqrResult:
     K, P, poles = control.lqr(plant.A, plant.B, Q, R, N)
     K = np.asarray(K, dtype=float).reshape(1, -1)
     return LqrResult(K=K, P=np.asarray(P, dtype=float), poles=np.asarray(poles), Q=Q, R=R, N=N)
+
+
+def lqr_gain(plant: PlantModel, weights: LqrWeights) -> np.ndarray:
+    """K of eqs (17)-(18) alone, from `scipy.linalg.solve_continuous_are` (the GA's fast path).
+
+    The same gain as `lqr_design` (a test checks it) at about 70 % of its cost: no closed-loop
+    poles, no python-control system objects. N = 0 (eq 15), so K = R^-1 B^T P.
+    """
+    Q, R, _ = lqr_weights(plant, weights)
+    P = scipy.linalg.solve_continuous_are(plant.A, plant.B, Q, R)
+    return np.linalg.solve(R, plant.B.T @ P).reshape(1, -1)
 
 
 def control_force(K, x) -> float:

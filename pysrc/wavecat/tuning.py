@@ -1,0 +1,209 @@
+"""Section 4.3: tuning the LQR weights (e1, e2, e3) to minimise the fitness of eqs (19)-(21).
+
+The pieces the tuning loop is made of, free of any FMI:
+
+- `SearchSpace`: the variables the optimiser moves. ``linear`` searches e itself within the
+  bounds of eq (20), as the paper does; ``log10`` searches log10(e) within log10 of the bounds.
+- `Evaluation`: one candidate's fitness (eq 19 with the penalty of `wavecat.analysis.fitness`),
+  its RMS values, and the error that made it fail, if any.
+- `AnalyticFitness`: the fast backend: the exact stationary RMS (Lyapunov equation) of the
+  continuous model of eq (4). The co-simulation backend lives in `wavecat.orchestrator.optimize`
+  and returns the same `Evaluation`.
+- `differential_evolution`: scipy's differential evolution over the same space and fitness, a
+  second method to cross-check the GA (`wavecat.ga`).
+
+Why ``log10`` finds better optima. The bounds of eq (20) span eight decades (0.01 to 1e6), and
+the weights that matter differ by five of them: the reported optimum is (951632, 6.58, 15.25).
+A uniform initial population in the linear box puts 99.9 % of its values above 1000, heuristic
+crossover moves along the segment between parents, and the mutation steps scale with the range
+(1e6), so the region of small e2 and e3 is reached only by chance and explored coarsely: the
+result depends strongly on the seed. In log10 space each decade gets the same share of the
+initial population and the same resolution, and the fitness is a smooth function of log10 e
+(the Riccati solution depends on the ratios of the weights), so the GA converges to the same
+optimum from different seeds. `docs/ga.md` shows both on the same seeds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+import scipy.optimize
+
+from .analysis import E_BOUNDS, FAILED_FITNESS, Fitness, RmsResult, fitness, stationary_rms
+from .ga import validate_bounds
+from .lqr import lqr_gain
+from .params import LqrWeights, Scenario
+from .plant import state_space
+
+__all__ = [
+    "SPACES",
+    "SearchSpace",
+    "Evaluation",
+    "failed_evaluation",
+    "AnalyticFitness",
+    "DeResult",
+    "differential_evolution",
+]
+
+SPACES = ("linear", "log10")
+
+
+class SearchSpace:
+    """The optimiser's variables y and their map to the weights e = (e1, e2, e3).
+
+    Parameters
+    ----------
+    space : {"linear", "log10"}
+        ``linear``: y = e. ``log10``: y = log10(e).
+    bounds : (low, high)
+        Bounds of every e_i (default eq 20: 0.01 and 1e6), low < high, both > 0 for log10.
+    """
+
+    def __init__(self, space: str = "linear", bounds: tuple[float, float] = E_BOUNDS):
+        if space not in SPACES:
+            raise ValueError(f"space = {space!r} is invalid: must be one of {', '.join(SPACES)}")
+        lo, hi = (float(b) for b in bounds)
+        validate_bounds([lo], [hi])
+        if space == "log10" and lo <= 0:
+            raise ValueError(f"bounds = [{lo!r}, {hi!r}] are invalid for space log10: must be > 0")
+        self.space, self.bounds = space, (lo, hi)
+        y = (math.log10(lo), math.log10(hi)) if space == "log10" else (lo, hi)
+        self.lb, self.ub = np.full(3, y[0]), np.full(3, y[1])
+
+    def weights(self, Y) -> np.ndarray:
+        """e for rows of y: an (m, 3) array."""
+        Y = np.atleast_2d(np.asarray(Y, dtype=float))
+        return 10.0**Y if self.space == "log10" else Y.copy()
+
+    def __repr__(self) -> str:
+        return f"SearchSpace({self.space!r}, bounds={self.bounds})"
+
+
+class Evaluation(NamedTuple):
+    """One candidate's fitness."""
+
+    e: tuple[float, float, float]  #: the weights
+    fitness: Fitness  #: eq (19) with constraints and penalty
+    rms: RmsResult | None  #: RMS of the controlled system (None if it failed)
+    error: str | None  #: why the evaluation failed, else None
+    seconds: float  #: wall time of the evaluation
+
+    @property
+    def value(self) -> float:
+        return self.fitness.value
+
+
+def failed_evaluation(e: Sequence[float], error: str, seconds: float = 0.0) -> Evaluation:
+    """The Evaluation of a candidate that could not be evaluated: FAILED_FITNESS and the reason."""
+    nan3 = (math.nan, math.nan, math.nan)
+    return Evaluation(tuple(float(x) for x in e), Fitness(FAILED_FITNESS, math.nan, nan3, False), None, error, seconds)
+
+
+class AnalyticFitness:
+    """Fitness of eq (19) from the exact stationary RMS of eq (4) (`wavecat.analysis`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Vessel, wave and R; its e1..e3 are replaced by each candidate's.
+
+    Examples
+    --------
+    >>> from wavecat import PRESETS
+    >>> f = AnalyticFitness(PRESETS["paper-reported"])
+    >>> round(f.evaluate((951632.4648260964, 6.581172322675923, 15.251)).value, 4)
+    1.0472
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.plant = state_space(scenario.vessel, scenario.wave)
+        self.passive = stationary_rms(self.plant)
+
+    def evaluate(self, e: Sequence[float]) -> Evaluation:
+        started = time.perf_counter()
+        e = tuple(float(x) for x in e)
+        try:
+            w = LqrWeights(e1=e[0], e2=e[1], e3=e[2], R=self.scenario.weights.R)
+            K = lqr_gain(self.plant, w)
+            rms = stationary_rms(self.plant, K)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            return failed_evaluation(e, f"{type(exc).__name__}: {exc}", time.perf_counter() - started)
+        return Evaluation(e, fitness(self.passive, rms, e), rms, None, time.perf_counter() - started)
+
+    def __call__(self, E) -> list[Evaluation]:
+        """Evaluations of the rows of E, an (m, 3) array of weights."""
+        return [self.evaluate(row) for row in np.atleast_2d(E)]
+
+
+class DeResult(NamedTuple):
+    """Result of `differential_evolution`."""
+
+    x: np.ndarray  #: best point in the search space
+    fitness: float
+    generations: int
+    evaluations: int
+    best: np.ndarray  #: best fitness after each generation (0 = initial population)
+
+
+def differential_evolution(
+    evaluate: Callable[[np.ndarray], Any],
+    lb,
+    ub,
+    *,
+    population_size: int = 100,
+    generations: int = 20,
+    seed: int = 0,
+    callback: Callable[[int, float, np.ndarray], Any] | None = None,
+) -> DeResult:
+    """`scipy.optimize.differential_evolution` with the GA's budget, to cross-check it.
+
+    ``best1bin``, mutation (0.5, 1), recombination 0.7, Latin-hypercube start, no polishing and no
+    early stop, with ``ceil(population_size / n)`` members per variable, so that a run costs about
+    as many evaluations as the GA with the same population and generations. Candidates of a
+    generation are evaluated in one call ``evaluate(X)`` (X of shape (m, n)), as in `wavecat.ga`.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(X) -> m fitness values``.
+    lb, ub : array_like
+        Bounds of the search space.
+    population_size, generations : int
+        Total population (rounded up to a multiple of n) and generations after the first.
+    seed : int
+        Seed: the same seed gives the same run.
+    callback : callable, optional
+        ``callback(generation, best, x_best)`` after each generation.
+    """
+    lo, hi = validate_bounds(lb, ub)
+    if population_size < 5:
+        raise ValueError(f"population_size = {population_size!r} is invalid for differential evolution: must be >= 5")
+    if generations < 0:
+        raise ValueError(f"generations = {generations!r} is invalid: must be >= 0")
+    n = lo.size
+    best: list[float] = []
+    count = [0, math.inf, None]  # evaluations, best value, best x
+
+    def batch(X: np.ndarray) -> np.ndarray:  # scipy passes (n, S)
+        Xr = np.atleast_2d(X.T)
+        s = np.asarray(evaluate(Xr), dtype=float).reshape(-1)
+        s = np.where(np.isfinite(s), s, FAILED_FITNESS)
+        count[0] += s.size
+        i = int(np.argmin(s))
+        if s[i] < count[1]:
+            count[1], count[2] = float(s[i]), Xr[i].copy()
+        best.append(count[1])
+        if callback is not None:
+            callback(len(best) - 1, count[1], count[2])
+        return s
+
+    res = scipy.optimize.differential_evolution(
+        batch, list(zip(lo, hi, strict=True)), maxiter=generations, popsize=math.ceil(population_size / n),
+        tol=0.0, atol=0.0, polish=False, rng=np.random.default_rng(seed), vectorized=True, updating="deferred",
+    )  # fmt: skip
+    return DeResult(np.asarray(res.x), float(res.fun), len(best) - 1, count[0], np.array(best))
