@@ -10,8 +10,12 @@ Examples
     wavecat kp-sweep --out results               # Figure 3 as PNG + CSV
     wavecat simulate orchestrator/systems/semi_active.ssd --stop-time 60 --set controller.R=0.001
     wavecat compare --preset paper-reported --out results     # Figures 16-17: passive vs LQR co-simulated
+    wavecat optimize --workers 2                 # the paper's GA (Table 2) over FMU co-simulations
+    wavecat optimize --fitness analytic --space log10 --json
+    wavecat optimize --resume results/optimize   # continue a killed or interrupted run
 
-Exit codes: 0 success, 2 invalid command line or parameter value (one line on stderr).
+Exit codes: 0 success, 1 failed run, 2 invalid command line or parameter value (one line on
+stderr), 130 interrupted (Ctrl-C; an optimisation keeps its checkpoint).
 """
 
 from __future__ import annotations
@@ -112,7 +116,145 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="wave seed (default: the systems')")
     _add_cosim_options(p)
     p.set_defaults(func=_cmd_compare)
+
+    _add_optimize_parser(sub)
     return parser
+
+
+def _add_optimize_parser(sub) -> None:
+    from wavecat.analysis import E_BOUNDS
+    from wavecat.ga import GaOptions
+
+    from .optimize import BACKENDS, METHODS, CosimSettings
+
+    ga, cs = GaOptions(), CosimSettings()
+    p = sub.add_parser(
+        "optimize",
+        help="tune the LQR weights e1, e2, e3 with the GA of section 4.3 (Figures 15-17)",
+        description="Genetic algorithm (MATLAB ga semantics, Table 2 defaults) or differential evolution "
+        "over the LQR weights; each fitness evaluation is a co-simulation of the FMUs (or the exact "
+        "analytic model). Writes convergence (Figure 15), the RMS table, Figures 16-17, logs and a "
+        "checkpoint per generation to --out.",
+    )
+    g = p.add_argument_group("method")
+    g.add_argument("--method", default="ga", help=f"{' or '.join(METHODS)} (default ga)")
+    g.add_argument("--fitness", default="cosim", help=f"{' or '.join(BACKENDS)} (default cosim)")
+    g.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
+    g.add_argument("--space", default="linear", help="linear (the paper) or log10 (default linear)")
+    g.add_argument("--bounds", type=float, nargs=2, default=E_BOUNDS, metavar=("LO", "HI"),
+                   help=f"bounds of each e_i, eq (20) (default {E_BOUNDS[0]:g} {E_BOUNDS[1]:g})")  # fmt: skip
+    g.add_argument("--seed", type=int, default=0, help="seed of the GA (default 0)")
+    g = p.add_argument_group("GA options (Table 2)")
+    g.add_argument("--population", type=int, default=ga.population_size, help=f"(default {ga.population_size})")
+    g.add_argument("--elite", type=int, default=ga.elite_count, help=f"elite count (default {ga.elite_count})")
+    g.add_argument("--crossover-fraction", type=float, default=ga.crossover_fraction,
+                   help=f"(default {ga.crossover_fraction})")  # fmt: skip
+    g.add_argument("--crossover-ratio", type=float, default=ga.crossover_ratio,
+                   help=f"heuristic crossover ratio (default {ga.crossover_ratio})")  # fmt: skip
+    g.add_argument("--generations", type=int, default=ga.max_generations, help=f"(default {ga.max_generations})")
+    g.add_argument("--stall-generations", type=int, default=ga.max_stall_generations,
+                   help=f"(default {ga.max_stall_generations})")  # fmt: skip
+    g.add_argument("--function-tolerance", type=float, default=ga.function_tolerance,
+                   help=f"(default {ga.function_tolerance:g})")  # fmt: skip
+    g = p.add_argument_group("co-simulation fitness")
+    g.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
+    g.add_argument(
+        "--stop-time", type=float, default=cs.stop_time, help=f"per candidate [s] (default {cs.stop_time:g})"
+    )
+    g.add_argument(
+        "--transient", type=float, default=cs.transient, help=f"left out of the RMS [s] (default {cs.transient:g})"
+    )
+    g.add_argument("--base-step", type=float, default=cs.base_step,
+                   help=f"wave, pontoon, vessel step [s] (default {cs.base_step:g})")  # fmt: skip
+    g.add_argument("--controller-step", type=float, default=cs.controller_step,
+                   help=f"controller step [s] (default {cs.controller_step:g})")  # fmt: skip
+    g.add_argument(
+        "--wave-seed", type=int, default=cs.wave_seed, help=f"the candidates' common wave (default {cs.wave_seed})"
+    )
+    g.add_argument("--schedule", default=cs.schedule, help=f"zero-delay or jacobi (default {cs.schedule})")
+    g.add_argument("--timeout", type=float, default=cs.timeout, help=f"per candidate [s] (default {cs.timeout:g})")
+    g = p.add_argument_group("execution and output")
+    g.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run the evaluations on a Dask cluster")
+    g.add_argument("--out", type=Path, default=Path("results/optimize"), help="run folder (default results/optimize)")
+    g.add_argument("--force", action="store_true", help="discard a run already in --out")
+    g.add_argument("--resume", type=Path, default=None, metavar="DIR", help="continue the run in DIR")
+    g.add_argument("--stop-after", type=int, default=None, metavar="G", help="stop (resumably) after generation G")
+    g.add_argument("--report-stop-time", type=float, default=300.0,
+                   help="co-simulated time of Figures 16-17 [s] (default 300)")  # fmt: skip
+    g.add_argument("--no-figures", action="store_true", help="skip the co-simulation of Figures 16-17")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar and generation lines")
+    g.add_argument("--json", action="store_true", help="print one JSON object (best, fitness, reductions, ...)")
+    p.set_defaults(func=_cmd_optimize)
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    import shutil
+
+    from wavecat.ga import GaOptions
+
+    from .optimize import CosimSettings, Interrupted, OptimizeConfig, run_optimize, write_report
+    from .ssp import SystemDescriptionError
+    from .systems import SYSTEMS_DIR
+
+    try:
+        config = OptimizeConfig(
+            method=args.method, fitness=args.fitness, preset=args.preset, space=args.space,
+            bounds=tuple(args.bounds), seed=args.seed,
+            ga=GaOptions(population_size=args.population, elite_count=args.elite,
+                         crossover_fraction=args.crossover_fraction, crossover_ratio=args.crossover_ratio,
+                         max_generations=args.generations, max_stall_generations=args.stall_generations,
+                         function_tolerance=args.function_tolerance),
+            cosim=CosimSettings(systems_dir=str(args.systems or SYSTEMS_DIR), base_step=args.base_step,
+                                controller_step=args.controller_step, stop_time=args.stop_time,
+                                transient=args.transient, wave_seed=args.wave_seed, schedule=args.schedule,
+                                timeout=args.timeout),
+        )  # fmt: skip
+    except ValueError as exc:
+        raise _UsageError(_option_names(str(exc))) from None
+    if args.stop_after is not None and args.stop_after < 0:
+        raise _UsageError(f"--stop-after {args.stop_after}: must be an integer >= 0")
+    out = args.resume if args.resume is not None else args.out
+    if args.force and args.resume is None and out.exists():
+        shutil.rmtree(out)
+    try:
+        result = run_optimize(config, out, resume=args.resume is not None, workers=args.workers,
+                              scheduler=args.scheduler, progress=not args.no_progress,
+                              stop_after=args.stop_after)  # fmt: skip
+    except Interrupted:
+        print(
+            f"wavecat optimize: interrupted; the checkpoint is kept: wavecat optimize --resume {out}", file=sys.stderr
+        )
+        return 130
+    except (ValueError, SystemDescriptionError) as exc:
+        raise _UsageError(_option_names(str(exc))) from None
+    except RuntimeError as exc:
+        print(f"wavecat optimize: error: {exc}", file=sys.stderr)
+        return 1
+    paths = write_report(result, report_stop_time=args.report_stop_time, figures=not args.no_figures)
+    if args.json:
+        print(json.dumps(result.summary()))
+    else:
+        print(paths["markdown"].read_text())
+        print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
+_OPTION_NAMES = {"population_size": "--population", "elite_count": "--elite", "crossover_fraction":
+                 "--crossover-fraction", "crossover_ratio": "--crossover-ratio", "max_generations": "--generations",
+                 "max_stall_generations": "--stall-generations", "function_tolerance": "--function-tolerance",
+                 "base_step": "--base-step", "controller_step": "--controller-step", "stop_time": "--stop-time",
+                 "wave_seed": "--wave-seed", "workers": "--workers", "bounds": "--bounds", "space": "--space",
+                 "method": "--method", "fitness": "--fitness", "transient": "--transient", "timeout": "--timeout",
+                 "schedule": "--schedule", "seed": "--seed", "scheduler": "--scheduler"}  # fmt: skip
+
+
+def _option_names(message: str) -> str:
+    """'population_size = 1 is invalid' -> '--population 1 is invalid' (the user's words)."""
+    head, sep, rest = message.partition(" = ")
+    if sep and head in _OPTION_NAMES:
+        return f"{_OPTION_NAMES[head]} = {rest}"
+    return message
 
 
 def _add_cosim_options(p: argparse.ArgumentParser) -> None:

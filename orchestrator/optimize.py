@@ -9,9 +9,9 @@ Backends (`FitnessSpec`)
     is fixed: common random numbers), so the differences between candidates are not drowned in
     sampling noise; the passive baseline is co-simulated once, by the parent process, and handed
     to every worker. The systems are retimed (`CosimSettings`): by default the wave, pontoon and
-    vessel FMUs step at 5 ms and the controller at 10 ms (the shipped 10 ms controller), 32 s per
+    vessel FMUs step at 5 ms and the controller at 10 ms (the shipped 10 ms controller), 24 s per
     candidate of which the first 2 s are discarded. docs/ga.md gives the coupling bias of these
-    steps and the statistical error of the reductions over 30 s.
+    steps and the statistical error of the reductions over 22 s.
     ``analytic``: `wavecat.tuning.AnalyticFitness`, the exact stationary RMS of eq (4).
 
 Executors
@@ -100,7 +100,7 @@ class CosimSettings:
     systems_dir: str = str(SYSTEMS_DIR)  #: folder with passive.ssd and semi_active.ssd
     base_step: float = 0.005  #: step of the wave, pontoon and vessel FMUs [s]
     controller_step: float = 0.01  #: step of the controller FMU [s]
-    stop_time: float = 32.0  #: co-simulated time per candidate [s]
+    stop_time: float = 24.0  #: co-simulated time per candidate [s]
     transient: float = 2.0  #: start discarded from the RMS [s]
     wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
     schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.master)
@@ -167,7 +167,8 @@ class CosimFitness:
         r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
         if r.error:
             log.warning("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
-            return failed_evaluation(e, r.error, time.perf_counter() - started)
+            t_last = float(r.data["time"][-1]) if len(r.data) else 0.0
+            return failed_evaluation(e, r.error, time.perf_counter() - started, t_last / s.stop_time)
         rms = indicator_rms(r.data, s.transient)
         return Evaluation(e, fitness(self.passive, rms, e), rms, None, time.perf_counter() - started)
 
@@ -537,7 +538,7 @@ def run_optimize(
     def evaluate(Y: np.ndarray) -> np.ndarray:
         E = space.weights(Y)
         g = current["generation"]
-        with tqdm(total=len(E), desc=f"generation {g:3d}", unit="eval", file=sys.stderr, disable=not progress,
+        with tqdm(total=len(E), desc=f"generation {g:3d}", unit="eval", file=sys.stderr, disable=None if progress else True,
                   leave=False, dynamic_ncols=True) as bar:  # fmt: skip
             evs = executor.evaluate(spec, E, sigint, bar.update)
         current["evs"] = evs
@@ -621,7 +622,10 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     printed = analyze(PRESETS["paper-as-printed"])
     d = round(cfg.cosim.controller_step / cfg.cosim.base_step)
     disc_p = CoupledLoop(tuned, cfg.cosim.base_step, 1, cfg.cosim.schedule, controlled=False).stationary_rms()
-    disc_c = CoupledLoop(tuned, cfg.cosim.base_step, d, cfg.cosim.schedule, controlled=True).stationary_rms()
+    try:
+        disc_c = CoupledLoop(tuned, cfg.cosim.base_step, d, cfg.cosim.schedule, controlled=True).stationary_rms()
+    except ValueError:  # the sampled loop is unstable at this e
+        disc_c = RmsResult(math.inf, math.inf, math.inf, math.inf)
     ev = result.evaluation
     table = {
         k: {
@@ -662,7 +666,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     paths["markdown"].write_text(report_markdown(report))
     plot_convergence(result.best, result.mean, paths["figure15"],
                      title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip
-    if figures:
+    if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems, write_comparison
 
         cmp = compare_systems(cfg.preset, systems_dir=Path(cfg.cosim.systems_dir), stop_time=report_stop_time,

@@ -97,10 +97,19 @@ class Evaluation(NamedTuple):
         return self.fitness.value
 
 
-def failed_evaluation(e: Sequence[float], error: str, seconds: float = 0.0) -> Evaluation:
-    """The Evaluation of a candidate that could not be evaluated: FAILED_FITNESS and the reason."""
+def failed_evaluation(e: Sequence[float], error: str, seconds: float = 0.0, completed: float = 0.0) -> Evaluation:
+    """The Evaluation of a candidate that could not be evaluated, with the reason.
+
+    Its fitness is ``FAILED_FITNESS (2 - completed)``, with `completed` in [0, 1] the fraction of
+    the simulated time the candidate survived: between 1e6 and 2e6, far above every candidate
+    that was evaluated, and graded so that among diverging controllers (a sampled LQR with too
+    high gains) the slower-diverging ones rank first, which leads the population towards the
+    stable ones (the "guiding" penalty of the text after eq 21).
+    """
+    c = min(1.0, max(0.0, float(completed))) if math.isfinite(completed) else 0.0
     nan3 = (math.nan, math.nan, math.nan)
-    return Evaluation(tuple(float(x) for x in e), Fitness(FAILED_FITNESS, math.nan, nan3, False), None, error, seconds)
+    fit = Fitness(FAILED_FITNESS * (2.0 - c), math.nan, nan3, False)
+    return Evaluation(tuple(float(x) for x in e), fit, None, error, seconds)
 
 
 class AnalyticFitness:
