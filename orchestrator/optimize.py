@@ -538,8 +538,9 @@ def run_optimize(
     def evaluate(Y: np.ndarray) -> np.ndarray:
         E = space.weights(Y)
         g = current["generation"]
-        with tqdm(total=len(E), desc=f"generation {g:3d}", unit="eval", file=sys.stderr, disable=None if progress else True,
-                  leave=False, dynamic_ncols=True) as bar:  # fmt: skip
+        bar = tqdm(total=len(E), desc=f"generation {g:3d}", unit="eval", file=sys.stderr, leave=False,
+                   disable=None if progress else True, dynamic_ncols=True)  # off when stderr is no terminal
+        with bar:
             evs = executor.evaluate(spec, E, sigint, bar.update)
         current["evs"] = evs
         for ev in evs:
