@@ -58,7 +58,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["GaOptions", "GaState", "GaResult", "ga", "ga_start", "ga_step", "stop_reason", "validate_bounds"]
+__all__ = [
+    "GaOptions",
+    "GaState",
+    "GaResult",
+    "ga",
+    "ga_start",
+    "ga_step",
+    "stop_reason",
+    "validate_bounds",
+    "rank_scaling",
+    "stochastic_uniform",
+    "heuristic_crossover",
+]
 
 _SQRT_EPS = math.sqrt(np.finfo(float).eps)
 
@@ -167,7 +179,7 @@ def validate_bounds(lb, ub) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = np.atleast_1d(np.asarray(lb, dtype=float)), np.atleast_1d(np.asarray(ub, dtype=float))
     if lo.shape != hi.shape or lo.ndim != 1 or lo.size == 0:
         raise ValueError(f"bounds must be two vectors of one length, got {lo.shape} and {hi.shape}")
-    for i, (a, b) in enumerate(zip(lo, hi, strict=True)):
+    for i, (a, b) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
         if not (math.isfinite(a) and math.isfinite(b) and a < b):
             raise ValueError(
                 f"bounds of variable {i + 1} = [{a!r}, {b!r}] are invalid: must be finite with lower < upper"
@@ -223,15 +235,9 @@ def ga_step(evaluate: Callable, state: GaState, options: GaOptions) -> GaState:
     n_elite, n_xover, n_mut = options.counts
     n_par = 2 * n_xover + n_mut
 
-    # 1. rank scaling
     order = np.argsort(scores, kind="stable")
-    expectation = np.empty(N)
-    expectation[order] = 1.0 / np.sqrt(np.arange(1, N + 1))
-    expectation *= n_par / expectation.sum()
-    # 2. stochastic uniform selection, then shuffle
-    wheel = np.cumsum(expectation) / n_par
-    pointers = rng.random() / n_par + np.arange(n_par) / n_par
-    parents = np.minimum(np.searchsorted(wheel, pointers, side="right"), N - 1)
+    expectation = rank_scaling(scores, n_par)  # 1.
+    parents = stochastic_uniform(expectation, n_par, rng.random() / n_par)  # 2.
     parents = parents[rng.permutation(n_par)]
     # 3. elite
     elite = pop[order[:n_elite]]
@@ -241,11 +247,7 @@ def ga_step(evaluate: Callable, state: GaState, options: GaOptions) -> GaState:
     for k in range(n_xover):
         i1, i2 = parents[2 * k], parents[2 * k + 1]
         p1, p2 = pop[i1], pop[i2]
-        child = (
-            p2 + options.crossover_ratio * (p1 - p2)
-            if scores[i1] < scores[i2]
-            else p1 + options.crossover_ratio * (p2 - p1)
-        )
+        child = heuristic_crossover(p1, scores[i1], p2, scores[i2], options.crossover_ratio)
         if np.any(child < lo) or np.any(child > hi):
             alpha = rng.random()
             child = alpha * p1 + (1.0 - alpha) * p2
@@ -271,6 +273,30 @@ def ga_step(evaluate: Callable, state: GaState, options: GaOptions) -> GaState:
                   state.evaluations + kids.shape[0], rng.bit_generator.state, lo, hi)  # fmt: skip
     _record(new)
     return new
+
+
+def rank_scaling(scores: np.ndarray, n_parents: int) -> np.ndarray:
+    """Step 1: expectation 1 / sqrt(rank) (rank 1 = lowest score, ties in index order), summing to n_parents."""
+    order = np.argsort(scores, kind="stable")
+    expectation = np.empty(len(scores))
+    expectation[order] = 1.0 / np.sqrt(np.arange(1, len(scores) + 1))
+    return expectation * (n_parents / expectation.sum())
+
+
+def stochastic_uniform(expectation: np.ndarray, n_parents: int, offset: float) -> np.ndarray:
+    """Step 2: indices hit by n_parents pointers offset + j / n_parents on the cumulative wheel.
+
+    `offset` is in [0, 1 / n_parents); individual i owns the wheel interval
+    [sum(expectation[:i]), sum(expectation[:i + 1])) / n_parents.
+    """
+    wheel = np.cumsum(expectation) / n_parents
+    pointers = offset + np.arange(n_parents) / n_parents
+    return np.minimum(np.searchsorted(wheel, pointers, side="right"), len(expectation) - 1)
+
+
+def heuristic_crossover(p1: np.ndarray, s1: float, p2: np.ndarray, s2: float, ratio: float) -> np.ndarray:
+    """Step 4: the child worse + ratio (better - worse); parent 1 is the better one if s1 < s2."""
+    return p2 + ratio * (p1 - p2) if s1 < s2 else p1 + ratio * (p2 - p1)
 
 
 def _mutate(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, span: np.ndarray, sigma: float, rng) -> np.ndarray:
