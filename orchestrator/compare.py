@@ -77,7 +77,8 @@ def indicator_rms(data: np.ndarray, transient: float) -> RmsResult:
     """RMS of acc, travel, pontoon and U over the samples at t >= transient of a co-simulation."""
     s = indicator_series(data)
     keep = s["time"] >= transient
-    return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in ("acc", "travel", "pontoon", "U")))
+    with np.errstate(over="ignore"):  # a diverging run: inf, judged by the caller
+        return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in ("acc", "travel", "pontoon", "U")))
 
 
 def _pack(passive: RmsResult, controlled: RmsResult) -> dict[str, Any]:

@@ -309,10 +309,10 @@ class _Executor:
         pending = set(futures)
         try:
             while pending:
-                if self.client is not None:
-                    from distributed import wait as dask_wait
-
-                    done = dask_wait(list(pending), timeout=0.2, return_when="FIRST_COMPLETED").done
+                if self.client is not None:  # Dask futures: poll (no default client to wait on)
+                    done = {f for f in pending if f.done()}
+                    if not done:
+                        time.sleep(0.02)
                 else:
                     done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
                 for f in done:
@@ -538,8 +538,15 @@ def run_optimize(
     def evaluate(Y: np.ndarray) -> np.ndarray:
         E = space.weights(Y)
         g = current["generation"]
-        bar = tqdm(total=len(E), desc=f"generation {g:3d}", unit="eval", file=sys.stderr, leave=False,
-                   disable=None if progress else True, dynamic_ncols=True)  # off when stderr is no terminal
+        bar = tqdm(
+            total=len(E),
+            desc=f"generation {g:3d}",
+            unit="eval",
+            file=sys.stderr,
+            leave=False,
+            disable=None if progress else True,
+            dynamic_ncols=True,
+        )  # off when stderr is no terminal
         with bar:
             evs = executor.evaluate(spec, E, sigint, bar.update)
         current["evs"] = evs
@@ -671,9 +678,10 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         from .compare import compare_systems, write_comparison
 
         cmp = compare_systems(cfg.preset, systems_dir=Path(cfg.cosim.systems_dir), stop_time=report_stop_time,
-                              seed=cfg.cosim.wave_seed, scenario=tuned)  # fmt: skip
+                              transient=min(5.0, 0.1 * report_stop_time), seed=cfg.cosim.wave_seed,
+                              scenario=tuned)  # fmt: skip
         for k, p in write_comparison(cmp, out).items():
-            paths[k] = p
+            paths[k if k.startswith("figure") else f"compare_{k}"] = p
     return paths
 
 

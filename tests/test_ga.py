@@ -27,7 +27,12 @@ def test_table_2_defaults_give_the_paper_generation_layout():
     # 10 elite, round(0.4 * 90) = 36 crossover and 54 mutation children; 100 + 20 * 90 evaluations
     assert o.counts == (10, 36, 54)
     assert o.evaluations() == 1900
-    assert (o.population_size, o.max_generations, o.max_stall_generations, o.function_tolerance) == (100, 20, 20, 1e-100)
+    assert (o.population_size, o.max_generations, o.max_stall_generations, o.function_tolerance) == (
+        100,
+        20,
+        20,
+        1e-100,
+    )
     assert o.crossover_ratio == 1.2
 
 
@@ -35,7 +40,10 @@ def test_table_2_defaults_give_the_paper_generation_layout():
     "kwargs, text",
     [
         ({"population_size": 1}, "population_size = 1 is invalid: must be >= 2"),
-        ({"population_size": 10, "elite_count": 10}, "elite_count = 10 is invalid: must be in [0, population_size - 1 = 9]"),
+        (
+            {"population_size": 10, "elite_count": 10},
+            "elite_count = 10 is invalid: must be in [0, population_size - 1 = 9]",
+        ),
         ({"crossover_fraction": 1.5}, "crossover_fraction = 1.5 is invalid: must be in [0, 1]"),
         ({"max_stall_generations": 0}, "max_stall_generations = 0 is invalid"),
         ({"population_size": 2.5}, "population_size = 2.5 is invalid: must be an integer"),
@@ -106,8 +114,15 @@ def test_elitism_keeps_the_best_and_mutation_keeps_the_bounds():
 
 
 def test_stall_test_stops_a_flat_run():
-    res = ga(lambda X: np.ones(len(X)), [0], [1], GaOptions(population_size=6, elite_count=1, max_generations=50,
-                                                             max_stall_generations=5, function_tolerance=0.0), seed=0)
+    res = ga(
+        lambda X: np.ones(len(X)),
+        [0],
+        [1],
+        GaOptions(
+            population_size=6, elite_count=1, max_generations=50, max_stall_generations=5, function_tolerance=0.0
+        ),
+        seed=0,
+    )
     assert res.stop_reason == "stall" and res.generations == 5
 
 

@@ -96,5 +96,10 @@ def lqr_gain(plant: PlantModel, weights: LqrWeights) -> np.ndarray:
 
 
 def control_force(K, x) -> float:
-    """Eq (16): U = -K x [N] for a gain K and a state x = [zs', zu', zs, zu, w] (sequences of 5)."""
-    return -float(np.dot(K, x))
+    """Eq (16): U = -K x [N] for a gain K and a state x = [zs', zu', zs, zu, w] (sequences of 5).
+
+    Plain float arithmetic: a diverging loop yields inf or nan (which the co-simulation master
+    reports as a non-finite output), without numpy's overflow warnings.
+    """
+    k = np.ravel(K).tolist() if isinstance(K, np.ndarray) else K
+    return -sum(a * b for a, b in zip(k, x, strict=True))

@@ -1,0 +1,228 @@
+"""The GA over co-simulations (wavecat.orchestrator.optimize): exact fitness, executors, resume, CLI."""
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from wavecat.analysis import FAILED_FITNESS, fitness
+from wavecat.analysis import RmsResult as Rms
+from wavecat.ga import GaOptions
+from wavecat.orchestrator.optimize import (
+    CosimFitness,
+    CosimSettings,
+    Interrupted,
+    OptimizeConfig,
+    run_optimize,
+    write_report,
+)
+from wavecat.presets import PRESETS
+from wavecat.sampled import CoupledLoop
+from wavecat.waves import WaveGenerator
+
+PAPER_E = (951632.4648260964, 6.581172322675923, 15.251)
+OTHER_E = (2000.0, 50000.0, 40.0)
+
+
+@pytest.fixture(scope="module")
+def settings(systems_dir):
+    return CosimSettings(systems_dir=str(systems_dir), stop_time=4.0, transient=1.0, wave_seed=3)
+
+
+def _rms(out, keep):
+    return Rms(*(float(np.sqrt(np.mean(out[k][keep] ** 2))) for k in ("acc", "travel", "pontoon", "U")))
+
+
+def test_cosim_fitness_is_the_exact_loop_on_the_common_wave(settings):
+    """Independent reference: the wave sampled by wavecat.waves, the loop by wavecat.sampled."""
+    sc = PRESETS["paper-reported"]
+    h, d, n = settings.base_step, 2, int(round(settings.stop_time / settings.base_step))
+    gen = WaveGenerator(sc.wave, seed=settings.wave_seed)
+    w = np.concatenate([[gen.w], gen.advance(h, n)])
+    keep = np.arange(n + 1) * h >= settings.transient
+    passive = _rms(CoupledLoop(sc, h, 1, controlled=False).run(w), keep)
+    tuned = sc.replace(e1=OTHER_E[0], e2=OTHER_E[1], e3=OTHER_E[2])
+    controlled = _rms(CoupledLoop(tuned, h, d, controlled=True).run(w), keep)
+    fit = CosimFitness("paper-reported", settings)
+    try:
+        ev = fit.evaluate(OTHER_E)
+    finally:
+        fit.close()
+    assert ev.error is None
+    np.testing.assert_allclose(np.array(fit.passive)[:3], np.array(passive)[:3], rtol=1e-10)
+    np.testing.assert_allclose(np.array(ev.rms)[:3], np.array(controlled)[:3], rtol=1e-10)
+    assert ev.value == pytest.approx(fitness(passive, controlled, OTHER_E).value, rel=1e-10)
+
+
+def test_reset_between_candidates_equals_fresh_instances(settings):
+    fit = CosimFitness("paper-as-printed", settings)
+    try:
+        a1, b1, a2 = fit.evaluate(PAPER_E), fit.evaluate(OTHER_E), fit.evaluate(PAPER_E)
+        runs = fit.sim.runs
+    finally:
+        fit.close()
+    fresh = CosimFitness("paper-as-printed", settings, passive=fit.passive)
+    try:
+        b2 = fresh.evaluate(OTHER_E)
+    finally:
+        fresh.close()
+    assert runs == 3  # one Simulation, reset between runs
+    assert a1.value == a2.value and b1.value == b2.value and a1.value != b1.value  # bit for bit
+
+
+def test_a_failed_candidate_gets_the_graded_penalty_and_the_run_goes_on(settings):
+    fit = CosimFitness("paper-as-printed", settings)
+    slow = CosimFitness("paper-as-printed", CosimSettings(**{**settings.__dict__, "timeout": 1e-9}), fit.passive)
+    try:
+        timed_out = slow.evaluate(PAPER_E)
+        diverged = fit.evaluate((1e6, 1e6, 1e6))  # a sampled LQR with too high gains at 10 ms
+        good, again = fit.evaluate(PAPER_E), fit.evaluate(PAPER_E)
+    finally:
+        slow.close()
+        fit.close()
+    assert "timeout" in timed_out.error and timed_out.value >= FAILED_FITNESS
+    assert "is not finite" in diverged.error and FAILED_FITNESS < diverged.value < 2 * FAILED_FITNESS
+    assert good.error is None and good.value < 3 and good.value == again.value
+
+
+def _config(settings, **kw):
+    ga = GaOptions(population_size=6, elite_count=1, max_generations=2)
+    return OptimizeConfig(fitness="cosim", space="log10", seed=11, ga=ga, cosim=settings, **kw)
+
+
+def _same(a, b):
+    assert a.e == b.e and a.evaluation.value == b.evaluation.value and a.evaluations == b.evaluations
+    np.testing.assert_array_equal(a.best, b.best)
+    np.testing.assert_array_equal(a.mean, b.mean)
+
+
+@pytest.fixture(scope="module")
+def reference_run(settings, tmp_path_factory):
+    return run_optimize(_config(settings), tmp_path_factory.mktemp("ref"), progress=False)
+
+
+def test_two_worker_processes_give_the_in_process_result(settings, reference_run, tmp_path):
+    par = run_optimize(_config(settings), tmp_path, workers=2, progress=False)
+    _same(par, reference_run)
+    assert par.evaluations == 6 + 2 * 5
+    logged = (tmp_path / "evaluations.csv").read_text().splitlines()
+    assert len(logged) == 1 + par.evaluations
+
+
+def test_a_dask_local_cluster_gives_the_in_process_result(settings, reference_run, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="installed by the test extras; see pyproject.toml")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, silence_logs=50) as cluster:  # fmt: skip
+        res = run_optimize(_config(settings), tmp_path, scheduler=cluster.scheduler_address, progress=False)
+    _same(res, reference_run)
+
+
+def test_stopped_and_resumed_equals_uninterrupted(settings, reference_run, tmp_path):
+    with pytest.raises(Interrupted):
+        run_optimize(_config(settings), tmp_path, stop_after=1, progress=False)
+    ck = json.loads((tmp_path / "checkpoint.json").read_text())
+    assert ck["state"]["generation"] == 1
+    with pytest.raises(ValueError, match="already holds a run"):
+        run_optimize(_config(settings), tmp_path, progress=False)
+    res = run_optimize(None, tmp_path, resume=True, progress=False)
+    _same(res, reference_run)
+    gens = json.loads((tmp_path / "generations.json").read_text())
+    assert [g["generation"] for g in gens] == [0, 1, 2]
+
+
+def test_report_files(settings, reference_run):
+    paths = write_report(reference_run, report_stop_time=5.0)
+    for key in ("json", "markdown", "figure15", "figure16", "figure17", "compare_csv", "compare_json"):
+        assert paths[key].is_file() and paths[key].stat().st_size > 0, key
+    rep = json.loads(paths["json"].read_text())
+    assert rep["table"]["acc"]["paper_reported_pct"] == 85.82
+    assert rep["fitness_agreement"]["run"] == reference_run.evaluation.value
+    assert len(rep["K"]) == 5 and rep["evaluations"] == reference_run.evaluations
+    assert "| cabin acceleration" in paths["markdown"].read_text()
+
+
+def _cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args], capture_output=True,
+                          text=True, **kw)  # fmt: skip
+
+
+CLI_RUN = ["--population", "8", "--elite", "1", "--generations", "3", "--space", "log10", "--stop-time", "20",
+           "--transient", "1", "--no-figures", "--seed", "2"]  # fmt: skip
+
+
+def _wait_for_generation(proc, ck, g, limit=120.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < limit:
+        if ck.is_file():
+            try:
+                if json.loads(ck.read_text())["state"]["generation"] >= g:
+                    return
+            except (ValueError, KeyError):
+                pass  # being replaced
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.01)
+    raise AssertionError("no checkpoint")
+
+
+@pytest.mark.parametrize("how", ["kill", "ctrl-c"])
+def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(systems_dir, tmp_path, how):
+    args = [*CLI_RUN, "--systems", str(systems_dir)]
+    full = _cli(*args, "--out", str(tmp_path / "full"), "--json")
+    assert full.returncode == 0, full.stderr
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args, "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    _wait_for_generation(proc, out / "checkpoint.json", 1)
+    assert proc.poll() is None  # still running: the run is really cut short
+    proc.send_signal(signal.SIGKILL if how == "kill" else signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    if how == "kill":
+        assert proc.returncode == -signal.SIGKILL
+    else:
+        assert proc.returncode == 130, err
+        assert f"--resume {out}" in err
+    gen = json.loads((out / "checkpoint.json").read_text())["state"]["generation"]
+    assert 1 <= gen < 3
+    resumed = _cli("--resume", str(out), "--json", "--no-figures")
+    assert resumed.returncode == 0, resumed.stderr
+    a, b = json.loads(full.stdout), json.loads(resumed.stdout)
+    assert a["best"] == b["best"] and a["fitness"] == b["fitness"] and a["evaluations"] == b["evaluations"] == 8 + 3 * 7
+    assert set(a) == {"best", "fitness", "reduction_pct", "evaluations", "seconds"}
+    assert set(a["reduction_pct"]) == {"acc", "travel", "pontoon"} and set(a["best"]) == {"e1", "e2", "e3"}
+
+
+@pytest.mark.parametrize(
+    "args, text",
+    [
+        (["--population", "1"], "--population = 1 is invalid: must be >= 2"),
+        (["--population", "10", "--elite", "10"], "--elite = 10 is invalid"),
+        (["--bounds", "10", "1"], "bounds of variable 1 = [10.0, 1.0] are invalid"),
+        (["--workers", "0"], "workers = 0 is invalid"),
+        (["--space", "log"], "--space = 'log' is invalid"),
+        (["--stop-time", "1", "--transient", "2"], "--transient = 2.0 is invalid"),
+        (["--base-step", "0.004", "--controller-step", "0.01"], "--controller-step = 0.01 is invalid"),
+    ],
+)
+def test_cli_bad_options_exit_2_with_one_line(tmp_path, args, text):
+    r = _cli(*args, "--fitness", "analytic", "--out", str(tmp_path / "x"), "--no-progress")
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and text in r.stderr, r.stderr
+
+
+def test_cli_resume_of_nothing_exits_2(tmp_path):
+    r = _cli("--resume", str(tmp_path / "nothing"))
+    assert r.returncode == 2 and "holds no run to resume" in r.stderr
+
+
+def test_cli_analytic_run_json_and_files(tmp_path):
+    r = _cli("--fitness", "analytic", "--generations", "3", "--out", str(tmp_path), "--json", "--no-figures")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["evaluations"] == 100 + 3 * 90 and math.isfinite(s["fitness"])
+    for name in ("optimize.json", "optimize.md", "figure15.png", "generations.csv", "evaluations.csv", "config.json"):
+        assert (tmp_path / name).is_file(), name
