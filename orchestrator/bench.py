@@ -179,6 +179,43 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     }
 
 
+def ga_speed(systems: Path, quick: bool) -> dict:
+    """The full GA of Table 2 with analytic fitness, and with co-simulation fitness on 1 and on 2
+    worker processes, one after the other; then the noise of the co-simulation fitness."""
+    import tempfile
+
+    from .optimize import CosimSettings, OptimizeConfig, fitness_noise, run_optimize
+    from wavecat.ga import GaOptions
+
+    ga = GaOptions(max_generations=2) if quick else GaOptions()
+    settings = CosimSettings(systems_dir=str(systems))
+    out: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = [("analytic", "analytic", 1), ("cosim_1_worker", "cosim", 1), ("cosim_2_workers", "cosim", 2)]
+        for key, backend, workers in runs:
+            t0 = time.perf_counter()
+            r = run_optimize(OptimizeConfig(fitness=backend, ga=ga, cosim=settings), Path(tmp) / key,
+                             workers=workers, progress=False)  # fmt: skip
+            wall = time.perf_counter() - t0
+            out[key] = {"wall_seconds": wall, "optimisation_seconds": r.seconds, "evaluations": r.evaluations,
+                        "seconds_per_evaluation": r.seconds / r.evaluations, "fitness": r.evaluation.value,
+                        "e": list(r.e), "workers": workers}  # fmt: skip
+    seeds = range(1, 6 if quick else 21)
+    try:
+        noise = fitness_noise("paper-as-printed", settings, out["cosim_2_workers"]["e"], seeds,
+                              reference=out["analytic"]["e"])  # fmt: skip
+    except RuntimeError as exc:  # a candidate unstable on some wave
+        noise = {"error": str(exc)}
+    return {
+        "runs": out,
+        "speedup_2_vs_1_workers": out["cosim_1_worker"]["optimisation_seconds"]
+        / out["cosim_2_workers"]["optimisation_seconds"],
+        "generations": ga.max_generations,
+        "settings": {k: v for k, v in settings.__dict__.items() if k != "systems_dir"},
+        "noise": noise,
+    }
+
+
 def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
     reps = 3 if quick else 7
     sc = PRESETS["paper-as-printed"]
@@ -250,6 +287,7 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
         systems = fmu_dir / "bench" / "systems"
         write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
         results["cosim"] = cosim_speed(systems / "semi_active.ssd", 2.0 if quick else 20.0)
+        results["ga"] = ga_speed(systems, quick)
 
     return {
         "wavecat": wavecat.__version__,
@@ -295,6 +333,42 @@ def to_markdown(report: dict) -> str:
             "same calls without ctypes); the Python loop alone: "
             f"{c['python_loop_vs_libcosim']:.2f}× libcosim.",
         ]
+    if "ga" in r:
+        g = r["ga"]
+        st = g["settings"]
+        names = {"analytic": "analytic (Lyapunov)", "cosim_1_worker": "co-simulation, 1 worker",
+                 "cosim_2_workers": "co-simulation, 2 worker processes"}  # fmt: skip
+        fmu_lines += [
+            "",
+            f"GA of Table 2 ({g['generations']} generations, paper-as-printed, linear space, seed 0); co-simulation "
+            f"fitness: {st['stop_time']:g} s per candidate (RMS after {st['transient']:g} s), wave/pontoon/vessel "
+            f"at {1e3 * st['base_step']:g} ms, controller at {1e3 * st['controller_step']:g} ms; one after the other:",
+            "",
+            "| fitness | wall [s] | optimisation [s] | evaluations | ms / evaluation | best fitness |",
+            "|---|---|---|---|---|---|",
+            *(f"| {names[k]} | {v['wall_seconds']:.1f} | {v['optimisation_seconds']:.1f} | {v['evaluations']} | "
+              f"{1e3 * v['seconds_per_evaluation']:.2f} | {v['fitness']:.5f} |" for k, v in g["runs"].items()),
+            "",
+            f"Speed-up of 2 worker processes over 1: **{g['speedup_2_vs_1_workers']:.2f}×**.",
+        ]  # fmt: skip
+        nz = g["noise"]
+        if "error" not in nz:
+            fmu_lines += [
+                "",
+                f"Noise of the co-simulation fitness at the co-simulated GA's optimum, over {nz['seeds']} waves of "
+                f"{nz['analysed_seconds']:g} s analysed (mean ± sd, then the exact values of the co-simulated loop "
+                "and of the continuous model):",
+                "",
+                "| quantity | mean | sd | exact loop | Lyapunov |",
+                "|---|---|---|---|---|",
+                *(f"| reduction {k} [%] | {v['mean']:.2f} | {v['sd']:.2f} | {v['exact_loop']:.2f} | "
+                  f"{v['lyapunov']:.2f} |" for k, v in nz["reduction_pct"].items()),
+                f"| fitness (19) | {nz['fitness']['mean']:.4f} | {nz['fitness']['sd']:.4f} | "
+                f"{nz['fitness']['exact_loop']:.4f} | {nz['fitness']['lyapunov']:.4f} |",
+                f"| fitness minus that of the analytic GA's optimum, same waves | {nz['difference']['mean']:.5f} | "
+                f"{nz['difference']['sd']:.5f} | {nz['difference']['exact_loop']:.5f} | "
+                f"{nz['difference']['lyapunov']:.5f} |",
+            ]  # fmt: skip
     return "\n".join(
         [
             f"# wavecat benchmarks (Python {report['python']}, {report['machine']}, median of {report['repeats']})",

@@ -292,7 +292,7 @@ class Simulation:
             k = n_steps
         except CosimError as exc:
             error = str(exc)
-            log.error("co-simulation of %s stopped: %s", system.name, error)
+            log.info("co-simulation of %s stopped: %s", system.name, error)
             self._free()
         except BaseException:
             self._free()

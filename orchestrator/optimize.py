@@ -84,6 +84,7 @@ __all__ = [
     "write_report",
     "evaluate_chunk",
     "cosim_baseline",
+    "fitness_noise",
     "report_markdown",
 ]
 
@@ -166,7 +167,7 @@ class CosimFitness:
         s = self.settings
         r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
         if r.error:
-            log.warning("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
+            log.info("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
             t_last = float(r.data["time"][-1]) if len(r.data) else 0.0
             return failed_evaluation(e, r.error, time.perf_counter() - started, t_last / s.stop_time)
         rms = indicator_rms(r.data, s.transient)
@@ -212,6 +213,7 @@ def evaluate_chunk(spec: FitnessSpec, E: np.ndarray) -> list[Evaluation]:
     """Evaluate the rows of E with the worker's backend for `spec` (built on first use, then kept)."""
     backend = _BACKEND.get(spec)
     if backend is None:
+        _one_blas_thread()  # in a Dask worker: for its life (threadpoolctl limits stay until undone)
         for old in _BACKEND.values():
             if hasattr(old, "close"):
                 old.close()
@@ -259,8 +261,21 @@ class _Sigint:
             raise Interrupted
 
 
+def _one_blas_thread():
+    """A context in which numpy's BLAS (OpenBLAS) uses one thread.
+
+    The FMUs call numpy on 4x4 matrices every step; an idle OpenBLAS pool per process spins on
+    the cores, so that two worker processes on two cores each ran 1.7x slower than one alone
+    (measured: 2 workers gave 0.9x the speed of 1; with one BLAS thread, 1.96x).
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    _one_blas_thread()  # for the life of the worker process
 
 
 class _Executor:
@@ -552,7 +567,7 @@ def run_optimize(
         current["evs"] = evs
         for ev in evs:
             if ev.error:
-                log.warning("generation %d: candidate e = %s failed: %s", g, ev.e, ev.error)
+                log.info("generation %d: candidate e = %s failed: %s", g, ev.e, ev.error)
             if all_best["ev"] is None or ev.value < all_best["ev"].value:
                 all_best["ev"] = ev
         return np.array([ev.value for ev in evs])
@@ -578,7 +593,7 @@ def run_optimize(
         return stop_after is not None and st.generation >= stop_after
 
     try:
-        with _Sigint() as sigint:
+        with _Sigint() as sigint, _one_blas_thread():
             if config.method == "ga":
                 res = ga(evaluate, space.lb, space.ub, config.ga, seed=config.seed, state=state, callback=on_ga)
                 if res.stop_reason == "callback":
@@ -614,6 +629,81 @@ def run_optimize(
     seconds = rows[-1]["seconds"] if rows else seconds_before + time.perf_counter() - started
     return OptimizeResult(config, e_best, ev, passive, gens, n_evals, seconds, reason, np.asarray(best_hist),
                           np.asarray(mean_hist), files.out)  # fmt: skip
+
+
+def fitness_noise(preset: str, settings: CosimSettings, e, seeds=range(1, 21), reference=None) -> dict[str, Any]:
+    """How far the `cosim` fitness of one candidate strays over waves: the spread over `seeds`.
+
+    Each seed is a co-simulation of passive and controlled on one wave of `settings.stop_time`,
+    as one fitness evaluation of a GA run. Returns, per indicator, the mean and the standard
+    deviation of the reductions and of the fitness over the seeds, beside their exact values for
+    the co-simulated loop (`wavecat.sampled.CoupledLoop`, the limit of a long run) and for the
+    continuous model (Lyapunov). With `reference` (other weights), also the spread of the fitness
+    difference e - reference on the same waves: what a GA with common random numbers compares.
+    """
+    sc = get_preset(preset)
+    cands = [tuple(float(x) for x in e)] + ([tuple(float(x) for x in reference)] if reference is not None else [])
+    red, fit = [], []
+    systems = settings.systems()
+    with (
+        Simulation(systems["passive"], schedule=settings.schedule, record=RECORD) as ps,
+        Simulation(systems["semi_active"], schedule=settings.schedule, record=RECORD) as cs,
+    ):
+        for seed in seeds:
+            s = dataclasses.replace(settings, wave_seed=int(seed))
+            r = ps.run(stop_time=s.stop_time, start_values=s.start_values(sc, False), timeout=s.timeout)
+            if r.error:
+                raise RuntimeError(f"seed {seed}, passive: {r.error}")
+            passive = indicator_rms(r.data, s.transient)
+            row_f = []
+            for c in cands:
+                values = s.start_values(sc.replace(e1=c[0], e2=c[1], e3=c[2]), True)
+                r = cs.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
+                if r.error:
+                    raise RuntimeError(f"seed {seed}, e = {c}: {r.error}")
+                rms = indicator_rms(r.data, s.transient)
+                row_f.append(fitness(passive, rms, c).value)
+                if c is cands[0]:
+                    red.append([reduction_pct(passive, rms)[k] for k in INDICATORS])
+            fit.append(row_f)
+    red_a, fit_a = np.array(red), np.array(fit)
+    d = round(settings.controller_step / settings.base_step)
+
+    def exact(c):
+        tuned = sc.replace(e1=c[0], e2=c[1], e3=c[2])
+        dp = CoupledLoop(tuned, settings.base_step, 1, settings.schedule, controlled=False).stationary_rms()
+        dc = CoupledLoop(tuned, settings.base_step, d, settings.schedule, controlled=True).stationary_rms()
+        return dp, dc, analyze(tuned)
+
+    dp, dc, lyap = exact(cands[0])
+    out = {
+        "e": list(cands[0]),
+        "seeds": len(fit),
+        "analysed_seconds": settings.stop_time - settings.transient,
+        "reduction_pct": {
+            k: {
+                "mean": float(red_a[:, i].mean()),
+                "sd": float(red_a[:, i].std(ddof=1)),
+                "exact_loop": reduction_pct(dp, dc)[k],
+                "lyapunov": lyap.reduction_pct[k],
+            }
+            for i, k in enumerate(INDICATORS)
+        },  # fmt: skip
+        "fitness": {
+            "mean": float(fit_a[:, 0].mean()),
+            "sd": float(fit_a[:, 0].std(ddof=1)),
+            "exact_loop": fitness(dp, dc, cands[0]).value,
+            "lyapunov": lyap.fitness.value,
+        },  # fmt: skip
+    }
+    if reference is not None:
+        rp, rc, rl = exact(cands[1])
+        diff = fit_a[:, 0] - fit_a[:, 1]
+        out["reference"] = list(cands[1])
+        out["difference"] = {"mean": float(diff.mean()), "sd": float(diff.std(ddof=1)),
+                             "exact_loop": fitness(dp, dc, cands[0]).value - fitness(rp, rc, cands[1]).value,
+                             "lyapunov": lyap.fitness.value - rl.fitness.value}  # fmt: skip
+    return out
 
 
 def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, figures: bool = True) -> dict[str, Path]:

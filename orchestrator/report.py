@@ -5,7 +5,7 @@ from __future__ import annotations
 from wavecat.analysis import analyze
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT
 
-__all__ = ["results_markdown", "coupling_markdown"]
+__all__ = ["results_markdown", "coupling_markdown", "ga_markdown"]
 
 
 def results_markdown() -> str:
@@ -68,7 +68,64 @@ def coupling_markdown(h: float = 0.001, controller_decimation: int = 10) -> str:
     return "\n".join(lines)
 
 
+PAPER_E = (951632.4648260964, 6.581172322675923, 15.251)
+ANALYTIC_OPTIMUM = (891691.0, 790894.0, 316.214)
+"""The analytic GA optimum of `paper-as-printed` (Table 2, linear space, seed 0), rounded; docs/ga.md."""
+
+
+def ga_markdown(n: int = 100, seed: int = 0) -> str:
+    """docs/ga.md: which LQR weights the co-simulated (sampled) loop can realise, and the bias of the
+    GA's co-simulation settings, from the exact discrete model of the loop (`CoupledLoop`)."""
+    import numpy as np
+
+    from wavecat.sampled import CoupledLoop
+    from wavecat.tuning import SearchSpace
+
+    sc = PRESETS["paper-as-printed"]
+    rng = np.random.default_rng(seed)
+    samples = {space: SearchSpace(space).weights(rng.random((n, 3)) * 8 - 2 if space == "log10" else
+                                                 0.01 + rng.random((n, 3)) * (1e6 - 0.01))
+               for space in ("linear", "log10")}  # fmt: skip
+    loops = [("5 ms", "10 ms (GA default)", 0.005, 2), ("1 ms", "10 ms (semi_active.ssd)", 0.001, 10),
+             ("1 ms", "1 ms (single rate)", 0.001, 1)]  # fmt: skip
+    lines = [
+        f"| plant step | controller step | stable, uniform in linear space | stable, uniform in log10 space |",
+        "|---|---|---|---|",
+    ]
+    for hp, hc, h, d in loops:
+        frac = {}
+        for space, E in samples.items():
+            ok = [CoupledLoop(sc.replace(e1=e[0], e2=e[1], e3=e[2]), h, d).spectral_radius() < 1 for e in E]
+            frac[space] = 100.0 * np.mean(ok)
+        lines.append(f"| {hp} | {hc} | {frac['linear']:.0f} % | {frac['log10']:.0f} % |")
+    lines += [
+        "",
+        "| preset | weights | loop | acc | travel | pontoon | fitness (19) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    from wavecat.analysis import fitness, reduction_pct
+
+    for name, base in PRESETS.items():
+        for label, e in (("paper's e", PAPER_E), ("analytic GA optimum", ANALYTIC_OPTIMUM)):
+            tuned = base.replace(e1=e[0], e2=e[1], e3=e[2])
+            a = analyze(tuned)
+            rows = [("continuous (Lyapunov)", a.passive, a.controlled)]
+            try:
+                rows.append(("co-simulated, 5 ms / 10 ms",
+                             CoupledLoop(tuned, 0.005, 1, controlled=False).stationary_rms(),
+                             CoupledLoop(tuned, 0.005, 2).stationary_rms()))  # fmt: skip
+            except ValueError:
+                lines.append(f"| `{name}` | {label} | co-simulated, 5 ms / 10 ms | unstable | | | |")
+            for loop, p, c in rows:
+                r = reduction_pct(p, c)
+                lines.append(f"| `{name}` | {label} | {loop} | {r['acc']:.2f} % | {r['travel']:.2f} % | "
+                             f"{r['pontoon']:.2f} % | {fitness(p, c, e).value:.4f} |")  # fmt: skip
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     print(results_markdown())
     print()
     print(coupling_markdown())
+    print()
+    print(ga_markdown())

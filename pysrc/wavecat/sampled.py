@@ -161,6 +161,13 @@ class CoupledLoop:
             "F": S[:, FP],
         }
 
+    def spectral_radius(self) -> float:
+        """Largest |eigenvalue| of the map over one controller period: the loop is stable if < 1."""
+        P = np.eye(_N)
+        for M in self.maps:
+            P = M @ P
+        return float(np.max(np.abs(np.linalg.eigvals(P))))
+
     def stationary_rms(self) -> RmsResult:
         """Exact stationary RMS of the recorded samples, averaged over the controller period."""
         P = np.eye(_N)
