@@ -4,6 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 OUT    ?= results
+WORKERS ?= 2
 
 FMU_DIR := build/fmus
 FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
@@ -33,13 +34,17 @@ test: venv fmus
 
 # The main job on embedded defaults: passive vs LQR table (section 5) for both presets from the
 # analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
-# same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/.
+# same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/, and
+# the paper's GA (Table 2) over FMU co-simulations for both presets: Figures 15-17 and the RMS table
+# against the paper's values in $(OUT)/optimize-<preset>/ (about a minute each on 2 cores).
 run: venv fmus
 	$(VENV)/bin/wavecat analyze --preset paper-as-printed
 	$(VENV)/bin/wavecat analyze --preset paper-reported
 	$(VENV)/bin/wavecat kp-sweep --out $(OUT)
 	$(VENV)/bin/wavecat compare --preset paper-as-printed --out $(OUT)
 	$(VENV)/bin/wavecat compare --preset paper-reported --out $(OUT)
+	$(VENV)/bin/wavecat optimize --preset paper-as-printed --workers $(WORKERS) --force --out $(OUT)/optimize-paper-as-printed
+	$(VENV)/bin/wavecat optimize --preset paper-reported --workers $(WORKERS) --force --out $(OUT)/optimize-paper-reported
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)

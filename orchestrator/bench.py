@@ -184,8 +184,9 @@ def ga_speed(systems: Path, quick: bool) -> dict:
     worker processes, one after the other; then the noise of the co-simulation fitness."""
     import tempfile
 
-    from .optimize import CosimSettings, OptimizeConfig, fitness_noise, run_optimize
     from wavecat.ga import GaOptions
+
+    from .optimize import CosimSettings, OptimizeConfig, fitness_noise, run_optimize
 
     ga = GaOptions(max_generations=2) if quick else GaOptions()
     settings = CosimSettings(systems_dir=str(systems))

@@ -9,9 +9,9 @@ Backends (`FitnessSpec`)
     is fixed: common random numbers), so the differences between candidates are not drowned in
     sampling noise; the passive baseline is co-simulated once, by the parent process, and handed
     to every worker. The systems are retimed (`CosimSettings`): by default the wave, pontoon and
-    vessel FMUs step at 5 ms and the controller at 10 ms (the shipped 10 ms controller), 24 s per
+    vessel FMUs step at 5 ms and the controller at 10 ms (the shipped 10 ms controller), 50 s per
     candidate of which the first 2 s are discarded. docs/ga.md gives the coupling bias of these
-    steps and the statistical error of the reductions over 22 s.
+    steps and the statistical error of the reductions over 48 s.
     ``analytic``: `wavecat.tuning.AnalyticFitness`, the exact stationary RMS of eq (4).
 
 Executors
@@ -101,7 +101,7 @@ class CosimSettings:
     systems_dir: str = str(SYSTEMS_DIR)  #: folder with passive.ssd and semi_active.ssd
     base_step: float = 0.005  #: step of the wave, pontoon and vessel FMUs [s]
     controller_step: float = 0.01  #: step of the controller FMU [s]
-    stop_time: float = 24.0  #: co-simulated time per candidate [s]
+    stop_time: float = 50.0  #: co-simulated time per candidate [s]
     transient: float = 2.0  #: start discarded from the RMS [s]
     wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
     schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.master)

@@ -69,8 +69,25 @@ def coupling_markdown(h: float = 0.001, controller_decimation: int = 10) -> str:
 
 
 PAPER_E = (951632.4648260964, 6.581172322675923, 15.251)
-ANALYTIC_OPTIMUM = (891691.0, 790894.0, 316.214)
-"""The analytic GA optimum of `paper-as-printed` (Table 2, linear space, seed 0), rounded; docs/ga.md."""
+
+
+def analytic_optimum(preset: str, seed: int = 0):
+    """The analytic GA's optimum of `preset` (Table 2, log10 space): (e, fitness)."""
+    from wavecat.ga import ga
+    from wavecat.tuning import AnalyticFitness, SearchSpace
+
+    f, space = AnalyticFitness(PRESETS[preset]), SearchSpace("log10")
+    res = ga(lambda Y: [ev.value for ev in f(space.weights(Y))], space.lb, space.ub, seed=seed)
+    return tuple(float(v) for v in space.weights(res.x)[0]), res.fitness
+
+
+def _stable(scenario, h: float, d: int) -> bool:
+    from wavecat.sampled import CoupledLoop
+
+    try:
+        return CoupledLoop(scenario, h, d).spectral_radius() < 1.0
+    except ValueError:  # the Riccati equation has no accurate solution for these weights
+        return False
 
 
 def ga_markdown(n: int = 100, seed: int = 0) -> str:
@@ -78,47 +95,53 @@ def ga_markdown(n: int = 100, seed: int = 0) -> str:
     GA's co-simulation settings, from the exact discrete model of the loop (`CoupledLoop`)."""
     import numpy as np
 
+    from wavecat.analysis import fitness, reduction_pct
     from wavecat.sampled import CoupledLoop
-    from wavecat.tuning import SearchSpace
 
-    sc = PRESETS["paper-as-printed"]
     rng = np.random.default_rng(seed)
-    samples = {space: SearchSpace(space).weights(rng.random((n, 3)) * 8 - 2 if space == "log10" else
-                                                 0.01 + rng.random((n, 3)) * (1e6 - 0.01))
-               for space in ("linear", "log10")}  # fmt: skip
+    samples = {"linear": 0.01 + rng.random((n, 3)) * (1e6 - 0.01), "log10": 10.0 ** (rng.random((n, 3)) * 8 - 2)}
     loops = [("5 ms", "10 ms (GA default)", 0.005, 2), ("1 ms", "10 ms (semi_active.ssd)", 0.001, 10),
              ("1 ms", "1 ms (single rate)", 0.001, 1)]  # fmt: skip
     lines = [
-        f"| plant step | controller step | stable, uniform in linear space | stable, uniform in log10 space |",
-        "|---|---|---|---|",
+        f"Stable co-simulated loops among {n} weights drawn uniformly within eq (20) (weights for which the "
+        "Riccati equation has no accurate solution count as not stable):",
+        "",
+        "| preset | plant step | controller step | linear space | log10 space |",
+        "|---|---|---|---|---|",
     ]
-    for hp, hc, h, d in loops:
-        frac = {}
-        for space, E in samples.items():
-            ok = [CoupledLoop(sc.replace(e1=e[0], e2=e[1], e3=e[2]), h, d).spectral_radius() < 1 for e in E]
-            frac[space] = 100.0 * np.mean(ok)
-        lines.append(f"| {hp} | {hc} | {frac['linear']:.0f} % | {frac['log10']:.0f} % |")
+    for name, sc in PRESETS.items():
+        for hp, hc, h, d in loops:
+            frac = {}
+            for space, E in samples.items():
+                frac[space] = 100.0 * np.mean([_stable(sc.replace(e1=e[0], e2=e[1], e3=e[2]), h, d) for e in E])
+            lines.append(f"| `{name}` | {hp} | {hc} | {frac['linear']:.0f} % | {frac['log10']:.0f} % |")
     lines += [
         "",
-        "| preset | weights | loop | acc | travel | pontoon | fitness (19) |",
+        "Reductions and fitness, continuous model vs the exact co-simulated loop at the GA's steps "
+        "(analytic GA optimum: Table 2, log10 space, seed 0):",
+        "",
+        "| preset | weights (e1, e2, e3) | loop | acc | travel | pontoon | fitness (19) |",
         "|---|---|---|---|---|---|---|",
     ]
-    from wavecat.analysis import fitness, reduction_pct
-
     for name, base in PRESETS.items():
-        for label, e in (("paper's e", PAPER_E), ("analytic GA optimum", ANALYTIC_OPTIMUM)):
+        opt, _ = analytic_optimum(name)
+        for label, e in (("paper's", PAPER_E), ("analytic GA optimum", opt)):
             tuned = base.replace(e1=e[0], e2=e[1], e3=e[2])
             a = analyze(tuned)
             rows = [("continuous (Lyapunov)", a.passive, a.controlled)]
+            what = f"{label} ({e[0]:.6g}, {e[1]:.6g}, {e[2]:.4g})"
             try:
                 rows.append(("co-simulated, 5 ms / 10 ms",
                              CoupledLoop(tuned, 0.005, 1, controlled=False).stationary_rms(),
                              CoupledLoop(tuned, 0.005, 2).stationary_rms()))  # fmt: skip
             except ValueError:
-                lines.append(f"| `{name}` | {label} | co-simulated, 5 ms / 10 ms | unstable | | | |")
+                rows.append(("co-simulated, 5 ms / 10 ms", None, None))
             for loop, p, c in rows:
+                if p is None:
+                    lines.append(f"| `{name}` | {what} | {loop} | unstable | | | |")
+                    continue
                 r = reduction_pct(p, c)
-                lines.append(f"| `{name}` | {label} | {loop} | {r['acc']:.2f} % | {r['travel']:.2f} % | "
+                lines.append(f"| `{name}` | {what} | {loop} | {r['acc']:.2f} % | {r['travel']:.2f} % | "
                              f"{r['pontoon']:.2f} % | {fitness(p, c, e).value:.4f} |")  # fmt: skip
     return "\n".join(lines)
 

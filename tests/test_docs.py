@@ -45,3 +45,11 @@ def test_coupling_table_is_current(repo):
 
     text = (repo / "docs" / "coupling.md").read_text()
     assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.report"
+
+
+def test_ga_tables_are_current(repo):
+    from wavecat.orchestrator.report import ga_markdown
+
+    text = (repo / "docs" / "ga.md").read_text()
+    block = text.split("<!-- ga-tables:begin -->\n", 1)[1].split("\n<!-- ga-tables:end -->", 1)[0]
+    assert block == ga_markdown(), "docs/ga.md is stale: python -m wavecat.orchestrator.report"

@@ -11,6 +11,8 @@ Control of Flexible Pontoon", 2023); each module's docstring lists the equations
 - `wavecat.analysis` Lyapunov RMS, reductions, eqs (19)-(21) fitness, Figure 3 sweep
 - `wavecat.simulate` time-domain cross-check (exact ZOH)
 - `wavecat.presets`  `paper-as-printed` and `paper-reported` scenarios
+- `wavecat.ga`       section 4.3, Table 2: genetic algorithm with MATLAB `ga` semantics
+- `wavecat.tuning`   the tuning problem: search spaces, analytic fitness, differential evolution
 
 The co-simulation master and the command line live in `wavecat.orchestrator`.
 """
