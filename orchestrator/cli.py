@@ -178,7 +178,13 @@ def _add_optimize_parser(sub) -> None:
     g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run the evaluations on a Dask cluster")
     g.add_argument("--out", type=Path, default=Path("results/optimize"), help="run folder (default results/optimize)")
     g.add_argument("--force", action="store_true", help="discard a run already in --out")
-    g.add_argument("--resume", type=Path, default=None, metavar="DIR", help="continue the run in DIR")
+    g.add_argument(
+        "--resume",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="continue the run in DIR (its config.json defines the run; run options given here are ignored)",
+    )
     g.add_argument("--stop-after", type=int, default=None, metavar="G", help="stop (resumably) after generation G")
     g.add_argument("--report-stop-time", type=float, default=300.0,
                    help="co-simulated time of Figures 16-17 [s] (default 300)")  # fmt: skip

@@ -72,7 +72,8 @@ UNITS = {
 }
 """Unit -> exponents of the SI base units (FMI UnitDefinitions/BaseUnit)."""
 
-_EXCLUDED_REQUIREMENTS = ("matplotlib",)  # the bundled library never plots
+# used by the orchestrator only, never by the bundled library
+_EXCLUDED_REQUIREMENTS = ("matplotlib", "tqdm", "threadpoolctl")
 
 
 def complete_model_description(xml_text: str, variables: Sequence, description: str | None = None) -> str:

@@ -81,13 +81,31 @@ def test_a_failed_candidate_gets_the_graded_penalty_and_the_run_goes_on(settings
     try:
         timed_out = slow.evaluate(PAPER_E)
         diverged = fit.evaluate((1e6, 1e6, 1e6))  # a sampled LQR with too high gains at 10 ms
+        rejected = fit.evaluate((-1.0, 1.0, 1.0))  # the controller FMU refuses e1 < 0 (fmi2Error)
         good, again = fit.evaluate(PAPER_E), fit.evaluate(PAPER_E)
     finally:
         slow.close()
         fit.close()
     assert "timeout" in timed_out.error and timed_out.value >= FAILED_FITNESS
     assert "is not finite" in diverged.error and FAILED_FITNESS < diverged.value < 2 * FAILED_FITNESS
+    assert "e1 = -1.0" in rejected.error and rejected.value == 2 * FAILED_FITNESS
     assert good.error is None and good.value < 3 and good.value == again.value
+
+
+def test_a_worker_builds_its_backend_once_and_reuses_it(settings):
+    from wavecat.orchestrator import optimize
+
+    spec = optimize.FitnessSpec("cosim", "paper-as-printed", settings, None)
+    try:
+        first = optimize.evaluate_chunk(spec, np.array([PAPER_E, OTHER_E]))
+        backend = optimize._BACKEND[spec]
+        dirs = dict(backend.sim._dirs)
+        second = optimize.evaluate_chunk(spec, np.array([OTHER_E]))
+        assert optimize._BACKEND[spec] is backend and backend.sim.runs == 3  # no new instances
+        assert backend.sim._dirs == dirs  # no re-extraction
+        assert second[0].value == first[1].value
+    finally:
+        optimize._close_backends()
 
 
 def _config(settings, **kw):
