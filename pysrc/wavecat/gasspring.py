@@ -94,7 +94,7 @@ class GasSpringParams(_Validated):
     R: float = _param(0.25, "m", "radius of the undeformed pontoon cross-section")
     a: float = _param(0.12, "m", "chord of the rigid sky (saddle) the pontoon is fitted to")
     L: float = _param(1.2, "m", "length of the cylindrical section")
-    p0: float = _param(24830.0, "Pa", "initial internal gauge pressure (at x = 0)", NONNEGATIVE)
+    p0: float = _param(24860.0, "Pa", "initial internal gauge pressure (at x = 0)", NONNEGATIVE)
     pa: float = _param(PA, "Pa", "ambient (atmospheric) pressure")
 
     def __post_init__(self) -> None:
@@ -150,9 +150,9 @@ class GasSpring:
         p = self.params
         self.alpha = 2.0 * math.asin(p.a / (2.0 * p.R))
         self.S0 = p.a * p.L  #: the saddle chord plane of eq (12) [m^2]
-        self.V0 = math.pi * p.R**2 * p.L
         self._b_prev = 0.0  # Newton's start: the last root (successive calls are close)
         self.x_max = self._limit()
+        self.V0 = self.section(0.0).S * p.L  # pi R^2 L to rounding; this way F(0) = 0 exactly
 
     # -- geometry -------------------------------------------------------------------------------
     def closure(self, b: float, x: float) -> float:
