@@ -61,7 +61,6 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numpy as np
 import scipy.optimize
 
 from .params import NONNEGATIVE, _param, _Validated
