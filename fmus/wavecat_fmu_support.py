@@ -18,6 +18,7 @@ loaded into one process (`SUPPORT_VERSION` is checked against `wavecat.__version
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -86,9 +87,17 @@ class Var:
         return "continuous" if self.type == "Real" else "discrete"
 
 
-def param(name: str, start: Any = None) -> Var:
-    """A Real parameter row taken from the `wavecat.params` table (unit, description, range, default)."""
-    row = next(r for r in field_info() if r["name"] == name)
+def param(name: str, start: Any = None, source: Any = None, field: str | None = None) -> Var:
+    """A Real parameter row taken from a wavecat parameter table (unit, description, range, default).
+
+    By default from `wavecat.params` (field `name`); with `source`, from the fields of that
+    dataclass (field `field`, default `name`), for example `wavecat.gasspring.GasSpringParams`.
+    """
+    if source is None:
+        row = next(r for r in field_info() if r["name"] == name)
+    else:
+        f = next(f for f in dataclasses.fields(source) if f.name == (field or name))
+        row = {"default": f.default, "unit": f.metadata["unit"], "doc": f.metadata["doc"], "valid": f.metadata["valid"]}
     start = row["default"] if start is None else start
     return Var(name, "parameter", unit=row["unit"], description=row["doc"], start=start, valid=row["valid"])
 

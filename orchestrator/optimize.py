@@ -57,7 +57,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from tqdm import tqdm
 
-from wavecat.analysis import E_BOUNDS, RmsResult, analyze, fitness, reduction_pct
+from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, analyze, fitness, reduction_pct
 from wavecat.ga import GaOptions, GaState, ga
 from wavecat.lqr import lqr_design
 from wavecat.params import Scenario
@@ -403,6 +403,7 @@ class OptimizeResult(NamedTuple):
     stop_reason: str
     best: np.ndarray  #: best fitness per generation (Figure 15)
     mean: np.ndarray  #: mean fitness per generation
+    mean_feasible: np.ndarray  #: mean over the feasible members (fitness < PENALTY) per generation
     out: Path
 
     @property
@@ -422,7 +423,8 @@ class OptimizeResult(NamedTuple):
 
 _EVAL_FIELDS = ["generation", "e1", "e2", "e3", "fitness", "objective", "feasible", "ratio_acc", "ratio_travel",
                 "ratio_pontoon", "seconds", "error"]  # fmt: skip
-_GEN_FIELDS = ["generation", "evaluations", "best", "mean", "e1", "e2", "e3", "feasible_fraction", "failed", "seconds"]
+_GEN_FIELDS = ["generation", "evaluations", "best", "mean", "mean_feasible", "e1", "e2", "e3", "feasible_fraction",
+               "failed", "seconds"]  # fmt: skip
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -572,12 +574,14 @@ def run_optimize(
                 all_best["ev"] = ev
         return np.array([ev.value for ev in evs])
 
-    def finish_generation(g: int, best: float, mean: float, x_best: np.ndarray) -> None:
+    def finish_generation(g: int, best: float, mean: float, x_best: np.ndarray, scores) -> None:
         evs = current["evs"]
         files.log_evaluations(g, evs)
         e = space.weights(x_best)[0]
+        ok = [v for v in scores if v < PENALTY]  # feasible members of the generation
         rows.append({"generation": g, "evaluations": (rows[-1]["evaluations"] if rows else 0) + len(evs),
-                     "best": best, "mean": mean, "e1": float(e[0]), "e2": float(e[1]), "e3": float(e[2]),
+                     "best": best, "mean": mean, "mean_feasible": float(np.mean(ok)) if ok else math.nan,
+                     "e1": float(e[0]), "e2": float(e[1]), "e3": float(e[2]),
                      "feasible_fraction": float(np.mean([ev.fitness.feasible for ev in evs])),
                      "failed": sum(ev.error is not None for ev in evs),
                      "seconds": seconds_before + time.perf_counter() - started})  # fmt: skip
@@ -588,7 +592,7 @@ def run_optimize(
         current["generation"] = g + 1
 
     def on_ga(st: GaState) -> bool:
-        finish_generation(st.generation, st.best[-1], st.mean[-1], np.array(st.best_x[-1]))
+        finish_generation(st.generation, st.best[-1], st.mean[-1], np.array(st.best_x[-1]), st.scores)
         files.save(st, rows, rows[-1]["seconds"])
         return stop_after is not None and st.generation >= stop_after
 
@@ -607,7 +611,7 @@ def run_optimize(
                     vals = [ev.value for ev in current["evs"]]
                     finite = [v for v in vals if math.isfinite(v)]
                     means.append(float(np.mean(finite)) if finite else math.inf)
-                    finish_generation(g, best, means[-1], x)
+                    finish_generation(g, best, means[-1], x, vals)
                     files.write_log(rows)
 
                 de = differential_evolution(evaluate, space.lb, space.ub, population_size=config.ga.population_size,
@@ -628,7 +632,7 @@ def run_optimize(
                 backend.close()
     seconds = rows[-1]["seconds"] if rows else seconds_before + time.perf_counter() - started
     return OptimizeResult(config, e_best, ev, passive, gens, n_evals, seconds, reason, np.asarray(best_hist),
-                          np.asarray(mean_hist), files.out)  # fmt: skip
+                          np.asarray(mean_hist), np.array([r["mean_feasible"] for r in rows]), files.out)  # fmt: skip
 
 
 def fitness_noise(preset: str, settings: CosimSettings, e, seeds=range(1, 21), reference=None) -> dict[str, Any]:
@@ -758,11 +762,15 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         "table": table,
         "fitness_agreement": agreement,
         "config": cfg.to_dict(),
-        "history": {"best": result.best.tolist(), "mean": result.mean.tolist()},
+        "history": {
+            "best": result.best.tolist(),
+            "mean": result.mean.tolist(),
+            "mean_feasible": result.mean_feasible.tolist(),
+        },  # fmt: skip
     }
     paths["json"].write_text(json.dumps(report, indent=2))
     paths["markdown"].write_text(report_markdown(report))
-    plot_convergence(result.best, result.mean, paths["figure15"],
+    plot_convergence(result.best, result.mean_feasible, paths["figure15"],
                      title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems, write_comparison

@@ -95,22 +95,21 @@ def plot_comparison_bars(cmp, path: Path) -> Path:
     return Path(path)
 
 
-def plot_convergence(best, mean, path: Path, title: str = "") -> Path:
-    """Figure 15: best and mean fitness (eq 19) per generation."""
+def plot_convergence(best, mean_feasible, path: Path, title: str = "") -> Path:
+    """Figure 15: best fitness (eq 19) per generation, and the mean over the feasible members."""
     import numpy as np
 
-    best, mean = np.asarray(best, dtype=float), np.asarray(mean, dtype=float)
+    best, mean = np.asarray(best, dtype=float), np.asarray(mean_feasible, dtype=float)
     g = np.arange(best.size)
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    ax.plot(g, best, "o-", label="best", color="C0")
     ok = np.isfinite(mean)
-    ax.plot(g[ok], mean[ok], "s--", label="mean of the population", color="C1", alpha=0.8)
-    ax.set_yscale("log")
+    ax.plot(g[ok], mean[ok], "s--", label="mean of the feasible members", color="C1", alpha=0.8)
+    ax.plot(g, best, "o-", label="best", color="C0")
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness O, eq (19)")
-    ax.grid(True, which="both", alpha=0.3)
+    ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-60, 10), fontsize=8)
+    ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-60, -14), fontsize=8)
     ax.set_title(title or "Figure 15: fitness value")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

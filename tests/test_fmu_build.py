@@ -127,6 +127,7 @@ def test_direct_feedthrough_declarations(fmus):
         "U_act": ["U_cmd"],
         "stiffness": ["w", "zu"],
         "compression": ["w", "zu"],
+        "pressure": ["w", "zu"],
     }
     assert deps("LqrController") == {"U_cmd": sorted(["zs_dot", "zu_dot", "zs", "zu", "w"])}
     assert all(d == [] for d in deps("VesselPlant").values())  # no algebraic loop through the plant

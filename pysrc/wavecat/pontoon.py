@@ -11,7 +11,14 @@ Coordinates zu and w are deviations from the static equilibrium, so the compress
 static compression under the supported weight plus the dynamic part w - zu. A compression below
 zero means the pontoon has left the water: the linear model does not represent that.
 
-The gas-spring model of section 3 (eqs 5-13) and the pneumatic actuator of Figure 13 come later.
+Gas-spring pontoon (section 3, `wavecat.gasspring`): the static force F_gas(x) of eqs (5)-(13)
+instead of kp, around the static equilibrium x_eq where F_gas(x_eq) = static_load::
+
+    x = x_eq - (zu - w)
+    F = F_gas(x) - static_load + U_act          (x > 0; out of the water, x <= 0: F = -static_load + U_act)
+
+Linearised at x_eq this is the linear pontoon with kp = k(x_eq). Its tangent stiffness k(x) is the
+stiffness output.
 """
 
 from __future__ import annotations
@@ -19,15 +26,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .gasspring import GasSpring
 from .params import VesselParams
 
-__all__ = ["STANDARD_GRAVITY", "MODES", "LinearPontoon"]
+__all__ = ["STANDARD_GRAVITY", "MODES", "LinearPontoon", "GasPontoon"]
 
 STANDARD_GRAVITY = 9.80665
 """g [m/s^2]."""
 
-MODES = ("linear",)
-"""Pontoon models available (the gas spring of section 3 is to come)."""
+MODES = ("linear", "gas")
+"""Pontoon models: equivalent linear spring kp, or the gas spring of section 3."""
 
 
 def _default_static_load() -> float:
@@ -65,3 +73,53 @@ class LinearPontoon:
     def stiffness(self, zu: float, w: float) -> float:
         """Tangent stiffness -dF/dzu [N/m] (here kp); the vessel uses it to couple F implicitly."""
         return self.kp
+
+
+class GasPontoon:
+    """The gas-spring pontoon around its static equilibrium under static_load [N].
+
+    Parameters
+    ----------
+    spring : GasSpring
+    static_load : float
+        Weight carried (default (ms + mu) g of Table 1).
+
+    Raises
+    ------
+    ValueError
+        If the spring cannot carry the load within its geometric limit.
+    """
+
+    def __init__(self, spring: GasSpring | None = None, static_load: float = _default_static_load()):
+        if not (isinstance(static_load, int | float) and math.isfinite(static_load) and static_load > 0):
+            raise ValueError(f"static_load = {static_load!r} N is invalid: must be a finite number in (0, inf)")
+        self.spring = spring if spring is not None else GasSpring()
+        self.static_load = float(static_load)
+        self.equilibrium = self.spring.equilibrium(self.static_load)
+        self._key: tuple[float, float] | None = None
+        self._value = (0.0, 0.0)
+
+    @property
+    def static_compression(self) -> float:
+        """x_eq, where F_gas = static_load [m]."""
+        return self.equilibrium.x
+
+    def compression(self, zu: float, w: float) -> float:
+        """x_eq - (zu - w) [m]."""
+        return self.equilibrium.x - (zu - w)
+
+    def _force_stiffness(self, zu: float, w: float) -> tuple[float, float]:
+        key = (zu, w)
+        if key != self._key:  # F and k share one geometry solve
+            x = self.compression(zu, w)
+            self._value = self.spring.force_and_stiffness(x) if x > 0.0 else (0.0, 0.0)
+            self._key = key
+        return self._value
+
+    def force(self, zu: float, w: float, u_act: float = 0.0) -> float:
+        """F_gas(x) - static_load + U_act [N], the force on the pontoon mass."""
+        return self._force_stiffness(zu, w)[0] - self.static_load + u_act
+
+    def stiffness(self, zu: float, w: float) -> float:
+        """Tangent stiffness -dF/dzu = k(x) [N/m] (0 out of the water)."""
+        return self._force_stiffness(zu, w)[1]
