@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from wavecat.gasspring import GasSpring, GasSpringParams
 from wavecat.lqr import lqr_design
 from wavecat.params import LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, VesselIntegrator, state_space, vessel_state_space
-from wavecat.pontoon import LinearPontoon
+from wavecat.pontoon import GasPontoon, LinearPontoon
 from wavecat.waves import WaveGenerator, stationary_variance
 
 from fmu_util import Instance
@@ -133,6 +134,35 @@ def test_pontoon_equals_linear_pontoon(fmus):
         assert F == pytest.approx(-20000.0 * (zu - w) + U, rel=1e-12, abs=1e-12)
         assert U_act == U and c == pytest.approx(500.0 / 20000.0 - (zu - w), rel=1e-12)
         inst.step(k * 1e-3, 1e-3)
+    inst.free()
+
+
+@pytest.mark.parametrize("geometry", ["closed", "paper"])
+def test_pontoon_gas_mode_equals_gas_pontoon(fmus, geometry):
+    rng = np.random.default_rng(4)
+    inst = Instance(fmus["PontoonGasSpring"])
+    dims = {"radius": 0.3, "chord": 0.15, "length": 1.0, "p0": 30000.0}
+    inst.init(mode="gas", geometry=geometry, static_load=600.0, **dims)
+    model = GasPontoon(GasSpring(GasSpringParams(R=0.3, a=0.15, L=1.0, p0=30000.0), geometry), 600.0)
+    x_eq = model.static_compression
+    for k in range(200):
+        w, zu, U = rng.normal(scale=[0.02, 0.02, 50.0])
+        if k == 7:
+            zu = w + x_eq + 0.01  # out of the water: no gas force
+        inst.set(w=w, zu=zu, U_cmd=U)
+        F, c, stiff, p = inst.get("F", "compression", "stiffness", "pressure")
+        assert c == pytest.approx(x_eq - (zu - w), rel=1e-12)
+        assert F == pytest.approx(model.force(zu, w, U), rel=1e-12, abs=1e-9)
+        assert stiff == pytest.approx(model.stiffness(zu, w), rel=1e-12, abs=1e-9)
+        if c > 0:
+            assert p == pytest.approx(model.spring.pressure(c), rel=1e-12)
+        else:
+            assert F == pytest.approx(U - 600.0, rel=1e-12) and stiff == 0.0
+        inst.step(k * 1e-3, 1e-3)
+    # linearised at the equilibrium, the gas pontoon is the linear one with kp = k(x_eq)
+    inst.set(w=0.0, zu=0.0, U_cmd=0.0)
+    assert inst.get("stiffness")[0] == pytest.approx(model.equilibrium.stiffness, rel=1e-12)
+    assert inst.get("F")[0] == pytest.approx(0.0, abs=1e-8)
     inst.free()
 
 

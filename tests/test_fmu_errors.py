@@ -114,3 +114,24 @@ def test_setting_an_output_is_an_error_not_a_crash(fmus):
     assert "output zs cannot be set" in inst.messages[-1][2]
     inst.step(0.0, 1e-3)  # the instance goes on
     inst.free()
+
+
+def test_gas_pontoon_beyond_its_geometric_limit_is_an_fmi2error(fmus):
+    inst = Instance(fmus["PontoonGasSpring"])
+    inst.init(mode="gas")
+    inst.set(w=0.6, zu=0.0)  # 0.6 m of compression beyond the static one
+    with pytest.raises(FMICallException) as info:
+        inst.get("F")
+    assert info.value.status == FMI2_ERROR
+    assert "compression x = " in inst.messages[-1][2] and "geometric limit" in inst.messages[-1][2]
+    inst.set(w=0.0)
+    assert math.isfinite(inst.get("F")[0])  # the instance stays usable
+    inst.free()
+
+
+def test_gas_pontoon_rejects_a_load_it_cannot_carry(fmus):
+    inst = Instance(fmus["PontoonGasSpring"])
+    with pytest.raises(FMICallException) as info:
+        inst.init(mode="gas", static_load=1e7)
+    assert info.value.status == FMI2_ERROR and "carries at most" in inst.messages[-1][2]
+    inst.free()
