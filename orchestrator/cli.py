@@ -118,7 +118,109 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_compare)
 
     _add_optimize_parser(sub)
+    _add_pontoon_parser(sub)
     return parser
+
+
+def _add_pontoon_parser(sub) -> None:
+    import dataclasses
+
+    from wavecat.gasspring import GEOMETRIES, GasSpringParams
+
+    p = sub.add_parser(
+        "pontoon",
+        help="the gas-spring pontoon of section 3: curves (Figures 8, 12), compression-test comparison (Figure 11)",
+        description="Force and stiffness of the inflatable pontoon as a gas spring, eqs (5)-(13).",
+    )
+    psub = p.add_subparsers(dest="pontoon_command", required=True, parser_class=_Parser)
+
+    def spring_options(q):
+        for f in dataclasses.fields(GasSpringParams):
+            q.add_argument(f"--{f.name}", type=float, default=None, metavar="X",
+                           help=f"{f.metadata['doc']} [{f.metadata['unit']}] (default {f.default:g})")  # fmt: skip
+        q.add_argument("--geometry", default="closed", help=f"{' or '.join(GEOMETRIES)} (default closed)")
+        q.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+        q.add_argument("--json", action="store_true", help="print one JSON object")
+
+    q = psub.add_parser("curves", help="Figure 8 (F, k vs x) and Figure 12 (k vs p0) as PNG + CSV",
+                        description="Force and stiffness vs compression (Figure 8) and stiffness vs initial "
+                        "pressure (Figure 12). --json prints F and k at 5, 10, 20, 40 and 60 mm.")  # fmt: skip
+    spring_options(q)
+    q.add_argument("--load", type=float, default=None, help="supported weight [N] (default (ms + mu) g)")
+    q.set_defaults(func=_cmd_pontoon_curves)
+    q = psub.add_parser("compare", help="model vs a measured compression test (Figure 11)",
+                        description="Maximum absolute and relative error of the model force against a "
+                        "compression test: a CSV with columns compression [mm] and force [N].")  # fmt: skip
+    q.add_argument("--measured", type=Path, required=True, metavar="FILE.csv", help="the compression test")
+    spring_options(q)
+    q.set_defaults(func=_cmd_pontoon_compare)
+
+
+def _spring(args: argparse.Namespace):
+    import dataclasses
+
+    from wavecat.gasspring import GasSpring, GasSpringParams
+
+    values = {f.name: getattr(args, f.name) for f in dataclasses.fields(GasSpringParams)
+              if getattr(args, f.name) is not None}  # fmt: skip
+    try:
+        return GasSpring(GasSpringParams(**values), args.geometry)
+    except ParameterError as exc:
+        raise _UsageError(f"--{exc.field} {exc.value:g}: invalid value, must be a finite number in {exc.valid}"
+                          + (f" [{exc.unit}]" if exc.unit else "")) from None  # fmt: skip
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+
+
+def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
+    from .curves import pontoon_curves
+
+    spring = _spring(args)
+    try:
+        res = pontoon_curves(spring, args.out, load=args.load)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    eq = res["equilibrium"]
+    print(
+        f"Gas-spring pontoon ({res['geometry']} geometry): "
+        + ", ".join(f"{k} = {v:g}" for k, v in res["parameters"].items())
+    )
+    print(f"{'x [mm]':>8s} {'F [N]':>10s} {'k [N/m]':>10s}")
+    for x, f, k in zip(res["compression_mm"], res["force_N"], res["stiffness_N_per_m"], strict=False):
+        print(f"{x:8g} {f:10.2f} {k:10.1f}")
+    print(f"equilibrium under {eq['load_N']:.1f} N: x = {eq['compression_mm']:.2f} mm, "
+          f"k = {eq['stiffness_N_per_m']:.1f} N/m, p1 = {eq['pressure_Pa']:.0f} Pa")  # fmt: skip
+    print("wrote " + ", ".join(res["files"].values()))
+    return 0
+
+
+def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
+    from .curves import compare_measured, measured_dict, read_compression_test, write_measured_comparison
+
+    spring = _spring(args)
+    try:
+        x, f = read_compression_test(args.measured)
+        if x[-1] > spring.x_max:
+            raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
+                              f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
+        cmp = compare_measured(spring, x, f)
+    except _UsageError:
+        raise
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem)
+    d = measured_dict(cmp)
+    if args.json:
+        print(json.dumps({**d, "files": {k: str(v) for k, v in paths.items()}}))
+        return 0
+    print(f"{args.measured}: {d['points']} points; max absolute error {d['max_abs_error_N']:.3f} N at "
+          f"{d['at_compression_mm']:g} mm, max relative error {d['max_rel_error_pct']:.2f} % at "
+          f"{d['rel_at_compression_mm']:g} mm (paper's rig: 84.278 N, 10.5 %)")  # fmt: skip
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
 
 
 def _add_optimize_parser(sub) -> None:

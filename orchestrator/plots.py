@@ -115,3 +115,64 @@ def plot_convergence(best, mean_feasible, path: Path, title: str = "") -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_gas_spring(xs, F, k, p0s, k_eq, k_fixed, eq, load, path8: Path, path12: Path, spring) -> tuple[Path, Path]:
+    """Figure 8 (force and stiffness vs compression) and Figure 12 (stiffness vs p0)."""
+    import numpy as np
+
+    p = spring.params
+    dims = f"R = {p.R:g} m, a = {p.a:g} m, L = {p.L:g} m, {spring.geometry} geometry"
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    xm = 1e3 * np.asarray(xs)
+    a1.plot(xm, F, color="C0")
+    a1.plot([1e3 * eq.x], [load], "o", color="C3", label=f"equilibrium under {load:.0f} N")
+    a1.set_xlabel("compression x [mm]")
+    a1.set_ylabel("vertical force F [N]")
+    a1.set_title(f"(a) force, p0 = {p.p0 / 1e3:g} kPa")
+    a1.legend(fontsize=8)
+    a2.plot(xm, np.asarray(k) / 1e3, color="C1")
+    a2.plot([1e3 * eq.x], [eq.stiffness / 1e3], "o", color="C3", label=f"k = {eq.stiffness:.0f} N/m")
+    a2.set_xlabel("compression x [mm]")
+    a2.set_ylabel("static stiffness k [kN/m]")
+    a2.set_title("(b) stiffness")
+    a2.legend(fontsize=8)
+    for ax in (a1, a2):
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Figure 8: gas-spring pontoon, eqs (5)-(13) ({dims})", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path8, dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    kp = np.asarray(p0s) / 1e3
+    ax.plot(kp, np.asarray(k_eq) / 1e3, label=f"at the equilibrium under {load:.0f} N", color="C3")
+    for (name, values), c in zip(k_fixed.items(), ("C0", "C2"), strict=False):
+        ax.plot(kp, np.asarray(values) / 1e3, "--", label=f"at x = {name.replace('mm', ' mm')}", color=c)
+    ax.set_xlabel("initial internal gauge pressure p0 [kPa]")
+    ax.set_ylabel("static stiffness k [kN/m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"Figure 12: stiffness vs internal pressure\n({dims})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path12, dpi=110)
+    plt.close(fig)
+    return Path(path8), Path(path12)
+
+
+def plot_measured_comparison(xs, F_model, cmp, path: Path) -> Path:
+    """Figure 11: model force and measured force vs compression."""
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ax.plot(1e3 * np.asarray(xs), F_model, label="model, eqs (5)-(13)", color="C0")
+    ax.plot(1e3 * cmp.compression, cmp.measured, "o", ms=4, label="measured", color="C1")
+    ax.set_xlabel("compression x [mm]")
+    ax.set_ylabel("vertical force F [N]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"Figure 11: max |error| {cmp.max_abs_error:.1f} N at {1e3 * cmp.at_abs:.0f} mm, "
+                 f"max relative {100 * cmp.max_rel_error:.1f} %", fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

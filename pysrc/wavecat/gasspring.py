@@ -61,12 +61,15 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
 import scipy.optimize
 
 from .params import NONNEGATIVE, _param, _Validated
 
 __all__ = [
     "GEOMETRIES",
+    "MeasuredComparison",
+    "compare_measured",
     "PA",
     "GasSpringParams",
     "Section",
@@ -345,3 +348,37 @@ class GasSpring:
         v = scipy.optimize.brentq(excess, lo, hi, xtol=1e-10, rtol=1e-12)
         spring = self.with_params(**{vary: v})
         return spring, spring.equilibrium(load)
+
+
+class MeasuredComparison(NamedTuple):
+    """Model vs a compression test (Figure 11)."""
+
+    compression: np.ndarray  #: measured compressions [m]
+    measured: np.ndarray  #: measured forces [N]
+    model: np.ndarray  #: model forces at the same compressions [N]
+    max_abs_error: float  #: max |model - measured| [N]
+    at_abs: float  #: where [m]
+    max_rel_error: float  #: max |model - measured| / |measured| over the points counted [-]
+    at_rel: float  #: where [m]
+    rel_floor: float  #: points with |measured| below this [N] are left out of the relative error
+
+
+def compare_measured(spring: GasSpring, compression, force, rel_floor_fraction: float = 0.05) -> MeasuredComparison:
+    """Maximum absolute and relative error of the model force against measured (x, F) pairs.
+
+    The relative error is taken over the points whose measured force is at least
+    `rel_floor_fraction` of the largest one (near x = 0 both forces vanish and the ratio says
+    nothing). The paper reports 84.278 N and 10.5 % for its rig (section 3.3).
+    """
+    x = np.asarray(compression, dtype=float)
+    f = np.asarray(force, dtype=float)
+    if x.shape != f.shape or x.ndim != 1 or x.size == 0:
+        raise ValueError("compression and force must be two vectors of one length")
+    model = np.array([spring.force(float(v)) for v in x])
+    err = np.abs(model - f)
+    i = int(np.argmax(err))
+    floor = rel_floor_fraction * float(np.max(np.abs(f)))
+    use = np.abs(f) >= max(floor, 1e-300)
+    rel = np.where(use, err / np.where(use, np.abs(f), 1.0), -1.0)
+    j = int(np.argmax(rel))
+    return MeasuredComparison(x, f, model, float(err[i]), float(x[i]), float(max(rel[j], 0.0)), float(x[j]), floor)

@@ -1,0 +1,172 @@
+"""Figures 8, 11 and 12 of section 3: gas-spring curves and the compression-test comparison.
+
+`pontoon_curves` writes Figure 8 (force and stiffness vs compression) and Figure 12 (stiffness vs
+the internal pressure p0) as PNG + CSV. `read_compression_test` reads a measured force-compression
+file (CSV, columns compression [mm] and force [N]) with line-numbered errors, and
+`write_measured_comparison` writes Figure 11 (model vs measurement) and its error figures.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wavecat.gasspring import GasSpring, MeasuredComparison, compare_measured
+from wavecat.params import VesselParams
+from wavecat.pontoon import STANDARD_GRAVITY
+
+__all__ = ["REPORT_COMPRESSIONS_MM", "CompressionFileError", "pontoon_curves", "read_compression_test",
+           "write_measured_comparison", "measured_dict", "default_load", "compare_measured"]  # fmt: skip
+
+REPORT_COMPRESSIONS_MM = (5.0, 10.0, 20.0, 40.0, 60.0)
+
+
+def default_load() -> float:
+    """The weight the pontoon carries in the quarter vessel: (ms + mu) g of Table 1 [N]."""
+    v = VesselParams()
+    return (v.ms + v.mu) * STANDARD_GRAVITY
+
+
+class CompressionFileError(ValueError):
+    """A malformed compression-test file; the message names the file and the line."""
+
+    def __init__(self, path: Path | str, line: int, problem: str):
+        self.path, self.line, self.problem = str(path), line, problem
+        super().__init__(f"{path}:{line}: {problem}")
+
+
+def read_compression_test(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
+    """(compression [m], force [N]) from a CSV with a header naming compression [mm] and force [N].
+
+    Lines starting with ``#`` are comments. Compressions must be numbers >= 0, strictly increasing.
+
+    Raises
+    ------
+    CompressionFileError
+        Missing file or columns, non-numeric values, negative or unsorted compressions.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise CompressionFileError(path, 0, f"cannot read: {exc.strerror or exc}") from None
+    rows = [
+        (i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not rows:
+        raise CompressionFileError(path, 1, "no header: expected columns compression [mm] and force [N]")
+    head_line, head = rows[0]
+    names = [c.strip().lower() for c in next(csv.reader([head]))]
+    try:
+        ix = next(i for i, n in enumerate(names) if n.startswith("compression"))
+        iF = next(i for i, n in enumerate(names) if n.startswith("force"))
+    except StopIteration:
+        raise CompressionFileError(
+            path, head_line, f"header {head!r} lacks a compression [mm] or a force [N] column"
+        ) from None
+    xs, fs = [], []
+    for line_no, line in rows[1:]:
+        cells = next(csv.reader([line]))
+        if len(cells) <= max(ix, iF):
+            raise CompressionFileError(path, line_no, f"expected {len(names)} columns, found {len(cells)}")
+        try:
+            x, f = float(cells[ix]), float(cells[iF])
+        except ValueError:
+            raise CompressionFileError(path, line_no, f"not a number: {line.strip()!r}") from None
+        if not (math.isfinite(x) and math.isfinite(f)):
+            raise CompressionFileError(path, line_no, f"not a finite number: {line.strip()!r}")
+        if x < 0:
+            raise CompressionFileError(path, line_no, f"compression {x:g} mm is negative")
+        if xs and x <= xs[-1] * 1e3:
+            raise CompressionFileError(
+                path, line_no, f"compression {x:g} mm is not above the previous {xs[-1] * 1e3:g} mm"
+            )
+        xs.append(x * 1e-3)
+        fs.append(f)
+    if not xs:
+        raise CompressionFileError(path, head_line, "no data rows after the header")
+    return np.array(xs), np.array(fs)
+
+
+def pontoon_curves(spring: GasSpring, out: Path, load: float | None = None, x_max: float = 0.1) -> dict[str, Any]:
+    """Figure 8 and Figure 12 (PNG + CSV) into `out`; returns the figures and the file paths."""
+    from .plots import plot_gas_spring
+
+    load = default_load() if load is None else float(load)
+    out.mkdir(parents=True, exist_ok=True)
+    xs = np.linspace(0.0, min(x_max, spring.x_max), 201)
+    F = np.array([spring.force(x) for x in xs])
+    k = np.array([spring.stiffness(x) for x in xs])
+    p0s = np.linspace(0.0, 60000.0, 61)
+    fixed_mm = (20.0, 40.0)
+    k_p0 = {f"{m:g}mm": [spring.with_params(p0=p).stiffness(m * 1e-3) for p in p0s] for m in fixed_mm}
+    k_eq = []
+    for p in p0s:
+        try:
+            k_eq.append(spring.with_params(p0=p).equilibrium(load).stiffness)
+        except ValueError:
+            k_eq.append(math.nan)
+    paths = {
+        "figure8_csv": out / "figure8_gas_spring.csv",
+        "figure8": out / "figure8_gas_spring.png",
+        "figure12_csv": out / "figure12_stiffness_vs_p0.csv",
+        "figure12": out / "figure12_stiffness_vs_p0.png",
+    }
+    with paths["figure8_csv"].open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["compression_mm", "force_N", "stiffness_N_per_m", "pressure_Pa"])
+        for x, f, kk in zip(xs, F, k, strict=True):
+            w.writerow([f"{1e3 * x:.6g}", f"{f:.9g}", f"{kk:.9g}", f"{spring.pressure(x):.9g}"])
+    with paths["figure12_csv"].open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["p0_Pa", "stiffness_at_equilibrium_N_per_m", *(f"stiffness_at_{m}_N_per_m" for m in k_p0)])
+        for i, p in enumerate(p0s):
+            w.writerow([f"{p:.6g}", f"{k_eq[i]:.9g}", *(f"{v[i]:.9g}" for v in k_p0.values())])
+    eq = spring.equilibrium(load)
+    plot_gas_spring(xs, F, k, p0s, k_eq, k_p0, eq, load, paths["figure8"], paths["figure12"], spring)
+    table = {"compression_mm": list(REPORT_COMPRESSIONS_MM)}
+    valid = [m for m in REPORT_COMPRESSIONS_MM if m * 1e-3 <= spring.x_max]
+    table["force_N"] = [spring.force(m * 1e-3) for m in valid]
+    table["stiffness_N_per_m"] = [spring.stiffness(m * 1e-3) for m in valid]
+    return {
+        **table,
+        "parameters": {k: getattr(spring.params, k) for k in ("R", "a", "L", "p0", "pa")},
+        "geometry": spring.geometry,
+        "x_max_mm": 1e3 * spring.x_max,
+        "equilibrium": {
+            "load_N": eq.load,
+            "compression_mm": 1e3 * eq.x,
+            "stiffness_N_per_m": eq.stiffness,
+            "pressure_Pa": eq.p1,
+        },  # fmt: skip
+        "files": {k: str(v) for k, v in paths.items()},
+    }
+
+
+def write_measured_comparison(spring: GasSpring, cmp: MeasuredComparison, out: Path, name: str) -> dict[str, Path]:
+    """Figure 11 (model and measured force vs compression) as PNG, and the errors as JSON."""
+    from .plots import plot_measured_comparison
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"figure11": out / f"figure11_{name}.png", "json": out / f"figure11_{name}.json"}
+    xs = np.linspace(0.0, min(spring.x_max, 1.05 * float(cmp.compression.max())), 200)
+    plot_measured_comparison(xs, [spring.force(x) for x in xs], cmp, paths["figure11"])
+    paths["json"].write_text(json.dumps(measured_dict(cmp), indent=2))
+    return paths
+
+
+def measured_dict(cmp: MeasuredComparison) -> dict[str, Any]:
+    return {
+        "points": int(cmp.compression.size),
+        "max_abs_error_N": cmp.max_abs_error,
+        "at_compression_mm": 1e3 * cmp.at_abs,
+        "max_rel_error_pct": 100.0 * cmp.max_rel_error,
+        "rel_at_compression_mm": 1e3 * cmp.at_rel,
+        "rel_floor_N": cmp.rel_floor,
+        "paper": {"max_abs_error_N": 84.278, "max_rel_error_pct": 10.5},
+    }
