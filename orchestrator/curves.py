@@ -155,7 +155,7 @@ def write_measured_comparison(spring: GasSpring, cmp: MeasuredComparison, out: P
     out.mkdir(parents=True, exist_ok=True)
     paths = {"figure11": out / f"figure11_{name}.png", "json": out / f"figure11_{name}.json"}
     xs = np.linspace(0.0, min(spring.x_max, 1.05 * float(cmp.compression.max())), 200)
-    plot_measured_comparison(xs, [spring.force(x) for x in xs], cmp, paths["figure11"])
+    plot_measured_comparison(xs, [spring.force(x) for x in xs], cmp, paths["figure11"], label=f"measured: {name}")
     paths["json"].write_text(json.dumps(measured_dict(cmp), indent=2))
     return paths
 

@@ -159,13 +159,13 @@ def plot_gas_spring(xs, F, k, p0s, k_eq, k_fixed, eq, load, path8: Path, path12:
     return Path(path8), Path(path12)
 
 
-def plot_measured_comparison(xs, F_model, cmp, path: Path) -> Path:
+def plot_measured_comparison(xs, F_model, cmp, path: Path, label: str = "measured") -> Path:
     """Figure 11: model force and measured force vs compression."""
     import numpy as np
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     ax.plot(1e3 * np.asarray(xs), F_model, label="model, eqs (5)-(13)", color="C0")
-    ax.plot(1e3 * cmp.compression, cmp.measured, "o", ms=4, label="measured", color="C1")
+    ax.plot(1e3 * cmp.compression, cmp.measured, "o", ms=4, label=label, color="C1")
     ax.set_xlabel("compression x [mm]")
     ax.set_ylabel("vertical force F [N]")
     ax.grid(True, alpha=0.3)

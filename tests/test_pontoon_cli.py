@@ -1,0 +1,68 @@
+"""`wavecat pontoon curves` and `wavecat pontoon compare`: values from the library, files, bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from wavecat.gasspring import GasSpring, GasSpringParams
+from wavecat.orchestrator.cli import main
+
+SYNTHETIC = "docs/data/compression_test_synthetic.csv"
+
+
+def test_curves_json_is_the_library_and_the_files_are_written(tmp_path, capsys):
+    assert main(["pontoon", "curves", "--R", "0.3", "--p0", "30000", "--out", str(tmp_path), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    g = GasSpring(GasSpringParams(R=0.3, p0=30000.0))
+    assert res["compression_mm"] == [5.0, 10.0, 20.0, 40.0, 60.0]
+    np.testing.assert_allclose(res["force_N"], [g.force(x / 1e3) for x in res["compression_mm"]], rtol=1e-12)
+    np.testing.assert_allclose(res["stiffness_N_per_m"], [g.stiffness(x / 1e3) for x in res["compression_mm"]],
+                               rtol=1e-12)  # fmt: skip
+    for name in ("figure8_gas_spring.png", "figure8_gas_spring.csv", "figure12_stiffness_vs_p0.png",
+                 "figure12_stiffness_vs_p0.csv"):  # fmt: skip
+        assert (tmp_path / name).stat().st_size > 0
+    rows = (tmp_path / "figure12_stiffness_vs_p0.csv").read_text().splitlines()
+    k_eq = [float(r.split(",")[1]) for r in rows[1:]]
+    assert np.all(np.diff(k_eq) > 0)  # Figure 12: the stiffness rises with the internal pressure
+
+
+def test_compare_reports_the_errors_of_the_model(repo, tmp_path, capsys):
+    path = repo / SYNTHETIC
+    assert main(["pontoon", "compare", "--measured", str(path), "--out", str(tmp_path), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    data = np.array([[float(v) for v in line.split(",")] for line in path.read_text().splitlines()
+                     if line and line[0].isdigit()])  # fmt: skip
+    g = GasSpring()
+    err = np.abs(np.array([g.force(x / 1e3) for x in data[:, 0]]) - data[:, 1])
+    assert res["points"] == len(data) and res["max_abs_error_N"] == pytest.approx(err.max(), rel=1e-12)
+    counted = np.abs(data[:, 1]) >= 0.05 * np.abs(data[:, 1]).max()
+    assert res["max_rel_error_pct"] == pytest.approx(100 * (err / np.abs(data[:, 1]))[counted].max(), rel=1e-12)
+    assert (tmp_path / "figure11_compression_test_synthetic.png").stat().st_size > 0
+    assert "SYNTHETIC" in path.read_text().splitlines()[0]
+
+
+@pytest.mark.parametrize(
+    "text, where",
+    [
+        ("x,y\n1,2\n", ":1: header 'x,y' lacks"),
+        ("compression [mm],force [N]\n1,2\n3,abc\n", ":3: not a number"),
+        ("compression [mm],force [N]\n1,2\n3,4\n2,5\n", ":4: compression 2 mm is not above the previous 3 mm"),
+        ("# comment\ncompression [mm],force [N]\n-1,2\n", ":3: compression -1 mm is negative"),
+        ("compression [mm],force [N]\n1\n", ":2: expected 2 columns, found 1"),
+        ("compression [mm],force [N]\n", ":1: no data rows"),
+        ("compression [mm],force [N]\n900,2\n", "beyond the model's geometric limit"),
+    ],
+)
+def test_malformed_compression_files_exit_2_with_the_line(tmp_path, capsys, text, where):
+    f = tmp_path / "test.csv"
+    f.write_text(text)
+    assert main(["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and where in err, err
+
+
+def test_bad_dimensions_exit_2(capsys):
+    assert main(["pontoon", "curves", "--a", "0.6"]) == 2
+    assert "a = 0.6 m is invalid" in capsys.readouterr().err
+    assert main(["pontoon", "curves", "--geometry", "round"]) == 2
