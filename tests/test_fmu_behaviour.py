@@ -154,8 +154,8 @@ def test_pontoon_gas_mode_equals_gas_pontoon(fmus, geometry):
         assert c == pytest.approx(x_eq - (zu - w), rel=1e-12)
         assert F == pytest.approx(model.force(zu, w, U), rel=1e-12, abs=1e-9)
         assert stiff == pytest.approx(model.stiffness(zu, w), rel=1e-12, abs=1e-9)
-        if c > 0:
-            assert p == pytest.approx(model.spring.pressure(c), rel=1e-12)
+        if c > 0:  # the ideal actuator's force is a pressure change U / S0 on the saddle plane
+            assert p == pytest.approx(model.spring.pressure(c) + U / model.spring.S0, rel=1e-12)
         else:
             assert F == pytest.approx(U - 600.0, rel=1e-12) and stiff == 0.0
         inst.step(k * 1e-3, 1e-3)

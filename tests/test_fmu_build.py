@@ -124,10 +124,11 @@ def test_direct_feedthrough_declarations(fmus):
 
     assert deps("PontoonGasSpring") == {
         "F": ["U_cmd", "w", "zu"],
-        "U_act": ["U_cmd"],
+        "U_act": ["U_cmd", "w", "zu"],
         "stiffness": ["w", "zu"],
         "compression": ["w", "zu"],
-        "pressure": ["w", "zu"],
+        "pressure": ["U_cmd", "w", "zu"],
+        "valve_position": [],
     }
     assert deps("LqrController") == {"U_cmd": sorted(["zs_dot", "zu_dot", "zs", "zu", "w"])}
     assert all(d == [] for d in deps("VesselPlant").values())  # no algebraic loop through the plant

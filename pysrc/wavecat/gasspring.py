@@ -243,6 +243,10 @@ class GasSpring:
         return Section(x, b, theta, h, S, dS, R * al + 2.0 * R * theta + b)
 
     # -- gas and force ------------------------------------------------------------------------------
+    def volume(self, x: float) -> float:
+        """V = S(x) L [m^3]."""
+        return self.section(x).S * self.params.L
+
     def pressure(self, x: float) -> float:
         """Internal gauge pressure p1 at compression x, eq (11) [Pa]."""
         p = self.params
