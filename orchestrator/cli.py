@@ -154,6 +154,22 @@ def _add_pontoon_parser(sub) -> None:
     q.add_argument("--measured", type=Path, required=True, metavar="FILE.csv", help="the compression test")
     spring_options(q)
     q.set_defaults(func=_cmd_pontoon_compare)
+    q = psub.add_parser("lag-study", help="RMS reductions vs the pneumatic valve's flow capacity (Figure 13)",
+                        description="Co-simulate passive and LQR with the ideal actuator and the pneumatic "
+                        "actuator at several valve conductances, on one wave; table, CSV, JSON and a plot.")  # fmt: skip
+    q.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
+    q.add_argument("--mode", default="gas", help="pontoon model: gas (default) or linear")
+    q.add_argument("--conductances", type=float, nargs="+", default=None, metavar="C",
+                   help="valve sonic conductances [m3/(s.Pa)] (default 3e-6 1e-6 3e-7 1e-7 3e-8 1e-8)")  # fmt: skip
+    q.add_argument("--weights", type=float, nargs=3, default=None, metavar=("E1", "E2", "E3"),
+                   help="LQR weights (default: the preset's, the paper's optimum)")  # fmt: skip
+    q.add_argument("--deadband", type=float, default=0.0, help="valve relay hysteresis [Pa] (default 0)")
+    q.add_argument("--stop-time", type=float, default=120.0, help="co-simulated time [s] (default 120)")
+    q.add_argument("--seed", type=int, default=1, help="wave seed (default 1)")
+    q.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
+    q.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.set_defaults(func=_cmd_pontoon_lag)
 
 
 def _spring(args: argparse.Namespace):
@@ -194,6 +210,39 @@ def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
     print(f"equilibrium under {eq['load_N']:.1f} N: x = {eq['compression_mm']:.2f} mm, "
           f"k = {eq['stiffness_N_per_m']:.1f} N/m, p1 = {eq['pressure_Pa']:.0f} Pa")  # fmt: skip
     print("wrote " + ", ".join(res["files"].values()))
+    return 0
+
+
+def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
+    from .lag import DEFAULT_CONDUCTANCES, actuator_lag_study, lag_markdown, write_lag_study
+    from .ssp import SystemDescriptionError
+    from .systems import SYSTEMS_DIR
+
+    if args.mode not in ("gas", "linear"):
+        raise _UsageError(f"--mode {args.mode}: must be gas or linear")
+    if args.deadband < 0:
+        raise _UsageError(f"--deadband {args.deadband:g}: must be >= 0 [Pa]")
+    try:
+        study = actuator_lag_study(args.preset, tuple(args.conductances or DEFAULT_CONDUCTANCES), mode=args.mode,
+                                   systems_dir=args.systems or SYSTEMS_DIR, stop_time=args.stop_time,
+                                   transient=min(5.0, 0.1 * args.stop_time), seed=args.seed,
+                                   weights=tuple(args.weights) if args.weights else None,
+                                   deadband=args.deadband)  # fmt: skip
+    except (ValueError, SystemDescriptionError) as exc:
+        raise _UsageError(str(exc)) from None
+    except RuntimeError as exc:
+        print(f"wavecat pontoon: error: {exc}", file=sys.stderr)
+        return 1
+    paths = write_lag_study(study, args.out)
+    if args.json:
+        rows = [r._asdict() for r in study["rows"]]
+        print(json.dumps({"rows": rows, "files": {k: str(v) for k, v in paths.items()}},
+                         default=lambda v: None if v != v else v))  # fmt: skip
+        return 0
+    print(f"Actuator lag ({study['preset']}, {study['mode']} pontoon, {study['stop_time']:g} s, wave seed "
+          f"{study['seed']}): reductions vs passive")  # fmt: skip
+    print(lag_markdown(study))
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0
 
 

@@ -176,3 +176,33 @@ def plot_measured_comparison(xs, F_model, cmp, path: Path, label: str = "measure
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_lag_study(study: dict, path: Path) -> Path:
+    """RMS reductions vs the valve's sonic conductance, with the ideal actuator as dashed lines."""
+    import numpy as np
+
+    rows = study["rows"]
+    ideal = next(r for r in rows if r.actuator == "ideal")
+    pneu = [r for r in rows if r.actuator == "pneumatic"]
+    C = np.array([r.conductance for r in pneu]) * 1e8  # dm3/(s bar)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for k, c in zip(("acc", "travel", "pontoon"), ("C0", "C1", "C2"), strict=True):
+        a1.semilogx(C, [r.reduction_pct[k] for r in pneu], "o-", color=c, label=f"{_LABELS[k][0]}")
+        a1.axhline(ideal.reduction_pct[k], color=c, ls="--", lw=1)
+    a1.set_xlabel("valve sonic conductance C [dm³/(s·bar)]")
+    a1.set_ylabel("RMS reduction vs passive [%]")
+    a1.set_title("(a) reductions (dashed: ideal actuator)", fontsize=10)
+    a1.grid(True, which="both", alpha=0.3)
+    a1.legend(fontsize=8)
+    a2.semilogx(C, [100 * r.tracking for r in pneu], "s-", color="C3")
+    a2.set_xlabel("valve sonic conductance C [dm³/(s·bar)]")
+    a2.set_ylabel("RMS(U_act − U_cmd) / RMS(U_cmd) [%]")
+    a2.set_title("(b) force tracking error", fontsize=10)
+    a2.grid(True, which="both", alpha=0.3)
+    fig.suptitle(f"Pneumatic actuator lag ({study['preset']}, {study['mode']} pontoon, {study['stop_time']:g} s "
+                 "co-simulated)", fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -1,0 +1,141 @@
+"""The open question of the paper's conclusion: how much does the lag of air-pressure control cost?
+
+`actuator_lag_study` co-simulates the shipped systems (1 ms plant, 10 ms LQR controller) with the
+pontoon as a gas spring (or linear), once passive and then with the LQR acting through the ideal
+actuator (the paper) and through the pneumatic actuator of Figure 13 at several valve
+conductances (ISO 6358 sonic conductance C: the flow capacity of the valve), all on the same
+wave. For each setting it reports the three RMS reductions against the passive suspension, the
+RMS of the demanded and the realised force, and the tracking error RMS(U_act - U_cmd) / RMS(U_cmd).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wavecat.analysis import reduction_pct
+from wavecat.presets import get_preset
+
+from .compare import INDICATORS, indicator_rms
+from .master import Simulation
+from .ssp import read_system
+from .systems import SYSTEMS_DIR, components
+
+__all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "write_lag_study"]
+
+DEFAULT_CONDUCTANCES = (3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
+"""Valve sonic conductances [m^3/(s Pa)]: 300 down to 1 dm^3/(s bar)."""
+
+RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w", "controller.U_cmd", "pontoon.U_act"]
+
+
+class LagRow(NamedTuple):
+    """One actuator setting of the study."""
+
+    actuator: str  #: "ideal" or "pneumatic"
+    conductance: float  #: valve sonic conductance [m^3/(s Pa)] (nan for ideal)
+    reduction_pct: dict[str, float]  #: acc, travel, pontoon vs passive
+    rms_u_cmd: float  #: demanded force [N]
+    rms_u_act: float  #: realised force [N]
+    tracking: float  #: RMS(U_act - U_cmd) / RMS(U_cmd)
+
+
+def actuator_lag_study(
+    preset: str = "paper-as-printed",
+    conductances=DEFAULT_CONDUCTANCES,
+    *,
+    mode: str = "gas",
+    systems_dir: Path = SYSTEMS_DIR,
+    stop_time: float = 120.0,
+    transient: float = 5.0,
+    seed: int = 1,
+    weights: tuple[float, float, float] | None = None,
+    deadband: float = 0.0,
+) -> dict[str, Any]:
+    """Reductions vs valve conductance (see the module docstring); returns rows and the passive RMS."""
+    if not 0.0 <= transient < stop_time:
+        raise ValueError(f"transient = {transient!r} s is invalid: must be in [0, stop_time = {stop_time!r} s)")
+    for c in conductances:
+        if not (math.isfinite(c) and c > 0):
+            raise ValueError(f"conductance = {c!r} m3/(s.Pa) is invalid: must be a finite number in (0, inf)")
+    sc = get_preset(preset)
+    if weights is not None:
+        sc = sc.replace(e1=weights[0], e2=weights[1], e3=weights[2])
+    passive_sys = read_system(Path(systems_dir) / "passive.ssd")
+    active_sys = read_system(Path(systems_dir) / "semi_active.ssd")
+    step = active_sys.components["controller"].step
+
+    def values(controlled: bool) -> dict[str, dict[str, Any]]:
+        v = {c: dict(p) for c, _, _, p in components(sc, step if controlled else None)}
+        v["wave"]["seed"] = int(seed)
+        v["pontoon"]["mode"] = mode
+        return v
+
+    with Simulation(passive_sys, record=RECORD[:4]) as sim:
+        r = sim.run(stop_time=stop_time, start_values=values(False))
+    if r.error:
+        raise RuntimeError(f"passive: {r.error}")
+    passive = indicator_rms(r.data, transient)
+    rows: list[LagRow] = []
+    settings = [("ideal", math.nan)] + [("pneumatic", float(c)) for c in conductances]
+    with Simulation(active_sys, record=RECORD) as sim:
+        for actuator, c in settings:
+            v = values(True)
+            v["pontoon"]["actuator"] = actuator
+            if actuator == "pneumatic":
+                v["pontoon"].update(valve_conductance=c, valve_deadband=float(deadband))
+            r = sim.run(stop_time=stop_time, start_values=v)
+            if r.error:
+                raise RuntimeError(f"{actuator} (C = {c:g}): {r.error}")
+            rms = indicator_rms(r.data, transient)
+            keep = r.data["time"] >= transient
+            u_cmd, u_act = r.data["controller.U_cmd"][keep], r.data["pontoon.U_act"][keep]
+            ru = float(np.sqrt(np.mean(u_cmd**2)))
+            rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),
+                               float(np.sqrt(np.mean((u_act - u_cmd) ** 2))) / ru))  # fmt: skip
+    return {"preset": preset, "mode": mode, "stop_time": stop_time, "transient": transient, "seed": seed,
+            "weights": [sc.weights.e1, sc.weights.e2, sc.weights.e3], "deadband": deadband,
+            "passive": passive._asdict(), "rows": rows}  # fmt: skip
+
+
+def lag_markdown(study: dict[str, Any]) -> str:
+    """The study's table (Markdown)."""
+    lines = [
+        "| actuator | valve C [m³/(s·Pa)] | C [dm³/(s·bar)] | acc | travel | pontoon | RMS U_cmd [N] | RMS U_act [N] "
+        "| tracking error |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in study["rows"]:
+        c = "–" if r.actuator == "ideal" else f"{r.conductance:.0e}"
+        cd = "–" if r.actuator == "ideal" else f"{r.conductance * 1e8:g}"
+        red = r.reduction_pct
+        lines.append(f"| {r.actuator} | {c} | {cd} | {red['acc']:.2f} % | {red['travel']:.2f} % | "
+                     f"{red['pontoon']:.2f} % | {r.rms_u_cmd:.1f} | {r.rms_u_act:.1f} | {100 * r.tracking:.1f} % |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
+    """CSV, JSON, Markdown and the plot (reductions vs conductance) into `out`."""
+    from .plots import plot_lag_study
+
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"actuator_lag_{study['preset']}_{study['mode']}"
+    paths = {k: out / f"{stem}.{k}" for k in ("csv", "json", "md")}
+    paths["png"] = out / f"{stem}.png"
+    with paths["csv"].open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["actuator", "conductance_m3_per_s_Pa", *(f"reduction_{k}_pct" for k in INDICATORS),
+                    "rms_u_cmd_N", "rms_u_act_N", "tracking_error"])  # fmt: skip
+        for r in study["rows"]:
+            w.writerow([r.actuator, repr(r.conductance), *(f"{r.reduction_pct[k]:.6g}" for k in INDICATORS),
+                        f"{r.rms_u_cmd:.6g}", f"{r.rms_u_act:.6g}", f"{r.tracking:.6g}"])  # fmt: skip
+    d = {**study, "rows": [r._asdict() for r in study["rows"]]}
+    paths["json"].write_text(json.dumps(d, indent=2, default=lambda v: None if v != v else v))
+    paths["md"].write_text(lag_markdown(study) + "\n")
+    plot_lag_study(study, paths["png"])
+    return paths
