@@ -154,9 +154,12 @@ def _add_pontoon_parser(sub) -> None:
     q.add_argument("--measured", type=Path, required=True, metavar="FILE.csv", help="the compression test")
     spring_options(q)
     q.set_defaults(func=_cmd_pontoon_compare)
-    q = psub.add_parser("lag-study", help="RMS reductions vs the pneumatic valve's flow capacity (Figure 13)",
-                        description="Co-simulate passive and LQR with the ideal actuator and the pneumatic "
-                        "actuator at several valve conductances, on one wave; table, CSV, JSON and a plot.")  # fmt: skip
+    q = psub.add_parser(
+        "lag-study",
+        help="RMS reductions vs the pneumatic valve's flow capacity (Figure 13)",
+        description="Co-simulate passive and LQR with the ideal actuator and the pneumatic actuator at several "
+        "valve conductances, on one wave; table, CSV, JSON and a plot.",
+    )
     q.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
     q.add_argument("--mode", default="gas", help="pontoon model: gas (default) or linear")
     q.add_argument("--conductances", type=float, nargs="+", default=None, metavar="C",

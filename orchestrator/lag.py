@@ -114,8 +114,9 @@ def lag_markdown(study: dict[str, Any]) -> str:
         c = "–" if r.actuator == "ideal" else f"{r.conductance:.0e}"
         cd = "–" if r.actuator == "ideal" else f"{r.conductance * 1e8:g}"
         red = r.reduction_pct
-        lines.append(f"| {r.actuator} | {c} | {cd} | {red['acc']:.2f} % | {red['travel']:.2f} % | "
-                     f"{red['pontoon']:.2f} % | {r.rms_u_cmd:.1f} | {r.rms_u_act:.1f} | {100 * r.tracking:.1f} % |")  # fmt: skip
+        cells = [r.actuator, c, cd, *(f"{red[k]:.2f} %" for k in INDICATORS), f"{r.rms_u_cmd:.1f}",
+                 f"{r.rms_u_act:.1f}", f"{100 * r.tracking:.1f} %"]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
