@@ -327,6 +327,9 @@ def _add_optimize_parser(sub) -> None:
     )
     g.add_argument("--schedule", default=cs.schedule, help=f"zero-delay or jacobi (default {cs.schedule})")
     g.add_argument("--timeout", type=float, default=cs.timeout, help=f"per candidate [s] (default {cs.timeout:g})")
+    g.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="start value for the co-simulated systems (repeatable), e.g. pontoon.mode=gas "
+                   "pontoon.actuator=pneumatic pontoon.valve_conductance=3e-7")  # fmt: skip
     g = p.add_argument_group("execution and output")
     g.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run the evaluations on a Dask cluster")
@@ -354,9 +357,17 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from wavecat.ga import GaOptions
 
     from .optimize import CosimSettings, Interrupted, OptimizeConfig, run_optimize, write_report
-    from .ssp import SystemDescriptionError
+    from .ssp import SystemDescriptionError, read_system
     from .systems import SYSTEMS_DIR
 
+    overrides = ()
+    if args.set:
+        try:
+            system = read_system((args.systems or SYSTEMS_DIR) / "semi_active.ssd")
+        except SystemDescriptionError as exc:
+            raise _UsageError(str(exc)) from None
+        typed = _typed_sets(system, _parse_sets(args.set))
+        overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
     try:
         config = OptimizeConfig(
             method=args.method, fitness=args.fitness, preset=args.preset, space=args.space,
@@ -368,7 +379,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             cosim=CosimSettings(systems_dir=str(args.systems or SYSTEMS_DIR), base_step=args.base_step,
                                 controller_step=args.controller_step, stop_time=args.stop_time,
                                 transient=args.transient, wave_seed=args.wave_seed, schedule=args.schedule,
-                                timeout=args.timeout),
+                                timeout=args.timeout, overrides=overrides),
         )  # fmt: skip
     except ValueError as exc:
         raise _UsageError(_option_names(str(exc))) from None

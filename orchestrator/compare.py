@@ -99,11 +99,14 @@ def compare_systems(
     seed: int | None = None,
     overrides: dict[str, dict[str, Any]] | None = None,
     scenario: Scenario | None = None,
+    passive_overrides: dict[str, dict[str, Any]] | None = None,
 ) -> Comparison:
     """Co-simulate passive and semi-active with `preset`'s parameters on the same wave.
 
     `scenario`, if given, replaces the preset's values (for example the preset with GA-tuned
     weights); `preset` is then only the label. The exact predictions use the same scenario.
+    `overrides` are start values for both systems, `passive_overrides` (default: `overrides`)
+    replaces them for the passive one.
     """
     if not 0.0 <= transient < stop_time:
         raise ValueError(f"transient = {transient!r} s is invalid: must be in [0, stop_time = {stop_time!r} s)")
@@ -118,7 +121,8 @@ def compare_systems(
         values = {c: dict(p) for c, _, _, p in components(sc, step)}
         if seed is not None:
             values["wave"]["seed"] = int(seed)
-        for comp, vals in (overrides or {}).items():
+        chosen = overrides if key == "controlled" or passive_overrides is None else passive_overrides
+        for comp, vals in (chosen or {}).items():
             if comp in system.components:
                 values.setdefault(comp, {}).update(vals)
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)

@@ -94,6 +94,10 @@ RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]
 log = logging.getLogger("wavecat.optimize")
 
 
+_ACTUATOR_VARIABLES = ("actuator", "valve_conductance", "valve_critical_ratio", "p_supply", "valve_deadband",
+                       "gas_temperature")  # fmt: skip
+
+
 @dataclass(frozen=True)
 class CosimSettings:
     """How one candidate is co-simulated (the `cosim` backend)."""
@@ -106,6 +110,9 @@ class CosimSettings:
     wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
     schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.master)
     timeout: float = 120.0  #: wall-clock limit of one candidate's co-simulation [s]
+    #: start values ((component, variable, value), ...) for the systems, e.g. the pontoon's mode and
+    #: actuator; the passive baseline gets the pontoon's but not its actuator's
+    overrides: tuple[tuple[str, str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         def bad(name: str, rule: str) -> ValueError:
@@ -124,6 +131,11 @@ class CosimSettings:
             raise bad("schedule", "zero-delay or jacobi")
         if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or self.wave_seed < 0:
             raise bad("wave_seed", "an integer >= 0")
+        object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
+        for o in self.overrides:
+            if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):
+                raise ValueError(f"override {o!r} is invalid: must be (component, variable, value) of wave, pontoon, "
+                                 "vessel or controller")  # fmt: skip
 
     def systems(self) -> dict[str, Any]:
         """The passive and semi-active systems, retimed to these steps."""
@@ -138,6 +150,10 @@ class CosimSettings:
     def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
         values = {c: dict(p) for c, _, _, p in components(scenario, self.controller_step if controlled else None)}
         values["wave"]["seed"] = int(self.wave_seed)
+        for comp, var, value in self.overrides:
+            if comp not in values or (not controlled and comp == "pontoon" and var in _ACTUATOR_VARIABLES):
+                continue  # no controller in the passive system; its pontoon keeps the ideal actuator
+            values[comp][var] = value
         return values
 
 
@@ -385,7 +401,7 @@ class OptimizeConfig:
     def from_dict(cls, d: dict[str, Any]) -> OptimizeConfig:
         d = dict(d)
         d["ga"] = GaOptions(**d["ga"])
-        d["cosim"] = CosimSettings(**d["cosim"])
+        d["cosim"] = CosimSettings(**{**d["cosim"], "overrides": tuple(tuple(o) for o in d["cosim"]["overrides"])})
         d["bounds"] = tuple(d["bounds"])
         return cls(**d)
 
@@ -762,6 +778,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         "table": table,
         "fitness_agreement": agreement,
         "config": cfg.to_dict(),
+        "overrides": [list(o) for o in cfg.cosim.overrides],
         "history": {
             "best": result.best.tolist(),
             "mean": result.mean.tolist(),
@@ -775,9 +792,15 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems, write_comparison
 
+        active: dict[str, dict[str, Any]] = {}
+        passive: dict[str, dict[str, Any]] = {}
+        for comp, var, value in cfg.cosim.overrides:
+            active.setdefault(comp, {})[var] = value
+            if not (comp == "pontoon" and var in _ACTUATOR_VARIABLES):
+                passive.setdefault(comp, {})[var] = value
         cmp = compare_systems(cfg.preset, systems_dir=Path(cfg.cosim.systems_dir), stop_time=report_stop_time,
                               transient=min(5.0, 0.1 * report_stop_time), seed=cfg.cosim.wave_seed,
-                              scenario=tuned)  # fmt: skip
+                              scenario=tuned, overrides=active, passive_overrides=passive)  # fmt: skip
         for k, p in write_comparison(cmp, out).items():
             paths[k if k.startswith("figure") else f"compare_{k}"] = p
     return paths
@@ -818,4 +841,8 @@ def report_markdown(report: dict[str, Any]) -> str:
         f"| paper reported | {a['paper_reported']:.5f} |",
         "",
     ]
+    if report.get("overrides"):
+        sets = ", ".join(f"{c}.{v} = {x}" for c, v, x in report["overrides"])
+        lines += [f"Co-simulated with {sets}; the exact (Lyapunov, loop) values are those of the linear pontoon "
+                  "with the ideal actuator.", ""]  # fmt: skip
     return "\n".join(lines)

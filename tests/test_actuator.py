@@ -86,3 +86,29 @@ def test_pneumatic_fmu_equals_the_library(fmus):
         inst.step(k * h, h)
         act.step(x, U, h)
     inst.free()
+
+
+def test_lag_study_ideal_row_equals_the_ideal_cosimulation_and_slow_valves_lose(systems_dir, tmp_path):
+    from wavecat.orchestrator.compare import compare_systems
+    from wavecat.orchestrator.lag import actuator_lag_study, write_lag_study
+
+    study = actuator_lag_study("paper-as-printed", (1e-6, 1e-8), systems_dir=systems_dir, stop_time=10.0,
+                               transient=1.0)  # fmt: skip
+    ideal, fast, slow = study["rows"]
+    ref = compare_systems("paper-as-printed", systems_dir=systems_dir, stop_time=10.0, transient=1.0, seed=1,
+                          overrides={"pontoon": {"mode": "gas"}})  # fmt: skip
+    for k in ("acc", "travel", "pontoon"):
+        assert ideal.reduction_pct[k] == pytest.approx(ref.reduction_pct[k], rel=1e-12)
+    assert ideal.tracking == 0.0 and ideal.rms_u_act == pytest.approx(ideal.rms_u_cmd)
+    assert slow.tracking > 1.0 and slow.reduction_pct["acc"] < 0.5 * ideal.reduction_pct["acc"]  # too slow a valve
+    assert fast.reduction_pct["acc"] > slow.reduction_pct["acc"] + 20.0
+    paths = write_lag_study(study, tmp_path)
+    assert all(p.stat().st_size > 0 for p in paths.values())
+
+
+def test_cli_lag_study_bad_options_exit_2(capsys):
+    from wavecat.orchestrator.cli import main
+
+    assert main(["pontoon", "lag-study", "--conductances", "-1"]) == 2
+    assert "conductance = -1.0 m3/(s.Pa) is invalid" in capsys.readouterr().err
+    assert main(["pontoon", "lag-study", "--mode", "rubber"]) == 2

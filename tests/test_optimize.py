@@ -244,3 +244,18 @@ def test_cli_analytic_run_json_and_files(tmp_path):
     assert s["evaluations"] == 100 + 3 * 90 and math.isfinite(s["fitness"])
     for name in ("optimize.json", "optimize.md", "figure15.png", "generations.csv", "evaluations.csv", "config.json"):
         assert (tmp_path / name).is_file(), name
+
+
+def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(settings):
+    import dataclasses
+
+    s = dataclasses.replace(settings, overrides=(("pontoon", "mode", "gas"), ("pontoon", "actuator", "pneumatic")))
+    sc = PRESETS["paper-as-printed"]
+    assert s.start_values(sc, True)["pontoon"]["actuator"] == "pneumatic"
+    assert (
+        s.start_values(sc, False)["pontoon"]["mode"] == "gas" and "actuator" not in s.start_values(sc, False)["pontoon"]
+    )
+    back = OptimizeConfig.from_dict(json.loads(json.dumps(OptimizeConfig(cosim=s).to_dict())))
+    assert back.cosim == s
+    with pytest.raises(ValueError, match="override"):
+        CosimSettings(overrides=(("ship", "x", 1),))
