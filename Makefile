@@ -36,7 +36,8 @@ test: venv fmus
 # analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
 # same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/, and
 # the paper's GA (Table 2) over FMU co-simulations for both presets: Figures 15-17 and the RMS table
-# against the paper's values in $(OUT)/optimize-<preset>/ (about a minute each on 2 cores).
+# against the paper's values in $(OUT)/optimize-<preset>/ (about a minute each on 2 cores); the
+# gas-spring pontoon's Figures 8, 11 (synthetic test data) and 12, and the pneumatic actuator-lag study.
 run: venv fmus
 	$(VENV)/bin/wavecat analyze --preset paper-as-printed
 	$(VENV)/bin/wavecat analyze --preset paper-reported
@@ -45,6 +46,9 @@ run: venv fmus
 	$(VENV)/bin/wavecat compare --preset paper-reported --out $(OUT)
 	$(VENV)/bin/wavecat optimize --preset paper-as-printed --workers $(WORKERS) --force --out $(OUT)/optimize-paper-as-printed
 	$(VENV)/bin/wavecat optimize --preset paper-reported --workers $(WORKERS) --force --out $(OUT)/optimize-paper-reported
+	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
+	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
+	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)

@@ -98,14 +98,20 @@ class PneumaticActuator:
         self.m0 = (self.p0 + self.pa) * V0 / self.RT
         self.m = self.m0
         self.position = -1  # vent (the valve's rest position)
+        self._vx, self._V = math.nan, math.nan  # the last volume asked for (one geometry solve per x)
+
+    def _volume(self, x: float) -> float:
+        if x != self._vx:
+            self._vx, self._V = x, self.volume(x)
+        return self._V
 
     def pressure(self, x: float) -> float:
         """Gauge pressure [Pa] of the present gas at compression x."""
-        return self.m * self.RT / self.volume(x) - self.pa
+        return self.m * self.RT / self._volume(x) - self.pa
 
     def force(self, x: float) -> float:
         """U_act = S0 (m - m0) R T / V(x) [N]."""
-        return self.S0 * (self.m - self.m0) * self.RT / self.volume(x)
+        return self.S0 * (self.m - self.m0) * self.RT / self._volume(x)
 
     def gas_ratio(self) -> float:
         """m / m0: the stiffness of the gas spring scales with it."""
@@ -120,7 +126,7 @@ class PneumaticActuator:
 
     def step(self, x: float, u_cmd: float, h: float) -> None:
         """Set the valve for the demand u_cmd [N] at compression x, and integrate m over h [s]."""
-        V = self.volume(x)
+        V = self._volume(x)
         p = self.m * self.RT / V - self.pa
         p_nom = self.m0 * self.RT / V - self.pa
         error = p_nom + u_cmd / self.S0 - p
