@@ -89,3 +89,29 @@ def test_matrices_are_read_only():
     m = state_space()
     with pytest.raises(ValueError):
         m.A[0, 0] = 1.0
+
+
+def test_a_varying_contact_stiffness_is_rounded_only_in_the_correction_term():
+    """The gas spring changes k every step; the integrator rounds it to 4 digits (docs: plant.py)."""
+    import scipy.linalg
+
+    from wavecat.params import VesselParams
+    from wavecat.plant import VesselIntegrator, vessel_state_space
+
+    rng = np.random.default_rng(7)
+    vp = VesselParams()
+    A, B = vessel_state_space(vp)
+    integ = VesselIntegrator(vp)
+    x = np.zeros(4)
+    h = 0.005
+    for _ in range(2000):
+        F, k = rng.normal(0.0, 100.0), 16000.0 * (1.0 + 0.15 * rng.uniform(-1.0, 1.0))
+        Ak = A - np.outer(B, [0.0, 0.0, 0.0, k])
+        M = np.zeros((5, 5))
+        M[:4, :4], M[:4, 4] = Ak * h, B * h
+        E = scipy.linalg.expm(M)
+        x = E[:4, :4] @ x + E[:4, 4] * (F + k * x[3])  # the exact step with the unrounded k
+        integ.step(F, h, k)
+    scale = np.abs(x).max()
+    np.testing.assert_allclose(integ.x, x, rtol=0, atol=1e-4 * scale)
+    assert len(integ._cache) <= 4097

@@ -157,6 +157,12 @@ class VesselIntegrator:
     F(t) = F_k - k (zu(t) - zu_k): the contact is integrated implicitly, and a stiff pontoon no
     longer makes the explicit coupling error of a held force (docs/coupling.md). k = 0 holds F.
     The ZOH matrices are cached per (step size, stiffness), so steps of any size are exact.
+
+    A stiffness that changes every step (the gas-spring pontoon) would need a matrix exponential
+    every step (about 50 us). The stiffness of the correction term is therefore rounded to four
+    significant digits (relative 5e-5) before use; the force F_k itself is exact. The rounding
+    changes the force within a step by (k - k~)(zu - zu_k), about 1e-6 of F at 5 ms steps, and
+    leaves round values (16000) unchanged.
     """
 
     def __init__(self, vessel: VesselParams, x0=None):
@@ -177,12 +183,14 @@ class VesselIntegrator:
         stiffness : float
             Tangent stiffness -dF/dzu of the pontoon [N/m]; 0 holds F over the step.
         """
+        if stiffness != 0.0:
+            stiffness = float(f"{stiffness:.4g}")  # see Notes
         key = (h, stiffness)
         mats = self._cache.get(key)
         if mats is None:
             if not (np.isfinite(h) and h > 0.0):
                 raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
-            if len(self._cache) > 256:  # a varying stiffness (gas spring) must not grow the cache forever
+            if len(self._cache) > 4096:  # a varying stiffness (gas spring) must not grow the cache forever
                 self._cache.clear()
             A = self.A - np.outer(self.B, [0.0, 0.0, 0.0, stiffness]) if stiffness else self.A
             mats = self._cache[key] = zoh_discretize(A, self.B, h)
