@@ -161,8 +161,9 @@ class VesselIntegrator:
     A stiffness that changes every step (the gas-spring pontoon) would need a matrix exponential
     every step (about 50 us). The stiffness of the correction term is therefore rounded to four
     significant digits (relative 5e-5) before use; the force F_k itself is exact. The rounding
-    changes the force within a step by (k - k~)(zu - zu_k), about 1e-6 of F at 5 ms steps, and
-    leaves round values (16000) unchanged.
+    changes the force within a step by (k - k~)(zu - zu_k) only; over 2000 steps of 5 ms with k
+    varying by 15 % the state stays within 2e-5 of the unrounded one (tests/test_plant.py). Round
+    values (16000) are unchanged.
     """
 
     def __init__(self, vessel: VesselParams, x0=None):
