@@ -11,7 +11,7 @@ FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
-.PHONY: venv fmus test run bench lint clean
+.PHONY: venv fmus test run bench lint clean regression regression-update
 
 venv: $(STAMP)
 
@@ -49,6 +49,14 @@ run: venv fmus
 	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
 	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
 	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
+
+# Co-simulation regression against tests/regression (also part of make test: tests/test_regression.py).
+regression: venv fmus
+	$(PY) -m wavecat.orchestrator.regression check --fmus $(FMU_DIR) --plots $(OUT)/regression
+
+# The only way to change the references: recompute and rewrite them (review the diff before committing).
+regression-update: venv fmus
+	$(PY) -m wavecat.orchestrator.regression update --fmus $(FMU_DIR)
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)
