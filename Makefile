@@ -11,7 +11,7 @@ FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
-.PHONY: venv fmus test run bench lint clean regression regression-update
+.PHONY: venv fmus test run bench lint clean regression regression-update modelica
 
 venv: $(STAMP)
 
@@ -49,6 +49,10 @@ run: venv fmus
 	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
 	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
 	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
+
+# The Modelica package checked with rumoca alone (also part of make test).
+modelica: venv
+	$(PY) -m pytest tests/test_modelica.py
 
 # Co-simulation regression against tests/regression (also part of make test: tests/test_regression.py).
 regression: venv fmus
