@@ -250,19 +250,19 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
 
 
 def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
-    from .curves import compare_measured, measured_dict, read_compression_test, write_measured_comparison
+    from wavecat.gasspring import compare_measured
+
+    from .curves import measured_dict, read_compression_test, write_measured_comparison
 
     spring = _spring(args)
     try:
         x, f = read_compression_test(args.measured)
-        if x[-1] > spring.x_max:
-            raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
-                              f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
-        cmp = compare_measured(spring, x, f)
-    except _UsageError:
-        raise
     except ValueError as exc:
         raise _UsageError(str(exc)) from None
+    if x[-1] > spring.x_max:
+        raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
+                          f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
+    cmp = compare_measured(spring, x, f)
     paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem)
     d = measured_dict(cmp)
     if args.json:

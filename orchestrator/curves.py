@@ -16,20 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from wavecat.gasspring import GasSpring, MeasuredComparison, compare_measured
-from wavecat.params import VesselParams
-from wavecat.pontoon import STANDARD_GRAVITY
+from wavecat.gasspring import GasSpring, MeasuredComparison
+from wavecat.pontoon import default_static_load
 
 __all__ = ["REPORT_COMPRESSIONS_MM", "CompressionFileError", "pontoon_curves", "read_compression_test",
-           "write_measured_comparison", "measured_dict", "default_load", "compare_measured"]  # fmt: skip
+           "write_measured_comparison", "measured_dict"]  # fmt: skip
 
 REPORT_COMPRESSIONS_MM = (5.0, 10.0, 20.0, 40.0, 60.0)
-
-
-def default_load() -> float:
-    """The weight the pontoon carries in the quarter vessel: (ms + mu) g of Table 1 [N]."""
-    v = VesselParams()
-    return (v.ms + v.mu) * STANDARD_GRAVITY
 
 
 class CompressionFileError(ValueError):
@@ -97,7 +90,7 @@ def pontoon_curves(spring: GasSpring, out: Path, load: float | None = None, x_ma
     """Figure 8 and Figure 12 (PNG + CSV) into `out`; returns the figures and the file paths."""
     from .plots import plot_gas_spring
 
-    load = default_load() if load is None else float(load)
+    load = default_static_load() if load is None else float(load)
     out.mkdir(parents=True, exist_ok=True)
     xs = np.linspace(0.0, min(x_max, spring.x_max), 201)
     F = np.array([spring.force(x) for x in xs])

@@ -147,13 +147,20 @@ class CosimSettings:
             out[name] = retime(s, self.base_step, steps)
         return out
 
+    def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
+        """The overrides by component; the passive system's pontoon keeps the ideal actuator."""
+        out: dict[str, dict[str, Any]] = {}
+        for comp, var, value in self.overrides:
+            if controlled or not (comp == "pontoon" and var in _ACTUATOR_VARIABLES):
+                out.setdefault(comp, {})[var] = value
+        return out
+
     def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
         values = {c: dict(p) for c, _, _, p in components(scenario, self.controller_step if controlled else None)}
         values["wave"]["seed"] = int(self.wave_seed)
-        for comp, var, value in self.overrides:
-            if comp not in values or (not controlled and comp == "pontoon" and var in _ACTUATOR_VARIABLES):
-                continue  # no controller in the passive system; its pontoon keeps the ideal actuator
-            values[comp][var] = value
+        for comp, vals in self.overrides_for(controlled).items():
+            if comp in values:  # no controller in the passive system
+                values[comp].update(vals)
         return values
 
 
@@ -792,15 +799,10 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems, write_comparison
 
-        active: dict[str, dict[str, Any]] = {}
-        passive: dict[str, dict[str, Any]] = {}
-        for comp, var, value in cfg.cosim.overrides:
-            active.setdefault(comp, {})[var] = value
-            if not (comp == "pontoon" and var in _ACTUATOR_VARIABLES):
-                passive.setdefault(comp, {})[var] = value
         cmp = compare_systems(cfg.preset, systems_dir=Path(cfg.cosim.systems_dir), stop_time=report_stop_time,
                               transient=min(5.0, 0.1 * report_stop_time), seed=cfg.cosim.wave_seed,
-                              scenario=tuned, overrides=active, passive_overrides=passive)  # fmt: skip
+                              scenario=tuned, overrides=cfg.cosim.overrides_for(True),
+                              passive_overrides=cfg.cosim.overrides_for(False))  # fmt: skip
         for k, p in write_comparison(cmp, out).items():
             paths[k if k.startswith("figure") else f"compare_{k}"] = p
     return paths

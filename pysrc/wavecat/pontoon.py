@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from .gasspring import GasSpring
 from .params import VesselParams
 
-__all__ = ["STANDARD_GRAVITY", "MODES", "LinearPontoon", "GasPontoon"]
+__all__ = ["STANDARD_GRAVITY", "MODES", "default_static_load", "LinearPontoon", "GasPontoon"]
 
 STANDARD_GRAVITY = 9.80665
 """g [m/s^2]."""
@@ -38,7 +38,8 @@ MODES = ("linear", "gas")
 """Pontoon models: equivalent linear spring kp, or the gas spring of section 3."""
 
 
-def _default_static_load() -> float:
+def default_static_load() -> float:
+    """The weight the pontoon carries in the quarter vessel: (ms + mu) g of Table 1 [N]."""
     p = VesselParams()
     return (p.ms + p.mu) * STANDARD_GRAVITY
 
@@ -48,7 +49,7 @@ class LinearPontoon:
     """Linear pontoon spring kp [N/m] carrying static_load [N] (default (ms + mu) g of Table 1)."""
 
     kp: float = VesselParams().kp
-    static_load: float = _default_static_load()
+    static_load: float = default_static_load()
 
     def __post_init__(self) -> None:
         for name in ("kp", "static_load"):
@@ -90,7 +91,7 @@ class GasPontoon:
         If the spring cannot carry the load within its geometric limit.
     """
 
-    def __init__(self, spring: GasSpring | None = None, static_load: float = _default_static_load()):
+    def __init__(self, spring: GasSpring | None = None, static_load: float = default_static_load()):
         if not (isinstance(static_load, int | float) and math.isfinite(static_load) and static_load > 0):
             raise ValueError(f"static_load = {static_load!r} N is invalid: must be a finite number in (0, inf)")
         self.spring = spring if spring is not None else GasSpring()
