@@ -323,10 +323,6 @@ class _Executor:
             ctx = multiprocessing.get_context("fork")
             self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
 
-    @property
-    def kind(self) -> str:
-        return "dask" if self.client is not None else ("processes" if self.pool is not None else "in-process")
-
     def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: _Sigint, on_done: Callable[[int], None]) -> list:
         m = E.shape[0]
         if self.pool is None and self.client is None:
@@ -466,8 +462,6 @@ class _RunFiles:
         self.evaluations_csv = out / "evaluations.csv"
 
     def start(self, config: OptimizeConfig, passive: RmsResult) -> None:
-        if self.checkpoint.exists():
-            raise ValueError(f"{self.out} already holds a run (checkpoint.json): resume it or choose another folder")
         self.out.mkdir(parents=True, exist_ok=True)
         _write_atomic(self.config, json.dumps({"config": config.to_dict(), "passive": passive._asdict()}, indent=2))
         with self.evaluations_csv.open("w", newline="") as fh:
