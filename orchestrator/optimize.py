@@ -788,7 +788,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     }
     paths["json"].write_text(json.dumps(report, indent=2))
     paths["markdown"].write_text(report_markdown(report))
-    plot_convergence(result.best, result.mean_feasible, paths["figure15"],
+    plot_convergence(result.best, result.mean_feasible, paths["figure15"], penalty=PENALTY,
                      title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems, write_comparison

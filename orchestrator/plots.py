@@ -95,21 +95,33 @@ def plot_comparison_bars(cmp, path: Path) -> Path:
     return Path(path)
 
 
-def plot_convergence(best, mean_feasible, path: Path, title: str = "") -> Path:
-    """Figure 15: best fitness (eq 19) per generation, and the mean over the feasible members."""
+def plot_convergence(best, mean_feasible, path: Path, title: str = "", penalty: float = 10.0) -> Path:
+    """Figure 15: best fitness (eq 19) per generation, and the mean over the feasible members.
+
+    Generations whose best candidate is penalised (fitness >= `penalty`: no feasible member, for
+    example when every candidate's loop diverged) are marked along the axis instead of plotted, so
+    that the feasible values keep a readable scale.
+    """
     import numpy as np
 
     best, mean = np.asarray(best, dtype=float), np.asarray(mean_feasible, dtype=float)
     g = np.arange(best.size)
+    ok = best < penalty
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    ok = np.isfinite(mean)
-    ax.plot(g[ok], mean[ok], "s--", label="mean of the feasible members", color="C1", alpha=0.8)
-    ax.plot(g, best, "o-", label="best", color="C0")
+    m = np.isfinite(mean)
+    ax.plot(g[m], mean[m], "s--", label="mean of the feasible members", color="C1", alpha=0.8)
+    ax.plot(g[ok], best[ok], "o-", label="best", color="C0")
+    if not ok.all():
+        lo = ax.get_ylim()[0] if ok.any() else 0.0
+        ax.plot(g[~ok], np.full((~ok).sum(), lo), "x", color="C3", ms=8,
+                label="no feasible candidate (all penalised)")  # fmt: skip
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness O, eq (19)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-60, -14), fontsize=8)
+    if ok.any():
+        ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-60, -14),
+                    fontsize=8)  # fmt: skip
     ax.set_title(title or "Figure 15: fitness value")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
