@@ -9,7 +9,7 @@ WORKERS ?= 2
 FMU_DIR := build/fmus
 FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
-FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
+FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
 .PHONY: venv fmus test run bench lint clean regression regression-update modelica
 

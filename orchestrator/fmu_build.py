@@ -1,6 +1,7 @@
-"""Build the wavecat FMUs: pythonfmu, then a complete modelDescription.xml, then the status shim.
+"""Build the wavecat FMUs: pythonfmu, then a complete modelDescription.xml, then the native layer.
 
-``make fmus`` runs ``python -m wavecat.orchestrator.fmu_build --out build/fmus``. For each FMU:
+``make fmus`` runs ``python -m wavecat.orchestrator.fmu_build --out build/fmus`` (from a source
+checkout: it reads fmus/ and pysrc/). For each FMU:
 
 1. Stage the slave script (fmus/), the shared support module, the `wavecat` package and a
    requirements.txt, and build with ``pythonfmu`` (``needsExecutionTool="false"``,
@@ -8,13 +9,15 @@
 2. Complete modelDescription.xml from the slave's variable table (`complete_model_description`).
    pythonfmu writes no units, no ranges and a ModelStructure without InitialUnknowns or
    dependencies.
-3. Install the native shim (fmus/native/wavecat_fmi2_shim.c) as binaries/linux64/<id>.so, with
-   pythonfmu's binary beside it as libpythonfmu-export.so. That gives fmi2Error for rejected
-   values. The win64 binary is pythonfmu's own: there, a rejected value gives fmi2Discard at
-   doStep and fmi2OK with a logged error at initialization.
+3. Install the native layer (fmus/native/) in place of pythonfmu's Linux binary:
+   binaries/linux64/<id>.so is the loader (no Python symbols: it finds a Python runtime, see
+   docs/fmus.md) and binaries/linux64/wavecat_fmi2_python.so the engine (the FMI 2.0 state
+   machine over the slave object, compiled against this Python's headers);
+   resources/wavecat_runtime.txt records the GUID, the slave and the Python the FMU was built
+   with. The win64 binary stays pythonfmu's own.
 
-The FMUs run in any Python 3.11 that has the packages of resources/requirements.txt. pythonfmu
-and wavecat are bundled.
+The FMUs run in any host: a Python 3.11 host with the packages of resources/requirements.txt, or
+a host without Python, where the loader starts the build's Python (or $WAVECAT_PYTHON_HOME).
 """
 
 from __future__ import annotations
@@ -24,18 +27,21 @@ import importlib.util
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import tomllib
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 __all__ = [
     "FMUS",
     "UNITS",
     "complete_model_description",
-    "build_shim",
+    "Native",
+    "build_native",
     "build_fmu",
     "rewrite_fmu",
     "build_all",
@@ -45,7 +51,9 @@ __all__ = [
 
 REPO = Path(__file__).resolve().parents[1]
 FMU_SOURCES = REPO / "fmus"
-SHIM_SOURCE = FMU_SOURCES / "native" / "wavecat_fmi2_shim.c"
+NATIVE_SOURCES = FMU_SOURCES / "native"
+ENGINE_FILE = "wavecat_fmi2_python.so"
+RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
 FMUS = {
@@ -166,17 +174,48 @@ def _deps(index: dict[str, int], names: Iterable[str]) -> str:
     return " ".join(str(i) for i in sorted({index[n] for n in names}))
 
 
-def build_shim(out_dir: Path) -> Path:
-    """Compile the native status shim (gcc); return the shared library's path."""
+class Native(NamedTuple):
+    """The compiled native layer: the loader (the FMU's binary) and the engine beside it."""
+
+    loader: Path
+    engine: Path
+
+
+_CFLAGS = ["-O2", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", "-shared", "-fPIC",
+           "-fvisibility=hidden"]  # fmt: skip
+
+
+def build_native(out_dir: Path) -> Native:
+    """Compile the loader and the engine (gcc, this Python's headers); return their paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / "wavecat_fmi2_shim.so"
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
-        raise RuntimeError("building the FMU status shim needs a C compiler (gcc or cc) on PATH")
-    cmd = [cc, "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-fvisibility=hidden",
-           "-Wl,-z,nodelete", "-o", str(target), str(SHIM_SOURCE), "-ldl"]  # fmt: skip
-    subprocess.run(cmd, check=True)
-    return target
+        raise RuntimeError("building the FMUs' native layer needs a C compiler (gcc or cc) on PATH")
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        raise RuntimeError(f"building the FMUs' native layer needs the Python headers: no Python.h in {include}")
+    loader, engine = out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE
+    subprocess.run([cc, *_CFLAGS, "-Wl,-z,nodelete", "-o", str(loader), str(NATIVE_SOURCES / "wavecat_fmi2_loader.c"),
+                    "-ldl", "-lpthread"], check=True)  # fmt: skip
+    subprocess.run([cc, *_CFLAGS, f"-I{include}", "-o", str(engine), str(NATIVE_SOURCES / "wavecat_fmi2_python.c"),
+                    "-lpthread", "-lm"], check=True)  # fmt: skip
+    return Native(loader, engine)
+
+
+def runtime_facts(guid: str, module: str, class_name: str) -> str:
+    """resources/wavecat_runtime.txt: what the loader needs to find the slave and a Python runtime."""
+    paths = sysconfig.get_paths()
+    site = [paths["purelib"]] + ([paths["platlib"]] if paths["platlib"] != paths["purelib"] else [])
+    facts = {
+        "guid": guid,
+        "module": module,
+        "class": class_name,
+        "python_version": f"{sys.version_info.major}.{sys.version_info.minor}",
+        "python_library": sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY"),
+        "python_home": sys.base_prefix,
+        "python_path": ":".join(site),
+    }
+    return "".join(f"{k}={v}\n" for k, v in facts.items())
 
 
 def _requirements() -> str:
@@ -193,7 +232,7 @@ def _load_slave_class(script: Path, name: str):
     return getattr(module, name)
 
 
-def build_fmu(name: str, out_dir: Path, shim: Path | None) -> Path:
+def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
     """Build one FMU (see the module docstring); return the path of ``<out_dir>/<name>.fmu``."""
     from pythonfmu.builder import FmuBuilder
 
@@ -223,31 +262,38 @@ def build_fmu(name: str, out_dir: Path, shim: Path | None) -> Path:
         def md_fix(xml: str) -> str:
             return complete_model_description(xml, slave.VARIABLES, getattr(slave, "description", None))
 
-        target = rewrite_fmu(raw, out_dir / f"{name}.fmu", name, shim, md_fix)
+        target = rewrite_fmu(raw, out_dir / f"{name}.fmu", name, native, md_fix)
     return target
 
 
-def rewrite_fmu(raw: Path, target: Path, name: str, shim: Path | None, md_fix=None) -> Path:
-    """Copy the FMU `raw` to `target`: modelDescription through `md_fix`, the status shim installed
-    as binaries/linux64/<name>.so with pythonfmu's binary beside it, no __pycache__ entries."""
+def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fix=None) -> Path:
+    """Copy the FMU `raw` to `target`: modelDescription through `md_fix`; with `native`, the loader
+    as binaries/linux64/<name>.so, the engine beside it and resources/wavecat_runtime.txt in place
+    of pythonfmu's Linux binary; no __pycache__ entries."""
     linux_bin = f"binaries/linux64/{name}.so"
     tmp_target = target.with_name(f".{target.name}.tmp")
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(tmp_target, "w", zipfile.ZIP_DEFLATED) as dst:
+        md = src.read("modelDescription.xml").decode("utf-8")
+        if md_fix is not None:
+            md = md_fix(md)
         for item in src.infolist():
-            data = src.read(item)
-            if item.filename == "modelDescription.xml" and md_fix is not None:
-                dst.writestr(item, md_fix(data.decode("utf-8")).encode("utf-8"))
-            elif item.filename == linux_bin and shim is not None:
-                dst.writestr("binaries/linux64/libpythonfmu-export.so", data)
-                dst.writestr(item, shim.read_bytes())
+            if item.filename == "modelDescription.xml":
+                dst.writestr(item, md.encode("utf-8"))
+            elif item.filename == linux_bin and native is not None:
+                dst.writestr(item, native.loader.read_bytes())
+                dst.writestr(f"binaries/linux64/{ENGINE_FILE}", native.engine.read_bytes())
             elif "__pycache__" not in item.filename:
-                dst.writestr(item, data)
+                dst.writestr(item, src.read(item))
+        if native is not None:
+            module = src.read("resources/slavemodule.txt").decode("utf-8").strip()
+            guid = ET.fromstring(md).get("guid")
+            dst.writestr(f"resources/{RUNTIME_FILE}", runtime_facts(guid, module, name))
     tmp_target.replace(target)
     return target
 
 
 def build_plain(script: Path, out_dir: Path) -> Path:
-    """Build a plain pythonfmu FMU from `script` (no completion, no shim): test and benchmark FMUs."""
+    """Build a plain pythonfmu FMU from `script` (no completion, no native layer): test and benchmark FMUs."""
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="wavecat_plain_") as tmp:
         cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "--no-external-tool", "-d", tmp]
@@ -260,10 +306,10 @@ def build_plain(script: Path, out_dir: Path) -> Path:
     return target
 
 
-def build_all(out_dir: Path, names: Sequence[str] | None = None, shim: bool = True) -> list[Path]:
+def build_all(out_dir: Path, names: Sequence[str] | None = None, native: bool = True) -> list[Path]:
     """Build the named FMUs (default: all four) into out_dir."""
-    shim_path = build_shim(out_dir / "native") if shim else None
-    return [build_fmu(n, out_dir, shim_path) for n in (names or FMUS)]
+    compiled = build_native(out_dir / "native") if native else None
+    return [build_fmu(n, out_dir, compiled) for n in (names or FMUS)]
 
 
 def datasheets_markdown() -> str:
@@ -301,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
     parser.add_argument("--out", type=Path, default=REPO / "build" / "fmus", help="output folder")
-    parser.add_argument("--no-shim", action="store_true", help="keep pythonfmu's binary (no fmi2Error)")
+    parser.add_argument("--no-native", action="store_true", help="keep pythonfmu's Linux binary (for comparisons)")
     parser.add_argument("--datasheets", action="store_true", help="print the variable tables as Markdown and exit")
     args = parser.parse_args(argv)
     if args.datasheets:
@@ -309,7 +355,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     import wavecat  # noqa: F401  - the installed package first (see docs/fmus.md)
 
-    for path in build_all(args.out, args.names or None, shim=not args.no_shim):
+    for path in build_all(args.out, args.names or None, native=not args.no_native):
         print(f"built {path}")
     return 0
 

@@ -1,0 +1,438 @@
+/*
+ * wavecat FMI 2.0 loader (linux64): the FMU's binary, binaries/linux64/<modelIdentifier>.so.
+ *
+ * It has no Python symbols of its own, so any FMI host can load it. fmi2Instantiate:
+ *
+ * 1. checks its arguments: Co-Simulation only, a non-NULL instance name, the FMU's GUID, and a
+ *    resourceLocation that is a file URI (RFC 8089: file:///p, file://localhost/p, file:/p;
+ *    percent-encoded octets decoded, RFC 3986). Anything else: NULL and one log line.
+ * 2. reads resources/wavecat_runtime.txt (written by the build: GUID, slave module and class,
+ *    the build's Python), then finds a Python runtime, in this order:
+ *      - the Python already running in the process (a Python host such as fmpy, libcosimpy,
+ *        ecospy), if its version is the one the FMU was built for;
+ *      - $WAVECAT_PYTHON_HOME, a Python installation prefix (libpython in <prefix>/lib);
+ *      - the runtime bundled in the FMU, resources/python (make fmus-portable);
+ *      - the Python the FMU was built with (its prefix and site-packages, from the build).
+ *    $WAVECAT_PYTHON_PATH (':'-separated folders) adds site folders to any of them.
+ *    libpython is loaded with global symbols (RTLD_GLOBAL), then the engine
+ *    (wavecat_fmi2_python.so beside this file), which runs the slave. If no runtime loads,
+ *    fmi2Instantiate returns NULL and logs one line that says what was looked for and how to fix
+ *    it.
+ * 3. forwards every other call to the engine. Calls with a NULL instance return fmi2Error
+ *    (fmi2FreeInstance(NULL) does nothing).
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "wavecat_fmi2.h"
+
+#define FMI2_EXPORT __attribute__((visibility("default")))
+#define ENGINE_FILE "wavecat_fmi2_python.so"
+#define CONFIG_FILE "wavecat_runtime.txt"
+
+#define DECLARE_POINTER(ret, name, args) static ret(*wc_##name) args;
+WC_FUNCTIONS(DECLARE_POINTER)
+static wc_instantiate_fn wc_instantiate;
+static int engine_loaded;
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+static char chosen_home[4096];
+static char chosen_path[8192];
+static int chosen_home_set;
+
+/* ---- messages ---------------------------------------------------------------------------------- */
+
+static void report(const fmi2CallbackFunctions *f, fmi2String name, const char *fmt, ...) {
+    if (!f || !f->logger) return;
+    char text[6144];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    char escaped[2 * sizeof text];
+    char *q = escaped;
+    for (const char *p = text; *p && q < escaped + sizeof escaped - 2; ++p) {
+        *q++ = *p;
+        if (*p == '%') *q++ = '%';
+    }
+    *q = '\0';
+    f->logger(f->componentEnvironment, name ? name : "", fmi2Error, "logStatusError", escaped);
+}
+
+/* ---- resourceLocation ---------------------------------------------------------------------------- */
+
+static int hexval(int ch) {
+    if (ch >= '0' && ch <= '9') return ch - '0';
+    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
+    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
+    return -1;
+}
+
+/* Decode a file URI to a path; on failure return 0 with the reason in `why`. */
+static int uri_to_path(const char *uri, char *out, size_t size, const char **why) {
+    if (!uri) {
+        *why = "resourceLocation is NULL";
+        return 0;
+    }
+    if (strncasecmp(uri, "file:", 5) != 0) {
+        *why = "it is not a file URI (file:///path)";
+        return 0;
+    }
+    const char *p = uri + 5;
+    if (p[0] == '/' && p[1] == '/') { /* an authority: empty or localhost */
+        p += 2;
+        const char *slash = strchr(p, '/');
+        size_t auth = slash ? (size_t)(slash - p) : strlen(p);
+        if (!(auth == 0 || (auth == 9 && strncasecmp(p, "localhost", 9) == 0))) {
+            *why = "its host is neither empty nor localhost (only local files can be read)";
+            return 0;
+        }
+        p += auth;
+    }
+    if (p[0] != '/') {
+        *why = "its path is not absolute";
+        return 0;
+    }
+    size_t n = 0;
+    for (; *p; ++p) {
+        unsigned char ch = (unsigned char)*p;
+        if (ch == '?' || ch == '#') {
+            *why = "it has a query or fragment ('?' or '#' must be percent-encoded in a path)";
+            return 0;
+        }
+        if (ch == '%') {
+            int hi = hexval((unsigned char)p[1]), lo = hi >= 0 ? hexval((unsigned char)p[2]) : -1;
+            if (hi < 0 || lo < 0) {
+                *why = "it has a '%' that is not followed by two hexadecimal digits";
+                return 0;
+            }
+            ch = (unsigned char)(hi * 16 + lo);
+            if (ch == 0) {
+                *why = "it encodes a NUL byte (%00)";
+                return 0;
+            }
+            p += 2;
+        } else if (ch < 0x20 || ch == 0x7f) {
+            *why = "it contains a control character";
+            return 0;
+        }
+        if (n + 1 >= size) {
+            *why = "its path is longer than this FMU accepts (4095 bytes)";
+            return 0;
+        }
+        out[n++] = (char)ch;
+    }
+    while (n > 1 && out[n - 1] == '/') --n;
+    out[n] = '\0';
+    return 1;
+}
+
+/* ---- the build's facts: resources/wavecat_runtime.txt -------------------------------------------- */
+
+typedef struct {
+    char guid[128];
+    char module[256];
+    char class_name[256];
+    char python_version[32];
+    char python_library[256];
+    char python_home[4096];
+    char python_path[8192];
+} Config;
+
+static int read_config(const char *resources, Config *cfg, char *why, size_t why_size) {
+    char path[4200];
+    snprintf(path, sizeof path, "%s/%s", resources, CONFIG_FILE);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        snprintf(why, why_size, "%s cannot be read: is resourceLocation this FMU's resources folder?", path);
+        return 0;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    char line[9000];
+    while (fgets(line, sizeof line, f)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        char *eq = strchr(line, '=');
+        if (!eq) continue;
+        *eq = '\0';
+        const char *key = line, *value = eq + 1;
+#define KEY(k, field)                                                                               \
+    if (strcmp(key, k) == 0) snprintf(cfg->field, sizeof cfg->field, "%s", value);
+        KEY("guid", guid)
+        KEY("module", module)
+        KEY("class", class_name)
+        KEY("python_version", python_version)
+        KEY("python_library", python_library)
+        KEY("python_home", python_home)
+        KEY("python_path", python_path)
+#undef KEY
+    }
+    fclose(f);
+    if (!cfg->guid[0] || !cfg->module[0] || !cfg->class_name[0] || !cfg->python_version[0] ||
+        !cfg->python_library[0]) {
+        snprintf(why, why_size, "%s lacks guid, module, class, python_version or python_library", path);
+        return 0;
+    }
+    return 1;
+}
+
+/* ---- the runtime --------------------------------------------------------------------------------- */
+
+static int is_file(const char *path) {
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+static void append(char *buf, size_t size, const char *fmt, ...) {
+    size_t len = strlen(buf);
+    if (len >= size - 1) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf + len, size - len, fmt, ap);
+    va_end(ap);
+}
+
+/* dlopen <home>/lib/<library> with global symbols; note the attempt in `tried`. */
+static int try_home(const char *label, const char *home, const Config *cfg, char *tried, size_t tried_size) {
+    char lib[4500];
+    snprintf(lib, sizeof lib, "%s/lib/%s", home, cfg->python_library);
+    if (!is_file(lib)) {
+        append(tried, tried_size, "%s%s (%s: no such file)", tried[0] ? "; " : "", label, lib);
+        return 0;
+    }
+    if (!dlopen(lib, RTLD_NOW | RTLD_GLOBAL)) {
+        const char *e = dlerror();
+        append(tried, tried_size, "%s%s (%s: %s)", tried[0] ? "; " : "", label, lib, e ? e : "cannot be loaded");
+        return 0;
+    }
+    snprintf(chosen_home, sizeof chosen_home, "%s", home);
+    chosen_home_set = 1;
+    return 1;
+}
+
+static int load_engine(char *why, size_t why_size) {
+    Dl_info info;
+    if (!dladdr((void *)&load_engine, &info) || !info.dli_fname) {
+        snprintf(why, why_size, "the FMU's binary cannot locate itself");
+        return 0;
+    }
+    char path[4200];
+    snprintf(path, sizeof path, "%s", info.dli_fname);
+    char *slash = strrchr(path, '/');
+    size_t dir_len = slash ? (size_t)(slash - path + 1) : 0;
+    snprintf(path + dir_len, sizeof path - dir_len, "%s", ENGINE_FILE);
+    void *engine = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!engine) {
+        const char *e = dlerror();
+        snprintf(why, why_size, "the engine %s cannot be loaded: %s", path, e ? e : "unknown error");
+        return 0;
+    }
+    wc_instantiate = (wc_instantiate_fn)dlsym(engine, "wc_instantiate");
+#define RESOLVE(ret, name, args) wc_##name = (ret(*) args)dlsym(engine, "wc_" #name);
+    WC_FUNCTIONS(RESOLVE)
+#undef RESOLVE
+    int complete = wc_instantiate != NULL;
+#define CHECK(ret, name, args) complete = complete && wc_##name != NULL;
+    WC_FUNCTIONS(CHECK)
+#undef CHECK
+    if (!complete) {
+        snprintf(why, why_size, "the engine %s lacks FMI functions", path);
+        return 0;
+    }
+    return 1;
+}
+
+/* Find a runtime and load the engine, once per process. */
+static int prepare(const Config *cfg, const char *resources, char *why, size_t why_size) {
+    int ok = 1;
+    pthread_mutex_lock(&load_lock);
+    if (engine_loaded) goto done;
+    char tried[4096] = "";
+    const char *(*version)(void) = (const char *(*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
+    chosen_home_set = 0;
+    if (version) {
+        const char *v = version();
+        size_t n = strlen(cfg->python_version);
+        if (!(strncmp(v, cfg->python_version, n) == 0 && v[n] == '.')) {
+            snprintf(why, why_size,
+                     "this FMU needs Python %s, but the process already runs Python %.20s: load it in a "
+                     "Python %s host, or in a host without Python",
+                     cfg->python_version, v, cfg->python_version);
+            ok = 0;
+            goto done;
+        }
+        Dl_info info; /* the running runtime's prefix, in case it is loaded but not initialized */
+        if (dladdr((void *)version, &info) && info.dli_fname) {
+            char home[4096];
+            snprintf(home, sizeof home, "%s", info.dli_fname);
+            for (int up = 0; up < 2; ++up) {
+                char *s = strrchr(home, '/');
+                if (s) *s = '\0';
+            }
+            snprintf(chosen_home, sizeof chosen_home, "%s", home[0] ? home : cfg->python_home);
+            chosen_home_set = 1;
+        }
+        snprintf(chosen_path, sizeof chosen_path, "%s", cfg->python_path);
+    } else {
+        const char *override = getenv("WAVECAT_PYTHON_HOME");
+        char bundled[4200];
+        snprintf(bundled, sizeof bundled, "%s/python", resources);
+        int found = 0;
+        if (override && *override) {
+            found = try_home("$WAVECAT_PYTHON_HOME", override, cfg, tried, sizeof tried);
+            if (!found) {
+                snprintf(why, why_size, "no Python %s runtime: %s. Set WAVECAT_PYTHON_HOME to the prefix of a Python "
+                         "%s installation (the folder with lib/%s), or unset it", cfg->python_version, tried,
+                         cfg->python_version, cfg->python_library);
+                ok = 0;
+                goto done;
+            }
+            snprintf(chosen_path, sizeof chosen_path, "%s", "");
+        } else {
+            append(tried, sizeof tried, "$WAVECAT_PYTHON_HOME (not set)");
+        }
+        if (!found && (found = try_home("the runtime bundled in the FMU", bundled, cfg, tried, sizeof tried)))
+            snprintf(chosen_path, sizeof chosen_path, "%s", "");
+        if (!found && cfg->python_home[0] &&
+            (found = try_home("the Python the FMU was built with", cfg->python_home, cfg, tried, sizeof tried)))
+            snprintf(chosen_path, sizeof chosen_path, "%s", cfg->python_path);
+        if (!found) {
+            snprintf(why, why_size,
+                     "no Python %s runtime found: looked for %s. Fix: install Python %s with numpy, scipy and "
+                     "control and set WAVECAT_PYTHON_HOME to its prefix (and WAVECAT_PYTHON_PATH to its "
+                     "site-packages), or use the FMU with the runtime inside (make fmus-portable)",
+                     cfg->python_version, tried, cfg->python_version);
+            ok = 0;
+            goto done;
+        }
+    }
+    const char *extra = getenv("WAVECAT_PYTHON_PATH");
+    if (extra && *extra) {
+        char joined[sizeof chosen_path];
+        snprintf(joined, sizeof joined, "%s%s%s", extra, chosen_path[0] ? ":" : "", chosen_path);
+        snprintf(chosen_path, sizeof chosen_path, "%s", joined);
+    }
+    ok = load_engine(why, why_size);
+    engine_loaded = ok;
+done:
+    pthread_mutex_unlock(&load_lock);
+    return ok;
+}
+
+/* ---- FMI 2.0 ------------------------------------------------------------------------------------ */
+
+FMI2_EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+FMI2_EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+
+FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
+                                          fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
+                                          fmi2Boolean visible, fmi2Boolean loggingOn) {
+    const fmi2CallbackFunctions *f = functions;
+    if (!instanceName || !*instanceName) {
+        report(f, instanceName, "wavecat: fmi2Instantiate: instanceName must be a non-empty string");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        report(f, instanceName,
+               "%s: fmi2Instantiate: fmuType %d is not fmi2CoSimulation (1): this FMU implements FMI 2.0 "
+               "Co-Simulation only", instanceName, (int)fmuType);
+        return NULL;
+    }
+    if ((visible != fmi2True && visible != fmi2False) || (loggingOn != fmi2True && loggingOn != fmi2False)) {
+        report(f, instanceName, "%s: fmi2Instantiate: visible = %d and loggingOn = %d must be fmi2True (1) or "
+               "fmi2False (0)", instanceName, visible, loggingOn);
+        return NULL;
+    }
+    char resources[4096];
+    const char *why = NULL;
+    if (!uri_to_path(resourceLocation, resources, sizeof resources, &why)) {
+        report(f, instanceName, "%s: fmi2Instantiate: resourceLocation '%.1000s' is not usable: %s", instanceName,
+               resourceLocation ? resourceLocation : "(null)", why);
+        return NULL;
+    }
+    Config cfg;
+    char reason[6000];
+    if (!read_config(resources, &cfg, reason, sizeof reason)) {
+        report(f, instanceName, "%s: fmi2Instantiate: %s", instanceName, reason);
+        return NULL;
+    }
+    if (!guid || strcmp(guid, cfg.guid) != 0) {
+        report(f, instanceName, "%s: fmi2Instantiate: GUID '%.200s' is not this FMU's GUID '%s' (modelDescription.xml "
+               "and binary do not belong together)", instanceName, guid ? guid : "(null)", cfg.guid);
+        return NULL;
+    }
+    if (!prepare(&cfg, resources, reason, sizeof reason)) {
+        report(f, instanceName, "%s: fmi2Instantiate: %s", instanceName, reason);
+        return NULL;
+    }
+    WcSetup setup = {
+        .instance_name = instanceName,
+        .resources = resources,
+        .module = cfg.module,
+        .class_name = cfg.class_name,
+        .python_home = chosen_home_set ? chosen_home : NULL,
+        .python_path = chosen_path,
+        .functions = functions,
+        .visible = visible,
+        .logging_on = loggingOn,
+    };
+    fmi2Component c = wc_instantiate(&setup, reason, sizeof reason);
+    if (!c) report(f, instanceName, "%s: fmi2Instantiate: %s", instanceName, reason);
+    return c;
+}
+
+FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) {
+    if (c && engine_loaded) wc_fmi2FreeInstance(c);
+}
+
+#define FORWARD(name, params, args)                                                                 \
+    FMI2_EXPORT fmi2Status name params {                                                            \
+        if (!c || !engine_loaded) return fmi2Error;                                                 \
+        return wc_##name args;                                                                      \
+    }
+
+FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
+FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1),
+        (c, td, tol, t0, sd, t1))
+FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2ExitInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2Terminate, (fmi2Component c), (c))
+FORWARD(fmi2Reset, (fmi2Component c), (c))
+FORWARD(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),
+        (c, vr, n, v))
+FORWARD(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]),
+        (c, vr, n, v))
+FORWARD(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),
+        (c, vr, n, v))
+FORWARD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
+FORWARD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *n), (c, s, n))
+FORWARD(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c, s, b, n))
+FORWARD(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s), (c, b, n, s))
+FORWARD(fmi2GetDirectionalDerivative,
+        (fmi2Component c, const fmi2ValueReference vu[], size_t nu, const fmi2ValueReference vk[], size_t nk,
+         const fmi2Real dk[], fmi2Real du[]),
+        (c, vu, nu, vk, nk, dk, du))
+FORWARD(fmi2SetRealInputDerivatives,
+        (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]),
+        (c, vr, n, o, v))
+FORWARD(fmi2GetRealOutputDerivatives,
+        (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]),
+        (c, vr, n, o, v))
+FORWARD(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean ns), (c, t, h, ns))
+FORWARD(fmi2CancelStep, (fmi2Component c), (c))
+FORWARD(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
+FORWARD(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
+FORWARD(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))
+FORWARD(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))
+FORWARD(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))

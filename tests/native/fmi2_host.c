@@ -1,0 +1,270 @@
+/*
+ * A minimal FMI 2.0 Co-Simulation host in C for the tests: no Python in the process.
+ *
+ *   fmi2_host BINARY.so < script
+ *
+ * It dlopens the FMU's binary and runs the commands of the script, one per line, printing one
+ * line per call: "<command> <status>" (status as the number fmi2Status gives, or "null"/"ptr" for
+ * fmi2Instantiate) and the values a getter returns. The logger prints "LOG <status> <category>
+ * <message>" to stdout, formatting the message as the standard says (a printf format).
+ *
+ * Commands (VR: value reference; T: time; values as C parses them, "nan" and "inf" included):
+ *   instantiate NAME TYPE GUID URI LOGGING     TYPE 0 = Model Exchange, 1 = Co-Simulation;
+ *                                              "-" for NAME, GUID or URI passes NULL
+ *   setup TOLDEF TOL START STOPDEF STOP        fmi2SetupExperiment
+ *   enter | exit | terminate | reset | free    the calls of those names
+ *   setreal VR X [VR X ...]   setint VR N ...  setbool VR B ...   setstring VR HEX ...
+ *   getreal VR ...            getint VR ...    getbool VR ...     getstring VR ...
+ *   dostep T H [NOSETPRIOR]
+ *   getstate SLOT | setstate SLOT | freestate SLOT      FMU states in slots 0..7
+ *   serialize SLOT | deserialize SLOT                   through one byte buffer
+ *   status KIND                                         fmi2GetRealStatus / fmi2GetBooleanStatus
+ *   run START STOP H VR,VR,... FILE            doStep from START to STOP with step H (integer step
+ *                                              counter), writing time and the Reals to a CSV FILE
+ *   debug ON                                   fmi2SetDebugLogging(ON, 0, NULL)
+ *   # comment
+ */
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../fmus/native/wavecat_fmi2.h"
+
+typedef fmi2Component (*instantiate_t)(fmi2String, fmi2Type, fmi2String, fmi2String, const fmi2CallbackFunctions *,
+                                       fmi2Boolean, fmi2Boolean);
+typedef void (*free_t)(fmi2Component);
+typedef fmi2Status (*simple_t)(fmi2Component);
+typedef fmi2Status (*setup_t)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
+typedef fmi2Status (*getreal_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+typedef fmi2Status (*getint_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
+typedef fmi2Status (*getstr_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2String[]);
+typedef fmi2Status (*setreal_t)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
+typedef fmi2Status (*setint_t)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Integer[]);
+typedef fmi2Status (*setstr_t)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2String[]);
+typedef fmi2Status (*dostep_t)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+typedef fmi2Status (*getstate_t)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*setstate_t)(fmi2Component, fmi2FMUstate);
+typedef fmi2Status (*sersize_t)(fmi2Component, fmi2FMUstate, size_t *);
+typedef fmi2Status (*ser_t)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
+typedef fmi2Status (*deser_t)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
+typedef fmi2Status (*realstatus_t)(fmi2Component, const fmi2StatusKind, fmi2Real *);
+typedef fmi2Status (*boolstatus_t)(fmi2Component, const fmi2StatusKind, fmi2Boolean *);
+typedef fmi2Status (*debug_t)(fmi2Component, fmi2Boolean, size_t, const fmi2String[]);
+
+static void *lib;
+static void *sym(const char *name) {
+    void *p = dlsym(lib, name);
+    if (!p) {
+        printf("missing %s\n", name);
+        exit(3);
+    }
+    return p;
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    (void)env, (void)name;
+    char text[8192];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(text, sizeof text, message ? message : "", ap);
+    va_end(ap);
+    for (char *p = text; *p; ++p)
+        if (*p == '\n') *p = ' ';
+    printf("LOG %d %s %s\n", (int)status, category ? category : "", text);
+    fflush(stdout);
+}
+
+static const char *arg(char **save) { return strtok_r(NULL, " \t\n", save); }
+static const char *nullable(const char *s) { return (s && strcmp(s, "-") == 0) ? NULL : s; }
+
+static size_t parse_hex(const char *hex, char *out, size_t size) {
+    size_t n = 0;
+    if (strcmp(hex, "-") == 0) return 0;
+    for (const char *p = hex; p[0] && p[1] && n + 1 < size; p += 2) {
+        unsigned int b;
+        sscanf(p, "%2x", &b);
+        out[n++] = (char)b;
+    }
+    out[n] = '\0';
+    return n;
+}
+
+int main(int argc, char **argv) {
+    if (argc != 2) {
+        fprintf(stderr, "usage: fmi2_host BINARY.so < script\n");
+        return 2;
+    }
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        printf("dlopen failed: %s\n", dlerror());
+        return 3;
+    }
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = NULL;
+    fmi2FMUstate slots[8] = {0};
+    char *buffer = NULL;
+    size_t buffer_size = 0;
+    char line[65536];
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    while (fgets(line, sizeof line, stdin)) {
+        char *save = NULL;
+        const char *cmd = strtok_r(line, " \t\n", &save);
+        if (!cmd || cmd[0] == '#') continue;
+        if (strcmp(cmd, "instantiate") == 0) {
+            const char *name = nullable(arg(&save));
+            int type = atoi(arg(&save));
+            const char *guid = nullable(arg(&save));
+            const char *uri = nullable(arg(&save));
+            int logging = atoi(arg(&save));
+            c = ((instantiate_t)sym("fmi2Instantiate"))(name, (fmi2Type)type, guid, uri, &cb, fmi2False, logging);
+            printf("instantiate %s\n", c ? "ptr" : "null");
+        } else if (strcmp(cmd, "free") == 0) {
+            ((free_t)sym("fmi2FreeInstance"))(c);
+            c = NULL;
+            printf("free done\n");
+        } else if (strcmp(cmd, "setup") == 0) {
+            int td = atoi(arg(&save));
+            double tol = strtod(arg(&save), NULL), t0 = strtod(arg(&save), NULL);
+            int sd = atoi(arg(&save));
+            double t1 = strtod(arg(&save), NULL);
+            printf("setup %d\n", ((setup_t)sym("fmi2SetupExperiment"))(c, td, tol, t0, sd, t1));
+        } else if (!strcmp(cmd, "enter") || !strcmp(cmd, "exit") || !strcmp(cmd, "terminate") ||
+                   !strcmp(cmd, "reset")) {
+            const char *fn = !strcmp(cmd, "enter")   ? "fmi2EnterInitializationMode"
+                             : !strcmp(cmd, "exit")  ? "fmi2ExitInitializationMode"
+                             : !strcmp(cmd, "reset") ? "fmi2Reset"
+                                                     : "fmi2Terminate";
+            printf("%s %d\n", cmd, ((simple_t)sym(fn))(c));
+        } else if (!strcmp(cmd, "setreal") || !strcmp(cmd, "setint") || !strcmp(cmd, "setbool") ||
+                   !strcmp(cmd, "setstring")) {
+            fmi2ValueReference vr[64];
+            double reals[64];
+            int ints[64];
+            static char strings[64][4096];
+            fmi2String sv[64];
+            size_t n = 0;
+            const char *a;
+            while (n < 64 && (a = arg(&save))) {
+                vr[n] = (fmi2ValueReference)strtoul(a, NULL, 10);
+                const char *v = arg(&save);
+                if (!v) break;
+                reals[n] = strtod(v, NULL);
+                ints[n] = (int)strtoll(v, NULL, 10);
+                parse_hex(v, strings[n], sizeof strings[n]);
+                sv[n] = strcmp(v, "-") == 0 ? NULL : strings[n];
+                ++n;
+            }
+            fmi2Status s;
+            if (!strcmp(cmd, "setreal")) s = ((setreal_t)sym("fmi2SetReal"))(c, vr, n, reals);
+            else if (!strcmp(cmd, "setint")) s = ((setint_t)sym("fmi2SetInteger"))(c, vr, n, ints);
+            else if (!strcmp(cmd, "setbool")) s = ((setint_t)sym("fmi2SetBoolean"))(c, vr, n, ints);
+            else s = ((setstr_t)sym("fmi2SetString"))(c, vr, n, sv);
+            printf("%s %d\n", cmd, s);
+        } else if (!strcmp(cmd, "getreal") || !strcmp(cmd, "getint") || !strcmp(cmd, "getbool") ||
+                   !strcmp(cmd, "getstring")) {
+            fmi2ValueReference vr[64];
+            size_t n = 0;
+            const char *a;
+            while (n < 64 && (a = arg(&save))) vr[n++] = (fmi2ValueReference)strtoul(a, NULL, 10);
+            double reals[64];
+            int ints[64];
+            fmi2String sv[64];
+            fmi2Status s;
+            printf("%s ", cmd);
+            if (!strcmp(cmd, "getreal")) {
+                s = ((getreal_t)sym("fmi2GetReal"))(c, vr, n, reals);
+                printf("%d", s);
+                for (size_t i = 0; s <= fmi2Warning && i < n; ++i) printf(" %.17g", reals[i]);
+            } else if (!strcmp(cmd, "getstring")) {
+                s = ((getstr_t)sym("fmi2GetString"))(c, vr, n, sv);
+                printf("%d", s);
+                for (size_t i = 0; s <= fmi2Warning && i < n; ++i) printf(" %s", sv[i]);
+            } else {
+                s = ((getint_t)sym(!strcmp(cmd, "getint") ? "fmi2GetInteger" : "fmi2GetBoolean"))(c, vr, n, ints);
+                printf("%d", s);
+                for (size_t i = 0; s <= fmi2Warning && i < n; ++i) printf(" %d", ints[i]);
+            }
+            printf("\n");
+        } else if (strcmp(cmd, "dostep") == 0) {
+            double t = strtod(arg(&save), NULL), h = strtod(arg(&save), NULL);
+            const char *ns = arg(&save);
+            printf("dostep %d\n", ((dostep_t)sym("fmi2DoStep"))(c, t, h, ns ? atoi(ns) : fmi2True));
+        } else if (strcmp(cmd, "getstate") == 0) {
+            int k = atoi(arg(&save)) & 7;
+            printf("getstate %d\n", ((getstate_t)sym("fmi2GetFMUstate"))(c, &slots[k]));
+        } else if (strcmp(cmd, "setstate") == 0) {
+            int k = atoi(arg(&save)) & 7;
+            printf("setstate %d\n", ((setstate_t)sym("fmi2SetFMUstate"))(c, slots[k]));
+        } else if (strcmp(cmd, "freestate") == 0) {
+            int k = atoi(arg(&save)) & 7;
+            fmi2Status s = ((getstate_t)sym("fmi2FreeFMUstate"))(c, &slots[k]);
+            printf("freestate %d %s\n", s, slots[k] ? "set" : "null");
+        } else if (strcmp(cmd, "serialize") == 0) {
+            int k = atoi(arg(&save)) & 7;
+            size_t size = 0;
+            fmi2Status s = ((sersize_t)sym("fmi2SerializedFMUstateSize"))(c, slots[k], &size);
+            if (s == fmi2OK) {
+                free(buffer);
+                buffer = (char *)malloc(size ? size : 1);
+                buffer_size = size;
+                s = ((ser_t)sym("fmi2SerializeFMUstate"))(c, slots[k], buffer, size);
+            }
+            printf("serialize %d %zu\n", s, buffer_size);
+        } else if (strcmp(cmd, "deserialize") == 0) {
+            int k = atoi(arg(&save)) & 7;
+            printf("deserialize %d\n", ((deser_t)sym("fmi2DeSerializeFMUstate"))(c, buffer, buffer_size, &slots[k]));
+        } else if (strcmp(cmd, "status") == 0) {
+            int kind = atoi(arg(&save));
+            if (kind == fmi2Terminated) {
+                fmi2Boolean b = 0;
+                fmi2Status s = ((boolstatus_t)sym("fmi2GetBooleanStatus"))(c, fmi2Terminated, &b);
+                printf("status %d %d\n", s, b);
+            } else {
+                fmi2Real r = 0;
+                fmi2Status s = ((realstatus_t)sym("fmi2GetRealStatus"))(c, (fmi2StatusKind)kind, &r);
+                printf("status %d %.17g\n", s, r);
+            }
+        } else if (strcmp(cmd, "debug") == 0) {
+            int on = atoi(arg(&save));
+            printf("debug %d\n", ((debug_t)sym("fmi2SetDebugLogging"))(c, on, 0, NULL));
+        } else if (strcmp(cmd, "run") == 0) {
+            double t0 = strtod(arg(&save), NULL), t1 = strtod(arg(&save), NULL), h = strtod(arg(&save), NULL);
+            char *list = strdup(arg(&save));
+            const char *file = arg(&save);
+            fmi2ValueReference vr[64];
+            size_t n = 0;
+            for (char *s2 = NULL, *tok = strtok_r(list, ",", &s2); tok && n < 64; tok = strtok_r(NULL, ",", &s2))
+                vr[n++] = (fmi2ValueReference)strtoul(tok, NULL, 10);
+            free(list);
+            FILE *out = fopen(file, "w");
+            if (!out) {
+                printf("run cannot write %s\n", file);
+                continue;
+            }
+            getreal_t get = (getreal_t)sym("fmi2GetReal");
+            dostep_t step = (dostep_t)sym("fmi2DoStep");
+            double values[64];
+            long steps = (long)((t1 - t0) / h + 0.5);
+            fmi2Status s = get(c, vr, n, values);
+            for (long k = 0; s <= fmi2Warning; ++k) {
+                double t = t0 + k * h;
+                fprintf(out, "%.17g", t);
+                for (size_t i = 0; i < n; ++i) fprintf(out, ",%.17g", values[i]);
+                fprintf(out, "\n");
+                if (k == steps) break;
+                s = step(c, t, h, fmi2True);
+                if (s <= fmi2Warning) s = get(c, vr, n, values);
+            }
+            fclose(out);
+            printf("run %d\n", s);
+        } else {
+            printf("unknown command %s\n", cmd);
+        }
+    }
+    free(buffer);
+    printf("end\n");
+    return 0;
+}
