@@ -174,20 +174,13 @@ class PontoonGasSpring(TableSlave):
     def valve_position(self):
         return 0.0 if self._act is None else float(self._act.position)
 
-    def _checked(self, fn, *args):
-        try:
-            return fn(*args)
-        except ValueError as exc:  # the gas spring compressed beyond its geometric limit
-            self.reject(f"{self.instance_name}: {exc}")
-            return float("nan")
-
     @property
     def F(self):
-        return self._checked(self._model.force, float(self.zu), float(self.w), self.U_act)
+        return self._model.force(float(self.zu), float(self.w), self.U_act)
 
     @property
     def stiffness(self):
-        k = self._checked(self._model.stiffness, float(self.zu), float(self.w))
+        k = self._model.stiffness(float(self.zu), float(self.w))
         if self._act is not None and isinstance(self._model, GasPontoon):
             k *= self._act.gas_ratio()  # the gas spring's stiffness is proportional to its gas
         return k
@@ -203,7 +196,7 @@ class PontoonGasSpring(TableSlave):
         if isinstance(self._model, LinearPontoon):
             return float(self.p0) + self.U_act / self._S0
         x = self.compression
-        base = self._checked(self._model.spring.pressure, x) if x > 0.0 else float(self.p0)
+        base = self._model.spring.pressure(x) if x > 0.0 else float(self.p0)
         return base + self.U_act / self._S0
 
     def internal_state(self):

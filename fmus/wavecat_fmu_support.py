@@ -5,11 +5,18 @@ description, start, direct feedthrough). That table drives the variables pythonf
 checks at initialization and at each step, and the modelDescription.xml post-processing at build
 time (`wavecat.orchestrator.fmu_build`). No physics here: the slaves call `wavecat`.
 
-Status rule (see fmus/native/wavecat_fmi2_shim.c): a rejected value is logged once, with
-Fmi2Status.error, naming the variable, its value and the valid range; the callback then returns
-without raising. The native shim turns that call's status into fmi2Error; the instance stays
-alive for fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance. Python exceptions never escape a
-callback on purpose; an unexpected one still becomes fmi2Fatal (pythonfmu's own mapping).
+Status rule (see fmus/native/wavecat_fmi2_python.c, the engine that calls these methods): a
+rejected value is logged once, with Fmi2Status.error, naming the variable, its value and the
+valid range; the callback then returns without raising, and the engine makes the call fmi2Error.
+
+- Setters check every value before they assign any: a rejected fmi2Set* changes nothing and the
+  instance stays in its state. Rejected: a value reference that is not a settable variable of the
+  setter's type, a non-finite Real, a parameter (variability fixed) after initialization.
+- A failed computation (initialization, a step, an output) is fmi2Error and the engine puts the
+  instance in the error state (get values, get/set FMU state, reset, free). A step is atomic: a
+  rejected step leaves the state where it was. No output is ever returned non-finite with fmi2OK.
+- An unexpected exception is caught here and reported with the callback's name and the values
+  involved; the engine also catches anything that escapes, as fmi2Error. Nothing is fmi2Fatal.
 
 This module is bundled into every wavecat FMU under this one name, like the `wavecat` package
 itself: FMUs of one build share it in a process, so FMUs of different wavecat versions must not be
@@ -140,13 +147,13 @@ class TableSlave(Fmi2Slave):
             self.register_variable(cls(var.name, **kw))
         self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input" and v.type == "Real")
         self._stale = True  # outputs read before initialization ends are computed from the start values
-        for kind in ("integer", "boolean", "string"):
-            setattr(self, f"set_{kind}", self._mark(getattr(self, f"set_{kind}")))
+        self._table = {v.name: v for v in self.VARIABLES}
         # fast paths of fmi2GetReal/fmi2SetReal (the hot path of every master): no per-value type
         # checks or lambdas; a value reference that is not a Real raises TypeError as in pythonfmu
         self._real_names = {vr: v.name for vr, v in self.vars.items() if isinstance(v, Real)}
         outputs = {v.name for v in self.VARIABLES if v.causality == "output"}
         self._real_settable = {vr: n for vr, n in self._real_names.items() if n not in outputs}
+        self._outputs = tuple(v.name for v in self.VARIABLES if v.causality == "output" and v.type == "Real")
 
     def _getter(self, name: str):
         def get():
@@ -160,22 +167,115 @@ class TableSlave(Fmi2Slave):
         if self._stale:
             self._preview()
         names = self._real_names
-        try:
-            return [float(getattr(self, names[vr])) for vr in vrs]
-        except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!") from None
+        values = []
+        for vr in vrs:
+            name = names.get(vr)
+            if name is None:
+                self.reject(f"{self.instance_name}: fmi2GetReal: {self._describe_vr(vr)} is not a Real variable")
+                return [0.0] * len(vrs)
+            try:
+                value = float(getattr(self, name))
+            except Exception as exc:  # noqa: BLE001 - a model error, reported with the values behind it
+                self.reject(f"{self.instance_name}: output {name} cannot be computed from {self._operating_point()}: "
+                            f"{exc}")  # fmt: skip
+                return [0.0] * len(vrs)
+            if not math.isfinite(value):
+                self.reject(f"{self.instance_name}: {name} = {value!r} is not finite for {self._operating_point()}")
+                return [0.0] * len(vrs)
+            values.append(value)
+        return values
 
     def set_real(self, vrs, values):
         names = self._real_settable
+        checked = []
         for vr, value in zip(vrs, values, strict=True):
             name = names.get(vr)
             if name is None:
-                what = f"output {self._real_names[vr]}" if vr in self._real_names else f"valueReference {vr}"
+                what = f"output {self._real_names[vr]}" if vr in self._real_names else self._describe_vr(vr)
                 self.reject(f"{self.instance_name}: {what} cannot be set (not a Real parameter or input)")
-                continue
+                return
+            if not math.isfinite(value):
+                var = self._table[name]
+                unit = f" {var.unit}" if var.unit else ""
+                where = f" in {var.valid}" if var.valid is not None else ""
+                self.reject(f"{self.instance_name}: {var.causality} {name} = {value!r}{unit} is invalid: must be a "
+                            f"finite number{where}")  # fmt: skip
+                return
+            if self._fixed_now(name, value):
+                return
+            checked.append((name, value))
+        for name, value in checked:
             setattr(self, name, value)
         if not self.initialized:
             self._stale = True
+
+    def set_integer(self, vrs, values):
+        self._set_typed("Integer", vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._set_typed("Boolean", vrs, values)
+
+    def set_string(self, vrs, values):
+        self._set_typed("String", vrs, values)
+
+    def get_integer(self, vrs):
+        return self._get_typed("Integer", vrs, 0)
+
+    def get_boolean(self, vrs):
+        return self._get_typed("Boolean", vrs, False)
+
+    def get_string(self, vrs):
+        return self._get_typed("String", vrs, "")
+
+    def _set_typed(self, kind: str, vrs, values) -> None:
+        checked = []
+        for vr, value in zip(vrs, values, strict=True):
+            var = self.vars.get(vr)
+            if var is None or var.__class__.__name__ != kind or var.causality == Fmi2Causality.output:
+                self.reject(f"{self.instance_name}: fmi2Set{kind}: {self._describe_vr(vr)} is not a settable {kind} "
+                            "variable")  # fmt: skip
+                return
+            if self._fixed_now(var.name, value):
+                return
+            checked.append((var.name, value))
+        for name, value in checked:
+            setattr(self, name, value)
+        if not self.initialized:
+            self._stale = True
+
+    def _get_typed(self, kind: str, vrs, blank):
+        values = []
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None or var.__class__.__name__ != kind:
+                self.reject(f"{self.instance_name}: fmi2Get{kind}: {self._describe_vr(vr)} is not a {kind} variable")
+                return [blank] * len(vrs)
+            values.append(getattr(self, var.name))
+        return values
+
+    def _fixed_now(self, name: str, value) -> bool:
+        """A parameter (variability fixed) set after initialization: rejected, nothing changes."""
+        if self.initialized and self._table[name].causality == "parameter":
+            self.reject(f"{self.instance_name}: parameter {name} = {value!r} cannot be set after initialization "
+                        "(variability fixed): set it before fmi2ExitInitializationMode, or fmi2Reset first")  # fmt: skip
+            return True
+        return False
+
+    def _describe_vr(self, vr) -> str:
+        var = self.vars.get(vr)
+        return f"valueReference {vr}" + (f" ({var.name}, {var.__class__.__name__})" if var is not None else "")
+
+    def _operating_point(self) -> str:
+        """The values behind the outputs, for messages: every input, and the parameters not at their start value."""
+
+        def fmt(n):
+            v, unit = getattr(self, n), self._table[n].unit
+            return f"{n} = {v:.6g}{' ' + unit if unit else ''}" if isinstance(v, float) else f"{n} = {v!r}"
+
+        inputs = ", ".join(fmt(v.name) for v in self.VARIABLES if v.causality == "input")
+        changed = [v.name for v in self.VARIABLES if v.causality == "parameter" and getattr(self, v.name) != v.start]
+        params = ", ".join(fmt(n) for n in changed) if changed else "all at their start values"
+        return f"inputs {inputs or '(none)'}; parameters {params}"
 
     def _preview(self) -> None:
         """Before initialization ends, outputs follow the current start values (FMI InitialUnknowns)."""
@@ -183,21 +283,13 @@ class TableSlave(Fmi2Slave):
         if self.check_parameters() is None:
             try:
                 self.initialize()
-            except ValueError:
+            except Exception:  # noqa: BLE001
                 pass  # reported once, at fmi2ExitInitializationMode
-
-    def _mark(self, setter):
-        def set_values(vrs, values):
-            setter(vrs, values)
-            if not self.initialized:
-                self._stale = True
-
-        return set_values
 
     # -- errors ----------------------------------------------------------------------------------
     def reject(self, message: str) -> None:
-        """Log one error message; the native shim turns the current call's status into fmi2Error."""
-        self.log(message.replace("%", " percent"), Fmi2Status.error)
+        """Log one error message; the native engine turns the current call's status into fmi2Error."""
+        self.log(message, Fmi2Status.error)
 
     def check_parameters(self) -> str | None:
         """Range checks of the table; returns the first problem (variable, value, range) or None."""
@@ -217,12 +309,27 @@ class TableSlave(Fmi2Slave):
                 problem = self.initialize()
             except ValueError as exc:  # wavecat's ParameterError and friends name field, value, range
                 problem = str(exc)
+            except Exception as exc:  # noqa: BLE001 - numerical failure: name the parameters behind it
+                problem = f"the model cannot be built from {self._operating_point()}: {type(exc).__name__}: {exc}"
+        if problem is None:
+            problem = self._non_finite_outputs()
         if problem is not None:
             self.reject(f"{self.instance_name}: {problem}")
             self.initialized = False
             return
         self.initialized = True
         self._stale = False
+
+    def _non_finite_outputs(self) -> str | None:
+        """The first output that is not finite (or cannot be computed) now, as a message; None if all are."""
+        for name in self._outputs:
+            try:
+                value = float(getattr(self, name))
+            except Exception as exc:  # noqa: BLE001
+                return f"output {name} cannot be computed from {self._operating_point()}: {exc}"
+            if not math.isfinite(value):
+                return f"output {name} = {value!r} is not finite for {self._operating_point()}"
+        return None
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self.initialized:
@@ -239,7 +346,17 @@ class TableSlave(Fmi2Slave):
                     "must be a finite number"
                 )
                 return False
-        self.step(current_time, step_size)
+        saved = self.internal_state()
+        try:
+            self.step(current_time, step_size)
+            problem = self._non_finite_outputs()
+        except Exception as exc:  # noqa: BLE001 - reported with the values behind it
+            problem = f"{type(exc).__name__}: {exc}"
+        if problem is not None:
+            self.restore_internal_state(saved)  # the step is atomic: the state stays at t
+            self.reject(f"{self.instance_name}: doStep(t = {current_time!r} s, h = {step_size!r} s) is rejected and "
+                        f"the state kept at t: {problem}")  # fmt: skip
+            return False
         return True
 
     def initialize(self) -> str | None:  # pragma: no cover - overridden
@@ -263,5 +380,8 @@ class TableSlave(Fmi2Slave):
         for name, value in state["vars"].items():
             setattr(self, name, value)
         self.initialized = state["initialized"]
-        self.restore_internal_state(state["internal"])
-        self._stale = False
+        if self.initialized:
+            self.restore_internal_state(state["internal"])
+            self._stale = False
+        else:  # taken before a successful initialization: the start values alone (nothing to rebuild)
+            self._stale = True

@@ -84,6 +84,8 @@ class FmuInstance:
             fn.restype = ctypes.c_int
         self.c = ctypes.c_void_p(self.slave.component)
         self.alive = True
+        self.initialized = False  # fmi2ExitInitializationMode succeeded: fmi2Terminate is legal
+        self.failed = False  # a call returned fmi2Error or fmi2Fatal: only fmi2Reset or fmi2FreeInstance now
 
     def _on_log(self, env, instance, status, category, message) -> None:
         text = message.decode("utf-8", "replace") if message else ""
@@ -99,6 +101,7 @@ class FmuInstance:
     def check(self, status: int, time: float, what: str) -> None:
         """Raise CosimError for a status above fmi2Warning."""
         if status > 1:
+            self.failed = self.failed or status >= 3
             label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
             raise CosimError(self.name, time, f"{what} returned fmi2{label.capitalize()}", self.last_error)
 
@@ -117,6 +120,7 @@ class FmuInstance:
                 else:
                     self.slave.setString(vr, [str(value)])
             except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
+                self.failed = True
                 raise CosimError(self.name, time, f"setting {name} = {value!r}", self.last_error or str(exc)) from None
 
     def enter_initialization(self, start: float, stop: float, values: dict[str, Any]) -> None:
@@ -128,10 +132,12 @@ class FmuInstance:
     def reset(self, time: float) -> None:
         """fmi2Reset: back to the state after instantiation, ready for `enter_initialization`."""
         self._call(self.slave.reset, time, "fmi2Reset")
+        self.initialized = self.failed = False
 
     def exit_initialization(self, start: float) -> None:
         """exitInitializationMode."""
         self._call(self.slave.exitInitializationMode, start, "fmi2ExitInitializationMode")
+        self.initialized = True
 
     def _call(self, call, time: float, what: str) -> None:
         try:
@@ -139,13 +145,16 @@ class FmuInstance:
         except CosimError:
             raise
         except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
+            self.failed = True
             raise CosimError(self.name, time, what, self.last_error or str(exc)) from None
 
     def close(self) -> None:
-        """Terminate and free (errors during shutdown are logged, not raised); remove the extraction."""
+        """Terminate (only where FMI 2.0 allows it: initialized, and no fmi2Error or fmi2Fatal since) and
+        free; errors during shutdown are logged, not raised; remove the extraction."""
         if self.alive:
             self.alive = False
-            for call in (self.slave.terminate, self.slave.freeInstance):
+            calls = (self.slave.terminate,) if self.initialized and not self.failed else ()
+            for call in (*calls, self.slave.freeInstance):
                 try:
                     call()
                 except Exception as exc:  # noqa: BLE001

@@ -128,8 +128,8 @@ def test_pontoon_equals_linear_pontoon(fmus):
     for k in range(200):
         w, zu, U = rng.normal(scale=[0.02, 0.02, 50.0])
         inst.set(w=w, zu=zu, U_cmd=U)  # outputs feed through at the same communication point
-        F, U_act, c, k = inst.get("F", "U_act", "compression", "stiffness")
-        assert k == 20000.0
+        F, U_act, c, stiffness = inst.get("F", "U_act", "compression", "stiffness")
+        assert stiffness == 20000.0
         assert F == pytest.approx(model.force(zu, w, U), rel=1e-12, abs=1e-12)
         assert F == pytest.approx(-20000.0 * (zu - w) + U, rel=1e-12, abs=1e-12)
         assert U_act == U and c == pytest.approx(500.0 / 20000.0 - (zu - w), rel=1e-12)

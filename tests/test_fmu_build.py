@@ -4,6 +4,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
@@ -101,7 +102,9 @@ def test_model_description_is_complete(fmus, name):
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_zip_layout(fmu_dir, name):
     names = set(zipfile.ZipFile(fmu_dir / f"{name}.fmu").namelist())
-    assert f"binaries/linux64/{name}.so" in names and "binaries/linux64/libpythonfmu-export.so" in names
+    assert f"binaries/linux64/{name}.so" in names and "binaries/linux64/wavecat_fmi2_python.so" in names
+    assert "binaries/linux64/libpythonfmu-export.so" not in names  # pythonfmu's Linux binary is replaced
+    assert "resources/wavecat_runtime.txt" in names
     assert f"resources/{FMUS[name]}" in names and "resources/wavecat_fmu_support.py" in names
     assert "resources/wavecat/plant.py" in names and "resources/requirements.txt" in names
     assert not any("__pycache__" in n for n in names)
@@ -109,12 +112,24 @@ def test_zip_layout(fmu_dir, name):
     assert {r.split(">")[0] for r in reqs} == {"numpy", "scipy", "control"}
 
 
-def test_shim_is_the_fmu_binary(fmu_dir):
+def _undefined_symbols(data: bytes, tmp_path) -> set[str]:
+    lib = tmp_path / "lib.so"
+    lib.write_bytes(data)
+    out = subprocess.run(["nm", "-D", "--undefined-only", str(lib)], capture_output=True, text=True, check=True)
+    return {line.split()[-1].split("@")[0] for line in out.stdout.splitlines() if line.strip()}
+
+
+def test_loader_is_the_fmu_binary_and_needs_no_python(fmu_dir, tmp_path):
     with zipfile.ZipFile(fmu_dir / "VesselPlant.fmu") as z:
-        shim = z.read("binaries/linux64/VesselPlant.so")
-        inner = z.read("binaries/linux64/libpythonfmu-export.so")
-    assert b"libpythonfmu-export.so" in shim  # the shim loads pythonfmu's binary from beside it
-    assert b"PySlaveInstance" in inner and len(shim) < len(inner)
+        loader = z.read("binaries/linux64/VesselPlant.so")
+        engine = z.read("binaries/linux64/wavecat_fmi2_python.so")
+        md = z.read("modelDescription.xml").decode()
+        facts = dict(line.split("=", 1) for line in z.read("resources/wavecat_runtime.txt").decode().splitlines())
+    assert not {s for s in _undefined_symbols(loader, tmp_path) if s.startswith(("Py", "_Py"))}  # any host loads it
+    assert {"PyGILState_Ensure", "Py_InitializeFromConfig"} <= _undefined_symbols(engine, tmp_path)
+    assert f'guid="{facts["guid"]}"' in md and facts["module"] == "wavecat_fmu_vessel" and facts["class"] == "VesselPlant"
+    assert facts["python_version"] == f"{sys.version_info.major}.{sys.version_info.minor}"
+    assert Path(facts["python_home"], "lib", facts["python_library"]).is_file()
 
 
 def test_direct_feedthrough_declarations(fmus):

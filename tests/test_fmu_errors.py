@@ -56,16 +56,19 @@ def test_invalid_parameter_at_initialization(fmus, name, params, needles):
         ("LqrController", {"zu": math.nan}, "zu"),
     ],
 )
-def test_non_finite_input_at_do_step(fmus, name, inputs, bad):
+def test_non_finite_input_is_rejected_by_set_real_and_changes_nothing(fmus, name, inputs, bad):
     inst = Instance(fmus[name])
     inst.init()
     inst.step(0.0, 1e-3)
-    inst.set(**inputs)
+    outputs = [v.name for v in fmus[name].md.modelVariables if v.causality == "output" and v.type == "Real"]
+    before = inst.get(*outputs)
     with pytest.raises(FMICallException) as info:
-        inst.step(1e-3, 1e-3)
+        inst.set(**inputs)
     assert info.value.status == FMI2_ERROR
     ((status, _, message),) = [m for m in inst.messages if m[0] == FMI2_ERROR]
-    assert f"input {bad} = " in message and "t = 0.001 s" in message and "finite" in message
+    assert f"input {bad} = " in message and "finite" in message
+    assert inst.get(*outputs) == before  # the rejected value never reached the outputs
+    inst.step(1e-3, 1e-3)  # nothing changed: the instance goes on
     inst.free()
 
 
@@ -78,14 +81,14 @@ def test_do_step_before_initialization_and_bad_step_size(fmus):
         inst.slave.exitInitializationMode()
     inst.messages.clear()
     with pytest.raises(FMICallException) as info:
-        inst.step(0.0, 1e-3)
-    assert info.value.status == FMI2_ERROR and "before a successful initialization" in inst.messages[-1][2]
-    inst.free()
+        inst.step(0.0, 1e-3)  # after a failed initialization the instance is in the error state
+    assert info.value.status == FMI2_ERROR and "not allowed in the error state" in inst.messages[-1][2]
+    inst.slave.freeInstance()
     inst = Instance(fmus["VesselPlant"], name="h")
     inst.init()
     with pytest.raises(FMICallException):
         inst.step(0.0, -1e-3)
-    assert "communication step -0.001 s is invalid" in inst.messages[-1][2]
+    assert "communicationStepSize = -0.001 s): communicationStepSize must be in (0, inf)" in inst.messages[-1][2]
     inst.free()
 
 
@@ -119,13 +122,20 @@ def test_setting_an_output_is_an_error_not_a_crash(fmus):
 def test_gas_pontoon_beyond_its_geometric_limit_is_an_fmi2error(fmus):
     inst = Instance(fmus["PontoonGasSpring"])
     inst.init(mode="gas")
+    good = inst.slave.getFMUstate()
     inst.set(w=0.6, zu=0.0)  # 0.6 m of compression beyond the static one
     with pytest.raises(FMICallException) as info:
         inst.get("F")
     assert info.value.status == FMI2_ERROR
-    assert "compression x = " in inst.messages[-1][2] and "geometric limit" in inst.messages[-1][2]
-    inst.set(w=0.0)
-    assert math.isfinite(inst.get("F")[0])  # the instance stays usable
+    message = inst.messages[-1][2]
+    assert "compression x = " in message and "geometric limit" in message
+    assert "w = 0.6 m" in message and "zu = 0 m" in message  # the inputs that made it
+    with pytest.raises(FMICallException):
+        inst.set(w=0.0)  # the error state: only a restore, a reset or free
+    inst.slave.setFMUstate(good)  # restored to before the bad inputs, the instance goes on
+    assert math.isfinite(inst.get("F")[0])
+    inst.step(0.0, 1e-3)
+    inst.slave.freeFMUstate(good)
     inst.free()
 
 
@@ -134,4 +144,4 @@ def test_gas_pontoon_rejects_a_load_it_cannot_carry(fmus):
     with pytest.raises(FMICallException) as info:
         inst.init(mode="gas", static_load=1e7)
     assert info.value.status == FMI2_ERROR and "carries at most" in inst.messages[-1][2]
-    inst.free()
+    inst.slave.freeInstance()

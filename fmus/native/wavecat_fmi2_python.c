@@ -10,8 +10,11 @@
  *   complete, step failed, terminated, error). A call that is illegal in the current state gets
  *   fmi2Error and one log line, and changes nothing.
  * - Arguments are checked before Python sees them: NULL pointers, Booleans other than
- *   fmi2True/fmi2False, strings that are not UTF-8, doStep's communication point (finite, the
- *   FMU's current time), its step size (finite, > 0) and a defined stop time.
+ *   fmi2True/fmi2False, strings that are not UTF-8, doStep's communication point (finite) and
+ *   step size (finite, > 0), and a defined stop time (a step past it is fmi2Error, as FMI 2.0
+ *   requires). A communication point that is not the FMU's current time is fmi2Warning, logged
+ *   once per instance: FMI 2.0 lets the master choose its points (Ecos, for one, hands decimated
+ *   components the base step), so the FMU steps from its own state and takes the master's time.
  * - The slave never frees itself. A Python exception is caught, logged with the callback's name
  *   and becomes fmi2Error; the instance goes to the error state (get values, get/set FMU state,
  *   reset, free), never to a freed pointer.
@@ -94,6 +97,7 @@ typedef struct {
     double stop;
     int terminated;
     int error_logged;
+    int time_warned; /* a communication point that was not the FMU's time was reported once */
     PyObject *cls;
     PyObject *slave;
     PyObject *queue;
@@ -900,20 +904,28 @@ EXPORT fmi2Status wc_fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2
     BEGIN("fmi2DoStep", ST_STEP_COMPLETE);
     const char *problem = NULL;
     char detail[512] = "";
+    fmi2Status mismatch = fmi2OK;
     if (noSetPrior != fmi2True && noSetPrior != fmi2False) {
         problem = "noSetFMUStatePriorToCurrentPoint is not fmi2True (1) or fmi2False (0)";
     } else if (!isfinite(t)) {
         problem = "currentCommunicationPoint must be a finite number";
     } else if (!(isfinite(h) && h > 0.0)) {
         problem = "communicationStepSize must be in (0, inf)";
+    } else if (c->stop_defined && t + h > c->stop * (1.0 + 1e-12) + 1e-9 * h) {
+        snprintf(detail, sizeof detail, " (stopTime = %.17g s)", c->stop);
+        problem = "the step ends after the stop time given to fmi2SetupExperiment";
     } else if (c->time_defined) {
-        double tol = 1e-9 * fmax(h, 1e-300) + 64.0 * 2.220446049250313e-16 * fmax(fabs(t), fabs(c->time));
+        /* The master is free to choose its communication points (the FMI project's reading:
+           modelica/Reference-FMUs#461); a point that is not where the FMU stands is a warning. */
+        double tol = 1e-9 * h + 64.0 * 2.220446049250313e-16 * fmax(fabs(t), fabs(c->time));
         if (fabs(t - c->time) > tol) {
-            snprintf(detail, sizeof detail, " (the FMU is at t = %.17g s)", c->time);
-            problem = "currentCommunicationPoint is not the FMU's current time";
-        } else if (c->stop_defined && t + h > c->stop + tol + 1e-9 * h) {
-            snprintf(detail, sizeof detail, " (stopTime = %.17g s)", c->stop);
-            problem = "the step ends after the stop time given to fmi2SetupExperiment";
+            mismatch = fmi2Warning;
+            if (!c->time_warned)
+                logf_(c, fmi2Warning,
+                      "%s: fmi2DoStep(currentCommunicationPoint = %.17g s) while the FMU is at t = %.17g s: the step "
+                      "of %.17g s starts from the FMU's state at %.17g s (reported once per instance)",
+                      c->name, t, c->time, h, c->time);
+            c->time_warned = 1;
         }
     }
     if (problem) {
@@ -922,6 +934,7 @@ EXPORT fmi2Status wc_fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2
         c->error_logged = 0;
         return fmi2Error;
     }
+    c->error_logged = 0;
     PyGILState_STATE g = PyGILState_Ensure();
     PyObject *tt = PyFloat_FromDouble(t), *hh = PyFloat_FromDouble(h);
     PyObject *r = (tt && hh) ? PyObject_CallFunctionObjArgs(c->m_do_step, tt, hh, NULL) : NULL;
@@ -947,7 +960,7 @@ EXPORT fmi2Status wc_fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2
     }
     c->time = t + h;
     c->time_defined = 1;
-    return fmi2OK;
+    return mismatch;
 }
 
 EXPORT fmi2Status wc_fmi2CancelStep(fmi2Component comp) {
