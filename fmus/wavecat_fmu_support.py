@@ -25,11 +25,14 @@ loaded into one process (`SUPPORT_VERSION` is checked against `wavecat.__version
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
@@ -46,6 +49,14 @@ _CAUSALITY = {
     "input": Fmi2Causality.input,
     "output": Fmi2Causality.output,
 }
+
+
+@contextlib.contextmanager
+def _quiet():
+    """No warnings on the host's stderr: a numerical failure is reported through the FMI logger."""
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        yield
 
 
 @dataclass(frozen=True)
@@ -303,6 +314,10 @@ class TableSlave(Fmi2Slave):
 
     # -- FMI callbacks ---------------------------------------------------------------------------
     def exit_initialization_mode(self):
+        with _quiet():
+            self._exit_initialization_mode()
+
+    def _exit_initialization_mode(self):
         problem = self.check_parameters()
         if problem is None:
             try:
@@ -348,8 +363,9 @@ class TableSlave(Fmi2Slave):
                 return False
         saved = self.internal_state()
         try:
-            self.step(current_time, step_size)
-            problem = self._non_finite_outputs()
+            with np.errstate(all="ignore"):  # overflow is reported as a rejected step, not as a warning
+                self.step(current_time, step_size)
+                problem = self._non_finite_outputs()
         except Exception as exc:  # noqa: BLE001 - reported with the values behind it
             problem = f"{type(exc).__name__}: {exc}"
         if problem is not None:

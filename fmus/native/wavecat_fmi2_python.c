@@ -237,6 +237,16 @@ static int ensure_runtime(const WcSetup *setup, char *error, size_t error_size) 
             rc = -1;
             goto done;
         }
+        PyPreConfig preconfig; /* file names as UTF-8 whatever the host's locale (env -i: C) */
+        PyPreConfig_InitIsolatedConfig(&preconfig);
+        preconfig.utf8_mode = 1;
+        PyStatus pre = Py_PreInitialize(&preconfig);
+        if (PyStatus_Exception(pre)) {
+            snprintf(error, error_size, "Python runtime at %.1000s does not start: %.500s", setup->python_home,
+                     pre.err_msg ? pre.err_msg : "unknown error");
+            rc = -1;
+            goto done;
+        }
         PyConfig config;
         PyConfig_InitIsolatedConfig(&config);
         config.write_bytecode = 0;

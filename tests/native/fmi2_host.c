@@ -2,6 +2,7 @@
  * A minimal FMI 2.0 Co-Simulation host in C for the tests: no Python in the process.
  *
  *   fmi2_host BINARY.so < script
+ *   fmi2_host BINARY.so --serve < trials
  *
  * It dlopens the FMU's binary and runs the commands of the script, one per line, printing one
  * line per call: "<command> <status>" (status as the number fmi2Status gives, or "null"/"ptr" for
@@ -22,8 +23,16 @@
  *   run START STOP H VR,VR,... FILE            doStep from START to STOP with step H (integer step
  *                                              counter), writing time and the Reals to a CSV FILE
  *   debug ON                                   fmi2SetDebugLogging(ON, 0, NULL)
+ *   rss                                        this process's resident memory in kB
+ *   cycles N GUID URI H                        N times: instantiate, initialize, 100 steps of H, free
  *   # comment
+ *
+ * --serve (the fuzz tests): the first block, up to a line "run", runs in this process (a warm-up
+ * that loads the runtime); every later block runs in a child forked for it, so that a crash ends
+ * only that trial. After each block the host prints "trial-exit CODE SIGNAL" and "ready".
  */
+#include <sys/wait.h>
+#include <unistd.h>
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -92,27 +101,18 @@ static size_t parse_hex(const char *hex, char *out, size_t size) {
     return n;
 }
 
-int main(int argc, char **argv) {
-    if (argc != 2) {
-        fprintf(stderr, "usage: fmi2_host BINARY.so < script\n");
-        return 2;
-    }
-    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        printf("dlopen failed: %s\n", dlerror());
-        return 3;
-    }
-    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = NULL;
-    fmi2FMUstate slots[8] = {0};
-    char *buffer = NULL;
-    size_t buffer_size = 0;
-    char line[65536];
-    setvbuf(stdout, NULL, _IOLBF, 0);
-    while (fgets(line, sizeof line, stdin)) {
+static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+static fmi2Component c = NULL;
+static fmi2FMUstate slots[8] = {0};
+static char *buffer = NULL;
+static size_t buffer_size = 0;
+
+/* Run one command line. */
+static int command(char *line) {
+    {
         char *save = NULL;
         const char *cmd = strtok_r(line, " \t\n", &save);
-        if (!cmd || cmd[0] == '#') continue;
+        if (!cmd || cmd[0] == '#') return 0;
         if (strcmp(cmd, "instantiate") == 0) {
             const char *name = nullable(arg(&save));
             int type = atoi(arg(&save));
@@ -173,20 +173,22 @@ int main(int argc, char **argv) {
             int ints[64];
             fmi2String sv[64];
             fmi2Status s;
-            printf("%s ", cmd);
+            char text[8192] = "";
+            size_t used = 0;
             if (!strcmp(cmd, "getreal")) {
                 s = ((getreal_t)sym("fmi2GetReal"))(c, vr, n, reals);
-                printf("%d", s);
-                for (size_t i = 0; s <= fmi2Warning && i < n; ++i) printf(" %.17g", reals[i]);
+                for (size_t i = 0; s <= fmi2Warning && i < n; ++i)
+                    used += snprintf(text + used, sizeof text - used, " %.17g", reals[i]);
             } else if (!strcmp(cmd, "getstring")) {
                 s = ((getstr_t)sym("fmi2GetString"))(c, vr, n, sv);
-                printf("%d", s);
-                for (size_t i = 0; s <= fmi2Warning && i < n; ++i) printf(" %s", sv[i]);
+                for (size_t i = 0; s <= fmi2Warning && i < n && used < sizeof text - 100; ++i)
+                    used += snprintf(text + used, sizeof text - used, " %.60s", sv[i]);
             } else {
                 s = ((getint_t)sym(!strcmp(cmd, "getint") ? "fmi2GetInteger" : "fmi2GetBoolean"))(c, vr, n, ints);
-                printf("%d", s);
-                for (size_t i = 0; s <= fmi2Warning && i < n; ++i) printf(" %d", ints[i]);
+                for (size_t i = 0; s <= fmi2Warning && i < n; ++i)
+                    used += snprintf(text + used, sizeof text - used, " %d", ints[i]);
             }
+            printf("%s %d%s", cmd, s, text);
             printf("\n");
         } else if (strcmp(cmd, "dostep") == 0) {
             double t = strtod(arg(&save), NULL), h = strtod(arg(&save), NULL);
@@ -227,6 +229,34 @@ int main(int argc, char **argv) {
                 fmi2Status s = ((realstatus_t)sym("fmi2GetRealStatus"))(c, (fmi2StatusKind)kind, &r);
                 printf("status %d %.17g\n", s, r);
             }
+        } else if (strcmp(cmd, "rss") == 0) {
+            FILE *f = fopen("/proc/self/status", "r");
+            char l[256];
+            long kb = -1;
+            while (f && fgets(l, sizeof l, f))
+                if (strncmp(l, "VmRSS:", 6) == 0) kb = atol(l + 6);
+            if (f) fclose(f);
+            printf("rss %ld\n", kb);
+        } else if (strcmp(cmd, "cycles") == 0) {
+            long n = atol(arg(&save));
+            const char *guid = arg(&save), *uri = arg(&save);
+            double h = strtod(arg(&save), NULL);
+            int bad = 0;
+            for (long i = 0; i < n; ++i) {
+                fmi2Component x = ((instantiate_t)sym("fmi2Instantiate"))("cycle", fmi2CoSimulation, guid, uri, &cb,
+                                                                           fmi2False, fmi2False);
+                if (!x) {
+                    ++bad;
+                    continue;
+                }
+                bad += ((setup_t)sym("fmi2SetupExperiment"))(x, 0, 0.0, 0.0, 0, 0.0) != fmi2OK;
+                bad += ((simple_t)sym("fmi2EnterInitializationMode"))(x) != fmi2OK;
+                bad += ((simple_t)sym("fmi2ExitInitializationMode"))(x) != fmi2OK;
+                for (int k = 0; k < 100; ++k) bad += ((dostep_t)sym("fmi2DoStep"))(x, k * h, h, fmi2True) != fmi2OK;
+                ((simple_t)sym("fmi2Terminate"))(x);
+                ((free_t)sym("fmi2FreeInstance"))(x);
+            }
+            printf("cycles %d\n", bad);
         } else if (strcmp(cmd, "debug") == 0) {
             int on = atoi(arg(&save));
             printf("debug %d\n", ((debug_t)sym("fmi2SetDebugLogging"))(c, on, 0, NULL));
@@ -242,7 +272,7 @@ int main(int argc, char **argv) {
             FILE *out = fopen(file, "w");
             if (!out) {
                 printf("run cannot write %s\n", file);
-                continue;
+                return 0;
             }
             getreal_t get = (getreal_t)sym("fmi2GetReal");
             dostep_t step = (dostep_t)sym("fmi2DoStep");
@@ -264,7 +294,67 @@ int main(int argc, char **argv) {
             printf("unknown command %s\n", cmd);
         }
     }
-    free(buffer);
-    printf("end\n");
     return 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2 || (argc == 3 && strcmp(argv[2], "--serve") != 0) || argc > 3) {
+        fprintf(stderr, "usage: fmi2_host BINARY.so [--serve] < script\n");
+        return 2;
+    }
+    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        printf("dlopen failed: %s\n", dlerror());
+        return 3;
+    }
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    static char line[65536];
+    if (argc == 2) {
+        while (fgets(line, sizeof line, stdin)) command(line);
+        free(buffer);
+        printf("end\n");
+        return 0;
+    }
+    /* --serve: read a block up to "run"; the first runs here (warm-up), each later one in a child */
+    static char block[1 << 20];
+    for (int warm = 1;; warm = 0) {
+        size_t used = 0;
+        int complete = 0;
+        while (fgets(line, sizeof line, stdin)) {
+            const char *t = line + strspn(line, " \t");
+            if (strncmp(t, "run", 3) == 0 && strspn(t + 3, " \t\r\n") == strlen(t + 3)) {
+                complete = 1;
+                break;
+            }
+            size_t n = strlen(line);
+            if (used + n + 1 < sizeof block) {
+                memcpy(block + used, line, n);
+                used += n;
+            }
+        }
+        block[used] = '\0';
+        if (!complete && used == 0) return 0;
+        pid_t pid = warm ? 0 : fork();
+        if (pid < 0) return 4;
+        if (pid == 0) {
+            for (char *save = NULL, *l = strtok_r(block, "\n", &save); l; l = strtok_r(NULL, "\n", &save)) {
+                char copy[65536];
+                snprintf(copy, sizeof copy, "%s\n", l);
+                command(copy);
+            }
+            printf("end\n");
+            fflush(stdout);
+            if (!warm) _exit(0);
+            c = NULL;
+            printf("trial-exit 0 0\nready\n");
+            fflush(stdout);
+        } else {
+            int status = 0;
+            waitpid(pid, &status, 0);
+            printf("trial-exit %d %d\nready\n", WIFEXITED(status) ? WEXITSTATUS(status) : -1,
+                   WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+            fflush(stdout);
+        }
+        if (!complete) return 0;
+    }
 }
