@@ -11,7 +11,7 @@ FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
-.PHONY: venv fmus test run bench lint clean regression regression-update modelica
+.PHONY: venv fmus test run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -61,6 +61,13 @@ regression: venv fmus
 # The only way to change the references: recompute and rewrite them (review the diff before committing).
 regression-update: venv fmus
 	$(PY) -m wavecat.orchestrator.regression update --fmus $(FMU_DIR)
+
+# The long fuzz of the FMUs (tests/fuzz_harness.py): the whole grid of values x variables x phases
+# and random call sequences in a C host (env -i) and a Python host, the table in $(OUT)/fuzz/;
+# then the property tests with 400 examples each and 200 clean C-host exits.
+fuzz: venv fmus
+	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/test_fmu_fuzz.py
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)

@@ -267,8 +267,10 @@ class TableSlave(Fmi2Slave):
     def _fixed_now(self, name: str, value) -> bool:
         """A parameter (variability fixed) set after initialization: rejected, nothing changes."""
         if self.initialized and self._table[name].causality == "parameter":
-            self.reject(f"{self.instance_name}: parameter {name} = {value!r} cannot be set after initialization "
-                        "(variability fixed): set it before fmi2ExitInitializationMode, or fmi2Reset first")  # fmt: skip
+            self.reject(
+                f"{self.instance_name}: parameter {name} = {value!r} cannot be set after initialization "
+                "(variability fixed): set it before fmi2ExitInitializationMode, or fmi2Reset first"
+            )
             return True
         return False
 

@@ -47,7 +47,7 @@ REAL_VALUES = ("nan", "inf", "-inf", "0", "-1", "1e300", "-1e300", "5e-324", "1e
 INTEGER_VALUES = ("0", "-1", "1", "2147483647", "-2147483648")
 BOOLEAN_VALUES = ("0", "1", "2", "-1", "255")
 STRING_VALUES = ("", b"nonsense".hex(), "ff", "c0af", "eda080", "41" * 3000)  # hex bytes: '', text, not UTF-8
-# (0xff; the overlong c0 af; the surrogate ed a0 80), 3000 x 'A' 
+# (0xff; the overlong c0 af; the surrogate ed a0 80), 3000 x 'A'
 STRING_OPTIONS = {"mode": ("linear", "gas"), "geometry": ("closed", "paper"), "actuator": ("ideal", "pneumatic")}
 
 
@@ -167,7 +167,9 @@ def sequence_trial(fmu: FmuUnderTest, rng: random.Random, length: int = 25) -> l
     for _ in range(length):
         call = rng.choice(SEQUENCE_CALLS)
         if call == "setup":
-            lines.append(f"setup {rng.choice((0, 1))} 1e-6 0 {rng.choice((0, 1))} {rng.choice(('10', '0', '-1', 'nan'))}")
+            lines.append(
+                f"setup {rng.choice((0, 1))} 1e-6 0 {rng.choice((0, 1))} {rng.choice(('10', '0', '-1', 'nan'))}"
+            )
         elif call == "dostep":
             lines.append(f"dostep {t!r} {h!r}")
             t += h

@@ -127,7 +127,9 @@ def test_loader_is_the_fmu_binary_and_needs_no_python(fmu_dir, tmp_path):
         facts = dict(line.split("=", 1) for line in z.read("resources/wavecat_runtime.txt").decode().splitlines())
     assert not {s for s in _undefined_symbols(loader, tmp_path) if s.startswith(("Py", "_Py"))}  # any host loads it
     assert {"PyGILState_Ensure", "Py_InitializeFromConfig"} <= _undefined_symbols(engine, tmp_path)
-    assert f'guid="{facts["guid"]}"' in md and facts["module"] == "wavecat_fmu_vessel" and facts["class"] == "VesselPlant"
+    assert (
+        f'guid="{facts["guid"]}"' in md and facts["module"] == "wavecat_fmu_vessel" and facts["class"] == "VesselPlant"
+    )
     assert facts["python_version"] == f"{sys.version_info.major}.{sys.version_info.minor}"
     assert Path(facts["python_home"], "lib", facts["python_library"]).is_file()
 

@@ -19,10 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
-from conftest import FMU_NAMES
 from fuzz_harness import (
     Server,
     classify,
@@ -32,6 +28,10 @@ from fuzz_harness import (
     value_cases,
     value_trial,
 )
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from conftest import FMU_NAMES
 
 EXAMPLES = int(os.environ.get("WAVECAT_FUZZ_EXAMPLES", "40"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
@@ -164,11 +164,15 @@ def test_illegal_calls_are_errors_with_a_message(servers, fuzz_fmus, kind):
         "doStep after terminate": (["setup 0 0 0 0 0", "enter", "exit", "terminate", f"dostep 0 {h}"], "dostep"),
         "doStep at NaN": (["setup 0 0 0 0 0", "enter", "exit", f"dostep nan {h}"], "dostep"),
         "doStep at inf": (["setup 0 0 0 0 0", "enter", "exit", f"dostep inf {h}"], "dostep"),
-        "doStep past stopTime": (["setup 0 0 0 1 0.002", "enter", "exit", "dostep 0 0.001", "dostep 0.001 0.0011"],
-                                 "dostep"),  # fmt: skip
+        "doStep past stopTime": (
+            ["setup 0 0 0 1 0.002", "enter", "exit", "dostep 0 0.001", "dostep 0.001 0.0011"],
+            "dostep",
+        ),  # fmt: skip
         "setupExperiment in initialization mode": (["setup 0 0 0 0 0", "enter", "setup 0 0 0 0 0"], "setup"),
-        "Boolean 2 for noSetFMUStatePriorToCurrentPoint": (["setup 0 0 0 0 0", "enter", "exit", f"dostep 0 {h} 2"],
-                                                           "dostep"),  # fmt: skip
+        "Boolean 2 for noSetFMUStatePriorToCurrentPoint": (
+            ["setup 0 0 0 0 0", "enter", "exit", f"dostep 0 {h} 2"],
+            "dostep",
+        ),  # fmt: skip
     }
     for label, (lines, cmd) in cases.items():
         out = _run(servers, fmu, lines, kind)
@@ -271,8 +275,9 @@ def test_c_host_under_env_i_equals_fmpy(fuzz_fmus, c_host, fmu_dir, name, tmp_pa
     outputs = fmu.outputs
     stop = 200 * fmu.step
     csv = tmp_path / "c.csv"
+    vrs = ",".join(str(v.vr) for v in outputs)
     script = (f"instantiate c 1 {fmu.guid} {fmu.uri} 0\nsetup 0 0 0 1 {stop!r}\nenter\nexit\n"
-              f"run 0 {stop!r} {fmu.step!r} {','.join(str(v.vr) for v in outputs)} {csv}\nterminate\nfree\n")  # fmt: skip
+              f"run 0 {stop!r} {fmu.step!r} {vrs} {csv}\nterminate\nfree\n")  # fmt: skip
     nowrite = tmp_path / "readonly"
     nowrite.mkdir()
     nowrite.chmod(0o555)  # a working directory with no write permission, HOME unset (env -i)
