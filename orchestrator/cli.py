@@ -24,7 +24,9 @@ import argparse
 import csv
 import json
 import logging
+import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -52,6 +54,33 @@ class _Parser(argparse.ArgumentParser):
 
 class _UsageError(Exception):
     """A bad value found after parsing; reported in one line with exit code 2."""
+
+
+def _finite(text: str) -> float:
+    """argparse type: a finite number (the option's name is added by argparse)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+MAX_SWEEP_POINTS = 100_000
+"""kp-sweep --points: the most kp values (each is one LQR design and one Lyapunov solution)."""
+
+
+def _check_out(path: Path, option: str = "--out") -> None:
+    """The output folder exists or can be made, and is writable; else a usage error naming it."""
+    if path.exists() and not path.is_dir():
+        raise _UsageError(f"{option} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _UsageError(f"{option} {path}: cannot create it: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise _UsageError(f"{option} {path}: not writable")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -83,8 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
         "kp (zu-w) against the pontoon stiffness kp.",
     )
     _add_scenario_options(p, skip=("kp",))
-    p.add_argument("--kp-min", type=float, default=2000.0, help="smallest kp [N/m] (default 2000)")
-    p.add_argument("--kp-max", type=float, default=64000.0, help="largest kp [N/m] (default 64000)")
+    p.add_argument("--kp-min", type=_finite, default=2000.0, help="smallest kp [N/m] (default 2000)")
+    p.add_argument("--kp-max", type=_finite, default=64000.0, help="largest kp [N/m] (default 64000)")
     p.add_argument("--points", type=int, default=63, help="number of kp values (default 63)")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     p.add_argument("--json", action="store_true", help="print the sweep as one JSON object")
@@ -97,8 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
         "recorded outputs as CSV (fmpy's format).",
     )
     p.add_argument("system", type=Path, help="SSP system file (.ssd, or a zipped .ssp)")
-    p.add_argument("--stop-time", type=float, default=None, help="stop time [s] (default: the system's)")
-    p.add_argument("--output-interval", type=float, default=None, help="recording interval [s] (default: base step)")
+    p.add_argument("--stop-time", type=_finite, default=None, help="stop time [s] (default: the system's)")
+    p.add_argument("--output-interval", type=_finite, default=None, help="recording interval [s] (default: base step)")
     _add_cosim_options(p)
     p.set_defaults(func=_cmd_simulate)
 
@@ -111,8 +140,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
     p.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
-    p.add_argument("--stop-time", type=float, default=300.0, help="co-simulated time [s] (default 300)")
-    p.add_argument("--transient", type=float, default=5.0, help="initial time left out of the RMS [s] (default 5)")
+    p.add_argument("--stop-time", type=_finite, default=300.0, help="co-simulated time [s] (default 300)")
+    p.add_argument("--transient", type=_finite, default=5.0, help="initial time left out of the RMS [s] (default 5)")
     p.add_argument("--seed", type=int, default=None, help="wave seed (default: the systems')")
     _add_cosim_options(p)
     p.set_defaults(func=_cmd_compare)
@@ -136,7 +165,7 @@ def _add_pontoon_parser(sub) -> None:
 
     def spring_options(q):
         for f in dataclasses.fields(GasSpringParams):
-            q.add_argument(f"--{f.name}", type=float, default=None, metavar="X",
+            q.add_argument(f"--{f.name}", type=_finite, default=None, metavar="X",
                            help=f"{f.metadata['doc']} [{f.metadata['unit']}] (default {f.default:g})")  # fmt: skip
         q.add_argument("--geometry", default="closed", help=f"{' or '.join(GEOMETRIES)} (default closed)")
         q.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -146,7 +175,7 @@ def _add_pontoon_parser(sub) -> None:
                         description="Force and stiffness vs compression (Figure 8) and stiffness vs initial "
                         "pressure (Figure 12). --json prints F and k at 5, 10, 20, 40 and 60 mm.")  # fmt: skip
     spring_options(q)
-    q.add_argument("--load", type=float, default=None, help="supported weight [N] (default (ms + mu) g)")
+    q.add_argument("--load", type=_finite, default=None, help="supported weight [N] (default (ms + mu) g)")
     q.set_defaults(func=_cmd_pontoon_curves)
     q = psub.add_parser("compare", help="model vs a measured compression test (Figure 11)",
                         description="Maximum absolute and relative error of the model force against a "
@@ -162,12 +191,12 @@ def _add_pontoon_parser(sub) -> None:
     )
     q.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
     q.add_argument("--mode", default="gas", help="pontoon model: gas (default) or linear")
-    q.add_argument("--conductances", type=float, nargs="+", default=None, metavar="C",
+    q.add_argument("--conductances", type=_finite, nargs="+", default=None, metavar="C",
                    help="valve sonic conductances [m3/(s.Pa)] (default 3e-6 1e-6 3e-7 1e-7 3e-8 1e-8)")  # fmt: skip
-    q.add_argument("--weights", type=float, nargs=3, default=None, metavar=("E1", "E2", "E3"),
+    q.add_argument("--weights", type=_finite, nargs=3, default=None, metavar=("E1", "E2", "E3"),
                    help="LQR weights (default: the preset's, the paper's optimum)")  # fmt: skip
-    q.add_argument("--deadband", type=float, default=0.0, help="valve relay hysteresis [Pa] (default 0)")
-    q.add_argument("--stop-time", type=float, default=120.0, help="co-simulated time [s] (default 120)")
+    q.add_argument("--deadband", type=_finite, default=0.0, help="valve relay hysteresis [Pa] (default 0)")
+    q.add_argument("--stop-time", type=_finite, default=120.0, help="co-simulated time [s] (default 120)")
     q.add_argument("--seed", type=int, default=1, help="wave seed (default 1)")
     q.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
     q.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -187,8 +216,19 @@ def _spring(args: argparse.Namespace):
     except ParameterError as exc:
         raise _UsageError(f"--{exc.field} {exc.value:g}: invalid value, must be a finite number in {exc.valid}"
                           + (f" [{exc.unit}]" if exc.unit else "")) from None  # fmt: skip
-    except ValueError as exc:
-        raise _UsageError(str(exc)) from None
+    except (ValueError, ArithmeticError) as exc:
+        raise _UsageError(f"{_spring_given(args)}: {exc}") from None
+
+
+def _spring_given(args: argparse.Namespace) -> str:
+    """The pontoon options given, for messages ('--a 1e-300 --load 500'), or 'the default pontoon'."""
+    import dataclasses
+
+    from wavecat.gasspring import GasSpringParams
+
+    names = [f.name for f in dataclasses.fields(GasSpringParams)] + ["load"]
+    given = [f"--{n} {getattr(args, n):g}" for n in names if getattr(args, n, None) is not None]
+    return " ".join(given) or "the default pontoon"
 
 
 def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
@@ -197,8 +237,8 @@ def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
     spring = _spring(args)
     try:
         res = pontoon_curves(spring, args.out, load=args.load)
-    except ValueError as exc:
-        raise _UsageError(str(exc)) from None
+    except (ValueError, ArithmeticError) as exc:
+        raise _UsageError(f"{_spring_given(args)}: {exc}") from None
     if args.json:
         print(json.dumps(res))
         return 0
@@ -225,6 +265,13 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
         raise _UsageError(f"--mode {args.mode}: must be gas or linear")
     if args.deadband < 0:
         raise _UsageError(f"--deadband {args.deadband:g}: must be >= 0 [Pa]")
+    if not 0 <= args.seed < 2**31:
+        raise _UsageError(f"--seed {args.seed}: must be an integer in [0, 2147483647]")
+    bad = [c for c in args.conductances or () if not c > 0]
+    if bad:
+        raise _UsageError(f"--conductances {bad[0]:g}: every conductance must be > 0 [m3/(s.Pa)]")
+    if not 0 < args.stop_time <= 1e6:
+        raise _UsageError(f"--stop-time {args.stop_time:g}: must be in (0, 1e6] s")
     try:
         study = actuator_lag_study(args.preset, tuple(args.conductances or DEFAULT_CONDUCTANCES), mode=args.mode,
                                    systems_dir=args.systems or SYSTEMS_DIR, stop_time=args.stop_time,
@@ -295,38 +342,41 @@ def _add_optimize_parser(sub) -> None:
     g.add_argument("--fitness", default="cosim", help=f"{' or '.join(BACKENDS)} (default cosim)")
     g.add_argument("--preset", default="paper-as-printed", help=f"scenario: {', '.join(PRESETS)}")
     g.add_argument("--space", default="linear", help="linear (the paper) or log10 (default linear)")
-    g.add_argument("--bounds", type=float, nargs=2, default=E_BOUNDS, metavar=("LO", "HI"),
+    g.add_argument("--bounds", type=_finite, nargs=2, default=E_BOUNDS, metavar=("LO", "HI"),
                    help=f"bounds of each e_i, eq (20) (default {E_BOUNDS[0]:g} {E_BOUNDS[1]:g})")  # fmt: skip
     g.add_argument("--seed", type=int, default=0, help="seed of the GA (default 0)")
     g = p.add_argument_group("GA options (Table 2)")
     g.add_argument("--population", type=int, default=ga.population_size, help=f"(default {ga.population_size})")
     g.add_argument("--elite", type=int, default=ga.elite_count, help=f"elite count (default {ga.elite_count})")
-    g.add_argument("--crossover-fraction", type=float, default=ga.crossover_fraction,
+    g.add_argument("--crossover-fraction", type=_finite, default=ga.crossover_fraction,
                    help=f"(default {ga.crossover_fraction})")  # fmt: skip
-    g.add_argument("--crossover-ratio", type=float, default=ga.crossover_ratio,
+    g.add_argument("--crossover-ratio", type=_finite, default=ga.crossover_ratio,
                    help=f"heuristic crossover ratio (default {ga.crossover_ratio})")  # fmt: skip
     g.add_argument("--generations", type=int, default=ga.max_generations, help=f"(default {ga.max_generations})")
     g.add_argument("--stall-generations", type=int, default=ga.max_stall_generations,
                    help=f"(default {ga.max_stall_generations})")  # fmt: skip
-    g.add_argument("--function-tolerance", type=float, default=ga.function_tolerance,
+    g.add_argument("--function-tolerance", type=_finite, default=ga.function_tolerance,
                    help=f"(default {ga.function_tolerance:g})")  # fmt: skip
     g = p.add_argument_group("co-simulation fitness")
     g.add_argument("--systems", type=Path, default=None, help="folder with passive.ssd, semi_active.ssd")
     g.add_argument(
-        "--stop-time", type=float, default=cs.stop_time, help=f"per candidate [s] (default {cs.stop_time:g})"
+        "--stop-time", type=_finite, default=cs.stop_time, help=f"per candidate [s] (default {cs.stop_time:g})"
     )
     g.add_argument(
-        "--transient", type=float, default=cs.transient, help=f"left out of the RMS [s] (default {cs.transient:g})"
+        "--transient",
+        type=_finite,
+        default=cs.transient,
+        help=f"left out of the RMS [s] (default {cs.transient:g})",
     )
-    g.add_argument("--base-step", type=float, default=cs.base_step,
+    g.add_argument("--base-step", type=_finite, default=cs.base_step,
                    help=f"wave, pontoon, vessel step [s] (default {cs.base_step:g})")  # fmt: skip
-    g.add_argument("--controller-step", type=float, default=cs.controller_step,
+    g.add_argument("--controller-step", type=_finite, default=cs.controller_step,
                    help=f"controller step [s] (default {cs.controller_step:g})")  # fmt: skip
     g.add_argument(
         "--wave-seed", type=int, default=cs.wave_seed, help=f"the candidates' common wave (default {cs.wave_seed})"
     )
     g.add_argument("--schedule", default=cs.schedule, help=f"zero-delay or jacobi (default {cs.schedule})")
-    g.add_argument("--timeout", type=float, default=cs.timeout, help=f"per candidate [s] (default {cs.timeout:g})")
+    g.add_argument("--timeout", type=_finite, default=cs.timeout, help=f"per candidate [s] (default {cs.timeout:g})")
     g.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="start value for the co-simulated systems (repeatable), e.g. pontoon.mode=gas "
                    "pontoon.actuator=pneumatic pontoon.valve_conductance=3e-7")  # fmt: skip
@@ -343,7 +393,7 @@ def _add_optimize_parser(sub) -> None:
         help="continue the run in DIR (its config.json defines the run; run options given here are ignored)",
     )
     g.add_argument("--stop-after", type=int, default=None, metavar="G", help="stop (resumably) after generation G")
-    g.add_argument("--report-stop-time", type=float, default=300.0,
+    g.add_argument("--report-stop-time", type=_finite, default=300.0,
                    help="co-simulated time of Figures 16-17 [s] (default 300)")  # fmt: skip
     g.add_argument("--no-figures", action="store_true", help="skip the co-simulation of Figures 16-17")
     g.add_argument("--no-progress", action="store_true", help="no progress bar and generation lines")
@@ -385,6 +435,13 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         raise _UsageError(_option_names(str(exc))) from None
     if args.stop_after is not None and args.stop_after < 0:
         raise _UsageError(f"--stop-after {args.stop_after}: must be an integer >= 0")
+    if not 0 <= args.bounds[0] < args.bounds[1]:
+        raise _UsageError(f"--bounds {args.bounds[0]:g} {args.bounds[1]:g}: need 0 <= LO < HI (the weights of eq 20 "
+                          "are not negative)")  # fmt: skip
+    if args.scheduler is not None:
+        host, sep, port = args.scheduler.removeprefix("tcp://").rpartition(":")
+        if not (args.scheduler.startswith("tcp://") and sep and host and port.isdigit() and 0 < int(port) < 65536):
+            raise _UsageError(f"--scheduler {args.scheduler}: must be tcp://HOST:PORT")
     out = args.resume if args.resume is not None else args.out
     if args.force and args.resume is None and out.exists():
         shutil.rmtree(out)
@@ -402,6 +459,11 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     except RuntimeError as exc:
         print(f"wavecat optimize: error: {exc}", file=sys.stderr)
         return 1
+    if not result.evaluation.fitness.feasible:
+        print(f"wavecat optimize: error: no feasible candidate in {result.evaluations} evaluations (every loop "
+              f"diverged or failed; the best fitness is the penalty {result.evaluation.value:.4g}); the run is kept in "
+              f"{result.out}", file=sys.stderr)  # fmt: skip
+        return 1
     paths = write_report(result, report_stop_time=args.report_stop_time, figures=not args.no_figures)
     if args.json:
         print(json.dumps(result.summary()))
@@ -417,7 +479,8 @@ _OPTION_NAMES = {"population_size": "--population", "elite_count": "--elite", "c
                  "base_step": "--base-step", "controller_step": "--controller-step", "stop_time": "--stop-time",
                  "wave_seed": "--wave-seed", "workers": "--workers", "bounds": "--bounds", "space": "--space",
                  "method": "--method", "fitness": "--fitness", "transient": "--transient", "timeout": "--timeout",
-                 "schedule": "--schedule", "seed": "--seed", "scheduler": "--scheduler"}  # fmt: skip
+                 "schedule": "--schedule", "seed": "--seed", "scheduler": "--scheduler",
+                 "output_interval": "--output-interval"}  # fmt: skip
 
 
 def _option_names(message: str) -> str:
@@ -449,7 +512,7 @@ def _add_scenario_options(p: argparse.ArgumentParser, skip: Sequence[str] = ()) 
             continue
         p.add_argument(
             f"--{row['name']}",
-            type=float,
+            type=_finite,
             default=None,
             metavar="X",
             help=f"{row['doc']} [{row['unit']}], in {row['valid']}",
@@ -515,19 +578,61 @@ def format_table(a: Analysis) -> str:
     return "\n".join(lines)
 
 
+def _given(args: argparse.Namespace) -> str:
+    """The model options the user gave, for messages: '--ms 1e+300 --R 0.001' (or the preset)."""
+    names = [r["name"] for r in field_info()] + ["kp_min", "kp_max"]
+    given = [f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in names if getattr(args, n, None) is not None]
+    return " ".join(given) or f"the preset {args.preset}"
+
+
+def _solved(args: argparse.Namespace, compute, what: str):
+    """Run the model; a solver failure or a non-finite number in the result is a usage error naming the values."""
+    try:
+        result = compute()
+    except Exception as exc:  # noqa: BLE001 - LQR/Lyapunov solvers raise several kinds for extreme values
+        raise _UsageError(f"the model cannot be solved for {_given(args)}: {type(exc).__name__}: {exc}") from None
+    bad = _first_non_finite(result._asdict() if hasattr(result, "_asdict") else result)
+    if bad is not None:
+        raise _UsageError(f"{what} for {_given(args)} is not finite ({bad}): the values are beyond what the model "
+                          "can represent")  # fmt: skip
+    return result
+
+
+def _first_non_finite(obj, path: str = "") -> str | None:
+    """The first number in a nested result that is NaN or infinite, as 'path = value'; None if all are finite."""
+    if isinstance(obj, float | int | np.floating) and not isinstance(obj, bool):
+        return None if np.isfinite(obj) else f"{path.strip('.')} = {obj}"
+    if isinstance(obj, np.ndarray) and obj.dtype.kind in "fc":
+        bad = np.flatnonzero(~np.isfinite(obj))
+        return None if bad.size == 0 else f"{path.strip('.')}[{bad[0]}] = {obj.ravel()[bad[0]]}"
+    if isinstance(obj, dict):
+        items = obj.items()
+    elif isinstance(obj, tuple | list):
+        items = (((getattr(obj, "_fields", None) or range(len(obj)))[i], v) for i, v in enumerate(obj))
+    else:
+        return None
+    for key, value in items:
+        found = _first_non_finite(value, f"{path}.{key}")
+        if found:
+            return found
+    return None
+
+
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    a = analyze(_scenario(args))
+    sc = _scenario(args)
+    a = _solved(args, lambda: analyze(sc), "the analysis")
+    _solved(args, lambda: analysis_dict(a), "the analysis")
     print(json.dumps(analysis_dict(a)) if args.json else format_table(a))
     return 0
 
 
 def _cmd_kp_sweep(args: argparse.Namespace) -> int:
+    if not 2 <= args.points <= MAX_SWEEP_POINTS:
+        raise _UsageError(f"--points {args.points}: must be in [2, {MAX_SWEEP_POINTS}]")
     if not (0 < args.kp_min < args.kp_max and np.isfinite(args.kp_max)):
         raise _UsageError(f"--kp-min {args.kp_min:g} / --kp-max {args.kp_max:g}: need 0 < kp-min < kp-max < inf")
-    if args.points < 2:
-        raise _UsageError(f"--points {args.points}: must be an integer in [2, inf)")
     sc = _scenario(args, skip=("kp",))
-    sweep = kp_sweep(np.linspace(args.kp_min, args.kp_max, args.points), sc)
+    sweep = _solved(args, lambda: kp_sweep(np.linspace(args.kp_min, args.kp_max, args.points), sc), "the kp sweep")
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "figure3_kp_sweep.csv"
@@ -572,6 +677,9 @@ def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
                     value = float(text)
                 elif kind == "Integer":
                     value = int(text)
+                    if not -(2**31) <= value <= 2**31 - 1:
+                        raise _UsageError(f"--set {comp}.{var}={text}: outside the FMI Integer range "
+                                          "[-2147483648, 2147483647]")  # fmt: skip
                 elif kind == "Boolean":
                     if text.lower() not in ("true", "false", "1", "0"):
                         raise ValueError
@@ -601,7 +709,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate_system(system, stop_time=args.stop_time, schedule=args.schedule,
                                  output_interval=args.output_interval, start_values=values)  # fmt: skip
     except ValueError as exc:
-        raise _UsageError(str(exc)) from None
+        raise _UsageError(_option_names(str(exc))) from None
     args.out.mkdir(parents=True, exist_ok=True)
     csv_path = args.out / f"{system.name}.csv"
     write_csv(str(csv_path), result.data)
@@ -643,9 +751,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         raise _UsageError(f"--preset {args.preset}: must be one of {', '.join(PRESETS)}")
     if args.schedule not in SCHEDULES:
         raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
-    if not (np.isfinite(args.stop_time) and 0 <= args.transient < args.stop_time):
+    if not (0 <= args.transient < args.stop_time <= 1e6):
         raise _UsageError(
-            f"--transient {args.transient:g} / --stop-time {args.stop_time:g}: need 0 <= transient < stop"
+            f"--transient {args.transient:g} / --stop-time {args.stop_time:g}: need 0 <= transient < stop <= 1e6 s"
         )
     if args.seed is not None and not 0 <= args.seed < 2**31:
         raise _UsageError(f"--seed {args.seed}: must be an integer in [0, 2147483647]")
@@ -659,6 +767,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     try:
         cmp = compare_systems(args.preset, systems_dir=systems, stop_time=args.stop_time, transient=args.transient,
                               schedule=args.schedule, seed=args.seed, overrides=overrides)  # fmt: skip
+    except ValueError as exc:
+        raise _UsageError(_option_names(str(exc))) from None
     except RuntimeError as exc:
         print(f"wavecat compare: error: {exc}", file=sys.stderr)
         return 1
@@ -682,12 +792,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     level = {0: logging.CRITICAL, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
+    if not args.verbose:  # numerical warnings of extreme values: the error line says what went wrong
+        warnings.simplefilter("ignore")
     logging.basicConfig(level=level, format="%(name)s %(levelname)s: %(message)s", force=True)
     try:
+        out = getattr(args, "out", None)
+        if isinstance(out, Path) and getattr(args, "resume", None) is None:
+            _check_out(out)
         return args.func(args)
     except _UsageError as exc:
         print(f"wavecat {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except (ValueError, FloatingPointError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+        # values that pass each option's own check but not the model together: the numbers are the cause
+        print(f"wavecat {args.command}: error: the model cannot be solved for these values: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"wavecat {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"wavecat {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - never a traceback: one line, and -v shows the rest
+        logging.getLogger("wavecat").debug("unexpected error", exc_info=True)
+        print(f"wavecat {args.command}: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

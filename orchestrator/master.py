@@ -61,6 +61,10 @@ from .ssp import System, SystemDescriptionError
 __all__ = ["SCHEDULES", "CosimResult", "Simulation", "feedthrough_order", "simulate_system"]
 
 SCHEDULES = ("zero-delay", "jacobi", "libcosim", "ecos")
+MAX_BASE_STEPS = 10**9
+"""The longest run, in base steps (about 4 h of wall time at 13 us per step)."""
+MAX_RECORDED_ROWS = 2 * 10**7
+"""The most rows a run records (the record is held in memory)."""
 CACHED_SCHEDULES = ("libcosim", "ecos")
 log = logging.getLogger("wavecat.orchestrator")
 
@@ -220,15 +224,28 @@ class Simulation:
         system = self.system
         base, t0 = system.base_step, system.start_time
         stop = system.stop_time if stop_time is None else float(stop_time)
-        n_steps = int(round((stop - t0) / base))
-        if n_steps < 1 or not math.isfinite(stop):
+        span = (stop - t0) / base if math.isfinite(stop) else math.nan
+        if not (math.isfinite(span) and 1 <= round(span) <= MAX_BASE_STEPS):
             raise ValueError(
-                f"stop_time = {stop!r} s is invalid: must be > start time {t0!r} s by at least one base step"
+                f"stop_time = {stop!r} s is invalid: must be finite and after the start time {t0!r} s by 1 to "
+                f"{MAX_BASE_STEPS:.0e} base steps of {base!r} s"
             )
-        every = 1 if output_interval is None else int(round(output_interval / base))
-        if every < 1 or abs(every * base - (output_interval or base)) > 1e-9 * base * every:
+        n_steps = int(round(span))
+        ratio = 1.0 if output_interval is None else float(output_interval) / base
+        if not (math.isfinite(ratio) and 1 <= round(ratio) <= n_steps):
+            raise ValueError(
+                f"output_interval = {output_interval!r} s is invalid: must be a positive multiple of the base step "
+                f"{base!r} s and at most the run's length"
+            )
+        every = int(round(ratio))
+        if abs(every * base - (output_interval or base)) > 1e-9 * base * every:
             raise ValueError(
                 f"output_interval = {output_interval!r} s must be a positive multiple of the base step {base!r} s"
+            )
+        if n_steps // every + 1 > MAX_RECORDED_ROWS:
+            raise ValueError(
+                f"output_interval = {output_interval!r} s records {n_steps // every + 1:.3g} rows over "
+                f"{stop - t0:g} s: at most {MAX_RECORDED_ROWS:.0e}; choose a longer interval"
             )
         if timeout is not None and not timeout > 0:
             raise ValueError(f"timeout = {timeout!r} s is invalid: must be > 0")

@@ -38,6 +38,7 @@ Report (`write_report`)
 from __future__ import annotations
 
 import csv
+import ctypes
 import dataclasses
 import json
 import logging
@@ -296,8 +297,25 @@ def _one_blas_thread():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _worker_init() -> None:
+MAX_WORKERS = 256
+"""The most local worker processes (each holds its own FMU instances)."""
+
+
+def _worker_init(parent: int | None = None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    _die_with_parent(parent)
+
+
+def _die_with_parent(parent: int | None) -> None:
+    """Linux: SIGTERM when the parent dies (even by SIGKILL), so no worker outlives it holding its output."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the pool's own shutdown is all there is
+        return
+    if parent is not None and os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
     _one_blas_thread()  # for the life of the worker process
 
 
@@ -305,8 +323,8 @@ class _Executor:
     """Evaluates a batch of candidates in chunks, in order, on one of three kinds of workers."""
 
     def __init__(self, workers: int = 1, scheduler: str | None = None):
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"workers = {workers!r} is invalid: must be an integer >= 1")
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+            raise ValueError(f"workers = {workers!r} is invalid: must be an integer in [1, {MAX_WORKERS}]")
         self.workers, self.scheduler = workers, scheduler
         self.pool = self.client = None
         if scheduler is not None:
@@ -321,7 +339,8 @@ class _Executor:
             self.workers = max(1, sum(self.client.nthreads().values()))
         elif workers > 1:
             ctx = multiprocessing.get_context("fork")
-            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                            initargs=(os.getpid(),))  # fmt: skip
 
     def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: _Sigint, on_done: Callable[[int], None]) -> list:
         m = E.shape[0]

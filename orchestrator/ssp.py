@@ -55,6 +55,12 @@ PARAMETER_SET = "initial"
 """Name of every component's inline ParameterSet. libcosim applies inline sets whatever their name;
 Ecos applies the sets of one name, given to its init (``EcosSimulation.init(0, "initial")``)."""
 _TYPES = ("Real", "Integer", "Boolean", "String")
+FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2**31), 2**31 - 1
+MIN_BASE_STEP = 1e-9
+"""The shortest base step [s] (libcosim's clock counts nanoseconds)."""
+MAX_DECIMATION = 10**9
+"""The largest step of a component, in base steps."""
+"""fmi2Integer is a 32-bit int: a wider value would wrap."""
 
 
 class SystemDescriptionError(ValueError):
@@ -173,7 +179,11 @@ def read_system(path: Path | str) -> System:
         For any problem, before simulation (see the module docstring).
     """
     path = Path(path)
-    if not path.exists():
+    try:
+        exists = path.exists()
+    except OSError as exc:  # a name too long for the file system, ...
+        raise SystemDescriptionError(Path(str(path)[:80] + "..."), "file", exc.strerror or str(exc)) from None
+    if not exists:
         raise SystemDescriptionError(path, "file", "does not exist")
     if path.is_dir():  # the folder form: <folder>/SystemStructure.ssd (what Ecos reads)
         if not (path / "SystemStructure.ssd").is_file():
@@ -210,8 +220,10 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
     if algo is None:
         raise SystemDescriptionError(shown, "DefaultExperiment", "has no osp:FixedStepAlgorithm baseStepSize")
     base = _float(shown, "osp:FixedStepAlgorithm", "baseStepSize", algo.get("baseStepSize"))
-    if base <= 0:
-        raise SystemDescriptionError(shown, "osp:FixedStepAlgorithm", f"baseStepSize = {base!r} must be > 0")
+    if not MIN_BASE_STEP <= base:
+        raise SystemDescriptionError(
+            shown, "osp:FixedStepAlgorithm", f"baseStepSize = {base!r} s must be >= {MIN_BASE_STEP:g} s"
+        )
     start = _float(shown, "DefaultExperiment", "startTime", experiment.get("startTime", "0"))
     stop = _float(shown, "DefaultExperiment", "stopTime", experiment.get("stopTime"))
 
@@ -224,12 +236,20 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
         source = el.get("source")
         if not source:
             raise SystemDescriptionError(shown, where, "has no source")
-        fmu = (ssd.parent / source).resolve()
-        if not fmu.is_file():
+        try:
+            fmu = (ssd.parent / source).resolve()
+            found = fmu.is_file()
+        except OSError as exc:  # a name too long for the file system, ...
+            raise SystemDescriptionError(shown, where, f"source {source[:80]!r}...: {exc.strerror}") from None
+        if not found:
             raise SystemDescriptionError(shown, where, f"source {source!r} not found (looked for {fmu})")
         hint = _osp(el, "StepSizeHint")
         step = base if hint is None else _float(shown, where, "StepSizeHint", hint.get("value"))
         ratio = step / base
+        if not ratio <= MAX_DECIMATION:
+            raise SystemDescriptionError(
+                shown, where, f"StepSizeHint {step!r} s is more than {MAX_DECIMATION:.0e} base steps of {base!r} s"
+            )
         decimation = round(ratio)
         if decimation < 1 or abs(ratio - decimation) > 1e-9 * ratio:
             raise SystemDescriptionError(
@@ -245,6 +265,8 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
         comp.parameters = _parameters(shown, where, el, comp)
         components[name] = comp
 
+    if not components:
+        raise SystemDescriptionError(shown, "System", "has no components (ssd:Elements/ssd:Component)")
     connections: list[Connection] = []
     driven: dict[tuple[str, str], Connection] = {}
     for el in system.iterfind("ssd:Connections/ssd:Connection", NS):
@@ -305,9 +327,14 @@ def _typed(shown: Path, where: str, kind: str, text: str | None) -> Any:
         return _float(shown, where, "value", text)
     if kind == "Integer":
         try:
-            return int(text)  # type: ignore[arg-type]
+            value = int(text)  # type: ignore[arg-type]
         except (TypeError, ValueError):
             raise SystemDescriptionError(shown, where, f"value {text!r} is not an integer") from None
+        if not FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX:
+            raise SystemDescriptionError(
+                shown, where, f"value {value} is outside the FMI Integer range [{FMI_INTEGER_MIN}, {FMI_INTEGER_MAX}]"
+            )
+        return value
     if kind == "Boolean":
         if text not in ("true", "false", "1", "0"):
             raise SystemDescriptionError(shown, where, f"value {text!r} is not a boolean")

@@ -55,9 +55,9 @@ def test_analyze_table(capsys):
     [
         (["analyze", "--ms", "-1"], "--ms -1: invalid value, must be a finite number in (0, inf) [kg]"),
         (["analyze", "--f0", "0"], "--f0 0: invalid value"),
-        (["analyze", "--R", "nan"], "--R nan: invalid value"),
+        (["analyze", "--R", "nan"], "argument --R: 'nan' is not a finite number"),
         (["analyze", "--e1", "-3"], "in [0, inf)"),
-        (["analyze", "--ms", "abc"], "argument --ms: invalid float value: 'abc'"),
+        (["analyze", "--ms", "abc"], "argument --ms: 'abc' is not a number"),
         (["analyze", "--preset", "nope"], "unknown preset 'nope'"),
         (["analyze", "--bogus", "1"], "unrecognized arguments: --bogus"),
         (["kp-sweep", "--kp-min", "5", "--kp-max", "1"], "need 0 < kp-min < kp-max"),

@@ -47,7 +47,7 @@ def test_simulate_reports_fmu_failure_with_exit_1(capsys, systems_dir, tmp_path)
         (["--set", "wave.seed=1.5"], "wave.seed=1.5: not a valid Integer"),
         (["--set", "controller"], "expected COMPONENT.VARIABLE=VALUE"),
         (["--schedule", "gauss"], "--schedule gauss: must be one of zero-delay, jacobi"),
-        (["--output-interval", "0.0015"], "output_interval"),
+        (["--output-interval", "0.0015"], "--output-interval"),
     ],
 )
 def test_simulate_usage_errors_exit_2_with_one_line(capsys, systems_dir, tmp_path, extra, needle):

@@ -39,7 +39,7 @@ def test_table_2_defaults_give_the_paper_generation_layout():
 @pytest.mark.parametrize(
     "kwargs, text",
     [
-        ({"population_size": 1}, "population_size = 1 is invalid: must be >= 2"),
+        ({"population_size": 1}, "population_size = 1 is invalid: must be in [2, 100000]"),
         (
             {"population_size": 10, "elite_count": 10},
             "elite_count = 10 is invalid: must be in [0, population_size - 1 = 9]",

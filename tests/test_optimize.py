@@ -217,7 +217,7 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(syste
 @pytest.mark.parametrize(
     "args, text",
     [
-        (["--population", "1"], "--population = 1 is invalid: must be >= 2"),
+        (["--population", "1"], "--population = 1 is invalid: must be in [2, 100000]"),
         (["--population", "10", "--elite", "10"], "--elite = 10 is invalid"),
         (["--bounds", "10", "1"], "bounds of variable 1 = [10.0, 1.0] are invalid"),
         (["--workers", "0"], "workers = 0 is invalid"),

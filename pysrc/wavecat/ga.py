@@ -75,6 +75,12 @@ __all__ = [
 _SQRT_EPS = math.sqrt(np.finfo(float).eps)
 
 
+MAX_POPULATION = 100_000
+"""The largest population (the population and its scores are held in memory and checkpointed)."""
+MAX_GENERATIONS = 100_000
+"""The most generations of one run (Table 2 runs 20)."""
+
+
 @dataclass(frozen=True)
 class GaOptions:
     """Settings of `ga`; the defaults are Table 2 of the paper.
@@ -100,16 +106,16 @@ class GaOptions:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | np.integer):
                 raise bad(name, "an integer")
-        if self.population_size < 2:
-            raise bad("population_size", ">= 2")
+        if not 2 <= self.population_size <= MAX_POPULATION:
+            raise bad("population_size", f"in [2, {MAX_POPULATION}]")
         if not 0 <= self.elite_count < self.population_size:
             raise bad("elite_count", f"in [0, population_size - 1 = {self.population_size - 1}]")
         if not (math.isfinite(self.crossover_fraction) and 0.0 <= self.crossover_fraction <= 1.0):
             raise bad("crossover_fraction", "in [0, 1]")
         if not (math.isfinite(self.crossover_ratio) and self.crossover_ratio > 0.0):
             raise bad("crossover_ratio", "> 0")
-        if self.max_generations < 0:
-            raise bad("max_generations", ">= 0")
+        if not 0 <= self.max_generations <= MAX_GENERATIONS:
+            raise bad("max_generations", f"in [0, {MAX_GENERATIONS}]")
         if self.max_stall_generations < 1:
             raise bad("max_stall_generations", ">= 1")
         if not (self.function_tolerance >= 0.0):
