@@ -45,9 +45,15 @@ def read_compression_test(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise CompressionFileError(path, 0, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise CompressionFileError(path, line, f"is not UTF-8 text (byte 0x{raw[exc.start]:02x}); save it as UTF-8") \
+            from None  # fmt: skip
     rows = [
         (i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")
     ]

@@ -208,9 +208,9 @@ class Trial:
 class Server:
     """A host process that forks a child per trial (see the module docstring)."""
 
-    def __init__(self, kind: str, fmu: FmuUnderTest, c_host: Path | None = None):
+    def __init__(self, kind: str, fmu: FmuUnderTest, c_host: Path | None = None, c_env: tuple[str, ...] = ()):
         if kind == "c":
-            cmd, env = ["env", "-i", str(c_host), str(fmu.binary), "--serve"], None
+            cmd, env = ["env", "-i", *c_env, str(c_host), str(fmu.binary), "--serve"], None
         else:
             cmd, env = [sys.executable, str(PY_HOST), str(fmu.binary), "--serve"], dict(os.environ)
         self.kind, self.fmu = kind, fmu
@@ -220,9 +220,17 @@ class Server:
         if "instantiate ptr" not in warm.lines:
             raise RuntimeError(f"{kind} host cannot instantiate {fmu.name}: {warm.lines}")
 
+    @property
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
     def run(self, script: list[str]) -> Trial:
-        self.proc.stdin.write("\n".join(script) + "\nrun\n")
-        self.proc.stdin.flush()
+        try:
+            self.proc.stdin.write("\n".join(script) + "\nrun\n")
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError):
+            code = self.proc.wait()
+            return Trial([], code if code >= 0 else 0, -code if code < 0 else 0)
         lines = []
         for line in iter(self.proc.stdout.readline, ""):
             line = line.rstrip("\n")
@@ -230,7 +238,8 @@ class Server:
                 break
             lines.append(line)
         else:
-            raise RuntimeError(f"the {self.kind} host died: {lines[-5:]}")
+            code = self.proc.wait()
+            return Trial(lines, code if code >= 0 else 0, -code if code < 0 else 0)  # the server itself died
         code, sig = (int(x) for x in lines.pop().split()[1:3])
         return Trial(lines, code, sig)
 
@@ -282,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sequences", type=int, default=200, help="random call sequences per FMU and host")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, help="also write the table as JSON and Markdown here")
+    parser.add_argument("--c-env", nargs="*", default=[], metavar="VAR=VALUE",
+                        help="environment of the C host (default none; FMUs of stock pythonfmu need LD_PRELOAD of "
+                        "libpython and PYTHONPATH)")  # fmt: skip
     args = parser.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="wavecat_fuzz_"))
     table: Counter = Counter()
@@ -291,16 +303,25 @@ def main(argv: list[str] | None = None) -> int:
         for fmu_path in sorted(args.fmus.glob("*.fmu")):
             fmu = load_fmu(fmu_path, tmp / "dé %41 folder" / fmu_path.stem)
             for kind in ("c", "python"):
-                server = Server(kind, fmu, c_host)
+                try:
+                    server = Server(kind, fmu, c_host, tuple(args.c_env))
+                except RuntimeError as exc:  # the host cannot even instantiate the FMU
+                    findings.append(f"{fmu.name} {kind}: {exc}")
+                    table[fmu.name, kind, "crash"] += 1
+                    continue
                 rng = random.Random(args.seed)
                 for var in [v for v in fmu.variables if v.causality != "output"]:
                     for label, value, ok in value_cases(var):
                         for phase in ("before", "after"):
+                            if not server.alive:  # a crash outside a forked trial: a new host for the next
+                                server = Server(kind, fmu, c_host, tuple(args.c_env))
                             outcome = classify(server.run(value_trial(fmu, var, value, phase)), ok)
                             table[fmu.name, kind, outcome] += 1
                             if outcome not in ("ok", "error"):
                                 findings.append(f"{fmu.name} {kind} {var.name}={label} {phase}: {outcome}")
                 for _ in range(args.sequences):
+                    if not server.alive:
+                        server = Server(kind, fmu, c_host, tuple(args.c_env))
                     script = sequence_trial(fmu, rng)
                     outcome = classify(server.run(script))
                     table[fmu.name, kind, outcome] += 1

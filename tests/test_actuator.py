@@ -110,5 +110,5 @@ def test_cli_lag_study_bad_options_exit_2(capsys):
     from wavecat.orchestrator.cli import main
 
     assert main(["pontoon", "lag-study", "--conductances", "-1"]) == 2
-    assert "conductance = -1.0 m3/(s.Pa) is invalid" in capsys.readouterr().err
+    assert "--conductances -1: every conductance must be > 0" in capsys.readouterr().err
     assert main(["pontoon", "lag-study", "--mode", "rubber"]) == 2

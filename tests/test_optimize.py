@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -259,3 +260,29 @@ def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(se
     assert back.cosim == s
     with pytest.raises(ValueError, match="override"):
         CosimSettings(overrides=(("ship", "x", 1),))
+
+
+def test_workers_end_when_their_parent_is_killed(systems_dir, tmp_path):
+    """Item 18: SIGKILL of the GA parent; its workers must not keep running (and holding its stdout)."""
+    out = tmp_path / "run"
+    args = [*CLI_RUN, "--generations", "20", "--systems", str(systems_dir), "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    _wait_for_generation(proc, out / "checkpoint.json", 1)
+    children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
+    assert children, "the run should have worker processes"
+    proc.send_signal(signal.SIGKILL)
+    started = time.monotonic()
+    proc.communicate(timeout=30)  # returns only when no process holds the pipes any more
+    assert time.monotonic() - started < 30
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and [p for p in children if _running(p)]:
+        time.sleep(0.05)
+    assert not [p for p in children if _running(p)], "workers outlived their parent"
+
+
+def _running(pid: str) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
+    except OSError:
+        return False

@@ -52,11 +52,12 @@ def test_compare_reports_the_errors_of_the_model(repo, tmp_path, capsys):
         ("compression [mm],force [N]\n1\n", ":2: expected 2 columns, found 1"),
         ("compression [mm],force [N]\n", ":1: no data rows"),
         ("compression [mm],force [N]\n900,2\n", "beyond the model's geometric limit"),
+        ("compression [mm],force [N]\n1,2\n# caf\xe9\n", "test.csv:3: is not UTF-8 text (byte 0xe9)"),
     ],
 )
 def test_malformed_compression_files_exit_2_with_the_line(tmp_path, capsys, text, where):
     f = tmp_path / "test.csv"
-    f.write_text(text)
+    f.write_bytes(text.encode("latin-1"))
     assert main(["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and where in err, err

@@ -449,11 +449,21 @@ EXPORT void wc_fmi2FreeInstance(fmi2Component comp) { destroy(as_inst(comp)); }
 
 /* ---- calls into the slave ----------------------------------------------------------------------- */
 
-#define BEGIN(fn, mask)                                                                            \
+#define BEGIN_ANY_SLAVE(fn, mask)                                                                  \
     Inst *c = as_inst(comp);                                                                       \
     if (!c) return fmi2Error;                                                                      \
     if (!allowed(c, fn, mask)) return fmi2Error;                                                   \
     c->error_logged = 0
+
+/* Calls that use the slave object: it exists unless a fmi2Reset failed to create it again. */
+#define BEGIN(fn, mask)                                                                            \
+    BEGIN_ANY_SLAVE(fn, mask);                                                                     \
+    if (!c->slave) {                                                                               \
+        logf_(c, fmi2Error, "%s: %s: the instance has no slave (fmi2Reset failed to create it): call " \
+              "fmi2Reset again or fmi2FreeInstance", c->name, fn);                                  \
+        c->error_logged = 0;                                                                       \
+        return fmi2Error;                                                                          \
+    }
 
 /* Status of a call that ran Python: `result` NULL means an exception (logged here). */
 static fmi2Status finish(Inst *c, PyObject *result, const char *where, int failure_enters_error) {
@@ -517,7 +527,7 @@ static int check_arrays(Inst *c, const char *fn, const void *vr, size_t n, const
 
 EXPORT fmi2Status wc_fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t n,
                                          const fmi2String categories[]) {
-    BEGIN("fmi2SetDebugLogging", ST_ANY);
+    BEGIN_ANY_SLAVE("fmi2SetDebugLogging", ST_ANY);
     if (n > 0 && !categories) {
         logf_(c, fmi2Error, "%s: fmi2SetDebugLogging with %zu categories and a NULL array", c->name, n);
         c->error_logged = 0;
@@ -608,7 +618,7 @@ EXPORT fmi2Status wc_fmi2Terminate(fmi2Component comp) {
 }
 
 EXPORT fmi2Status wc_fmi2Reset(fmi2Component comp) {
-    BEGIN("fmi2Reset", ST_ANY);
+    BEGIN_ANY_SLAVE("fmi2Reset", ST_ANY);
     PyGILState_STATE g = PyGILState_Ensure();
     int rc = make_slave(c);
     fmi2Status status = fmi2OK;
