@@ -309,7 +309,10 @@ def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
     if x[-1] > spring.x_max:
         raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
                           f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
-    cmp = compare_measured(spring, x, f)
+    try:
+        cmp = _solved(args, lambda: compare_measured(spring, x, f), "the comparison")
+    except _UsageError as exc:
+        raise _UsageError(f"{_spring_given(args)}: {exc}") from None
     paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem)
     d = measured_dict(cmp)
     if args.json:

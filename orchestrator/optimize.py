@@ -68,8 +68,8 @@ from wavecat.sampled import CoupledLoop
 from wavecat.tuning import SPACES, AnalyticFitness, Evaluation, SearchSpace, differential_evolution, failed_evaluation
 
 from .compare import INDICATORS, indicator_rms
-from .master import Simulation
-from .ssp import read_system, retime
+from .master import MAX_BASE_STEPS, Simulation
+from .ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
 from .systems import SYSTEMS_DIR, components
 
 __all__ = [
@@ -123,15 +123,20 @@ class CosimSettings:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise bad(name, "a number > 0")
+        if self.base_step < MIN_BASE_STEP:
+            raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
+        if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
+            raise bad("stop_time", f"at most {MAX_BASE_STEPS:.0e} base steps of {self.base_step!r} s")
         ratio = self.controller_step / self.base_step
-        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise bad("controller_step", f"a positive integer multiple of base_step = {self.base_step!r} s")
+        if not ratio <= MAX_DECIMATION or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise bad("controller_step", f"a positive integer multiple of base_step = {self.base_step!r} s (at most "
+                      f"{MAX_DECIMATION:.0e} of them)")  # fmt: skip
         if not 0.0 <= self.transient < self.stop_time:
             raise bad("transient", f"in [0, stop_time = {self.stop_time!r} s)")
         if self.schedule not in ("zero-delay", "jacobi"):
             raise bad("schedule", "zero-delay or jacobi")
-        if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or self.wave_seed < 0:
-            raise bad("wave_seed", "an integer >= 0")
+        if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or not 0 <= self.wave_seed < 2**31:
+            raise bad("wave_seed", "an integer in [0, 2147483647]")
         object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
         for o in self.overrides:
             if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):

@@ -291,6 +291,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sequences", type=int, default=200, help="random call sequences per FMU and host")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, help="also write the table as JSON and Markdown here")
+    parser.add_argument(
+        "--folder",
+        default="dé %41 folder",
+        help="name of the extraction folder (default: a non-ASCII character and a '%%')",
+    )
     parser.add_argument("--c-env", nargs="*", default=[], metavar="VAR=VALUE",
                         help="environment of the C host (default none; FMUs of stock pythonfmu need LD_PRELOAD of "
                         "libpython and PYTHONPATH)")  # fmt: skip
@@ -301,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         c_host = compile_c_host(tmp)
         for fmu_path in sorted(args.fmus.glob("*.fmu")):
-            fmu = load_fmu(fmu_path, tmp / "dé %41 folder" / fmu_path.stem)
+            fmu = load_fmu(fmu_path, tmp / args.folder / fmu_path.stem)
             for kind in ("c", "python"):
                 try:
                     server = Server(kind, fmu, c_host, tuple(args.c_env))

@@ -258,12 +258,15 @@ EXIT_RUNS = int(os.environ.get("WAVECAT_EXIT_RUNS", "8"))
 def test_clean_runs_in_a_c_host_exit_cleanly(fuzz_fmus, c_host, tmp_path):
     fmu = fuzz_fmus["LqrController"]
     script = f"instantiate x 1 {fmu.guid} {fmu.uri} 0\nsetup 0 0 0 0 0\nenter\nexit\ndostep 0 0.01\nterminate\nfree\n"
-    procs = [subprocess.Popen(["env", "-i", str(c_host), str(fmu.binary)], stdin=subprocess.PIPE,
-                              stdout=subprocess.PIPE, text=True) for _ in range(EXIT_RUNS)]  # fmt: skip
-    results = [p.communicate(script, timeout=120) for p in procs]
-    codes = [p.returncode for p in procs]
+    codes, outputs = [], []
+    cmd = ["env", "-i", str(c_host), str(fmu.binary)]
+    for start in range(0, EXIT_RUNS, 4):  # four processes at a time
+        batch = range(min(4, EXIT_RUNS - start))
+        procs = [subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) for _ in batch]
+        outputs += [p.communicate(script, timeout=120)[0] for p in procs]
+        codes += [p.returncode for p in procs]
     assert codes == [0] * EXIT_RUNS, codes
-    assert all(out.strip().endswith("end") and "dostep 0" in out for out, _ in results)
+    assert all(out.strip().endswith("end") and "dostep 0" in out for out in outputs)
 
 
 # -- issue 12 item 2: the C host under env -i equals fmpy ------------------------------------------------
