@@ -295,7 +295,8 @@ class TableSlave(Fmi2Slave):
         self._stale = False
         if self.check_parameters() is None:
             try:
-                self.initialize()
+                with _quiet():
+                    self.initialize()
             except Exception:  # noqa: BLE001
                 pass  # reported once, at fmi2ExitInitializationMode
 
