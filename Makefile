@@ -37,7 +37,8 @@ test: venv fmus
 # same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/, and
 # the paper's GA (Table 2) over FMU co-simulations for both presets: Figures 15-17 and the RMS table
 # against the paper's values in $(OUT)/optimize-<preset>/ (about a minute each on 2 cores); the
-# gas-spring pontoon's Figures 8, 11 (synthetic test data) and 12, and the pneumatic actuator-lag study.
+# gas-spring pontoon's Figures 8, 11 (synthetic test data) and 12, the pneumatic actuator-lag study,
+# and the three shipped systems as self-contained .ssp archives (SSP 1.0, FMUs inside) in $(OUT)/.
 run: venv fmus
 	$(VENV)/bin/wavecat analyze --preset paper-as-printed
 	$(VENV)/bin/wavecat analyze --preset paper-reported
@@ -49,6 +50,9 @@ run: venv fmus
 	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
 	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
 	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
+	$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp
+	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
+	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
 
 # The Modelica package checked with rumoca alone (also part of make test).
 modelica: venv

@@ -132,6 +132,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser(
+        "export",
+        help="write a system as one self-contained .ssp (SSP 1.0 archive with its FMUs)",
+        description="Write an SSP system as a self-contained .ssp: SystemStructure.ssd with every component's "
+        "source in resources/ and its type, the parameter bindings inline, the OSP step-size annotations and the "
+        "default experiment, and the FMUs. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name "
+        "(passive, semi_active, semi_active_single_rate; needs make fmus).",
+    )
+    p.add_argument("system", help="SSP system file, or the name of a shipped system")
+    p.add_argument("-o", "--output", type=Path, default=None, help="the .ssp to write (default results/<name>.ssp)")
+    p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser(
         "compare",
         help="passive vs semi-active co-simulation on the same wave (Figures 16-17)",
         description="Co-simulate passive.ssd and semi_active.ssd with a preset's parameters and the same "
@@ -693,6 +705,30 @@ def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
                 raise _UsageError(f"--set {comp}.{var}={text}: not a valid {kind}") from None
             typed.setdefault(comp, {})[var] = value
     return typed
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .ssp import SystemDescriptionError, export_ssp, read_system, schema_problems
+    from .systems import SPECS, SYSTEMS_DIR
+
+    source = SYSTEMS_DIR / f"{args.system}.ssd" if args.system in SPECS else Path(args.system)
+    try:
+        system = read_system(source)
+    except SystemDescriptionError as exc:
+        raise _UsageError(str(exc)) from None
+    target = args.output or Path("results") / f"{system.name}.ssp"
+    if target.suffix != ".ssp":
+        raise _UsageError(f"--output {target}: must end in .ssp")
+    if target.exists() and not target.is_file():
+        raise _UsageError(f"--output {target}: exists and is not a file")
+    _check_out(target.parent, "--output")
+    export_ssp(system, target)
+    problems = schema_problems(target)
+    if problems:  # a defect of this writer, not of the user's input
+        print(f"wavecat export: error: {target} does not validate against SSP 1.0: {problems[0]}", file=sys.stderr)
+        return 1
+    print(f"wrote {target} ({len(system.components)} components, SSP 1.0 schema: valid)")
+    return 0
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:

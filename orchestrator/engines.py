@@ -84,9 +84,12 @@ def run_ecos(system: Path, stop_time: float, variables: Sequence[str]) -> dict[s
     n = int(round((stop_time - s.start_time) / s.base_step))
     with tempfile.TemporaryDirectory(prefix="wavecat_ecos_") as tmp:
         folder = Path(tmp)
-        shutil.copy2(s.file if Path(s.file).is_file() else Path(s.file) / "SystemStructure.ssd",
-                     folder / "SystemStructure.ssd")  # fmt: skip
-        _absolute_sources(folder / "SystemStructure.ssd", s)
+        if Path(s.file).suffix == ".ssp":  # an archive is self-contained: Ecos reads it as it is
+            folder = Path(s.file)
+        else:
+            shutil.copy2(s.file if Path(s.file).is_file() else Path(s.file) / "SystemStructure.ssd",
+                         folder / "SystemStructure.ssd")  # fmt: skip
+            _absolute_sources(folder / "SystemStructure.ssd", s)
         sim = EcosSimulation(ssp_path=str(folder), step_size=s.base_step)
         ids = [v.replace(".", "::", 1) for v in variables]
         rows = np.empty((n + 1, len(ids)))

@@ -22,8 +22,10 @@ parameter.
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import math
+import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
@@ -42,6 +44,9 @@ __all__ = [
     "System",
     "read_system",
     "write_ssd",
+    "export_ssp",
+    "schema_problems",
+    "FMU_TYPE",
 ]
 
 NS = {
@@ -55,6 +60,8 @@ PARAMETER_SET = "initial"
 """Name of every component's inline ParameterSet. libcosim applies inline sets whatever their name;
 Ecos applies the sets of one name, given to its init (``EcosSimulation.init(0, "initial")``)."""
 _TYPES = ("Real", "Integer", "Boolean", "String")
+FMU_TYPE = "application/x-fmu-sharedlibrary"
+"""Every component's ``type`` (SSP 1.0's default, written out: some importers drop a component without it)."""
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2**31), 2**31 - 1
 MIN_BASE_STEP = 1e-9
 """The shortest base step [s] (libcosim's clock counts nanoseconds)."""
@@ -191,6 +198,7 @@ def read_system(path: Path | str) -> System:
         return _read_ssd(path / "SystemStructure.ssd", shown=path)
     if path.suffix == ".ssp":
         tmp = Path(tempfile.mkdtemp(prefix="wavecat_ssp_"))
+        atexit.register(shutil.rmtree, tmp, True)  # the FMUs are used from there until the process ends
         try:
             with zipfile.ZipFile(path) as z:
                 z.extractall(tmp)
@@ -368,7 +376,7 @@ def write_ssd(
         used.setdefault(s, {})[o] = "output"
         used.setdefault(e, {})[i] = "input"
     for comp_name, source, step, params in components:
-        c = ET.SubElement(elements, _tag("ssd", "Component"), {"name": comp_name, "source": source})
+        c = ET.SubElement(elements, _tag("ssd", "Component"), {"name": comp_name, "source": source, "type": FMU_TYPE})
         if used.get(comp_name):
             conns = ET.SubElement(c, _tag("ssd", "Connectors"))
             for var, kind in used[comp_name].items():
@@ -407,3 +415,67 @@ def write_ssd(
     path = Path(path)
     path.write_text(ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n")
     return path
+
+
+def export_ssp(system: System | Path | str, target: Path | str) -> Path:
+    """Write `system` as a self-contained SSP 1.0 archive.
+
+    The archive holds ``SystemStructure.ssd`` and ``resources/<Name>.fmu`` for every FMU the system
+    uses. Every component's ``source`` is ``resources/<Name>.fmu`` with its ``type``; the parameter
+    bindings are inline; the OSP step-size annotations and the default experiment are kept. The
+    result reads back through `read_system` to the same system, and it validates against the SSP
+    1.0 schema (`schema_problems`).
+
+    Parameters
+    ----------
+    system : System or path
+        A system, or a file `read_system` reads (``.ssd``, folder, ``.ssp``).
+    target : path
+        The ``.ssp`` file to write (replaced atomically).
+    """
+    if not isinstance(system, System):
+        system = read_system(system)
+    target = Path(target)
+    names: dict[Path, str] = {}  # FMU file -> its entry in resources/ (distinct files, distinct names)
+    for comp in system.components.values():
+        if comp.source not in names:
+            stem, n = comp.source.stem, 2
+            entry = f"{stem}.fmu"
+            while entry in names.values():
+                entry, n = f"{stem}_{n}.fmu", n + 1
+            names[comp.source] = entry
+    with tempfile.TemporaryDirectory(prefix="wavecat_export_") as tmp:
+        ssd = write_ssd(
+            Path(tmp) / "SystemStructure.ssd",
+            system.name,
+            [(c.name, f"resources/{names[c.source]}", c.step, dict(c.parameters)) for c in system.components.values()],
+            [(k.start, k.output, k.end, k.input) for k in system.connections],
+            system.base_step,
+            system.stop_time,
+            system.start_time,
+        )
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".{target.name}.tmp")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.write(ssd, "SystemStructure.ssd")
+            for source, entry in names.items():
+                z.write(source, f"resources/{entry}")
+        partial.replace(target)
+    return target
+
+
+def schema_problems(path: Path | str) -> list[str]:
+    """Problems of a system file against the SSP 1.0 XML schema (fmpy ships the XSDs); [] when valid."""
+    from fmpy.ssp import ssd as fmpy_ssd
+    from lxml import etree
+
+    path = Path(path)
+    if path.suffix == ".ssp":
+        with zipfile.ZipFile(path) as z:
+            root = etree.fromstring(z.read("SystemStructure.ssd"))
+    else:
+        root = etree.parse(str(path if path.is_file() else path / "SystemStructure.ssd")).getroot()
+    schema = etree.XMLSchema(file=str(Path(fmpy_ssd.__file__).parent / "schema" / "SystemStructureDescription.xsd"))
+    if schema.validate(root):
+        return []
+    return [f"line {e.line}: {e.message}" for e in schema.error_log]
