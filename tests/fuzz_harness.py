@@ -261,7 +261,7 @@ def classify(trial: Trial, acceptable: bool = True) -> str:
         if parts[0] == "LOG":
             logged_error = logged_error or (len(parts) > 1 and parts[1] in ("3", "4"))
             continue
-        if parts[0] in ("instantiate", "free", "end"):
+        if parts[0] in ("instantiate", "free", "freekeep", "end"):
             if line == "instantiate null":
                 if not logged_error:
                     return "unlogged"

@@ -181,6 +181,19 @@ def test_illegal_calls_are_errors_with_a_message(servers, fuzz_fmus, kind):
 
 
 @pytest.mark.parametrize("kind", ["c", "python"])
+def test_calls_on_a_freed_handle_and_a_double_free_do_not_crash(servers, fuzz_fmus, kind):
+    fmu = fuzz_fmus["VesselPlant"]
+    script = [f"instantiate a 1 {fmu.guid} {fmu.uri} 0", "setup 0 0 0 0 0", "enter", "exit", "freekeep",
+              f"dostep 0 {fmu.step}", "getreal 10", "getstate 0", "terminate", "freekeep", "free",
+              f"instantiate b 1 {fmu.guid} {fmu.uri} 0", "setup 0 0 0 0 0", "enter", "exit",
+              f"dostep 0 {fmu.step}", "free"]  # fmt: skip
+    trial = servers("VesselPlant", kind).run(script)
+    assert trial.signal == 0 and trial.code == 0 and "end" in trial.lines, trial.lines
+    assert _status_of(trial.lines, "dostep") == [3, 0]  # the stale handle: fmi2Error; the new instance runs
+    assert _status_of(trial.lines, "getreal") == [3] and _status_of(trial.lines, "terminate") == [3]
+
+
+@pytest.mark.parametrize("kind", ["c", "python"])
 def test_wrong_guid_and_model_exchange_give_null_and_one_line(servers, fuzz_fmus, kind):
     fmu = fuzz_fmus["WaveSource"]
     for script in ([f"instantiate g 1 {'0' * 8} {fmu.uri} 0"], [f"instantiate m 0 {fmu.guid} {fmu.uri} 0"],

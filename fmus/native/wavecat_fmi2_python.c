@@ -23,6 +23,8 @@
  *   call) changes nothing and the instance stays in its state. A failed computation
  *   (exitInitializationMode, doStep, get*) or an exception puts it in the error state.
  *   do_step returning False with no error logged is fmi2Discard (step failed).
+ * - Instance handles are checked against the live instances: a handle freed before (a double
+ *   fmi2FreeInstance, a call after it) or never returned is fmi2Error, never dereferenced.
  * - FMU states are owned by their instance: pointers are checked against the instance's list
  *   (an unknown pointer is fmi2Error, never dereferenced), fmi2GetFMUstate into an existing state
  *   overwrites it, fmi2FreeFMUstate sets the host's pointer to NULL, fmi2FreeInstance frees all.
@@ -273,9 +275,52 @@ done:
 
 /* ---- instances ---------------------------------------------------------------------------------- */
 
+/* The live instances: a handle the host freed (or never got) is never dereferenced. */
+static pthread_mutex_t live_lock = PTHREAD_MUTEX_INITIALIZER;
+static Inst **live;
+static size_t n_live, cap_live;
+
+static int add_live(Inst *c) {
+    pthread_mutex_lock(&live_lock);
+    if (n_live == cap_live) {
+        size_t cap = cap_live ? 2 * cap_live : 16;
+        Inst **grown = (Inst **)realloc(live, cap * sizeof *grown);
+        if (!grown) {
+            pthread_mutex_unlock(&live_lock);
+            return -1;
+        }
+        live = grown;
+        cap_live = cap;
+    }
+    live[n_live++] = c;
+    pthread_mutex_unlock(&live_lock);
+    return 0;
+}
+
+/* Remove `c` from the live set; returns whether it was there. */
+static int remove_live(Inst *c) {
+    int found = 0;
+    pthread_mutex_lock(&live_lock);
+    for (size_t i = 0; i < n_live; ++i)
+        if (live[i] == c) {
+            live[i] = live[--n_live];
+            found = 1;
+            break;
+        }
+    pthread_mutex_unlock(&live_lock);
+    return found;
+}
+
 static Inst *as_inst(fmi2Component c) {
-    Inst *i = (Inst *)c;
-    return (i && i->magic == INSTANCE_MAGIC) ? i : NULL;
+    Inst *found = NULL;
+    pthread_mutex_lock(&live_lock);
+    for (size_t i = 0; i < n_live; ++i)
+        if (live[i] == (Inst *)c) {
+            found = live[i];
+            break;
+        }
+    pthread_mutex_unlock(&live_lock);
+    return found;
 }
 
 static const char *state_name(int state) {
@@ -442,10 +487,18 @@ EXPORT fmi2Component wc_instantiate(const WcSetup *setup, char *error, size_t er
         return NULL;
     }
     c->error_logged = 0;
+    if (add_live(c) != 0) {
+        snprintf(error, error_size, "out of memory");
+        destroy(c);
+        return NULL;
+    }
     return c;
 }
 
-EXPORT void wc_fmi2FreeInstance(fmi2Component comp) { destroy(as_inst(comp)); }
+EXPORT void wc_fmi2FreeInstance(fmi2Component comp) {
+    Inst *c = (Inst *)comp;
+    if (c && remove_live(c)) destroy(c); /* a handle freed twice, or not ours: nothing happens */
+}
 
 /* ---- calls into the slave ----------------------------------------------------------------------- */
 

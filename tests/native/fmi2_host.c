@@ -14,6 +14,7 @@
  *                                              "-" for NAME, GUID or URI passes NULL
  *   setup TOLDEF TOL START STOPDEF STOP        fmi2SetupExperiment
  *   enter | exit | terminate | reset | free    the calls of those names
+ *   freekeep                                   fmi2FreeInstance, keeping the (now stale) handle
  *   setreal VR X [VR X ...]   setint VR N ...  setbool VR B ...   setstring VR HEX ...
  *   getreal VR ...            getint VR ...    getbool VR ...     getstring VR ...
  *   dostep T H [NOSETPRIOR]
@@ -121,10 +122,10 @@ static int command(char *line) {
             int logging = atoi(arg(&save));
             c = ((instantiate_t)sym("fmi2Instantiate"))(name, (fmi2Type)type, guid, uri, &cb, fmi2False, logging);
             printf("instantiate %s\n", c ? "ptr" : "null");
-        } else if (strcmp(cmd, "free") == 0) {
+        } else if (strcmp(cmd, "free") == 0 || strcmp(cmd, "freekeep") == 0) {
             ((free_t)sym("fmi2FreeInstance"))(c);
-            c = NULL;
-            printf("free done\n");
+            if (strcmp(cmd, "free") == 0) c = NULL; /* freekeep: a careless host keeps the stale handle */
+            printf("%s done\n", cmd);
         } else if (strcmp(cmd, "setup") == 0) {
             int td = atoi(arg(&save));
             double tol = strtod(arg(&save), NULL), t0 = strtod(arg(&save), NULL);

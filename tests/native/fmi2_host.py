@@ -67,10 +67,11 @@ class Host:
             p = f.fmi2Instantiate(b(name), int(typ), b(guid), b(uri), C.byref(self.cb), 0, int(logging))
             self.c = C.c_void_p(p)
             print("instantiate", "ptr" if p else "null")
-        elif cmd == "free":
+        elif cmd in ("free", "freekeep"):
             f.fmi2FreeInstance(c)
-            self.c = C.c_void_p()
-            print("free done")
+            if cmd == "free":  # freekeep: a careless host keeps the stale handle
+                self.c = C.c_void_p()
+            print(cmd, "done")
         elif cmd == "setup":
             td, tol, t0, sd, t1 = args
             print("setup", f.fmi2SetupExperiment(c, int(td), C.c_double(float(tol)), C.c_double(float(t0)), int(sd),
