@@ -88,6 +88,27 @@ def test_fmu_error_at_initialization_stops_the_run(systems_dir, caplog, monkeypa
     assert any(rec.name == "wavecat.fmu.vessel" and "ms = -1.0" in rec.getMessage() for rec in caplog.records)
 
 
+def test_shutdown_calls_terminate_only_where_fmi_allows_it(systems_dir, monkeypatch, caplog):
+    """After an fmi2Error (or before initialization ended) an instance is only freed, never terminated."""
+    terminated = []
+    original = execution.FmuInstance.__init__
+
+    def spy(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        real = self.slave.terminate
+        self.slave.terminate = lambda: (terminated.append(self.name), real())[1]
+
+    monkeypatch.setattr(execution.FmuInstance, "__init__", spy)
+    with caplog.at_level(logging.WARNING):
+        r = simulate_system(read_system(systems_dir / "semi_active.ssd"), stop_time=1.0,
+                            start_values={"vessel": {"ms": -1.0}})  # fmt: skip
+    assert r.error and "vessel" not in terminated  # it failed: freed only
+    assert not any("not allowed" in rec.getMessage() or "during shutdown" in rec.getMessage() for rec in caplog.records)
+    terminated.clear()
+    r = simulate_system(read_system(systems_dir / "semi_active.ssd"), stop_time=0.1)
+    assert r.error is None and sorted(terminated) == ["controller", "pontoon", "vessel", "wave"]
+
+
 def test_non_finite_output_stops_the_run_and_keeps_the_record(fmu_dir, counter_fmu, tmp_path, monkeypatch):
     closed = []
     original = execution.FmuInstance.close
