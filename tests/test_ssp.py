@@ -102,3 +102,29 @@ def test_type_mismatch_and_direction(fmu_dir, counter_fmu, tmp_path):
 def test_missing_file():
     with pytest.raises(SystemDescriptionError, match="does not exist"):
         read_system("no/such/system.ssd")
+
+
+@pytest.mark.parametrize(
+    "edit, needle",
+    [
+        (
+            lambda t: t.replace('baseStepSize="0.001"', 'baseStepSize="5e-324"'),
+            "baseStepSize = 5e-324 s must be >= 1e-09 s",
+        ),
+        (
+            lambda t: t.replace('<osp:StepSizeHint value="0.01"', '<osp:StepSizeHint value="1e300"', 1),
+            "StepSizeHint 1e+300",
+        ),
+        (lambda t: t.replace('source="', 'source="' + "x/" * 2100, 1), "source 'x/x/x/"),
+        (lambda t: t.replace('<ssv:Integer value="1"', '<ssv:Integer value="4294967297"', 1), "FMI Integer range"),
+    ],
+)
+def test_extreme_system_files_are_description_errors(systems_dir, tmp_path, edit, needle):
+    text = (systems_dir / "semi_active.ssd").read_text()
+    changed = edit(text)
+    assert changed != text  # the edit applies to the shipped file
+    path = tmp_path / "extreme.ssd"
+    path.write_text(changed)
+    with pytest.raises(SystemDescriptionError) as info:
+        read_system(path)
+    assert needle in str(info.value), str(info.value)
