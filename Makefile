@@ -23,7 +23,8 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# The four FMUs (pythonfmu + completed modelDescription + native status shim); needs gcc.
+# The four FMUs (pythonfmu + completed modelDescription + the native FMI layer, fmus/native); needs gcc
+# and the Python headers.
 fmus: $(FMUS)
 
 $(FMUS) &: $(FMU_SOURCES) $(STAMP)

@@ -46,7 +46,7 @@ _FMU_IO = {
 
 
 def _null_fmu(out_dir: Path) -> Path:
-    """Build the do-nothing pythonfmu FMU (plain pythonfmu: no shim, no wavecat) for the baseline."""
+    """Build the do-nothing pythonfmu FMU (plain pythonfmu: its own binary, no wavecat) for the baseline."""
     from .fmu_build import FMU_SOURCES, build_plain
 
     return build_plain(FMU_SOURCES / "wavecat_fmu_null.py", out_dir)
