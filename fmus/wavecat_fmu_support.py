@@ -59,6 +59,38 @@ def _quiet():
         yield
 
 
+def _finite(state: Any) -> bool:
+    """Every float in a nested internal state is finite (the fast test of each step: plain loops)."""
+    kind = type(state)
+    if kind is float:
+        return state - state == 0.0  # False for nan and +-inf
+    if kind is dict:
+        state = state.values()
+    elif kind is not list and kind is not tuple:
+        return True
+    for value in state:
+        if not _finite(value):
+            return False
+    return True
+
+
+def _non_finite(state: Any, path: str = "state") -> str | None:
+    """'state x[2] = nan is not finite' for the first non-finite float in a nested internal state, else None."""
+    if isinstance(state, float):
+        return None if math.isfinite(state) else f"{path} = {state!r} is not finite"
+    if isinstance(state, dict):
+        items = state.items()
+    elif isinstance(state, list | tuple):
+        items = enumerate(state)
+    else:
+        return None
+    for key, value in items:
+        found = _non_finite(value, f"{path}.{key}" if isinstance(key, str) else f"{path}[{key}]")
+        if found:
+            return found
+    return None
+
+
 @dataclass(frozen=True)
 class Var:
     """One row of an FMU's variable table.
@@ -366,15 +398,15 @@ class TableSlave(Fmi2Slave):
                 return False
         saved = self.internal_state()
         try:
-            with np.errstate(all="ignore"):  # overflow is reported as a rejected step, not as a warning
-                self.step(current_time, step_size)
-                problem = self._non_finite_outputs()
+            self.step(current_time, step_size)
+            state = self.internal_state()
+            problem = None if _finite(state) else _non_finite(state)
         except Exception as exc:  # noqa: BLE001 - reported with the values behind it
             problem = f"{type(exc).__name__}: {exc}"
-        if problem is not None:
+        if problem is not None:  # outputs are checked where they are read (get_real): here the new state
             self.restore_internal_state(saved)  # the step is atomic: the state stays at t
             self.reject(f"{self.instance_name}: doStep(t = {current_time!r} s, h = {step_size!r} s) is rejected and "
-                        f"the state kept at t: {problem}")  # fmt: skip
+                        f"the state kept at t: {problem} for {self._operating_point()}")  # fmt: skip
             return False
         return True
 
