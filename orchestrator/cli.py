@@ -238,9 +238,7 @@ def _spring_given(args: argparse.Namespace) -> str:
 
     from wavecat.gasspring import GasSpringParams
 
-    names = [f.name for f in dataclasses.fields(GasSpringParams)] + ["load"]
-    given = [f"--{n} {getattr(args, n):g}" for n in names if getattr(args, n, None) is not None]
-    return " ".join(given) or "the default pontoon"
+    return _given(args, [f.name for f in dataclasses.fields(GasSpringParams)] + ["load"], "the default pontoon")
 
 
 def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
@@ -321,10 +319,7 @@ def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
     if x[-1] > spring.x_max:
         raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
                           f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
-    try:
-        cmp = _solved(args, lambda: compare_measured(spring, x, f), "the comparison")
-    except _UsageError as exc:
-        raise _UsageError(f"{_spring_given(args)}: {exc}") from None
+    cmp = _solved(lambda: compare_measured(spring, x, f), "the comparison", _spring_given(args))
     paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem)
     d = measured_dict(cmp)
     if args.json:
@@ -593,22 +588,24 @@ def format_table(a: Analysis) -> str:
     return "\n".join(lines)
 
 
-def _given(args: argparse.Namespace) -> str:
-    """The model options the user gave, for messages: '--ms 1e+300 --R 0.001' (or the preset)."""
-    names = [r["name"] for r in field_info()] + ["kp_min", "kp_max"]
+def _given(args: argparse.Namespace, names: Sequence[str] | None = None, default: str | None = None) -> str:
+    """The options the user gave among `names` (default: the model's), for messages: '--ms 1e+300 --R 0.001'."""
+    if names is None:
+        names = [r["name"] for r in field_info()] + ["kp_min", "kp_max"]
     given = [f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in names if getattr(args, n, None) is not None]
-    return " ".join(given) or f"the preset {args.preset}"
+    return " ".join(given) or default or f"the preset {args.preset}"
 
 
-def _solved(args: argparse.Namespace, compute, what: str):
-    """Run the model; a solver failure or a non-finite number in the result is a usage error naming the values."""
+def _solved(compute, what: str, given: str):
+    """Run the model; a solver failure or a non-finite number in the result is a usage error naming the values
+    `given` (the options behind them)."""
     try:
         result = compute()
     except Exception as exc:  # noqa: BLE001 - LQR/Lyapunov solvers raise several kinds for extreme values
-        raise _UsageError(f"the model cannot be solved for {_given(args)}: {type(exc).__name__}: {exc}") from None
+        raise _UsageError(f"the model cannot be solved for {given}: {type(exc).__name__}: {exc}") from None
     bad = _first_non_finite(result._asdict() if hasattr(result, "_asdict") else result)
     if bad is not None:
-        raise _UsageError(f"{what} for {_given(args)} is not finite ({bad}): the values are beyond what the model "
+        raise _UsageError(f"{what} for {given} is not finite ({bad}): the values are beyond what the model "
                           "can represent")  # fmt: skip
     return result
 
@@ -635,9 +632,9 @@ def _first_non_finite(obj, path: str = "") -> str | None:
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
     sc = _scenario(args)
-    a = _solved(args, lambda: analyze(sc), "the analysis")
-    _solved(args, lambda: analysis_dict(a), "the analysis")
-    print(json.dumps(analysis_dict(a)) if args.json else format_table(a))
+    a = _solved(lambda: analyze(sc), "the analysis", _given(args))
+    d = _solved(lambda: analysis_dict(a), "the analysis", _given(args))  # the reductions too
+    print(json.dumps(d) if args.json else format_table(a))
     return 0
 
 
@@ -647,7 +644,8 @@ def _cmd_kp_sweep(args: argparse.Namespace) -> int:
     if not (0 < args.kp_min < args.kp_max and np.isfinite(args.kp_max)):
         raise _UsageError(f"--kp-min {args.kp_min:g} / --kp-max {args.kp_max:g}: need 0 < kp-min < kp-max < inf")
     sc = _scenario(args, skip=("kp",))
-    sweep = _solved(args, lambda: kp_sweep(np.linspace(args.kp_min, args.kp_max, args.points), sc), "the kp sweep")
+    kp = np.linspace(args.kp_min, args.kp_max, args.points)
+    sweep = _solved(lambda: kp_sweep(kp, sc), "the kp sweep", _given(args))
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "figure3_kp_sweep.csv"
@@ -678,6 +676,8 @@ def _parse_sets(items: Sequence[str]) -> dict[str, dict[str, str]]:
 
 
 def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
+    from .ssp import FMI_INTEGER_MAX, FMI_INTEGER_MIN
+
     typed: dict[str, dict] = {}
     for comp, values in raw.items():
         if comp not in system.components:
@@ -692,9 +692,9 @@ def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
                     value = float(text)
                 elif kind == "Integer":
                     value = int(text)
-                    if not -(2**31) <= value <= 2**31 - 1:
+                    if not FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX:
                         raise _UsageError(f"--set {comp}.{var}={text}: outside the FMI Integer range "
-                                          "[-2147483648, 2147483647]")  # fmt: skip
+                                          f"[{FMI_INTEGER_MIN}, {FMI_INTEGER_MAX}]")  # fmt: skip
                 elif kind == "Boolean":
                     if text.lower() not in ("true", "false", "1", "0"):
                         raise ValueError
@@ -842,7 +842,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as exc:
         print(f"wavecat {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except (ValueError, FloatingPointError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
         # values that pass each option's own check but not the model together: the numbers are the cause
         print(f"wavecat {args.command}: error: the model cannot be solved for these values: {exc}", file=sys.stderr)
         return 2

@@ -101,7 +101,8 @@ class FmuInstance:
     def check(self, status: int, time: float, what: str) -> None:
         """Raise CosimError for a status above fmi2Warning."""
         if status > 1:
-            self.failed = self.failed or status >= 3
+            if status >= 3:  # fmi2Error, fmi2Fatal: from now on only fmi2Reset or fmi2FreeInstance
+                self.failed = True
             label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
             raise CosimError(self.name, time, f"{what} returned fmi2{label.capitalize()}", self.last_error)
 
