@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time as _time
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -84,8 +85,9 @@ def run_ecos(system: Path, stop_time: float, variables: Sequence[str]) -> dict[s
     n = int(round((stop_time - s.start_time) / s.base_step))
     with tempfile.TemporaryDirectory(prefix="wavecat_ecos_") as tmp:
         folder = Path(tmp)
-        if Path(s.file).suffix == ".ssp":  # an archive is self-contained: Ecos reads it as it is
-            folder = Path(s.file)
+        if Path(s.file).suffix == ".ssp":  # self-contained: extracted here (Ecos's own extraction is never removed)
+            with zipfile.ZipFile(s.file) as z:
+                z.extractall(folder)
         else:
             shutil.copy2(s.file if Path(s.file).is_file() else Path(s.file) / "SystemStructure.ssd",
                          folder / "SystemStructure.ssd")  # fmt: skip
