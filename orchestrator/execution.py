@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import ctypes
 import logging
+import multiprocessing.util
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -28,6 +30,17 @@ from fmpy.fmi2 import (
 __all__ = ["CosimError", "FmuInstance", "STATUS"]
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_EXTRACTIONS: dict[str, int] = {}  # FMU folder -> the process that extracted it (a fork inherits the parent's)
+
+
+def remove_extractions() -> None:
+    """Remove the FMU extractions of this process (for a process that ends without closing its instances)."""
+    for folder, pid in list(_EXTRACTIONS.items()):
+        if pid == os.getpid():
+            shutil.rmtree(folder, ignore_errors=True)
+            del _EXTRACTIONS[folder]
+
+
 _LEVELS = (logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL, logging.INFO)
 
 
@@ -59,6 +72,9 @@ class FmuInstance:
         self.md = model_description
         self.owns_dir = unzip_dir is None
         self.unzip_dir = extract(str(path)) if unzip_dir is None else unzip_dir
+        if self.owns_dir:  # removed at process exit even if close() never runs (worker processes too)
+            _EXTRACTIONS[self.unzip_dir] = os.getpid()
+            multiprocessing.util.Finalize(None, shutil.rmtree, args=(self.unzip_dir, True), exitpriority=0)
         self.vars = {v.name: v for v in model_description.modelVariables}
         self.last_error = ""
         self.log = logging.getLogger(f"wavecat.fmu.{name}")
@@ -163,3 +179,4 @@ class FmuInstance:
             fmpy_free_library(self._raw._handle)  # our second handle on the binary
         if self.owns_dir:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            _EXTRACTIONS.pop(self.unzip_dir, None)

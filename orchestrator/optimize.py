@@ -308,7 +308,16 @@ MAX_WORKERS = 256
 
 def _worker_init(parent: int | None = None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    signal.signal(signal.SIGTERM, _terminate_worker)
     _die_with_parent(parent)
+
+
+def _terminate_worker(*_) -> None:
+    """SIGTERM in a worker (its parent died, or the pool ends): remove the FMU extractions, then exit at once."""
+    from .execution import remove_extractions
+
+    remove_extractions()
+    os._exit(1)
 
 
 def _die_with_parent(parent: int | None) -> None:

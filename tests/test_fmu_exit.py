@@ -22,11 +22,13 @@ from wavecat.orchestrator.fmu_build import build_native, build_plain, rewrite_fm
 REPO = Path(__file__).resolve().parents[1]
 HOST = textwrap.dedent(
     """
-    import sys
+    import atexit, shutil, sys
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     md = read_model_description(sys.argv[1])
-    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]), modelIdentifier="NullSlave", instanceName="x")
+    unzipped = extract(sys.argv[1])
+    atexit.register(shutil.rmtree, unzipped, True)
+    f = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="NullSlave", instanceName="x")
     f.instantiate(); f.setupExperiment(startTime=0.0); f.enterInitializationMode(); f.exitInitializationMode()
     f.doStep(0.0, 1e-3); f.terminate(); f.freeInstance()
     """

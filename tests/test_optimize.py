@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -194,8 +195,11 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(syste
     full = _cli(*args, "--out", str(tmp_path / "full"), "--json")
     assert full.returncode == 0, full.stderr
     out = tmp_path / "run"
+    killed_tmp = tmp_path / "tmp"  # a SIGKILLed process cannot remove its FMU extractions: keep them in here
+    killed_tmp.mkdir()
     proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args, "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "TMPDIR": str(killed_tmp)})  # fmt: skip
     _wait_for_generation(proc, out / "checkpoint.json", 1)
     assert proc.poll() is None  # still running: the run is really cut short
     proc.send_signal(signal.SIGKILL if how == "kill" else signal.SIGINT)
@@ -266,8 +270,11 @@ def test_workers_end_when_their_parent_is_killed(systems_dir, tmp_path):
     """Item 18: SIGKILL of the GA parent; its workers must not keep running (and holding its stdout)."""
     out = tmp_path / "run"
     args = [*CLI_RUN, "--generations", "20", "--systems", str(systems_dir), "--workers", "2", "--out", str(out)]
+    killed_tmp = tmp_path / "tmp"  # a SIGKILLed process cannot remove its FMU extractions: keep them in here
+    killed_tmp.mkdir()
     proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "TMPDIR": str(killed_tmp)})  # fmt: skip
     _wait_for_generation(proc, out / "checkpoint.json", 1)
     children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
     assert children, "the run should have worker processes"
