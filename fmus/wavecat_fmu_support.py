@@ -187,7 +187,7 @@ class TableSlave(Fmi2Slave):
                 kw["initial"] = Fmi2Initial.calculated
                 kw["getter"] = self._getter(var.name)
                 kw["setter"] = None
-            self.register_variable(cls(var.name, **kw))
+            self.register_variable(cls(var.name, **kw), nested=False)
         self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input" and v.type == "Real")
         self._stale = True  # outputs read before initialization ends are computed from the start values
         self._table = {v.name: v for v in self.VARIABLES}

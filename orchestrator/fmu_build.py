@@ -218,13 +218,15 @@ def runtime_facts(guid: str, module: str, class_name: str) -> str:
     return "".join(f"{k}={v}\n" for k, v in facts.items())
 
 
-def _requirements() -> str:
+def requirements(packed: bool = False) -> str:
+    """resources/requirements.txt: what the bundled `wavecat` imports (a packed FMU's master also needs fmpy)."""
     deps = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]
-    keep = [d for d in deps if not d.startswith(_EXCLUDED_REQUIREMENTS + ("fmpy", "pythonfmu"))]
+    excluded = _EXCLUDED_REQUIREMENTS + (("pythonfmu",) if packed else ("fmpy", "pythonfmu"))
+    keep = [d for d in deps if not d.startswith(excluded)]
     return "\n".join(keep) + "\n"
 
 
-def _load_slave_class(script: Path, name: str):
+def load_slave_class(script: Path, name: str):
     spec = importlib.util.spec_from_file_location(script.stem, script)
     module = importlib.util.module_from_spec(spec)
     sys.modules[script.stem] = module
@@ -244,10 +246,10 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
         shutil.copy2(FMU_SOURCES / script_name, script)
         shutil.copy2(FMU_SOURCES / SUPPORT, stage / SUPPORT)
         shutil.copytree(REPO / "pysrc" / "wavecat", stage / "wavecat", ignore=shutil.ignore_patterns("__pycache__"))
-        (stage / "requirements.txt").write_text(_requirements())
+        (stage / "requirements.txt").write_text(requirements())
         if str(stage) not in sys.path:
             sys.path.insert(0, str(stage))
-        slave = _load_slave_class(script, name)
+        slave = load_slave_class(script, name)
         raw = FmuBuilder.build_FMU(
             script,
             dest=stage / "out",
@@ -318,7 +320,7 @@ def datasheets_markdown() -> str:
         sys.path.insert(0, str(FMU_SOURCES))
     parts = []
     for name, script in FMUS.items():
-        slave = _load_slave_class(FMU_SOURCES / script, name)
+        slave = load_slave_class(FMU_SOURCES / script, name)
         ex = slave.default_experiment
         parts += [
             f"### {name}",

@@ -134,6 +134,14 @@ class Simulation:
     schedule : {"zero-delay", "jacobi", "libcosim", "ecos"}
     record : list of str, optional
         ``"component.variable"`` names to record (default: every output of every component).
+    extracted : dict, optional
+        ``{FMU source: folder}``: FMUs already extracted (for example inside a packed FMU's
+        resources), used as they are and never removed.
+
+    A run is either `run` (from the start time to a stop time, recorded) or driven by the caller:
+    `start`, then `initialize`, then `advance` by whole base steps, with `save_state` and
+    `restore_state` between steps (what the packed FMU of `wavecat pack` does). Both make the same
+    FMI calls in the same order, so their results are bit-identical.
 
     Examples
     --------
@@ -142,7 +150,14 @@ class Simulation:
     ...         r = sim.run(stop_time=5.0, start_values={"controller": {"e3": e3}})
     """
 
-    def __init__(self, system: System, *, schedule: str = "zero-delay", record: list[str] | None = None):
+    def __init__(
+        self,
+        system: System,
+        *,
+        schedule: str = "zero-delay",
+        record: list[str] | None = None,
+        extracted: dict[str, str] | None = None,
+    ):
         if schedule not in SCHEDULES:
             raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
         self.system, self.schedule = system, schedule
@@ -158,6 +173,8 @@ class Simulation:
         self.runs = 0
         self._instances: list[FmuInstance] | None = None
         self._dirs: dict[str, str] = {}  # FMU source -> extraction, shared by its instances
+        self._given_dirs = {str(k): str(v) for k, v in (extracted or {}).items()}  # never removed here
+        self._live: _Live | None = None  # the run that `start` began (the caller advances it)
 
     def __enter__(self) -> Simulation:
         return self
@@ -170,7 +187,8 @@ class Simulation:
         try:
             for name in self.order:
                 comp = self.system.components[name]
-                inst = FmuInstance(name, comp.source, comp.model_description, self._dirs.get(str(comp.source)))
+                given = self._given_dirs.get(str(comp.source)) or self._dirs.get(str(comp.source))
+                inst = FmuInstance(name, comp.source, comp.model_description, given)
                 if inst.owns_dir:
                     self._dirs[str(comp.source)] = inst.unzip_dir
                     inst.owns_dir = False  # removed in close()
@@ -188,6 +206,7 @@ class Simulation:
 
     def close(self) -> None:
         """Free every instance and remove the extracted FMUs."""
+        self._live = None
         self._free()
         for d in self._dirs.values():
             shutil.rmtree(d, ignore_errors=True)
@@ -249,34 +268,15 @@ class Simulation:
             )
         if timeout is not None and not timeout > 0:
             raise ValueError(f"timeout = {timeout!r} s is invalid: must be > 0")
-        overrides = start_values or {}
-        for comp, values in overrides.items():
-            if comp not in system.components:
-                raise ValueError(
-                    f"unknown component {comp!r} in start values; components: {', '.join(system.components)}"
-                )
-            for name in values:
-                if name not in {v.name for v in system.components[comp].model_description.modelVariables}:
-                    raise ValueError(f"{comp} has no variable {name!r}")
+        overrides = self._checked_overrides(start_values)
         columns = self.columns
         started = _time.perf_counter()
         rows = np.empty((-(-n_steps // every) + 1, len(columns) + 1))
         n_rows, k, error, setup, loop_started = 0, 0, None, 0.0, 0.0
+        self._live = None
         try:
-            if self._instances is None:
-                self._instances = self._instantiate()
-            else:
-                for inst in self._instances:
-                    inst.reset(t0)
-            instances = self._instances
-            self.runs += 1
-            for inst in instances:
-                inst.enter_initialization(t0, stop, {**system.components[inst.name].parameters,
-                                                     **overrides.get(inst.name, {})})  # fmt: skip
-            if self.schedule in CACHED_SCHEDULES:
-                coupling = _Cached(system, self.order, instances, ecos=self.schedule == "ecos")
-            else:
-                coupling = _Direct(system, self.order, instances, zero_delay=self.schedule == "zero-delay")
+            instances = self._enter_initialization(t0, stop, overrides)
+            coupling = self._coupling(instances)
             coupling.initialize(t0)
             groups = _record_groups(instances, self.order, columns)
             n_rows = _record(groups, rows, 0, t0)
@@ -320,6 +320,220 @@ class Simulation:
             data[name] = rows[:n_rows, j]
         loop = _time.perf_counter() - loop_started if loop_started else 0.0
         return CosimResult(data, system.name, self.schedule, k, loop, setup if loop_started else 0.0, error)
+
+    # -- shared by run() and the caller-driven run -------------------------------------------------
+    def _checked_overrides(self, start_values: dict[str, dict[str, Any]] | None) -> dict[str, dict[str, Any]]:
+        overrides = start_values or {}
+        system = self.system
+        for comp, values in overrides.items():
+            if comp not in system.components:
+                raise ValueError(
+                    f"unknown component {comp!r} in start values; components: {', '.join(system.components)}"
+                )
+            for name in values:
+                if name not in {v.name for v in system.components[comp].model_description.modelVariables}:
+                    raise ValueError(f"{comp} has no variable {name!r}")
+        return overrides
+
+    def _enter_initialization(self, t0: float, stop: float | None, overrides: dict) -> list[FmuInstance]:
+        """Instantiate (first run) or reset every FMU, set up the experiment, apply the start values
+        (the system's bindings, then `overrides`) and enter initialization mode."""
+        if self._instances is None:
+            self._instances = self._instantiate()
+        else:
+            for inst in self._instances:
+                inst.reset(t0)
+        self.runs += 1
+        for inst in self._instances:
+            inst.enter_initialization(t0, stop, {**self.system.components[inst.name].parameters,
+                                                 **overrides.get(inst.name, {})})  # fmt: skip
+        return self._instances
+
+    def _coupling(self, instances: list[FmuInstance]) -> _Cached | _Direct:
+        if self.schedule in CACHED_SCHEDULES:
+            return _Cached(self.system, self.order, instances, ecos=self.schedule == "ecos")
+        return _Direct(self.system, self.order, instances, zero_delay=self.schedule == "zero-delay")
+
+    # -- a run driven by the caller ----------------------------------------------------------------
+    def start(
+        self,
+        *,
+        start_time: float | None = None,
+        stop_time: float | None = None,
+        start_values: dict[str, dict[str, Any]] | None = None,
+    ) -> None:
+        """Begin a run that the caller advances: instantiate (or reset) the FMUs, set up the experiment,
+        apply the start values and enter initialization mode. Values can then be set with
+        `instance(name).set_values`; `initialize` ends initialization.
+
+        Parameters
+        ----------
+        start_time : float, optional
+            Default: the system's start time. Base step k is at ``start_time + k * base_step``.
+        stop_time : float, optional
+            Given to every FMU's fmi2SetupExperiment (None: no stop time defined).
+        start_values : dict, optional
+            ``{component: {variable: value}}`` applied after the system's parameter bindings.
+
+        Raises
+        ------
+        CosimError
+            If an FMU rejects the set-up or a start value (the instances stay, for `start` again).
+        """
+        t0 = self.system.start_time if start_time is None else float(start_time)
+        if not math.isfinite(t0):
+            raise ValueError(f"start_time = {start_time!r} s is invalid: must be finite")
+        if stop_time is not None and not (math.isfinite(stop_time) and stop_time > t0):
+            raise ValueError(f"stop_time = {stop_time!r} s is invalid: must be finite and after {t0!r} s")
+        overrides = self._checked_overrides(start_values)
+        self._live = None
+        instances = self._enter_initialization(t0, stop_time, overrides)
+        self._live = _Live(t0, instances)
+
+    def _running(self, what: str) -> _Live:
+        live = self._live
+        if live is None:
+            raise RuntimeError(f"{what}: no run was started (call start first)")
+        return live
+
+    def instance(self, name: str) -> FmuInstance:
+        """The live instance of component `name` (after `start`)."""
+        live = self._running("instance")
+        return live.instances[self.order.index(name)]
+
+    def initialize(self) -> None:
+        """End initialization: every FMU leaves initialization mode and the schedule's initial exchange runs.
+
+        Raises
+        ------
+        CosimError
+            If an FMU fails; the run stays failed until `start` or `restore_state`.
+        """
+        live = self._running("initialize")
+        live.coupling = self._coupling(live.instances)
+        try:
+            live.coupling.initialize(live.t0)
+        except CosimError:
+            live.failed = True
+            raise
+        kernel = stepper() if isinstance(live.coupling, _Direct) else None
+        if kernel is not None:
+            live.runner = live.coupling.native(kernel, [], np.zeros((1, 1)), 1, 0)
+
+    @property
+    def steps(self) -> int:
+        """Base steps done in the caller-driven run."""
+        return self._running("steps").k
+
+    @property
+    def time(self) -> float:
+        """The time the caller-driven run stands at (start time + steps * base step)."""
+        live = self._running("time")
+        return live.t0 + live.k * self.system.base_step
+
+    def advance(self, n_steps: int) -> None:
+        """Advance the caller-driven run by `n_steps` base steps (the calls `run` makes for them).
+
+        Raises
+        ------
+        CosimError
+            If an FMU fails or an output is not finite; the run is then failed (`restore_state`
+            returns to a saved point, `start` begins again).
+        """
+        live = self._running("advance")
+        if live.coupling is None:
+            raise RuntimeError("advance: the run is still in initialization (call initialize first)")
+        if live.failed:
+            raise RuntimeError("advance: the run failed earlier (restore a saved state or start again)")
+        n_steps = int(n_steps)
+        if n_steps < 1:
+            raise ValueError(f"n_steps = {n_steps} is invalid: must be >= 1")
+        k0, t0 = live.k, live.t0
+        try:
+            if live.runner is not None:
+                live.runner(k0, n_steps, t0, 0)
+            else:
+                step, base = live.coupling.step, self.system.base_step
+                for k in range(k0, k0 + n_steps):
+                    step(k, t0 + k * base)
+        except CosimError:
+            live.failed = True
+            raise
+        live.k = k0 + n_steps
+
+    def save_state(self) -> dict[str, Any]:
+        """The whole state of the caller-driven run: every FMU's serialized FMU state, the master's
+        step counter and its coupling buffers (JSON-safe but for the FMU states, which are bytes)."""
+        live = self._running("save_state")
+        fmus = {}
+        for inst in live.instances:
+            state = inst.slave.getFMUstate()
+            try:
+                fmus[inst.name] = bytes(inst.slave.serializeFMUstate(state))
+            finally:
+                inst.slave.freeFMUstate(state)
+        coupling = live.coupling
+        return {
+            "t0": live.t0,
+            "k": live.k,
+            "initialized": coupling is not None,
+            "fmus": fmus,
+            "buffers": [list(b) for b in coupling.buffers()] if coupling is not None else [],
+            "pending": list(getattr(coupling, "pending", [])),
+        }
+
+    def restore_state(self, state: dict[str, Any]) -> None:
+        """Return the caller-driven run to a state of `save_state` (of this Simulation's system).
+
+        Raises
+        ------
+        ValueError
+            If `state` does not fit this system.
+        CosimError
+            If an FMU rejects its state.
+        """
+        live = self._running("restore_state")
+        if set(state["fmus"]) != {inst.name for inst in live.instances}:
+            raise ValueError(f"the state holds components {sorted(state['fmus'])}, not those of {self.system.name}")
+        for inst in live.instances:
+            try:
+                fmu_state = inst.slave.deSerializeFMUstate(state["fmus"][inst.name])
+                try:
+                    inst.slave.setFMUstate(fmu_state)
+                finally:
+                    inst.slave.freeFMUstate(fmu_state)
+            except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
+                raise CosimError(inst.name, live.t0 + live.k * self.system.base_step, "fmi2SetFMUstate",
+                                 inst.last_error or str(exc)) from None  # fmt: skip
+            inst.failed = False
+            inst.initialized = state["initialized"]
+        if state["initialized"]:
+            if live.coupling is None:
+                live.coupling = self._coupling(live.instances)
+                kernel = stepper() if isinstance(live.coupling, _Direct) else None
+                if kernel is not None:
+                    live.runner = live.coupling.native(kernel, [], np.zeros((1, 1)), 1, 0)
+            buffers = live.coupling.buffers()
+            if [len(b) for b in buffers] != [len(b) for b in state["buffers"]]:
+                raise ValueError("the state's coupling buffers do not fit this system and schedule")
+            for buf, values in zip(buffers, state["buffers"], strict=True):
+                buf[:] = [float(v) for v in values]
+            if hasattr(live.coupling, "pending"):
+                live.coupling.pending[:] = [bool(p) for p in state["pending"]]
+        else:
+            live.coupling, live.runner = None, None
+        live.t0, live.k, live.failed = float(state["t0"]), int(state["k"]), False
+
+
+class _Live:
+    """The caller-driven run of a Simulation: its instances, coupling, kernel runner and step count."""
+
+    def __init__(self, t0: float, instances: list[FmuInstance]):
+        self.t0, self.instances = t0, instances
+        self.k = 0
+        self.coupling: _Cached | _Direct | None = None
+        self.runner = None
+        self.failed = False
 
 
 def simulate_system(
@@ -390,6 +604,10 @@ class _Cached:
             self.links.append((lcm(self.dec[s], self.dec[d]), s, outs[s].index(con.output), d,
                                ins[d].index(con.input)))  # fmt: skip
         self.pending = [False] * len(order)
+
+    def buffers(self) -> list:
+        """The value caches (the master's own state between steps)."""
+        return [*self.out_cache, *self.in_cache]
 
     def _read(self, i: int, t: float) -> None:
         inst, n = self.instances[i], len(self.out_names[i])
@@ -506,6 +724,10 @@ class _Direct:
                 self.all_ops.append(("set", i))
             if outs[i][1]:
                 self.all_ops.append(("get", i, 1))
+
+    def buffers(self) -> list:
+        """The value buffers (the master's own state between steps)."""
+        return [*(b for bufs in self.out_buf for b in bufs), *self.in_buf]
 
     def initialize(self, t0: float) -> None:
         for inst in self.instances:

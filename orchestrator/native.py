@@ -2,7 +2,9 @@
 
 `stepper()` returns the loaded kernel, or None when there is no C compiler or ``WAVECAT_NATIVE=0``;
 the master then runs its Python loop, which makes the same calls (bit-identical results). The
-library is cached by the hash of its source in ``$WAVECAT_CACHE`` (default ``~/.cache/wavecat``).
+library is named by the hash of its source: a copy compiled beside the source (`compile_beside`,
+what a packed FMU carries) is used first, then one cached in ``$WAVECAT_CACHE`` (default
+``~/.cache/wavecat``), compiled on first use. A cache that cannot be written means the Python loop.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["WsOp", "stepper"]
+__all__ = ["WsOp", "compile_beside", "stepper"]
 
 SOURCE = Path(__file__).resolve().parent / "native" / "wavecat_stepper.c"
 log = logging.getLogger("wavecat.orchestrator")
@@ -41,29 +43,65 @@ class WsOp(ctypes.Structure):
     ]
 
 
-@lru_cache(maxsize=1)
-def stepper():
-    """The kernel's ws_run function, or None (see the module docstring)."""
-    if os.environ.get("WAVECAT_NATIVE", "1") == "0":
-        return None
+def _library_name() -> str:
+    return f"wavecat_stepper_{hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]}.so"
+
+
+def _compile(cc: str, out: Path) -> str | None:
+    """Compile the kernel to `out`; the compiler's complaint, or None on success."""
+    proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-o", str(out), str(SOURCE), "-lm"],
+                          capture_output=True, text=True)  # fmt: skip
+    return None if proc.returncode == 0 else proc.stderr[-500:]
+
+
+def compile_beside(folder: Path | None = None) -> Path:
+    """Compile the kernel next to its source (or into `folder`, next to a copy of the source), where
+    `stepper` finds it without a compiler or a writable cache; return the library's path."""
+    folder = SOURCE.parent if folder is None else Path(folder)
     cc = shutil.which("gcc") or shutil.which("cc")
-    if cc is None or not SOURCE.is_file():
+    if cc is None:
+        raise RuntimeError("compiling the stepping kernel needs a C compiler (gcc or cc) on PATH")
+    out = folder / _library_name()
+    why = _compile(cc, out)
+    if why is not None:
+        raise RuntimeError(f"the stepping kernel did not compile: {why}")
+    return out
+
+
+def _cached_library() -> Path | None:
+    """The kernel compiled into the cache (compiling it on first use), or None."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
         log.info("no C compiler: the master runs its Python loop")
         return None
-    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
     cache = Path(os.environ.get("WAVECAT_CACHE", Path.home() / ".cache" / "wavecat"))
-    lib_path = cache / f"wavecat_stepper_{digest}.so"
-    if not lib_path.is_file():
+    lib_path = cache / _library_name()
+    if lib_path.is_file():
+        return lib_path
+    try:
         cache.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=cache) as tmp:
             out = Path(tmp) / lib_path.name
-            proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-o", str(out), str(SOURCE),
-                                   "-lm"], capture_output=True, text=True)  # fmt: skip
-            if proc.returncode != 0:
-                why = proc.stderr[-500:]
+            why = _compile(cc, out)
+            if why is not None:
                 log.warning("stepping kernel did not compile (%s); the master runs its Python loop", why)
                 return None
             os.replace(out, lib_path)
+    except OSError as exc:  # a read-only or missing home: the Python loop (same results)
+        log.info("stepping kernel cache %s is not writable (%s); the master runs its Python loop", cache, exc)
+        return None
+    return lib_path
+
+
+@lru_cache(maxsize=1)
+def stepper():
+    """The kernel's ws_run function, or None (see the module docstring)."""
+    if os.environ.get("WAVECAT_NATIVE", "1") == "0" or not SOURCE.is_file():
+        return None
+    beside = SOURCE.parent / _library_name()
+    lib_path = beside if beside.is_file() else _cached_library()
+    if lib_path is None:
+        return None
     lib = ctypes.CDLL(str(lib_path))
     fn = lib.ws_run
     fn.restype = ctypes.c_int

@@ -45,6 +45,7 @@ __all__ = [
     "read_system",
     "write_ssd",
     "export_ssp",
+    "write_package",
     "schema_problems",
     "FMU_TYPE",
 ]
@@ -436,6 +437,22 @@ def export_ssp(system: System | Path | str, target: Path | str) -> Path:
     if not isinstance(system, System):
         system = read_system(system)
     target = Path(target)
+    with tempfile.TemporaryDirectory(prefix="wavecat_export_") as tmp:
+        write_package(system, Path(tmp))
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".{target.name}.tmp")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            for f in sorted(Path(tmp).rglob("*")):
+                if f.is_file():
+                    z.write(f, f.relative_to(tmp).as_posix())
+        partial.replace(target)
+    return target
+
+
+def write_package(system: System, folder: Path | str) -> dict[Path, str]:
+    """Write `system` in the SSP folder form: ``folder/SystemStructure.ssd`` and
+    ``folder/resources/<Name>.fmu`` (what `export_ssp` zips); return {FMU file: its entry name}."""
+    folder = Path(folder)
     names: dict[Path, str] = {}  # FMU file -> its entry in resources/ (distinct files, distinct names)
     for comp in system.components.values():
         if comp.source not in names:
@@ -444,24 +461,19 @@ def export_ssp(system: System | Path | str, target: Path | str) -> Path:
             while entry in names.values():
                 entry, n = f"{stem}_{n}.fmu", n + 1
             names[comp.source] = entry
-    with tempfile.TemporaryDirectory(prefix="wavecat_export_") as tmp:
-        ssd = write_ssd(
-            Path(tmp) / "SystemStructure.ssd",
-            system.name,
-            [(c.name, f"resources/{names[c.source]}", c.step, dict(c.parameters)) for c in system.components.values()],
-            [(k.start, k.output, k.end, k.input) for k in system.connections],
-            system.base_step,
-            system.stop_time,
-            system.start_time,
-        )
-        target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_name(f".{target.name}.tmp")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-            z.write(ssd, "SystemStructure.ssd")
-            for source, entry in names.items():
-                z.write(source, f"resources/{entry}")
-        partial.replace(target)
-    return target
+    (folder / "resources").mkdir(parents=True, exist_ok=True)
+    write_ssd(
+        folder / "SystemStructure.ssd",
+        system.name,
+        [(c.name, f"resources/{names[c.source]}", c.step, dict(c.parameters)) for c in system.components.values()],
+        [(k.start, k.output, k.end, k.input) for k in system.connections],
+        system.base_step,
+        system.stop_time,
+        system.start_time,
+    )
+    for source, entry in names.items():
+        shutil.copyfile(source, folder / "resources" / entry)
+    return names
 
 
 def schema_problems(path: Path | str) -> list[str]:

@@ -367,7 +367,16 @@ static void free_states(Inst *c) {
     c->states = NULL;
 }
 
+/* A slave that owns resources outside Python (the packed FMU's members) frees them in
+   `_wavecat_release`, called before the slave is dropped (fmi2FreeInstance, a reset that makes a
+   new slave); needs the GIL. */
 static void clear_slave(Inst *c) {
+    if (c->slave && PyObject_HasAttrString(c->slave, "_wavecat_release")) {
+        PyObject *r = PyObject_CallMethod(c->slave, "_wavecat_release", NULL);
+        if (!r) log_exception(c, "_wavecat_release");
+        Py_XDECREF(r);
+        drain_log(c);
+    }
     Py_CLEAR(c->m_get_real);
     Py_CLEAR(c->m_set_real);
     Py_CLEAR(c->m_do_step);
@@ -673,10 +682,21 @@ EXPORT fmi2Status wc_fmi2Terminate(fmi2Component comp) {
 EXPORT fmi2Status wc_fmi2Reset(fmi2Component comp) {
     BEGIN_ANY_SLAVE("fmi2Reset", ST_ANY);
     PyGILState_STATE g = PyGILState_Ensure();
-    int rc = make_slave(c);
+    /* A slave with `_wavecat_reset` resets itself (the packed FMU keeps its members loaded);
+       any other gets a new slave object, as pythonfmu does. */
+    int own = c->slave && PyObject_HasAttrString(c->slave, "_wavecat_reset");
+    int rc;
+    if (own) {
+        PyObject *r = PyObject_CallMethod(c->slave, "_wavecat_reset", NULL);
+        rc = r ? 0 : -1;
+        Py_XDECREF(r);
+        if (rc == 0 && c->queue) drain_log(c);
+    } else {
+        rc = make_slave(c);
+    }
     fmi2Status status = fmi2OK;
     if (rc != 0) {
-        log_exception(c, "reset (a new slave)");
+        log_exception(c, own ? "reset (_wavecat_reset)" : "reset (a new slave)");
         status = fmi2Error;
     }
     PyGILState_Release(g);

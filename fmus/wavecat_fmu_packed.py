@@ -1,0 +1,337 @@
+"""A whole SSP system as one FMI 2.0 Co-Simulation FMU (``wavecat pack``): the slave behind it.
+
+The packed FMU carries, in its resources folder, the system (``system/SystemStructure.ssd`` with
+its FMUs in ``system/resources/``), the member FMUs already extracted (``members/<name>/``), the
+`wavecat` package with its orchestrator, and ``wavecat_pack.json``: the variable table that
+`wavecat.orchestrator.pack` derived from the members when it packed them. Inside, the project's
+multi-rate master (`wavecat.orchestrator.master.Simulation`) runs the members with their own step
+sizes and the schedule of the ``schedule`` parameter; its state is the members' FMU states and the
+master's step counter and coupling buffers together.
+
+Outside, the FMU shows:
+
+- every member parameter as ``component.variable`` (start: the system's binding, else the
+  member's start), every member output as ``component.variable``, every member input that no
+  connection drives as an input ``component.variable``, and the String parameter ``schedule``;
+- a communication step that is a whole number of the system's base steps (anything else is
+  fmi2Discard with a message that says why, and nothing is computed);
+- outputs at a communication point that are the members' outputs after the master's last base
+  step: an input set now acts from the next fmi2DoStep (it is set on its member at the step's
+  start), so no output feeds through from an input (the ModelStructure says so).
+
+The slave of one packed FMU is a subclass made by `packed_class` in a generated script
+(``wavecat_packed_<Name>.py``) whose name is unique, as every FMU module's must be.
+"""
+
+from __future__ import annotations
+
+import base64
+import ctypes
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from pythonfmu.enums import Fmi2Status
+
+from wavecat.orchestrator.execution import CosimError
+from wavecat.orchestrator.master import SCHEDULES, Simulation
+from wavecat.orchestrator.ssp import read_system
+from wavecat.params import Interval
+
+from wavecat_fmu_support import TableSlave, Var
+
+SPEC_FILE = "wavecat_pack.json"
+SYSTEM_FOLDER = "system"
+MEMBERS_FOLDER = "members"
+_SYSTEMS: dict[str, Any] = {}  # resources folder -> System (read once per process)
+
+
+def _var(row: dict[str, Any]) -> Var:
+    lo = -math.inf if row.get("min") is None else float(row["min"])
+    hi = math.inf if row.get("max") is None else float(row["max"])
+    valid = Interval(lo, hi, lo_closed=math.isfinite(lo), hi_closed=math.isfinite(hi)) if row["type"] in (
+        "Real", "Integer") else None  # fmt: skip
+    return Var(row["name"], row["causality"], row["type"], unit=row.get("unit", ""),
+               description=row.get("description", ""), start=row.get("start"), valid=valid)  # fmt: skip
+
+
+def packed_class(spec_path: Path | str) -> type:
+    """The slave class of the packed FMU whose table is the JSON file `spec_path` (its modelIdentifier)."""
+    spec = json.loads(Path(spec_path).read_text(encoding="utf-8"))
+    return type(spec["name"], (PackedSystem,), {
+        "SPEC": spec,
+        "VARIABLES": tuple(_var(r) for r in spec["variables"]),
+        "description": spec["description"],
+        "__module__": f"wavecat_packed_{spec['name']}",
+    })  # fmt: skip
+
+
+class PackedSystem(TableSlave):
+    """The slave of a packed system (see the module docstring); `packed_class` makes one per FMU."""
+
+    SPEC: dict[str, Any] = {}
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._resources = Path(kwargs.get("resources") or ".")
+        rows = self.SPEC["variables"]
+        by_name = self._vr_of = {v.name: vr for vr, v in self.vars.items()}
+        # value reference -> (component, variable) of the member it stands for
+        self._member = {by_name[r["name"]]: (r["component"], r["variable"]) for r in rows if "component" in r}
+        self._member_vr: dict[int, tuple[Any, int]] = {}  # outer vr -> (live FmuInstance, inner vr), after start
+        self._inputs_of: list[tuple[str, list[str]]] = []  # per component: the outer input names it takes
+        inputs: dict[str, list[str]] = {}
+        for r in rows:
+            if r["causality"] == "input":
+                inputs.setdefault(r["component"], []).append(r["name"])
+        self._inputs_of = list(inputs.items())
+        self._get_plans: dict[tuple[int, ...], list] = {}
+        self._sim: Simulation | None = None
+        self._start_time, self._stop_time = 0.0, None
+        self._base = float(self.SPEC["base_step"])
+        self._running = False  # between a successful initialization and a failure/reset
+
+    # -- the members ------------------------------------------------------------------------------
+    def _system(self):
+        key = str(self._resources)
+        if key not in _SYSTEMS:
+            _SYSTEMS[key] = read_system(self._resources / SYSTEM_FOLDER)
+        return _SYSTEMS[key]
+
+    def _simulation(self) -> Simulation:
+        if self._sim is None or self._sim.schedule != self.schedule:
+            if self._sim is not None:
+                self._sim.close()
+                self._sim = None
+            system = self._system()
+            members = self._resources / MEMBERS_FOLDER
+            extracted = {str(c.source): str(members / c.source.stem) for c in system.components.values()}
+            self._sim = Simulation(system, schedule=self.schedule, extracted=extracted)
+        return self._sim
+
+    def _start_values(self) -> dict[str, dict[str, Any]]:
+        values: dict[str, dict[str, Any]] = {}
+        for vr, (comp, var) in self._member.items():
+            v = self.vars[vr]
+            if v.name in self._table and self._table[v.name].causality != "output":
+                values.setdefault(comp, {})[var] = getattr(self, v.name)
+        return values
+
+    def _bind(self) -> None:
+        """Outer value reference -> the live member instance and its value reference."""
+        sim = self._sim
+        self._member_vr = {}
+        for vr, (comp, var) in self._member.items():
+            inst = sim.instance(comp)
+            self._member_vr[vr] = (inst, inst.vars[var].valueReference)
+        self._get_plans.clear()
+
+    def _fail(self, what: str, exc: Exception) -> None:
+        self._running = False
+        self.reject(f"{self.instance_name}: {what}: {exc}")
+
+    # -- FMI callbacks ----------------------------------------------------------------------------
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None):
+        self._start_time = float(start_time)
+        self._stop_time = None if stop_time is None else float(stop_time)
+
+    def enter_initialization_mode(self):
+        if self.schedule not in SCHEDULES:
+            self.reject(f"{self.instance_name}: parameter schedule = {self.schedule!r} is invalid: must be one of "
+                        f"{', '.join(SCHEDULES)}")  # fmt: skip
+            return
+        try:
+            sim = self._simulation()
+            sim.start(start_time=self._start_time, stop_time=self._stop_time, start_values=self._start_values())
+            self._bind()
+        except (CosimError, ValueError) as exc:
+            self._fail("entering initialization", exc)
+
+    def exit_initialization_mode(self):
+        if self._sim is None or not self._member_vr:
+            self.reject(f"{self.instance_name}: the members did not enter initialization (see the earlier error)")
+            return
+        try:
+            self._set_inputs()
+            self._sim.initialize()
+        except (CosimError, RuntimeError) as exc:
+            self._fail("leaving initialization", exc)
+            return
+        self.initialized = self._running = True
+        self._stale = False
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if not self._running:
+            self.reject(f"{self.instance_name}: doStep at t = {current_time!r} s: the system is not initialized, "
+                        "or failed earlier (fmi2Reset, or fmi2SetFMUstate to a saved state)")  # fmt: skip
+            return False
+        ratio = step_size / self._base
+        n = round(ratio)
+        if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
+            self.log(f"{self.instance_name}: communication step {step_size!r} s is not a whole number of the "
+                     f"system's base step {self._base!r} s (the members step on that grid; use a multiple such as "
+                     f"{max(n, 1) * self._base!r} s): nothing was computed", Fmi2Status.discard)  # fmt: skip
+            return False
+        try:
+            self._set_inputs()
+            self._sim.advance(n)
+        except (CosimError, RuntimeError, ValueError) as exc:
+            self._fail(f"doStep(t = {current_time!r} s, h = {step_size!r} s)", exc)
+            return False
+        return True
+
+    def terminate(self):
+        pass  # the members are terminated when the instance is freed or reset
+
+    def _set_inputs(self) -> None:
+        """The outer inputs onto their members (at the start of a step and at the end of initialization)."""
+        for comp, names in self._inputs_of:
+            inst = self._sim.instance(comp)
+            inst.set_values({self._member[self._vr_of[n]][1]: getattr(self, n) for n in names}, self._sim_time())
+
+    def _sim_time(self) -> float:
+        try:
+            return self._sim.time
+        except RuntimeError:
+            return self._start_time
+
+    # -- values -----------------------------------------------------------------------------------
+    def get_real(self, vrs):
+        key = tuple(vrs)
+        plan = self._get_plans.get(key)
+        if plan is None:
+            plan = self._get_plan(key)
+            if plan is None:
+                return [0.0] * len(vrs)
+            self._get_plans[key] = plan
+        values = [0.0] * len(key)
+        for source, refs, n, buf, positions in plan:
+            if source is None:  # not a member output: a parameter or input of this FMU
+                for name, pos in zip(refs, positions, strict=True):
+                    values[pos] = float(getattr(self, name))
+                continue
+            status = source.get_real(source.c, refs, n, buf)
+            if status > 1:
+                self.reject(f"{self.instance_name}: reading the outputs of {source.name} returned status {status}: "
+                            f"{source.last_error}")  # fmt: skip
+                return [0.0] * len(key)
+            for j, pos in enumerate(positions):
+                values[pos] = buf[j]
+        return values
+
+    def _get_plan(self, key: tuple[int, ...]) -> list | None:
+        """Per member: the inner value references of the requested outputs and their positions."""
+        groups: dict[int, tuple[Any, list[int], list[int]]] = {}
+        own: tuple[None, list[str], list[int]] = (None, [], [])
+        for pos, vr in enumerate(key):
+            var = self.vars.get(vr)
+            if var is None or var.__class__.__name__ != "Real":
+                self.reject(f"{self.instance_name}: fmi2GetReal: {self._describe_vr(vr)} is not a Real variable")
+                return None
+            if self._table[var.name].causality == "output":
+                if vr not in self._member_vr:
+                    self.reject(f"{self.instance_name}: output {var.name} is defined only after "
+                                "fmi2EnterInitializationMode")  # fmt: skip
+                    return None
+                inst, inner = self._member_vr[vr]
+                entry = groups.setdefault(id(inst), (inst, [], []))
+                entry[1].append(inner)
+                entry[2].append(pos)
+            else:
+                own[1].append(var.name)
+                own[2].append(pos)
+        plan = [(inst, (ctypes.c_uint * len(refs))(*refs), ctypes.c_size_t(len(refs)), (ctypes.c_double * len(refs))(),
+                 positions) for inst, refs, positions in groups.values()]  # fmt: skip
+        if own[1]:
+            plan.append((None, own[1], None, None, own[2]))
+        return plan
+
+    def _get_typed(self, kind: str, vrs, blank):
+        values = []
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None or var.__class__.__name__ != kind:
+                self.reject(f"{self.instance_name}: fmi2Get{kind}: {self._describe_vr(vr)} is not a {kind} variable")
+                return [blank] * len(vrs)
+            if self._table[var.name].causality == "output":
+                inst, inner = self._member_vr.get(vr, (None, None))
+                if inst is None:
+                    self.reject(f"{self.instance_name}: output {var.name} is defined only after "
+                                "fmi2EnterInitializationMode")  # fmt: skip
+                    return [blank] * len(vrs)
+                getter = getattr(inst.slave, f"get{kind}")
+                values.append(getter([inner])[0])
+            else:
+                values.append(getattr(self, var.name))
+        return values
+
+    def set_real(self, vrs, values):
+        before = {self.vars[vr].name: getattr(self, self.vars[vr].name, None) for vr in vrs if vr in self.vars}
+        super().set_real(vrs, values)
+        self._forward(vrs, before)
+
+    def _set_typed(self, kind: str, vrs, values) -> None:
+        before = {self.vars[vr].name: getattr(self, self.vars[vr].name, None) for vr in vrs if vr in self.vars}
+        super()._set_typed(kind, vrs, values)
+        self._forward(vrs, before)
+
+    def _forward(self, vrs, before: dict[str, Any]) -> None:
+        """In initialization mode, parameters go to their members at once (their checks apply then)."""
+        if not self._member_vr or self.initialized:
+            return  # before initialization: applied at fmi2EnterInitializationMode; inputs: at each step
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None or vr not in self._member or self._table[var.name].causality != "parameter":
+                continue
+            comp, name = self._member[vr]
+            try:
+                self._sim.instance(comp).set_values({name: getattr(self, var.name)}, self._start_time)
+            except CosimError as exc:
+                setattr(self, var.name, before[var.name])
+                self._fail(f"setting {var.name}", exc)
+                return
+
+    # -- FMU state: the members' states and the master's together ---------------------------------
+    def _get_fmu_state(self) -> dict[str, Any]:
+        state = super()._get_fmu_state()
+        state["running"] = self._running
+        state["time"] = [self._start_time, self._stop_time]
+        if self._sim is not None and self._member_vr:
+            run = self._sim.save_state()
+            run["fmus"] = {k: base64.b64encode(v).decode("ascii") for k, v in run["fmus"].items()}
+            state["run"] = run
+        return state
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        run = state.get("run")
+        if run is not None:
+            if self._sim is None or not self._member_vr:
+                raise RuntimeError("this state was taken after fmi2EnterInitializationMode: enter initialization "
+                                   "before restoring it")  # fmt: skip
+            run = {**run, "fmus": {k: base64.b64decode(v) for k, v in run["fmus"].items()}}
+            self._sim.restore_state(run)
+        for name, value in state["vars"].items():
+            setattr(self, name, value)
+        self.initialized = state["initialized"]
+        self._running = bool(state.get("running")) and run is not None
+        self._start_time, self._stop_time = state["time"]
+        self._stale = False
+
+    # -- engine hooks (fmus/native/wavecat_fmi2_python.c) -----------------------------------------
+    def _wavecat_reset(self) -> None:
+        """fmi2Reset: start values back, the members kept (reset at the next initialization)."""
+        for var in self.VARIABLES:
+            if var.causality != "output":
+                setattr(self, var.name, var.start)
+        self.initialized = self._running = False
+        self._member_vr = {}
+        self._get_plans.clear()
+        self._start_time, self._stop_time = 0.0, None
+
+    def _wavecat_release(self) -> None:
+        """fmi2FreeInstance (and a failed reset): free the members."""
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+        self._member_vr = {}
