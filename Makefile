@@ -9,6 +9,8 @@ WORKERS ?= 2
 FMU_DIR := build/fmus
 FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
+PACKED_NAMES := SemiActiveCatamaran PassiveCatamaran
+PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
 .PHONY: venv fmus test run bench lint clean regression regression-update modelica fuzz
@@ -25,10 +27,14 @@ $(STAMP): pyproject.toml
 
 # The four FMUs (pythonfmu + completed modelDescription + the native FMI layer, fmus/native); needs gcc
 # and the Python headers.
-fmus: $(FMUS)
+# ... and the shipped semi-active and passive systems packed as one FMU each (wavecat pack).
+fmus: $(FMUS) $(PACKED)
 
 $(FMUS) &: $(FMU_SOURCES) $(STAMP)
 	$(PY) -m wavecat.orchestrator.fmu_build --out $(FMU_DIR)
+
+$(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/native/*.c orchestrator/systems/*.ssd)
+	$(PY) -m wavecat.orchestrator.pack --out $(FMU_DIR)
 
 test: venv fmus
 	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest

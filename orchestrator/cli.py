@@ -13,6 +13,8 @@ Examples
     wavecat optimize --workers 2                 # the paper's GA (Table 2) over FMU co-simulations
     wavecat optimize --fitness analytic --space log10 --json
     wavecat optimize --resume results/optimize   # continue a killed or interrupted run
+    wavecat export semi_active -o results/semi_active.ssp          # one self-contained .ssp
+    wavecat pack semi_active -o build/fmus/SemiActiveCatamaran.fmu  # the closed loop as one FMU
 
 Exit codes: 0 success, 1 failed run, 2 invalid command line or parameter value (one line on
 stderr), 130 interrupted (Ctrl-C; an optimisation keeps its checkpoint).
@@ -142,6 +144,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("system", help="SSP system file, or the name of a shipped system")
     p.add_argument("-o", "--output", type=Path, default=None, help="the .ssp to write (default results/<name>.ssp)")
     p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser(
+        "pack",
+        help="build one FMI 2.0 Co-Simulation FMU from a whole system (the closed loop as one FMU)",
+        description="Build one FMU from an SSP system: inside, the multi-rate master runs the member FMUs with "
+        "their own step sizes (the String parameter schedule, zero-delay by default); outside, every member "
+        "parameter and output as component.variable, the undriven member inputs as inputs, and the system's "
+        "default experiment. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name. Needs a source "
+        "checkout of wavecat, gcc and the Python headers (as make fmus).",
+    )
+    p.add_argument("system", help="SSP system file, or the name of a shipped system")
+    p.add_argument("-o", "--output", type=Path, required=True, help="the .fmu to write")
+    p.add_argument("--name", default=None, help="modelIdentifier (default: the stem of --output)")
+    p.add_argument("--schedule", default="zero-delay", help="start value of the schedule parameter")
+    p.set_defaults(func=_cmd_pack)
 
     p = sub.add_parser(
         "compare",
@@ -728,6 +745,37 @@ def _cmd_export(args: argparse.Namespace) -> int:
         print(f"wavecat export: error: {target} does not validate against SSP 1.0: {problems[0]}", file=sys.stderr)
         return 1
     print(f"wrote {target} ({len(system.components)} components, SSP 1.0 schema: valid)")
+    return 0
+
+
+def _cmd_pack(args: argparse.Namespace) -> int:
+    from .master import SCHEDULES
+    from .pack import pack_system
+    from .ssp import SystemDescriptionError, read_system
+    from .systems import SPECS, SYSTEMS_DIR
+
+    if args.schedule not in SCHEDULES:
+        raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
+    target = args.output
+    if target.suffix != ".fmu":
+        raise _UsageError(f"--output {target}: must end in .fmu")
+    if target.exists() and not target.is_file():
+        raise _UsageError(f"--output {target}: exists and is not a file")
+    name = target.stem if args.name is None else args.name
+    if not (name.isidentifier() and name.isascii()):
+        raise _UsageError(f"--name {name!r}: the modelIdentifier must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
+    source = SYSTEMS_DIR / f"{args.system}.ssd" if args.system in SPECS else Path(args.system)
+    try:
+        system = read_system(source)
+    except SystemDescriptionError as exc:
+        raise _UsageError(str(exc)) from None
+    _check_out(target.parent, "--output")
+    try:
+        fmu = pack_system(system, target, name=name, schedule=args.schedule)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    print(f"wrote {fmu} ({name}: {len(system.components)} members of {system.name} on a base step of "
+          f"{system.base_step:g} s)")  # fmt: skip
     return 0
 
 

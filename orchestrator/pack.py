@@ -237,3 +237,22 @@ def _default_experiment(xml_text: str, spec: dict[str, Any]) -> str:
     root.insert(after + 1, exp)
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m wavecat.orchestrator.pack --out build/fmus``: the packed FMUs of `PACKED` (``make fmus``)."""
+    import argparse
+
+    from .systems import SYSTEMS_DIR
+
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.pack", description=main.__doc__)
+    parser.add_argument("--out", type=Path, default=fmu_build.REPO / "build" / "fmus", help="output folder")
+    args = parser.parse_args(argv)
+    native = fmu_build.build_native(args.out / "native")
+    for name, system in PACKED.items():
+        print(f"built {pack_system(SYSTEMS_DIR / f'{system}.ssd', args.out / f'{name}.fmu', native=native)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
