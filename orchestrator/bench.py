@@ -179,6 +179,32 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     }
 
 
+def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats: int) -> dict:
+    """The packed FMU through ``fmpy simulate`` (fmpy.simulate_fmu) beside ``wavecat simulate``
+    (simulate_system) on the same system, every output recorded at the same interval; end to end
+    (extraction and instantiation included), the two runs alternating, medians of `repeats`."""
+    from fmpy import simulate_fmu
+
+    from .master import simulate_system
+    from .ssp import read_system
+
+    out: dict[str, dict] = {}
+    for interval in (0.01, 0.001):  # the packed FMU's default experiment step, and every base step
+        walls: dict[str, list[float]] = {"wavecat_simulate": [], "packed_fmu_fmpy": []}
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate_system(read_system(system_file), stop_time=stop_time, output_interval=interval)
+            walls["wavecat_simulate"].append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            simulate_fmu(str(packed_fmu), stop_time=stop_time, output_interval=interval)
+            walls["packed_fmu_fmpy"].append(time.perf_counter() - t0)
+        med = {k: float(np.median(v)) / stop_time for k, v in walls.items()}
+        out[f"{interval:g}"] = {"wall_seconds_per_simulated_second": med,
+                                "ratio_packed_vs_wavecat_simulate": med["packed_fmu_fmpy"] / med["wavecat_simulate"]}
+    return {"fmu": packed_fmu.name, "simulated_seconds": stop_time, "repeats": repeats, "by_output_interval": out,
+            "limit": 1.15}  # fmt: skip
+
+
 def ga_speed(systems: Path, quick: bool) -> dict:
     """The full GA of Table 2 with analytic fitness, and with co-simulation fitness on 1 and on 2
     worker processes, one after the other; then the noise of the co-simulation fitness."""
@@ -288,6 +314,9 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
         systems = fmu_dir / "bench" / "systems"
         write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
         results["cosim"] = cosim_speed(systems / "semi_active.ssd", 2.0 if quick else 20.0)
+        packed = fmu_dir / "SemiActiveCatamaran.fmu"
+        if packed.is_file():
+            results["packed"] = packed_speed(packed, systems / "semi_active.ssd", 2.0 if quick else 20.0, reps)
         results["ga"] = ga_speed(systems, quick)
 
     return {
@@ -334,6 +363,23 @@ def to_markdown(report: dict) -> str:
             "same calls without ctypes); the Python loop alone: "
             f"{c['python_loop_vs_libcosim']:.2f}× libcosim.",
         ]
+    if "packed" in r:
+        pk = r["packed"]
+        fmu_lines += [
+            "",
+            f"The packed FMU `{pk['fmu']}` (wavecat pack) through `fmpy simulate` beside `wavecat simulate` on the "
+            f"same system ({pk['simulated_seconds']:g} s, every output recorded; end to end, alternating, median of "
+            f"{pk['repeats']}):",
+            "",
+            "| output interval [s] | wavecat simulate [s / simulated s] | packed FMU in fmpy [s / simulated s] | ratio |",
+            "|---|---|---|---|",
+            *(f"| {k} | {v['wall_seconds_per_simulated_second']['wavecat_simulate']:.4f} | "
+              f"{v['wall_seconds_per_simulated_second']['packed_fmu_fmpy']:.4f} | "
+              f"**{v['ratio_packed_vs_wavecat_simulate']:.2f}×** |" for k, v in pk["by_output_interval"].items()),
+            "",
+            f"Limit at the FMU's default experiment step (0.01 s): {pk['limit']}×. At 0.001 s every base step is "
+            "also a communication step of fmpy's Python loop (doStep and one getReal per step).",
+        ]  # fmt: skip
     if "ga" in r:
         g = r["ga"]
         st = g["settings"]

@@ -174,14 +174,15 @@ def pack_system(
     if not _IDENTIFIER.match(name):
         raise ValueError(f"name = {name!r} is invalid: the modelIdentifier must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
     spec = pack_spec(system, name, schedule)
-    if native is None:
-        native = fmu_build.build_native(target.parent / "native")
     from pythonfmu.builder import FmuBuilder
 
     from .native import compile_beside
 
     with tempfile.TemporaryDirectory(prefix=f"wavecat_pack_{name}_") as tmp:
-        stage = Path(tmp)
+        stage = Path(tmp) / "stage"
+        stage.mkdir()
+        if native is None:
+            native = fmu_build.build_native(Path(tmp) / "native")
         script = stage / f"wavecat_packed_{name}.py"
         script.write_text(_script(name))
         for module in (fmu_build.SUPPORT, SLAVE):

@@ -39,6 +39,20 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def packed_dir(fmu_dir, systems_dir, tmp_path_factory) -> Path:
+    """The packed FMUs (wavecat pack): beside the four in $WAVECAT_FMU_DIR (make fmus builds them), or packed here."""
+    from wavecat.orchestrator.pack import PACKED
+
+    if os.environ.get("WAVECAT_FMU_DIR") and all((fmu_dir / f"{n}.fmu").is_file() for n in PACKED):
+        return fmu_dir
+    out = tmp_path_factory.mktemp("packed")
+    for name, system in PACKED.items():  # in a subprocess: packing imports the slave scripts
+        subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "pack", str(systems_dir / f"{system}.ssd"),
+                        "-o", str(out / f"{name}.fmu")], check=True)  # fmt: skip
+    return out
+
+
+@pytest.fixture(scope="session")
 def fmus(fmu_dir):
     """Extracted FMUs by name (tests/fmu_util.Fmu)."""
     from fmu_util import Fmu

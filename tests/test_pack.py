@@ -28,18 +28,6 @@ from wavecat.orchestrator.ssp import read_system, write_ssd
 SYSTEM_OF = {v: k for k, v in PACKED.items()}
 
 
-@pytest.fixture(scope="session")
-def packed_dir(fmu_dir, systems_dir, tmp_path_factory) -> Path:
-    """The packed FMUs: beside the four in $WAVECAT_FMU_DIR (make fmus builds them), or packed here."""
-    if os.environ.get("WAVECAT_FMU_DIR") and all((fmu_dir / f"{n}.fmu").is_file() for n in PACKED):
-        return fmu_dir
-    out = tmp_path_factory.mktemp("packed")
-    for name, system in PACKED.items():  # in a subprocess: packing imports the slave scripts
-        subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "pack", str(systems_dir / f"{system}.ssd"),
-                        "-o", str(out / f"{name}.fmu")], check=True)  # fmt: skip
-    return out
-
-
 def _reference(systems_dir, system: str, stop: float, interval: float, start_values=None):
     return simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=stop, output_interval=interval,
                            start_values=start_values).data  # fmt: skip
@@ -269,11 +257,48 @@ def test_the_packed_fmu_runs_in_a_c_host_under_env_i(packed_dir, systems_dir, tm
     script = (f"instantiate c 1 {root.get('guid')} {(folder / 'resources').as_uri()} 0\nsetup 0 0 0 1 {stop!r}\n"
               f"enter\nexit\nrun 0 {stop!r} {h!r} {','.join(str(vr) for vr, _ in outs)} {csv}\nterminate\nfree\n")
     binary = folder / "binaries" / "linux64" / "SemiActiveCatamaran.so"
-    proc = subprocess.run(["env", "-i", str(host), str(binary)], input=script, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-    assert proc.returncode == 0 and "run 0" in proc.stdout, proc.stdout + proc.stderr
+    procs = [subprocess.Popen(["env", "-i", str(host), str(binary)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(3)]  # fmt: skip
+    script_of = [script if i == 0 else script.replace(str(csv), str(tmp_path / f"c{i}.csv")) for i in range(3)]
+    results = [p.communicate(sc, timeout=300) for p, sc in zip(procs, script_of, strict=True)]
+    for p, (out, err) in zip(procs, results, strict=True):  # and every process exits cleanly
+        assert p.returncode == 0 and "run 0" in out and out.strip().endswith("end"), out + err
     ours = np.loadtxt(csv, delimiter=",", ndmin=2)
     ref = _reference(systems_dir, "semi_active", stop, h)
     assert ours.shape[0] == len(ref)
     for i, (_, name) in enumerate(outs):
         assert np.abs(ours[:, i + 1] - ref[name]).max() <= 1e-12, name
+    for i in (1, 2):
+        assert np.array_equal(np.loadtxt(tmp_path / f"c{i}.csv", delimiter=",", ndmin=2), ours)
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "wavecat.orchestrator", *args], capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["semi_active", "-o", "{tmp}/X.zip"], "--output"),
+        (["semi_active", "-o", "{tmp}/X.fmu", "--name", "1bad"], "--name '1bad'"),
+        (["semi_active", "-o", "{tmp}/X.fmu", "--schedule", "gauss"], "--schedule gauss"),
+        (["{tmp}/missing.ssd", "-o", "{tmp}/X.fmu"], "does not exist"),
+    ],
+)
+def test_pack_command_rejects_bad_input_in_one_line(tmp_path, args, says):
+    proc = _cli("pack", *(a.format(tmp=tmp_path) for a in args))
+    assert proc.returncode == 2 and says in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_pack_command_packs_any_system_file_with_its_schedule(systems_dir, tmp_path):
+    from fmpy.validation import validate_fmu
+
+    target = tmp_path / "Loop.fmu"
+    proc = _cli("pack", str(systems_dir / "passive.ssd"), "-o", str(target), "--schedule", "jacobi")
+    assert proc.returncode == 0 and "wrote" in proc.stdout, proc.stderr
+    md = read_model_description(str(target))
+    assert md.coSimulation.modelIdentifier == "Loop" and validate_fmu(str(target)) == []
+    assert {v.name: v.start for v in md.modelVariables}["schedule"] == "jacobi"
+    assert [p.name for p in tmp_path.iterdir()] == ["Loop.fmu"]

@@ -22,6 +22,7 @@
  *    (fmi2FreeInstance(NULL) does nothing).
  */
 #define _GNU_SOURCE
+#include <dirent.h>
 #include <dlfcn.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -197,6 +198,35 @@ static void append(char *buf, size_t size, const char *fmt, ...) {
 }
 
 /* dlopen <home>/lib/<library> with global symbols; note the attempt in `tried`. */
+/* A bundled runtime (make fmus-portable) carries the shared libraries its extension modules need
+   beyond glibc (libffi for ctypes, ...) in <home>/lib/wavecat-deps. They are loaded first, so that
+   the extension modules find them by soname among the loaded objects; a library that needs
+   another of them loads in a later pass. */
+static void preload_deps(const char *home) {
+    char dir[4300];
+    snprintf(dir, sizeof dir, "%s/lib/wavecat-deps", home);
+    enum { MAX_DEPS = 64 };
+    char *names[MAX_DEPS];
+    int n = 0;
+    DIR *d = opendir(dir);
+    if (!d) return;
+    struct dirent *e;
+    while ((e = readdir(d)) && n < MAX_DEPS)
+        if (e->d_name[0] != '.' && strstr(e->d_name, ".so")) names[n++] = strdup(e->d_name);
+    closedir(d);
+    int loaded[MAX_DEPS] = {0};
+    for (int progress = 1, pass = 0; progress && pass < MAX_DEPS; ++pass) {
+        progress = 0;
+        for (int i = 0; i < n; ++i) {
+            if (loaded[i] || !names[i]) continue;
+            char path[4600];
+            snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+            if (dlopen(path, RTLD_NOW | RTLD_GLOBAL)) loaded[i] = progress = 1;
+        }
+    }
+    for (int i = 0; i < n; ++i) free(names[i]);
+}
+
 static int try_home(const char *label, const char *home, const Config *cfg, char *tried, size_t tried_size) {
     char lib[4500];
     snprintf(lib, sizeof lib, "%s/lib/%s", home, cfg->python_library);
@@ -204,6 +234,7 @@ static int try_home(const char *label, const char *home, const Config *cfg, char
         append(tried, tried_size, "%s%s (%s: no such file)", tried[0] ? "; " : "", label, lib);
         return 0;
     }
+    preload_deps(home);
     if (!dlopen(lib, RTLD_NOW | RTLD_GLOBAL)) {
         const char *e = dlerror();
         append(tried, tried_size, "%s%s (%s: %s)", tried[0] ? "; " : "", label, lib, e ? e : "cannot be loaded");

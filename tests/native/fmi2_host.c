@@ -25,6 +25,7 @@
  *                                              counter), writing time and the Reals to a CSV FILE
  *   debug ON                                   fmi2SetDebugLogging(ON, 0, NULL)
  *   rss                                        this process's resident memory in kB
+ *   clock                                      monotonic seconds (time the calls between two clocks)
  *   cycles N GUID URI H                        N times: instantiate, initialize, 100 steps of H, free
  *   # comment
  *
@@ -39,6 +40,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "../../fmus/native/wavecat_fmi2.h"
 
@@ -114,6 +116,12 @@ static int command(char *line) {
         char *save = NULL;
         const char *cmd = strtok_r(line, " \t\n", &save);
         if (!cmd || cmd[0] == '#') return 0;
+        if (strcmp(cmd, "clock") == 0) { /* monotonic seconds, for timing the calls between two clocks */
+            struct timespec ts;
+            clock_gettime(CLOCK_MONOTONIC, &ts);
+            printf("clock %.6f\n", (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec);
+            return 0;
+        }
         if (strcmp(cmd, "instantiate") == 0) {
             const char *name = nullable(arg(&save));
             int type = atoi(arg(&save));

@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes as C
 import os
 import sys
+import time
 
 LOGGER = C.CFUNCTYPE(None, C.c_void_p, C.c_char_p, C.c_int, C.c_char_p, C.c_char_p)
 ALLOC = C.CFUNCTYPE(C.c_void_p, C.c_size_t, C.c_size_t)
@@ -58,6 +59,9 @@ class Host:
         if not parts or parts[0].startswith("#"):
             return
         cmd, args, f, c = parts[0], parts[1:], self.lib, self.c
+        if cmd == "clock":
+            print(f"clock {time.monotonic():.6f}", flush=True)
+            return
         if cmd == "instantiate":
             name, typ, guid, uri, logging = args
 
