@@ -13,7 +13,7 @@ PACKED_NAMES := SemiActiveCatamaran PassiveCatamaran
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
-.PHONY: venv fmus test run bench lint clean regression regression-update modelica fuzz
+.PHONY: venv fmus fmus-portable test run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -35,6 +35,12 @@ $(FMUS) &: $(FMU_SOURCES) $(STAMP)
 
 $(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/native/*.c orchestrator/systems/*.ssd)
 	$(PY) -m wavecat.orchestrator.pack --out $(FMU_DIR)
+
+# The four FMUs and the packed ones with a Python runtime inside (resources/python): they run on a
+# Linux x86-64 machine without Python (glibc no older than this one's); sizes and instantiate
+# times in build/fmus-portable/report.md.
+fmus-portable: venv fmus
+	$(PY) -m wavecat.orchestrator.portable --fmus $(FMU_DIR) --out build/fmus-portable --report
 
 test: venv fmus
 	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest

@@ -199,8 +199,10 @@ def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats:
             simulate_fmu(str(packed_fmu), stop_time=stop_time, output_interval=interval)
             walls["packed_fmu_fmpy"].append(time.perf_counter() - t0)
         med = {k: float(np.median(v)) / stop_time for k, v in walls.items()}
-        out[f"{interval:g}"] = {"wall_seconds_per_simulated_second": med,
-                                "ratio_packed_vs_wavecat_simulate": med["packed_fmu_fmpy"] / med["wavecat_simulate"]}
+        out[f"{interval:g}"] = {
+            "wall_seconds_per_simulated_second": med,
+            "ratio_packed_vs_wavecat_simulate": med["packed_fmu_fmpy"] / med["wavecat_simulate"],
+        }
     return {"fmu": packed_fmu.name, "simulated_seconds": stop_time, "repeats": repeats, "by_output_interval": out,
             "limit": 1.15}  # fmt: skip
 
@@ -371,7 +373,7 @@ def to_markdown(report: dict) -> str:
             f"same system ({pk['simulated_seconds']:g} s, every output recorded; end to end, alternating, median of "
             f"{pk['repeats']}):",
             "",
-            "| output interval [s] | wavecat simulate [s / simulated s] | packed FMU in fmpy [s / simulated s] | ratio |",
+            "| output interval [s] | wavecat simulate [s / sim. s] | packed FMU in fmpy [s / sim. s] | ratio |",
             "|---|---|---|---|",
             *(f"| {k} | {v['wall_seconds_per_simulated_second']['wavecat_simulate']:.4f} | "
               f"{v['wall_seconds_per_simulated_second']['packed_fmu_fmpy']:.4f} | "

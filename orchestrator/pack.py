@@ -172,7 +172,9 @@ def pack_system(
     target = Path(target)
     name = target.stem if name is None else name
     if not _IDENTIFIER.match(name):
-        raise ValueError(f"name = {name!r} is invalid: the modelIdentifier must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        raise ValueError(
+            f"name = {name!r} is invalid: the modelIdentifier must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)"
+        )
     spec = pack_spec(system, name, schedule)
     from pythonfmu.builder import FmuBuilder
 

@@ -28,9 +28,12 @@ packed FMU, its orchestrator) is already in its resources.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import sysconfig
@@ -52,11 +55,17 @@ EXCLUDED_EXTENSIONS = ("_tkinter", "_test", "_ctypes_test", "xxlimited", "_xxtes
                        "ossaudiodev")  # fmt: skip
 """Extension modules of lib-dynload left out (by name prefix): GUI, terminal, databases, test
 modules, and the OpenSSL/Kerberos/NIS bindings (hashlib falls back to its built-in hashes)."""
-UNUSED_SUBPACKAGES = {"scipy": {"cluster", "datasets", "differentiate", "fftpack", "io", "misc", "odr"}}
-"""Sub-packages of the bundled distributions that neither wavecat, control nor fmpy import."""
-ONLY = {"fmpy": lambda parts: len(parts) == 2 and parts[1].endswith(".py") or parts[1] == "schema"}
-"""Distributions of which only part is bundled: fmpy's modules and FMI schemas (FMU2Slave and
-read_model_description), not its GUI, remoting servers, solvers, container FMUs and C sources."""
+UNUSED_SUBPACKAGES = {
+    "scipy": {"cluster", "datasets", "differentiate", "fftpack", "io", "misc", "odr"},
+    "matplotlib": {"mpl-data/fonts", "mpl-data/images", "backends/web_backend"},
+}
+"""Parts of the bundled distributions that no FMU uses: scipy sub-packages that neither wavecat,
+control nor fmpy import; matplotlib's fonts, toolbar images and web backend (control imports
+matplotlib.pyplot, but nothing is ever drawn in an FMU)."""
+ONLY = {"fmpy": lambda parts: len(parts) == 2 and parts[1].endswith(".py") or parts[1] in ("schema", "logging")}
+"""Distributions of which only part is bundled: fmpy's modules, FMI schemas and logger proxy
+(FMU2Slave and read_model_description), not its GUI, remoting servers, solvers, container FMUs and
+C sources."""
 REQUIREMENTS = ("numpy", "scipy", "control")
 PACKED_EXTRAS = ("fmpy", "attrs", "lxml")
 _SKIP_SUFFIXES = (".pyi", ".pxd", ".pyx", ".c", ".h", ".hpp", ".cpp", ".a", ".pyc")
@@ -106,7 +115,8 @@ def _site_files(dists: dict[str, object]) -> list[tuple[Path, str]]:
             if rel.parts[0] == ".." or rel.suffix in _SKIP_SUFFIXES or _SKIP_PARTS & set(rel.parts[:-1]):
                 continue
             top = rel.parts[0]
-            if len(rel.parts) > 2 and rel.parts[1] in UNUSED_SUBPACKAGES.get(top, ()):
+            inner = rel.parts[1:-1]
+            if any("/".join(inner[:n]) in UNUSED_SUBPACKAGES.get(top, ()) for n in (1, 2)):
                 continue
             if top in ONLY and len(rel.parts) > 1 and not ONLY[top](rel.parts):
                 continue
@@ -124,6 +134,33 @@ def _ldd(path: Path) -> dict[str, str]:
         if m and m.group(2) != "not":
             deps[m.group(1)] = m.group(2)
     return deps
+
+
+def _loadable(path: Path) -> bool:
+    """The check ld.so makes of an ELF64 file's PT_LOAD segments: (p_vaddr - p_offset) page-aligned."""
+    data = path.read_bytes()
+    if data[:4] != b"\x7fELF" or data[4] != 2:
+        return False
+    (phoff,) = struct.unpack_from("<Q", data, 32)
+    phentsize, phnum = struct.unpack_from("<HH", data, 54)
+    for i in range(phnum):
+        p_type, _flags, p_offset, p_vaddr = struct.unpack_from("<IIQQ", data, phoff + i * phentsize)
+        if p_type == 1 and (p_vaddr - p_offset) % 4096:
+            return False
+    return True
+
+
+def _strip(strip: str, so: Path) -> None:
+    """Strip symbols a shared library does not need (libpython 23 MB -> 6 MB), keeping the original
+    where strip would break it: libraries rewritten by patchelf (auditwheel) come out with segments
+    that ld.so rejects ("ELF load command address/offset not page-aligned")."""
+    trial = so.with_name(so.name + ".strip")
+    proc = subprocess.run([strip, "--strip-unneeded", "-o", str(trial), str(so)], capture_output=True)
+    if proc.returncode == 0 and _loadable(trial) and trial.stat().st_size < so.stat().st_size:
+        shutil.copymode(so, trial)
+        trial.replace(so)
+    else:
+        trial.unlink(missing_ok=True)
 
 
 def build_runtime(folder: Path, packed: bool = False) -> dict[str, float]:
@@ -160,10 +197,10 @@ def build_runtime(folder: Path, packed: bool = False) -> dict[str, float]:
                 continue
             shutil.copy2(resolved, deps / soname)
     strip = shutil.which("strip")
-    if strip:  # debug information only: the dynamic symbols stay (libpython 23 MB -> 6 MB)
+    if strip:
         for so in folder.rglob("*.so*"):
             if so.is_file():
-                subprocess.run([strip, "--strip-unneeded", str(so)], capture_output=True)
+                _strip(strip, so)
     sizes = {
         "libpython": (lib / libname).stat().st_size,
         "stdlib": sum(f.stat().st_size for f in stdlib.rglob("*") if f.is_file() and site not in f.parents),
@@ -201,9 +238,28 @@ def _mb(path: Path) -> float:
     return path.stat().st_size / 1e6
 
 
+def measure(fmu: Path, host: Path, work: Path) -> dict[str, float]:
+    """Sizes (zipped, unpacked) and the time of fmi2Instantiate in the C host under ``env -i``
+    (no Python in the process: the loader starts the runtime inside the FMU)."""
+    folder = work / fmu.stem
+    with zipfile.ZipFile(fmu) as z:
+        unpacked = sum(i.file_size for i in z.infolist())
+        z.extractall(folder)
+    root = ET.parse(folder / "modelDescription.xml").getroot()
+    name = root.find("CoSimulation").get("modelIdentifier")
+    script = f"clock\ninstantiate m 1 {root.get('guid')} {(folder / 'resources').as_uri()} 0\nclock\nfree\n"
+    proc = subprocess.run(["env", "-i", str(host), str(folder / "binaries" / "linux64" / f"{name}.so")],
+                          input=script, capture_output=True, text=True, timeout=600)  # fmt: skip
+    clocks = [float(line.split()[1]) for line in proc.stdout.splitlines() if line.startswith("clock ")]
+    ok = proc.returncode == 0 and "instantiate ptr" in proc.stdout and len(clocks) == 2
+    shutil.rmtree(folder, ignore_errors=True)
+    return {"zipped_MB": _mb(fmu), "unpacked_MB": unpacked / 1e6,
+            "instantiate_seconds": clocks[1] - clocks[0] if ok else math.nan}  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m wavecat.orchestrator.portable --fmus build/fmus --out build/fmus-portable [NAME ...]``"""
-    from .fmu_build import FMUS
+    from .fmu_build import FMUS, REPO
     from .pack import PACKED
 
     parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.portable", description=__doc__,
@@ -211,6 +267,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("names", nargs="*", help="FMUs to make portable (default: the four and the packed ones)")
     parser.add_argument("--fmus", type=Path, required=True, help="folder of the built FMUs (make fmus)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument(
+        "--report",
+        action="store_true",
+        help="measure sizes and instantiate times (C host of tests/native) into report.json/.md",
+    )
     args = parser.parse_args(argv)
     names = args.names or [*FMUS, *PACKED]
     missing = [n for n in names if not (args.fmus / f"{n}.fmu").is_file()]
@@ -230,6 +291,21 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             out = make_portable(args.fmus / f"{name}.fmu", runtimes[packed], args.out / f"{name}.fmu")
             print(f"built {out}: {_mb(out):.1f} MB zipped ({time.perf_counter() - t0:.1f} s)")
+        if args.report:
+            host = Path(tmp) / "fmi2_host"
+            subprocess.run(["gcc", "-O2", "-o", str(host), str(REPO / "tests" / "native" / "fmi2_host.c"), "-ldl"],
+                           check=True)  # fmt: skip
+            rows = {n: measure(args.out / f"{n}.fmu", host, Path(tmp)) for n in names}
+            report = {"glibc": glibc_version(), "python": sys.version.split()[0], "limit_packed_MB": 80.0,
+                      "fmus": rows}  # fmt: skip
+            (args.out / "report.json").write_text(json.dumps(report, indent=1) + "\n")
+            lines = [f"Portable FMUs (Python {report['python']} inside; Linux x86-64, glibc {report['glibc']} or "
+                     "newer). Instantiate: fmi2Instantiate in a C host under env -i.", "",
+                     "| FMU | zipped [MB] | unpacked [MB] | instantiate [s] |", "|---|---|---|---|"]  # fmt: skip
+            lines += [f"| {n} | {r['zipped_MB']:.1f} | {r['unpacked_MB']:.1f} | {r['instantiate_seconds']:.2f} |"
+                      for n, r in rows.items()]  # fmt: skip
+            (args.out / "report.md").write_text("\n".join(lines) + "\n")
+            print("\n".join(lines))
     return 0
 
 

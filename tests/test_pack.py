@@ -8,7 +8,6 @@ base step.
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -254,8 +253,10 @@ def test_the_packed_fmu_runs_in_a_c_host_under_env_i(packed_dir, systems_dir, tm
             if v.get("causality") == "output"]  # fmt: skip
     stop, h = 1.0, 0.01
     csv = tmp_path / "c.csv"
-    script = (f"instantiate c 1 {root.get('guid')} {(folder / 'resources').as_uri()} 0\nsetup 0 0 0 1 {stop!r}\n"
-              f"enter\nexit\nrun 0 {stop!r} {h!r} {','.join(str(vr) for vr, _ in outs)} {csv}\nterminate\nfree\n")
+    script = (
+        f"instantiate c 1 {root.get('guid')} {(folder / 'resources').as_uri()} 0\nsetup 0 0 0 1 {stop!r}\n"
+        f"enter\nexit\nrun 0 {stop!r} {h!r} {','.join(str(vr) for vr, _ in outs)} {csv}\nterminate\nfree\n"
+    )
     binary = folder / "binaries" / "linux64" / "SemiActiveCatamaran.so"
     procs = [subprocess.Popen(["env", "-i", str(host), str(binary)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for _ in range(3)]  # fmt: skip

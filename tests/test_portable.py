@@ -44,8 +44,10 @@ def _run_c_host(host: Path, fmu: Path, folder: Path, csv: Path, hide: bool, stop
         z.extractall(folder)
     root = ET.parse(folder / "modelDescription.xml").getroot()
     outs = [v.get("valueReference") for v in root.iter("ScalarVariable") if v.get("causality") == "output"]
-    script = (f"clock\ninstantiate c 1 {root.get('guid')} {(folder / 'resources').as_uri()} 0\nclock\n"
-              f"setup 0 0 0 1 {stop!r}\nenter\nexit\nrun 0 {stop!r} {h!r} {','.join(outs)} {csv}\nterminate\nfree\n")
+    script = (
+        f"clock\ninstantiate c 1 {root.get('guid')} {(folder / 'resources').as_uri()} 0\nclock\n"
+        f"setup 0 0 0 1 {stop!r}\nenter\nexit\nrun 0 {stop!r} {h!r} {','.join(outs)} {csv}\nterminate\nfree\n"
+    )
     run = f"exec env -i {shlex.quote(str(host))} {shlex.quote(str(folder / 'binaries/linux64/SemiActiveCatamaran.so'))}"
     if hide:
         libpython = Path(sys.base_prefix) / "lib" / sysconfig.get_config_var("INSTSONAME")
@@ -62,9 +64,7 @@ def _run_c_host(host: Path, fmu: Path, folder: Path, csv: Path, hide: bool, stop
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="a mount namespace needs root (CI runs as root)")
-def test_portable_packed_fmu_runs_with_the_build_python_hidden_and_equals_the_plain_one(
-    portable, packed_dir, tmp_path
-):
+def test_portable_packed_fmu_runs_with_the_build_python_hidden_and_equals_the_plain_one(portable, packed_dir, tmp_path):
     from fuzz_harness import compile_c_host
 
     host = compile_c_host(tmp_path)
@@ -72,6 +72,8 @@ def test_portable_packed_fmu_runs_with_the_build_python_hidden_and_equals_the_pl
                               hide=False)  # fmt: skip
     ours, seconds, out = _run_c_host(host, portable, tmp_path / "dé %41" / "portable", tmp_path / "q.csv", hide=True)
     assert "instantiate ptr" in out
+    protocol = {"clock", "instantiate", "setup", "enter", "exit", "run", "terminate", "free", "LOG", "end"}
+    assert [line for line in out.splitlines() if line.split()[0] not in protocol] == []  # nothing else on stdout
     assert ours.shape == plain.shape == (101, plain.shape[1])
     assert np.abs(ours - plain).max() <= 1e-12
     assert np.ptp(ours[:, 1:], axis=0).max() > 1e-3  # the loop moved
