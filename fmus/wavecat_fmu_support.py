@@ -239,7 +239,7 @@ class TableSlave(Fmi2Slave):
                 return
             if not math.isfinite(value):
                 var = self._table[name]
-                unit = f" {var.unit}" if var.unit else ""
+                unit = f" {var.unit}" if var.unit not in ("", "1") else ""
                 where = f" in {var.valid}" if var.valid is not None else ""
                 self.reject(f"{self.instance_name}: {var.causality} {name} = {value!r}{unit} is invalid: must be a "
                             f"finite number{where}")  # fmt: skip
@@ -343,7 +343,7 @@ class TableSlave(Fmi2Slave):
             if var.causality == "parameter" and var.valid is not None:
                 value = getattr(self, var.name)
                 if isinstance(value, bool) or not isinstance(value, int | float) or value not in var.valid:
-                    unit = f" {var.unit}" if var.unit else ""
+                    unit = f" {var.unit}" if var.unit not in ("", "1") else ""
                     return f"{var.name} = {value!r}{unit} is invalid: must be a finite number in {var.valid}"
         return None
 
