@@ -107,8 +107,15 @@ class PackedSystem(TableSlave):
             system = self._system()
             members = self._resources / MEMBERS_FOLDER
             extracted = {str(c.source): str(members / c.source.stem) for c in system.components.values()}
-            self._sim = Simulation(system, schedule=self.schedule, extracted=extracted)
+            self._sim = Simulation(system, schedule=self.schedule, extracted=extracted, on_log=self._member_log)
         return self._sim
+
+    def _member_log(self, member: str, status: int, text: str) -> None:
+        """A member's message goes to this FMU's host. Errors are not repeated: the call that failed
+        reports them (the master's error names the member and carries its last error message)."""
+        if status < 3:
+            level = Fmi2Status(status) if 0 <= status <= 2 else Fmi2Status.warning
+            self.log(f"{self.instance_name}: {member}: {text}", level)
 
     def _start_values(self) -> dict[str, dict[str, Any]]:
         values: dict[str, dict[str, Any]] = {}

@@ -65,10 +65,15 @@ class FmuInstance:
     model_description : fmpy ModelDescription
     unzip_dir : str, optional
         An extraction of the FMU to share; by default the FMU is extracted for this instance.
+    on_log : callable, optional
+        ``on_log(instance, status, text)`` receives the FMU's log messages (and this class's own
+        shutdown warnings) instead of Python logging: an FMU that runs other FMUs forwards them to
+        its own host this way.
     """
 
-    def __init__(self, name: str, path: Path, model_description, unzip_dir: str | None = None):
+    def __init__(self, name: str, path: Path, model_description, unzip_dir: str | None = None, on_log=None):
         self.name = name
+        self.on_log = on_log
         self.md = model_description
         self.owns_dir = unzip_dir is None
         self.unzip_dir = extract(str(path)) if unzip_dir is None else unzip_dir
@@ -107,6 +112,9 @@ class FmuInstance:
         text = message.decode("utf-8", "replace") if message else ""
         if status >= 3:
             self.last_error = text
+        if self.on_log is not None:
+            self.on_log(self.name, status, text)
+            return
         self.log.log(_LEVELS[status] if 0 <= status < len(_LEVELS) else logging.ERROR, "%s", text)
 
     def vr(self, names) -> Any:
@@ -175,7 +183,10 @@ class FmuInstance:
                 try:
                     call()
                 except Exception as exc:  # noqa: BLE001
-                    self.log.warning("%s during shutdown: %s", call.__name__, exc)
+                    if self.on_log is not None:
+                        self.on_log(self.name, 1, f"{call.__name__} during shutdown: {exc}")
+                    else:
+                        self.log.warning("%s during shutdown: %s", call.__name__, exc)
             fmpy_free_library(self._raw._handle)  # our second handle on the binary
         if self.owns_dir:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)

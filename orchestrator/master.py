@@ -137,6 +137,9 @@ class Simulation:
     extracted : dict, optional
         ``{FMU source: folder}``: FMUs already extracted (for example inside a packed FMU's
         resources), used as they are and never removed.
+    on_log : callable, optional
+        ``on_log(component, status, text)`` for the FMUs' log messages instead of Python logging
+        (`wavecat.orchestrator.execution.FmuInstance`).
 
     A run is either `run` (from the start time to a stop time, recorded) or driven by the caller:
     `start`, then `initialize`, then `advance` by whole base steps, with `save_state` and
@@ -157,6 +160,7 @@ class Simulation:
         schedule: str = "zero-delay",
         record: list[str] | None = None,
         extracted: dict[str, str] | None = None,
+        on_log=None,
     ):
         if schedule not in SCHEDULES:
             raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
@@ -174,6 +178,7 @@ class Simulation:
         self._instances: list[FmuInstance] | None = None
         self._dirs: dict[str, str] = {}  # FMU source -> extraction, shared by its instances
         self._given_dirs = {str(k): str(v) for k, v in (extracted or {}).items()}  # never removed here
+        self._on_log = on_log
         self._live: _Live | None = None  # the run that `start` began (the caller advances it)
 
     def __enter__(self) -> Simulation:
@@ -188,7 +193,7 @@ class Simulation:
             for name in self.order:
                 comp = self.system.components[name]
                 given = self._given_dirs.get(str(comp.source)) or self._dirs.get(str(comp.source))
-                inst = FmuInstance(name, comp.source, comp.model_description, given)
+                inst = FmuInstance(name, comp.source, comp.model_description, given, on_log=self._on_log)
                 if inst.owns_dir:
                     self._dirs[str(comp.source)] = inst.unzip_dir
                     inst.owns_dir = False  # removed in close()

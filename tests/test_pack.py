@@ -293,13 +293,21 @@ def test_pack_command_rejects_bad_input_in_one_line(tmp_path, args, says):
     assert not list(tmp_path.iterdir())
 
 
-def test_pack_command_packs_any_system_file_with_its_schedule(systems_dir, tmp_path):
+def test_pack_command_packs_an_ssp_archive_with_its_schedule(systems_dir, tmp_path):
     from fmpy.validation import validate_fmu
 
-    target = tmp_path / "Loop.fmu"
-    proc = _cli("pack", str(systems_dir / "passive.ssd"), "-o", str(target), "--schedule", "jacobi")
+    from wavecat.orchestrator.ssp import export_ssp
+
+    archive = export_ssp(systems_dir / "passive.ssd", tmp_path / "in" / "passive.ssp")  # the .ssd form: make fmus
+    target = tmp_path / "out" / "Loop.fmu"
+    target.parent.mkdir()
+    proc = _cli("pack", str(archive), "-o", str(target), "--schedule", "jacobi")
     assert proc.returncode == 0 and "wrote" in proc.stdout, proc.stderr
     md = read_model_description(str(target))
     assert md.coSimulation.modelIdentifier == "Loop" and validate_fmu(str(target)) == []
     assert {v.name: v.start for v in md.modelVariables}["schedule"] == "jacobi"
-    assert [p.name for p in tmp_path.iterdir()] == ["Loop.fmu"]
+    assert [p.name for p in target.parent.iterdir()] == ["Loop.fmu"]  # nothing else written
+    ours = simulate_fmu(str(target), stop_time=0.5, output_interval=0.01)
+    ref = simulate_system(read_system(systems_dir / "passive.ssd"), stop_time=0.5, output_interval=0.01,
+                          schedule="jacobi").data  # fmt: skip
+    assert np.abs(ours["vessel.zs"] - ref["vessel.zs"]).max() <= 1e-12

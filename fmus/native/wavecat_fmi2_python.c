@@ -256,7 +256,11 @@ static int ensure_runtime(const WcSetup *setup, char *error, size_t error_size) 
         config.site_import = 1;
         config.user_site_directory = 0;
         config.buffered_stdio = 0;
-        PyStatus status = PyConfig_SetBytesString(&config, &config.home, setup->python_home);
+        /* This interpreter runs nothing but FMUs: Python warnings (numpy's RuntimeWarning, ...) stay
+           off the host's stderr; the FMUs report every failure through the FMI logger. */
+        PyStatus status = PyWideStringList_Append(&config.warnoptions, L"ignore");
+        if (!PyStatus_Exception(status))
+            status = PyConfig_SetBytesString(&config, &config.home, setup->python_home);
         if (!PyStatus_Exception(status)) status = Py_InitializeFromConfig(&config);
         PyConfig_Clear(&config);
         if (PyStatus_Exception(status)) {
