@@ -254,24 +254,13 @@ class PackedSystem(TableSlave):
             plan.append((None, own[1], None, None, own[2]))
         return plan
 
-    def _get_typed(self, kind: str, vrs, blank):
-        values = []
-        for vr in vrs:
-            var = self.vars.get(vr)
-            if var is None or var.__class__.__name__ != kind:
-                self.reject(f"{self.instance_name}: fmi2Get{kind}: {self._describe_vr(vr)} is not a {kind} variable")
-                return [blank] * len(vrs)
-            if self._table[var.name].causality == "output":
-                inst, inner = self._member_vr.get(vr, (None, None))
-                if inst is None:
-                    self.reject(f"{self.instance_name}: output {var.name} is defined only after "
-                                "fmi2EnterInitializationMode")  # fmt: skip
-                    return [blank] * len(vrs)
-                getter = getattr(inst.slave, f"get{kind}")
-                values.append(getter([inner])[0])
-            else:
-                values.append(getattr(self, var.name))
-        return values
+    def _value_of(self, var, kind: str):
+        if self._table[var.name].causality != "output":
+            return getattr(self, var.name)
+        inst, inner = self._member_vr.get(var.value_reference, (None, None))
+        if inst is None:
+            raise LookupError(f"output {var.name} is defined only after fmi2EnterInitializationMode")
+        return getattr(inst.slave, f"get{kind}")([inner])[0]
 
     def set_real(self, vrs, values):
         before = {self.vars[vr].name: getattr(self, self.vars[vr].name, None) for vr in vrs if vr in self.vars}

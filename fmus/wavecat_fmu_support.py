@@ -293,8 +293,17 @@ class TableSlave(Fmi2Slave):
             if var is None or var.__class__.__name__ != kind:
                 self.reject(f"{self.instance_name}: fmi2Get{kind}: {self._describe_vr(vr)} is not a {kind} variable")
                 return [blank] * len(vrs)
-            values.append(getattr(self, var.name))
+            try:
+                values.append(self._value_of(var, kind))
+            except LookupError as exc:
+                self.reject(f"{self.instance_name}: {exc}")
+                return [blank] * len(vrs)
         return values
+
+    def _value_of(self, var, kind: str):
+        """The value of an Integer, Boolean or String variable; LookupError(message) if there is none
+        (a slave whose outputs live elsewhere, the packed FMU's, overrides this)."""
+        return getattr(self, var.name)
 
     def _fixed_now(self, name: str, value) -> bool:
         """A parameter (variability fixed) set after initialization: rejected, nothing changes."""

@@ -311,3 +311,26 @@ def test_pack_command_packs_an_ssp_archive_with_its_schedule(systems_dir, tmp_pa
     ref = simulate_system(read_system(systems_dir / "passive.ssd"), stop_time=0.5, output_interval=0.01,
                           schedule="jacobi").data  # fmt: skip
     assert np.abs(ours["vessel.zs"] - ref["vessel.zs"]).max() <= 1e-12
+
+
+def test_a_member_with_integer_outputs_and_a_non_finite_output(counter_fmu, tmp_path):
+    """Any system: the test counter FMU (an Integer output; y = NaN from t = 0.5 s), packed alone."""
+    ssd = write_ssd(tmp_path / "counting.ssd", "counting", [("counter", str(counter_fmu), 0.1, {})], [], 0.1, 1.0)
+    target = tmp_path / "Counting.fmu"
+    proc = _cli("pack", str(ssd), "-o", str(target))
+    assert proc.returncode == 0, proc.stderr
+    s = _Slave(target, tmp_path)
+    md = s.md
+    assert {v.name: v.type for v in md.modelVariables if v.causality == "output"} == {
+        "counter.n": "Integer",
+        "counter.y": "Real",
+    }
+    s.init()
+    t = s.steps(0.0, 4, 0.1)
+    assert s.slave.getInteger([s.vr["counter.n"]]) == [4]
+    assert s.slave.getReal([s.vr["counter.y"]]) == [pytest.approx(0.3)]
+    s.steps(t, 1, 0.1)  # y turns NaN: the packed FMU never returns it with fmi2OK
+    with pytest.raises(FMICallException) as err:
+        s.slave.getReal([s.vr["counter.y"]])
+    assert err.value.status == 3
+    s.slave.freeInstance()
