@@ -48,7 +48,9 @@ INTEGER_VALUES = ("0", "-1", "1", "2147483647", "-2147483648")
 BOOLEAN_VALUES = ("0", "1", "2", "-1", "255")
 STRING_VALUES = ("", b"nonsense".hex(), "ff", "c0af", "eda080", "41" * 3000)  # hex bytes: '', text, not UTF-8
 # (0xff; the overlong c0 af; the surrogate ed a0 80), 3000 x 'A'
-STRING_OPTIONS = {"mode": ("linear", "gas"), "geometry": ("closed", "paper"), "actuator": ("ideal", "pneumatic")}
+STRING_OPTIONS = {"mode": ("linear", "gas"), "geometry": ("closed", "paper"), "actuator": ("ideal", "pneumatic"),
+                  "schedule": ("zero-delay", "jacobi", "libcosim", "ecos")}  # fmt: skip
+"""The valid values of the String parameters (a packed FMU's "pontoon.mode" is its member's "mode")."""
 
 
 @dataclass
@@ -122,7 +124,7 @@ def value_cases(var: Variable) -> list[tuple[str, str, bool]]:
         return [(v, v, var.lo <= int(v) <= var.hi) for v in INTEGER_VALUES]
     if var.type == "Boolean":
         return [(v, v, v in ("0", "1")) for v in BOOLEAN_VALUES]
-    options = STRING_OPTIONS.get(var.name, ())
+    options = STRING_OPTIONS.get(var.name.rsplit(".", 1)[-1], ())
     cases = [(f"'{o}'", o.encode().hex(), True) for o in options]
     for raw in STRING_VALUES:
         label = f"hex:{raw[:12]}" if raw else "''"

@@ -44,10 +44,15 @@ def c_host(tmp_path_factory) -> Path:
     return compile_c_host(tmp_path_factory.mktemp("host"))
 
 
+PACKED = "SemiActiveCatamaran"  # the closed loop as one FMU (wavecat pack): the same contract
+
+
 @pytest.fixture(scope="module")
-def fuzz_fmus(fmu_dir, tmp_path_factory):
+def fuzz_fmus(fmu_dir, packed_dir, tmp_path_factory):
     root = tmp_path_factory.mktemp("fuzz") / ODD_FOLDER
-    return {n: load_fmu(fmu_dir / f"{n}.fmu", root / n) for n in FMU_NAMES}
+    fmus = {n: load_fmu(fmu_dir / f"{n}.fmu", root / n) for n in FMU_NAMES}
+    fmus[PACKED] = load_fmu(packed_dir / f"{PACKED}.fmu", root / PACKED)
+    return fmus
 
 
 @pytest.fixture(scope="module")
@@ -91,6 +96,25 @@ def test_any_value_of_any_variable_is_accepted_or_a_clean_error(servers, fuzz_fm
 @given(name=st.sampled_from(FMU_NAMES), seed=st.integers(0, 2**32 - 1))
 def test_any_call_sequence_is_legal_or_a_clean_error(servers, fuzz_fmus, name, seed):
     _both(servers, name, sequence_trial(fuzz_fmus[name], random.Random(seed)))
+
+
+PACKED_FUZZ = settings(FUZZ, max_examples=max(10, EXAMPLES // 2))
+
+
+@PACKED_FUZZ
+@given(data=st.data())
+def test_any_value_of_any_packed_fmu_variable_is_accepted_or_a_clean_error(servers, fuzz_fmus, data):
+    fmu = fuzz_fmus[PACKED]
+    var = data.draw(st.sampled_from([v for v in fmu.variables if v.causality != "output"]), label="variable")
+    label, value, acceptable = data.draw(st.sampled_from(value_cases(var)), label="value")
+    phase = data.draw(st.sampled_from(["before", "after"]), label="phase")
+    _both(servers, PACKED, value_trial(fmu, var, value, phase), acceptable)
+
+
+@PACKED_FUZZ
+@given(seed=st.integers(0, 2**32 - 1))
+def test_any_call_sequence_on_the_packed_fmu_is_legal_or_a_clean_error(servers, fuzz_fmus, seed):
+    _both(servers, PACKED, sequence_trial(fuzz_fmus[PACKED], random.Random(seed)))
 
 
 # -- resourceLocation (item 1) --------------------------------------------------------------------------
