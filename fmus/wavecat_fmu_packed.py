@@ -86,7 +86,8 @@ class PackedSystem(TableSlave):
             if r["causality"] == "input":
                 inputs.setdefault(r["component"], []).append(r["name"])
         self._inputs_of = list(inputs.items())
-        self._get_plans: dict[tuple[int, ...], list] = {}
+        self._get_plans: dict[tuple[int, ...], list] = {}  # before initialization ends: read the members
+        self._probe_picks: dict[tuple[int, ...], list] = {}  # after: the master's probe
         self._sim: Simulation | None = None
         self._start_time, self._stop_time = 0.0, None
         self._base = float(self.SPEC["base_step"])
@@ -133,6 +134,7 @@ class PackedSystem(TableSlave):
             inst = sim.instance(comp)
             self._member_vr[vr] = (inst, inst.vars[var].valueReference)
         self._get_plans.clear()
+        self._probe_picks.clear()
 
     def _fail(self, what: str, exc: Exception) -> None:
         self._running = False
@@ -206,6 +208,17 @@ class PackedSystem(TableSlave):
     # -- values -----------------------------------------------------------------------------------
     def get_real(self, vrs):
         key = tuple(vrs)
+        if self._running:  # the outputs the master read after its last step (one call into its kernel)
+            pick = self._probe_picks.get(key)
+            if pick is None:
+                pick = self._probe_pick(key)
+                if pick is None:
+                    return [0.0] * len(key)
+                self._probe_picks[key] = pick
+            values, row = [], self._sim.probe
+            for name, col in pick:
+                values.append(row[col] if name is None else float(getattr(self, name)))
+            return values
         plan = self._get_plans.get(key)
         if plan is None:
             plan = self._get_plan(key)
@@ -226,6 +239,22 @@ class PackedSystem(TableSlave):
             for j, pos in enumerate(positions):
                 values[pos] = buf[j]
         return values
+
+    def _probe_pick(self, key: tuple[int, ...]) -> list | None:
+        """Per requested value: (None, column of the probe) for a member output, (name, None) otherwise."""
+        columns = {c: j + 1 for j, c in enumerate(self._sim.columns)}
+        pick = []
+        for vr in key:
+            var = self.vars.get(vr)
+            if var is None or var.__class__.__name__ != "Real":
+                self.reject(f"{self.instance_name}: fmi2GetReal: {self._describe_vr(vr)} is not a Real variable")
+                return None
+            if self._table[var.name].causality == "output":
+                comp, name = self._member[vr]
+                pick.append((None, columns[f"{comp}.{name}"]))
+            else:
+                pick.append((var.name, None))
+        return pick
 
     def _get_plan(self, key: tuple[int, ...]) -> list | None:
         """Per member: the inner value references of the requested outputs and their positions."""

@@ -179,10 +179,49 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     }
 
 
+def _packed_host_loop(fmu: Path, stop_time: float, interval: float) -> float:
+    """Wall time of a minimal host running the packed FMU end to end: extract, instantiate,
+    initialize, then per communication step fmi2DoStep and fmi2GetReal of every output into a
+    preallocated record, then free (the calls of fmpy simulate without its Python loop around them)."""
+    import ctypes
+    import tempfile
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    started = time.perf_counter()
+    md = read_model_description(str(fmu), validate=False)
+    with tempfile.TemporaryDirectory(prefix="wavecat_bench_") as tmp:
+        folder = extract(str(fmu), unzipdir=tmp)
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName="bench")  # fmt: skip
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0, stopTime=stop_time)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+        raw = ctypes.CDLL(slave.dll._name)
+        do_step, get_real = raw.fmi2DoStep, raw.fmi2GetReal
+        c, h = ctypes.c_void_p(slave.component), ctypes.c_double(interval)
+        vr, n, buf = (ctypes.c_uint * len(outs))(*outs), ctypes.c_size_t(len(outs)), (ctypes.c_double * len(outs))()
+        steps = int(round(stop_time / interval))
+        rows = np.empty((steps + 1, len(outs)))
+        get_real(c, vr, n, buf)
+        rows[0] = buf
+        for k in range(steps):
+            if do_step(c, ctypes.c_double(k * interval), h, 1) != 0 or get_real(c, vr, n, buf) != 0:
+                raise RuntimeError(f"the packed FMU failed at step {k}")
+            rows[k + 1] = buf
+        slave.terminate()
+        slave.freeInstance()
+    return time.perf_counter() - started
+
+
 def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats: int) -> dict:
-    """The packed FMU through ``fmpy simulate`` (fmpy.simulate_fmu) beside ``wavecat simulate``
-    (simulate_system) on the same system, every output recorded at the same interval; end to end
-    (extraction and instantiation included), the two runs alternating, medians of `repeats`."""
+    """The packed FMU beside ``wavecat simulate`` (simulate_system) on the same system, every output
+    recorded at the same interval, end to end (extraction and instantiation included), the runs
+    alternating, medians of `repeats`: in a minimal host (`_packed_host_loop`) and in
+    ``fmpy simulate`` (fmpy.simulate_fmu, whose Python loop around the calls is fmpy's own cost)."""
     from fmpy import simulate_fmu
 
     from .master import simulate_system
@@ -190,18 +229,22 @@ def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats:
 
     out: dict[str, dict] = {}
     for interval in (0.01, 0.001):  # the packed FMU's default experiment step, and every base step
-        walls: dict[str, list[float]] = {"wavecat_simulate": [], "packed_fmu_fmpy": []}
+        walls: dict[str, list[float]] = {"wavecat_simulate": [], "packed_fmu_minimal_host": [],
+                                         "packed_fmu_fmpy_simulate": []}  # fmt: skip
         for _ in range(repeats):
             t0 = time.perf_counter()
             simulate_system(read_system(system_file), stop_time=stop_time, output_interval=interval)
             walls["wavecat_simulate"].append(time.perf_counter() - t0)
+            walls["packed_fmu_minimal_host"].append(_packed_host_loop(packed_fmu, stop_time, interval))
             t0 = time.perf_counter()
             simulate_fmu(str(packed_fmu), stop_time=stop_time, output_interval=interval)
-            walls["packed_fmu_fmpy"].append(time.perf_counter() - t0)
+            walls["packed_fmu_fmpy_simulate"].append(time.perf_counter() - t0)
         med = {k: float(np.median(v)) / stop_time for k, v in walls.items()}
+        base = med["wavecat_simulate"]
         out[f"{interval:g}"] = {
             "wall_seconds_per_simulated_second": med,
-            "ratio_packed_vs_wavecat_simulate": med["packed_fmu_fmpy"] / med["wavecat_simulate"],
+            "ratio_packed_vs_wavecat_simulate": med["packed_fmu_minimal_host"] / base,
+            "ratio_fmpy_simulate_vs_wavecat_simulate": med["packed_fmu_fmpy_simulate"] / base,
         }
     return {"fmu": packed_fmu.name, "simulated_seconds": stop_time, "repeats": repeats, "by_output_interval": out,
             "limit": 1.15}  # fmt: skip
@@ -369,18 +412,22 @@ def to_markdown(report: dict) -> str:
         pk = r["packed"]
         fmu_lines += [
             "",
-            f"The packed FMU `{pk['fmu']}` (wavecat pack) through `fmpy simulate` beside `wavecat simulate` on the "
-            f"same system ({pk['simulated_seconds']:g} s, every output recorded; end to end, alternating, median of "
-            f"{pk['repeats']}):",
+            f"The packed FMU `{pk['fmu']}` (wavecat pack) beside `wavecat simulate` on the same system "
+            f"({pk['simulated_seconds']:g} s, every output recorded; end to end, extraction and instantiation "
+            f"included; alternating, median of {pk['repeats']}). Minimal host: fmi2DoStep and fmi2GetReal of every "
+            "output per communication step into a preallocated record; `fmpy simulate` adds its own Python loop:",
             "",
-            "| output interval [s] | wavecat simulate [s / sim. s] | packed FMU in fmpy [s / sim. s] | ratio |",
-            "|---|---|---|---|",
+            "| output interval [s] | wavecat simulate [s / sim. s] | packed FMU, minimal host | ratio | "
+            "packed FMU in fmpy simulate | ratio |",
+            "|---|---|---|---|---|---|",
             *(f"| {k} | {v['wall_seconds_per_simulated_second']['wavecat_simulate']:.4f} | "
-              f"{v['wall_seconds_per_simulated_second']['packed_fmu_fmpy']:.4f} | "
-              f"**{v['ratio_packed_vs_wavecat_simulate']:.2f}×** |" for k, v in pk["by_output_interval"].items()),
+              f"{v['wall_seconds_per_simulated_second']['packed_fmu_minimal_host']:.4f} | "
+              f"**{v['ratio_packed_vs_wavecat_simulate']:.2f}×** | "
+              f"{v['wall_seconds_per_simulated_second']['packed_fmu_fmpy_simulate']:.4f} | "
+              f"{v['ratio_fmpy_simulate_vs_wavecat_simulate']:.2f}× |" for k, v in pk["by_output_interval"].items()),
             "",
-            f"Limit at the FMU's default experiment step (0.01 s): {pk['limit']}×. At 0.001 s every base step is "
-            "also a communication step of fmpy's Python loop (doStep and one getReal per step).",
+            f"Limit for the packed FMU: {pk['limit']}× at its default experiment step (0.01 s). At 0.001 s every base "
+            "step is also a communication step of the host.",
         ]  # fmt: skip
     if "ga" in r:
         g = r["ga"]

@@ -133,7 +133,8 @@ class Simulation:
         From `wavecat.orchestrator.ssp.read_system`.
     schedule : {"zero-delay", "jacobi", "libcosim", "ecos"}
     record : list of str, optional
-        ``"component.variable"`` names to record (default: every output of every component).
+        ``"component.variable"`` names of Real variables to record (default: every Real output of
+        every component).
     extracted : dict, optional
         ``{FMU source: folder}``: FMUs already extracted (for example inside a packed FMU's
         resources), used as they are and never removed.
@@ -167,13 +168,16 @@ class Simulation:
         self.system, self.schedule = system, schedule
         self.order = feedthrough_order(system)
         self.columns = record or [f"{n}.{u.variable.name}" for n in system.components
-                                  for u in system.components[n].model_description.outputs]  # fmt: skip
+                                  for u in system.components[n].model_description.outputs
+                                  if u.variable.type == "Real"]  # fmt: skip
         for col in self.columns:
             comp, _, var = col.partition(".")
-            if comp not in system.components or var not in {
-                v.name for v in system.components[comp].model_description.modelVariables
-            }:
+            found = {v.name: v for v in system.components[comp].model_description.modelVariables} if (
+                comp in system.components) else {}  # fmt: skip
+            if var not in found:
                 raise ValueError(f"cannot record {col!r}: no such component variable")
+            if found[var].type != "Real":
+                raise ValueError(f"cannot record {col!r}: a {found[var].type} variable (the record holds Reals)")
         self.runs = 0
         self._instances: list[FmuInstance] | None = None
         self._dirs: dict[str, str] = {}  # FMU source -> extraction, shared by its instances
@@ -418,12 +422,26 @@ class Simulation:
         live.coupling = self._coupling(live.instances)
         try:
             live.coupling.initialize(live.t0)
+            self._probe_runner(live)
+            _record(live.probe_groups, live.probe, 0, live.t0)
         except CosimError:
             live.failed = True
             raise
+
+    def _probe_runner(self, live: _Live) -> None:
+        """The probe (every output of `columns`, read after each advance) and the C kernel's runner."""
+        live.probe_groups = _record_groups(live.instances, self.order, self.columns)
+        live.probe = np.zeros((1, len(self.columns) + 1))
         kernel = stepper() if isinstance(live.coupling, _Direct) else None
-        if kernel is not None:
-            live.runner = live.coupling.native(kernel, [], np.zeros((1, 1)), 1, 0)
+        live.runner = None
+        if kernel is not None:  # records the probe after the last base step of each advance
+            live.runner = live.coupling.native(kernel, live.probe_groups, live.probe, 1 << 62, 0)
+
+    @property
+    def probe(self) -> np.ndarray:
+        """Time and the recorded columns (`columns`) after the last `advance` (or `initialize`): the
+        same fmi2GetReal calls a recorded run makes, checked finite, from one call into the kernel."""
+        return self._running("probe").probe[0]
 
     @property
     def steps(self) -> int:
@@ -456,11 +474,12 @@ class Simulation:
         k0, t0 = live.k, live.t0
         try:
             if live.runner is not None:
-                live.runner(k0, n_steps, t0, 0)
+                live.runner(k0, n_steps, t0, 0, k0 + n_steps)
             else:
                 step, base = live.coupling.step, self.system.base_step
                 for k in range(k0, k0 + n_steps):
                     step(k, t0 + k * base)
+                _record(live.probe_groups, live.probe, 0, t0 + (k0 + n_steps) * base)
         except CosimError:
             live.failed = True
             raise
@@ -515,9 +534,7 @@ class Simulation:
         if state["initialized"]:
             if live.coupling is None:
                 live.coupling = self._coupling(live.instances)
-                kernel = stepper() if isinstance(live.coupling, _Direct) else None
-                if kernel is not None:
-                    live.runner = live.coupling.native(kernel, [], np.zeros((1, 1)), 1, 0)
+                self._probe_runner(live)
             buffers = live.coupling.buffers()
             if [len(b) for b in buffers] != [len(b) for b in state["buffers"]]:
                 raise ValueError("the state's coupling buffers do not fit this system and schedule")
@@ -528,6 +545,8 @@ class Simulation:
         else:
             live.coupling, live.runner = None, None
         live.t0, live.k, live.failed = float(state["t0"]), int(state["k"]), False
+        if live.coupling is not None:
+            _record(live.probe_groups, live.probe, 0, live.t0 + live.k * self.system.base_step)
 
 
 class _Live:
@@ -539,6 +558,8 @@ class _Live:
         self.coupling: _Cached | _Direct | None = None
         self.runner = None
         self.failed = False
+        self.probe = np.zeros((1, 1))
+        self.probe_groups: list[tuple] = []
 
 
 def simulate_system(
@@ -815,9 +836,10 @@ class _Direct:
             w.route_pos = ctypes.addressof(pos)
         stride, rows_ptr, n_rows = rows.shape[1], rows.ctypes.data, ctypes.c_long()
 
-        def run(k0: int, n: int, t0: float, rows_done: int) -> int:
+        def run(k0: int, n: int, t0: float, rows_done: int, k_total: int | None = None) -> int:
             n_rows.value = rows_done
-            st = kernel(ops_array, starts_array, n_phases, k0, n, t0, base, rec_ops, len(groups), every, n_total,
+            last = n_total if k_total is None else k_total  # a row is also recorded after base step last - 1
+            st = kernel(ops_array, starts_array, n_phases, k0, n, t0, base, rec_ops, len(groups), every, last,
                         rows_ptr, stride, ctypes.byref(n_rows), ctypes.byref(fail_k), ctypes.byref(fail_j))  # fmt: skip
             if st == 0:
                 return n_rows.value

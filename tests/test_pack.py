@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
+import fmpy.fmi2 as f2
 from fmpy.fmi2 import FMU2Slave
 
 from wavecat.orchestrator.master import simulate_system
@@ -127,7 +128,11 @@ class _Slave:
         self.messages: list[str] = []
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="packed")  # fmt: skip
-        self.slave.instantiate(loggingOn=False, callbacks=None)
+        self._cb = f2.fmi2CallbackFunctions()
+        self._cb.logger = f2.fmi2CallbackLoggerTYPE(lambda env, n, st, cat, msg: self.messages.append(msg.decode()))
+        self._cb.allocateMemory = f2.fmi2CallbackAllocateMemoryTYPE(f2.calloc)
+        self._cb.freeMemory = f2.fmi2CallbackFreeMemoryTYPE(f2.free)
+        self.slave.instantiate(loggingOn=False, callbacks=self._cb)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.outputs = [v.valueReference for v in self.md.modelVariables if v.causality == "output"]
 
@@ -177,18 +182,7 @@ def test_fmu_state_get_set_serialize_and_reset_cover_the_members_and_the_master(
 
 def test_a_step_that_is_not_a_multiple_of_the_base_step_is_discarded_with_the_reason(packed_dir, tmp_path):
     s = _Slave(packed_dir / "SemiActiveCatamaran.fmu", tmp_path)
-    logged: list[str] = []
-    import fmpy.fmi2 as f2
-
-    def logger(env, name, status, category, message):
-        logged.append(message.decode())
-
-    cb = f2.fmi2CallbackFunctions()
-    cb.logger = f2.fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = f2.fmi2CallbackAllocateMemoryTYPE(f2.calloc)
-    cb.freeMemory = f2.fmi2CallbackFreeMemoryTYPE(f2.free)
-    s.slave.freeInstance()
-    s.slave.instantiate(loggingOn=False, callbacks=cb)
+    logged = s.messages
     s.init()
     s.steps(0.0, 3, 0.01)
     before = s.read()
@@ -202,15 +196,7 @@ def test_a_step_that_is_not_a_multiple_of_the_base_step_is_discarded_with_the_re
 
 def test_a_member_that_rejects_a_value_fails_initialization_with_its_message(packed_dir, tmp_path):
     s = _Slave(packed_dir / "SemiActiveCatamaran.fmu", tmp_path)
-    logged: list[str] = []
-    import fmpy.fmi2 as f2
-
-    cb = f2.fmi2CallbackFunctions()
-    cb.logger = f2.fmi2CallbackLoggerTYPE(lambda env, n, st, cat, msg: logged.append(msg.decode()))
-    cb.allocateMemory = f2.fmi2CallbackAllocateMemoryTYPE(f2.calloc)
-    cb.freeMemory = f2.fmi2CallbackFreeMemoryTYPE(f2.free)
-    s.slave.freeInstance()
-    s.slave.instantiate(loggingOn=False, callbacks=cb)
+    logged = s.messages
     s.slave.setReal([s.vr["vessel.ms"]], [-1.0])
     s.slave.setupExperiment(startTime=0.0)
     with pytest.raises(FMICallException):
@@ -329,8 +315,8 @@ def test_a_member_with_integer_outputs_and_a_non_finite_output(counter_fmu, tmp_
     t = s.steps(0.0, 4, 0.1)
     assert s.slave.getInteger([s.vr["counter.n"]]) == [4]
     assert s.slave.getReal([s.vr["counter.y"]]) == [pytest.approx(0.3)]
-    s.steps(t, 1, 0.1)  # y turns NaN: the packed FMU never returns it with fmi2OK
-    with pytest.raises(FMICallException) as err:
-        s.slave.getReal([s.vr["counter.y"]])
+    with pytest.raises(FMICallException) as err:  # y turns NaN: the step that makes it fails, naming it
+        s.steps(t, 1, 0.1)
     assert err.value.status == 3
+    assert any("counter" in m and "output y = nan is not finite" in m for m in s.messages), s.messages
     s.slave.freeInstance()
