@@ -14,11 +14,11 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+import fmpy.fmi2 as f2
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-import fmpy.fmi2 as f2
 from fmpy.fmi2 import FMU2Slave
 
 from wavecat.orchestrator.master import simulate_system
