@@ -66,6 +66,8 @@ MAX_BASE_STEPS = 10**9
 MAX_RECORDED_ROWS = 2 * 10**7
 """The most rows a run records (the record is held in memory)."""
 CACHED_SCHEDULES = ("libcosim", "ecos")
+WATCH_STEPS = 200
+"""Base steps between two calls of a run's `watch`."""
 log = logging.getLogger("wavecat.orchestrator")
 
 
@@ -228,6 +230,7 @@ class Simulation:
         output_interval: float | None = None,
         start_values: dict[str, dict[str, Any]] | None = None,
         timeout: float | None = None,
+        watch=None,
     ) -> CosimResult:
         """One co-simulation from the system's start time to `stop_time`.
 
@@ -241,6 +244,11 @@ class Simulation:
             ``{component: {variable: value}}`` applied after the system's parameter bindings.
         timeout : float, optional
             Wall-clock limit of the stepping loop [s]; a run over it stops with an error.
+        watch : callable, optional
+            ``watch(rows) -> str | None``, called every `WATCH_STEPS` base steps with the rows
+            recorded since its last call (2-D: time, then `columns`); a message stops the run
+            there with that error (an optimiser stops a diverging candidate this way). The FMUs
+            stay loaded.
 
         Returns
         -------
@@ -293,29 +301,41 @@ class Simulation:
             loop_started = _time.perf_counter()
             deadline = math.inf if timeout is None else loop_started + timeout
             kernel = stepper() if isinstance(coupling, _Direct) else None
+            chunk = max(1, min(n_steps, WATCH_STEPS if watch is not None else 2000))
+            watched = 0  # rows handed to watch so far
+
+            def check(k_done: int) -> None:
+                nonlocal watched
+                t = t0 + k_done * base
+                if _time.perf_counter() > deadline:
+                    raise CosimError(system.name, t, f"timeout: the run took over {timeout:g} s")
+                if watch is not None and n_rows > watched:
+                    message = watch(rows[watched:n_rows])
+                    watched = n_rows
+                    if message:
+                        raise _Stopped(system.name, t, message)
+
             if kernel is not None:  # the same calls from C (bit-identical), recording included
                 run = coupling.native(kernel, groups, rows, every, n_steps)
-                chunk = max(1, min(n_steps, 2000))
                 for k in range(0, n_steps, chunk):
                     try:
                         n_rows = run(k, min(chunk, n_steps - k), t0, n_rows)
                     except CosimError:
                         n_rows = run.rows_done.value  # what the kernel recorded before the failure
                         raise
-                    if _time.perf_counter() > deadline:
-                        raise CosimError(system.name, t0 + min(k + chunk, n_steps) * base,
-                                         f"timeout: the run took over {timeout:g} s")  # fmt: skip
+                    check(min(k + chunk, n_steps))
             else:
                 step = coupling.step
                 for k in range(n_steps):
                     step(k, t0 + k * base)
                     if (k + 1) % every == 0 or k + 1 == n_steps:
                         n_rows = _record(groups, rows, n_rows, t0 + (k + 1) * base)
-                        if _time.perf_counter() > deadline:
-                            raise CosimError(
-                                system.name, t0 + (k + 1) * base, f"timeout: the run took over {timeout:g} s"
-                            )
+                    if (k + 1) % chunk == 0 or k + 1 == n_steps:
+                        check(k + 1)
             k = n_steps
+        except _Stopped as exc:  # the FMUs are sound: they stay loaded for the next run
+            error = str(exc)
+            log.info("co-simulation of %s stopped: %s", system.name, error)
         except CosimError as exc:
             error = str(exc)
             log.info("co-simulation of %s stopped: %s", system.name, error)
@@ -547,6 +567,10 @@ class Simulation:
         live.t0, live.k, live.failed = float(state["t0"]), int(state["k"]), False
         if live.coupling is not None:
             _record(live.probe_groups, live.probe, 0, live.t0 + live.k * self.system.base_step)
+
+
+class _Stopped(CosimError):
+    """A run stopped by its watch (the FMUs are sound)."""
 
 
 class _Live:

@@ -65,7 +65,15 @@ from wavecat.params import Scenario
 from wavecat.plant import state_space
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.sampled import CoupledLoop
-from wavecat.tuning import SPACES, AnalyticFitness, Evaluation, SearchSpace, differential_evolution, failed_evaluation
+from wavecat.tuning import (
+    SPACES,
+    AnalyticFitness,
+    Evaluation,
+    SearchSpace,
+    differential_evolution,
+    diverging,
+    failed_evaluation,
+)
 
 from .compare import INDICATORS, indicator_rms
 from .master import MAX_BASE_STEPS, Simulation
@@ -170,6 +178,11 @@ class CosimSettings:
         return values
 
 
+def _diverging(rows: np.ndarray) -> str | None:
+    """The watch of a candidate's run (columns: time, then RECORD): `wavecat.tuning.diverging`."""
+    return diverging(rows[:, 2], rows[:, 3] - rows[:, 4])
+
+
 class CosimFitness:
     """Fitness of eq (19) from co-simulations of the FMUs (the `cosim` backend).
 
@@ -194,7 +207,7 @@ class CosimFitness:
         values = {c: dict(v) for c, v in self.values.items()}
         values["controller"].update(e1=e[0], e2=e[1], e3=e[2])
         s = self.settings
-        r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
+        r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout, watch=_diverging)
         if r.error:
             log.info("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
             t_last = float(r.data["time"][-1]) if len(r.data) else 0.0

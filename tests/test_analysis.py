@@ -10,10 +10,12 @@ import scipy.signal
 from wavecat.analysis import (
     E_BOUNDS,
     FAILED_FITNESS,
+    INFEASIBLE_MAX,
     PENALTY,
     RmsResult,
     analyze,
     fitness,
+    fitness_band,
     kp_sweep,
     stationary_covariance,
     stationary_rms,
@@ -159,7 +161,8 @@ def test_fitness_penalty_ranks_infeasible_behind_feasible():
     badly = fitness(p, RmsResult(0.1, 0.001, 0.04, 0.0))  # pontoon ratio 2
     assert worst_feasible.feasible and not slightly.feasible and not badly.feasible
     assert worst_feasible.value < 3 < PENALTY < slightly.value < badly.value
-    assert slightly.value == pytest.approx(slightly.objective + PENALTY * (1 + 0.005))
+    measure = slightly.objective + PENALTY * 0.005  # O + PENALTY * violation, compressed into its band
+    assert slightly.value == pytest.approx(PENALTY * (1 + math.log1p(measure / PENALTY)))
     # eq (20): bounds are open
     lo, hi = E_BOUNDS
     ok = RmsResult(1.0, 0.005, 0.01, 0.0)
@@ -199,3 +202,26 @@ def test_kp_sweep_figure3():
     assert np.all(np.diff(s.acc) > 0) and s.acc[-1] / s.acc[0] > 2
     # ... the relative displacement zu - w falls while the dynamic pontoon force rises with kp
     assert np.all(np.diff(s.pontoon) < 0) and np.all(np.diff(s.force) > 0)
+
+
+def test_the_penalty_order_is_monotone_feasible_then_infeasible_then_failed():
+    """Any feasible < any infeasible-but-finished < any failed, graded within each band (issue 13:
+    a slow diverger that survived the window used to get 2.8e94, behind every failure)."""
+    from itertools import product
+
+    from wavecat.tuning import failed_evaluation
+
+    p = RmsResult(1.0, 1.0, 1.0, 0.0)
+    feasible = [fitness(p, RmsResult(a, b, c, 0.0)).value for a, b, c in product((0.01, 0.5, 0.999), repeat=3)]
+    excess = (1.0001, 1.5, 10.0, 1e6, 1e94, 1e300)  # the acceleration ratio, the other two at 0.5
+    infeasible = [fitness(p, RmsResult(x, 0.5, 0.5, 0.0)).value for x in excess]
+    failed = [failed_evaluation((1.0, 1.0, 1.0), "x", completed=c).value for c in (1.0, 0.9, 0.5, 0.0)]
+    assert max(feasible) < 3 < PENALTY <= min(infeasible)
+    assert infeasible == sorted(infeasible) and len(set(infeasible)) == len(infeasible)  # graded by the excess
+    assert max(infeasible) < INFEASIBLE_MAX < FAILED_FITNESS <= min(failed)
+    assert failed == sorted(failed) and len(set(failed)) == len(failed)  # the longer survivor first
+    assert {fitness_band(v) for v in feasible} == {"feasible"}
+    assert {fitness_band(v) for v in infeasible} == {"infeasible"}
+    assert {fitness_band(v) for v in failed} == {"failed"}
+    # eq (20) violations far outside the bounds stay in the infeasible band too
+    assert fitness_band(fitness(p, RmsResult(0.5, 0.5, 0.5, 0.0), (1e300, 1.0, 1.0)).value) == "infeasible"

@@ -198,3 +198,33 @@ def test_non_finite_output_in_the_python_loop(fmu_dir, counter_fmu, tmp_path, py
     path = write_ssd(tmp_path / "nan.ssd", "nan", comps, [("count", "y", "pontoon", "w")], 0.001, 1.0)
     r = simulate_system(read_system(path), record=["count.y", "pontoon.F"])
     assert r.error == "count at t = 0.5 s: output y = nan is not finite" and len(r.data) == 500
+
+
+@pytest.mark.parametrize("kernel", ["native", "python loop"])
+def test_a_watch_stops_the_run_and_the_fmus_stay_for_the_next(systems_dir, kernel, monkeypatch):
+    from wavecat.orchestrator import native
+    from wavecat.orchestrator.master import WATCH_STEPS, Simulation
+
+    if kernel == "python loop":
+        monkeypatch.setenv("WAVECAT_NATIVE", "0")
+    native.stepper.cache_clear()
+    seen: list[float] = []
+
+    def watch(rows):
+        seen.extend(rows[:, 0])
+        return "enough" if rows[-1, 0] >= 0.5 else None
+
+    system = read_system(systems_dir / "semi_active.ssd")
+    try:
+        with Simulation(system) as sim:
+            stopped = sim.run(stop_time=2.0, watch=watch)
+            after = sim.run(stop_time=1.0)
+            reference = simulate_system(system, stop_time=1.0).data
+    finally:
+        native.stepper.cache_clear()
+    base = system.base_step
+    assert stopped.error == "semi_active at t = 0.6 s: enough"  # the first watch call at or after 0.5 s
+    assert len(stopped.data) == round(0.6 / base) + 1 and stopped.steps < round(2.0 / base)
+    assert np.allclose(seen, np.arange(len(seen)) * base) and len(seen) == len(stopped.data)  # each row once
+    assert round(0.6 / base) % WATCH_STEPS == 0
+    assert all(np.array_equal(after.data[n], reference[n]) for n in reference.dtype.names)

@@ -89,9 +89,35 @@ def test_a_failed_candidate_gets_the_graded_penalty_and_the_run_goes_on(settings
         slow.close()
         fit.close()
     assert "timeout" in timed_out.error and timed_out.value >= FAILED_FITNESS
-    assert "is not finite" in diverged.error and FAILED_FITNESS < diverged.value < 2 * FAILED_FITNESS
+    assert "the loop diverges" in diverged.error and FAILED_FITNESS < diverged.value < 2 * FAILED_FITNESS
     assert "e1 = -1.0" in rejected.error and rejected.value == 2 * FAILED_FITNESS
     assert good.error is None and good.value < 3 and good.value == again.value
+
+
+def test_a_diverging_candidate_stops_when_its_states_leave_the_bound(settings):
+    """The same candidate without the watch runs on until its outputs overflow, much later."""
+    from wavecat.tuning import DIVERGENCE_BOUND
+
+    longer = CosimSettings(**{**settings.__dict__, "stop_time": 30.0})
+    fit = CosimFitness("paper-as-printed", longer)
+    try:
+        values = {c: dict(v) for c, v in fit.values.items()}
+        values["controller"].update(e1=1e6, e2=1e6, e3=1e6)
+        unwatched = fit.sim.run(stop_time=longer.stop_time, start_values=values)
+        ev = fit.evaluate((1e6, 1e6, 1e6))
+        again = fit.evaluate(PAPER_E)  # the FMUs stayed loaded and sound
+    finally:
+        fit.close()
+    assert "left +-1 m: the loop diverges" in ev.error
+    survived = 2.0 - ev.value / FAILED_FITNESS  # failed_evaluation: FAILED_FITNESS (2 - completed)
+    t_unwatched = float(unwatched.data["time"][-1])
+    assert "is not finite" in unwatched.error and 0.0 < survived * longer.stop_time < t_unwatched
+    d = unwatched.data
+    crossed = np.argmax(~((np.abs(d["vessel.travel"]) <= DIVERGENCE_BOUND)
+                          & (np.abs(d["vessel.zu"] - d["wave.w"]) <= DIVERGENCE_BOUND)))  # fmt: skip
+    # stopped within one watch period (200 base steps) after the first value beyond the bound
+    assert d["time"][crossed] <= survived * longer.stop_time <= d["time"][crossed] + 200 * longer.base_step + 1e-9
+    assert again.error is None and again.value < 3
 
 
 def test_a_worker_builds_its_backend_once_and_reuses_it(settings):

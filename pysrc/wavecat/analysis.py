@@ -16,17 +16,21 @@ RMS(zs - w) where the text and the reported fitness 1.04732 mean RMS(zs'') and R
     each ratio < 1                                                                         (21)
 
 Penalty (the paper only says the value is "punished to make it far away from the minimum"):
-an infeasible candidate gets ``O + PENALTY * (1 + violation)``, with ``violation`` the sum of
-the ratio excesses ``max(0, r_i - 1)`` plus, for eq (20), the distance in decades outside the
-bounds. Since every feasible O is below 3 and every infeasible value is above PENALTY = 10,
-every infeasible candidate ranks behind every feasible one, and among infeasible ones the
-less-violating rank first, which guides the population towards feasibility. Non-finite RMS
-values (a failed evaluation) get ``FAILED_FITNESS``.
+an infeasible candidate gets ``PENALTY * (1 + log1p(m / PENALTY))`` with the raw measure
+``m = O + PENALTY * violation``, ``violation`` the sum of the ratio excesses ``max(0, r_i - 1)``
+plus, for eq (20), the distance in decades outside the bounds. The order is monotone in three
+bands (`fitness_band`): every feasible O is below 3; every infeasible finished candidate lies in
+[PENALTY, INFEASIBLE_MAX) = [10, 7110), graded by m (the logarithm keeps an m of 1e94, a loop that
+diverges slowly but survives the window, inside the band); every failed evaluation (non-finite
+statistics, or a co-simulation that stopped, `wavecat.tuning.failed_evaluation`) lies in
+[FAILED_FITNESS, 2 FAILED_FITNESS). The GA ranks by fitness (rank scaling), so only this order
+matters: infeasible candidates guide the population towards feasibility by how far they miss.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from typing import NamedTuple
 
 import numpy as np
@@ -39,6 +43,7 @@ from .plant import OUTPUTS, PlantModel, state_space
 __all__ = [
     "PENALTY",
     "FAILED_FITNESS",
+    "INFEASIBLE_MAX",
     "E_BOUNDS",
     "RmsResult",
     "Fitness",
@@ -48,6 +53,7 @@ __all__ = [
     "stationary_rms",
     "reduction_pct",
     "fitness",
+    "fitness_band",
     "analyze",
     "kp_sweep",
 ]
@@ -57,6 +63,9 @@ PENALTY = 10.0
 
 FAILED_FITNESS = 1.0e6
 """Fitness of a candidate whose evaluation produced non-finite statistics."""
+
+INFEASIBLE_MAX = PENALTY * (1.0 + math.log1p(sys.float_info.max / PENALTY)) * (1.0 + 1e-12)
+"""Above every infeasible fitness (about 7110) and below FAILED_FITNESS."""
 
 E_BOUNDS = (0.01, 1.0e6)
 """Eq (20): open bounds of each weighting coefficient e1, e2, e3."""
@@ -177,10 +186,20 @@ def fitness(passive: RmsResult, controlled: RmsResult, e: tuple[float, float, fl
             if not (lo < ei < hi):
                 feasible = False
                 violation += abs(math.log10(ei / (lo if ei <= lo else hi))) if ei > 0 else math.inf
-    value = objective if feasible else objective + PENALTY * (1.0 + violation)
-    if not math.isfinite(value):
-        value = FAILED_FITNESS
+    if feasible:
+        value = objective
+    else:
+        measure = objective + PENALTY * violation
+        value = PENALTY * (1.0 + math.log1p(measure / PENALTY)) if math.isfinite(measure) else FAILED_FITNESS
     return Fitness(value, objective, tuple(float(r) for r in ratios), feasible)
+
+
+def fitness_band(value: float) -> str:
+    """Which band of the monotone order a fitness value lies in: 'feasible' (< PENALTY),
+    'infeasible' ([PENALTY, INFEASIBLE_MAX)) or 'failed' (>= FAILED_FITNESS)."""
+    if value < PENALTY:
+        return "feasible"
+    return "infeasible" if value < INFEASIBLE_MAX else "failed"
 
 
 def analyze(scenario: Scenario | None = None) -> Analysis:

@@ -44,6 +44,8 @@ __all__ = [
     "SearchSpace",
     "Evaluation",
     "failed_evaluation",
+    "DIVERGENCE_BOUND",
+    "diverging",
     "AnalyticFitness",
     "DeResult",
     "differential_evolution",
@@ -95,6 +97,23 @@ class Evaluation(NamedTuple):
     @property
     def value(self) -> float:
         return self.fitness.value
+
+
+DIVERGENCE_BOUND = 1.0
+"""[m] A co-simulated candidate whose suspension travel zs - zu or pontoon displacement zu - w
+leaves +-1 m is diverging: that is four radii of the pontoon (R = 0.25 m) and over 400 times the
+largest stationary RMS travel of any stable candidate (about 2 mm). Its co-simulation is stopped
+there (`diverging`) and it fails with the fraction of the window it survived."""
+
+
+def diverging(travel: np.ndarray, pontoon: np.ndarray) -> str | None:
+    """None while |travel| and |pontoon| stay within `DIVERGENCE_BOUND`; otherwise a message
+    naming the first value that left it (a NaN leaves it too)."""
+    for name, x in (("suspension travel zs - zu", travel), ("pontoon displacement zu - w", pontoon)):
+        bad = ~(np.abs(x) <= DIVERGENCE_BOUND)
+        if bad.any():
+            return f"{name} = {float(x[np.argmax(bad)]):.3g} m left +-{DIVERGENCE_BOUND:g} m: the loop diverges"
+    return None
 
 
 def failed_evaluation(e: Sequence[float], error: str, seconds: float = 0.0, completed: float = 0.0) -> Evaluation:
