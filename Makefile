@@ -49,7 +49,7 @@ test: venv fmus
 # analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
 # same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/, and
 # the paper's GA (Table 2) over FMU co-simulations for both presets: Figures 15-17 and the RMS table
-# against the paper's values in $(OUT)/optimize-<preset>/ (about a minute each on 2 cores); the
+# against the paper's values in $(OUT)/optimize-<preset>/ (about 30 s each on 2 cores); the
 # gas-spring pontoon's Figures 8, 11 (synthetic test data) and 12, the pneumatic actuator-lag study,
 # and the three shipped systems as self-contained .ssp archives (SSP 1.0, FMUs inside) in $(OUT)/.
 run: venv fmus
