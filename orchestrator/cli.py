@@ -196,7 +196,8 @@ def _add_pontoon_parser(sub) -> None:
         for f in dataclasses.fields(GasSpringParams):
             q.add_argument(f"--{f.name}", type=_finite, default=None, metavar="X",
                            help=f"{f.metadata['doc']} [{f.metadata['unit']}] (default {f.default:g})")  # fmt: skip
-        q.add_argument("--geometry", default="closed", help=f"{' or '.join(GEOMETRIES)} (default closed)")
+        q.add_argument("--geometry", default=None,
+                       help=f"{' or '.join(GEOMETRIES)} (default closed, or a compression test's own)")  # fmt: skip
         q.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
         q.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -233,15 +234,19 @@ def _add_pontoon_parser(sub) -> None:
     q.set_defaults(func=_cmd_pontoon_lag)
 
 
-def _spring(args: argparse.Namespace):
+def _spring(args: argparse.Namespace, base: dict | None = None):
+    """The pontoon of the options; `base` (a compression test's own parameters) fills those not given."""
     import dataclasses
 
     from wavecat.gasspring import GasSpring, GasSpringParams
 
-    values = {f.name: getattr(args, f.name) for f in dataclasses.fields(GasSpringParams)
-              if getattr(args, f.name) is not None}  # fmt: skip
+    base = dict(base or {})
+    geometry = args.geometry or base.pop("geometry", None) or "closed"
+    base.pop("geometry", None)
+    values = {**base, **{f.name: getattr(args, f.name) for f in dataclasses.fields(GasSpringParams)
+                         if getattr(args, f.name) is not None}}  # fmt: skip
     try:
-        return GasSpring(GasSpringParams(**values), args.geometry)
+        return GasSpring(GasSpringParams(**values), geometry)
     except ParameterError as exc:
         raise _UsageError(f"--{exc.field} {exc.value:g}: invalid value, must be a finite number in {exc.valid}"
                           + (f" [{exc.unit}]" if exc.unit else "")) from None  # fmt: skip
@@ -326,25 +331,33 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
 def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
     from wavecat.gasspring import compare_measured
 
-    from .curves import measured_dict, read_compression_test, write_measured_comparison
+    from .curves import (
+        measured_dict,
+        read_compression_test,
+        read_test_header,
+        spring_label,
+        write_measured_comparison,
+    )
 
-    spring = _spring(args)
     try:
         x, f = read_compression_test(args.measured)
+        header = read_test_header(args.measured)
     except ValueError as exc:
         raise _UsageError(str(exc)) from None
+    spring = _spring(args, header.parameters)  # the test's own pontoon, unless an option says otherwise
     if x[-1] > spring.x_max:
         raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
                           f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
     cmp = _solved(lambda: compare_measured(spring, x, f), "the comparison", _spring_given(args))
-    paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem)
-    d = measured_dict(cmp)
+    paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem, synthetic=header.synthetic)
+    d = measured_dict(cmp, spring, header.synthetic)
     if args.json:
         print(json.dumps({**d, "files": {k: str(v) for k, v in paths.items()}}))
         return 0
-    print(f"{args.measured}: {d['points']} points; max absolute error {d['max_abs_error_N']:.3f} N at "
-          f"{d['at_compression_mm']:g} mm, max relative error {d['max_rel_error_pct']:.2f} % at "
-          f"{d['rel_at_compression_mm']:g} mm (paper's rig: 84.278 N, 10.5 %)")  # fmt: skip
+    kind = "synthetic test data" if header.synthetic else "measured"
+    print(f"{args.measured} ({kind}; model: {spring_label(spring)}): {d['points']} points; max absolute error "
+          f"{d['max_abs_error_N']:.3f} N at {d['at_compression_mm']:g} mm, max relative error "
+          f"{d['max_rel_error_pct']:.2f} % at {d['rel_at_compression_mm']:g} mm (paper's rig: 84.278 N, 10.5 %)")  # fmt: skip
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0
 

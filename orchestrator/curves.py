@@ -9,10 +9,11 @@ file (CSV, columns compression [mm] and force [N]) with line-numbered errors, an
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from wavecat.gasspring import GasSpring, MeasuredComparison
 from wavecat.pontoon import default_static_load
 
 __all__ = ["REPORT_COMPRESSIONS_MM", "CompressionFileError", "pontoon_curves", "read_compression_test",
+           "read_test_header", "CompressionTestHeader", "spring_label",
            "write_measured_comparison", "measured_dict"]  # fmt: skip
 
 REPORT_COMPRESSIONS_MM = (5.0, 10.0, 20.0, 40.0, 60.0)
@@ -31,6 +33,58 @@ class CompressionFileError(ValueError):
     def __init__(self, path: Path | str, line: int, problem: str):
         self.path, self.line, self.problem = str(path), line, problem
         super().__init__(f"{path}:{line}: {problem}")
+
+
+PARAMETERS_PREFIX = "# wavecat-parameters:"
+
+
+class CompressionTestHeader(NamedTuple):
+    """What the comment lines of a compression test say about it (`read_test_header`)."""
+
+    synthetic: bool  #: a comment says SYNTHETIC: generated data, not a measurement
+    parameters: dict[str, Any]  #: the pontoon the test was made with (GasSpringParams fields, geometry)
+
+
+def read_test_header(path: Path | str) -> CompressionTestHeader:
+    """The comment lines of a compression test.
+
+    ``# wavecat-parameters: p0=20000 R=0.25 a=0.12 L=1.2 geometry=paper`` names the pontoon the test
+    was made with: the comparison uses it unless an option overrides a value. A comment with the
+    word SYNTHETIC marks generated data (the figure then says so).
+
+    Raises
+    ------
+    CompressionFileError
+        An unknown parameter or a value that is not a finite number.
+    """
+    from wavecat.gasspring import GasSpringParams
+
+    path = Path(path)
+    fields = {f.name for f in dataclasses.fields(GasSpringParams)}
+    synthetic, params = False, {}
+    for n, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+        text = line.strip()
+        if not text.startswith("#"):
+            continue
+        synthetic = synthetic or "SYNTHETIC" in text
+        if not text.startswith(PARAMETERS_PREFIX):
+            continue
+        for token in text[len(PARAMETERS_PREFIX) :].split():
+            key, sep, value = token.partition("=")
+            if key == "geometry" and sep:
+                params["geometry"] = value
+                continue
+            if key not in fields or not sep:
+                raise CompressionFileError(path, n, f"unknown pontoon parameter {token!r}: use key=value with "
+                                           f"{', '.join(sorted(fields))} or geometry")  # fmt: skip
+            try:
+                number = float(value)
+            except ValueError:
+                number = math.nan
+            if not math.isfinite(number):
+                raise CompressionFileError(path, n, f"pontoon parameter {key} = {value!r} is not a finite number")
+            params[key] = number
+    return CompressionTestHeader(synthetic, params)
 
 
 def read_compression_test(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
@@ -147,20 +201,34 @@ def pontoon_curves(spring: GasSpring, out: Path, load: float | None = None, x_ma
     }
 
 
-def write_measured_comparison(spring: GasSpring, cmp: MeasuredComparison, out: Path, name: str) -> dict[str, Path]:
-    """Figure 11 (model and measured force vs compression) as PNG, and the errors as JSON."""
+def write_measured_comparison(spring: GasSpring, cmp: MeasuredComparison, out: Path, name: str,
+                              synthetic: bool = False) -> dict[str, Path]:  # fmt: skip
+    """Figure 11 (the model's and the test's force vs compression) as PNG, and the errors with the
+    model's parameters as JSON; `synthetic` data are labelled as such, not as a measurement."""
     from .plots import plot_measured_comparison
 
     out.mkdir(parents=True, exist_ok=True)
     paths = {"figure11": out / f"figure11_{name}.png", "json": out / f"figure11_{name}.json"}
     xs = np.linspace(0.0, min(spring.x_max, 1.05 * float(cmp.compression.max())), 200)
-    plot_measured_comparison(xs, [spring.force(x) for x in xs], cmp, paths["figure11"], label=f"measured: {name}")
-    paths["json"].write_text(json.dumps(measured_dict(cmp), indent=2))
+    label = f"synthetic test data (not a measurement): {name}" if synthetic else f"measured: {name}"
+    plot_measured_comparison(xs, [spring.force(x) for x in xs], cmp, paths["figure11"], label=label,
+                             model_label=f"model, eqs (5)-(13), {spring_label(spring)}")  # fmt: skip
+    paths["json"].write_text(json.dumps(measured_dict(cmp, spring, synthetic), indent=2))
     return paths
 
 
-def measured_dict(cmp: MeasuredComparison) -> dict[str, Any]:
+def spring_label(spring: GasSpring) -> str:
+    """'paper geometry, p0 = 20 kPa, R = 0.25 m, a = 0.12 m, L = 1.2 m' (figure labels, messages)."""
+    p = spring.params
+    return f"{spring.geometry} geometry, p0 = {p.p0 / 1e3:g} kPa, R = {p.R:g} m, a = {p.a:g} m, L = {p.L:g} m"
+
+
+def measured_dict(cmp: MeasuredComparison, spring: GasSpring | None = None, synthetic: bool = False) -> dict[str, Any]:
+    """The comparison's figures; with `spring`, the model's parameters and geometry too."""
+    model = {} if spring is None else {"model": {**dataclasses.asdict(spring.params), "geometry": spring.geometry}}
     return {
+        "synthetic": synthetic,
+        **model,
         "points": int(cmp.compression.size),
         "max_abs_error_N": cmp.max_abs_error,
         "at_compression_mm": 1e3 * cmp.at_abs,

@@ -85,7 +85,7 @@ UNITS = {
 """Unit -> exponents of the SI base units (FMI UnitDefinitions/BaseUnit)."""
 
 # used by the orchestrator only, never by the bundled library
-_EXCLUDED_REQUIREMENTS = ("matplotlib", "tqdm", "threadpoolctl")
+_EXCLUDED_REQUIREMENTS = ("matplotlib", "tqdm", "threadpoolctl", "packaging")
 
 
 def complete_model_description(xml_text: str, variables: Sequence, description: str | None = None) -> str:

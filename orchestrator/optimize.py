@@ -645,7 +645,7 @@ def run_optimize(
         rows.append({"generation": g, "evaluations": (rows[-1]["evaluations"] if rows else 0) + len(evs),
                      "best": best, "mean": mean, "mean_feasible": float(np.mean(ok)) if ok else math.nan,
                      "e1": float(e[0]), "e2": float(e[1]), "e3": float(e[2]),
-                     "feasible_fraction": float(np.mean([ev.fitness.feasible for ev in evs])),
+                     "feasible_fraction": len(ok) / len(scores) if len(scores) else math.nan,  # the population
                      "failed": sum(ev.error is not None for ev in evs),
                      "seconds": seconds_before + time.perf_counter() - started})  # fmt: skip
         if progress:

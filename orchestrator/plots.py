@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from wavecat.analysis import KpSweep  # noqa: E402
 
@@ -116,6 +117,7 @@ def plot_convergence(best, mean_feasible, path: Path, title: str = "", penalty: 
         ax.plot(g[~ok], np.full((~ok).sum(), lo), "x", color="C3", ms=8,
                 label="no feasible candidate (all penalised)")  # fmt: skip
     ax.set_xlabel("generation")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("fitness O, eq (19)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
@@ -171,12 +173,13 @@ def plot_gas_spring(xs, F, k, p0s, k_eq, k_fixed, eq, load, path8: Path, path12:
     return Path(path8), Path(path12)
 
 
-def plot_measured_comparison(xs, F_model, cmp, path: Path, label: str = "measured") -> Path:
-    """Figure 11: model force and measured force vs compression."""
+def plot_measured_comparison(xs, F_model, cmp, path: Path, label: str = "measured",
+                             model_label: str = "model, eqs (5)-(13)") -> Path:  # fmt: skip
+    """Figure 11: model force and the compression test's force vs compression."""
     import numpy as np
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    ax.plot(1e3 * np.asarray(xs), F_model, label="model, eqs (5)-(13)", color="C0")
+    ax.plot(1e3 * np.asarray(xs), F_model, label=model_label, color="C0")
     ax.plot(1e3 * cmp.compression, cmp.measured, "o", ms=4, label=label, color="C1")
     ax.set_xlabel("compression x [mm]")
     ax.set_ylabel("vertical force F [N]")

@@ -275,6 +275,14 @@ def test_cli_analytic_run_json_and_files(tmp_path):
     assert s["evaluations"] == 100 + 3 * 90 and math.isfinite(s["fitness"])
     for name in ("optimize.json", "optimize.md", "figure15.png", "generations.csv", "evaluations.csv", "config.json"):
         assert (tmp_path / name).is_file(), name
+    # feasible_fraction counts the whole population, as mean_feasible does: both agree in every generation
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "generations.csv").open()))
+    assert len(rows) == 4
+    for row in rows:
+        fraction, mean = float(row["feasible_fraction"]), float(row["mean_feasible"] or "nan")
+        assert 0.0 <= fraction <= 1.0 and (fraction > 0) == math.isfinite(mean), row
 
 
 def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(settings):

@@ -33,13 +33,44 @@ def test_compare_reports_the_errors_of_the_model(repo, tmp_path, capsys):
     res = json.loads(capsys.readouterr().out)
     data = np.array([[float(v) for v in line.split(",")] for line in path.read_text().splitlines()
                      if line and line[0].isdigit()])  # fmt: skip
-    g = GasSpring()
+    # the file's own pontoon (its "# wavecat-parameters:" line), as its header says it was made
+    g = GasSpring(GasSpringParams(p0=20000.0, R=0.25, a=0.12, L=1.2), "paper")
+    assert res["synthetic"] is True and res["model"]["geometry"] == "paper" and res["model"]["p0"] == 20000.0
     err = np.abs(np.array([g.force(x / 1e3) for x in data[:, 0]]) - data[:, 1])
     assert res["points"] == len(data) and res["max_abs_error_N"] == pytest.approx(err.max(), rel=1e-12)
     counted = np.abs(data[:, 1]) >= 0.05 * np.abs(data[:, 1]).max()
     assert res["max_rel_error_pct"] == pytest.approx(100 * (err / np.abs(data[:, 1]))[counted].max(), rel=1e-12)
     assert (tmp_path / "figure11_compression_test_synthetic.png").stat().st_size > 0
     assert "SYNTHETIC" in path.read_text().splitlines()[0]
+    # its 3 % stiffening, 1 + 0.03 tanh(x / 30 mm), bounds the error at the file's parameters
+    assert err.max() <= 0.03 * np.abs(data[:, 1]).max() + 4 * 4.0
+
+
+def test_compare_options_override_the_files_parameters(repo, tmp_path, capsys):
+    path = repo / SYNTHETIC
+    args = ["pontoon", "compare", "--measured", str(path), "--out", str(tmp_path), "--json"]
+    assert main([*args, "--p0", "24860", "--geometry", "closed"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    data = np.array([[float(v) for v in line.split(",")] for line in path.read_text().splitlines()
+                     if line and line[0].isdigit()])  # fmt: skip
+    g = GasSpring()  # the defaults: p0 = 24860 Pa, closed geometry; R, a, L from the file equal them
+    err = np.abs(np.array([g.force(x / 1e3) for x in data[:, 0]]) - data[:, 1])
+    assert res["model"]["p0"] == 24860.0 and res["model"]["geometry"] == "closed"
+    assert res["max_abs_error_N"] == pytest.approx(err.max(), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "line, says",
+    [("# wavecat-parameters: q=1", "unknown pontoon parameter 'q=1'"),
+     ("# wavecat-parameters: p0=abc", "p0 = 'abc' is not a finite number"),
+     ("# wavecat-parameters: p0=nan", "p0 = 'nan' is not a finite number")],
+)  # fmt: skip
+def test_a_bad_parameters_line_exits_2_with_the_line(tmp_path, capsys, line, says):
+    f = tmp_path / "test.csv"
+    f.write_text(f"{line}\ncompression [mm],force [N]\n1,2\n")
+    assert main(["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "test.csv:1:" in err and says in err
 
 
 @pytest.mark.parametrize(
