@@ -357,7 +357,8 @@ def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
     kind = "synthetic test data" if header.synthetic else "measured"
     print(f"{args.measured} ({kind}; model: {spring_label(spring)}): {d['points']} points; max absolute error "
           f"{d['max_abs_error_N']:.3f} N at {d['at_compression_mm']:g} mm, max relative error "
-          f"{d['max_rel_error_pct']:.2f} % at {d['rel_at_compression_mm']:g} mm (paper's rig: 84.278 N, 10.5 %)")  # fmt: skip
+          f"{d['max_rel_error_pct']:.2f} % at {d['rel_at_compression_mm']:g} mm "
+          "(paper's rig: 84.278 N, 10.5 %)")  # fmt: skip
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0
 
