@@ -1,5 +1,6 @@
 """Packaging: one distribution `wavecat`; orchestrator/ installed as wavecat.orchestrator."""
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -15,6 +16,14 @@ def test_editable_install_maps_both_folders(repo: Path):
 
 
 def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
+    # built from a copy: setuptools writes build/ and *.egg-info beside the sources it builds
+    source = tmp_path / "source"
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy2(repo / name, source / name)
+    for folder in ("pysrc", "orchestrator"):
+        shutil.copytree(repo / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyc"))
+    build_before = sorted(p.name for p in (repo / "build").iterdir()) if (repo / "build").is_dir() else []
     wheels = tmp_path / "wheels"
     subprocess.run(
         [
@@ -27,7 +36,7 @@ def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
             "--no-build-isolation",
             "-w",
             str(wheels),
-            str(repo),
+            str(source),
         ],
         check=True,
         cwd=tmp_path,
@@ -63,3 +72,5 @@ def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
     lines = proc.stdout.splitlines()
     assert lines[0].startswith(str(target)) and lines[1].startswith(str(target))
     assert '"reduction_pct"' in lines[2]
+    after = sorted(p.name for p in (repo / "build").iterdir()) if (repo / "build").is_dir() else []
+    assert after == build_before  # no build/lib, build/bdist.* left in the checkout
