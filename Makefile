@@ -7,13 +7,15 @@ OUT    ?= results
 WORKERS ?= 2
 
 FMU_DIR := build/fmus
-FMU_NAMES := WaveSource PontoonGasSpring VesselPlant LqrController
+# The FMUs and the packed systems: the rows of orchestrator/registry.py (one per line), read here.
+LP := (
+FMU_NAMES := $(shell sed -n 's/^ *FmuEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/registry.py)
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
-PACKED_NAMES := SemiActiveCatamaran PassiveCatamaran
+PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/registry.py)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable test run bench lint clean regression regression-update modelica fuzz
+.PHONY: venv fmus fmus-portable list-fmus test run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -35,6 +37,10 @@ $(FMUS) &: $(FMU_SOURCES) $(STAMP)
 
 $(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/native/*.c orchestrator/systems/*.ssd)
 	$(PY) -m wavecat.orchestrator.pack --out $(FMU_DIR)
+
+# The names of the FMUs and of the packed systems, as the Makefile reads them from the registry.
+list-fmus:
+	@echo $(FMU_NAMES) $(PACKED_NAMES)
 
 # The four FMUs and the packed ones with a Python runtime inside (resources/python): they run on a
 # Linux x86-64 machine without Python (glibc no older than this one's); sizes and instantiate

@@ -36,13 +36,19 @@ def _median_seconds(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-_FMU_IO = {
-    "NullSlave": (("u",), ("y",)),
-    "WaveSource": ((), ("w", "w_dot")),
-    "PontoonGasSpring": (("w", "zu", "U_cmd"), ("F", "U_act", "compression")),
-    "VesselPlant": (("F",), ("zs", "zu", "zs_dot", "zu_dot", "zs_ddot", "travel")),
-    "LqrController": (("zs_dot", "zu_dot", "zs", "zu", "w"), ("U_cmd",)),
-}
+def _fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
+    """Per FMU of the registry: the inputs it takes and the outputs it gives in the semi-active
+    loop (what the master sets and reads each step); the do-nothing FMU's u and y."""
+    from .registry import FMUS
+    from .systems import connections
+
+    cons = connections(controlled=True)
+    io = {"NullSlave": (("u",), ("y",))}
+    for name, entry in FMUS.items():
+        ins = tuple(dict.fromkeys(i for _, _, end, i in cons if end == entry.component))
+        outs = tuple(dict.fromkeys(o for start, o, _, _ in cons if start == entry.component))
+        io[name] = (ins, outs)
+    return io
 
 
 def _null_fmu(out_dir: Path) -> Path:
@@ -55,7 +61,7 @@ def _null_fmu(out_dir: Path) -> Path:
 def fmu_costs(fmu_dir: Path, n: int, reps: int) -> dict:
     """Microseconds per doStep, and per setReal(inputs) + doStep + getReal(outputs), via FMU2Slave."""
     paths = {"NullSlave": _null_fmu(fmu_dir / "bench")}
-    paths.update({name: fmu_dir / f"{name}.fmu" for name in _FMU_IO if name != "NullSlave"})
+    paths.update({name: fmu_dir / f"{name}.fmu" for name in _fmu_io() if name != "NullSlave"})
     out = {name: _fmu_cost(name, path, n, reps) for name, path in paths.items()}
     base = out["NullSlave"]["set_doStep_get_us"]
     for v in out.values():
@@ -69,7 +75,7 @@ def _fmu_cost(name: str, path: Path, n: int, reps: int) -> dict:
 
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    ins, outs = _FMU_IO[name]
+    ins, outs = _fmu_io()[name]
     vin, vout = [vr[v] for v in ins], [vr[v] for v in outs]
     values = [0.001] * len(vin)
     unzip = extract(str(path))

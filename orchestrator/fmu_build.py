@@ -36,6 +36,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
+from .registry import FMUS as REGISTRY
+
 __all__ = [
     "FMUS",
     "UNITS",
@@ -56,13 +58,8 @@ ENGINE_FILE = "wavecat_fmi2_python.so"
 RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
-FMUS = {
-    "WaveSource": "wavecat_fmu_wave_source.py",
-    "PontoonGasSpring": "wavecat_fmu_pontoon.py",
-    "VesselPlant": "wavecat_fmu_vessel.py",
-    "LqrController": "wavecat_fmu_lqr.py",
-}
-"""modelIdentifier -> slave script in fmus/."""
+FMUS = {name: entry.script for name, entry in REGISTRY.items()}
+"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.registry`)."""
 
 UNITS = {
     "kg": {"kg": 1},

@@ -38,15 +38,13 @@ from typing import Any
 
 from . import fmu_build
 from .master import SCHEDULES
+from .registry import PACKED as REGISTRY_PACKED
 from .ssp import System, read_system, write_package
 
 __all__ = ["PACKED", "pack_spec", "pack_system"]
 
-PACKED = {
-    "SemiActiveCatamaran": "semi_active",
-    "PassiveCatamaran": "passive",
-}
-"""The packed FMUs that ``make fmus`` builds: modelIdentifier -> shipped system."""
+PACKED = {name: entry.system for name, entry in REGISTRY_PACKED.items()}
+"""The packed FMUs that ``make fmus`` builds: modelIdentifier -> shipped system (`wavecat.orchestrator.registry`)."""
 
 SLAVE = "wavecat_fmu_packed.py"
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")

@@ -19,6 +19,7 @@ from pathlib import Path
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS
 
+from .registry import by_component
 from .ssp import write_ssd
 
 __all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "components", "connections", "write_systems"]
@@ -31,17 +32,21 @@ STOP_TIME = 60.0
 WAVE_SEED = 1
 
 
+def _source(fmu_prefix: str, component: str) -> str:
+    return f"{fmu_prefix}/{by_component(component).name}.fmu"
+
+
 def components(
     scenario: Scenario, controller_step: float | None, fmu_prefix: str = FMU_PREFIX
 ) -> list[tuple[str, str, float, dict]]:
     """(name, source, step, parameters) of the system; no controller when controller_step is None."""
     v, w, e = scenario.vessel, scenario.wave, scenario.weights
     comps = [
-        ("wave", f"{fmu_prefix}/WaveSource.fmu", BASE_STEP, {"f0": w.f0, "G0": w.G0, "v": w.v, "seed": WAVE_SEED}),
-        ("pontoon", f"{fmu_prefix}/PontoonGasSpring.fmu", BASE_STEP, {"kp": v.kp}),
+        ("wave", _source(fmu_prefix, "wave"), BASE_STEP, {"f0": w.f0, "G0": w.G0, "v": w.v, "seed": WAVE_SEED}),
+        ("pontoon", _source(fmu_prefix, "pontoon"), BASE_STEP, {"kp": v.kp}),
         (
             "vessel",
-            f"{fmu_prefix}/VesselPlant.fmu",
+            _source(fmu_prefix, "vessel"),
             BASE_STEP,
             {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, "zs_start": 0.0},
         ),  # fmt: skip
@@ -49,7 +54,7 @@ def components(
     if controller_step is not None:
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
                   "kp": v.kp, "f0": w.f0}  # fmt: skip
-        comps.append(("controller", f"{fmu_prefix}/LqrController.fmu", controller_step, design))
+        comps.append(("controller", _source(fmu_prefix, "controller"), controller_step, design))
     return comps
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 import wavecat  # noqa: F401  - the installed package first, before any FMU is loaded (docs/fmus.md)
+from wavecat.orchestrator.registry import FMUS
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -17,7 +18,7 @@ def repo() -> Path:
     return REPO
 
 
-FMU_NAMES = ("WaveSource", "PontoonGasSpring", "VesselPlant", "LqrController")
+FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.registry: one row per FMU
 
 
 @pytest.fixture(scope="session")

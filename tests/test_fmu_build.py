@@ -150,3 +150,11 @@ def test_direct_feedthrough_declarations(fmus):
     assert deps("LqrController") == {"U_cmd": sorted(["zs_dot", "zu_dot", "zs", "zu", "w"])}
     assert all(d == [] for d in deps("VesselPlant").values())  # no algebraic loop through the plant
     assert all(d == [] for d in deps("WaveSource").values())
+
+
+def test_the_makefile_reads_its_fmu_lists_from_the_registry(repo):
+    from wavecat.orchestrator.registry import FMUS, PACKED
+
+    out = subprocess.run(["make", "-s", "--no-print-directory", "list-fmus"], cwd=repo, capture_output=True,
+                         text=True, check=True).stdout.split()  # fmt: skip
+    assert out == [*FMUS, *PACKED]

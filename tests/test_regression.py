@@ -54,3 +54,11 @@ def test_a_failure_writes_a_plot(fmu_dir, systems_dir, tmp_path, monkeypatch):
     assert [d.variable for d in results["VesselPlant"] if not d.ok] == ["zs"]
     assert (tmp_path / "VesselPlant_zs.png").stat().st_size > 0
     assert np.isfinite(results["VesselPlant"][0].worst)
+
+
+def test_every_fmu_of_the_registry_has_a_regression_scenario_and_every_fmu_scenario_names_one():
+    from wavecat.orchestrator.registry import FMUS
+    from wavecat.orchestrator.regression import SCENARIOS
+
+    fmu_targets = {s.target for s in SCENARIOS.values() if s.kind == "fmu"}
+    assert fmu_targets == set(FMUS)

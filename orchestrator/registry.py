@@ -1,0 +1,51 @@
+"""The wavecat FMUs in one table: everything that lists them reads it.
+
+Adding an FMU is one slave script in fmus/ plus one `FmuEntry` here. The build
+(`wavecat.orchestrator.fmu_build`), the Makefile (which reads the names of the rows below with
+sed, so keep one ``FmuEntry("Name", ...)`` per line), the test fixtures, the shipped systems
+(`wavecat.orchestrator.systems`) and the benchmark (`wavecat.orchestrator.bench`) take their lists
+from `FMUS`; the regression (`wavecat.orchestrator.regression`) must hold a scenario for each (a
+test checks it). The packed FMUs of ``make fmus`` (`wavecat.orchestrator.pack`) are in `PACKED`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+__all__ = ["FmuEntry", "FMUS", "PackedEntry", "PACKED", "by_component"]
+
+
+class FmuEntry(NamedTuple):
+    """One FMU built by ``make fmus``."""
+
+    name: str  #: modelIdentifier and file name (<name>.fmu)
+    script: str  #: its pythonfmu slave script in fmus/
+    component: str  #: its component name in the shipped systems
+
+
+class PackedEntry(NamedTuple):
+    """One shipped system packed into one FMU by ``make fmus`` (wavecat pack)."""
+
+    name: str  #: modelIdentifier and file name
+    system: str  #: the shipped system (orchestrator/systems/<system>.ssd)
+
+
+FMUS: dict[str, FmuEntry] = {e.name: e for e in (
+    FmuEntry("WaveSource", "wavecat_fmu_wave_source.py", "wave"),
+    FmuEntry("PontoonGasSpring", "wavecat_fmu_pontoon.py", "pontoon"),
+    FmuEntry("VesselPlant", "wavecat_fmu_vessel.py", "vessel"),
+    FmuEntry("LqrController", "wavecat_fmu_lqr.py", "controller"),
+)}  # fmt: skip
+
+PACKED: dict[str, PackedEntry] = {e.name: e for e in (
+    PackedEntry("SemiActiveCatamaran", "semi_active"),
+    PackedEntry("PassiveCatamaran", "passive"),
+)}  # fmt: skip
+
+
+def by_component(component: str) -> FmuEntry:
+    """The FMU that plays `component` in the shipped systems."""
+    for entry in FMUS.values():
+        if entry.component == component:
+            return entry
+    raise KeyError(f"no FMU plays the component {component!r}: components {[e.component for e in FMUS.values()]}")
