@@ -7,13 +7,13 @@ OUT    ?= results
 WORKERS ?= 2
 
 FMU_DIR := build/fmus
-# The FMUs and the packed systems: the rows of orchestrator/registry.py (one per line), read here.
+# The FMUs and the packed systems: the rows of orchestrator/cosim/registry.py (one per line), read here.
 LP := (
-FMU_NAMES := $(shell sed -n 's/^ *FmuEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/registry.py)
+FMU_NAMES := $(shell sed -n 's/^ *FmuEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/cosim/registry.py)
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
-PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/registry.py)
+PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/cosim/registry.py)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
-FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/fmu_build.py pyproject.toml
+FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/cosim/fmu_build.py pyproject.toml
 
 .PHONY: venv fmus fmus-portable list-fmus test run bench lint clean regression regression-update modelica fuzz
 
@@ -33,10 +33,10 @@ $(STAMP): pyproject.toml
 fmus: $(FMUS) $(PACKED)
 
 $(FMUS) &: $(FMU_SOURCES) $(STAMP)
-	$(PY) -m wavecat.orchestrator.fmu_build --out $(FMU_DIR)
+	$(PY) -m wavecat.orchestrator.cosim.fmu_build --out $(FMU_DIR)
 
-$(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/native/*.c orchestrator/systems/*.ssd)
-	$(PY) -m wavecat.orchestrator.pack --out $(FMU_DIR)
+$(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/*/*.py orchestrator/cosim/c/*.c orchestrator/systems/*.ssd)
+	$(PY) -m wavecat.orchestrator.cosim.pack --out $(FMU_DIR)
 
 # The names of the FMUs and of the packed systems, as the Makefile reads them from the registry.
 list-fmus:
@@ -46,7 +46,7 @@ list-fmus:
 # Linux x86-64 machine without Python (glibc no older than this one's); sizes and instantiate
 # times in build/fmus-portable/report.md.
 fmus-portable: venv fmus
-	$(PY) -m wavecat.orchestrator.portable --fmus $(FMU_DIR) --out build/fmus-portable --report
+	$(PY) -m wavecat.orchestrator.cosim.portable --fmus $(FMU_DIR) --out build/fmus-portable --report
 
 test: venv fmus
 	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest
@@ -79,11 +79,11 @@ modelica: venv
 
 # Co-simulation regression against tests/regression (also part of make test: tests/test_regression.py).
 regression: venv fmus
-	$(PY) -m wavecat.orchestrator.regression check --fmus $(FMU_DIR) --plots $(OUT)/regression
+	$(PY) -m wavecat.orchestrator.studies.regression check --fmus $(FMU_DIR) --plots $(OUT)/regression
 
 # The only way to change the references: recompute and rewrite them (review the diff before committing).
 regression-update: venv fmus
-	$(PY) -m wavecat.orchestrator.regression update --fmus $(FMU_DIR)
+	$(PY) -m wavecat.orchestrator.studies.regression update --fmus $(FMU_DIR)
 
 # The long fuzz of the FMUs (tests/fuzz_harness.py): the whole grid of values x variables x phases
 # and random call sequences in a C host (env -i) and a Python host, the table in $(OUT)/fuzz/;
@@ -93,7 +93,7 @@ fuzz: venv fmus
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/test_fmu_fuzz.py
 
 bench: venv fmus
-	$(PY) -m wavecat.orchestrator.bench --out $(OUT)/bench --fmus $(FMU_DIR)
+	$(PY) -m wavecat.orchestrator.studies.bench --out $(OUT)/bench --fmus $(FMU_DIR)
 
 lint: venv
 	$(VENV)/bin/ruff check pysrc orchestrator fmus tests

@@ -264,7 +264,7 @@ def _spring_given(args: argparse.Namespace) -> str:
 
 
 def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
-    from .curves import pontoon_curves
+    from .studies.curves import pontoon_curves
 
     spring = _spring(args)
     try:
@@ -289,9 +289,9 @@ def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
 
 
 def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
-    from .lag import DEFAULT_CONDUCTANCES, actuator_lag_study, lag_markdown, write_lag_study
-    from .ssp import SystemDescriptionError
-    from .systems import SYSTEMS_DIR
+    from .cosim.shipped_systems import SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError
+    from .studies.lag import DEFAULT_CONDUCTANCES, actuator_lag_study, lag_markdown, write_lag_study
 
     if args.mode not in ("gas", "linear"):
         raise _UsageError(f"--mode {args.mode}: must be gas or linear")
@@ -331,7 +331,7 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
 def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
     from wavecat.gasspring import compare_measured
 
-    from .curves import (
+    from .studies.curves import (
         measured_dict,
         read_compression_test,
         read_test_header,
@@ -367,7 +367,7 @@ def _add_optimize_parser(sub) -> None:
     from wavecat.analysis import E_BOUNDS
     from wavecat.ga import GaOptions
 
-    from .optimize import BACKENDS, METHODS, CosimSettings
+    from .studies.optimize import BACKENDS, METHODS, CosimSettings
 
     ga, cs = GaOptions(), CosimSettings()
     p = sub.add_parser(
@@ -447,9 +447,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     from wavecat.ga import GaOptions
 
-    from .optimize import CosimSettings, Interrupted, OptimizeConfig, run_optimize, write_report
-    from .ssp import SystemDescriptionError, read_system
-    from .systems import SYSTEMS_DIR
+    from .cosim.shipped_systems import SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError, read_system
+    from .studies.optimize import CosimSettings, Interrupted, OptimizeConfig, run_optimize, write_report
 
     overrides = ()
     if args.set:
@@ -533,7 +533,7 @@ def _option_names(message: str) -> str:
 
 
 def _add_cosim_options(p: argparse.ArgumentParser) -> None:
-    from .master import SCHEDULES
+    from .cosim.master import SCHEDULES
 
     p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                    help="start value of a variable (repeatable), e.g. controller.e1=1000")  # fmt: skip
@@ -685,7 +685,7 @@ def _cmd_kp_sweep(args: argparse.Namespace) -> int:
         writer.writerow(["kp", "acc_rms", "travel_rms", "pontoon_rms", "force_rms"])
         for row in zip(sweep.kp, sweep.acc, sweep.travel, sweep.pontoon, sweep.force, strict=True):
             writer.writerow([f"{v:.12g}" for v in row])
-    from .plots import plot_kp_sweep  # matplotlib only when a plot is asked for
+    from .studies.plots import plot_kp_sweep  # matplotlib only when a plot is asked for
 
     png_path = plot_kp_sweep(sweep, out / "figure3_kp_sweep.png", kp_nominal=sc.vessel.kp)
     if args.json:
@@ -707,7 +707,7 @@ def _parse_sets(items: Sequence[str]) -> dict[str, dict[str, str]]:
 
 
 def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
-    from .ssp import FMI_INTEGER_MAX, FMI_INTEGER_MIN
+    from .cosim.ssp import FMI_INTEGER_MAX, FMI_INTEGER_MIN
 
     typed: dict[str, dict] = {}
     for comp, values in raw.items():
@@ -739,8 +739,8 @@ def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .ssp import SystemDescriptionError, export_ssp, read_system, schema_problems
-    from .systems import SPECS, SYSTEMS_DIR
+    from .cosim.shipped_systems import SPECS, SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError, export_ssp, read_system, schema_problems
 
     source = SYSTEMS_DIR / f"{args.system}.ssd" if args.system in SPECS else Path(args.system)
     try:
@@ -763,10 +763,10 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_pack(args: argparse.Namespace) -> int:
-    from .master import SCHEDULES
-    from .pack import pack_system
-    from .ssp import SystemDescriptionError, read_system
-    from .systems import SPECS, SYSTEMS_DIR
+    from .cosim.master import SCHEDULES
+    from .cosim.pack import pack_system
+    from .cosim.shipped_systems import SPECS, SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError, read_system
 
     if args.schedule not in SCHEDULES:
         raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
@@ -796,8 +796,8 @@ def _cmd_pack(args: argparse.Namespace) -> int:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from fmpy.util import write_csv
 
-    from .master import SCHEDULES, simulate_system
-    from .ssp import SystemDescriptionError, read_system
+    from .cosim.master import SCHEDULES, simulate_system
+    from .cosim.ssp import SystemDescriptionError, read_system
 
     if args.schedule not in SCHEDULES:
         raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
@@ -843,10 +843,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare_systems, write_comparison
-    from .master import SCHEDULES
-    from .ssp import SystemDescriptionError, read_system
-    from .systems import SYSTEMS_DIR
+    from .cosim.master import SCHEDULES
+    from .cosim.shipped_systems import SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError, read_system
+    from .studies.compare import compare_systems, write_comparison
 
     if args.preset not in PRESETS:
         raise _UsageError(f"--preset {args.preset}: must be one of {', '.join(PRESETS)}")

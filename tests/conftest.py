@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import wavecat  # noqa: F401  - the installed package first, before any FMU is loaded (docs/fmus.md)
-from wavecat.orchestrator.registry import FMUS
+from wavecat.orchestrator.cosim.registry import FMUS
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -18,7 +18,7 @@ def repo() -> Path:
     return REPO
 
 
-FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.registry: one row per FMU
+FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.cosim.registry: one row per FMU
 
 
 @pytest.fixture(scope="session")
@@ -33,7 +33,7 @@ def fmu_dir(tmp_path_factory) -> Path:
         path = Path(given).resolve()
     else:
         path = tmp_path_factory.mktemp("fmus")
-        subprocess.run([sys.executable, "-m", "wavecat.orchestrator.fmu_build", "--out", str(path)], check=True)
+        subprocess.run([sys.executable, "-m", "wavecat.orchestrator.cosim.fmu_build", "--out", str(path)], check=True)
     missing = [n for n in FMU_NAMES if not (path / f"{n}.fmu").is_file()]
     assert not missing, f"FMUs missing in {path}: {missing}"
     return path
@@ -42,7 +42,7 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def packed_dir(fmu_dir, systems_dir, tmp_path_factory) -> Path:
     """The packed FMUs (wavecat pack): beside the four in $WAVECAT_FMU_DIR (make fmus builds them), or packed here."""
-    from wavecat.orchestrator.pack import PACKED
+    from wavecat.orchestrator.cosim.pack import PACKED
 
     if os.environ.get("WAVECAT_FMU_DIR") and all((fmu_dir / f"{n}.fmu").is_file() for n in PACKED):
         return fmu_dir
@@ -67,7 +67,7 @@ def fmus(fmu_dir):
 @pytest.fixture(scope="session")
 def systems_dir(fmu_dir, tmp_path_factory) -> Path:
     """The shipped systems, written against the FMUs of `fmu_dir` (absolute sources)."""
-    from wavecat.orchestrator.systems import write_systems
+    from wavecat.orchestrator.cosim.shipped_systems import write_systems
 
     out = tmp_path_factory.mktemp("systems")
     write_systems(out, fmu_prefix=str(fmu_dir))
@@ -77,6 +77,6 @@ def systems_dir(fmu_dir, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def counter_fmu(tmp_path_factory) -> Path:
     """Test-only FMU (tests/data/wavecat_test_counter.py): an Integer output, and y = NaN from t = 0.5 s."""
-    from wavecat.orchestrator.fmu_build import build_plain
+    from wavecat.orchestrator.cosim.fmu_build import build_plain
 
     return build_plain(Path(__file__).parent / "data" / "wavecat_test_counter.py", tmp_path_factory.mktemp("counter"))

@@ -89,8 +89,8 @@ def test_pneumatic_fmu_equals_the_library(fmus):
 
 
 def test_lag_study_ideal_row_equals_the_ideal_cosimulation_and_slow_valves_lose(systems_dir, tmp_path):
-    from wavecat.orchestrator.compare import compare_systems
-    from wavecat.orchestrator.lag import actuator_lag_study, write_lag_study
+    from wavecat.orchestrator.studies.compare import compare_systems
+    from wavecat.orchestrator.studies.lag import actuator_lag_study, write_lag_study
 
     study = actuator_lag_study("paper-as-printed", (1e-6, 1e-8), systems_dir=systems_dir, stop_time=10.0,
                                transient=1.0)  # fmt: skip

@@ -2,7 +2,7 @@
 
 import json
 
-from wavecat.orchestrator.bench import main
+from wavecat.orchestrator.studies.bench import main
 
 
 def test_bench_quick_writes_json_and_markdown(tmp_path, capsys):
@@ -15,7 +15,7 @@ def test_bench_quick_writes_json_and_markdown(tmp_path, capsys):
 
 
 def test_bench_fmu_costs_against_the_null_fmu(fmu_dir, tmp_path):
-    from wavecat.orchestrator.bench import fmu_costs
+    from wavecat.orchestrator.studies.bench import fmu_costs
 
     costs = fmu_costs(fmu_dir, n=50, reps=1)
     assert set(costs) == {"NullSlave", "WaveSource", "PontoonGasSpring", "VesselPlant", "LqrController"}

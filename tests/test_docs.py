@@ -3,14 +3,14 @@
 import importlib
 import re
 
-from wavecat.orchestrator.report import results_markdown
+from wavecat.orchestrator.studies.report import results_markdown
 
 
 def test_readme_results_table_is_current(repo):
     text = (repo / "README.md").read_text()
     block = text.split("<!-- results:begin -->\n", 1)[1].split("\n<!-- results:end -->", 1)[0]
     expected = results_markdown()
-    assert block == expected, "README results are stale; regenerate with: python -m wavecat.orchestrator.report"
+    assert block == expected, "README results are stale; regenerate with: python -m wavecat.orchestrator.studies.report"
 
 
 def test_readme_equation_map_names_real_objects(repo):
@@ -32,24 +32,24 @@ def test_paper_notes_cover_the_known_ambiguities(repo):
 
 
 def test_fmu_datasheets_are_current(repo):
-    from wavecat.orchestrator.fmu_build import datasheets_markdown
+    from wavecat.orchestrator.cosim.fmu_build import datasheets_markdown
 
     text = (repo / "docs" / "fmus.md").read_text()
     block = text.split("<!-- datasheets:begin -->\n", 1)[1].split("<!-- datasheets:end -->", 1)[0]
-    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.fmu_build --datasheets"
+    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.cosim.fmu_build --datasheets"
     assert block == datasheets_markdown(), hint
 
 
 def test_coupling_table_is_current(repo):
-    from wavecat.orchestrator.report import coupling_markdown
+    from wavecat.orchestrator.studies.report import coupling_markdown
 
     text = (repo / "docs" / "coupling.md").read_text()
-    assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.report"
+    assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.studies.report"
 
 
 def test_ga_tables_are_current(repo):
-    from wavecat.orchestrator.report import ga_markdown
+    from wavecat.orchestrator.studies.report import ga_markdown
 
     text = (repo / "docs" / "ga.md").read_text()
     block = text.split("<!-- ga-tables:begin -->\n", 1)[1].split("\n<!-- ga-tables:end -->", 1)[0]
-    assert block == ga_markdown(), "docs/ga.md is stale: python -m wavecat.orchestrator.report"
+    assert block == ga_markdown(), "docs/ga.md is stale: python -m wavecat.orchestrator.studies.report"

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.engines import run_in_subprocess
-from wavecat.orchestrator.master import simulate_system
-from wavecat.orchestrator.ssp import read_system
+from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim.ssp import read_system
+from wavecat.orchestrator.cosim.third_party import run_in_subprocess
 
 VARS = ["vessel.zs_ddot", "vessel.zu", "vessel.travel", "wave.w", "pontoon.F"]
 STOP = 2.0

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from fmpy.validation import validate_fmu
 
-from wavecat.orchestrator.fmu_build import FMUS, UNITS, complete_model_description
+from wavecat.orchestrator.cosim.fmu_build import FMUS, UNITS, complete_model_description
 
 from conftest import FMU_NAMES
 
@@ -153,7 +153,7 @@ def test_direct_feedthrough_declarations(fmus):
 
 
 def test_the_makefile_reads_its_fmu_lists_from_the_registry(repo):
-    from wavecat.orchestrator.registry import FMUS, PACKED
+    from wavecat.orchestrator.cosim.registry import FMUS, PACKED
 
     out = subprocess.run(["make", "-s", "--no-print-directory", "list-fmus"], cwd=repo, capture_output=True,
                          text=True, check=True).stdout.split()  # fmt: skip

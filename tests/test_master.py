@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from wavecat.analysis import analyze
-from wavecat.orchestrator import execution
-from wavecat.orchestrator.master import feedthrough_order, simulate_system
-from wavecat.orchestrator.ssp import SystemDescriptionError, read_system, write_ssd
+from wavecat.orchestrator.cosim import fmu_instance as execution
+from wavecat.orchestrator.cosim.master import feedthrough_order, simulate_system
+from wavecat.orchestrator.cosim.ssp import SystemDescriptionError, read_system, write_ssd
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop
 
@@ -168,7 +168,7 @@ def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(systems_dir,
 @pytest.fixture
 def python_loop(monkeypatch):
     """Run the master's Python loop instead of the C kernel."""
-    from wavecat.orchestrator import native
+    from wavecat.orchestrator.cosim import stepper as native
 
     monkeypatch.setenv("WAVECAT_NATIVE", "0")
     native.stepper.cache_clear()
@@ -179,7 +179,7 @@ def python_loop(monkeypatch):
 @pytest.mark.parametrize("schedule", ["zero-delay", "jacobi"])
 @pytest.mark.parametrize("system", ["passive", "semi_active", "semi_active_single_rate"])
 def test_native_kernel_is_bit_identical_to_the_python_loop(systems_dir, system, schedule, monkeypatch):
-    from wavecat.orchestrator import native
+    from wavecat.orchestrator.cosim import stepper as native
 
     assert native.stepper() is not None  # gcc is on every machine that builds the FMUs
     s = read_system(systems_dir / f"{system}.ssd")
@@ -202,8 +202,8 @@ def test_non_finite_output_in_the_python_loop(fmu_dir, counter_fmu, tmp_path, py
 
 @pytest.mark.parametrize("kernel", ["native", "python loop"])
 def test_a_watch_stops_the_run_and_the_fmus_stay_for_the_next(systems_dir, kernel, monkeypatch):
-    from wavecat.orchestrator import native
-    from wavecat.orchestrator.master import WATCH_STEPS, Simulation
+    from wavecat.orchestrator.cosim import stepper as native
+    from wavecat.orchestrator.cosim.master import WATCH_STEPS, Simulation
 
     if kernel == "python loop":
         monkeypatch.setenv("WAVECAT_NATIVE", "0")

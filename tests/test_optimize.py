@@ -1,4 +1,4 @@
-"""The GA over co-simulations (wavecat.orchestrator.optimize): exact fitness, executors, resume, CLI."""
+"""The GA over co-simulations (wavecat.orchestrator.studies.optimize): exact fitness, executors, resume, CLI."""
 
 import json
 import math
@@ -15,7 +15,7 @@ import pytest
 from wavecat.analysis import FAILED_FITNESS, fitness
 from wavecat.analysis import RmsResult as Rms
 from wavecat.ga import GaOptions
-from wavecat.orchestrator.optimize import (
+from wavecat.orchestrator.studies.optimize import (
     CosimFitness,
     CosimSettings,
     Interrupted,
@@ -121,7 +121,7 @@ def test_a_diverging_candidate_stops_when_its_states_leave_the_bound(settings):
 
 
 def test_a_worker_builds_its_backend_once_and_reuses_it(settings):
-    from wavecat.orchestrator import optimize
+    from wavecat.orchestrator.studies import optimize
 
     spec = optimize.FitnessSpec("cosim", "paper-as-printed", settings, None)
     try:

@@ -21,9 +21,9 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from wavecat.orchestrator.master import simulate_system
-from wavecat.orchestrator.pack import PACKED
-from wavecat.orchestrator.ssp import read_system, write_ssd
+from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim.pack import PACKED
+from wavecat.orchestrator.cosim.ssp import read_system, write_ssd
 
 SYSTEM_OF = {v: k for k, v in PACKED.items()}
 
@@ -211,7 +211,7 @@ def test_a_member_that_rejects_a_value_fails_initialization_with_its_message(pac
 
 
 def test_the_packed_fmu_runs_as_one_component_in_libcosim_and_ecos(packed_dir, systems_dir, tmp_path):
-    from wavecat.orchestrator.engines import run_in_subprocess
+    from wavecat.orchestrator.cosim.third_party import run_in_subprocess
 
     stop, h = 1.0, 0.01
     ssd = write_ssd(tmp_path / "one.ssd", "one", [("loop", str(packed_dir / "SemiActiveCatamaran.fmu"), h, {})], [],
@@ -282,7 +282,7 @@ def test_pack_command_rejects_bad_input_in_one_line(tmp_path, args, says):
 def test_pack_command_packs_an_ssp_archive_with_its_schedule(systems_dir, tmp_path):
     from fmpy.validation import validate_fmu
 
-    from wavecat.orchestrator.ssp import export_ssp
+    from wavecat.orchestrator.cosim.ssp import export_ssp
 
     archive = export_ssp(systems_dir / "passive.ssd", tmp_path / "in" / "passive.ssp")  # the .ssd form: make fmus
     target = tmp_path / "out" / "Loop.fmu"

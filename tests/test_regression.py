@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from wavecat.orchestrator import regression
-from wavecat.orchestrator.regression import SCENARIOS, check, compare, compute, read_opt
+from wavecat.orchestrator.studies import regression
+from wavecat.orchestrator.studies.regression import SCENARIOS, check, compare, compute, read_opt
 
 REF = regression.REPO / "tests" / "regression"
 
@@ -57,8 +57,8 @@ def test_a_failure_writes_a_plot(fmu_dir, systems_dir, tmp_path, monkeypatch):
 
 
 def test_every_fmu_of_the_registry_has_a_regression_scenario_and_every_fmu_scenario_names_one():
-    from wavecat.orchestrator.registry import FMUS
-    from wavecat.orchestrator.regression import SCENARIOS
+    from wavecat.orchestrator.cosim.registry import FMUS
+    from wavecat.orchestrator.studies.regression import SCENARIOS
 
     fmu_targets = {s.target for s in SCENARIOS.values() if s.kind == "fmu"}
     assert fmu_targets == set(FMUS)

@@ -1,11 +1,11 @@
 """The wavecat FMUs in one table: everything that lists them reads it.
 
 Adding an FMU is one slave script in fmus/ plus one `FmuEntry` here. The build
-(`wavecat.orchestrator.fmu_build`), the Makefile (which reads the names of the rows below with
+(`wavecat.orchestrator.cosim.fmu_build`), the Makefile (which reads the names of the rows below with
 sed, so keep one ``FmuEntry("Name", ...)`` per line), the test fixtures, the shipped systems
-(`wavecat.orchestrator.systems`) and the benchmark (`wavecat.orchestrator.bench`) take their lists
-from `FMUS`; the regression (`wavecat.orchestrator.regression`) must hold a scenario for each (a
-test checks it). The packed FMUs of ``make fmus`` (`wavecat.orchestrator.pack`) are in `PACKED`.
+(`wavecat.orchestrator.cosim.shipped_systems`) and the benchmark (`wavecat.orchestrator.studies.bench`) take their lists
+from `FMUS`; the regression (`wavecat.orchestrator.studies.regression`) must hold a scenario for each (a
+test checks it). The packed FMUs of ``make fmus`` (`wavecat.orchestrator.cosim.pack`) are in `PACKED`.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@
 
 Parameter values come from a preset (default `paper-as-printed`); FMU sources are relative to the
 files (``../../build/fmus/<Name>.fmu``, built by ``make fmus``). ``python -m
-wavecat.orchestrator.systems`` rewrites them; a test checks that the shipped files are current.
+wavecat.orchestrator.cosim.shipped_systems`` rewrites them; a test checks that the shipped files are current.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from .ssp import write_ssd
 
 __all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "components", "connections", "write_systems"]
 
-SYSTEMS_DIR = Path(__file__).resolve().parent / "systems"
+SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
 FMU_PREFIX = "../../build/fmus"
 BASE_STEP = 0.001
 CONTROLLER_STEP = 0.01

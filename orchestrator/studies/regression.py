@@ -13,7 +13,7 @@ arithmetic that reproduces to about 1e-12; the rule here is stricter: every samp
 ``RelTol * range(y_ref) + 1e-12`` of the reference, RelTol = 1e-6 (room for BLAS/LAPACK rounding
 differences between machines). A failing variable gets a plot of reference vs new.
 
-``python -m wavecat.orchestrator.regression check`` (``make regression``) recomputes and compares;
+``python -m wavecat.orchestrator.studies.regression check`` (``make regression``) recomputes and compares;
 ``... update`` (``make regression-update``) rewrites the references: the only way to change them.
 """
 
@@ -31,7 +31,7 @@ __all__ = ["REL_TOL", "SCENARIOS", "Deviation", "compute", "compare", "check", "
 
 REL_TOL = 1e-6
 ABS_TOL = 1e-12
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "fmus" / "examples"
 
 
@@ -118,8 +118,8 @@ def compute(name: str, fmu_dir: Path, systems_dir: Path, overrides: dict[str, An
                            output_interval=sc.step, input=inputs, output=list(sc.variables),
                            start_values={**sc.start_values, **(overrides or {})})  # fmt: skip
         return res
-    from .master import simulate_system
-    from .ssp import read_system
+    from ..cosim.master import simulate_system
+    from ..cosim.ssp import read_system
 
     system = read_system(Path(systems_dir) / f"{sc.target}.ssd")
     r = simulate_system(system, stop_time=sc.stop_time, output_interval=sc.step, record=list(sc.variables),
@@ -232,7 +232,7 @@ def report(results: dict[str, list[Deviation]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.regression", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.studies.regression", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("action", choices=("check", "update"))
     parser.add_argument("--dir", type=Path, default=REPO / "tests" / "regression", help="reference folder")
@@ -241,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     import tempfile
 
-    from .systems import write_systems
+    from ..cosim.shipped_systems import write_systems
 
     with tempfile.TemporaryDirectory() as tmp:
         write_systems(Path(tmp), fmu_prefix=str(args.fmus.resolve()))

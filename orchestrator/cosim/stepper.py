@@ -1,4 +1,4 @@
-"""The native stepping kernel (orchestrator/native/wavecat_stepper.c), compiled on first use.
+"""The native stepping kernel (orchestrator/cosim/c/wavecat_stepper.c), compiled on first use.
 
 `stepper()` returns the loaded kernel, or None when there is no C compiler or ``WAVECAT_NATIVE=0``;
 the master then runs its Python loop, which makes the same calls (bit-identical results). The
@@ -21,7 +21,7 @@ from pathlib import Path
 
 __all__ = ["WsOp", "compile_beside", "stepper"]
 
-SOURCE = Path(__file__).resolve().parent / "native" / "wavecat_stepper.c"
+SOURCE = Path(__file__).resolve().parent / "c" / "wavecat_stepper.c"
 log = logging.getLogger("wavecat.orchestrator")
 
 

@@ -23,9 +23,9 @@ from wavecat.params import Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
 from wavecat.sampled import CoupledLoop
 
-from .master import CosimResult, simulate_system
-from .ssp import read_system
-from .systems import SYSTEMS_DIR, components
+from ..cosim.master import CosimResult, simulate_system
+from ..cosim.shipped_systems import SYSTEMS_DIR, components
+from ..cosim.ssp import read_system
 
 __all__ = ["INDICATORS", "Comparison", "indicator_series", "indicator_rms", "compare_systems", "write_comparison"]
 

@@ -75,10 +75,10 @@ from wavecat.tuning import (
     failed_evaluation,
 )
 
+from ..cosim.master import MAX_BASE_STEPS, Simulation
+from ..cosim.shipped_systems import SYSTEMS_DIR, components
+from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
 from .compare import INDICATORS, indicator_rms
-from .master import MAX_BASE_STEPS, Simulation
-from .ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
-from .systems import SYSTEMS_DIR, components
 
 __all__ = [
     "BACKENDS",
@@ -117,7 +117,7 @@ class CosimSettings:
     stop_time: float = 50.0  #: co-simulated time per candidate [s]
     transient: float = 2.0  #: start discarded from the RMS [s]
     wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
-    schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.master)
+    schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.cosim.master)
     timeout: float = 120.0  #: wall-clock limit of one candidate's co-simulation [s]
     #: start values ((component, variable, value), ...) for the systems, e.g. the pontoon's mode and
     #: actuator; the passive baseline gets the pontoon's but not its actuator's
@@ -327,7 +327,7 @@ def _worker_init(parent: int | None = None) -> None:
 
 def _terminate_worker(*_) -> None:
     """SIGTERM in a worker (its parent died, or the pool ends): remove the FMU extractions, then exit at once."""
-    from .execution import remove_extractions
+    from ..cosim.fmu_instance import remove_extractions
 
     remove_extractions()
     os._exit(1)

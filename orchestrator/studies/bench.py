@@ -3,7 +3,7 @@
 Machines here are noisy: every figure is the median of several repeats, and comparisons are
 reported as ratios of runs made in the same process, one after the other.
 
-Usage: ``python -m wavecat.orchestrator.bench [--out DIR] [--quick]``
+Usage: ``python -m wavecat.orchestrator.studies.bench [--out DIR] [--quick]``
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ def _median_seconds(fn: Callable[[], object], repeats: int) -> float:
 def _fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
     """Per FMU of the registry: the inputs it takes and the outputs it gives in the semi-active
     loop (what the master sets and reads each step); the do-nothing FMU's u and y."""
-    from .registry import FMUS
-    from .systems import connections
+    from ..cosim.registry import FMUS
+    from ..cosim.shipped_systems import connections
 
     cons = connections(controlled=True)
     io = {"NullSlave": (("u",), ("y",))}
@@ -53,7 +53,7 @@ def _fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
 
 def _null_fmu(out_dir: Path) -> Path:
     """Build the do-nothing pythonfmu FMU (plain pythonfmu: its own binary, no wavecat) for the baseline."""
-    from .fmu_build import FMU_SOURCES, build_plain
+    from ..cosim.fmu_build import FMU_SOURCES, build_plain
 
     return build_plain(FMU_SOURCES / "wavecat_fmu_null.py", out_dir)
 
@@ -117,28 +117,29 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     calls the orchestrator makes (replayed in a loop with no master logic), libcosim and Ecos."""
     import ctypes
 
-    from .engines import run_in_subprocess
-    from .execution import FmuInstance
-    from .master import _Direct, feedthrough_order, simulate_system
-    from .ssp import read_system
+    from ..cosim.fmu_instance import FmuInstance
+    from ..cosim.master import _Direct, feedthrough_order, simulate_system
+    from ..cosim.ssp import read_system
+    from ..cosim.third_party import run_in_subprocess
 
     system = read_system(system_file)
     n = int(round(stop_time / system.base_step))
     out: dict[str, float] = {}
-    from . import native
+
+    from ..cosim import stepper as stepping
 
     for schedule in ("zero-delay", "jacobi", "libcosim", "ecos"):
         r = simulate_system(system, stop_time=stop_time, schedule=schedule, output_interval=stop_time,
                             record=["vessel.zs"])  # fmt: skip
         out[f"orchestrator_{schedule}"] = r.wall_seconds / stop_time
     os.environ["WAVECAT_NATIVE"] = "0"  # the same plan through the Python loop
-    native.stepper.cache_clear()
+    stepping.stepper.cache_clear()
     try:
         r = simulate_system(system, stop_time=stop_time, output_interval=stop_time, record=["vessel.zs"])
         out["orchestrator_zero-delay_python_loop"] = r.wall_seconds / stop_time
     finally:
         del os.environ["WAVECAT_NATIVE"]
-        native.stepper.cache_clear()
+        stepping.stepper.cache_clear()
     order = feedthrough_order(system)
     insts = [FmuInstance(c, system.components[c].source, system.components[c].model_description) for c in order]
     try:
@@ -230,8 +231,8 @@ def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats:
     ``fmpy simulate`` (fmpy.simulate_fmu, whose Python loop around the calls is fmpy's own cost)."""
     from fmpy import simulate_fmu
 
-    from .master import simulate_system
-    from .ssp import read_system
+    from ..cosim.master import simulate_system
+    from ..cosim.ssp import read_system
 
     out: dict[str, dict] = {}
     for interval in (0.01, 0.001):  # the packed FMU's default experiment step, and every base step
@@ -360,7 +361,7 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
 
     if fmu_dir is not None:
         results["fmu_step"] = fmu_costs(fmu_dir, n=500 if quick else 3000, reps=reps)
-        from .systems import write_systems
+        from ..cosim.shipped_systems import write_systems
 
         systems = fmu_dir / "bench" / "systems"
         write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
@@ -495,7 +496,7 @@ def to_markdown(report: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.studies.bench", description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("results/bench"))
     parser.add_argument("--quick", action="store_true", help="fewer repeats, shorter runs")
     parser.add_argument("--fmus", type=Path, default=None, help="folder with the built FMUs (make fmus)")

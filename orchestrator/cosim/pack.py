@@ -8,7 +8,7 @@ default). The variable table is derived here from the members' modelDescriptions
 ========================  =========  ===========================================================
 variable                  causality  from
 ========================  =========  ===========================================================
-``schedule``              parameter  the master's schedule (`wavecat.orchestrator.master.SCHEDULES`)
+``schedule``              parameter  the master's schedule (`wavecat.orchestrator.cosim.master.SCHEDULES`)
 ``<component>.<param>``   parameter  every member parameter; start: the system's binding, else the
                                      member's start; unit, range and description of the member
 ``<component>.<input>``   input      every member input that no connection drives (set on the
@@ -19,7 +19,7 @@ variable                  causality  from
 
 The default experiment is the system's (start and stop time), with the step of its slowest member
 (a whole number of base steps). The packed FMU is built like the four (pythonfmu, the completed
-modelDescription, the native FMI layer; `wavecat.orchestrator.fmu_build`), so it needs a source
+modelDescription, the native FMI layer; `wavecat.orchestrator.cosim.fmu_build`), so it needs a source
 checkout of wavecat, gcc and the Python headers.
 """
 
@@ -44,7 +44,7 @@ from .ssp import System, read_system, write_package
 __all__ = ["PACKED", "pack_spec", "pack_system"]
 
 PACKED = {name: entry.system for name, entry in REGISTRY_PACKED.items()}
-"""The packed FMUs that ``make fmus`` builds: modelIdentifier -> shipped system (`wavecat.orchestrator.registry`)."""
+"""The packed FMUs that ``make fmus`` builds: modelIdentifier -> shipped system (from `.registry`)."""
 
 SLAVE = "wavecat_fmu_packed.py"
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -176,7 +176,7 @@ def pack_system(
     spec = pack_spec(system, name, schedule)
     from pythonfmu.builder import FmuBuilder
 
-    from .native import compile_beside
+    from .stepper import compile_beside
 
     with tempfile.TemporaryDirectory(prefix=f"wavecat_pack_{name}_") as tmp:
         stage = Path(tmp) / "stage"
@@ -190,7 +190,7 @@ def pack_system(
         skip = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc")
         shutil.copytree(fmu_build.REPO / "pysrc" / "wavecat", stage / "wavecat", ignore=skip)
         shutil.copytree(fmu_build.REPO / "orchestrator", stage / "wavecat" / "orchestrator", ignore=skip)
-        compile_beside(stage / "wavecat" / "orchestrator" / "native")
+        compile_beside(stage / "wavecat" / "orchestrator" / "cosim" / "c")
         names = write_package(system, stage / "system")
         for entry in names.values():
             with zipfile.ZipFile(stage / "system" / "resources" / entry) as z:
@@ -241,12 +241,12 @@ def _default_experiment(xml_text: str, spec: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m wavecat.orchestrator.pack --out build/fmus``: the packed FMUs of `PACKED` (``make fmus``)."""
+    """``python -m wavecat.orchestrator.cosim.pack --out build/fmus``: the packed FMUs of `PACKED` (``make fmus``)."""
     import argparse
 
-    from .systems import SYSTEMS_DIR
+    from .shipped_systems import SYSTEMS_DIR
 
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.pack", description=main.__doc__)
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.pack", description=main.__doc__)
     parser.add_argument("--out", type=Path, default=fmu_build.REPO / "build" / "fmus", help="output folder")
     args = parser.parse_args(argv)
     native = fmu_build.build_native(args.out / "native")

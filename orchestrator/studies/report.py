@@ -1,4 +1,4 @@
-"""Markdown result tables (README, docs). ``python -m wavecat.orchestrator.report`` prints them."""
+"""Markdown result tables (README, docs). ``python -m wavecat.orchestrator.studies.report`` prints them."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Build the wavecat FMUs: pythonfmu, then a complete modelDescription.xml, then the native layer.
 
-``make fmus`` runs ``python -m wavecat.orchestrator.fmu_build --out build/fmus`` (from a source
+``make fmus`` runs ``python -m wavecat.orchestrator.cosim.fmu_build --out build/fmus`` (from a source
 checkout: it reads fmus/ and pysrc/). For each FMU:
 
 1. Stage the slave script (fmus/), the shared support module, the `wavecat` package and a
@@ -51,7 +51,7 @@ __all__ = [
     "main",
 ]
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FMU_SOURCES = REPO / "fmus"
 NATIVE_SOURCES = FMU_SOURCES / "native"
 ENGINE_FILE = "wavecat_fmi2_python.so"
@@ -59,7 +59,7 @@ RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
 FMUS = {name: entry.script for name, entry in REGISTRY.items()}
-"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.registry`)."""
+"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.cosim.registry`)."""
 
 UNITS = {
     "kg": {"kg": 1},
@@ -342,7 +342,7 @@ def datasheets_markdown() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.fmu_build", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.fmu_build", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
     parser.add_argument("--out", type=Path, default=REPO / "build" / "fmus", help="output folder")

@@ -7,12 +7,12 @@ and ``ecos`` schedules reproduce their trajectories to rounding error (tests/tes
   from the file's OSP annotations (``numWorkerThreads="0"``: libcosim's fastest setting for Python
   FMUs). Values come from a time-series observer, sampled at each component's own steps.
 - `run_ecos`: ``EcosSimulation(ssp_path=<folder with SystemStructure.ssd>)``, then
-  ``init(t0, "initial")`` (the common ParameterSet name, see `wavecat.orchestrator.ssp`) and
+  ``init(t0, "initial")`` (the common ParameterSet name, see `wavecat.orchestrator.cosim.ssp`) and
   ``step(1)`` per base step, reading values with ``get_real``. ecospy needs PyPI's TBB loaded
   globally before import. TBB runs instances in parallel threads, which fight over the GIL, so the
   process is pinned to one CPU first. Both change the process: `run_in_subprocess` isolates them.
 
-``python -m wavecat.orchestrator.engines ENGINE SYSTEM --stop-time T --var comp.var ... --out F.npz``
+``python -m wavecat.orchestrator.cosim.third_party ENGINE SYSTEM --stop-time T --var comp.var ... --out F.npz``
 runs one engine and saves ``time`` (base-step grid) and one array per variable.
 """
 
@@ -132,7 +132,7 @@ def run_in_subprocess(engine: str, system: Path, stop_time: float, variables: Se
         raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")
     with tempfile.TemporaryDirectory(prefix="wavecat_engine_") as tmp:
         out = Path(tmp) / "result.npz"
-        cmd = [sys.executable, "-m", "wavecat.orchestrator.engines", engine, str(system), "--stop-time",
+        cmd = [sys.executable, "-m", "wavecat.orchestrator.cosim.third_party", engine, str(system), "--stop-time",
                repr(float(stop_time)), "--out", str(out), *(a for v in variables for a in ("--var", v))]  # fmt: skip
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
         if proc.returncode != 0:
@@ -142,7 +142,7 @@ def run_in_subprocess(engine: str, system: Path, stop_time: float, variables: Se
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.engines", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.third_party", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("engine", choices=ENGINES)
     p.add_argument("system", type=Path)

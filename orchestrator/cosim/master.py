@@ -54,9 +54,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .execution import CosimError, FmuInstance
-from .native import stepper
+from .fmu_instance import CosimError, FmuInstance
 from .ssp import System, SystemDescriptionError
+from .stepper import stepper
 
 __all__ = ["SCHEDULES", "CosimResult", "Simulation", "feedthrough_order", "simulate_system"]
 
@@ -132,7 +132,7 @@ class Simulation:
     Parameters
     ----------
     system : System
-        From `wavecat.orchestrator.ssp.read_system`.
+        From `wavecat.orchestrator.cosim.ssp.read_system`.
     schedule : {"zero-delay", "jacobi", "libcosim", "ecos"}
     record : list of str, optional
         ``"component.variable"`` names of Real variables to record (default: every Real output of
@@ -142,7 +142,7 @@ class Simulation:
         resources), used as they are and never removed.
     on_log : callable, optional
         ``on_log(component, status, text)`` for the FMUs' log messages instead of Python logging
-        (`wavecat.orchestrator.execution.FmuInstance`).
+        (`wavecat.orchestrator.cosim.fmu_instance.FmuInstance`).
 
     A run is either `run` (from the start time to a stop time, recorded) or driven by the caller:
     `start`, then `initialize`, then `advance` by whole base steps, with `save_state` and
@@ -601,7 +601,7 @@ def simulate_system(
     Parameters
     ----------
     system : System
-        From `wavecat.orchestrator.ssp.read_system`.
+        From `wavecat.orchestrator.cosim.ssp.read_system`.
     stop_time : float, optional
         Default: the system's DefaultExperiment stopTime.
     schedule : {"zero-delay", "jacobi", "libcosim", "ecos"}
@@ -810,7 +810,7 @@ class _Direct:
     def native(self, kernel, groups: list[tuple], rows: np.ndarray, every: int, n_total: int):
         """A runner of n base steps from k through the C kernel (same calls as `step`), which
         records into `rows` (C-contiguous float64) as `_record` does."""
-        from .native import WsOp
+        from .stepper import WsOp
 
         flat, starts, keep = [], [0], []
         for ops, steps in self.phases:

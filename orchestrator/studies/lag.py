@@ -21,10 +21,10 @@ import numpy as np
 from wavecat.analysis import reduction_pct
 from wavecat.presets import get_preset
 
+from ..cosim.master import Simulation
+from ..cosim.shipped_systems import SYSTEMS_DIR, components
+from ..cosim.ssp import read_system
 from .compare import INDICATORS, indicator_rms
-from .master import Simulation
-from .ssp import read_system
-from .systems import SYSTEMS_DIR, components
 
 __all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "write_lag_study"]
 
