@@ -75,9 +75,9 @@ run: venv fmus
 
 # The Modelica package checked with rumoca alone (also part of make test).
 modelica: venv
-	$(PY) -m pytest tests/test_modelica.py
+	$(PY) -m pytest tests/physics/test_modelica.py
 
-# Co-simulation regression against tests/regression (also part of make test: tests/test_regression.py).
+# Co-simulation regression against tests/regression (also part of make test: tests/orchestrator/test_regression.py).
 regression: venv fmus
 	$(PY) -m wavecat.orchestrator.studies.regression check --fmus $(FMU_DIR) --plots $(OUT)/regression
 
@@ -90,7 +90,7 @@ regression-update: venv fmus
 # then the property tests with 400 examples each and 200 clean C-host exits.
 fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/test_fmu_fuzz.py
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.studies.bench --out $(OUT)/bench --fmus $(FMU_DIR)

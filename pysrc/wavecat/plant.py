@@ -162,7 +162,7 @@ class VesselIntegrator:
     every step (about 50 us). The stiffness of the correction term is therefore rounded to four
     significant digits (relative 5e-5) before use; the force F_k itself is exact. The rounding
     changes the force within a step by (k - k~)(zu - zu_k) only; over 2000 steps of 5 ms with k
-    varying by 15 % the state stays within 2e-5 of the unrounded one (tests/test_plant.py). Round
+    varying by 15 % the state stays within 2e-5 of the unrounded one (tests/physics/test_plant.py). Round
     values (16000) are unchanged.
     """
 

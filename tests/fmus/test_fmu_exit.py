@@ -19,7 +19,7 @@ import pytest
 
 from wavecat.orchestrator.cosim.fmu_build import build_native, build_plain, rewrite_fmu
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 HOST = textwrap.dedent(
     """
     import atexit, shutil, sys

@@ -24,7 +24,7 @@ from wavecat.orchestrator.cli import _finite, build_parser, main
 BAD_FLOATS = ("nan", "inf", "-inf", "0", "-1", "1e300", "-1e300", "5e-324", "1e-300", "abc")
 BAD_INTS = ("-1", "0", "4294967297", "-4294967297", "99999999999999999999", "1.5", "x")
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 # cheap arguments per subcommand, so that a draw that turns out valid runs in seconds
 BASE = {
     ("analyze",): [],

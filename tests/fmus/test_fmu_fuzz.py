@@ -31,7 +31,9 @@ from fuzz_harness import (
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import FMU_NAMES
+from wavecat.orchestrator.cosim.registry import FMUS
+
+FMU_NAMES = tuple(FMUS)
 
 EXAMPLES = int(os.environ.get("WAVECAT_FUZZ_EXAMPLES", "40"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
@@ -274,7 +276,7 @@ def test_memory_per_instance_cycle_is_below_the_do_nothing_pythonfmu_fmu(fuzz_fm
     """Item 12: instantiate, 100 steps, free, 500 times in one Python host, beside pythonfmu's null FMU."""
     from wavecat.orchestrator.cosim.fmu_build import build_plain
 
-    null = load_fmu(build_plain(Path(__file__).resolve().parents[1] / "fmus" / "wavecat_fmu_null.py", tmp_path),
+    null = load_fmu(build_plain(Path(__file__).resolve().parents[2] / "fmus" / "wavecat_fmu_null.py", tmp_path),
                     tmp_path / "null")  # fmt: skip
     growth = {}
     for fmu in (fuzz_fmus["VesselPlant"], null):

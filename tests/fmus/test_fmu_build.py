@@ -11,9 +11,9 @@ from fmpy.validation import validate_fmu
 
 from wavecat.orchestrator.cosim.fmu_build import FMUS, UNITS, complete_model_description
 
-from conftest import FMU_NAMES
+FMU_NAMES = tuple(FMUS)  # the registry's names (fmu_build.FMUS: name -> slave script)
 
-sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "fmus"))
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[2] / "fmus"))
 from wavecat.params import Interval  # noqa: E402
 
 from wavecat_fmu_support import Var  # noqa: E402

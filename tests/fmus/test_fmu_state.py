@@ -3,8 +3,11 @@
 import numpy as np
 import pytest
 
-from conftest import FMU_NAMES
+from wavecat.orchestrator.cosim.registry import FMUS
+
 from fmu_util import Instance
+
+FMU_NAMES = tuple(FMUS)
 
 OUTPUTS = {
     "WaveSource": ("w", "w_dot"),

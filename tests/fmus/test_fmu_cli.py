@@ -41,7 +41,7 @@ def test_vessel_plant_released_from_offset(fmu_dir, tmp_path):
     np.testing.assert_allclose(com, 13.5 * 0.01 / 49.5, rtol=1e-9)
 
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "fmus" / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "fmus" / "examples"
 
 
 def _read_input(path: Path) -> dict[str, np.ndarray]:
