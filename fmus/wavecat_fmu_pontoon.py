@@ -1,15 +1,18 @@
-"""PontoonGasSpring FMU: the force of the pontoon on the pontoon mass (wavecat.pontoon)."""
+"""PontoonGasSpring FMU: the force of the pontoon on the pontoon mass (`wavecat.pontoon.ActuatedPontoon`).
+
+The physics (the linear or gas pontoon, the ideal or pneumatic actuator, the pressure) is in
+`wavecat.pontoon`; this script maps the FMU's variables onto it."""
 
 from pythonfmu import DefaultExperiment
 
-from wavecat.actuator import ACTUATORS, PneumaticActuator, ValveParams
+from wavecat.actuator import ValveParams
 from wavecat.gasspring import GEOMETRIES, GasSpring, GasSpringParams
 from wavecat.params import Interval
-from wavecat.pontoon import MODES, GasPontoon, LinearPontoon
+from wavecat.pontoon import ActuatedPontoon
 
 from wavecat_fmu_support import TableSlave, Var, param
 
-_DEFAULT = LinearPontoon()
+_DEFAULT = ActuatedPontoon()  # linear, ideal actuator: the outputs before initialization
 
 
 class PontoonGasSpring(TableSlave):
@@ -48,7 +51,7 @@ class PontoonGasSpring(TableSlave):
             "static_load",
             "parameter",
             unit="N",
-            start=_DEFAULT.static_load,
+            start=_DEFAULT.model.static_load,
             valid=Interval(0.0),
             description="weight carried by the pontoon; static compression: static_load / kp (linear) or where "
             "F_gas = static_load (gas)",
@@ -117,92 +120,57 @@ class PontoonGasSpring(TableSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._model = _DEFAULT
-        self._act = None
-        self._S0 = 1.0
+        self._pontoon = _DEFAULT
 
     def initialize(self):
-        if self.mode not in MODES:
-            return f"mode = {self.mode!r} is invalid: must be one of {', '.join(MODES)}"
-        if self.actuator not in ACTUATORS:
-            return f"actuator = {self.actuator!r} is invalid: must be one of {', '.join(ACTUATORS)}"
         if self.geometry not in GEOMETRIES:
             return f"geometry = {self.geometry!r} is invalid: must be one of {', '.join(GEOMETRIES)}"
         params = GasSpringParams(R=float(self.radius), a=float(self.chord), L=float(self.length), p0=float(self.p0),
                                  pa=float(self.p_ambient))  # fmt: skip
-        spring = GasSpring(params, self.geometry)
-        self._S0 = spring.S0
-        if self.mode == "linear":
-            self._model = LinearPontoon(kp=float(self.kp), static_load=float(self.static_load))
-        else:
-            self._model = GasPontoon(spring, float(self.static_load))
-            eq = self._model.equilibrium
+        valve = ValveParams(
+            conductance=float(self.valve_conductance),
+            critical_ratio=float(self.valve_critical_ratio),
+            p_supply=float(self.p_supply),
+            deadband=float(self.valve_deadband),
+            temperature=float(self.gas_temperature),
+        )
+        self._pontoon = ActuatedPontoon(self.mode, float(self.kp), GasSpring(params, self.geometry),
+                                        float(self.static_load), self.actuator, valve)  # fmt: skip
+        if self.mode == "gas":
+            eq = self._pontoon.model.equilibrium
             self.log(f"{self.instance_name}: gas spring at equilibrium x = {eq.x:.6g} m, k = {eq.stiffness:.6g} N/m")
-        self._act = None
-        if self.actuator == "pneumatic":
-            valve = ValveParams(
-                conductance=float(self.valve_conductance),
-                critical_ratio=float(self.valve_critical_ratio),
-                p_supply=float(self.p_supply),
-                deadband=float(self.valve_deadband),
-                temperature=float(self.gas_temperature),
-            )
-            if self.mode == "gas":
-                volume = spring.volume
-            else:
-                V0 = spring.V0
-                volume = lambda x: V0  # noqa: E731 - the linear spring has no volume model
-            self._act = PneumaticActuator(valve, volume, spring.S0, params.p0, params.pa, spring.V0)
         return None
 
-    def _x(self) -> float:
-        """Compression for the actuator's volume, within the gas spring's range."""
-        x = self._model.compression(float(self.zu), float(self.w))
-        return min(max(x, 0.0), self._model.spring.x_max) if isinstance(self._model, GasPontoon) else 0.0
-
     def step(self, t, h):
-        if self._act is not None:  # the valve and the gas over the step, inputs held
-            self._act.step(self._x(), float(self.U_cmd), h)
+        self._pontoon.step(float(self.zu), float(self.w), float(self.U_cmd), h)  # the valve's gas, inputs held
 
     @property
     def U_act(self):
-        if self._act is None:
-            return float(self.U_cmd)
-        return self._act.force(self._x())
+        return self._pontoon.u_act(float(self.zu), float(self.w), float(self.U_cmd))
 
     @property
     def valve_position(self):
-        return 0.0 if self._act is None else float(self._act.position)
+        return self._pontoon.valve_position
 
     @property
     def F(self):
-        return self._model.force(float(self.zu), float(self.w), self.U_act)
+        return self._pontoon.force(float(self.zu), float(self.w), float(self.U_cmd))
 
     @property
     def stiffness(self):
-        k = self._model.stiffness(float(self.zu), float(self.w))
-        if self._act is not None and isinstance(self._model, GasPontoon):
-            k *= self._act.gas_ratio()  # the gas spring's stiffness is proportional to its gas
-        return k
+        return self._pontoon.stiffness(float(self.zu), float(self.w))
 
     @property
     def compression(self):
-        return self._model.compression(float(self.zu), float(self.w))
+        return self._pontoon.compression(float(self.zu), float(self.w))
 
     @property
     def pressure(self):
-        if self._act is not None:
-            return self._act.pressure(self._x())
-        if isinstance(self._model, LinearPontoon):
-            return float(self.p0) + self.U_act / self._S0
-        x = self.compression
-        base = self._model.spring.pressure(x) if x > 0.0 else float(self.p0)
-        return base + self.U_act / self._S0
+        return self._pontoon.pressure(float(self.zu), float(self.w), float(self.U_cmd))
 
     def internal_state(self):
-        return {"actuator": None if self._act is None else self._act.get_state()}
+        return {"actuator": self._pontoon.get_state()}
 
     def restore_internal_state(self, state):
         self.initialize()
-        if self._act is not None and state.get("actuator") is not None:
-            self._act.set_state(state["actuator"])
+        self._pontoon.set_state(state.get("actuator"))

@@ -19,17 +19,25 @@ instead of kp, around the static equilibrium x_eq where F_gas(x_eq) = static_loa
 
 Linearised at x_eq this is the linear pontoon with kp = k(x_eq). Its tangent stiffness k(x) is the
 stiffness output.
+
+With its actuator (`ActuatedPontoon`, what the PontoonGasSpring FMU wraps): the ideal actuator
+gives U_act = U_cmd (the paper); the pneumatic one (`wavecat.actuator`, Figure 13) changes the
+pontoon's gas, U_act = S0 (m - m0) R T / V(x), and the gas spring's stiffness scales with the gas,
+k = k(x) m / m0. The internal gauge pressure is eq (11) plus U_act / S0 (ideal; p0 + U_act / S0
+in linear mode), or m R T / V - pa (pneumatic).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
+from .actuator import ACTUATORS, PneumaticActuator, ValveParams
 from .gasspring import GasSpring
 from .params import VesselParams
 
-__all__ = ["STANDARD_GRAVITY", "MODES", "default_static_load", "LinearPontoon", "GasPontoon"]
+__all__ = ["STANDARD_GRAVITY", "MODES", "default_static_load", "LinearPontoon", "GasPontoon", "ActuatedPontoon"]
 
 STANDARD_GRAVITY = 9.80665
 """g [m/s^2]."""
@@ -124,3 +132,112 @@ class GasPontoon:
     def stiffness(self, zu: float, w: float) -> float:
         """Tangent stiffness -dF/dzu = k(x) [N/m] (0 out of the water)."""
         return self._force_stiffness(zu, w)[1]
+
+
+class ActuatedPontoon:
+    """A pontoon (linear or gas) with its semi-active actuator (ideal or pneumatic).
+
+    Parameters
+    ----------
+    mode : {"linear", "gas"}
+    kp : float
+        Linear mode: the equivalent stiffness [N/m].
+    spring : GasSpring, optional
+        Gas mode: the spring; in both modes its S0, V0 and p0 serve the pressure and the actuator.
+    static_load : float
+        Weight carried [N].
+    actuator : {"ideal", "pneumatic"}
+    valve : ValveParams, optional
+        The pneumatic actuator's valve (default ValveParams()).
+
+    Raises
+    ------
+    ValueError
+        For an unknown mode or actuator (naming the value and the choices), or a pontoon that
+        cannot carry the load.
+    """
+
+    def __init__(
+        self,
+        mode: str = "linear",
+        kp: float | None = None,
+        spring: GasSpring | None = None,
+        static_load: float | None = None,
+        actuator: str = "ideal",
+        valve: ValveParams | None = None,
+    ):
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r} is invalid: must be one of {', '.join(MODES)}")
+        if actuator not in ACTUATORS:
+            raise ValueError(f"actuator = {actuator!r} is invalid: must be one of {', '.join(ACTUATORS)}")
+        load = default_static_load() if static_load is None else static_load
+        self.spring = spring if spring is not None else GasSpring()
+        self.mode = mode
+        if mode == "linear":
+            self.model: LinearPontoon | GasPontoon = LinearPontoon(
+                kp=VesselParams().kp if kp is None else kp, static_load=load
+            )  # fmt: skip
+        else:
+            self.model = GasPontoon(self.spring, load)
+        self.actuator = None
+        if actuator == "pneumatic":
+            sp = self.spring
+            if mode == "gas":
+                volume = sp.volume
+            else:
+                V0 = sp.V0
+                volume = lambda x: V0  # noqa: E731 - the linear spring has no volume model
+            self.actuator = PneumaticActuator(valve or ValveParams(), volume, sp.S0, sp.params.p0, sp.params.pa, sp.V0)
+
+    def _x(self, zu: float, w: float) -> float:
+        """The compression the actuator's volume sees: within the gas spring's range (0 in linear mode)."""
+        if self.mode != "gas":
+            return 0.0
+        return min(max(self.model.compression(zu, w), 0.0), self.spring.x_max)
+
+    def step(self, zu: float, w: float, u_cmd: float, h: float) -> None:
+        """Advance the actuator over a step of h [s], the inputs held."""
+        if self.actuator is not None:
+            self.actuator.step(self._x(zu, w), u_cmd, h)
+
+    def u_act(self, zu: float, w: float, u_cmd: float) -> float:
+        """The semi-active force realised [N]."""
+        return u_cmd if self.actuator is None else self.actuator.force(self._x(zu, w))
+
+    def force(self, zu: float, w: float, u_cmd: float) -> float:
+        """The force on the pontoon mass [N]."""
+        return self.model.force(zu, w, self.u_act(zu, w, u_cmd))
+
+    def stiffness(self, zu: float, w: float) -> float:
+        """Tangent stiffness -dF/dzu [N/m], with the pneumatic actuator's gas in the gas mode."""
+        k = self.model.stiffness(zu, w)
+        if self.actuator is not None and self.mode == "gas":
+            k *= self.actuator.gas_ratio()  # the gas spring's stiffness is proportional to its gas
+        return k
+
+    def compression(self, zu: float, w: float) -> float:
+        """The pontoon's compression [m]; below 0 it has left the water."""
+        return self.model.compression(zu, w)
+
+    def pressure(self, zu: float, w: float, u_cmd: float) -> float:
+        """Internal gauge pressure [Pa] (see the module docstring)."""
+        if self.actuator is not None:
+            return self.actuator.pressure(self._x(zu, w))
+        p0, S0 = self.spring.params.p0, self.spring.S0
+        if self.mode == "linear":
+            return p0 + u_cmd / S0
+        x = self.compression(zu, w)
+        return (self.spring.pressure(x) if x > 0.0 else p0) + u_cmd / S0
+
+    @property
+    def valve_position(self) -> float:
+        """1 filling from the tank, -1 venting; 0 for the ideal actuator."""
+        return 0.0 if self.actuator is None else float(self.actuator.position)
+
+    def get_state(self) -> Any:
+        """The actuator's state (None for the ideal one): JSON-safe."""
+        return None if self.actuator is None else self.actuator.get_state()
+
+    def set_state(self, state: Any) -> None:
+        if self.actuator is not None and state is not None:
+            self.actuator.set_state(state)

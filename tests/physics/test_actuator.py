@@ -1,6 +1,7 @@
 """The pneumatic actuator of Figure 13 (wavecat.actuator) and its FMU form."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -112,3 +113,35 @@ def test_cli_lag_study_bad_options_exit_2(capsys):
     assert main(["pontoon", "lag-study", "--conductances", "-1"]) == 2
     assert "--conductances -1: every conductance must be > 0" in capsys.readouterr().err
     assert main(["pontoon", "lag-study", "--mode", "rubber"]) == 2
+
+
+def test_actuated_pontoon_composes_the_pontoon_and_its_actuator():
+    """wavecat.pontoon.ActuatedPontoon, the physics behind the PontoonGasSpring FMU, by hand."""
+    from wavecat.pontoon import ActuatedPontoon
+
+    spring = GasSpring()
+    S0, p0 = spring.S0, spring.params.p0
+    lin = ActuatedPontoon("linear", kp=16000.0, spring=spring, static_load=200.0)
+    assert lin.force(0.01, 0.002, 5.0) == pytest.approx(-16000.0 * 0.008 + 5.0, rel=1e-15)
+    assert lin.compression(0.01, 0.002) == pytest.approx(200.0 / 16000.0 - 0.008, rel=1e-15)
+    assert lin.pressure(0.0, 0.0, 5.0) == pytest.approx(p0 + 5.0 / S0, rel=1e-15)
+    assert lin.stiffness(0.3, 0.0) == 16000.0 and lin.valve_position == 0.0 and lin.get_state() is None
+    gas = ActuatedPontoon("gas", spring=spring, static_load=200.0)
+    ref = GasPontoon(spring, 200.0)
+    assert gas.stiffness(0.004, 0.0) == ref.stiffness(0.004, 0.0)
+    assert gas.force(0.004, 0.0, 3.0) == ref.force(0.004, 0.0, 3.0)
+    # pneumatic: U_act is the actuator's, and the gas spring's stiffness scales with the gas
+    pn = ActuatedPontoon("gas", spring=spring, static_load=200.0, actuator="pneumatic")
+    for _ in range(20):
+        pn.step(0.0, 0.0, 50.0, 0.01)
+    x = ref.compression(0.0, 0.0)
+    act = pn.actuator
+    assert pn.u_act(0.0, 0.0, 50.0) == act.force(x) and pn.pressure(0.0, 0.0, 50.0) == act.pressure(x)
+    assert act.gas_ratio() > 1.0 and pn.stiffness(0.0, 0.0) == pytest.approx(ref.stiffness(0.0, 0.0) * act.gas_ratio())
+    assert pn.valve_position in (-1.0, 0.0, 1.0)
+    for bad, says in (
+        (dict(mode="foam"), "mode = 'foam' is invalid: must be one of linear, gas"),
+        (dict(actuator="magic"), "actuator = 'magic' is invalid: must be one of ideal, pneumatic"),
+    ):
+        with pytest.raises(ValueError, match=re.escape(says)):
+            ActuatedPontoon(**bad)
