@@ -23,7 +23,7 @@ import numpy as np
 import wavecat
 from wavecat.analysis import analyze
 from wavecat.presets import PRESETS
-from wavecat.simulate import _propagate, long_run_rms, zoh_matrices
+from wavecat.timedomain import _propagate, long_run_rms, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
 
 

@@ -9,7 +9,12 @@ Control of Flexible Pontoon", 2023); each module's docstring lists the equations
 - `wavecat.waves`    eq (3): filtered white noise, exact discretisation
 - `wavecat.lqr`      eqs (14)-(18): LQR design
 - `wavecat.analysis` Lyapunov RMS, reductions, eqs (19)-(21) fitness, Figure 3 sweep
-- `wavecat.simulate` time-domain cross-check (exact ZOH)
+- `wavecat.timedomain` time-domain cross-check of the model (exact ZOH): `timedomain.simulate`; a
+  co-simulation of FMUs is `wavecat.orchestrator.cosim.master.simulate_system` (``wavecat simulate``)
+- `wavecat.gasspring` section 3, eqs (5)-(13): the inflatable pontoon as a gas spring
+- `wavecat.actuator` Figure 13: the pneumatic semi-active actuator (valve, ISO 6358 flow)
+- `wavecat.pontoon`  the pontoon on the pontoon mass: linear or gas, with its ideal or pneumatic actuator
+- `wavecat.sampled`  the co-simulated loop as an exact discrete-time system
 - `wavecat.presets`  `paper-as-printed` and `paper-reported` scenarios
 - `wavecat.ga`       section 4.3, Table 2: genetic algorithm with MATLAB `ga` semantics
 - `wavecat.tuning`   the tuning problem: search spaces, analytic fitness, differential evolution
@@ -33,7 +38,6 @@ from .lqr import LqrResult, lqr_design, lqr_weights
 from .params import Interval, LqrWeights, ParameterError, Scenario, VesselParams, WaveParams
 from .plant import OUTPUTS, STATES, PlantModel, state_space
 from .presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, fit_reported, get_preset
-from .simulate import SimulationResult, simulate
 from .waves import WaveGenerator
 
 __version__ = "0.1.0"
@@ -54,7 +58,6 @@ __all__ = [
     "RmsResult",
     "STATES",
     "Scenario",
-    "SimulationResult",
     "VesselParams",
     "WaveGenerator",
     "WaveParams",
@@ -66,7 +69,6 @@ __all__ = [
     "lqr_design",
     "lqr_weights",
     "reduction_pct",
-    "simulate",
     "stationary_covariance",
     "stationary_rms",
     "state_space",

@@ -23,11 +23,11 @@ from wavecat.analysis import (
 from wavecat.params import Scenario
 from wavecat.plant import state_space
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, fit_reported
-from wavecat.simulate import long_run_rms, simulate, zoh_matrices
+from wavecat.timedomain import long_run_rms, simulate, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
 
 H = 1e-3
-DURATION = 6000.0  # relative standard error of the RMS ~0.3 % (see wavecat.simulate)
+DURATION = 6000.0  # relative standard error of the RMS ~0.3 % (see wavecat.timedomain)
 
 
 def _discrete_exact_rms(plant, wave, K):
