@@ -367,7 +367,8 @@ def _add_optimize_parser(sub) -> None:
     from wavecat.analysis import E_BOUNDS
     from wavecat.ga import GaOptions
 
-    from .studies.optimize import BACKENDS, METHODS, CosimSettings
+    from .studies.cosim_fitness import BACKENDS, CosimSettings
+    from .studies.optimize import METHODS
 
     ga, cs = GaOptions(), CosimSettings()
     p = sub.add_parser(
@@ -449,7 +450,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     from .cosim.shipped_systems import SYSTEMS_DIR
     from .cosim.ssp import SystemDescriptionError, read_system
-    from .studies.optimize import CosimSettings, Interrupted, OptimizeConfig, run_optimize, write_report
+    from .studies.cosim_fitness import CosimSettings
+    from .studies.executors import Interrupted
+    from .studies.optimize import OptimizeConfig, run_optimize
+    from .studies.optimize_report import write_report
 
     overrides = ()
     if args.set:

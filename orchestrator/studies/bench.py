@@ -264,7 +264,8 @@ def ga_speed(systems: Path, quick: bool) -> dict:
 
     from wavecat.ga import GaOptions
 
-    from .optimize import CosimSettings, OptimizeConfig, fitness_noise, run_optimize
+    from .cosim_fitness import CosimSettings
+    from .optimize import OptimizeConfig, run_optimize
 
     ga = GaOptions(max_generations=2) if quick else GaOptions()
     settings = CosimSettings(systems_dir=str(systems))
@@ -293,6 +294,91 @@ def ga_speed(systems: Path, quick: bool) -> dict:
         "settings": {k: v for k, v in settings.__dict__.items() if k != "systems_dir"},
         "noise": noise,
     }
+
+
+def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) -> dict:
+    """How far the `cosim` fitness of one candidate strays over waves: the spread over `seeds`.
+
+    Each seed is a co-simulation of passive and controlled on one wave of `settings.stop_time`,
+    as one fitness evaluation of a GA run. Returns, per indicator, the mean and the standard
+    deviation of the reductions and of the fitness over the seeds, beside their exact values for
+    the co-simulated loop (`wavecat.sampled.CoupledLoop`, the limit of a long run) and for the
+    continuous model (Lyapunov). With `reference` (other weights), also the spread of the fitness
+    difference e - reference on the same waves: what a GA with common random numbers compares.
+    """
+    import dataclasses
+
+    from wavecat.analysis import fitness, reduction_pct
+    from wavecat.presets import get_preset
+    from wavecat.sampled import CoupledLoop
+
+    from ..cosim.master import Simulation
+    from .compare import INDICATORS, indicator_rms
+    from .cosim_fitness import RECORD
+
+    sc = get_preset(preset)
+    cands = [tuple(float(x) for x in e)] + ([tuple(float(x) for x in reference)] if reference is not None else [])
+    red, fit = [], []
+    systems = settings.systems()
+    with (
+        Simulation(systems["passive"], schedule=settings.schedule, record=RECORD) as ps,
+        Simulation(systems["semi_active"], schedule=settings.schedule, record=RECORD) as cs,
+    ):
+        for seed in seeds:
+            s = dataclasses.replace(settings, wave_seed=int(seed))
+            r = ps.run(stop_time=s.stop_time, start_values=s.start_values(sc, False), timeout=s.timeout)
+            if r.error:
+                raise RuntimeError(f"seed {seed}, passive: {r.error}")
+            passive = indicator_rms(r.data, s.transient)
+            row_f = []
+            for c in cands:
+                values = s.start_values(sc.replace(e1=c[0], e2=c[1], e3=c[2]), True)
+                r = cs.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
+                if r.error:
+                    raise RuntimeError(f"seed {seed}, e = {c}: {r.error}")
+                rms = indicator_rms(r.data, s.transient)
+                row_f.append(fitness(passive, rms, c).value)
+                if c is cands[0]:
+                    red.append([reduction_pct(passive, rms)[k] for k in INDICATORS])
+            fit.append(row_f)
+    red_a, fit_a = np.array(red), np.array(fit)
+    d = round(settings.controller_step / settings.base_step)
+
+    def exact(c):
+        tuned = sc.replace(e1=c[0], e2=c[1], e3=c[2])
+        dp = CoupledLoop(tuned, settings.base_step, 1, settings.schedule, controlled=False).stationary_rms()
+        dc = CoupledLoop(tuned, settings.base_step, d, settings.schedule, controlled=True).stationary_rms()
+        return dp, dc, analyze(tuned)
+
+    dp, dc, lyap = exact(cands[0])
+    out = {
+        "e": list(cands[0]),
+        "seeds": len(fit),
+        "analysed_seconds": settings.stop_time - settings.transient,
+        "reduction_pct": {
+            k: {
+                "mean": float(red_a[:, i].mean()),
+                "sd": float(red_a[:, i].std(ddof=1)),
+                "exact_loop": reduction_pct(dp, dc)[k],
+                "lyapunov": lyap.reduction_pct[k],
+            }
+            for i, k in enumerate(INDICATORS)
+        },  # fmt: skip
+        "fitness": {
+            "mean": float(fit_a[:, 0].mean()),
+            "sd": float(fit_a[:, 0].std(ddof=1)),
+            "exact_loop": fitness(dp, dc, cands[0]).value,
+            "lyapunov": lyap.fitness.value,
+        },  # fmt: skip
+    }
+    if reference is not None:
+        rp, rc, rl = exact(cands[1])
+        diff = fit_a[:, 0] - fit_a[:, 1]
+        out["reference"] = list(cands[1])
+        out["difference"] = {"mean": float(diff.mean()), "sd": float(diff.std(ddof=1)),
+                             "exact_loop": fitness(dp, dc, cands[0]).value - fitness(rp, rc, cands[1]).value,
+                             "lyapunov": lyap.fitness.value - rl.fitness.value}  # fmt: skip
+    return out
 
 
 def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:

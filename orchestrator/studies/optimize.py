@@ -1,56 +1,25 @@
 """Section 4.3 with FMUs: the GA tunes the controller FMU's e1, e2, e3 over co-simulations.
 
-Each fitness evaluation is a co-simulation of ``semi_active.ssd`` (wave, pontoon, vessel and the
-LQR controller FMU, whose e1, e2, e3 are set as parameters), as a user of FMI tools tunes a
-controller. The pieces:
-
-Backends (`FitnessSpec`)
-    ``cosim`` (default): `CosimFitness`. Every candidate sees the same wave (the wave FMU's seed
-    is fixed: common random numbers), so the differences between candidates are not drowned in
-    sampling noise; the passive baseline is co-simulated once, by the parent process, and handed
-    to every worker. The systems are retimed (`CosimSettings`): by default the wave, pontoon and
-    vessel FMUs step at 5 ms and the controller at 10 ms (the shipped 10 ms controller), 50 s per
-    candidate of which the first 2 s are discarded. docs/ga.md gives the coupling bias of these
-    steps and the statistical error of the reductions over 48 s.
-    ``analytic``: `wavecat.tuning.AnalyticFitness`, the exact stationary RMS of eq (4).
-
-Executors
-    In process (``workers=1``), local processes (``workers=N``, fork), or a Dask distributed
-    cluster (``scheduler="tcp://HOST:PORT"``). A worker builds its backend once, on its first
-    chunk of candidates (for ``cosim``: extracts and instantiates the FMUs), keeps it for the
-    whole run and resets the FMUs between candidates. Results do not depend on the executor.
-
-Run driver (`run_optimize`)
-    A progress bar per generation, a log per generation (``generations.csv`` / ``.json``) and per
-    candidate (``evaluations.csv``), a checkpoint after every generation (``checkpoint.json``,
-    written atomically), ``resume=True`` to continue a killed run with the same result, and
-    Ctrl-C: the running generation is abandoned, the checkpoint of the last finished one is kept
-    and the run exits (resume it later). A candidate whose co-simulation fails (FMU error,
-    non-finite output, timeout) gets `wavecat.analysis.FAILED_FITNESS`, is logged, and the run
-    goes on.
-
-Report (`write_report`)
-    Figure 15 (convergence), best e and K, the RMS and reduction table beside the paper's values
-    and the exact predictions, Figures 16-17 from a co-simulation of the optimum; PNG, JSON, CSV
-    and Markdown.
+The run driver (`run_optimize`): the backend (`wavecat.orchestrator.studies.cosim_fitness`) on
+an executor (`wavecat.orchestrator.studies.executors`), a progress bar per generation, a log per
+generation (``generations.csv`` / ``.json``) and per candidate (``evaluations.csv``), a checkpoint
+after every generation (``checkpoint.json``, written atomically), ``resume=True`` to continue a
+killed run with the same result, and Ctrl-C: the running generation is abandoned, the checkpoint
+of the last finished one is kept and the run exits (resume it later). A candidate whose
+co-simulation fails (FMU error, non-finite output, timeout, divergence) gets its graded failure
+fitness, is logged, and the run goes on. The report is `wavecat.orchestrator.studies.optimize_report`.
 """
 
 from __future__ import annotations
 
 import csv
-import ctypes
 import dataclasses
 import json
 import logging
 import math
-import multiprocessing
 import os
-import signal
 import sys
-import threading
 import time
-from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -58,362 +27,23 @@ from typing import Any, NamedTuple
 import numpy as np
 from tqdm import tqdm
 
-from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, analyze, fitness, reduction_pct
+from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, reduction_pct
 from wavecat.ga import GaOptions, GaState, ga
-from wavecat.lqr import lqr_design
-from wavecat.params import Scenario
-from wavecat.plant import state_space
-from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
-from wavecat.sampled import CoupledLoop
+from wavecat.presets import get_preset
 from wavecat.tuning import (
     SPACES,
     AnalyticFitness,
     Evaluation,
     SearchSpace,
     differential_evolution,
-    diverging,
-    failed_evaluation,
 )
 
-from ..cosim.master import MAX_BASE_STEPS, Simulation
-from ..cosim.shipped_systems import SYSTEMS_DIR, components
-from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
-from .compare import INDICATORS, indicator_rms
+from .cosim_fitness import BACKENDS, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
+from .executors import Executor, Interrupted, Sigint
 
-__all__ = [
-    "BACKENDS",
-    "METHODS",
-    "CosimSettings",
-    "CosimFitness",
-    "FitnessSpec",
-    "OptimizeConfig",
-    "OptimizeResult",
-    "Interrupted",
-    "run_optimize",
-    "write_report",
-    "evaluate_chunk",
-    "cosim_baseline",
-    "fitness_noise",
-    "report_markdown",
-]
-
-BACKENDS = ("cosim", "analytic")
-METHODS = ("ga", "de")
-RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]
 log = logging.getLogger("wavecat.optimize")
 
-
-_ACTUATOR_VARIABLES = ("actuator", "valve_conductance", "valve_critical_ratio", "p_supply", "valve_deadband",
-                       "gas_temperature")  # fmt: skip
-
-
-@dataclass(frozen=True)
-class CosimSettings:
-    """How one candidate is co-simulated (the `cosim` backend)."""
-
-    systems_dir: str = str(SYSTEMS_DIR)  #: folder with passive.ssd and semi_active.ssd
-    base_step: float = 0.005  #: step of the wave, pontoon and vessel FMUs [s]
-    controller_step: float = 0.01  #: step of the controller FMU [s]
-    stop_time: float = 50.0  #: co-simulated time per candidate [s]
-    transient: float = 2.0  #: start discarded from the RMS [s]
-    wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
-    schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.cosim.master)
-    timeout: float = 120.0  #: wall-clock limit of one candidate's co-simulation [s]
-    #: start values ((component, variable, value), ...) for the systems, e.g. the pontoon's mode and
-    #: actuator; the passive baseline gets the pontoon's but not its actuator's
-    overrides: tuple[tuple[str, str, Any], ...] = ()
-
-    def __post_init__(self) -> None:
-        def bad(name: str, rule: str) -> ValueError:
-            return ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be {rule}")
-
-        for name in ("base_step", "controller_step", "stop_time", "timeout"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise bad(name, "a number > 0")
-        if self.base_step < MIN_BASE_STEP:
-            raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
-        if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
-            raise bad("stop_time", f"at most {MAX_BASE_STEPS:.0e} base steps of {self.base_step!r} s")
-        ratio = self.controller_step / self.base_step
-        if not ratio <= MAX_DECIMATION or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise bad("controller_step", f"a positive integer multiple of base_step = {self.base_step!r} s (at most "
-                      f"{MAX_DECIMATION:.0e} of them)")  # fmt: skip
-        if not 0.0 <= self.transient < self.stop_time:
-            raise bad("transient", f"in [0, stop_time = {self.stop_time!r} s)")
-        if self.schedule not in ("zero-delay", "jacobi"):
-            raise bad("schedule", "zero-delay or jacobi")
-        if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or not 0 <= self.wave_seed < 2**31:
-            raise bad("wave_seed", "an integer in [0, 2147483647]")
-        object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
-        for o in self.overrides:
-            if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):
-                raise ValueError(f"override {o!r} is invalid: must be (component, variable, value) of wave, pontoon, "
-                                 "vessel or controller")  # fmt: skip
-
-    def systems(self) -> dict[str, Any]:
-        """The passive and semi-active systems, retimed to these steps."""
-        d = Path(self.systems_dir)
-        out = {}
-        for name in ("passive", "semi_active"):
-            s = read_system(d / f"{name}.ssd")
-            steps = {c: (self.controller_step if c == "controller" else self.base_step) for c in s.components}
-            out[name] = retime(s, self.base_step, steps)
-        return out
-
-    def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
-        """The overrides by component; the passive system's pontoon keeps the ideal actuator."""
-        out: dict[str, dict[str, Any]] = {}
-        for comp, var, value in self.overrides:
-            if controlled or not (comp == "pontoon" and var in _ACTUATOR_VARIABLES):
-                out.setdefault(comp, {})[var] = value
-        return out
-
-    def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
-        values = {c: dict(p) for c, _, _, p in components(scenario, self.controller_step if controlled else None)}
-        values["wave"]["seed"] = int(self.wave_seed)
-        for comp, vals in self.overrides_for(controlled).items():
-            if comp in values:  # no controller in the passive system
-                values[comp].update(vals)
-        return values
-
-
-def _diverging(rows: np.ndarray) -> str | None:
-    """The watch of a candidate's run (columns: time, then RECORD): `wavecat.tuning.diverging`."""
-    return diverging(rows[:, 2], rows[:, 3] - rows[:, 4])
-
-
-class CosimFitness:
-    """Fitness of eq (19) from co-simulations of the FMUs (the `cosim` backend).
-
-    Parameters
-    ----------
-    preset : str
-        Scenario preset (vessel, wave, R); the candidates' e replace its weights.
-    settings : CosimSettings
-    passive : RmsResult, optional
-        The passive baseline on the same wave; co-simulated here if not given.
-    """
-
-    def __init__(self, preset: str, settings: CosimSettings, passive: RmsResult | None = None):
-        self.scenario, self.settings = get_preset(preset), settings
-        self.passive = passive if passive is not None else cosim_baseline(preset, settings)
-        self.values = settings.start_values(self.scenario, controlled=True)
-        self.sim = Simulation(settings.systems()["semi_active"], schedule=settings.schedule, record=RECORD)
-
-    def evaluate(self, e) -> Evaluation:
-        started = time.perf_counter()
-        e = tuple(float(x) for x in e)
-        values = {c: dict(v) for c, v in self.values.items()}
-        values["controller"].update(e1=e[0], e2=e[1], e3=e[2])
-        s = self.settings
-        r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout, watch=_diverging)
-        if r.error:
-            log.info("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
-            t_last = float(r.data["time"][-1]) if len(r.data) else 0.0
-            return failed_evaluation(e, r.error, time.perf_counter() - started, t_last / s.stop_time)
-        rms = indicator_rms(r.data, s.transient)
-        return Evaluation(e, fitness(self.passive, rms, e), rms, None, time.perf_counter() - started)
-
-    def __call__(self, E) -> list[Evaluation]:
-        return [self.evaluate(row) for row in np.atleast_2d(E)]
-
-    def close(self) -> None:
-        self.sim.close()
-
-
-def cosim_baseline(preset: str, settings: CosimSettings) -> RmsResult:
-    """RMS of the passive system co-simulated on the candidates' wave."""
-    sc = get_preset(preset)
-    with Simulation(settings.systems()["passive"], schedule=settings.schedule, record=RECORD) as sim:
-        r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(sc, controlled=False),
-                    timeout=settings.timeout)  # fmt: skip
-    if r.error:
-        raise RuntimeError(f"the passive baseline failed: {r.error}")
-    return indicator_rms(r.data, settings.transient)
-
-
-@dataclass(frozen=True)
-class FitnessSpec:
-    """What a worker needs to build its backend (hashable, picklable)."""
-
-    backend: str
-    preset: str
-    cosim: CosimSettings | None = None
-    passive: tuple[float, ...] | None = None  #: the cosim passive baseline (RmsResult fields)
-
-    def build(self):
-        if self.backend == "analytic":
-            return AnalyticFitness(get_preset(self.preset))
-        return CosimFitness(self.preset, self.cosim, RmsResult(*self.passive) if self.passive else None)
-
-
-_BACKEND: dict[FitnessSpec, Any] = {}
-
-
-def evaluate_chunk(spec: FitnessSpec, E: np.ndarray) -> list[Evaluation]:
-    """Evaluate the rows of E with the worker's backend for `spec` (built on first use, then kept)."""
-    backend = _BACKEND.get(spec)
-    if backend is None:
-        _one_blas_thread()  # in a Dask worker: for its life (threadpoolctl limits stay until undone)
-        for old in _BACKEND.values():
-            if hasattr(old, "close"):
-                old.close()
-        _BACKEND.clear()
-        backend = _BACKEND[spec] = spec.build()
-    return backend(E)
-
-
-def _close_backends() -> None:
-    for b in _BACKEND.values():
-        if hasattr(b, "close"):
-            b.close()
-    _BACKEND.clear()
-
-
-class Interrupted(Exception):
-    """Ctrl-C during a run: the last checkpoint is kept."""
-
-
-class _Sigint:
-    """While active, the first Ctrl-C only sets a flag (checked between candidates), the second raises."""
-
-    def __init__(self):
-        self.flag = threading.Event()
-        self._old = None
-
-    def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            self._old = signal.getsignal(signal.SIGINT)
-            signal.signal(signal.SIGINT, self._handle)
-        return self
-
-    def _handle(self, signum, frame):
-        if self.flag.is_set():
-            raise KeyboardInterrupt
-        self.flag.set()
-        print("\ninterrupt: stopping after the running candidates (Ctrl-C again to abort)", file=sys.stderr)
-
-    def __exit__(self, *exc):
-        if self._old is not None:
-            signal.signal(signal.SIGINT, self._old)
-
-    def check(self) -> None:
-        if self.flag.is_set():
-            raise Interrupted
-
-
-def _one_blas_thread():
-    """A context in which numpy's BLAS (OpenBLAS) uses one thread.
-
-    The FMUs call numpy on 4x4 matrices every step; an idle OpenBLAS pool per process spins on
-    the cores, so that two worker processes on two cores each ran 1.7x slower than one alone
-    (measured: 2 workers gave 0.9x the speed of 1; with one BLAS thread, 1.96x).
-    """
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
-
-
-MAX_WORKERS = 256
-"""The most local worker processes (each holds its own FMU instances)."""
-
-
-def _worker_init(parent: int | None = None) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
-    signal.signal(signal.SIGTERM, _terminate_worker)
-    _die_with_parent(parent)
-
-
-def _terminate_worker(*_) -> None:
-    """SIGTERM in a worker (its parent died, or the pool ends): remove the FMU extractions, then exit at once."""
-    from ..cosim.fmu_instance import remove_extractions
-
-    remove_extractions()
-    os._exit(1)
-
-
-def _die_with_parent(parent: int | None) -> None:
-    """Linux: SIGTERM when the parent dies (even by SIGKILL), so no worker outlives it holding its output."""
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-    except (OSError, AttributeError):  # not Linux: the pool's own shutdown is all there is
-        return
-    if parent is not None and os.getppid() != parent:  # the parent died before prctl took effect
-        os._exit(1)
-    _one_blas_thread()  # for the life of the worker process
-
-
-class _Executor:
-    """Evaluates a batch of candidates in chunks, in order, on one of three kinds of workers."""
-
-    def __init__(self, workers: int = 1, scheduler: str | None = None):
-        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
-            raise ValueError(f"workers = {workers!r} is invalid: must be an integer in [1, {MAX_WORKERS}]")
-        self.workers, self.scheduler = workers, scheduler
-        self.pool = self.client = None
-        if scheduler is not None:
-            try:
-                from distributed import Client
-            except ImportError:
-                raise ValueError("--scheduler needs the 'distributed' package: pip install 'wavecat[dask]'") from None
-            try:
-                self.client = Client(scheduler, timeout="10s", set_as_default=False)
-            except (OSError, TimeoutError) as exc:
-                raise ValueError(f"scheduler = {scheduler!r}: cannot connect ({exc})") from None
-            self.workers = max(1, sum(self.client.nthreads().values()))
-        elif workers > 1:
-            ctx = multiprocessing.get_context("fork")
-            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                            initargs=(os.getpid(),))  # fmt: skip
-
-    def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: _Sigint, on_done: Callable[[int], None]) -> list:
-        m = E.shape[0]
-        if self.pool is None and self.client is None:
-            out = []
-            for row in E:
-                sigint.check()
-                out += evaluate_chunk(spec, row[None, :])
-                on_done(1)
-            return out
-        size = max(1, math.ceil(m / (4 * self.workers)))
-        chunks = [E[i : i + size] for i in range(0, m, size)]
-        if self.client is not None:
-            futures = [self.client.submit(evaluate_chunk, spec, c, pure=False) for c in chunks]
-        else:
-            futures = [self.pool.submit(evaluate_chunk, spec, c) for c in chunks]
-        index = {id(f): i for i, f in enumerate(futures)}
-        results: list = [None] * len(chunks)
-        pending = set(futures)
-        try:
-            while pending:
-                if self.client is not None:  # Dask futures: poll (no default client to wait on)
-                    done = {f for f in pending if f.done()}
-                    if not done:
-                        time.sleep(0.02)
-                else:
-                    done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                for f in done:
-                    results[index[id(f)]] = f.result()
-                    on_done(len(chunks[index[id(f)]]))
-                pending -= set(done)
-                sigint.check()
-        except BaseException:
-            for f in pending:
-                f.cancel()
-            raise
-        return [ev for chunk in results for ev in chunk]
-
-    def close(self) -> None:
-        if self.pool is not None:
-            self.pool.shutdown(wait=True, cancel_futures=True)
-            self.pool = None
-        if self.client is not None:
-            self.client.close()
-            self.client = None
-        _close_backends()
+METHODS = ("ga", "de")
 
 
 @dataclass(frozen=True)
@@ -610,7 +240,7 @@ def run_optimize(
     space = SearchSpace(config.space, config.bounds)
     spec = FitnessSpec(config.fitness, config.preset, config.cosim if config.fitness == "cosim" else None,
                        tuple(passive) if config.fitness == "cosim" else None)  # fmt: skip
-    executor = _Executor(workers, scheduler)
+    executor = Executor(workers, scheduler)
     started = time.perf_counter()
     current: dict[str, Any] = {"generation": 0 if state is None else state.generation + 1, "evs": []}
     all_best: dict[str, Any] = {"ev": None}
@@ -660,7 +290,7 @@ def run_optimize(
         return stop_after is not None and st.generation >= stop_after
 
     try:
-        with _Sigint() as sigint, _one_blas_thread():
+        with Sigint() as sigint, one_blas_thread():
             if config.method == "ga":
                 res = ga(evaluate, space.lb, space.ub, config.ga, seed=config.seed, state=state, callback=on_ga)
                 if res.stop_reason == "callback":
@@ -696,195 +326,3 @@ def run_optimize(
     seconds = rows[-1]["seconds"] if rows else seconds_before + time.perf_counter() - started
     return OptimizeResult(config, e_best, ev, passive, gens, n_evals, seconds, reason, np.asarray(best_hist),
                           np.asarray(mean_hist), np.array([r["mean_feasible"] for r in rows]), files.out)  # fmt: skip
-
-
-def fitness_noise(preset: str, settings: CosimSettings, e, seeds=range(1, 21), reference=None) -> dict[str, Any]:
-    """How far the `cosim` fitness of one candidate strays over waves: the spread over `seeds`.
-
-    Each seed is a co-simulation of passive and controlled on one wave of `settings.stop_time`,
-    as one fitness evaluation of a GA run. Returns, per indicator, the mean and the standard
-    deviation of the reductions and of the fitness over the seeds, beside their exact values for
-    the co-simulated loop (`wavecat.sampled.CoupledLoop`, the limit of a long run) and for the
-    continuous model (Lyapunov). With `reference` (other weights), also the spread of the fitness
-    difference e - reference on the same waves: what a GA with common random numbers compares.
-    """
-    sc = get_preset(preset)
-    cands = [tuple(float(x) for x in e)] + ([tuple(float(x) for x in reference)] if reference is not None else [])
-    red, fit = [], []
-    systems = settings.systems()
-    with (
-        Simulation(systems["passive"], schedule=settings.schedule, record=RECORD) as ps,
-        Simulation(systems["semi_active"], schedule=settings.schedule, record=RECORD) as cs,
-    ):
-        for seed in seeds:
-            s = dataclasses.replace(settings, wave_seed=int(seed))
-            r = ps.run(stop_time=s.stop_time, start_values=s.start_values(sc, False), timeout=s.timeout)
-            if r.error:
-                raise RuntimeError(f"seed {seed}, passive: {r.error}")
-            passive = indicator_rms(r.data, s.transient)
-            row_f = []
-            for c in cands:
-                values = s.start_values(sc.replace(e1=c[0], e2=c[1], e3=c[2]), True)
-                r = cs.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
-                if r.error:
-                    raise RuntimeError(f"seed {seed}, e = {c}: {r.error}")
-                rms = indicator_rms(r.data, s.transient)
-                row_f.append(fitness(passive, rms, c).value)
-                if c is cands[0]:
-                    red.append([reduction_pct(passive, rms)[k] for k in INDICATORS])
-            fit.append(row_f)
-    red_a, fit_a = np.array(red), np.array(fit)
-    d = round(settings.controller_step / settings.base_step)
-
-    def exact(c):
-        tuned = sc.replace(e1=c[0], e2=c[1], e3=c[2])
-        dp = CoupledLoop(tuned, settings.base_step, 1, settings.schedule, controlled=False).stationary_rms()
-        dc = CoupledLoop(tuned, settings.base_step, d, settings.schedule, controlled=True).stationary_rms()
-        return dp, dc, analyze(tuned)
-
-    dp, dc, lyap = exact(cands[0])
-    out = {
-        "e": list(cands[0]),
-        "seeds": len(fit),
-        "analysed_seconds": settings.stop_time - settings.transient,
-        "reduction_pct": {
-            k: {
-                "mean": float(red_a[:, i].mean()),
-                "sd": float(red_a[:, i].std(ddof=1)),
-                "exact_loop": reduction_pct(dp, dc)[k],
-                "lyapunov": lyap.reduction_pct[k],
-            }
-            for i, k in enumerate(INDICATORS)
-        },  # fmt: skip
-        "fitness": {
-            "mean": float(fit_a[:, 0].mean()),
-            "sd": float(fit_a[:, 0].std(ddof=1)),
-            "exact_loop": fitness(dp, dc, cands[0]).value,
-            "lyapunov": lyap.fitness.value,
-        },  # fmt: skip
-    }
-    if reference is not None:
-        rp, rc, rl = exact(cands[1])
-        diff = fit_a[:, 0] - fit_a[:, 1]
-        out["reference"] = list(cands[1])
-        out["difference"] = {"mean": float(diff.mean()), "sd": float(diff.std(ddof=1)),
-                             "exact_loop": fitness(dp, dc, cands[0]).value - fitness(rp, rc, cands[1]).value,
-                             "lyapunov": lyap.fitness.value - rl.fitness.value}  # fmt: skip
-    return out
-
-
-def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, figures: bool = True) -> dict[str, Path]:
-    """Figure 15, the RMS table (JSON + Markdown) and Figures 16-17 of the optimum into the run folder."""
-    from .plots import plot_convergence
-
-    cfg, out = result.config, result.out
-    sc = get_preset(cfg.preset)
-    tuned = sc.replace(e1=result.e[0], e2=result.e[1], e3=result.e[2])
-    plant = state_space(tuned.vessel, tuned.wave)
-    K = lqr_design(plant, tuned.weights).K.ravel()
-    exact = analyze(tuned)
-    paper_here = analyze(sc)  # the paper's e in this run's scenario
-    printed = analyze(PRESETS["paper-as-printed"])
-    d = round(cfg.cosim.controller_step / cfg.cosim.base_step)
-    disc_p = CoupledLoop(tuned, cfg.cosim.base_step, 1, cfg.cosim.schedule, controlled=False).stationary_rms()
-    try:
-        disc_c = CoupledLoop(tuned, cfg.cosim.base_step, d, cfg.cosim.schedule, controlled=True).stationary_rms()
-    except ValueError:  # the sampled loop is unstable at this e
-        disc_c = RmsResult(math.inf, math.inf, math.inf, math.inf)
-    ev = result.evaluation
-    table = {
-        k: {
-            "passive_rms": getattr(result.passive, k),
-            "optimum_rms": getattr(ev.rms, k) if ev.rms else math.nan,
-            "reduction_pct": result.reduction_pct.get(k, math.nan),
-            "exact_reduction_pct": exact.reduction_pct[k],
-            "paper_e_reduction_pct": paper_here.reduction_pct[k],
-            "paper_as_printed_pct": printed.reduction_pct[k],
-            "paper_reported_pct": REPORTED_REDUCTION_PCT[k],
-        }
-        for k in INDICATORS
-    }
-    agreement = {
-        "run": ev.value,
-        "analytic": exact.fitness.value,
-        "discrete_exact": fitness(disc_p, disc_c, result.e).value,
-        "paper_e_analytic": paper_here.fitness.value,
-        "paper_reported": REPORTED_FITNESS,
-    }
-    paths = {"json": out / "optimize.json", "markdown": out / "optimize.md", "figure15": out / "figure15.png"}
-    report = {
-        **result.summary(),
-        "method": cfg.method,
-        "fitness_backend": cfg.fitness,
-        "preset": cfg.preset,
-        "space": cfg.space,
-        "seed": cfg.seed,
-        "generations": result.generations,
-        "stop_reason": result.stop_reason,
-        "K": K.tolist(),
-        "table": table,
-        "fitness_agreement": agreement,
-        "config": cfg.to_dict(),
-        "overrides": [list(o) for o in cfg.cosim.overrides],
-        "history": {
-            "best": result.best.tolist(),
-            "mean": result.mean.tolist(),
-            "mean_feasible": result.mean_feasible.tolist(),
-        },  # fmt: skip
-    }
-    paths["json"].write_text(json.dumps(report, indent=2))
-    paths["markdown"].write_text(report_markdown(report))
-    plot_convergence(result.best, result.mean_feasible, paths["figure15"], penalty=PENALTY,
-                     title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip
-    if figures and ev.rms is not None:  # no figures of a candidate that failed
-        from .compare import compare_systems, write_comparison
-
-        cmp = compare_systems(cfg.preset, systems_dir=Path(cfg.cosim.systems_dir), stop_time=report_stop_time,
-                              transient=min(5.0, 0.1 * report_stop_time), seed=cfg.cosim.wave_seed,
-                              scenario=tuned, overrides=cfg.cosim.overrides_for(True),
-                              passive_overrides=cfg.cosim.overrides_for(False))  # fmt: skip
-        for k, p in write_comparison(cmp, out).items():
-            paths[k if k.startswith("figure") else f"compare_{k}"] = p
-    return paths
-
-
-def report_markdown(report: dict[str, Any]) -> str:
-    """The Markdown of optimize.md: best e, K, the RMS/reduction table and the fitness agreement."""
-    b, t, a = report["best"], report["table"], report["fitness_agreement"]
-    names = {"acc": "cabin acceleration zs'' [m/s²]", "travel": "suspension travel zs − zu [m]",
-             "pontoon": "pontoon displacement zu − w [m]"}  # fmt: skip
-    lines = [
-        f"# LQR weights tuned by {report['method'].upper()} ({report['fitness_backend']} fitness, "
-        f"preset {report['preset']}, {report['space']} space, seed {report['seed']})",
-        "",
-        f"Best e = ({b['e1']:.6g}, {b['e2']:.6g}, {b['e3']:.6g}), fitness (19) = {report['fitness']:.6g} after "
-        f"{report['generations']} generations, {report['evaluations']} evaluations, {report['seconds']:.1f} s.",
-        "",
-        "K = [" + ", ".join(f"{k:.6g}" for k in report["K"]) + "] (U = −K x, x = [zs', zu', zs, zu, w])",
-        "",
-        "| indicator | passive RMS | optimum RMS | reduction, this run | exact (Lyapunov) at this e | paper's e, "
-        "same scenario | paper-as-printed preset | paper reported |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for k, row in t.items():
-        lines.append(
-            f"| {names[k]} | {row['passive_rms']:.4g} | {row['optimum_rms']:.4g} | {row['reduction_pct']:.2f} % | "
-            f"{row['exact_reduction_pct']:.2f} % | {row['paper_e_reduction_pct']:.2f} % | "
-            f"{row['paper_as_printed_pct']:.2f} % | {row['paper_reported_pct']:.2f} % |"
-        )
-    lines += [
-        "",
-        "| fitness (19) | value |",
-        "|---|---|",
-        f"| this run ({report['fitness_backend']}) | {a['run']:.5f} |",
-        f"| analytic (Lyapunov) at this e | {a['analytic']:.5f} |",
-        f"| exact co-simulated loop at this e | {a['discrete_exact']:.5f} |",
-        f"| paper's e, same scenario (analytic) | {a['paper_e_analytic']:.5f} |",
-        f"| paper reported | {a['paper_reported']:.5f} |",
-        "",
-    ]
-    if report.get("overrides"):
-        sets = ", ".join(f"{c}.{v} = {x}" for c, v, x in report["overrides"])
-        lines += [f"Co-simulated with {sets}; the exact (Lyapunov, loop) values are those of the linear pontoon "
-                  "with the ideal actuator.", ""]  # fmt: skip
-    return "\n".join(lines)

@@ -15,14 +15,10 @@ import pytest
 from wavecat.analysis import FAILED_FITNESS, fitness
 from wavecat.analysis import RmsResult as Rms
 from wavecat.ga import GaOptions
-from wavecat.orchestrator.studies.optimize import (
-    CosimFitness,
-    CosimSettings,
-    Interrupted,
-    OptimizeConfig,
-    run_optimize,
-    write_report,
-)
+from wavecat.orchestrator.studies.cosim_fitness import CosimFitness, CosimSettings
+from wavecat.orchestrator.studies.executors import Interrupted
+from wavecat.orchestrator.studies.optimize import OptimizeConfig, run_optimize
+from wavecat.orchestrator.studies.optimize_report import write_report
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop
 from wavecat.waves import WaveGenerator
@@ -121,7 +117,7 @@ def test_a_diverging_candidate_stops_when_its_states_leave_the_bound(settings):
 
 
 def test_a_worker_builds_its_backend_once_and_reuses_it(settings):
-    from wavecat.orchestrator.studies import optimize
+    from wavecat.orchestrator.studies import cosim_fitness as optimize
 
     spec = optimize.FitnessSpec("cosim", "paper-as-printed", settings, None)
     try:
@@ -133,7 +129,7 @@ def test_a_worker_builds_its_backend_once_and_reuses_it(settings):
         assert backend.sim._dirs == dirs  # no re-extraction
         assert second[0].value == first[1].value
     finally:
-        optimize._close_backends()
+        optimize.close_backends()
 
 
 def _config(settings, **kw):

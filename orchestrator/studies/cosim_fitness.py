@@ -1,0 +1,225 @@
+"""The fitness of eq (19) from co-simulations of the FMUs: the ``cosim`` backend of the GA.
+
+Each evaluation is a co-simulation of ``semi_active.ssd`` (wave, pontoon, vessel and the LQR
+controller FMU, whose e1, e2, e3 are set as parameters), as a user of FMI tools tunes a
+controller. Every candidate sees the same wave (the wave FMU's seed is fixed: common random
+numbers), so the differences between candidates are not drowned in sampling noise; the passive
+baseline is co-simulated once, by the parent process, and handed to every worker. The systems are
+retimed (`CosimSettings`): by default the wave, pontoon and vessel FMUs step at 5 ms and the
+controller at 10 ms (the shipped 10 ms controller), 50 s per candidate of which the first 2 s are
+discarded. A candidate whose loop diverges is stopped when its states leave
+`wavecat.tuning.DIVERGENCE_BOUND`. docs/ga.md gives the coupling bias of these steps and the
+statistical error of the reductions over 48 s. The ``analytic`` backend is
+`wavecat.tuning.AnalyticFitness`, the exact stationary RMS of eq (4); `FitnessSpec` names either,
+and a worker builds it once (`evaluate_chunk`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wavecat.analysis import RmsResult, fitness
+from wavecat.params import Scenario
+from wavecat.presets import get_preset
+from wavecat.tuning import (
+    AnalyticFitness,
+    Evaluation,
+    diverging,
+    failed_evaluation,
+)
+
+from ..cosim.master import MAX_BASE_STEPS, Simulation
+from ..cosim.shipped_systems import SYSTEMS_DIR, components
+from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
+from .compare import indicator_rms
+
+BACKENDS = ("cosim", "analytic")
+RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]
+log = logging.getLogger("wavecat.optimize")
+
+
+_ACTUATOR_VARIABLES = ("actuator", "valve_conductance", "valve_critical_ratio", "p_supply", "valve_deadband",
+                       "gas_temperature")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class CosimSettings:
+    """How one candidate is co-simulated (the `cosim` backend)."""
+
+    systems_dir: str = str(SYSTEMS_DIR)  #: folder with passive.ssd and semi_active.ssd
+    base_step: float = 0.005  #: step of the wave, pontoon and vessel FMUs [s]
+    controller_step: float = 0.01  #: step of the controller FMU [s]
+    stop_time: float = 50.0  #: co-simulated time per candidate [s]
+    transient: float = 2.0  #: start discarded from the RMS [s]
+    wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
+    schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.cosim.master)
+    timeout: float = 120.0  #: wall-clock limit of one candidate's co-simulation [s]
+    #: start values ((component, variable, value), ...) for the systems, e.g. the pontoon's mode and
+    #: actuator; the passive baseline gets the pontoon's but not its actuator's
+    overrides: tuple[tuple[str, str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        def bad(name: str, rule: str) -> ValueError:
+            return ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be {rule}")
+
+        for name in ("base_step", "controller_step", "stop_time", "timeout"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise bad(name, "a number > 0")
+        if self.base_step < MIN_BASE_STEP:
+            raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
+        if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
+            raise bad("stop_time", f"at most {MAX_BASE_STEPS:.0e} base steps of {self.base_step!r} s")
+        ratio = self.controller_step / self.base_step
+        if not ratio <= MAX_DECIMATION or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise bad("controller_step", f"a positive integer multiple of base_step = {self.base_step!r} s (at most "
+                      f"{MAX_DECIMATION:.0e} of them)")  # fmt: skip
+        if not 0.0 <= self.transient < self.stop_time:
+            raise bad("transient", f"in [0, stop_time = {self.stop_time!r} s)")
+        if self.schedule not in ("zero-delay", "jacobi"):
+            raise bad("schedule", "zero-delay or jacobi")
+        if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or not 0 <= self.wave_seed < 2**31:
+            raise bad("wave_seed", "an integer in [0, 2147483647]")
+        object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
+        for o in self.overrides:
+            if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):
+                raise ValueError(f"override {o!r} is invalid: must be (component, variable, value) of wave, pontoon, "
+                                 "vessel or controller")  # fmt: skip
+
+    def systems(self) -> dict[str, Any]:
+        """The passive and semi-active systems, retimed to these steps."""
+        d = Path(self.systems_dir)
+        out = {}
+        for name in ("passive", "semi_active"):
+            s = read_system(d / f"{name}.ssd")
+            steps = {c: (self.controller_step if c == "controller" else self.base_step) for c in s.components}
+            out[name] = retime(s, self.base_step, steps)
+        return out
+
+    def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
+        """The overrides by component; the passive system's pontoon keeps the ideal actuator."""
+        out: dict[str, dict[str, Any]] = {}
+        for comp, var, value in self.overrides:
+            if controlled or not (comp == "pontoon" and var in _ACTUATOR_VARIABLES):
+                out.setdefault(comp, {})[var] = value
+        return out
+
+    def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
+        values = {c: dict(p) for c, _, _, p in components(scenario, self.controller_step if controlled else None)}
+        values["wave"]["seed"] = int(self.wave_seed)
+        for comp, vals in self.overrides_for(controlled).items():
+            if comp in values:  # no controller in the passive system
+                values[comp].update(vals)
+        return values
+
+
+def _diverging(rows: np.ndarray) -> str | None:
+    """The watch of a candidate's run (columns: time, then RECORD): `wavecat.tuning.diverging`."""
+    return diverging(rows[:, 2], rows[:, 3] - rows[:, 4])
+
+
+class CosimFitness:
+    """Fitness of eq (19) from co-simulations of the FMUs (the `cosim` backend).
+
+    Parameters
+    ----------
+    preset : str
+        Scenario preset (vessel, wave, R); the candidates' e replace its weights.
+    settings : CosimSettings
+    passive : RmsResult, optional
+        The passive baseline on the same wave; co-simulated here if not given.
+    """
+
+    def __init__(self, preset: str, settings: CosimSettings, passive: RmsResult | None = None):
+        self.scenario, self.settings = get_preset(preset), settings
+        self.passive = passive if passive is not None else cosim_baseline(preset, settings)
+        self.values = settings.start_values(self.scenario, controlled=True)
+        self.sim = Simulation(settings.systems()["semi_active"], schedule=settings.schedule, record=RECORD)
+
+    def evaluate(self, e) -> Evaluation:
+        started = time.perf_counter()
+        e = tuple(float(x) for x in e)
+        values = {c: dict(v) for c, v in self.values.items()}
+        values["controller"].update(e1=e[0], e2=e[1], e3=e[2])
+        s = self.settings
+        r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout, watch=_diverging)
+        if r.error:
+            log.info("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
+            t_last = float(r.data["time"][-1]) if len(r.data) else 0.0
+            return failed_evaluation(e, r.error, time.perf_counter() - started, t_last / s.stop_time)
+        rms = indicator_rms(r.data, s.transient)
+        return Evaluation(e, fitness(self.passive, rms, e), rms, None, time.perf_counter() - started)
+
+    def __call__(self, E) -> list[Evaluation]:
+        return [self.evaluate(row) for row in np.atleast_2d(E)]
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+def cosim_baseline(preset: str, settings: CosimSettings) -> RmsResult:
+    """RMS of the passive system co-simulated on the candidates' wave."""
+    sc = get_preset(preset)
+    with Simulation(settings.systems()["passive"], schedule=settings.schedule, record=RECORD) as sim:
+        r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(sc, controlled=False),
+                    timeout=settings.timeout)  # fmt: skip
+    if r.error:
+        raise RuntimeError(f"the passive baseline failed: {r.error}")
+    return indicator_rms(r.data, settings.transient)
+
+
+@dataclass(frozen=True)
+class FitnessSpec:
+    """What a worker needs to build its backend (hashable, picklable)."""
+
+    backend: str
+    preset: str
+    cosim: CosimSettings | None = None
+    passive: tuple[float, ...] | None = None  #: the cosim passive baseline (RmsResult fields)
+
+    def build(self):
+        if self.backend == "analytic":
+            return AnalyticFitness(get_preset(self.preset))
+        return CosimFitness(self.preset, self.cosim, RmsResult(*self.passive) if self.passive else None)
+
+
+def one_blas_thread():
+    """A context in which numpy's BLAS (OpenBLAS) uses one thread.
+
+    The FMUs call numpy on 4x4 matrices every step; an idle OpenBLAS pool per process spins on
+    the cores, so that two worker processes on two cores each ran 1.7x slower than one alone
+    (measured: 2 workers gave 0.9x the speed of 1; with one BLAS thread, 1.96x).
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+_BACKEND: dict[FitnessSpec, Any] = {}
+
+
+def evaluate_chunk(spec: FitnessSpec, E: np.ndarray) -> list[Evaluation]:
+    """Evaluate the rows of E with the worker's backend for `spec` (built on first use, then kept)."""
+    backend = _BACKEND.get(spec)
+    if backend is None:
+        one_blas_thread()  # in a Dask worker: for its life (threadpoolctl limits stay until undone)
+        for old in _BACKEND.values():
+            if hasattr(old, "close"):
+                old.close()
+        _BACKEND.clear()
+        backend = _BACKEND[spec] = spec.build()
+    return backend(E)
+
+
+def close_backends() -> None:
+    for b in _BACKEND.values():
+        if hasattr(b, "close"):
+            b.close()
+    _BACKEND.clear()

@@ -1,0 +1,159 @@
+"""Where the GA's candidates are evaluated: in process, local worker processes, or a Dask cluster.
+
+In process (``workers=1``), local processes (``workers=N``, fork), or a Dask distributed cluster
+(``scheduler="tcp://HOST:PORT"``). A worker builds its backend once, on its first chunk of
+candidates (for ``cosim``: extracts and instantiates the FMUs), keeps it for the whole run and
+resets the FMUs between candidates. Results do not depend on the executor. Workers run with one
+BLAS thread, ignore SIGINT (Ctrl-C is the parent's: `Interrupted`), end with their parent, and
+remove their FMU extractions on SIGTERM.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+import numpy as np
+
+from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk, one_blas_thread
+
+
+class Interrupted(Exception):
+    """Ctrl-C during a run: the last checkpoint is kept."""
+
+
+class Sigint:
+    """While active, the first Ctrl-C only sets a flag (checked between candidates), the second raises."""
+
+    def __init__(self):
+        self.flag = threading.Event()
+        self._old = None
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.getsignal(signal.SIGINT)
+            signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if self.flag.is_set():
+            raise KeyboardInterrupt
+        self.flag.set()
+        print("\ninterrupt: stopping after the running candidates (Ctrl-C again to abort)", file=sys.stderr)
+
+    def __exit__(self, *exc):
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+    def check(self) -> None:
+        if self.flag.is_set():
+            raise Interrupted
+
+
+MAX_WORKERS = 256
+"""The most local worker processes (each holds its own FMU instances)."""
+
+
+def _worker_init(parent: int | None = None) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    signal.signal(signal.SIGTERM, _terminate_worker)
+    _die_with_parent(parent)
+
+
+def _terminate_worker(*_) -> None:
+    """SIGTERM in a worker (its parent died, or the pool ends): remove the FMU extractions, then exit at once."""
+    from ..cosim.fmu_instance import remove_extractions
+
+    remove_extractions()
+    os._exit(1)
+
+
+def _die_with_parent(parent: int | None) -> None:
+    """Linux: SIGTERM when the parent dies (even by SIGKILL), so no worker outlives it holding its output."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the pool's own shutdown is all there is
+        return
+    if parent is not None and os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+    one_blas_thread()  # for the life of the worker process
+
+
+class Executor:
+    """Evaluates a batch of candidates in chunks, in order, on one of three kinds of workers."""
+
+    def __init__(self, workers: int = 1, scheduler: str | None = None):
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+            raise ValueError(f"workers = {workers!r} is invalid: must be an integer in [1, {MAX_WORKERS}]")
+        self.workers, self.scheduler = workers, scheduler
+        self.pool = self.client = None
+        if scheduler is not None:
+            try:
+                from distributed import Client
+            except ImportError:
+                raise ValueError("--scheduler needs the 'distributed' package: pip install 'wavecat[dask]'") from None
+            try:
+                self.client = Client(scheduler, timeout="10s", set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise ValueError(f"scheduler = {scheduler!r}: cannot connect ({exc})") from None
+            self.workers = max(1, sum(self.client.nthreads().values()))
+        elif workers > 1:
+            ctx = multiprocessing.get_context("fork")
+            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                            initargs=(os.getpid(),))  # fmt: skip
+
+    def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: Sigint, on_done: Callable[[int], None]) -> list:
+        m = E.shape[0]
+        if self.pool is None and self.client is None:
+            out = []
+            for row in E:
+                sigint.check()
+                out += evaluate_chunk(spec, row[None, :])
+                on_done(1)
+            return out
+        size = max(1, math.ceil(m / (4 * self.workers)))
+        chunks = [E[i : i + size] for i in range(0, m, size)]
+        if self.client is not None:
+            futures = [self.client.submit(evaluate_chunk, spec, c, pure=False) for c in chunks]
+        else:
+            futures = [self.pool.submit(evaluate_chunk, spec, c) for c in chunks]
+        index = {id(f): i for i, f in enumerate(futures)}
+        results: list = [None] * len(chunks)
+        pending = set(futures)
+        try:
+            while pending:
+                if self.client is not None:  # Dask futures: poll (no default client to wait on)
+                    done = {f for f in pending if f.done()}
+                    if not done:
+                        time.sleep(0.02)
+                else:
+                    done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for f in done:
+                    results[index[id(f)]] = f.result()
+                    on_done(len(chunks[index[id(f)]]))
+                pending -= set(done)
+                sigint.check()
+        except BaseException:
+            for f in pending:
+                f.cancel()
+            raise
+        return [ev for chunk in results for ev in chunk]
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+            self.pool = None
+        if self.client is not None:
+            self.client.close()
+            self.client = None
+        close_backends()
