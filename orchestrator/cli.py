@@ -289,6 +289,7 @@ def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
 
 
 def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
+    from .cosim.master import RunFailed
     from .cosim.shipped_systems import SYSTEMS_DIR
     from .cosim.ssp import SystemDescriptionError
     from .studies.lag import DEFAULT_CONDUCTANCES, actuator_lag_study, lag_markdown, write_lag_study
@@ -312,7 +313,7 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
                                    deadband=args.deadband)  # fmt: skip
     except (ValueError, SystemDescriptionError) as exc:
         raise _UsageError(str(exc)) from None
-    except RuntimeError as exc:
+    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
         print(f"wavecat pontoon: error: {exc}", file=sys.stderr)
         return 1
     paths = write_lag_study(study, args.out)
@@ -448,6 +449,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     from wavecat.ga import GaOptions
 
+    from .cosim.master import RunFailed
     from .cosim.shipped_systems import SYSTEMS_DIR
     from .cosim.ssp import SystemDescriptionError, read_system
     from .studies.cosim_fitness import CosimSettings
@@ -501,7 +503,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         return 130
     except (ValueError, SystemDescriptionError) as exc:
         raise _UsageError(_option_names(str(exc))) from None
-    except RuntimeError as exc:
+    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
         print(f"wavecat optimize: error: {exc}", file=sys.stderr)
         return 1
     if not result.evaluation.fitness.feasible:
@@ -847,7 +849,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .cosim.master import SCHEDULES
+    from .cosim.master import SCHEDULES, RunFailed
     from .cosim.shipped_systems import SYSTEMS_DIR
     from .cosim.ssp import SystemDescriptionError, read_system
     from .studies.compare import compare_systems, write_comparison
@@ -874,7 +876,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                               schedule=args.schedule, seed=args.seed, overrides=overrides)  # fmt: skip
     except ValueError as exc:
         raise _UsageError(_option_names(str(exc))) from None
-    except RuntimeError as exc:
+    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
         print(f"wavecat compare: error: {exc}", file=sys.stderr)
         return 1
     paths = write_comparison(cmp, args.out)

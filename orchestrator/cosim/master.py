@@ -58,7 +58,7 @@ from .fmu_instance import CosimError, FmuInstance
 from .ssp import System, SystemDescriptionError
 from .stepper import stepper
 
-__all__ = ["SCHEDULES", "CosimResult", "Simulation", "feedthrough_order", "simulate_system"]
+__all__ = ["SCHEDULES", "CosimResult", "RunFailed", "Simulation", "feedthrough_order", "simulate_system"]
 
 SCHEDULES = ("zero-delay", "jacobi", "libcosim", "ecos")
 MAX_BASE_STEPS = 10**9
@@ -69,6 +69,22 @@ CACHED_SCHEDULES = ("libcosim", "ecos")
 WATCH_STEPS = 200
 """Base steps between two calls of a run's `watch`."""
 log = logging.getLogger("wavecat.orchestrator")
+
+
+class RunFailed(RuntimeError):
+    """A co-simulation that a study needs whole stopped with an error (its `CosimResult.error`).
+
+    Attributes
+    ----------
+    what : str
+        Which run (for example ``"passive"`` or ``"seed 3, passive"``).
+    error : str
+        The run's error: the instance, the time and the variable or call.
+    """
+
+    def __init__(self, what: str, error: str):
+        self.what, self.error = what, error
+        super().__init__(f"{what}: {error}")
 
 
 class CosimResult(NamedTuple):

@@ -264,6 +264,7 @@ def ga_speed(systems: Path, quick: bool) -> dict:
 
     from wavecat.ga import GaOptions
 
+    from ..cosim.master import RunFailed
     from .cosim_fitness import CosimSettings
     from .optimize import OptimizeConfig, run_optimize
 
@@ -284,7 +285,7 @@ def ga_speed(systems: Path, quick: bool) -> dict:
     try:
         noise = fitness_noise("paper-as-printed", settings, out["cosim_2_workers"]["e"], seeds,
                               reference=out["analytic"]["e"])  # fmt: skip
-    except RuntimeError as exc:  # a candidate unstable on some wave
+    except RunFailed as exc:  # a candidate unstable on some wave
         noise = {"error": str(exc)}
     return {
         "runs": out,
@@ -312,7 +313,7 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
     from wavecat.presets import get_preset
     from wavecat.sampled import CoupledLoop
 
-    from ..cosim.master import Simulation
+    from ..cosim.master import RunFailed, Simulation
     from .compare import INDICATORS, indicator_rms
     from .cosim_fitness import RECORD
 
@@ -328,14 +329,14 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
             s = dataclasses.replace(settings, wave_seed=int(seed))
             r = ps.run(stop_time=s.stop_time, start_values=s.start_values(sc, False), timeout=s.timeout)
             if r.error:
-                raise RuntimeError(f"seed {seed}, passive: {r.error}")
+                raise RunFailed(f"seed {seed}, passive", r.error)
             passive = indicator_rms(r.data, s.transient)
             row_f = []
             for c in cands:
                 values = s.start_values(sc.replace(e1=c[0], e2=c[1], e3=c[2]), True)
                 r = cs.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
                 if r.error:
-                    raise RuntimeError(f"seed {seed}, e = {c}: {r.error}")
+                    raise RunFailed(f"seed {seed}, e = {c}", r.error)
                 rms = indicator_rms(r.data, s.transient)
                 row_f.append(fitness(passive, rms, c).value)
                 if c is cands[0]:

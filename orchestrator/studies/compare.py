@@ -23,7 +23,7 @@ from wavecat.params import Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
 from wavecat.sampled import CoupledLoop
 
-from ..cosim.master import CosimResult, simulate_system
+from ..cosim.master import CosimResult, RunFailed, simulate_system
 from ..cosim.shipped_systems import SYSTEMS_DIR, components
 from ..cosim.ssp import read_system
 
@@ -127,7 +127,7 @@ def compare_systems(
                 values.setdefault(comp, {}).update(vals)
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
-            raise RuntimeError(f"{name}: {runs[key].error}")
+            raise RunFailed(name, runs[key].error)
     passive, controlled = (indicator_rms(runs[k].data, transient) for k in ("passive", "controlled"))
     a = analyze(sc)
     h = read_system(systems_dir / "passive.ssd").base_step

@@ -35,7 +35,7 @@ from wavecat.tuning import (
     failed_evaluation,
 )
 
-from ..cosim.master import MAX_BASE_STEPS, Simulation
+from ..cosim.master import MAX_BASE_STEPS, RunFailed, Simulation
 from ..cosim.shipped_systems import SYSTEMS_DIR, components
 from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
 from .compare import indicator_rms
@@ -171,7 +171,7 @@ def cosim_baseline(preset: str, settings: CosimSettings) -> RmsResult:
         r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(sc, controlled=False),
                     timeout=settings.timeout)  # fmt: skip
     if r.error:
-        raise RuntimeError(f"the passive baseline failed: {r.error}")
+        raise RunFailed("the passive baseline", r.error)
     return indicator_rms(r.data, settings.transient)
 
 

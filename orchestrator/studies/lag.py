@@ -21,7 +21,7 @@ import numpy as np
 from wavecat.analysis import reduction_pct
 from wavecat.presets import get_preset
 
-from ..cosim.master import Simulation
+from ..cosim.master import RunFailed, Simulation
 from ..cosim.shipped_systems import SYSTEMS_DIR, components
 from ..cosim.ssp import read_system
 from .compare import INDICATORS, indicator_rms
@@ -79,7 +79,7 @@ def actuator_lag_study(
     with Simulation(passive_sys, record=RECORD[:4]) as sim:
         r = sim.run(stop_time=stop_time, start_values=values(False))
     if r.error:
-        raise RuntimeError(f"passive: {r.error}")
+        raise RunFailed("passive", r.error)
     passive = indicator_rms(r.data, transient)
     rows: list[LagRow] = []
     settings = [("ideal", math.nan)] + [("pneumatic", float(c)) for c in conductances]
@@ -91,7 +91,7 @@ def actuator_lag_study(
                 v["pontoon"].update(valve_conductance=c, valve_deadband=float(deadband))
             r = sim.run(stop_time=stop_time, start_values=v)
             if r.error:
-                raise RuntimeError(f"{actuator} (C = {c:g}): {r.error}")
+                raise RunFailed(f"{actuator} (C = {c:g})", r.error)
             rms = indicator_rms(r.data, transient)
             keep = r.data["time"] >= transient
             u_cmd, u_act = r.data["controller.U_cmd"][keep], r.data["pontoon.U_act"][keep]

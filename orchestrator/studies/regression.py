@@ -118,14 +118,14 @@ def compute(name: str, fmu_dir: Path, systems_dir: Path, overrides: dict[str, An
                            output_interval=sc.step, input=inputs, output=list(sc.variables),
                            start_values={**sc.start_values, **(overrides or {})})  # fmt: skip
         return res
-    from ..cosim.master import simulate_system
+    from ..cosim.master import RunFailed, simulate_system
     from ..cosim.ssp import read_system
 
     system = read_system(Path(systems_dir) / f"{sc.target}.ssd")
     r = simulate_system(system, stop_time=sc.stop_time, output_interval=sc.step, record=list(sc.variables),
                         start_values=overrides)  # fmt: skip
     if r.error:
-        raise RuntimeError(f"{name}: {r.error}")
+        raise RunFailed(name, r.error)
     return r.data
 
 

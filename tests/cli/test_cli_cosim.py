@@ -91,3 +91,16 @@ def test_compare_json_files_and_plots(capsys, systems_dir, tmp_path):
 def test_compare_usage_errors(capsys, systems_dir, extra, needle):
     rc, out, err = run(capsys, "compare", "--systems", systems_dir, *extra)
     assert rc == 2 and err.count("\n") == 1 and needle in err, err
+
+
+def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(capsys, systems_dir, tmp_path):
+    from wavecat.orchestrator.cosim.master import RunFailed
+    from wavecat.orchestrator.studies.compare import compare_systems
+
+    with pytest.raises(RunFailed) as err:
+        compare_systems(systems_dir=systems_dir, stop_time=0.3, transient=0.1, overrides={"vessel": {"ms": -2.0}})
+    assert err.value.what == "passive" and "ms = -2.0 kg is invalid" in err.value.error
+    rc, out, err_text = run(capsys, "compare", "--systems", systems_dir, "--stop-time", "0.3", "--transient", "0.1",
+                            "--set", "vessel.ms=-2", "--out", tmp_path)  # fmt: skip
+    lines = err_text.strip().splitlines()
+    assert rc == 1 and len(lines) == 1 and lines[0].startswith("wavecat compare: error: passive: vessel at t = 0 s")
