@@ -76,18 +76,14 @@ class PackedSystem(TableSlave):
         super().__init__(**kwargs)
         self._resources = Path(kwargs.get("resources") or ".")
         rows = self.SPEC["variables"]
-        by_name = self._vr_of = {v.name: vr for vr, v in self.vars.items()}
+        by_name = {v.name: vr for vr, v in self.vars.items()}
         # value reference -> (component, variable) of the member it stands for
         self._member = {by_name[r["name"]]: (r["component"], r["variable"]) for r in rows if "component" in r}
         self._member_vr: dict[int, tuple[Any, int]] = {}  # outer vr -> (live FmuInstance, inner vr), after start
-        self._inputs_of: list[tuple[str, list[str]]] = []  # per component: the outer input names it takes
-        inputs: dict[str, list[str]] = {}
-        for r in rows:
-            if r["causality"] == "input":
-                inputs.setdefault(r["component"], []).append(r["name"])
-        self._inputs_of = list(inputs.items())
-        self._get_plans: dict[tuple[int, ...], list] = {}  # before initialization ends: read the members
-        self._probe_picks: dict[tuple[int, ...], list] = {}  # after: the master's probe
+        self._inputs = [by_name[r["name"]] for r in rows if r["causality"] == "input"]  # undriven member inputs
+        self._input_plan: list[tuple] = []  # per member with Real inputs: how to set them (_bind)
+        self._other_inputs: list[tuple] = []
+        self._picks: dict[tuple[int, ...], list] = {}  # fmi2GetReal's value references -> where each value is
         self._sim: Simulation | None = None
         self._start_time, self._stop_time = 0.0, None
         self._base = float(self.SPEC["base_step"])
@@ -127,14 +123,33 @@ class PackedSystem(TableSlave):
         return values
 
     def _bind(self) -> None:
-        """Outer value reference -> the live member instance and its value reference."""
+        """Outer value reference -> the live member instance and its value reference; the input plan."""
         sim = self._sim
         self._member_vr = {}
         for vr, (comp, var) in self._member.items():
             inst = sim.instance(comp)
             self._member_vr[vr] = (inst, inst.vars[var].valueReference)
-        self._get_plans.clear()
-        self._probe_picks.clear()
+        by_inst: dict[int, tuple[Any, list[int], list[str]]] = {}
+        self._other_inputs = [(sim.instance(self._member[vr][0]), self._member[vr][1], self.vars[vr].name)
+                              for vr in self._inputs if self.vars[vr].__class__.__name__ != "Real"]  # fmt: skip
+        for vr in self._inputs:
+            if self.vars[vr].__class__.__name__ != "Real":
+                continue
+            inst, inner = self._member_vr[vr]
+            entry = by_inst.setdefault(id(inst), (inst, [], []))
+            entry[1].append(inner)
+            entry[2].append(self.vars[vr].name)
+        self._input_plan = [
+            (
+                inst,
+                (ctypes.c_uint * len(refs))(*refs),
+                ctypes.c_size_t(len(refs)),
+                (ctypes.c_double * len(refs))(),
+                names,
+            )
+            for inst, refs, names in by_inst.values()
+        ]
+        self._picks.clear()
 
     def _fail(self, what: str, exc: Exception) -> None:
         self._running = False
@@ -195,93 +210,57 @@ class PackedSystem(TableSlave):
 
     def _set_inputs(self) -> None:
         """The outer inputs onto their members (at the start of a step and at the end of initialization)."""
-        for comp, names in self._inputs_of:
-            inst = self._sim.instance(comp)
-            inst.set_values({self._member[self._vr_of[n]][1]: getattr(self, n) for n in names}, self._sim_time())
-
-    def _sim_time(self) -> float:
-        try:
-            return self._sim.time
-        except RuntimeError:
-            return self._start_time
+        for inst, refs, n, buf, names in self._input_plan:
+            for j, name in enumerate(names):
+                buf[j] = getattr(self, name)
+            status = inst.set_real(inst.c, refs, n, buf)
+            if status > 1:
+                inst.check(status, self._sim.time, "fmi2SetReal")
+        for inst, var, name in self._other_inputs:  # Integer, Boolean, String inputs (none in the shipped systems)
+            inst.set_values({var: getattr(self, name)}, self._sim.time)
 
     # -- values -----------------------------------------------------------------------------------
     def get_real(self, vrs):
         key = tuple(vrs)
-        if self._running:  # the outputs the master read after its last step (one call into its kernel)
-            pick = self._probe_picks.get(key)
+        pick = self._picks.get(key)
+        if pick is None:
+            pick = self._pick(key)
             if pick is None:
-                pick = self._probe_pick(key)
-                if pick is None:
-                    return [0.0] * len(key)
-                self._probe_picks[key] = pick
-            values, row = [], self._sim.probe
-            for name, col in pick:
-                values.append(row[col] if name is None else float(getattr(self, name)))
-            return values
-        plan = self._get_plans.get(key)
-        if plan is None:
-            plan = self._get_plan(key)
-            if plan is None:
-                return [0.0] * len(vrs)
-            self._get_plans[key] = plan
-        values = [0.0] * len(key)
-        for source, refs, n, buf, positions in plan:
-            if source is None:  # not a member output: a parameter or input of this FMU
-                for name, pos in zip(refs, positions, strict=True):
-                    values[pos] = float(getattr(self, name))
-                continue
-            status = source.get_real(source.c, refs, n, buf)
-            if status > 1:
-                self.reject(f"{self.instance_name}: reading the outputs of {source.name} returned status {status}: "
-                            f"{source.last_error}")  # fmt: skip
                 return [0.0] * len(key)
-            for j, pos in enumerate(positions):
-                values[pos] = buf[j]
-        return values
+            self._picks[key] = pick
+        row = None
+        if self._running:  # the outputs the master read after its last step (in the same call into its kernel)
+            row = self._sim.probe
+        elif any(name is None for name, _ in pick):  # initialization mode, or after a failure: read them now
+            try:
+                row = self._sim.read_probe()
+            except (CosimError, RuntimeError) as exc:
+                self.reject(f"{self.instance_name}: reading the members' outputs: {exc}")
+                return [0.0] * len(key)
+        return [row[col] if name is None else float(getattr(self, name)) for name, col in pick]
 
-    def _probe_pick(self, key: tuple[int, ...]) -> list | None:
-        """Per requested value: (None, column of the probe) for a member output, (name, None) otherwise."""
-        columns = {c: j + 1 for j, c in enumerate(self._sim.columns)}
-        pick = []
+    def _pick(self, key: tuple[int, ...]) -> list | None:
+        """Per requested value: (None, its column of the master's probe) for a member output, (its
+        name, None) for a parameter or input of this FMU; None (and the error logged) if there is none."""
         for vr in key:
             var = self.vars.get(vr)
             if var is None or var.__class__.__name__ != "Real":
                 self.reject(f"{self.instance_name}: fmi2GetReal: {self._describe_vr(vr)} is not a Real variable")
                 return None
-            if self._table[var.name].causality == "output":
-                comp, name = self._member[vr]
-                pick.append((None, columns[f"{comp}.{name}"]))
-            else:
-                pick.append((var.name, None))
-        return pick
-
-    def _get_plan(self, key: tuple[int, ...]) -> list | None:
-        """Per member: the inner value references of the requested outputs and their positions."""
-        groups: dict[int, tuple[Any, list[int], list[int]]] = {}
-        own: tuple[None, list[str], list[int]] = (None, [], [])
-        for pos, vr in enumerate(key):
-            var = self.vars.get(vr)
-            if var is None or var.__class__.__name__ != "Real":
-                self.reject(f"{self.instance_name}: fmi2GetReal: {self._describe_vr(vr)} is not a Real variable")
+            if self._table[var.name].causality == "output" and not self._member_vr:
+                self.reject(f"{self.instance_name}: output {var.name} is defined only after "
+                            "fmi2EnterInitializationMode")  # fmt: skip
                 return None
-            if self._table[var.name].causality == "output":
-                if vr not in self._member_vr:
-                    self.reject(f"{self.instance_name}: output {var.name} is defined only after "
-                                "fmi2EnterInitializationMode")  # fmt: skip
-                    return None
-                inst, inner = self._member_vr[vr]
-                entry = groups.setdefault(id(inst), (inst, [], []))
-                entry[1].append(inner)
-                entry[2].append(pos)
+        columns = {c: j + 1 for j, c in enumerate(self._sim.columns)} if self._sim is not None else {}
+        pick = []
+        for vr in key:
+            name = self.vars[vr].name
+            if self._table[name].causality == "output":
+                comp, var = self._member[vr]
+                pick.append((None, columns[f"{comp}.{var}"]))
             else:
-                own[1].append(var.name)
-                own[2].append(pos)
-        plan = [(inst, (ctypes.c_uint * len(refs))(*refs), ctypes.c_size_t(len(refs)), (ctypes.c_double * len(refs))(),
-                 positions) for inst, refs, positions in groups.values()]  # fmt: skip
-        if own[1]:
-            plan.append((None, own[1], None, None, own[2]))
-        return plan
+                pick.append((name, None))
+        return pick
 
     def _value_of(self, var, kind: str):
         if self._table[var.name].causality != "output":
@@ -292,29 +271,30 @@ class PackedSystem(TableSlave):
         return getattr(inst.slave, f"get{kind}")([inner])[0]
 
     def set_real(self, vrs, values):
-        before = {self.vars[vr].name: getattr(self, self.vars[vr].name, None) for vr in vrs if vr in self.vars}
-        super().set_real(vrs, values)
-        self._forward(vrs, before)
+        self._set_and_forward(super().set_real, vrs, values)
 
     def _set_typed(self, kind: str, vrs, values) -> None:
-        before = {self.vars[vr].name: getattr(self, self.vars[vr].name, None) for vr in vrs if vr in self.vars}
-        super()._set_typed(kind, vrs, values)
-        self._forward(vrs, before)
+        self._set_and_forward(lambda v, x: super(PackedSystem, self)._set_typed(kind, v, x), vrs, values)
 
-    def _forward(self, vrs, before: dict[str, Any]) -> None:
-        """In initialization mode, parameters go to their members at once (their checks apply then)."""
-        if not self._member_vr or self.initialized:
-            return  # before initialization: applied at fmi2EnterInitializationMode; inputs: at each step
-        for vr in vrs:
-            var = self.vars.get(vr)
-            if var is None or vr not in self._member or self._table[var.name].causality != "parameter":
-                continue
-            comp, name = self._member[vr]
+    def _set_and_forward(self, setter, vrs, values) -> None:
+        """Set (with the table's checks); in initialization mode, parameters then go to their members
+        at once, so that their checks apply (a rejected one is restored here too). Before
+        initialization they are applied at fmi2EnterInitializationMode; inputs at each step."""
+        forward = []
+        if self._member_vr and not self.initialized:
+            forward = [
+                vr for vr in vrs if vr in self._member and self._table[self.vars[vr].name].causality == "parameter"
+            ]
+        before = {vr: getattr(self, self.vars[vr].name) for vr in forward}
+        setter(vrs, values)
+        for vr in forward:
+            name = self.vars[vr].name
+            comp, var = self._member[vr]
             try:
-                self._sim.instance(comp).set_values({name: getattr(self, var.name)}, self._start_time)
+                self._sim.instance(comp).set_values({var: getattr(self, name)}, self._start_time)
             except CosimError as exc:
-                setattr(self, var.name, before[var.name])
-                self._fail(f"setting {var.name}", exc)
+                setattr(self, name, before[vr])
+                self._fail(f"setting {name}", exc)
                 return
 
     # -- FMU state: the members' states and the master's together ---------------------------------
@@ -351,7 +331,8 @@ class PackedSystem(TableSlave):
                 setattr(self, var.name, var.start)
         self.initialized = self._running = False
         self._member_vr = {}
-        self._get_plans.clear()
+        self._input_plan, self._other_inputs = [], []
+        self._picks.clear()
         self._start_time, self._stop_time = 0.0, None
 
     def _wavecat_release(self) -> None:

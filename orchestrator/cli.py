@@ -744,21 +744,32 @@ def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
     return typed
 
 
-def _cmd_export(args: argparse.Namespace) -> int:
+def _named_system(arg: str):
+    """A shipped system's name (passive, semi_active, ...) or a system file, read; a bad one is a usage error."""
     from .cosim.shipped_systems import SPECS, SYSTEMS_DIR
-    from .cosim.ssp import SystemDescriptionError, export_ssp, read_system, schema_problems
+    from .cosim.ssp import SystemDescriptionError, read_system
 
-    source = SYSTEMS_DIR / f"{args.system}.ssd" if args.system in SPECS else Path(args.system)
     try:
-        system = read_system(source)
+        return read_system(SYSTEMS_DIR / f"{arg}.ssd" if arg in SPECS else Path(arg))
     except SystemDescriptionError as exc:
         raise _UsageError(str(exc)) from None
-    target = args.output or Path("results") / f"{system.name}.ssp"
-    if target.suffix != ".ssp":
-        raise _UsageError(f"--output {target}: must end in .ssp")
+
+
+def _output_file(target: Path, suffix: str) -> None:
+    """--output: a file name ending in `suffix`, not an existing folder, in a folder we can write."""
+    if target.suffix != suffix:
+        raise _UsageError(f"--output {target}: must end in {suffix}")
     if target.exists() and not target.is_file():
         raise _UsageError(f"--output {target}: exists and is not a file")
     _check_out(target.parent, "--output")
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .cosim.ssp import export_ssp, schema_problems
+
+    system = _named_system(args.system)
+    target = args.output or Path("results") / f"{system.name}.ssp"
+    _output_file(target, ".ssp")
     export_ssp(system, target)
     problems = schema_problems(target)
     if problems:  # a defect of this writer, not of the user's input
@@ -770,26 +781,18 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_pack(args: argparse.Namespace) -> int:
     from .cosim.master import SCHEDULES
-    from .cosim.pack import pack_system
-    from .cosim.shipped_systems import SPECS, SYSTEMS_DIR
-    from .cosim.ssp import SystemDescriptionError, read_system
+    from .cosim.pack import IDENTIFIER, pack_system
 
     if args.schedule not in SCHEDULES:
         raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
     target = args.output
-    if target.suffix != ".fmu":
+    if target.suffix != ".fmu":  # checked before the system is read: the cheap mistakes first
         raise _UsageError(f"--output {target}: must end in .fmu")
-    if target.exists() and not target.is_file():
-        raise _UsageError(f"--output {target}: exists and is not a file")
     name = target.stem if args.name is None else args.name
-    if not (name.isidentifier() and name.isascii()):
+    if not IDENTIFIER.match(name):
         raise _UsageError(f"--name {name!r}: the modelIdentifier must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
-    source = SYSTEMS_DIR / f"{args.system}.ssd" if args.system in SPECS else Path(args.system)
-    try:
-        system = read_system(source)
-    except SystemDescriptionError as exc:
-        raise _UsageError(str(exc)) from None
-    _check_out(target.parent, "--output")
+    system = _named_system(args.system)
+    _output_file(target, ".fmu")
     try:
         fmu = pack_system(system, target, name=name, schedule=args.schedule)
     except ValueError as exc:

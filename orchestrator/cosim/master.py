@@ -433,7 +433,9 @@ class Simulation:
         overrides = self._checked_overrides(start_values)
         self._live = None
         instances = self._enter_initialization(t0, stop_time, overrides)
-        self._live = _Live(t0, instances)
+        live = self._live = _Live(t0, instances)
+        live.probe_groups = _record_groups(instances, self.order, self.columns)
+        live.probe = np.zeros((1, len(self.columns) + 1))
 
     def _running(self, what: str) -> _Live:
         live = self._live
@@ -459,15 +461,13 @@ class Simulation:
         try:
             live.coupling.initialize(live.t0)
             self._probe_runner(live)
-            _record(live.probe_groups, live.probe, 0, live.t0)
+            self.read_probe()
         except CosimError:
             live.failed = True
             raise
 
     def _probe_runner(self, live: _Live) -> None:
-        """The probe (every output of `columns`, read after each advance) and the C kernel's runner."""
-        live.probe_groups = _record_groups(live.instances, self.order, self.columns)
-        live.probe = np.zeros((1, len(self.columns) + 1))
+        """The C kernel's runner, which also records the probe after the last base step of each advance."""
         kernel = stepper() if isinstance(live.coupling, _Direct) else None
         live.runner = None
         if kernel is not None:  # records the probe after the last base step of each advance
@@ -478,6 +478,19 @@ class Simulation:
         """Time and the recorded columns (`columns`) after the last `advance` (or `initialize`): the
         same fmi2GetReal calls a recorded run makes, checked finite, from one call into the kernel."""
         return self._running("probe").probe[0]
+
+    def read_probe(self) -> np.ndarray:
+        """Read the recorded columns now into the probe and return it (in initialization mode, where
+        start values change the outputs, or after a failure).
+
+        Raises
+        ------
+        CosimError
+            If an FMU fails the read or an output is not finite.
+        """
+        live = self._running("read_probe")
+        _record(live.probe_groups, live.probe, 0, live.t0 + live.k * self.system.base_step)
+        return live.probe[0]
 
     @property
     def steps(self) -> int:
@@ -582,7 +595,7 @@ class Simulation:
             live.coupling, live.runner = None, None
         live.t0, live.k, live.failed = float(state["t0"]), int(state["k"]), False
         if live.coupling is not None:
-            _record(live.probe_groups, live.probe, 0, live.t0 + live.k * self.system.base_step)
+            self.read_probe()
 
 
 class _Stopped(CosimError):

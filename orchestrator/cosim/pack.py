@@ -41,13 +41,13 @@ from .master import SCHEDULES
 from .registry import PACKED as REGISTRY_PACKED
 from .ssp import System, read_system, write_package
 
-__all__ = ["PACKED", "pack_spec", "pack_system"]
+__all__ = ["IDENTIFIER", "PACKED", "pack_spec", "pack_system"]
 
 PACKED = {name: entry.system for name, entry in REGISTRY_PACKED.items()}
 """The packed FMUs that ``make fmus`` builds: modelIdentifier -> shipped system (from `.registry`)."""
 
 SLAVE = "wavecat_fmu_packed.py"
-_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
 def _typed_start(var) -> Any:
@@ -56,7 +56,7 @@ def _typed_start(var) -> Any:
         return None
     if var.type == "Real":
         return float(text)
-    if var.type == "Integer" or var.type == "Enumeration":
+    if var.type == "Integer":
         return int(text)
     if var.type == "Boolean":
         return text in ("true", "1", True)
@@ -169,7 +169,7 @@ def pack_system(
         system = read_system(system)
     target = Path(target)
     name = target.stem if name is None else name
-    if not _IDENTIFIER.match(name):
+    if not IDENTIFIER.match(name):
         raise ValueError(
             f"name = {name!r} is invalid: the modelIdentifier must be a C identifier ([A-Za-z_][A-Za-z0-9_]*)"
         )
