@@ -23,7 +23,6 @@ stderr), 130 interrupted (Ctrl-C; an optimisation keeps its checkpoint).
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import logging
 import os
@@ -35,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from wavecat.analysis import Analysis, analyze, kp_sweep
-from wavecat.params import ParameterError, Scenario, field_info
+from wavecat.params import InvalidValue, ParameterError, Scenario, field_info
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 
 __all__ = ["main", "build_parser"]
@@ -127,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Co-simulate an SSP 1.0 system (.ssd or .ssp) with the multi-rate master; writes the "
         "recorded outputs as CSV (fmpy's format).",
     )
-    p.add_argument("system", type=Path, help="SSP system file (.ssd, or a zipped .ssp)")
+    p.add_argument("system", help="SSP system file (.ssd, or a zipped .ssp), or the name of a shipped system")
     p.add_argument("--stop-time", type=_finite, default=None, help="stop time [s] (default: the system's)")
     p.add_argument("--output-interval", type=_finite, default=None, help="recording interval [s] (default: base step)")
     _add_cosim_options(p)
@@ -290,8 +289,6 @@ def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
 
 def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
     from .cosim.master import RunFailed
-    from .cosim.shipped_systems import SYSTEMS_DIR
-    from .cosim.ssp import SystemDescriptionError
     from .studies.lag import DEFAULT_CONDUCTANCES, actuator_lag_study, lag_markdown, write_lag_study
 
     if args.mode not in ("gas", "linear"):
@@ -305,13 +302,15 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
         raise _UsageError(f"--conductances {bad[0]:g}: every conductance must be > 0 [m3/(s.Pa)]")
     if not 0 < args.stop_time <= 1e6:
         raise _UsageError(f"--stop-time {args.stop_time:g}: must be in (0, 1e6] s")
+    loops = _loop_pair(args.systems)
     try:
-        study = actuator_lag_study(args.preset, tuple(args.conductances or DEFAULT_CONDUCTANCES), mode=args.mode,
-                                   systems_dir=args.systems or SYSTEMS_DIR, stop_time=args.stop_time,
-                                   transient=min(5.0, 0.1 * args.stop_time), seed=args.seed,
-                                   weights=tuple(args.weights) if args.weights else None,
-                                   deadband=args.deadband)  # fmt: skip
-    except (ValueError, SystemDescriptionError) as exc:
+        sc = get_preset(args.preset)
+        if args.weights:
+            sc = sc.replace(e1=args.weights[0], e2=args.weights[1], e3=args.weights[2])
+        study = actuator_lag_study(sc, tuple(args.conductances or DEFAULT_CONDUCTANCES), mode=args.mode,
+                                   loops=loops, stop_time=args.stop_time, transient=min(5.0, 0.1 * args.stop_time),
+                                   seed=args.seed, deadband=args.deadband)  # fmt: skip
+    except ValueError as exc:
         raise _UsageError(str(exc)) from None
     except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
         print(f"wavecat pontoon: error: {exc}", file=sys.stderr)
@@ -479,7 +478,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                                 timeout=args.timeout, overrides=overrides),
         )  # fmt: skip
     except ValueError as exc:
-        raise _UsageError(_option_names(str(exc))) from None
+        raise _UsageError(_option_names(exc)) from None
     if args.stop_after is not None and args.stop_after < 0:
         raise _UsageError(f"--stop-after {args.stop_after}: must be an integer >= 0")
     if not 0 <= args.bounds[0] < args.bounds[1]:
@@ -502,7 +501,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         )
         return 130
     except (ValueError, SystemDescriptionError) as exc:
-        raise _UsageError(_option_names(str(exc))) from None
+        raise _UsageError(_option_names(exc)) from None
     except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
         print(f"wavecat optimize: error: {exc}", file=sys.stderr)
         return 1
@@ -530,12 +529,11 @@ _OPTION_NAMES = {"population_size": "--population", "elite_count": "--elite", "c
                  "output_interval": "--output-interval"}  # fmt: skip
 
 
-def _option_names(message: str) -> str:
-    """'population_size = 1 is invalid' -> '--population 1 is invalid' (the user's words)."""
-    head, sep, rest = message.partition(" = ")
-    if sep and head in _OPTION_NAMES:
-        return f"{_OPTION_NAMES[head]} = {rest}"
-    return message
+def _option_names(exc: ValueError) -> str:
+    """A library error in the user's words: an `InvalidValue` of ``population_size`` names ``--population``."""
+    if isinstance(exc, InvalidValue) and exc.field in _OPTION_NAMES:
+        return f"{_OPTION_NAMES[exc.field]} = {exc.value!r} is invalid: must be {exc.rule}"
+    return str(exc)
 
 
 def _add_cosim_options(p: argparse.ArgumentParser) -> None:
@@ -683,21 +681,13 @@ def _cmd_kp_sweep(args: argparse.Namespace) -> int:
     sc = _scenario(args, skip=("kp",))
     kp = np.linspace(args.kp_min, args.kp_max, args.points)
     sweep = _solved(lambda: kp_sweep(kp, sc), "the kp sweep", _given(args))
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path = out / "figure3_kp_sweep.csv"
-    with csv_path.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["kp", "acc_rms", "travel_rms", "pontoon_rms", "force_rms"])
-        for row in zip(sweep.kp, sweep.acc, sweep.travel, sweep.pontoon, sweep.force, strict=True):
-            writer.writerow([f"{v:.12g}" for v in row])
-    from .studies.plots import plot_kp_sweep  # matplotlib only when a plot is asked for
+    from .studies.kp_sweep import write_kp_sweep
 
-    png_path = plot_kp_sweep(sweep, out / "figure3_kp_sweep.png", kp_nominal=sc.vessel.kp)
+    paths = write_kp_sweep(sweep, args.out, kp_nominal=sc.vessel.kp)
     if args.json:
         print(json.dumps({k: [float(v) for v in getattr(sweep, k)] for k in sweep._fields}))
     else:
-        print(f"Figure 3 (passive, {sc.name}): wrote {png_path} and {csv_path}")
+        print(f"Figure 3 (passive, {sc.name}): wrote {paths['png']} and {paths['csv']}")
     return 0
 
 
@@ -713,35 +703,12 @@ def _parse_sets(items: Sequence[str]) -> dict[str, dict[str, str]]:
 
 
 def _typed_sets(system, raw: dict[str, dict[str, str]]) -> dict[str, dict]:
-    from .cosim.ssp import FMI_INTEGER_MAX, FMI_INTEGER_MIN
+    from .cosim.ssp import StartValueError, typed_start_values
 
-    typed: dict[str, dict] = {}
-    for comp, values in raw.items():
-        if comp not in system.components:
-            raise _UsageError(f"--set {comp}.*: unknown component {comp!r}; components: {', '.join(system.components)}")
-        for var, text in values.items():
-            variables = {v.name: v for v in system.components[comp].model_description.modelVariables}
-            if var not in variables:
-                raise _UsageError(f"--set {comp}.{var}: {comp} has no variable {var!r}")
-            kind = variables[var].type
-            try:
-                if kind == "Real":
-                    value = float(text)
-                elif kind == "Integer":
-                    value = int(text)
-                    if not FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX:
-                        raise _UsageError(f"--set {comp}.{var}={text}: outside the FMI Integer range "
-                                          f"[{FMI_INTEGER_MIN}, {FMI_INTEGER_MAX}]")  # fmt: skip
-                elif kind == "Boolean":
-                    if text.lower() not in ("true", "false", "1", "0"):
-                        raise ValueError
-                    value = text.lower() in ("true", "1")
-                else:
-                    value = text
-            except ValueError:
-                raise _UsageError(f"--set {comp}.{var}={text}: not a valid {kind}") from None
-            typed.setdefault(comp, {})[var] = value
-    return typed
+    try:
+        return typed_start_values(system, raw)
+    except StartValueError as exc:
+        raise _UsageError(f"--set {exc}") from None
 
 
 def _named_system(arg: str):
@@ -751,6 +718,18 @@ def _named_system(arg: str):
 
     try:
         return read_system(SYSTEMS_DIR / f"{arg}.ssd" if arg in SPECS else Path(arg))
+    except SystemDescriptionError as exc:
+        raise _UsageError(str(exc)) from None
+
+
+def _loop_pair(folder: Path | None):
+    """--systems: the passive and semi-active system of a folder (default: the shipped ones), read."""
+    from .cosim.shipped_systems import SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError
+    from .studies.loops import LoopPair
+
+    try:
+        return LoopPair.read(folder or SYSTEMS_DIR)
     except SystemDescriptionError as exc:
         raise _UsageError(str(exc)) from None
 
@@ -806,20 +785,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from fmpy.util import write_csv
 
     from .cosim.master import SCHEDULES, simulate_system
-    from .cosim.ssp import SystemDescriptionError, read_system
 
     if args.schedule not in SCHEDULES:
         raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
-    try:
-        system = read_system(args.system)
-    except SystemDescriptionError as exc:
-        raise _UsageError(str(exc)) from None
+    system = _named_system(args.system)
     values = _typed_sets(system, _parse_sets(args.set))
     try:
         result = simulate_system(system, stop_time=args.stop_time, schedule=args.schedule,
                                  output_interval=args.output_interval, start_values=values)  # fmt: skip
     except ValueError as exc:
-        raise _UsageError(_option_names(str(exc))) from None
+        raise _UsageError(_option_names(exc)) from None
     args.out.mkdir(parents=True, exist_ok=True)
     csv_path = args.out / f"{system.name}.csv"
     write_csv(str(csv_path), result.data)
@@ -853,8 +828,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .cosim.master import SCHEDULES, RunFailed
-    from .cosim.shipped_systems import SYSTEMS_DIR
-    from .cosim.ssp import SystemDescriptionError, read_system
     from .studies.compare import compare_systems, write_comparison
 
     if args.preset not in PRESETS:
@@ -867,18 +840,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         )
     if args.seed is not None and not 0 <= args.seed < 2**31:
         raise _UsageError(f"--seed {args.seed}: must be an integer in [0, 2147483647]")
-    systems = args.systems or SYSTEMS_DIR
+    loops = _loop_pair(args.systems)
+    overrides = _typed_sets(loops.controlled, _parse_sets(args.set))
+    seed = {} if args.seed is None else {"seed": args.seed}
     try:
-        system = read_system(systems / "semi_active.ssd")
-        read_system(systems / "passive.ssd")
-    except SystemDescriptionError as exc:
-        raise _UsageError(str(exc)) from None
-    overrides = _typed_sets(system, _parse_sets(args.set))
-    try:
-        cmp = compare_systems(args.preset, systems_dir=systems, stop_time=args.stop_time, transient=args.transient,
-                              schedule=args.schedule, seed=args.seed, overrides=overrides)  # fmt: skip
+        cmp = compare_systems(get_preset(args.preset), loops=loops, stop_time=args.stop_time, transient=args.transient,
+                              schedule=args.schedule, overrides=overrides, **seed)  # fmt: skip
     except ValueError as exc:
-        raise _UsageError(_option_names(str(exc))) from None
+        raise _UsageError(_option_names(exc)) from None
     except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
         print(f"wavecat compare: error: {exc}", file=sys.stderr)
         return 1

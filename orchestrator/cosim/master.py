@@ -54,6 +54,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from wavecat.params import InvalidValue
+
 from .fmu_instance import CosimError, FmuInstance
 from .ssp import System, SystemDescriptionError
 from .stepper import stepper
@@ -182,7 +184,7 @@ class Simulation:
         on_log=None,
     ):
         if schedule not in SCHEDULES:
-            raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
+            raise InvalidValue("schedule", schedule, f"one of {', '.join(SCHEDULES)}")
         self.system, self.schedule = system, schedule
         self.order = feedthrough_order(system)
         self.columns = record or [f"{n}.{u.variable.name}" for n in system.components
@@ -278,29 +280,24 @@ class Simulation:
         stop = system.stop_time if stop_time is None else float(stop_time)
         span = (stop - t0) / base if math.isfinite(stop) else math.nan
         if not (math.isfinite(span) and 1 <= round(span) <= MAX_BASE_STEPS):
-            raise ValueError(
-                f"stop_time = {stop!r} s is invalid: must be finite and after the start time {t0!r} s by 1 to "
-                f"{MAX_BASE_STEPS:.0e} base steps of {base!r} s"
-            )
+            raise InvalidValue("stop_time", stop, f"finite and after the start time {t0!r} s by 1 to "
+                               f"{MAX_BASE_STEPS:.0e} base steps of {base!r} s", "s")  # fmt: skip
         n_steps = int(round(span))
         ratio = 1.0 if output_interval is None else float(output_interval) / base
         if not (math.isfinite(ratio) and 1 <= round(ratio) <= n_steps):
-            raise ValueError(
-                f"output_interval = {output_interval!r} s is invalid: must be a positive multiple of the base step "
-                f"{base!r} s and at most the run's length"
-            )
+            raise InvalidValue("output_interval", output_interval, f"a positive multiple of the base step {base!r} s "
+                               "and at most the run's length", "s")  # fmt: skip
         every = int(round(ratio))
         if abs(every * base - (output_interval or base)) > 1e-9 * base * every:
-            raise ValueError(
-                f"output_interval = {output_interval!r} s must be a positive multiple of the base step {base!r} s"
-            )
+            raise InvalidValue("output_interval", output_interval, f"a positive multiple of the base step {base!r} s",
+                               "s")  # fmt: skip
         if n_steps // every + 1 > MAX_RECORDED_ROWS:
             raise ValueError(
                 f"output_interval = {output_interval!r} s records {n_steps // every + 1:.3g} rows over "
                 f"{stop - t0:g} s: at most {MAX_RECORDED_ROWS:.0e}; choose a longer interval"
             )
         if timeout is not None and not timeout > 0:
-            raise ValueError(f"timeout = {timeout!r} s is invalid: must be > 0")
+            raise InvalidValue("timeout", timeout, "> 0", "s")
         overrides = self._checked_overrides(start_values)
         columns = self.columns
         started = _time.perf_counter()
@@ -427,9 +424,9 @@ class Simulation:
         """
         t0 = self.system.start_time if start_time is None else float(start_time)
         if not math.isfinite(t0):
-            raise ValueError(f"start_time = {start_time!r} s is invalid: must be finite")
+            raise InvalidValue("start_time", start_time, "finite", "s")
         if stop_time is not None and not (math.isfinite(stop_time) and stop_time > t0):
-            raise ValueError(f"stop_time = {stop_time!r} s is invalid: must be finite and after {t0!r} s")
+            raise InvalidValue("stop_time", stop_time, f"finite and after {t0!r} s", "s")
         overrides = self._checked_overrides(start_values)
         self._live = None
         instances = self._enter_initialization(t0, stop_time, overrides)

@@ -15,6 +15,7 @@ wavecat.orchestrator.cosim.shipped_systems`` rewrites them; a test checks that t
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS
@@ -22,7 +23,8 @@ from wavecat.presets import PRESETS
 from .registry import by_component
 from .ssp import write_ssd
 
-__all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "components", "connections", "write_systems"]
+__all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "components", "start_values", "connections",
+           "write_systems"]  # fmt: skip
 
 SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
 FMU_PREFIX = "../../build/fmus"
@@ -56,6 +58,18 @@ def components(
                   "kp": v.kp, "f0": w.f0}  # fmt: skip
         comps.append(("controller", _source(fmu_prefix, "controller"), controller_step, design))
     return comps
+
+
+def start_values(scenario: Scenario, *, controlled: bool, seed: int = WAVE_SEED) -> dict[str, dict[str, Any]]:
+    """{component: {variable: value}} of `scenario` for the shipped systems, the wave FMU seeded with `seed`.
+
+    The one map from the physics' parameters to the FMUs' start values: the same values that
+    `components` writes into the .ssd files, for a scenario given at run time. No controller
+    when not `controlled`.
+    """
+    values = {c: dict(p) for c, _, _, p in components(scenario, CONTROLLER_STEP if controlled else None)}
+    values["wave"]["seed"] = int(seed)
+    return values
 
 
 def connections(controlled: bool) -> list[tuple[str, str, str, str]]:

@@ -35,6 +35,8 @@ from typing import Any
 
 from fmpy import read_model_description
 
+from wavecat.params import InvalidValue
+
 __all__ = [
     "retime",
     "NS",
@@ -47,6 +49,9 @@ __all__ = [
     "export_ssp",
     "write_package",
     "schema_problems",
+    "fmi_value",
+    "typed_start_values",
+    "StartValueError",
     "FMU_TYPE",
 ]
 
@@ -331,24 +336,83 @@ def _parameters(shown: Path, where: str, el: ET.Element, comp: Component) -> dic
     return values
 
 
-def _typed(shown: Path, where: str, kind: str, text: str | None) -> Any:
+def fmi_value(kind: str, text: str | None) -> Any:
+    """The value of an FMI 2.0 variable of type `kind` written as `text` (xs:boolean for Boolean).
+
+    Raises
+    ------
+    ValueError
+        Text that is no value of that type, or an Integer outside fmi2Integer's 32 bits; the
+        message says why.
+    """
     if kind == "Real":
-        return _float(shown, where, "value", text)
+        try:
+            return float(text)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise ValueError(f"value {text!r} is not a number") from None
     if kind == "Integer":
         try:
             value = int(text)  # type: ignore[arg-type]
         except (TypeError, ValueError):
-            raise SystemDescriptionError(shown, where, f"value {text!r} is not an integer") from None
+            raise ValueError(f"value {text!r} is not an integer") from None
         if not FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX:
-            raise SystemDescriptionError(
-                shown, where, f"value {value} is outside the FMI Integer range [{FMI_INTEGER_MIN}, {FMI_INTEGER_MAX}]"
-            )
+            raise ValueError(f"value {value} is outside the FMI Integer range [{FMI_INTEGER_MIN}, {FMI_INTEGER_MAX}]")
         return value
     if kind == "Boolean":
         if text not in ("true", "false", "1", "0"):
-            raise SystemDescriptionError(shown, where, f"value {text!r} is not a boolean")
+            raise ValueError(f"value {text!r} is not a boolean (true, false, 1 or 0)")
         return text in ("true", "1")
     return text or ""
+
+
+def _typed(shown: Path, where: str, kind: str, text: str | None) -> Any:
+    if kind == "Real":
+        return _float(shown, where, "value", text)
+    try:
+        return fmi_value(kind, text)
+    except ValueError as exc:
+        raise SystemDescriptionError(shown, where, str(exc)) from None
+
+
+class StartValueError(InvalidValue):
+    """A start value given as text that the system cannot take; `field` is ``component.variable``.
+
+    The message reads ``"component.variable=text: why"``.
+    """
+
+    def __init__(self, field: str, value: str, why: str):
+        super().__init__(field, value, why)
+        self.args = (f"{field}={value}: {why}",)
+
+
+def typed_start_values(system: System, text: dict[str, dict[str, str]]) -> dict[str, dict[str, Any]]:
+    """Start values given as text ({component: {variable: text}}) converted to their FMI types.
+
+    This is what a user's ``--set COMP.VAR=VALUE`` becomes: the component and the variable must
+    exist in `system`, and the text must be a value of the variable's type (`fmi_value`; a
+    Boolean also as True/False in any case).
+
+    Raises
+    ------
+    StartValueError
+        An unknown component or variable, or text of the wrong type; `field` names it.
+    """
+    typed: dict[str, dict[str, Any]] = {}
+    for comp, values in text.items():
+        if comp not in system.components:
+            var, value = next(iter(values.items()), ("*", ""))
+            raise StartValueError(f"{comp}.{var}", value, f"unknown component {comp!r}; components: "
+                                  f"{', '.join(system.components)}")  # fmt: skip
+        variables = _variables(system.components[comp])
+        for var, value in values.items():
+            if var not in variables:
+                raise StartValueError(f"{comp}.{var}", value, f"{comp} has no variable {var!r}")
+            kind = variables[var].type
+            try:
+                typed.setdefault(comp, {})[var] = fmi_value(kind, value.lower() if kind == "Boolean" else value)
+            except ValueError as exc:
+                raise StartValueError(f"{comp}.{var}", value, f"not a valid {kind}: {exc}") from None
+    return typed
 
 
 def write_ssd(

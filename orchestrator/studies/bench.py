@@ -311,7 +311,6 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
 
     from wavecat.analysis import fitness, reduction_pct
     from wavecat.presets import get_preset
-    from wavecat.sampled import CoupledLoop
 
     from ..cosim.master import RunFailed, Simulation
     from .compare import INDICATORS, indicator_rms
@@ -320,10 +319,10 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
     sc = get_preset(preset)
     cands = [tuple(float(x) for x in e)] + ([tuple(float(x) for x in reference)] if reference is not None else [])
     red, fit = [], []
-    systems = settings.systems()
+    loops = settings.loops()
     with (
-        Simulation(systems["passive"], schedule=settings.schedule, record=RECORD) as ps,
-        Simulation(systems["semi_active"], schedule=settings.schedule, record=RECORD) as cs,
+        Simulation(loops.passive, schedule=settings.schedule, record=RECORD) as ps,
+        Simulation(loops.controlled, schedule=settings.schedule, record=RECORD) as cs,
     ):
         for seed in seeds:
             s = dataclasses.replace(settings, wave_seed=int(seed))
@@ -343,13 +342,10 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
                     red.append([reduction_pct(passive, rms)[k] for k in INDICATORS])
             fit.append(row_f)
     red_a, fit_a = np.array(red), np.array(fit)
-    d = round(settings.controller_step / settings.base_step)
 
     def exact(c):
         tuned = sc.replace(e1=c[0], e2=c[1], e3=c[2])
-        dp = CoupledLoop(tuned, settings.base_step, 1, settings.schedule, controlled=False).stationary_rms()
-        dc = CoupledLoop(tuned, settings.base_step, d, settings.schedule, controlled=True).stationary_rms()
-        return dp, dc, analyze(tuned)
+        return (*loops.exact(tuned, settings.schedule), analyze(tuned))
 
     dp, dc, lyap = exact(cands[0])
     out = {

@@ -1,7 +1,7 @@
 """Passive vs semi-active co-simulation on the same wave (section 5, Figures 16-17).
 
-`compare_systems` co-simulates ``passive.ssd`` and ``semi_active.ssd`` with a preset's parameters and
-the same wave seed (common random numbers), and returns the RMS of the three indicators after a
+`compare_systems` co-simulates ``passive.ssd`` and ``semi_active.ssd`` (a `LoopPair`) with a scenario's
+parameters and the same wave seed (common random numbers), and returns the RMS of the three indicators after a
 transient, the reductions, and beside them the two exact predictions:
 
 - ``lyapunov``: the continuous model of eq (4) (`wavecat.analysis`);
@@ -19,13 +19,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat.analysis import RmsResult, analyze, reduction_pct
-from wavecat.params import Scenario
+from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
-from wavecat.sampled import CoupledLoop
 
 from ..cosim.master import CosimResult, RunFailed, simulate_system
-from ..cosim.shipped_systems import SYSTEMS_DIR, components
-from ..cosim.ssp import read_system
+from ..cosim.shipped_systems import WAVE_SEED
+from .loops import LoopPair
 
 __all__ = ["INDICATORS", "Comparison", "indicator_series", "indicator_rms", "compare_systems", "write_comparison"]
 
@@ -90,54 +89,51 @@ def _pack(passive: RmsResult, controlled: RmsResult) -> dict[str, Any]:
 
 
 def compare_systems(
-    preset: str = "paper-as-printed",
+    scenario: Scenario | None = None,
     *,
-    systems_dir: Path = SYSTEMS_DIR,
+    loops: LoopPair | None = None,
+    name: str | None = None,
     stop_time: float = 300.0,
     transient: float = 5.0,
     schedule: str = "zero-delay",
-    seed: int | None = None,
+    seed: int = WAVE_SEED,
     overrides: dict[str, dict[str, Any]] | None = None,
-    scenario: Scenario | None = None,
     passive_overrides: dict[str, dict[str, Any]] | None = None,
 ) -> Comparison:
-    """Co-simulate passive and semi-active with `preset`'s parameters on the same wave.
+    """Co-simulate the passive and the semi-active system with `scenario`'s parameters on the same wave.
 
-    `scenario`, if given, replaces the preset's values (for example the preset with GA-tuned
-    weights); `preset` is then only the label. The exact predictions use the same scenario.
-    `overrides` are start values for both systems, `passive_overrides` (default: `overrides`)
-    replaces them for the passive one.
+    Parameters
+    ----------
+    scenario : Scenario, optional
+        Vessel, wave and LQR weights (default: the `paper-as-printed` preset). The exact
+        predictions use the same scenario.
+    loops : LoopPair, optional
+        The two systems (default: the shipped ones, `LoopPair.read()`).
+    name : str, optional
+        Label of the result and its files (default: the scenario's name).
+    seed : int
+        The wave FMU's seed, the same for both runs (common random numbers).
+    overrides, passive_overrides : dict, optional
+        Start values {component: {variable: value}} for both systems; `passive_overrides`, if
+        given, replaces them for the passive one.
     """
     if not 0.0 <= transient < stop_time:
-        raise ValueError(f"transient = {transient!r} s is invalid: must be in [0, stop_time = {stop_time!r} s)")
-    sc = scenario if scenario is not None else PRESETS[preset]
+        raise InvalidValue("transient", transient, f"in [0, stop_time = {stop_time!r} s)", "s")
+    sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
+    loops = loops if loops is not None else LoopPair.read()
     runs: dict[str, CosimResult] = {}
-    decimation = 1
-    for key, name in (("passive", "passive"), ("controlled", "semi_active")):
-        system = read_system(systems_dir / f"{name}.ssd")
-        step = system.components["controller"].step if "controller" in system.components else None
-        if step is not None:
-            decimation = system.components["controller"].decimation
-        values = {c: dict(p) for c, _, _, p in components(sc, step)}
-        if seed is not None:
-            values["wave"]["seed"] = int(seed)
-        chosen = overrides if key == "controlled" or passive_overrides is None else passive_overrides
-        for comp, vals in (chosen or {}).items():
-            if comp in system.components:
-                values.setdefault(comp, {}).update(vals)
+    for key, controlled in (("passive", False), ("controlled", True)):
+        chosen = overrides if controlled or passive_overrides is None else passive_overrides
+        values = loops.start_values(sc, controlled, seed=seed, overrides=chosen)
+        system = loops.system(controlled)
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
-            raise RunFailed(name, runs[key].error)
+            raise RunFailed(system.name, runs[key].error)
     passive, controlled = (indicator_rms(runs[k].data, transient) for k in ("passive", "controlled"))
     a = analyze(sc)
-    h = read_system(systems_dir / "passive.ssd").base_step
-    disc = (
-        CoupledLoop(sc, h, 1, schedule, controlled=False).stationary_rms(),
-        CoupledLoop(sc, h, decimation, schedule, controlled=True).stationary_rms(),
-    )
     reductions = reduction_pct(passive, controlled)
-    return Comparison(preset, schedule, stop_time, transient, passive, controlled, reductions,
-                      _pack(a.passive, a.controlled), _pack(*disc), runs)  # fmt: skip
+    return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
+                      _pack(a.passive, a.controlled), _pack(*loops.exact(sc, schedule)), runs)  # fmt: skip
 
 
 def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:

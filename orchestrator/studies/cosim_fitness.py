@@ -20,13 +20,12 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from wavecat.analysis import RmsResult, fitness
-from wavecat.params import Scenario
+from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import get_preset
 from wavecat.tuning import (
     AnalyticFitness,
@@ -36,9 +35,10 @@ from wavecat.tuning import (
 )
 
 from ..cosim.master import MAX_BASE_STEPS, RunFailed, Simulation
-from ..cosim.shipped_systems import SYSTEMS_DIR, components
-from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP, read_system, retime
+from ..cosim.shipped_systems import SYSTEMS_DIR
+from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP
 from .compare import indicator_rms
+from .loops import LoopPair
 
 BACKENDS = ("cosim", "analytic")
 RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]
@@ -66,8 +66,8 @@ class CosimSettings:
     overrides: tuple[tuple[str, str, Any], ...] = ()
 
     def __post_init__(self) -> None:
-        def bad(name: str, rule: str) -> ValueError:
-            return ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be {rule}")
+        def bad(name: str, rule: str) -> InvalidValue:
+            return InvalidValue(name, getattr(self, name), rule)
 
         for name in ("base_step", "controller_step", "stop_time", "timeout"):
             v = getattr(self, name)
@@ -93,15 +93,14 @@ class CosimSettings:
                 raise ValueError(f"override {o!r} is invalid: must be (component, variable, value) of wave, pontoon, "
                                  "vessel or controller")  # fmt: skip
 
-    def systems(self) -> dict[str, Any]:
-        """The passive and semi-active systems, retimed to these steps."""
-        d = Path(self.systems_dir)
-        out = {}
-        for name in ("passive", "semi_active"):
-            s = read_system(d / f"{name}.ssd")
-            steps = {c: (self.controller_step if c == "controller" else self.base_step) for c in s.components}
-            out[name] = retime(s, self.base_step, steps)
-        return out
+    @property
+    def decimation(self) -> int:
+        """The controller's step in base steps."""
+        return round(self.controller_step / self.base_step)
+
+    def loops(self) -> LoopPair:
+        """The passive and semi-active systems, retimed to these steps (read once per process)."""
+        return LoopPair.read(self.systems_dir, base_step=self.base_step, controller_step=self.controller_step)
 
     def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
         """The overrides by component; the passive system's pontoon keeps the ideal actuator."""
@@ -112,12 +111,9 @@ class CosimSettings:
         return out
 
     def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
-        values = {c: dict(p) for c, _, _, p in components(scenario, self.controller_step if controlled else None)}
-        values["wave"]["seed"] = int(self.wave_seed)
-        for comp, vals in self.overrides_for(controlled).items():
-            if comp in values:  # no controller in the passive system
-                values[comp].update(vals)
-        return values
+        """The scenario's start values for one system, on the candidates' wave, with the overrides."""
+        return self.loops().start_values(scenario, controlled, seed=self.wave_seed,
+                                         overrides=self.overrides_for(controlled))  # fmt: skip
 
 
 def _diverging(rows: np.ndarray) -> str | None:
@@ -141,7 +137,7 @@ class CosimFitness:
         self.scenario, self.settings = get_preset(preset), settings
         self.passive = passive if passive is not None else cosim_baseline(preset, settings)
         self.values = settings.start_values(self.scenario, controlled=True)
-        self.sim = Simulation(settings.systems()["semi_active"], schedule=settings.schedule, record=RECORD)
+        self.sim = Simulation(settings.loops().controlled, schedule=settings.schedule, record=RECORD)
 
     def evaluate(self, e) -> Evaluation:
         started = time.perf_counter()
@@ -167,7 +163,7 @@ class CosimFitness:
 def cosim_baseline(preset: str, settings: CosimSettings) -> RmsResult:
     """RMS of the passive system co-simulated on the candidates' wave."""
     sc = get_preset(preset)
-    with Simulation(settings.systems()["passive"], schedule=settings.schedule, record=RECORD) as sim:
+    with Simulation(settings.loops().passive, schedule=settings.schedule, record=RECORD) as sim:
         r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(sc, controlled=False),
                     timeout=settings.timeout)  # fmt: skip
     if r.error:

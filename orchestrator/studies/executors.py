@@ -23,6 +23,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 import numpy as np
 
+from wavecat.params import InvalidValue
+
 from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk, one_blas_thread
 
 
@@ -94,7 +96,7 @@ class Executor:
 
     def __init__(self, workers: int = 1, scheduler: str | None = None):
         if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
-            raise ValueError(f"workers = {workers!r} is invalid: must be an integer in [1, {MAX_WORKERS}]")
+            raise InvalidValue("workers", workers, f"an integer in [1, {MAX_WORKERS}]")
         self.workers, self.scheduler = workers, scheduler
         self.pool = self.client = None
         if scheduler is not None:

@@ -19,12 +19,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat.analysis import reduction_pct
-from wavecat.presets import get_preset
+from wavecat.params import InvalidValue, Scenario
+from wavecat.presets import PRESETS
 
 from ..cosim.master import RunFailed, Simulation
-from ..cosim.shipped_systems import SYSTEMS_DIR, components
-from ..cosim.ssp import read_system
 from .compare import INDICATORS, indicator_rms
+from .loops import LoopPair
 
 __all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "write_lag_study"]
 
@@ -46,50 +46,43 @@ class LagRow(NamedTuple):
 
 
 def actuator_lag_study(
-    preset: str = "paper-as-printed",
+    scenario: Scenario | None = None,
     conductances=DEFAULT_CONDUCTANCES,
     *,
     mode: str = "gas",
-    systems_dir: Path = SYSTEMS_DIR,
+    loops: LoopPair | None = None,
     stop_time: float = 120.0,
     transient: float = 5.0,
     seed: int = 1,
-    weights: tuple[float, float, float] | None = None,
     deadband: float = 0.0,
 ) -> dict[str, Any]:
-    """Reductions vs valve conductance (see the module docstring); returns rows and the passive RMS."""
+    """Reductions vs valve conductance (see the module docstring); returns rows and the passive RMS.
+
+    `scenario` (default: the `paper-as-printed` preset) gives the vessel, the wave and the LQR
+    weights; `loops` the two systems (default: the shipped ones).
+    """
     if not 0.0 <= transient < stop_time:
-        raise ValueError(f"transient = {transient!r} s is invalid: must be in [0, stop_time = {stop_time!r} s)")
+        raise InvalidValue("transient", transient, f"in [0, stop_time = {stop_time!r} s)", "s")
     for c in conductances:
         if not (math.isfinite(c) and c > 0):
-            raise ValueError(f"conductance = {c!r} m3/(s.Pa) is invalid: must be a finite number in (0, inf)")
-    sc = get_preset(preset)
-    if weights is not None:
-        sc = sc.replace(e1=weights[0], e2=weights[1], e3=weights[2])
-    passive_sys = read_system(Path(systems_dir) / "passive.ssd")
-    active_sys = read_system(Path(systems_dir) / "semi_active.ssd")
-    step = active_sys.components["controller"].step
-
-    def values(controlled: bool) -> dict[str, dict[str, Any]]:
-        v = {c: dict(p) for c, _, _, p in components(sc, step if controlled else None)}
-        v["wave"]["seed"] = int(seed)
-        v["pontoon"]["mode"] = mode
-        return v
-
-    with Simulation(passive_sys, record=RECORD[:4]) as sim:
-        r = sim.run(stop_time=stop_time, start_values=values(False))
+            raise InvalidValue("conductance", c, "a finite number in (0, inf)", "m3/(s.Pa)")
+    sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
+    loops = loops if loops is not None else LoopPair.read()
+    mode_only = {"pontoon": {"mode": mode}}
+    with Simulation(loops.passive, record=RECORD[:4]) as sim:
+        r = sim.run(stop_time=stop_time, start_values=loops.start_values(sc, False, seed=seed, overrides=mode_only))
     if r.error:
         raise RunFailed("passive", r.error)
     passive = indicator_rms(r.data, transient)
     rows: list[LagRow] = []
     settings = [("ideal", math.nan)] + [("pneumatic", float(c)) for c in conductances]
-    with Simulation(active_sys, record=RECORD) as sim:
+    with Simulation(loops.controlled, record=RECORD) as sim:
         for actuator, c in settings:
-            v = values(True)
-            v["pontoon"]["actuator"] = actuator
+            pontoon = {"mode": mode, "actuator": actuator}
             if actuator == "pneumatic":
-                v["pontoon"].update(valve_conductance=c, valve_deadband=float(deadband))
-            r = sim.run(stop_time=stop_time, start_values=v)
+                pontoon.update(valve_conductance=c, valve_deadband=float(deadband))
+            values = loops.start_values(sc, True, seed=seed, overrides={"pontoon": pontoon})
+            r = sim.run(stop_time=stop_time, start_values=values)
             if r.error:
                 raise RunFailed(f"{actuator} (C = {c:g})", r.error)
             rms = indicator_rms(r.data, transient)
@@ -98,8 +91,8 @@ def actuator_lag_study(
             ru = float(np.sqrt(np.mean(u_cmd**2)))
             rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),
                                float(np.sqrt(np.mean((u_act - u_cmd) ** 2))) / ru))  # fmt: skip
-    return {"preset": preset, "mode": mode, "stop_time": stop_time, "transient": transient, "seed": seed,
-            "weights": [sc.weights.e1, sc.weights.e2, sc.weights.e3], "deadband": deadband,
+    return {"preset": sc.name, "mode": mode, "stop_time": stop_time, "transient": transient, "seed": seed,
+            "weights": list(sc.weights.e), "deadband": deadband,
             "passive": passive._asdict(), "rows": rows}  # fmt: skip
 
 

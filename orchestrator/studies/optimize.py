@@ -29,6 +29,7 @@ from tqdm import tqdm
 
 from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, reduction_pct
 from wavecat.ga import GaOptions, GaState, ga
+from wavecat.params import InvalidValue
 from wavecat.presets import get_preset
 from wavecat.tuning import (
     SPACES,
@@ -61,15 +62,15 @@ class OptimizeConfig:
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
-            raise ValueError(f"method = {self.method!r} is invalid: must be one of {', '.join(METHODS)}")
+            raise InvalidValue("method", self.method, f"one of {', '.join(METHODS)}")
         if self.fitness not in BACKENDS:
-            raise ValueError(f"fitness = {self.fitness!r} is invalid: must be one of {', '.join(BACKENDS)}")
+            raise InvalidValue("fitness", self.fitness, f"one of {', '.join(BACKENDS)}")
         if self.space not in SPACES:
-            raise ValueError(f"space = {self.space!r} is invalid: must be one of {', '.join(SPACES)}")
+            raise InvalidValue("space", self.space, f"one of {', '.join(SPACES)}")
         get_preset(self.preset)
         SearchSpace(self.space, self.bounds)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed = {self.seed!r} is invalid: must be an integer >= 0")
+            raise InvalidValue("seed", self.seed, "an integer >= 0")
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -12,13 +12,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from wavecat.analysis import PENALTY, RmsResult, analyze, fitness
-from wavecat.lqr import lqr_design
-from wavecat.plant import state_space
+from wavecat.analysis import PENALTY, analyze, fitness
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
-from wavecat.sampled import CoupledLoop
+from wavecat.sampled import stationary_pair
 
 from .compare import INDICATORS
+from .loops import LoopPair
 from .optimize import OptimizeResult
 
 
@@ -29,17 +28,11 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     cfg, out = result.config, result.out
     sc = get_preset(cfg.preset)
     tuned = sc.replace(e1=result.e[0], e2=result.e[1], e3=result.e[2])
-    plant = state_space(tuned.vessel, tuned.wave)
-    K = lqr_design(plant, tuned.weights).K.ravel()
     exact = analyze(tuned)
+    K = exact.lqr.K.ravel()
     paper_here = analyze(sc)  # the paper's e in this run's scenario
     printed = analyze(PRESETS["paper-as-printed"])
-    d = round(cfg.cosim.controller_step / cfg.cosim.base_step)
-    disc_p = CoupledLoop(tuned, cfg.cosim.base_step, 1, cfg.cosim.schedule, controlled=False).stationary_rms()
-    try:
-        disc_c = CoupledLoop(tuned, cfg.cosim.base_step, d, cfg.cosim.schedule, controlled=True).stationary_rms()
-    except ValueError:  # the sampled loop is unstable at this e
-        disc_c = RmsResult(math.inf, math.inf, math.inf, math.inf)
+    disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule)
     ev = result.evaluation
     table = {
         k: {
@@ -88,9 +81,9 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems, write_comparison
 
-        cmp = compare_systems(cfg.preset, systems_dir=Path(cfg.cosim.systems_dir), stop_time=report_stop_time,
-                              transient=min(5.0, 0.1 * report_stop_time), seed=cfg.cosim.wave_seed,
-                              scenario=tuned, overrides=cfg.cosim.overrides_for(True),
+        cmp = compare_systems(tuned, loops=LoopPair.read(cfg.cosim.systems_dir), name=cfg.preset,
+                              stop_time=report_stop_time, transient=min(5.0, 0.1 * report_stop_time),
+                              seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
                               passive_overrides=cfg.cosim.overrides_for(False))  # fmt: skip
         for k, p in write_comparison(cmp, out).items():
             paths[k if k.startswith("figure") else f"compare_{k}"] = p

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 from wavecat.analysis import analyze
+from wavecat.params import LqrWeights
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT
 
 __all__ = ["results_markdown", "coupling_markdown", "ga_markdown"]
@@ -68,9 +71,6 @@ def coupling_markdown(h: float = 0.001, controller_decimation: int = 10) -> str:
     return "\n".join(lines)
 
 
-PAPER_E = (951632.4648260964, 6.581172322675923, 15.251)
-
-
 def analytic_optimum(preset: str, seed: int = 0):
     """The analytic GA's optimum of `preset` (Table 2, log10 space): (e, fitness)."""
     from wavecat.ga import ga
@@ -96,7 +96,7 @@ def ga_markdown(n: int = 100, seed: int = 0) -> str:
     import numpy as np
 
     from wavecat.analysis import fitness, reduction_pct
-    from wavecat.sampled import CoupledLoop
+    from wavecat.sampled import stationary_pair
 
     rng = np.random.default_rng(seed)
     samples = {"linear": 0.01 + rng.random((n, 3)) * (1e6 - 0.01), "log10": 10.0 ** (rng.random((n, 3)) * 8 - 2)}
@@ -125,19 +125,14 @@ def ga_markdown(n: int = 100, seed: int = 0) -> str:
     ]
     for name, base in PRESETS.items():
         opt, _ = analytic_optimum(name)
-        for label, e in (("paper's", PAPER_E), ("analytic GA optimum", opt)):
+        for label, e in (("paper's", LqrWeights().e), ("analytic GA optimum", opt)):
             tuned = base.replace(e1=e[0], e2=e[1], e3=e[2])
             a = analyze(tuned)
             rows = [("continuous (Lyapunov)", a.passive, a.controlled)]
             what = f"{label} ({e[0]:.6g}, {e[1]:.6g}, {e[2]:.4g})"
-            try:
-                rows.append(("co-simulated, 5 ms / 10 ms",
-                             CoupledLoop(tuned, 0.005, 1, controlled=False).stationary_rms(),
-                             CoupledLoop(tuned, 0.005, 2).stationary_rms()))  # fmt: skip
-            except ValueError:
-                rows.append(("co-simulated, 5 ms / 10 ms", None, None))
+            rows.append(("co-simulated, 5 ms / 10 ms", *stationary_pair(tuned, 0.005, 2)))
             for loop, p, c in rows:
-                if p is None:
+                if not math.isfinite(c.acc):
                     lines.append(f"| `{name}` | {what} | {loop} | unstable | | | |")
                     continue
                 r = reduction_pct(p, c)

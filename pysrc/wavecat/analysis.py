@@ -221,7 +221,7 @@ def analyze(scenario: Scenario | None = None) -> Analysis:
     design = lqr_design(plant, sc.weights)
     passive = stationary_rms(plant)
     controlled = stationary_rms(plant, design.K)
-    e = (sc.weights.e1, sc.weights.e2, sc.weights.e3)
+    e = sc.weights.e
     return Analysis(
         scenario=sc,
         plant=plant,

@@ -58,6 +58,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .params import InvalidValue
+
 __all__ = [
     "GaOptions",
     "GaState",
@@ -99,8 +101,8 @@ class GaOptions:
     function_tolerance: float = 1e-100  #: tolerance of the stall test
 
     def __post_init__(self) -> None:
-        def bad(name: str, rule: str) -> ValueError:
-            return ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be {rule}")
+        def bad(name: str, rule: str) -> InvalidValue:
+            return InvalidValue(name, getattr(self, name), rule)
 
         for name in ("population_size", "elite_count", "max_generations", "max_stall_generations"):
             v = getattr(self, name)

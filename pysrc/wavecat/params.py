@@ -19,6 +19,7 @@ from typing import Any
 
 __all__ = [
     "Interval",
+    "InvalidValue",
     "ParameterError",
     "VesselParams",
     "WaveParams",
@@ -62,7 +63,31 @@ POSITIVE = Interval(0.0, math.inf)
 NONNEGATIVE = Interval(0.0, math.inf, lo_closed=True)
 
 
-class ParameterError(ValueError):
+class InvalidValue(ValueError):
+    """A value outside its valid set, naming the offending field.
+
+    The message reads ``"<field> = <value><unit> is invalid: must be <rule>"``; a caller that
+    knows the field by another name (a command-line option) rebuilds it from the attributes
+    instead of parsing the text.
+
+    Attributes
+    ----------
+    field : str
+        Name of the offending field (e.g. ``"population_size"``).
+    value : object
+        The rejected value.
+    rule : str
+        What a valid value is (e.g. ``"in [2, 10000]"``).
+    unit : str
+        Unit of the value, or "".
+    """
+
+    def __init__(self, field: str, value: Any, rule: str, unit: str = ""):
+        self.field, self.value, self.rule, self.unit = field, value, rule, unit
+        super().__init__(f"{field} = {value!r}{f' {unit}' if unit else ''} is invalid: must be {rule}")
+
+
+class ParameterError(InvalidValue):
     """A parameter value outside its valid interval.
 
     Attributes
@@ -78,9 +103,9 @@ class ParameterError(ValueError):
     """
 
     def __init__(self, owner: str, field: str, value: Any, valid: Interval, unit: str):
-        self.owner, self.field, self.value, self.valid, self.unit = owner, field, value, valid, unit
-        unit_txt = f" {unit}" if unit and unit != "1" else ""
-        super().__init__(f"{owner}.{field} = {value!r}{unit_txt} is invalid: must be a finite number in {valid}")
+        self.owner, self.valid = owner, valid
+        super().__init__(field, value, f"a finite number in {valid}", unit if unit != "1" else "")
+        self.args = (f"{owner}.{self}",)  # the message names the owner: VesselParams.ms = ...
 
 
 def _param(default: float, unit: str, doc: str, valid: Interval = POSITIVE) -> Any:
@@ -145,6 +170,11 @@ class LqrWeights(_Validated):
     e2: float = _param(6.581172322675923, "1/m2", "weight on the pontoon displacement zu - w", NONNEGATIVE)
     e3: float = _param(15.251, "s4/m2", "weight on the cabin acceleration zs''", NONNEGATIVE)
     R: float = _param(0.01, "1/N2", "weight on the control force U")
+
+    @property
+    def e(self) -> tuple[float, float, float]:
+        """(e1, e2, e3), the weights the GA tunes (eq 20); the defaults are the paper's optimum."""
+        return (self.e1, self.e2, self.e3)
 
 
 _GROUPS = {"vessel": VesselParams, "wave": WaveParams, "weights": LqrWeights}

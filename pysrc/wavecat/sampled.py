@@ -30,17 +30,18 @@ the vessel's indicators from s[k+1] and the controller's held U.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from .analysis import RmsResult
 from .lqr import lqr_design
-from .params import Scenario
+from .params import InvalidValue, Scenario
 from .plant import state_space, vessel_state_space, zoh_discretize
 from .waves import step_coefficients
 
-__all__ = ["SCHEDULES", "CoupledLoop"]
+__all__ = ["SCHEDULES", "CoupledLoop", "stationary_pair"]
 
 SCHEDULES = ("zero-delay", "jacobi")
 _N = 7  # state size
@@ -75,7 +76,7 @@ class CoupledLoop:
         stiffness: bool = True,
     ):
         if schedule not in SCHEDULES:
-            raise ValueError(f"schedule = {schedule!r} is invalid: must be one of {', '.join(SCHEDULES)}")
+            raise InvalidValue("schedule", schedule, f"one of {', '.join(SCHEDULES)}")
         if int(controller_decimation) != controller_decimation or controller_decimation < 1:
             raise ValueError(f"controller_decimation = {controller_decimation!r} must be an integer >= 1")
         self.scenario, self.h, self.d = scenario, float(h), int(controller_decimation)
@@ -194,6 +195,25 @@ class CoupledLoop:
             f"CoupledLoop(h={self.h:g} s, controller every {self.d} steps, {self.schedule}, "
             f"{'LQR' if self.controlled else 'passive'}, {'stiffness-coupled' if self.stiffness else 'held F'})"
         )
+
+
+def stationary_pair(
+    scenario: Scenario, h: float, controller_decimation: int = 1, schedule: str = "zero-delay"
+) -> tuple[RmsResult, RmsResult]:
+    """Exact stationary RMS of the passive and the LQR co-simulated loop (`CoupledLoop`, stiffness-coupled).
+
+    What a long co-simulation of the passive and the semi-active system (base step h, controller
+    every `controller_decimation` steps) converges to. A controlled loop that is not stable gets
+    infinite RMS (the passive loop of a valid scenario always is stable).
+    """
+    passive = CoupledLoop(scenario, h, 1, schedule, controlled=False).stationary_rms()
+    try:
+        controlled = CoupledLoop(scenario, h, controller_decimation, schedule, controlled=True).stationary_rms()
+    except ValueError as exc:
+        if "not stable" not in str(exc):
+            raise
+        controlled = RmsResult(math.inf, math.inf, math.inf, math.inf)
+    return passive, controlled
 
 
 def _discrete_lyapunov(P: np.ndarray, Q: np.ndarray, tol: float = 1e-15) -> np.ndarray:

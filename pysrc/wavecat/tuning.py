@@ -36,7 +36,7 @@ import scipy.optimize
 from .analysis import E_BOUNDS, FAILED_FITNESS, Fitness, RmsResult, fitness, stationary_rms
 from .ga import validate_bounds
 from .lqr import lqr_gain
-from .params import LqrWeights, Scenario
+from .params import InvalidValue, LqrWeights, Scenario
 from .plant import state_space
 
 __all__ = [
@@ -67,7 +67,7 @@ class SearchSpace:
 
     def __init__(self, space: str = "linear", bounds: tuple[float, float] = E_BOUNDS):
         if space not in SPACES:
-            raise ValueError(f"space = {space!r} is invalid: must be one of {', '.join(SPACES)}")
+            raise InvalidValue("space", space, f"one of {', '.join(SPACES)}")
         lo, hi = (float(b) for b in bounds)
         validate_bounds([lo], [hi])
         if space == "log10" and lo <= 0:
@@ -212,7 +212,7 @@ def differential_evolution(
     if population_size < 5:
         raise ValueError(f"population_size = {population_size!r} is invalid for differential evolution: must be >= 5")
     if generations < 0:
-        raise ValueError(f"generations = {generations!r} is invalid: must be >= 0")
+        raise InvalidValue("generations", generations, ">= 0")
     n = lo.size
     best: list[float] = []
     count = [0, math.inf, None]  # evaluations, best value, best x

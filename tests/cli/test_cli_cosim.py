@@ -96,9 +96,11 @@ def test_compare_usage_errors(capsys, systems_dir, extra, needle):
 def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(capsys, systems_dir, tmp_path):
     from wavecat.orchestrator.cosim.master import RunFailed
     from wavecat.orchestrator.studies.compare import compare_systems
+    from wavecat.orchestrator.studies.loops import LoopPair
 
     with pytest.raises(RunFailed) as err:
-        compare_systems(systems_dir=systems_dir, stop_time=0.3, transient=0.1, overrides={"vessel": {"ms": -2.0}})
+        compare_systems(loops=LoopPair.read(systems_dir), stop_time=0.3, transient=0.1,
+                        overrides={"vessel": {"ms": -2.0}})  # fmt: skip
     assert err.value.what == "passive" and "ms = -2.0 kg is invalid" in err.value.error
     rc, out, err_text = run(capsys, "compare", "--systems", systems_dir, "--stop-time", "0.3", "--transient", "0.1",
                             "--set", "vessel.ms=-2", "--out", tmp_path)  # fmt: skip

@@ -92,11 +92,13 @@ def test_pneumatic_fmu_equals_the_library(fmus):
 def test_lag_study_ideal_row_equals_the_ideal_cosimulation_and_slow_valves_lose(systems_dir, tmp_path):
     from wavecat.orchestrator.studies.compare import compare_systems
     from wavecat.orchestrator.studies.lag import actuator_lag_study, write_lag_study
+    from wavecat.orchestrator.studies.loops import LoopPair
+    from wavecat.presets import PRESETS
 
-    study = actuator_lag_study("paper-as-printed", (1e-6, 1e-8), systems_dir=systems_dir, stop_time=10.0,
-                               transient=1.0)  # fmt: skip
+    loops = LoopPair.read(systems_dir)
+    study = actuator_lag_study(PRESETS["paper-as-printed"], (1e-6, 1e-8), loops=loops, stop_time=10.0, transient=1.0)
     ideal, fast, slow = study["rows"]
-    ref = compare_systems("paper-as-printed", systems_dir=systems_dir, stop_time=10.0, transient=1.0, seed=1,
+    ref = compare_systems(PRESETS["paper-as-printed"], loops=loops, stop_time=10.0, transient=1.0, seed=1,
                           overrides={"pontoon": {"mode": "gas"}})  # fmt: skip
     for k in ("acc", "travel", "pontoon"):
         assert ideal.reduction_pct[k] == pytest.approx(ref.reduction_pct[k], rel=1e-12)
