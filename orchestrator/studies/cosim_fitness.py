@@ -26,7 +26,6 @@ import numpy as np
 
 from wavecat.analysis import RmsResult, fitness
 from wavecat.params import InvalidValue, Scenario
-from wavecat.presets import get_preset
 from wavecat.tuning import (
     AnalyticFitness,
     Evaluation,
@@ -126,16 +125,16 @@ class CosimFitness:
 
     Parameters
     ----------
-    preset : str
-        Scenario preset (vessel, wave, R); the candidates' e replace its weights.
+    scenario : Scenario
+        Vessel, wave and R; the candidates' e replace its weights.
     settings : CosimSettings
     passive : RmsResult, optional
         The passive baseline on the same wave; co-simulated here if not given.
     """
 
-    def __init__(self, preset: str, settings: CosimSettings, passive: RmsResult | None = None):
-        self.scenario, self.settings = get_preset(preset), settings
-        self.passive = passive if passive is not None else cosim_baseline(preset, settings)
+    def __init__(self, scenario: Scenario, settings: CosimSettings, passive: RmsResult | None = None):
+        self.scenario, self.settings = scenario, settings
+        self.passive = passive if passive is not None else cosim_baseline(scenario, settings)
         self.values = settings.start_values(self.scenario, controlled=True)
         self.sim = Simulation(settings.loops().controlled, schedule=settings.schedule, record=RECORD)
 
@@ -160,9 +159,9 @@ class CosimFitness:
         self.sim.close()
 
 
-def cosim_baseline(preset: str, settings: CosimSettings) -> RmsResult:
+def cosim_baseline(scenario: Scenario, settings: CosimSettings) -> RmsResult:
     """RMS of the passive system co-simulated on the candidates' wave."""
-    sc = get_preset(preset)
+    sc = scenario
     with Simulation(settings.loops().passive, schedule=settings.schedule, record=RECORD) as sim:
         r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(sc, controlled=False),
                     timeout=settings.timeout)  # fmt: skip
@@ -176,14 +175,14 @@ class FitnessSpec:
     """What a worker needs to build its backend (hashable, picklable)."""
 
     backend: str
-    preset: str
+    scenario: Scenario
     cosim: CosimSettings | None = None
     passive: tuple[float, ...] | None = None  #: the cosim passive baseline (RmsResult fields)
 
     def build(self):
         if self.backend == "analytic":
-            return AnalyticFitness(get_preset(self.preset))
-        return CosimFitness(self.preset, self.cosim, RmsResult(*self.passive) if self.passive else None)
+            return AnalyticFitness(self.scenario)
+        return CosimFitness(self.scenario, self.cosim, RmsResult(*self.passive) if self.passive else None)
 
 
 def one_blas_thread():

@@ -144,6 +144,13 @@ class _RunFiles:
         with self.evaluations_csv.open("w", newline="") as fh:
             csv.writer(fh).writerow(_EVAL_FIELDS)
 
+    def fitness_of_saved_run(self) -> str | None:
+        """The fitness backend of the run saved in the folder (None if its config.json cannot be read)."""
+        try:
+            return json.loads(self.config.read_text())["config"]["fitness"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
     def load(self) -> tuple[OptimizeConfig, RmsResult, dict[str, Any]]:
         if not self.checkpoint.is_file() or not self.config.is_file():
             raise ValueError(f"{self.out} holds no run to resume (no config.json and checkpoint.json)")
@@ -183,7 +190,142 @@ class _RunFiles:
 def _passive(config: OptimizeConfig) -> RmsResult:
     if config.fitness == "analytic":
         return AnalyticFitness(get_preset(config.preset)).passive
-    return cosim_baseline(config.preset, config.cosim)
+    return cosim_baseline(get_preset(config.preset), config.cosim)
+
+
+class OptimizeRun:
+    """One tuning run: its folder (`_RunFiles`), the backend on an executor, and the log of its generations.
+
+    `OptimizeRun.new` starts a run, `OptimizeRun.resume` continues one from its checkpoint, and
+    `execute` runs the optimiser to the end (see `run_optimize`).
+    """
+
+    def __init__(self, config: OptimizeConfig, files: _RunFiles, passive: RmsResult, state: GaState | None = None,
+                 rows: list[dict] | None = None, seconds_before: float = 0.0):  # fmt: skip
+        self.config, self.files, self.passive, self.state = config, files, passive, state
+        self.rows, self.seconds_before = rows if rows is not None else [], seconds_before
+        self.space = SearchSpace(config.space, config.bounds)
+        cosim = config.fitness == "cosim"
+        self.spec = FitnessSpec(config.fitness, get_preset(config.preset), config.cosim if cosim else None,
+                                tuple(passive) if cosim else None)  # fmt: skip
+        self.generation = 0 if state is None else state.generation + 1
+        self.evs: list[Evaluation] = []  #: the running generation's candidates
+        self.best: Evaluation | None = None  #: the best candidate evaluated in this session
+
+    @classmethod
+    def new(cls, config: OptimizeConfig, out: Path) -> OptimizeRun:
+        """A fresh run in `out`; a folder holding a co-simulated run's checkpoint is refused, an analytic one's
+        replaced (it takes seconds to recompute)."""
+        files = _RunFiles(out)
+        if files.checkpoint.exists():
+            if files.fitness_of_saved_run() != "analytic":
+                raise ValueError(f"{files.out} already holds a run (checkpoint.json): resume it (--resume), discard "
+                                 "it (--force) or choose another folder")  # fmt: skip
+            files.checkpoint.unlink()
+        passive = _passive(config)
+        files.start(config, passive)
+        return cls(config, files, passive)
+
+    @classmethod
+    def resume(cls, out: Path) -> OptimizeRun:
+        """The run in `out`, after the generation of its checkpoint."""
+        files = _RunFiles(out)
+        config, passive, ck = files.load()
+        if config.method != "ga":
+            raise ValueError("only GA runs can be resumed (method = ga)")
+        state = GaState.from_json(json.dumps(ck["state"]))
+        log.info("resuming %s after generation %d", files.out, state.generation)
+        return cls(config, files, passive, state, ck["log"], float(ck["seconds"]))
+
+    def evaluate(self, Y: np.ndarray) -> np.ndarray:
+        """The fitness of the rows of Y (points of the search space): one generation, with a progress bar."""
+        E = self.space.weights(Y)
+        g = self.generation
+        # disable=None: off when stderr is no terminal
+        bar = tqdm(total=len(E), desc=f"generation {g:3d}", unit="eval", file=sys.stderr, leave=False,
+                   disable=None if self.progress else True, dynamic_ncols=True)  # fmt: skip
+        with bar:
+            self.evs = self.executor.evaluate(self.spec, E, self.sigint, bar.update)
+        for ev in self.evs:
+            if ev.error:
+                log.info("generation %d: candidate e = %s failed: %s", g, ev.e, ev.error)
+            if self.best is None or ev.value < self.best.value:
+                self.best = ev
+        return np.array([ev.value for ev in self.evs])
+
+    def finish_generation(self, g: int, best: float, mean: float, x_best: np.ndarray, scores) -> None:
+        """Log generation g (its candidates and a row of generations.csv) and print its line."""
+        evs, rows = self.evs, self.rows
+        self.files.log_evaluations(g, evs)
+        e = self.space.weights(x_best)[0]
+        ok = [v for v in scores if v < PENALTY]  # feasible members of the generation
+        rows.append({"generation": g, "evaluations": (rows[-1]["evaluations"] if rows else 0) + len(evs),
+                     "best": best, "mean": mean, "mean_feasible": float(np.mean(ok)) if ok else math.nan,
+                     "e1": float(e[0]), "e2": float(e[1]), "e3": float(e[2]),
+                     "feasible_fraction": len(ok) / len(scores) if len(scores) else math.nan,  # the population
+                     "failed": sum(ev.error is not None for ev in evs),
+                     "seconds": self.seconds_before + time.perf_counter() - self.started})  # fmt: skip
+        if self.progress:
+            r = rows[-1]
+            print(f"generation {g:3d}: best {best:.6g}  mean {mean:.6g}  e = ({e[0]:.6g}, {e[1]:.6g}, {e[2]:.6g})"
+                  f"  [{r['evaluations']} evaluations, {r['seconds']:.1f} s]", file=sys.stderr)  # fmt: skip
+        self.generation = g + 1
+
+    def _ga(self, stop_after: int | None):
+        def on_generation(st: GaState) -> bool:
+            self.finish_generation(st.generation, st.best[-1], st.mean[-1], np.array(st.best_x[-1]), st.scores)
+            self.files.save(st, self.rows, self.rows[-1]["seconds"])
+            return stop_after is not None and st.generation >= stop_after
+
+        c = self.config
+        res = ga(self.evaluate, self.space.lb, self.space.ub, c.ga, seed=c.seed, state=self.state,
+                 callback=on_generation)  # fmt: skip
+        if res.stop_reason == "callback":
+            raise Interrupted
+        return res.x, res.generations, res.evaluations, res.stop_reason, res.best, res.mean
+
+    def _de(self):
+        means: list[float] = []
+
+        def on_generation(g: int, best: float, x: np.ndarray) -> None:
+            vals = [ev.value for ev in self.evs]
+            finite = [v for v in vals if math.isfinite(v)]
+            means.append(float(np.mean(finite)) if finite else math.inf)
+            self.finish_generation(g, best, means[-1], x, vals)
+            self.files.write_log(self.rows)
+
+        c = self.config
+        de = differential_evolution(self.evaluate, self.space.lb, self.space.ub, population_size=c.ga.population_size,
+                                    generations=c.ga.max_generations, seed=c.seed, callback=on_generation)  # fmt: skip
+        return de.x, de.generations, de.evaluations, "generations", de.best, np.array(means)
+
+    def execute(self, *, workers: int = 1, scheduler: str | None = None, progress: bool = True,
+                stop_after: int | None = None) -> OptimizeResult:  # fmt: skip
+        """Run the optimiser to its end on `workers` processes (or a Dask `scheduler`); see `run_optimize`."""
+        self.progress, self.executor = progress, Executor(workers, scheduler)
+        self.started = time.perf_counter()
+        try:
+            with Sigint() as self.sigint, one_blas_thread():
+                if self.config.method == "ga":
+                    x_best, gens, n_evals, reason, best_hist, mean_hist = self._ga(stop_after)
+                else:
+                    x_best, gens, n_evals, reason, best_hist, mean_hist = self._de()
+        finally:
+            self.executor.close()
+        e_best = tuple(float(v) for v in self.space.weights(x_best)[0])
+        ev = self.best
+        if ev is None or ev.e != e_best:  # resumed: the best was evaluated in an earlier session
+            backend = self.spec.build()
+            try:
+                ev = backend.evaluate(e_best)
+            finally:
+                if hasattr(backend, "close"):
+                    backend.close()
+        rows = self.rows
+        seconds = rows[-1]["seconds"] if rows else self.seconds_before + time.perf_counter() - self.started
+        return OptimizeResult(self.config, e_best, ev, self.passive, gens, n_evals, seconds, reason,
+                              np.asarray(best_hist), np.asarray(mean_hist),
+                              np.array([r["mean_feasible"] for r in rows]), self.files.out)  # fmt: skip
 
 
 def run_optimize(
@@ -203,7 +345,9 @@ def run_optimize(
     config : OptimizeConfig, optional
         The run (default: Table 2, cosim fitness, paper-as-printed). Ignored with `resume`.
     out : path
-        Run folder: config.json, checkpoint.json, generations.csv/.json, evaluations.csv.
+        Run folder: config.json, checkpoint.json, generations.csv/.json, evaluations.csv. A folder
+        that holds a co-simulated run's checkpoint is refused (resume it, or remove it); one that
+        holds an analytic run is replaced, since it takes seconds to compute again.
     resume : bool
         Continue the run in `out` from its checkpoint (GA only); the result equals that of an
         uninterrupted run.
@@ -219,111 +363,9 @@ def run_optimize(
     Raises
     ------
     ValueError
-        Bad options, a folder that already holds a run, or nothing to resume.
+        Bad options, a folder that already holds a co-simulated run, or nothing to resume.
     Interrupted
         After Ctrl-C (or `stop_after`); the checkpoint of the last finished generation is kept.
     """
-    files = _RunFiles(Path(out))
-    if resume:
-        config, passive, ck = files.load()
-        if config.method != "ga":
-            raise ValueError("only GA runs can be resumed (method = ga)")
-        state = GaState.from_json(json.dumps(ck["state"]))
-        rows, seconds_before = ck["log"], float(ck["seconds"])
-        log.info("resuming %s after generation %d", files.out, state.generation)
-    else:
-        config = config if config is not None else OptimizeConfig()
-        if files.checkpoint.exists():
-            raise ValueError(f"{files.out} already holds a run (checkpoint.json): resume it or choose another folder")
-        passive = _passive(config)
-        files.start(config, passive)
-        state, rows, seconds_before = None, [], 0.0
-    space = SearchSpace(config.space, config.bounds)
-    spec = FitnessSpec(config.fitness, config.preset, config.cosim if config.fitness == "cosim" else None,
-                       tuple(passive) if config.fitness == "cosim" else None)  # fmt: skip
-    executor = Executor(workers, scheduler)
-    started = time.perf_counter()
-    current: dict[str, Any] = {"generation": 0 if state is None else state.generation + 1, "evs": []}
-    all_best: dict[str, Any] = {"ev": None}
-
-    def evaluate(Y: np.ndarray) -> np.ndarray:
-        E = space.weights(Y)
-        g = current["generation"]
-        bar = tqdm(
-            total=len(E),
-            desc=f"generation {g:3d}",
-            unit="eval",
-            file=sys.stderr,
-            leave=False,
-            disable=None if progress else True,
-            dynamic_ncols=True,
-        )  # off when stderr is no terminal
-        with bar:
-            evs = executor.evaluate(spec, E, sigint, bar.update)
-        current["evs"] = evs
-        for ev in evs:
-            if ev.error:
-                log.info("generation %d: candidate e = %s failed: %s", g, ev.e, ev.error)
-            if all_best["ev"] is None or ev.value < all_best["ev"].value:
-                all_best["ev"] = ev
-        return np.array([ev.value for ev in evs])
-
-    def finish_generation(g: int, best: float, mean: float, x_best: np.ndarray, scores) -> None:
-        evs = current["evs"]
-        files.log_evaluations(g, evs)
-        e = space.weights(x_best)[0]
-        ok = [v for v in scores if v < PENALTY]  # feasible members of the generation
-        rows.append({"generation": g, "evaluations": (rows[-1]["evaluations"] if rows else 0) + len(evs),
-                     "best": best, "mean": mean, "mean_feasible": float(np.mean(ok)) if ok else math.nan,
-                     "e1": float(e[0]), "e2": float(e[1]), "e3": float(e[2]),
-                     "feasible_fraction": len(ok) / len(scores) if len(scores) else math.nan,  # the population
-                     "failed": sum(ev.error is not None for ev in evs),
-                     "seconds": seconds_before + time.perf_counter() - started})  # fmt: skip
-        if progress:
-            r = rows[-1]
-            print(f"generation {g:3d}: best {best:.6g}  mean {mean:.6g}  e = ({e[0]:.6g}, {e[1]:.6g}, {e[2]:.6g})"
-                  f"  [{r['evaluations']} evaluations, {r['seconds']:.1f} s]", file=sys.stderr)  # fmt: skip
-        current["generation"] = g + 1
-
-    def on_ga(st: GaState) -> bool:
-        finish_generation(st.generation, st.best[-1], st.mean[-1], np.array(st.best_x[-1]), st.scores)
-        files.save(st, rows, rows[-1]["seconds"])
-        return stop_after is not None and st.generation >= stop_after
-
-    try:
-        with Sigint() as sigint, one_blas_thread():
-            if config.method == "ga":
-                res = ga(evaluate, space.lb, space.ub, config.ga, seed=config.seed, state=state, callback=on_ga)
-                if res.stop_reason == "callback":
-                    raise Interrupted
-                x_best, gens, n_evals, reason = res.x, res.generations, res.evaluations, res.stop_reason
-                best_hist, mean_hist = res.best, res.mean
-            else:
-                means: list[float] = []
-
-                def on_de(g: int, best: float, x: np.ndarray) -> None:
-                    vals = [ev.value for ev in current["evs"]]
-                    finite = [v for v in vals if math.isfinite(v)]
-                    means.append(float(np.mean(finite)) if finite else math.inf)
-                    finish_generation(g, best, means[-1], x, vals)
-                    files.write_log(rows)
-
-                de = differential_evolution(evaluate, space.lb, space.ub, population_size=config.ga.population_size,
-                                            generations=config.ga.max_generations, seed=config.seed,
-                                            callback=on_de)  # fmt: skip
-                x_best, gens, n_evals, reason = de.x, de.generations, de.evaluations, "generations"
-                best_hist, mean_hist = de.best, np.array(means)
-    finally:
-        executor.close()
-    e_best = tuple(float(v) for v in space.weights(x_best)[0])
-    ev = all_best["ev"]
-    if ev is None or ev.e != e_best:  # resumed: the best was evaluated in an earlier session
-        backend = spec.build()
-        try:
-            ev = backend.evaluate(e_best)
-        finally:
-            if hasattr(backend, "close"):
-                backend.close()
-    seconds = rows[-1]["seconds"] if rows else seconds_before + time.perf_counter() - started
-    return OptimizeResult(config, e_best, ev, passive, gens, n_evals, seconds, reason, np.asarray(best_hist),
-                          np.asarray(mean_hist), np.array([r["mean_feasible"] for r in rows]), files.out)  # fmt: skip
+    run = OptimizeRun.resume(Path(out)) if resume else OptimizeRun.new(config or OptimizeConfig(), Path(out))
+    return run.execute(workers=workers, scheduler=scheduler, progress=progress, stop_after=stop_after)

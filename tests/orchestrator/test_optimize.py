@@ -1,5 +1,6 @@
 """The GA over co-simulations (wavecat.orchestrator.studies.optimize): exact fitness, executors, resume, CLI."""
 
+import dataclasses
 import json
 import math
 import os
@@ -46,7 +47,7 @@ def test_cosim_fitness_is_the_exact_loop_on_the_common_wave(settings):
     passive = _rms(CoupledLoop(sc, h, 1, controlled=False).run(w), keep)
     tuned = sc.replace(e1=OTHER_E[0], e2=OTHER_E[1], e3=OTHER_E[2])
     controlled = _rms(CoupledLoop(tuned, h, d, controlled=True).run(w), keep)
-    fit = CosimFitness("paper-reported", settings)
+    fit = CosimFitness(PRESETS["paper-reported"], settings)
     try:
         ev = fit.evaluate(OTHER_E)
     finally:
@@ -58,13 +59,13 @@ def test_cosim_fitness_is_the_exact_loop_on_the_common_wave(settings):
 
 
 def test_reset_between_candidates_equals_fresh_instances(settings):
-    fit = CosimFitness("paper-as-printed", settings)
+    fit = CosimFitness(PRESETS["paper-as-printed"], settings)
     try:
         a1, b1, a2 = fit.evaluate(PAPER_E), fit.evaluate(OTHER_E), fit.evaluate(PAPER_E)
         runs = fit.sim.runs
     finally:
         fit.close()
-    fresh = CosimFitness("paper-as-printed", settings, passive=fit.passive)
+    fresh = CosimFitness(PRESETS["paper-as-printed"], settings, passive=fit.passive)
     try:
         b2 = fresh.evaluate(OTHER_E)
     finally:
@@ -74,8 +75,10 @@ def test_reset_between_candidates_equals_fresh_instances(settings):
 
 
 def test_a_failed_candidate_gets_the_graded_penalty_and_the_run_goes_on(settings):
-    fit = CosimFitness("paper-as-printed", settings)
-    slow = CosimFitness("paper-as-printed", CosimSettings(**{**settings.__dict__, "timeout": 1e-9}), fit.passive)
+    fit = CosimFitness(PRESETS["paper-as-printed"], settings)
+    slow = CosimFitness(
+        PRESETS["paper-as-printed"], CosimSettings(**{**settings.__dict__, "timeout": 1e-9}), fit.passive
+    )
     try:
         timed_out = slow.evaluate(PAPER_E)
         diverged = fit.evaluate((1e6, 1e6, 1e6))  # a sampled LQR with too high gains at 10 ms
@@ -95,7 +98,7 @@ def test_a_diverging_candidate_stops_when_its_states_leave_the_bound(settings):
     from wavecat.tuning import DIVERGENCE_BOUND
 
     longer = CosimSettings(**{**settings.__dict__, "stop_time": 30.0})
-    fit = CosimFitness("paper-as-printed", longer)
+    fit = CosimFitness(PRESETS["paper-as-printed"], longer)
     try:
         values = {c: dict(v) for c, v in fit.values.items()}
         values["controller"].update(e1=1e6, e2=1e6, e3=1e6)
@@ -119,7 +122,7 @@ def test_a_diverging_candidate_stops_when_its_states_leave_the_bound(settings):
 def test_a_worker_builds_its_backend_once_and_reuses_it(settings):
     from wavecat.orchestrator.studies import cosim_fitness as optimize
 
-    spec = optimize.FitnessSpec("cosim", "paper-as-printed", settings, None)
+    spec = optimize.FitnessSpec("cosim", PRESETS["paper-as-printed"], settings, None)
     try:
         first = optimize.evaluate_chunk(spec, np.array([PAPER_E, OTHER_E]))
         backend = optimize._BACKEND[spec]
@@ -171,6 +174,9 @@ def test_stopped_and_resumed_equals_uninterrupted(settings, reference_run, tmp_p
     assert ck["state"]["generation"] == 1
     with pytest.raises(ValueError, match="already holds a run"):
         run_optimize(_config(settings), tmp_path, progress=False)
+    analytic = dataclasses.replace(_config(settings), fitness="analytic")
+    with pytest.raises(ValueError, match="already holds a run"):  # nor does an analytic run replace it
+        run_optimize(analytic, tmp_path, progress=False)
     res = run_optimize(None, tmp_path, resume=True, progress=False)
     _same(res, reference_run)
     gens = json.loads((tmp_path / "generations.json").read_text())
@@ -279,6 +285,11 @@ def test_cli_analytic_run_json_and_files(tmp_path):
     for row in rows:
         fraction, mean = float(row["feasible_fraction"]), float(row["mean_feasible"] or "nan")
         assert 0.0 <= fraction <= 1.0 and (fraction > 0) == math.isfinite(mean), row
+    # an analytic run is seconds of work: the same command again replaces it, with the same result
+    again = _cli("--fitness", "analytic", "--generations", "3", "--out", str(tmp_path), "--json", "--no-figures")
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout) == {**s, "seconds": json.loads(again.stdout)["seconds"]}
+    assert len(list(csv.DictReader((tmp_path / "generations.csv").open()))) == 4
 
 
 def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(settings):
