@@ -152,6 +152,12 @@ def param(name: str, start: Any = None, source: Any = None, field: str | None = 
     return Var(name, "parameter", unit=row["unit"], description=row["doc"], start=start, valid=row["valid"])
 
 
+def field_param(f: dataclasses.Field) -> Var:
+    """A Real parameter row from one field of a wavecat parameter table (its metadata: unit, doc, valid)."""
+    m = f.metadata
+    return Var(f.name, "parameter", unit=m["unit"], description=m["doc"], start=f.default, valid=m["valid"])
+
+
 class TableSlave(Fmi2Slave):
     """pythonfmu slave driven by a `VARIABLES` table; subclasses add the physics calls.
 

@@ -1,22 +1,38 @@
-"""WaveSource FMU: the wave elevation of eq (3) as filtered white noise (wavecat.waves)."""
+"""WaveSource FMU: the wave elevation at the pontoon from a wave model of wavecat.waves.
+
+``model`` chooses the sea: ``eq3`` (the paper's filtered white noise, parameters f0, G0, v) or
+``spectral`` (a JONSWAP / Pierson-Moskowitz sea state at full scale, Froude-scaled, met at the
+vessel's speed and heading). Every model's parameters are declared from its field table.
+"""
 
 from pythonfmu import DefaultExperiment
 
-from wavecat.params import Interval, WaveParams
-from wavecat.waves import WaveGenerator, wave_rate
+from wavecat.params import Interval
+from wavecat.waves import WAVE_MODELS, wave_model, wave_rate
 
-from wavecat_fmu_support import TableSlave, Var, param
+from wavecat_fmu_support import TableSlave, Var, field_param
+
+_FIELDS = {kind: model.parameter_fields() for kind, model in WAVE_MODELS.items()}
+"""Every wave model's parameters: each becomes a Real parameter of this FMU (names are unique across models)."""
 
 
 class WaveSource(TableSlave):
-    """Eq (3): w' = -2 pi f0 w + 2 pi sqrt(G0 v) omega, sampled exactly at every communication point."""
+    """The elevation of the chosen wave model, exact at every communication point (any step)."""
 
-    description = "Wave elevation at the pontoon: eq (3) filtered white noise, exact (variance-preserving) steps"
+    description = (
+        "Wave elevation at the pontoon: eq (3) filtered white noise (model = eq3, exact steps) or a "
+        "JONSWAP/Pierson-Moskowitz sea state met at the vessel's speed and heading (model = spectral)"
+    )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.01)
     VARIABLES = (
-        param("f0"),
-        param("G0"),
-        param("v"),
+        Var(
+            "model",
+            "parameter",
+            "String",
+            start="eq3",
+            description=f"wave model: {' or '.join(WAVE_MODELS)} (eq3: f0, G0, v; spectral: Hs, Tp, speed, ...)",
+        ),
+        *(field_param(f) for fields in _FIELDS.values() for f in fields),
         Var(
             "seed",
             "parameter",
@@ -55,11 +71,18 @@ class WaveSource(TableSlave):
         self.w_dot = 0.0
         self._gen = None
 
+    def _model(self):
+        if self.model not in WAVE_MODELS:
+            raise ValueError(f"model = {self.model!r} is invalid: must be one of {', '.join(WAVE_MODELS)}")
+        return wave_model(self.model, **{f.name: getattr(self, f.name) for f in _FIELDS[self.model]})
+
     def initialize(self):
-        wave = WaveParams(f0=self.f0, G0=self.G0, v=self.v)
-        self._gen = WaveGenerator(wave, seed=int(self.seed), w0=None if self.random_start else float(self.w_start))
+        model = self._model()
+        if not self.random_start and self.model != "eq3":
+            return f"random_start = false (w(0) = w_start) is for model eq3 only; model = {self.model!r}"
+        self._gen = model.record(int(self.seed), w0=None if self.random_start else float(self.w_start))
         self.w = self._gen.w
-        self.w_dot = -wave_rate(wave) * self.w
+        self.w_dot = -wave_rate(model.wave) * self.w if self.model == "eq3" else self._gen.rate(0.0)
         return None
 
     def step(self, t, h):
@@ -75,6 +98,5 @@ class WaveSource(TableSlave):
         if state["gen"] is None:
             self._gen = None
             return
-        wave = WaveParams(f0=self.f0, G0=self.G0, v=self.v)
-        self._gen = WaveGenerator(wave, seed=int(self.seed), w0=0.0)
-        self._gen.set_state(state["gen"])  # elevation and random generator
+        self._gen = self._model().record(int(self.seed))  # the same model: parameters are fixed after initialization
+        self._gen.set_state(state["gen"])  # elevation, time and (eq3) random generator

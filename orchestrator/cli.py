@@ -34,16 +34,13 @@ from pathlib import Path
 import numpy as np
 
 from wavecat.analysis import Analysis, analyze, kp_sweep
+from wavecat.indicators import EQ19, INDICATORS
 from wavecat.params import InvalidValue, ParameterError, Scenario, field_info
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 
 __all__ = ["main", "build_parser"]
 
-_INDICATORS = (
-    ("acc", "cabin acceleration zs''", "m/s2"),
-    ("travel", "suspension travel zs-zu", "m"),
-    ("pontoon", "pontoon displacement zu-w", "m"),
-)
+_INDICATORS = tuple((k, INDICATORS[k].plain_label, INDICATORS[k].unit) for k in EQ19)
 
 
 class _Parser(argparse.ArgumentParser):

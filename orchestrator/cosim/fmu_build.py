@@ -78,6 +78,7 @@ UNITS = {
     "1/m2": {"m": -2},
     "s4/m2": {"m": -2, "s": 4},
     "1/N2": {"kg": -2, "m": -2, "s": 4},
+    "deg": {"rad": 1, "factor": 0.017453292519943295},  # pi / 180
 }
 """Unit -> exponents of the SI base units (FMI UnitDefinitions/BaseUnit)."""
 

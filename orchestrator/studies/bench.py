@@ -22,6 +22,7 @@ import numpy as np
 
 import wavecat
 from wavecat.analysis import analyze
+from wavecat.indicators import EQ19
 from wavecat.presets import PRESETS
 from wavecat.timedomain import _propagate, long_run_rms, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
@@ -313,7 +314,7 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
     from wavecat.presets import get_preset
 
     from ..cosim.master import RunFailed, Simulation
-    from .compare import INDICATORS, indicator_rms
+    from .compare import indicator_rms
     from .cosim_fitness import RECORD
 
     sc = get_preset(preset)
@@ -339,7 +340,7 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
                 rms = indicator_rms(r.data, s.transient)
                 row_f.append(fitness(passive, rms, c).value)
                 if c is cands[0]:
-                    red.append([reduction_pct(passive, rms)[k] for k in INDICATORS])
+                    red.append([reduction_pct(passive, rms)[k] for k in EQ19])
             fit.append(row_f)
     red_a, fit_a = np.array(red), np.array(fit)
 
@@ -359,7 +360,7 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
                 "exact_loop": reduction_pct(dp, dc)[k],
                 "lyapunov": lyap.reduction_pct[k],
             }
-            for i, k in enumerate(INDICATORS)
+            for i, k in enumerate(EQ19)
         },  # fmt: skip
         "fitness": {
             "mean": float(fit_a[:, 0].mean()),

@@ -18,7 +18,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from wavecat import indicators
 from wavecat.analysis import RmsResult, analyze, reduction_pct
+from wavecat.indicators import EQ19
 from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
 
@@ -26,9 +28,7 @@ from ..cosim.master import CosimResult, RunFailed, simulate_system
 from ..cosim.shipped_systems import WAVE_SEED
 from .loops import LoopPair
 
-__all__ = ["INDICATORS", "Comparison", "indicator_series", "indicator_rms", "compare_systems", "write_comparison"]
-
-INDICATORS = ("acc", "travel", "pontoon")
+__all__ = ["Comparison", "signals", "indicator_series", "indicator_rms", "compare_systems", "write_comparison"]
 
 
 class Comparison(NamedTuple):
@@ -64,26 +64,30 @@ class Comparison(NamedTuple):
         }
 
 
+def signals(data: np.ndarray) -> dict[str, np.ndarray]:
+    """The signals of a recorded co-simulation under the model's names (`wavecat.indicators`)."""
+    names = data.dtype.names
+    out = {"time": data["time"], "zs_ddot": data["vessel.zs_ddot"], "travel": data["vessel.travel"],
+           "zu": data["vessel.zu"], "w": data["wave.w"]}  # fmt: skip
+    if "controller.U_cmd" in names:
+        out["U"] = data["controller.U_cmd"]
+    return out
+
+
 def indicator_series(data: np.ndarray) -> dict[str, np.ndarray]:
     """acc = zs'', travel = zs - zu, pontoon = zu - w, U from a recorded co-simulation."""
-    out = {"time": data["time"], "acc": data["vessel.zs_ddot"], "travel": data["vessel.travel"],
-           "pontoon": data["vessel.zu"] - data["wave.w"]}  # fmt: skip
-    out["U"] = data["controller.U_cmd"] if "controller.U_cmd" in data.dtype.names else np.zeros_like(data["time"])
-    return out
+    return indicators.series(signals(data))
 
 
 def indicator_rms(data: np.ndarray, transient: float) -> RmsResult:
     """RMS of acc, travel, pontoon and U over the samples at t >= transient of a co-simulation."""
-    s = indicator_series(data)
-    keep = s["time"] >= transient
-    with np.errstate(over="ignore"):  # a diverging run: inf, judged by the caller
-        return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in ("acc", "travel", "pontoon", "U")))
+    return indicators.rms(signals(data), transient)
 
 
 def _pack(passive: RmsResult, controlled: RmsResult) -> dict[str, Any]:
     return {
-        "passive": dict(zip(INDICATORS, passive.indicators().tolist(), strict=True)),
-        "controlled": dict(zip(INDICATORS, controlled.indicators().tolist(), strict=True)),
+        "passive": dict(zip(EQ19, passive.indicators().tolist(), strict=True)),
+        "controlled": dict(zip(EQ19, controlled.indicators().tolist(), strict=True)),
         "reduction_pct": reduction_pct(passive, controlled),
     }
 
@@ -152,11 +156,11 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
     p, c = (indicator_series(cmp.runs[k].data) for k in ("passive", "controlled"))
     with paths["csv"].open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["time", *(f"passive.{k}" for k in INDICATORS), *(f"controlled.{k}" for k in INDICATORS),
+        w.writerow(["time", *(f"passive.{k}" for k in EQ19), *(f"controlled.{k}" for k in EQ19),
                     "controlled.U"])  # fmt: skip
         for i in range(len(p["time"])):
-            w.writerow([f"{p['time'][i]:.6f}", *(f"{p[k][i]:.9g}" for k in INDICATORS),
-                        *(f"{c[k][i]:.9g}" for k in INDICATORS), f"{c['U'][i]:.9g}"])  # fmt: skip
+            w.writerow([f"{p['time'][i]:.6f}", *(f"{p[k][i]:.9g}" for k in EQ19),
+                        *(f"{c[k][i]:.9g}" for k in EQ19), f"{c['U'][i]:.9g}"])  # fmt: skip
     plot_time_histories(p, c, paths["figure16"], window=(cmp.transient, cmp.transient + window),
                         title=f"Figure 16 ({cmp.preset}, co-simulation, {cmp.schedule})")  # fmt: skip
     plot_comparison_bars(cmp, paths["figure17"])

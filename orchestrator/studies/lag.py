@@ -19,11 +19,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat.analysis import reduction_pct
+from wavecat.indicators import EQ19
 from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import PRESETS
 
 from ..cosim.master import RunFailed, Simulation
-from .compare import INDICATORS, indicator_rms
+from .compare import indicator_rms
 from .loops import LoopPair
 
 __all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "write_lag_study"]
@@ -107,7 +108,7 @@ def lag_markdown(study: dict[str, Any]) -> str:
         c = "–" if r.actuator == "ideal" else f"{r.conductance:.0e}"
         cd = "–" if r.actuator == "ideal" else f"{r.conductance * 1e8:g}"
         red = r.reduction_pct
-        cells = [r.actuator, c, cd, *(f"{red[k]:.2f} %" for k in INDICATORS), f"{r.rms_u_cmd:.1f}",
+        cells = [r.actuator, c, cd, *(f"{red[k]:.2f} %" for k in EQ19), f"{r.rms_u_cmd:.1f}",
                  f"{r.rms_u_act:.1f}", f"{100 * r.tracking:.1f} %"]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -123,10 +124,10 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
     paths["png"] = out / f"{stem}.png"
     with paths["csv"].open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["actuator", "conductance_m3_per_s_Pa", *(f"reduction_{k}_pct" for k in INDICATORS),
+        w.writerow(["actuator", "conductance_m3_per_s_Pa", *(f"reduction_{k}_pct" for k in EQ19),
                     "rms_u_cmd_N", "rms_u_act_N", "tracking_error"])  # fmt: skip
         for r in study["rows"]:
-            w.writerow([r.actuator, repr(r.conductance), *(f"{r.reduction_pct[k]:.6g}" for k in INDICATORS),
+            w.writerow([r.actuator, repr(r.conductance), *(f"{r.reduction_pct[k]:.6g}" for k in EQ19),
                         f"{r.rms_u_cmd:.6g}", f"{r.rms_u_act:.6g}", f"{r.tracking:.6g}"])  # fmt: skip
     d = {**study, "rows": [r._asdict() for r in study["rows"]]}
     paths["json"].write_text(json.dumps(d, indent=2, default=lambda v: None if v != v else v))

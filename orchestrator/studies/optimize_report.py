@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from wavecat.analysis import PENALTY, analyze, fitness
+from wavecat.indicators import EQ19, INDICATORS
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.sampled import stationary_pair
 
-from .compare import INDICATORS
 from .loops import LoopPair
 from .optimize import OptimizeResult
 
@@ -44,7 +44,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
             "paper_as_printed_pct": printed.reduction_pct[k],
             "paper_reported_pct": REPORTED_REDUCTION_PCT[k],
         }
-        for k in INDICATORS
+        for k in EQ19
     }
     agreement = {
         "run": ev.value,
@@ -93,8 +93,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
 def report_markdown(report: dict[str, Any]) -> str:
     """The Markdown of optimize.md: best e, K, the RMS/reduction table and the fitness agreement."""
     b, t, a = report["best"], report["table"], report["fitness_agreement"]
-    names = {"acc": "cabin acceleration zs'' [m/s²]", "travel": "suspension travel zs − zu [m]",
-             "pontoon": "pontoon displacement zu − w [m]"}  # fmt: skip
+    names = {k: f"{INDICATORS[k].label} [{INDICATORS[k].pretty_unit}]" for k in EQ19}
     lines = [
         f"# LQR weights tuned by {report['method'].upper()} ({report['fitness_backend']} fitness, "
         f"preset {report['preset']}, {report['space']} space, seed {report['seed']})",

@@ -11,18 +11,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from wavecat.analysis import KpSweep  # noqa: E402
+from wavecat.indicators import EQ19, INDICATORS  # noqa: E402
 
 __all__ = ["plot_kp_sweep"]
 
 
 def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, title: str = "") -> Path:
     """Figure 3: passive RMS of the three indicators and of the dynamic pontoon force vs kp."""
-    panels = [
-        (sweep.acc, "RMS cabin acceleration zs'' [m/s²]"),
-        (sweep.travel * 1e3, "RMS suspension travel zs−zu [mm]"),
-        (sweep.pontoon * 1e3, "RMS pontoon displacement zu−w [mm]"),
-        (sweep.force, "RMS dynamic pontoon force kp(zu−w) [N]"),
-    ]
+    panels = [(getattr(sweep, k) * sc, f"RMS {label} [{unit}]") for k, (label, unit, sc) in _LABELS.items()]
+    panels.append((sweep.force, "RMS dynamic pontoon force kp(zu\u2212w) [N]"))
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     for ax, (values, label) in zip(axes.flat, panels, strict=True):
         ax.plot(sweep.kp / 1e3, values, lw=2)
@@ -42,11 +39,7 @@ def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, t
     return path
 
 
-_LABELS = {
-    "acc": ("cabin acceleration zs''", "m/s²", 1.0),
-    "travel": ("suspension travel zs−zu", "mm", 1e3),
-    "pontoon": ("pontoon displacement zu−w", "mm", 1e3),
-}
+_LABELS = {k: (INDICATORS[k].label, INDICATORS[k].plot_unit, INDICATORS[k].plot_scale) for k in EQ19}
 
 
 def plot_time_histories(passive: dict, controlled: dict, path: Path, window=(5.0, 15.0), title: str = "") -> Path:

@@ -1,4 +1,20 @@
-"""The wave elevation as filtered white noise: eq (3).
+"""The wave models: the sea at the pontoon as a seeded, exact, restartable elevation record.
+
+A wave model (`WaveModel`) is a recipe for records: ``model.record(seed)`` gives a
+`WaveRecord`, which advances over any step h (``advance(h, n)``, exact, no step-size limit),
+holds its time ``t`` and elevation ``w``, and saves and restores its whole state
+(``get_state``/``set_state``, JSON-safe: what an FMU's get/set FMU state needs). Two models:
+
+- `FilteredWhiteNoise`: the paper's eq (3), below (`WaveGenerator` is its record);
+- `SpectralSea`: an irregular sea from a JONSWAP or Pierson-Moskowitz spectrum at full scale,
+  Froude-scaled to the model and met at the vessel's speed and heading (`wavecat.spectra`); its
+  record is a random-phase sum, exact at any t (`SpectralRecord`).
+
+`WAVE_MODELS` names them for the WaveSource FMU (parameter ``model``), which declares every
+model's parameters from their field tables: a new sea is one class here and one row there.
+
+Eq (3): the filtered white noise
+--------------------------------
 
 Eq (3), read with the square root on the constant intensity (see docs/paper-notes.md)::
 
@@ -18,15 +34,32 @@ restored.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import Any
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.signal
 
-from .params import WaveParams
+from . import spectra
+from .params import NONNEGATIVE, Interval, InvalidValue, WaveParams, _param, _Validated
 
-__all__ = ["wave_rate", "wave_diffusion", "stationary_variance", "step_coefficients", "WaveGenerator"]
+__all__ = [
+    "wave_rate",
+    "wave_diffusion",
+    "stationary_variance",
+    "step_coefficients",
+    "WaveModel",
+    "WaveRecord",
+    "WaveGenerator",
+    "FilteredWhiteNoise",
+    "SpectralSea",
+    "SpectralRecord",
+    "WAVE_MODELS",
+    "wave_model",
+]
 
 
 def wave_rate(wave: WaveParams) -> float:
@@ -55,7 +88,49 @@ def step_coefficients(wave: WaveParams, h: float) -> tuple[float, float]:
     return phi, sigma
 
 
-class WaveGenerator:
+class WaveRecord(ABC):
+    """One seeded realisation of a wave model: time ``t`` [s], elevation ``w`` [m] at the pontoon."""
+
+    t: float
+    w: float
+
+    @abstractmethod
+    def advance(self, h: float, n: int = 1) -> np.ndarray:
+        """Advance n steps of size h; return the n new elevations w(t + h), ..., w(t + n h)."""
+
+    @abstractmethod
+    def get_state(self) -> dict[str, Any]:
+        """The whole state as a JSON-safe dict."""
+
+    @abstractmethod
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a state from `get_state`."""
+
+
+class WaveModel(ABC):
+    """A sea at the pontoon: a recipe for seeded `WaveRecord` s."""
+
+    kind: ClassVar[str]  #: the name in `WAVE_MODELS` (the WaveSource FMU's ``model``)
+
+    @abstractmethod
+    def record(self, seed: int, w0: float | None = None) -> WaveRecord:
+        """A record from t = 0 drawn with `seed`; `w0` is the start elevation where the model has one."""
+
+    @abstractmethod
+    def variance(self) -> float:
+        """The stationary variance of the elevation [m²] (of the record's own spectrum)."""
+
+    @classmethod
+    @abstractmethod
+    def parameter_fields(cls) -> tuple[dataclasses.Field, ...]:
+        """The model's parameters as fields with unit, description and valid interval in their metadata."""
+
+    @abstractmethod
+    def parameters(self) -> dict[str, float]:
+        """{field name: value} of `parameter_fields`: ``wave_model(kind, **parameters())`` rebuilds the model."""
+
+
+class WaveGenerator(WaveRecord):
     """Exact sampler of eq (3) with a seeded generator and a saveable state.
 
     Parameters
@@ -85,6 +160,7 @@ class WaveGenerator:
         elif not math.isfinite(w0):
             raise ValueError(f"w0 = {w0!r} m is invalid: must be finite")
         self.w = float(w0)
+        self.t = 0.0
         self._coef: dict[float, tuple[float, float]] = {}
 
     def advance(self, h: float, n: int = 1) -> np.ndarray:
@@ -99,13 +175,181 @@ class WaveGenerator:
         else:  # the same products and sum per sample: w[k+1] = phi w[k] + sigma xi[k]
             out, _ = scipy.signal.lfilter([sigma], [1.0, -phi], xi, zi=[phi * self.w])
         self.w = float(out[-1])
+        self.t += n * h
         return out
 
     def get_state(self) -> dict[str, Any]:
         """The whole state (elevation and generator) as a JSON-safe dict."""
-        return {"w": self.w, "rng": self._rng.bit_generator.state}
+        return {"w": self.w, "t": self.t, "rng": self._rng.bit_generator.state}
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a state from `get_state`."""
-        self.w = float(state["w"])
+        self.w, self.t = float(state["w"]), float(state.get("t", 0.0))
         self._rng.bit_generator.state = state["rng"]
+
+
+@dataclass(frozen=True)
+class FilteredWhiteNoise(WaveModel):
+    """Eq (3) as a wave model: `WaveParams` (f0, G0, v), recorded by `WaveGenerator`."""
+
+    kind: ClassVar[str] = "eq3"
+    wave: WaveParams = dataclasses.field(default_factory=WaveParams)
+
+    def record(self, seed: int, w0: float | None = None) -> WaveGenerator:
+        return WaveGenerator(self.wave, seed, w0)
+
+    def variance(self) -> float:
+        return stationary_variance(self.wave)
+
+    @classmethod
+    def parameter_fields(cls) -> tuple[dataclasses.Field, ...]:
+        return dataclasses.fields(WaveParams)
+
+    def parameters(self) -> dict[str, float]:
+        return dataclasses.asdict(self.wave)
+
+
+BAND = (0.5, 6.0)
+"""The synthesised band of absolute wave frequencies, in multiples of wp: it holds all but 0.1 % of
+a Pierson-Moskowitz sea's variance (the fraction above 6 wp is 1 - exp(-5/4 / 6**4) = 0.096 %,
+below 0.5 wp exp(-20) ≈ 2e-9)."""
+
+
+@dataclass(frozen=True)
+class SpectralSea(_Validated, WaveModel):
+    """An irregular sea from a spectrum at full scale, at the pontoon of the Froude-scaled model.
+
+    The spectrum is JONSWAP with peak enhancement `gamma` (gamma = 1: the two-parameter
+    Pierson-Moskowitz), normalised to m0 = Hs² / 16 (`wavecat.spectra`). Hs, Tp and the speed
+    are full-scale values; the model meets Hs / scale, Tp / sqrt(scale) at speed / sqrt(scale).
+
+    The record (`SpectralRecord`) sums `components` cosines of random phase. The band `BAND` of
+    absolute frequency is cut into equal bins and each component's frequency is drawn uniformly
+    within its bin, so the frequencies are incommensurate: the record never repeats (equal steps
+    dw would repeat it after 2 pi / dw, 81 s at model scale for sea state 4 with 256 components).
+    Each component is met at its own encounter frequency (`wavecat.spectra.encounter_frequency`).
+    """
+
+    kind: ClassVar[str] = "spectral"
+    Hs: float = _param(1.88, "m", "significant wave height at full scale (sea state 4)")
+    Tp: float = _param(8.8, "s", "peak period at full scale (sea state 4)")
+    speed: float = _param(30 * spectra.KNOT, "m/s", "vessel speed at full scale (30 kn = 15.43 m/s)", NONNEGATIVE)
+    heading: float = _param(180.0, "deg", "heading: 180 head, 135 bow, 90 beam, 45 quartering, 0 following seas",
+                            Interval(0.0, 180.0, True, True))  # fmt: skip
+    gamma: float = _param(1.0, "1", "JONSWAP peak enhancement (1: Pierson-Moskowitz, 3.3: mean JONSWAP)",
+                          Interval(1.0, 20.0, True, True))  # fmt: skip
+    sigma_a: float = _param(0.07, "1", "JONSWAP spectral width below the peak", Interval(0.0, 1.0, False, True))
+    sigma_b: float = _param(0.09, "1", "JONSWAP spectral width above the peak", Interval(0.0, 1.0, False, True))
+    scale: float = _param(spectra.DEFAULT_SCALE, "1", "Froude scale factor lambda (full-scale / model length)",
+                          Interval(1e-3, 1e3, True, True))  # fmt: skip
+    components: float = _param(256.0, "1", "number of wave components of the record",
+                               Interval(8.0, 4096.0, True, True))  # fmt: skip
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not float(self.components).is_integer():
+            raise InvalidValue("components", self.components, "an integer in [8, 4096]")
+
+    @classmethod
+    def from_sea_state(cls, code: int, **kw: float) -> SpectralSea:
+        """Sea state `code` (`wavecat.spectra.SEA_STATES`) with other fields from `kw`."""
+        s = spectra.sea_state(code)
+        return cls(Hs=s.Hs, Tp=s.Tp, **kw)
+
+    @property
+    def model_scale(self) -> tuple[float, float, float]:
+        """(Hs [m], Tp [s], U [m/s]) met by the model."""
+        return spectra.froude_scale(self.Hs, self.Tp, self.speed, self.scale)
+
+    def spectrum(self, w) -> np.ndarray:
+        """The model-scale spectrum S(w) [m² s/rad] at absolute angular frequencies w."""
+        hs, tp, _ = self.model_scale
+        return spectra.jonswap(w, hs, tp, self.gamma, self.sigma_a, self.sigma_b)
+
+    def components_of(self, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(w, we, amplitude, phase) of the record drawn with `seed` (model scale)."""
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidValue("seed", seed, "an integer in [0, inf)")
+        _, tp, u = self.model_scale
+        wp = 2.0 * math.pi / tp
+        n = int(self.components)
+        edges = np.linspace(BAND[0] * wp, BAND[1] * wp, n + 1)
+        dw = edges[1] - edges[0]
+        rng = np.random.Generator(np.random.PCG64(int(seed)))
+        w = edges[:-1] + dw * rng.random(n)
+        phase = 2.0 * math.pi * rng.random(n)
+        amp = np.sqrt(2.0 * self.spectrum(w) * dw)
+        return w, spectra.encounter_frequency(w, u, self.heading), amp, phase
+
+    @classmethod
+    def parameter_fields(cls) -> tuple[dataclasses.Field, ...]:
+        return dataclasses.fields(cls)
+
+    def parameters(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+    def record(self, seed: int, w0: float | None = None) -> SpectralRecord:
+        """The record of `seed`; `w0` must be None (a spectral record starts where it is at t = 0)."""
+        if w0 is not None:
+            raise InvalidValue("w0", w0, "None for a spectral sea (its record is w(0) of the components)")
+        _, we, amp, phase = self.components_of(seed)
+        return SpectralRecord(we, amp, phase)
+
+    def variance(self) -> float:
+        """m0 = Hs² / 16 at model scale, less the 0.1 % outside `BAND`."""
+        hs, tp, _ = self.model_scale
+        wp = 2.0 * math.pi / tp
+        m0, _ = scipy.integrate.quad(lambda x: float(self.spectrum(np.array([x]))[0]), BAND[0] * wp, BAND[1] * wp,
+                                     limit=200, points=[wp])  # fmt: skip
+        return m0
+
+
+class SpectralRecord(WaveRecord):
+    """w(t) = sum_i a_i cos(we_i t + phase_i): exact at any time, its state is the time."""
+
+    CHUNK = 4096  #: samples per block of `advance` (bounds the memory of a long block)
+
+    def __init__(self, we: np.ndarray, amplitude: np.ndarray, phase: np.ndarray):
+        self.we, self.amplitude, self.phase = (np.asarray(a, dtype=float) for a in (we, amplitude, phase))
+        self.t = 0.0
+        self.w = float(self.at(np.array([0.0]))[0])
+
+    def at(self, t) -> np.ndarray:
+        """The elevation at the times t [s]."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty(t.shape)
+        for i in range(0, t.size, self.CHUNK):
+            tt = t[i : i + self.CHUNK]
+            out[i : i + self.CHUNK] = np.cos(np.outer(tt, self.we) + self.phase) @ self.amplitude
+        return out
+
+    def rate(self, t: float) -> float:
+        """The exact dw/dt [m/s] at time t."""
+        return float(-np.sin(self.we * float(t) + self.phase) @ (self.amplitude * self.we))
+
+    def advance(self, h: float, n: int = 1) -> np.ndarray:
+        if not (math.isfinite(h) and h > 0.0):
+            raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
+        out = self.at(self.t + h * np.arange(1, n + 1))
+        self.t += n * h
+        self.w = float(out[-1])
+        return out
+
+    def get_state(self) -> dict[str, Any]:
+        return {"t": self.t, "w": self.w}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self.t, self.w = float(state["t"]), float(state["w"])
+
+
+WAVE_MODELS: dict[str, type[WaveModel]] = {m.kind: m for m in (FilteredWhiteNoise, SpectralSea)}
+"""The wave models by name (the WaveSource FMU's ``model`` parameter)."""
+
+
+def wave_model(kind: str, **parameters: float) -> WaveModel:
+    """The wave model `kind` with its parameters by field name (eq3: f0, G0, v; spectral: Hs, Tp, ...)."""
+    if kind not in WAVE_MODELS:
+        raise InvalidValue("model", kind, f"one of {', '.join(WAVE_MODELS)}")
+    if kind == FilteredWhiteNoise.kind:
+        return FilteredWhiteNoise(WaveParams(**parameters))
+    return WAVE_MODELS[kind](**parameters)
