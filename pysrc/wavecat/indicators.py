@@ -20,19 +20,44 @@ serves a co-simulation record (the orchestrator maps its columns to these names)
 time-domain model of `wavecat.timedomain`; `rms` gives their RMS after a transient.
 
 A new indicator is one row of `INDICATORS` with its `from_signals` function.
+
+What the paper does not judge, a naval architect does (section "Comfort" below): what the cabin
+acceleration does to the people on board by ISO 2631-1 (`comfort`: the Wk-weighted RMS, its crest
+factor and the vibration dose value, the Wf-weighted RMS, the motion sickness dose value and the
+motion sickness incidence), and how often the pontoon leaves the water (`air_time`).
+
+Comfort at full scale
+---------------------
+The ISO weightings are defined for people, so they weight the **full-scale** acceleration. A
+Froude-scaled model has the full-scale acceleration at times sqrt(lambda) shorter: `comfort`
+takes the model's record and its time step and stretches time by ``time_scale = sqrt(lambda)``
+(the acceleration is the same), then weights it (`wavecat.iso2631`):
+
+- ``wrms``: a_w = sqrt(mean(a_Wk²)) [m/s²] (ISO 2631-1 eq 1, z-axis, k = 1);
+- ``crest``: max |a_Wk| / a_w (ISO 2631-1 6.2.1: above 9 the RMS underestimates);
+- ``vdv``: (integral of a_Wk⁴ dt)^(1/4) [m/s^1.75] over the record (ISO 2631-1 eq 6.3.2);
+- ``wrms_f``: sqrt(mean(a_Wf²)) [m/s²];
+- ``msdv``: (integral of a_Wf² dt)^(1/2) [m/s^1.5] over the record (ISO 2631-1 9.2.2);
+- ``msi``: the percentage of unadapted adults who may vomit, K_m MSDV_z with K_m = 1/3 (ISO
+  2631-1 Annex D), for an exposure of ``exposure`` seconds (default 2 h) at the record's
+  weighted RMS: MSDV_z = a_Wf sqrt(T), the standard's estimate for a steady exposure.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
 import numpy as np
 
+from . import iso2631
 from .analysis import RmsResult
+from .params import G, InvalidValue, VesselParams
 from .plant import OUTPUTS
 
-__all__ = ["Indicator", "INDICATORS", "EQ19", "indicator", "series", "rms"]
+__all__ = ["Indicator", "INDICATORS", "EQ19", "indicator", "series", "rms", "Comfort", "comfort", "AirTime",
+           "air_time", "static_deflection", "MSI_KM", "EXPOSURE"]  # fmt: skip
 
 
 class Indicator(NamedTuple):
@@ -117,3 +142,89 @@ def rms(signals: Mapping[str, np.ndarray], transient: float = 0.0) -> RmsResult:
     keep = s["time"] >= transient if "time" in s else slice(None)
     with np.errstate(over="ignore", invalid="ignore"):
         return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in RmsResult._fields))
+
+
+MSI_KM = 1.0 / 3.0
+"""K_m of ISO 2631-1 Annex D: MSI [%] = K_m MSDV_z, for a mixed population of adult men and women."""
+EXPOSURE = 2 * 3600.0
+"""[s] The exposure of the motion sickness incidence `Comfort.msi`: a two-hour crossing."""
+
+
+class Comfort(NamedTuple):
+    """ISO 2631-1 measures of the cabin acceleration at full scale (see the module docstring)."""
+
+    wrms: float  #: Wk-weighted RMS [m/s²]
+    crest: float  #: crest factor of the Wk-weighted acceleration [1]
+    vdv: float  #: vibration dose value, Wk, over the record [m/s^1.75]
+    wrms_f: float  #: Wf-weighted RMS [m/s²]
+    msdv: float  #: motion sickness dose value, Wf, over the record [m/s^1.5]
+    msi: float  #: motion sickness incidence over `exposure` [%]
+    duration: float  #: the record's full-scale duration [s]
+    exposure: float  #: the exposure of `msi` [s]
+
+
+def comfort(acc, dt: float, *, transient: float = 0.0, time_scale: float = 1.0,
+            exposure: float = EXPOSURE) -> Comfort:  # fmt: skip
+    """ISO 2631-1 comfort and motion sickness measures of a cabin acceleration record.
+
+    Parameters
+    ----------
+    acc : array_like
+        Vertical cabin acceleration zs'' [m/s²], sampled every `dt` from t = 0 (model scale).
+    dt : float
+        Sample interval of the record [s] (model scale).
+    transient : float
+        Model-scale time at the start left out of every measure [s] (the weighting filters start
+        at rest on the record, so the start of the record is the filters' transient too).
+    time_scale : float
+        Full-scale time per model-scale time: sqrt(lambda) for a Froude-scaled model, 1 for a
+        record already at full scale.
+    exposure : float
+        Full-scale exposure of the motion sickness incidence [s].
+    """
+    for name, v, lo in (("dt", dt, 0.0), ("time_scale", time_scale, 0.0), ("exposure", exposure, 0.0)):
+        if not (math.isfinite(v) and v > lo):
+            raise InvalidValue(name, v, "a finite number > 0")
+    a = np.asarray(acc, dtype=float)
+    if not 0.0 <= transient < len(a) * dt:
+        raise InvalidValue("transient", transient, f"in [0, {len(a) * dt:g} s), the record's length", "s")
+    h = dt * time_scale
+    keep = slice(int(math.ceil(transient / dt - 1e-9)), None)
+    with np.errstate(over="ignore", invalid="ignore"):
+        ak = iso2631.weighting("Wk").apply(a, h)[keep]
+        af = iso2631.weighting("Wf").apply(a, h)[keep]
+        duration = ak.size * h
+        wrms = float(np.sqrt(np.mean(ak**2)))
+        wrms_f = float(np.sqrt(np.mean(af**2)))
+        return Comfort(wrms, float(np.max(np.abs(ak))) / wrms if wrms > 0 else math.nan,
+                       float(np.sum(ak**4) * h) ** 0.25, wrms_f, float(np.sqrt(np.sum(af**2) * h)),
+                       MSI_KM * wrms_f * math.sqrt(exposure), duration, exposure)  # fmt: skip
+
+
+class AirTime(NamedTuple):
+    """How long and how often the pontoon is out of the water: zu - w above its static deflection."""
+
+    fraction: float  #: fraction of the time in the air [1]
+    events: int  #: number of times it leaves the water
+    static_deflection: float  #: the threshold [m]
+
+
+def static_deflection(vessel: VesselParams) -> float:
+    """(ms + mu) g / kp [m]: the pontoon's compression under the vessel's weight (linear pontoon)."""
+    return (vessel.ms + vessel.mu) * G / vessel.kp
+
+
+def air_time(pontoon, threshold: float) -> AirTime:
+    """Time in the air and take-offs of a pontoon displacement record zu - w (equally spaced samples).
+
+    The pontoon leaves the water when zu - w exceeds `threshold` (its static deflection: the
+    spring force would pull). An event is a sample above the threshold after one at or below it
+    (a record that starts in the air counts one).
+    """
+    if not (math.isfinite(threshold) and threshold > 0):
+        raise InvalidValue("threshold", threshold, "a finite number > 0", "m")
+    up = np.asarray(pontoon, dtype=float) > threshold
+    if up.size == 0:
+        return AirTime(math.nan, 0, threshold)
+    events = int(up[0]) + int(np.count_nonzero(up[1:] & ~up[:-1]))
+    return AirTime(float(np.mean(up)), events, threshold)

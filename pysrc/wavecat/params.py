@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "G",
     "Interval",
     "InvalidValue",
     "ParameterError",
@@ -58,6 +59,9 @@ def _fmt(v: float) -> str:
         return str(int(v))
     return repr(float(v))
 
+
+G = 9.80665
+"""Standard gravity [m/s²] (the static loads, the deep-water dispersion k = w² / g)."""
 
 POSITIVE = Interval(0.0, math.inf)
 NONNEGATIVE = Interval(0.0, math.inf, lo_closed=True)

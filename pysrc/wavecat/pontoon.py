@@ -35,11 +35,11 @@ from typing import Any
 
 from .actuator import ACTUATORS, PneumaticActuator, ValveParams
 from .gasspring import GasSpring
-from .params import VesselParams
+from .params import G, VesselParams
 
 __all__ = ["STANDARD_GRAVITY", "MODES", "default_static_load", "LinearPontoon", "GasPontoon", "ActuatedPontoon"]
 
-STANDARD_GRAVITY = 9.80665
+STANDARD_GRAVITY = G
 """g [m/s^2]."""
 
 MODES = ("linear", "gas")

@@ -50,7 +50,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.integrate
 
-from .params import InvalidValue
+from .params import G, InvalidValue
 
 __all__ = [
     "G",
@@ -67,8 +67,6 @@ __all__ = [
     "KNOT",
 ]
 
-G = 9.80665
-"""Standard gravity [m/s²]."""
 KNOT = 1852.0 / 3600.0
 """One knot [m/s]."""
 DEFAULT_SCALE = 5.0
