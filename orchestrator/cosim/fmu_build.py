@@ -79,8 +79,10 @@ UNITS = {
     "s4/m2": {"m": -2, "s": 4},
     "1/N2": {"kg": -2, "m": -2, "s": 4},
     "deg": {"rad": 1, "factor": 0.017453292519943295},  # pi / 180
+    "m/s1.5": None,  # dose values: no integer exponents of the base units, so no BaseUnit (FMI allows none)
+    "m/s1.75": None,
 }
-"""Unit -> exponents of the SI base units (FMI UnitDefinitions/BaseUnit)."""
+"""Unit -> exponents of the SI base units (FMI UnitDefinitions/BaseUnit); None: a unit without a BaseUnit."""
 
 # used by the orchestrator only, never by the bundled library
 _EXCLUDED_REQUIREMENTS = ("matplotlib", "tqdm", "threadpoolctl", "packaging")
@@ -146,7 +148,9 @@ def complete_model_description(xml_text: str, variables: Sequence, description: 
     if used_units:
         units = ET.Element("UnitDefinitions")
         for u in used_units:
-            ET.SubElement(ET.SubElement(units, "Unit", name=u), "BaseUnit", {k: str(e) for k, e in UNITS[u].items()})
+            unit = ET.SubElement(units, "Unit", name=u)
+            if UNITS[u] is not None:
+                ET.SubElement(unit, "BaseUnit", {k: str(e) for k, e in UNITS[u].items()})
         position = list(root).index(root.find("CoSimulation")) + 1
         root.insert(position, units)
 

@@ -35,6 +35,7 @@ FMUS: dict[str, FmuEntry] = {e.name: e for e in (
     FmuEntry("PontoonGasSpring", "wavecat_fmu_pontoon.py", "pontoon"),
     FmuEntry("VesselPlant", "wavecat_fmu_vessel.py", "vessel"),
     FmuEntry("LqrController", "wavecat_fmu_lqr.py", "controller"),
+    FmuEntry("ComfortMeter", "wavecat_fmu_comfort.py", "comfort"),
 )}  # fmt: skip
 
 PACKED: dict[str, PackedEntry] = {e.name: e for e in (

@@ -6,6 +6,9 @@
   need a fine step for an explicit force coupling, and a semi-active valve controller samples far
   slower than that. 10 ms is 15 samples per period of the fastest closed-loop mode.
 - ``semi_active_single_rate.ssd``: the same with the controller at 1 ms.
+- ``passive_comfort.ssd``, ``semi_active_comfort.ssd``: passive and semi-active with a ComfortMeter
+  on the cabin acceleration, in sea state 4 met head on at 30 kn (a spectral sea at full scale,
+  Froude-scaled to the model; `wavecat seastate` sets other seas).
 
 Parameter values come from a preset (default `paper-as-printed`); FMU sources are relative to the
 files (``../../build/fmus/<Name>.fmu``, built by ``make fmus``). ``python -m
@@ -15,10 +18,12 @@ wavecat.orchestrator.cosim.shipped_systems`` rewrites them; a test checks that t
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS
+from wavecat.spectra import DEFAULT_SCALE
+from wavecat.waves import SpectralSea, WaveModel
 
 from .registry import by_component
 from .ssp import write_ssd
@@ -38,13 +43,29 @@ def _source(fmu_prefix: str, component: str) -> str:
     return f"{fmu_prefix}/{by_component(component).name}.fmu"
 
 
+def _wave_parameters(scenario: Scenario, sea: WaveModel | None) -> dict[str, Any]:
+    if sea is None:  # the paper's eq (3) with the scenario's f0, G0, v (the .ssd files keep model at its default)
+        w = scenario.wave
+        return {"f0": w.f0, "G0": w.G0, "v": w.v}
+    return {"model": sea.kind, **sea.parameters()}
+
+
 def components(
-    scenario: Scenario, controller_step: float | None, fmu_prefix: str = FMU_PREFIX
+    scenario: Scenario,
+    controller_step: float | None,
+    fmu_prefix: str = FMU_PREFIX,
+    *,
+    sea: WaveModel | None = None,
+    comfort: bool = False,
 ) -> list[tuple[str, str, float, dict]]:
-    """(name, source, step, parameters) of the system; no controller when controller_step is None."""
+    """(name, source, step, parameters) of the system; no controller when controller_step is None.
+
+    `sea`: the wave model (default: eq 3 with the scenario's wave); `comfort`: a ComfortMeter on the
+    cabin acceleration, at the sea's Froude scale.
+    """
     v, w, e = scenario.vessel, scenario.wave, scenario.weights
     comps = [
-        ("wave", _source(fmu_prefix, "wave"), BASE_STEP, {"f0": w.f0, "G0": w.G0, "v": w.v, "seed": WAVE_SEED}),
+        ("wave", _source(fmu_prefix, "wave"), BASE_STEP, {**_wave_parameters(scenario, sea), "seed": WAVE_SEED}),
         ("pontoon", _source(fmu_prefix, "pontoon"), BASE_STEP, {"kp": v.kp}),
         (
             "vessel",
@@ -57,22 +78,30 @@ def components(
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
                   "kp": v.kp, "f0": w.f0}  # fmt: skip
         comps.append(("controller", _source(fmu_prefix, "controller"), controller_step, design))
+    if comfort:
+        scale = getattr(sea, "scale", DEFAULT_SCALE)
+        comps.append(("comfort", _source(fmu_prefix, "comfort"), BASE_STEP, {"scale": scale}))
     return comps
 
 
-def start_values(scenario: Scenario, *, controlled: bool, seed: int = WAVE_SEED) -> dict[str, dict[str, Any]]:
+def start_values(
+    scenario: Scenario, *, controlled: bool, seed: int = WAVE_SEED, sea: WaveModel | None = None
+) -> dict[str, dict[str, Any]]:
     """{component: {variable: value}} of `scenario` for the shipped systems, the wave FMU seeded with `seed`.
 
     The one map from the physics' parameters to the FMUs' start values: the same values that
-    `components` writes into the .ssd files, for a scenario given at run time. No controller
-    when not `controlled`.
+    `components` writes into the .ssd files, for a scenario (and a sea) given at run time. No
+    controller when not `controlled`; a comfort meter's values in any case (a caller drops the
+    components its system does not have).
     """
-    values = {c: dict(p) for c, _, _, p in components(scenario, CONTROLLER_STEP if controlled else None)}
+    comps = components(scenario, CONTROLLER_STEP if controlled else None, sea=sea, comfort=True)
+    values = {c: dict(p) for c, _, _, p in comps}
     values["wave"]["seed"] = int(seed)
+    values["wave"].setdefault("model", "eq3")  # explicit: a system file may choose another sea
     return values
 
 
-def connections(controlled: bool) -> list[tuple[str, str, str, str]]:
+def connections(controlled: bool, comfort: bool = False) -> list[tuple[str, str, str, str]]:
     """(start, output, end, input) of the system."""
     cons = [
         ("wave", "w", "pontoon", "w"),
@@ -83,24 +112,53 @@ def connections(controlled: bool) -> list[tuple[str, str, str, str]]:
     if controlled:
         cons += [("vessel", s, "controller", s) for s in ("zs_dot", "zu_dot", "zs", "zu")]
         cons += [("wave", "w", "controller", "w"), ("controller", "U_cmd", "pontoon", "U_cmd")]
+    if comfort:
+        cons.append(("vessel", "zs_ddot", "comfort", "acc"))
     return cons
 
 
-SPECS = {"passive": (None, False), "semi_active": (CONTROLLER_STEP, True), "semi_active_single_rate": (BASE_STEP, True)}
-"""System name -> (controller step or None, controlled)."""
+class Spec(NamedTuple):
+    """How a shipped system is made."""
+
+    controller_step: float | None  #: None: passive (no controller)
+    comfort: bool = False  #: a ComfortMeter on the cabin acceleration
+    sea: str = "eq3"  #: the wave model: eq3 (the scenario's) or a sea state code "ss4"
+
+    @property
+    def controlled(self) -> bool:
+        return self.controller_step is not None
+
+
+SPECS = {
+    "passive": Spec(None),
+    "semi_active": Spec(CONTROLLER_STEP),
+    "semi_active_single_rate": Spec(BASE_STEP),
+    "passive_comfort": Spec(None, comfort=True, sea="ss4"),
+    "semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4"),
+}
+"""System name -> how it is made. The comfort systems meet sea state 4 head on at 30 kn (full scale)."""
+
+
+def _sea(spec: Spec) -> WaveModel | None:
+    return None if spec.sea == "eq3" else SpectralSea.from_sea_state(int(spec.sea.removeprefix("ss")))
 
 
 def write_systems(
     directory: Path = SYSTEMS_DIR, preset: str = "paper-as-printed", fmu_prefix: str = FMU_PREFIX
 ) -> list[Path]:
-    """Write the three shipped systems for `preset` into `directory` (FMU sources under fmu_prefix)."""
+    """Write the shipped systems for `preset` into `directory` (FMU sources under fmu_prefix)."""
     sc = PRESETS[preset]
     directory.mkdir(parents=True, exist_ok=True)
     return [
         write_ssd(
-            directory / f"{name}.ssd", name, components(sc, step, fmu_prefix), connections(ctrl), BASE_STEP, STOP_TIME
+            directory / f"{name}.ssd",
+            name,
+            components(sc, spec.controller_step, fmu_prefix, sea=_sea(spec), comfort=spec.comfort),
+            connections(spec.controlled, spec.comfort),
+            BASE_STEP,
+            STOP_TIME,
         )  # fmt: skip
-        for name, (step, ctrl) in SPECS.items()
+        for name, spec in SPECS.items()
     ]
 
 

@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 from wavecat.analysis import RmsResult
 from wavecat.params import Scenario
 from wavecat.sampled import stationary_pair
+from wavecat.waves import WaveModel
 
 from ..cosim.shipped_systems import SYSTEMS_DIR, WAVE_SEED, start_values
 from ..cosim.ssp import System, SystemDescriptionError, read_system, retime
@@ -31,9 +32,14 @@ class LoopPair(NamedTuple):
 
     @classmethod
     def read(
-        cls, folder: Path | str = SYSTEMS_DIR, *, base_step: float | None = None, controller_step: float | None = None
+        cls,
+        folder: Path | str = SYSTEMS_DIR,
+        *,
+        base_step: float | None = None,
+        controller_step: float | None = None,
+        names: tuple[str, str] = ("passive", "semi_active"),
     ) -> LoopPair:
-        """``passive.ssd`` and ``semi_active.ssd`` of `folder`, each read once per process.
+        """``passive.ssd`` and ``semi_active.ssd`` (or the two `names`) of `folder`, each read once per process.
 
         With `base_step` (and `controller_step`, default: the file's), every component but the
         controller steps at `base_step` and the controller at `controller_step`.
@@ -44,8 +50,8 @@ class LoopPair(NamedTuple):
             A file that cannot be simulated, or a semi-active system without a ``controller``.
         """
         d = Path(folder).resolve()
-        stamps = tuple(_stamp(d / f"{n}.ssd") for n in ("passive", "semi_active"))  # a rewritten file is read again
-        return _read(str(d), stamps, base_step, controller_step)
+        stamps = tuple(_stamp(d / f"{n}.ssd") for n in names)  # a rewritten file is read again
+        return _read(str(d), names, stamps, base_step, controller_step)
 
     def system(self, controlled: bool) -> System:
         return self.controlled if controlled else self.passive
@@ -66,14 +72,16 @@ class LoopPair(NamedTuple):
         *,
         seed: int = WAVE_SEED,
         overrides: dict[str, dict[str, Any]] | None = None,
+        sea: WaveModel | None = None,
     ) -> dict[str, dict[str, Any]]:
-        """The scenario's start values for one system, then `overrides` of its components.
+        """The scenario's start values for one system (its wave: `sea`, default eq 3), then `overrides`.
 
-        An override of a component the system does not have (the controller, for the passive
-        one) is left out.
+        Values and overrides of a component the system does not have (the controller, for the
+        passive one) are left out.
         """
-        values = start_values(scenario, controlled=controlled, seed=seed)
         components = self.system(controlled).components
+        values = {c: v for c, v in start_values(scenario, controlled=controlled, seed=seed, sea=sea).items()
+                  if c in components}  # fmt: skip
         for comp, vals in (overrides or {}).items():
             if comp in components:
                 values.setdefault(comp, {}).update(vals)
@@ -93,11 +101,12 @@ def _stamp(path: Path) -> tuple[int, int] | None:
 
 
 @functools.lru_cache(maxsize=16)
-def _read(folder: str, stamps: tuple, base_step: float | None, controller_step: float | None) -> LoopPair:
+def _read(folder: str, names: tuple[str, str], stamps: tuple, base_step: float | None,
+          controller_step: float | None) -> LoopPair:  # fmt: skip
     d = Path(folder)
-    passive, controlled = read_system(d / "passive.ssd"), read_system(d / "semi_active.ssd")
+    passive, controlled = (read_system(d / f"{n}.ssd") for n in names)
     if "controller" not in controlled.components:
-        raise SystemDescriptionError(d / "semi_active.ssd", "System", "has no component named 'controller'")
+        raise SystemDescriptionError(d / f"{names[1]}.ssd", "System", "has no component named 'controller'")
     if base_step is not None:
         if controller_step is None:
             controller_step = controlled.components["controller"].step
@@ -105,7 +114,7 @@ def _read(folder: str, stamps: tuple, base_step: float | None, controller_step: 
         passive = retime(passive, base_step, {c: base_step for c in passive.components})
         controlled = retime(controlled, base_step, steps)
     if passive.base_step != controlled.base_step:
-        raise SystemDescriptionError(d / "passive.ssd", "osp:FixedStepAlgorithm",
-                                     f"base step {passive.base_step:g} s differs from semi_active.ssd's "
+        raise SystemDescriptionError(d / f"{names[0]}.ssd", "osp:FixedStepAlgorithm",
+                                     f"base step {passive.base_step:g} s differs from {names[1]}.ssd's "
                                      f"{controlled.base_step:g} s")  # fmt: skip
     return LoopPair(passive, controlled)

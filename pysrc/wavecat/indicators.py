@@ -57,7 +57,7 @@ from .params import G, InvalidValue, VesselParams
 from .plant import OUTPUTS
 
 __all__ = ["Indicator", "INDICATORS", "EQ19", "indicator", "series", "rms", "Comfort", "comfort", "AirTime",
-           "air_time", "static_deflection", "MSI_KM", "EXPOSURE"]  # fmt: skip
+           "air_time", "static_deflection", "MSI_KM", "EXPOSURE", "RunningComfort"]  # fmt: skip
 
 
 class Indicator(NamedTuple):
@@ -228,3 +228,75 @@ def air_time(pontoon, threshold: float) -> AirTime:
         return AirTime(math.nan, 0, threshold)
     events = int(up[0]) + int(np.count_nonzero(up[1:] & ~up[:-1]))
     return AirTime(float(np.mean(up)), events, threshold)
+
+
+class RunningComfort:
+    """The measures of `comfort` while a record arrives, sample by sample (the ComfortMeter FMU's physics).
+
+    Each `step` holds the acceleration at its value for a (model-scale) time h: the weighting
+    filters advance exactly (`wavecat.iso2631.Weighting.step`) and the doses add the weighted
+    acceleration at the step's start times the full-scale step (the left rule of `comfort`, so
+    that after n steps the measures equal `comfort` of the n samples, with no transient).
+
+    Parameters
+    ----------
+    time_scale : float
+        Full-scale time per model-scale time (sqrt(lambda); 1 at full scale).
+    exposure : float
+        Full-scale exposure of the motion sickness incidence [s].
+    """
+
+    def __init__(self, time_scale: float = 1.0, exposure: float = EXPOSURE):
+        for name, v in (("time_scale", time_scale), ("exposure", exposure)):
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidValue(name, v, "a finite number > 0")
+        self.time_scale, self.exposure = float(time_scale), float(exposure)
+        self._wk, self._wf = iso2631.weighting("Wk"), iso2631.weighting("Wf")
+        self.reset()
+
+    def reset(self) -> None:
+        self.xk, self.xf = self._wk.initial_state(), self._wf.initial_state()
+        self.duration = 0.0  #: full-scale time so far [s]
+        self.sum_k2 = self.sum_k4 = self.sum_f2 = 0.0  #: integrals of a_Wk², a_Wk⁴, a_Wf² dt
+        self.peak_k = 0.0
+
+    @property
+    def a_wk(self) -> float:
+        """The Wk-weighted acceleration now [m/s²]."""
+        return self._wk.output(self.xk)
+
+    @property
+    def a_wf(self) -> float:
+        """The Wf-weighted acceleration now [m/s²]."""
+        return self._wf.output(self.xf)
+
+    def step(self, acc: float, h: float) -> None:
+        """Advance by the model-scale time h with the acceleration held at `acc`."""
+        hf = h * self.time_scale
+        ak, af = self.a_wk, self.a_wf
+        self.sum_k2 += ak * ak * hf
+        self.sum_k4 += ak**4 * hf
+        self.sum_f2 += af * af * hf
+        self.peak_k = max(self.peak_k, abs(ak))
+        self.duration += hf
+        self.xk = self._wk.step(self.xk, acc, hf)
+        self.xf = self._wf.step(self.xf, acc, hf)
+
+    def measures(self) -> Comfort:
+        """The measures over the time so far (nan before the first step)."""
+        if self.duration <= 0:
+            return Comfort(*(math.nan,) * 6, 0.0, self.exposure)
+        wrms = math.sqrt(self.sum_k2 / self.duration)
+        wrms_f = math.sqrt(self.sum_f2 / self.duration)
+        crest = self.peak_k / wrms if wrms > 0 else math.nan
+        return Comfort(wrms, crest, self.sum_k4**0.25, wrms_f, math.sqrt(self.sum_f2),
+                       MSI_KM * wrms_f * math.sqrt(self.exposure), self.duration, self.exposure)  # fmt: skip
+
+    def get_state(self) -> dict:
+        return {"xk": self.xk.tolist(), "xf": self.xf.tolist(), "duration": self.duration, "sum_k2": self.sum_k2,
+                "sum_k4": self.sum_k4, "sum_f2": self.sum_f2, "peak_k": self.peak_k}  # fmt: skip
+
+    def set_state(self, state: dict) -> None:
+        self.xk, self.xf = np.array(state["xk"], dtype=float), np.array(state["xf"], dtype=float)
+        for k in ("duration", "sum_k2", "sum_k4", "sum_f2", "peak_k"):
+            setattr(self, k, float(state[k]))

@@ -44,7 +44,7 @@ import numpy as np
 import scipy.signal
 
 from . import spectra
-from .params import NONNEGATIVE, Interval, InvalidValue, WaveParams, _param, _Validated
+from .params import NONNEGATIVE, G, Interval, InvalidValue, WaveParams, _param, _Validated
 
 __all__ = [
     "wave_rate",
@@ -244,6 +244,8 @@ class SpectralSea(_Validated, WaveModel):
                           Interval(1e-3, 1e3, True, True))  # fmt: skip
     components: float = _param(256.0, "1", "number of wave components of the record",
                                Interval(8.0, 4096.0, True, True))  # fmt: skip
+    length: float = _param(6.0, "m", "full-scale length the pontoon averages the elevation over (0: a point)",
+                           Interval(0.0, 1e3, True, True))  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -278,8 +280,20 @@ class SpectralSea(_Validated, WaveModel):
         rng = np.random.Generator(np.random.PCG64(int(seed)))
         w = edges[:-1] + dw * rng.random(n)
         phase = 2.0 * math.pi * rng.random(n)
-        amp = np.sqrt(2.0 * self.spectrum(w) * dw)
+        amp = np.sqrt(2.0 * self.spectrum(w) * dw) * self.length_factor(w)
         return w, spectra.encounter_frequency(w, u, self.heading), amp, phase
+
+    def length_factor(self, w) -> np.ndarray:
+        """|sinc(k L cos(chi) / 2)|: the mean of a component over the pontoon's length L (model scale).
+
+        A pontoon of length L along the vessel meets a component of wavenumber k = w² / g
+        (deep water) with the wavenumber k cos(chi) along its axis; the mean elevation over its
+        length is the point elevation times sin(q) / q, q = k L cos(chi) / 2. Waves shorter than
+        the pontoon are averaged out, as a hull does (a point, L = 0, feels them whole).
+        """
+        w = np.asarray(w, dtype=float)
+        q = (w**2 / G) * (self.length / self.scale) * math.cos(math.radians(self.heading)) / 2.0
+        return np.abs(np.sinc(q / math.pi))
 
     @classmethod
     def parameter_fields(cls) -> tuple[dataclasses.Field, ...]:
@@ -296,11 +310,16 @@ class SpectralSea(_Validated, WaveModel):
         return SpectralRecord(we, amp, phase)
 
     def variance(self) -> float:
-        """m0 = Hs² / 16 at model scale, less the 0.1 % outside `BAND`."""
+        """The variance of the elevation at the pontoon [m²]: m0 = Hs² / 16 at model scale, less the 0.1 %
+        outside `BAND`, and less what the pontoon's length averages out (`length_factor`)."""
         hs, tp, _ = self.model_scale
         wp = 2.0 * math.pi / tp
-        m0, _ = scipy.integrate.quad(lambda x: float(self.spectrum(np.array([x]))[0]), BAND[0] * wp, BAND[1] * wp,
-                                     limit=200, points=[wp])  # fmt: skip
+
+        def density(x: float) -> float:
+            w = np.array([x])
+            return float(self.spectrum(w)[0] * self.length_factor(w)[0] ** 2)
+
+        m0, _ = scipy.integrate.quad(density, BAND[0] * wp, BAND[1] * wp, limit=400, points=[wp])
         return m0
 
 

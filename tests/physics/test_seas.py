@@ -89,7 +89,7 @@ def test_sea_state_table_is_monotone_and_from_the_cited_source():
 
 @pytest.mark.parametrize("heading", [180.0, 90.0, 0.0])
 def test_synthesised_variance_equals_m0_within_3_percent(heading):
-    sea = SpectralSea(heading=heading, components=512)
+    sea = SpectralSea(heading=heading, components=512, length=0.0)  # a point feels the whole spectrum
     hs, _, _ = sea.model_scale
     w = sea.record(7).advance(0.02, 100_000)  # 2000 s at model scale: about 500 peak periods
     assert w.var() == pytest.approx(hs**2 / 16, rel=0.03)
@@ -104,13 +104,13 @@ def _encounter_density(sea, edges, n=2_000_000):
     wp = 2 * math.pi / tp
     w = np.linspace(BAND[0] * wp, BAND[1] * wp, n)
     f = np.abs(spectra.encounter_frequency(w, u, sea.heading)) / (2 * math.pi)
-    energy, _ = np.histogram(f, bins=edges, weights=sea.spectrum(w) * (w[1] - w[0]))
+    energy, _ = np.histogram(f, bins=edges, weights=sea.spectrum(w) * sea.length_factor(w) ** 2 * (w[1] - w[0]))
     return energy / np.diff(edges)
 
 
 @pytest.mark.parametrize("heading", [180.0, 135.0, 45.0, 0.0])
 def test_welch_estimate_peaks_at_the_encounter_peak_within_one_bin(heading):
-    sea = SpectralSea(heading=heading, components=512)
+    sea = SpectralSea(heading=heading, components=512, length=0.0)
     dt = 0.02
     x = sea.record(11).advance(dt, 300_000)  # 6000 s at model scale
     f, P = scipy.signal.welch(x, fs=1 / dt, nperseg=1024, detrend=False)  # keep the slow following-sea content
@@ -127,7 +127,8 @@ def test_head_seas_raise_and_following_seas_lower_the_encounter_peak():
     fp = 1 / tp
     edges = np.linspace(0.0, 5 * fp, 2001)
     mid = (edges[1:] + edges[:-1]) / 2
-    peak = {c: mid[np.argmax(_encounter_density(SpectralSea(heading=c), edges))] for c in (180.0, 90.0, 0.0)}
+    peak = {c: mid[np.argmax(_encounter_density(SpectralSea(heading=c, length=0.0), edges))]
+            for c in (180.0, 90.0, 0.0)}  # fmt: skip
     assert peak[180.0] > 1.3 * fp and peak[0.0] < 0.8 * fp
     assert peak[90.0] == pytest.approx(fp, rel=0.05)  # beam seas: we = w
     # the head-sea peak sits near the encounter frequency of the peak component
@@ -170,3 +171,18 @@ def test_wave_models_rebuild_from_their_parameters_and_eq3_is_the_paper_filter()
     assert np.array_equal(eq3.record(4).advance(0.001, 100), WaveGenerator(WaveParams(), 4).advance(0.001, 100))
     with pytest.raises(InvalidValue, match="model = 'swell' is invalid"):
         wave_model("swell")
+
+
+def test_the_pontoon_averages_waves_shorter_than_itself():
+    sea = SpectralSea(length=6.0, heading=180.0)
+    L = sea.length / sea.scale  # model scale
+    k = np.array([2 * math.pi / L, math.pi / L, 1e-6])  # a whole wave, half a wave, a very long one
+    w = np.sqrt(spectra.G * k)
+    f = sea.length_factor(w)
+    assert f[0] == pytest.approx(0.0, abs=1e-12) and f[1] == pytest.approx(2 / math.pi, rel=1e-12)
+    assert f[2] == pytest.approx(1.0, abs=1e-9)
+    assert np.allclose(SpectralSea(length=6.0, heading=90.0).length_factor(w), 1.0)  # beam seas: along the crest
+    assert SpectralSea(length=6.0).variance() < SpectralSea(length=0.0).variance()
+    # the record's variance is the averaged one
+    rec = SpectralSea(length=6.0, components=512).record(2).advance(0.02, 100_000)
+    assert rec.var() == pytest.approx(SpectralSea(length=6.0, components=512).variance(), rel=0.03)
