@@ -173,7 +173,88 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_optimize_parser(sub)
     _add_pontoon_parser(sub)
+    _add_seastate_parser(sub)
     return parser
+
+
+def _heading(text: str) -> float:
+    """--heading: degrees in [0, 180] or a name (head, bow, beam, quartering, following)."""
+    from wavecat.spectra import HEADINGS
+
+    if text in HEADINGS:
+        return HEADINGS[text]
+    value = _finite(text)
+    if not 0.0 <= value <= 180.0:
+        raise argparse.ArgumentTypeError(f"{text}: must be in [0, 180] deg or one of {', '.join(HEADINGS)}")
+    return value
+
+
+def _add_seastate_parser(sub) -> None:
+    from wavecat.spectra import DEFAULT_SCALE, SEA_STATES
+
+    p = sub.add_parser(
+        "seastate",
+        help="passive vs LQR in an irregular sea: plain RMS, ISO 2631-1 comfort, motion sickness, time in the air",
+        description="Co-simulate the comfort systems (wave, pontoon, vessel, controller, ComfortMeter FMUs) in a "
+        "sea state met at a speed and heading (full scale, Froude-scaled to the model): passive, the paper's LQR "
+        "and the GA optimum, on one wave record; table, CSV, JSON and plots.",
+    )
+    codes = ", ".join(f"{c} (Hs {s.Hs:g} m, Tp {s.Tp:g} s)" for c, s in SEA_STATES.items())
+    p.add_argument("--state", type=int, default=4, help=f"sea state code: {codes} (default 4)")
+    p.add_argument("--speed-kn", type=_finite, default=30.0, help="full-scale speed [kn] (default 30)")
+    p.add_argument("--heading", type=_heading, default=180.0,
+                   help="degrees (180 head, 135 bow, 90 beam, 45 quartering, 0 following seas) or the name "
+                        "(default head)")  # fmt: skip
+    p.add_argument("--scale", type=_finite, default=DEFAULT_SCALE, help=f"Froude scale (default {DEFAULT_SCALE:g})")
+    p.add_argument("--stop-time", type=_finite, default=200.0, help="model-scale time co-simulated [s] (default 200)")
+    p.add_argument("--transient", type=_finite, default=10.0, help="model-scale start left out [s] (default 10)")
+    p.add_argument("--seed", type=int, default=1, help="wave seed (default 1)")
+    p.add_argument(
+        "--systems", type=Path, default=None, help="folder with passive_comfort.ssd, semi_active_comfort.ssd"
+    )
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_seastate)
+
+
+def _cmd_seastate(args: argparse.Namespace) -> int:
+    from wavecat.spectra import SEA_STATES
+
+    from .cosim.master import RunFailed
+    from .cosim.shipped_systems import SYSTEMS_DIR
+    from .cosim.ssp import SystemDescriptionError
+    from .studies.loops import LoopPair
+    from .studies.seastate import SYSTEMS, seastate_markdown, seastate_study, write_seastate
+
+    if args.state not in SEA_STATES:
+        raise _UsageError(f"--state {args.state}: must be one of {', '.join(map(str, SEA_STATES))}")
+    if not 0 <= args.speed_kn <= 100:
+        raise _UsageError(f"--speed-kn {args.speed_kn:g}: must be in [0, 100] kn")
+    if not 1e-3 <= args.scale <= 1e3:
+        raise _UsageError(f"--scale {args.scale:g}: must be in [0.001, 1000]")
+    if not (0 <= args.transient < args.stop_time <= 1e5):
+        raise _UsageError(f"--transient {args.transient:g} / --stop-time {args.stop_time:g}: need 0 <= transient < "
+                          "stop <= 1e5 s")  # fmt: skip
+    if not 0 <= args.seed < 2**31:
+        raise _UsageError(f"--seed {args.seed}: must be an integer in [0, 2147483647]")
+    try:
+        loops = LoopPair.read(args.systems or SYSTEMS_DIR, names=SYSTEMS)
+    except SystemDescriptionError as exc:
+        raise _UsageError(str(exc)) from None
+    try:
+        study = seastate_study(args.state, speed_kn=args.speed_kn, heading=args.heading, scale=args.scale, loops=loops,
+                               stop_time=args.stop_time, transient=args.transient, seed=args.seed)  # fmt: skip
+    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
+        print(f"wavecat seastate: error: {exc}", file=sys.stderr)
+        return 1
+    paths = write_seastate(study, args.out)
+    if args.json:
+        print(json.dumps({**study.as_dict(), "files": {k: str(v) for k, v in paths.items()}},
+                         default=lambda v: None if v != v else v))  # fmt: skip
+        return 0
+    print(seastate_markdown(study).replace("−", "-").replace("²", "2").replace("°", " deg"))
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
 
 
 def _add_pontoon_parser(sub) -> None:

@@ -12,8 +12,10 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from wavecat.analysis import KpSweep  # noqa: E402
 from wavecat.indicators import EQ19, INDICATORS  # noqa: E402
+from wavecat.params import G  # noqa: E402
+from wavecat.spectra import KNOT  # noqa: E402
 
-__all__ = ["plot_kp_sweep"]
+__all__ = ["plot_kp_sweep", "plot_seastate"]
 
 
 def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, title: str = "") -> Path:
@@ -214,3 +216,66 @@ def plot_lag_study(study: dict, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str, Path]:
+    """The sea-state plots: the spectrum at encounter frequency, weighted vs raw acceleration, MSDV over time."""
+    import numpy as np
+
+    sea = study.sea
+    ts = float(np.sqrt(sea.scale))  # full-scale time per model-scale time
+    paths = {k: out / f"{stem}_{k}.png" for k in ("spectrum", "weighted", "msdv")}
+    # (1) the spectrum at encounter frequency (full scale) beside the spectrum in absolute frequency
+    _, tp, _ = sea.model_scale
+    fe_max = 4.0 / tp * (1.0 + (sea.speed / np.sqrt(sea.scale)) * 2 * np.pi / tp / G)
+    edges = np.linspace(0.0, fe_max, 301)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    dens = sea.encounter_spectrum(edges)
+    w = 2 * np.pi * mid
+    absolute = sea.spectrum(w) * sea.length_factor(w) ** 2 * 2 * np.pi  # per Hz
+    fig, ax = plt.subplots(figsize=(8, 4))
+    # at full scale: f / sqrt(lambda), S(f) * lambda^2 * sqrt(lambda) (lengths^2 per frequency)
+    sf = sea.scale**2 * ts
+    ax.plot(mid / ts, absolute * sf, color="0.5", ls="--", label="wave spectrum, absolute frequency")
+    ax.plot(mid / ts, dens * sf, color="C0", label=f"met at {sea.speed / KNOT:.0f} kn, heading {sea.heading:g}°")
+    ax.set_xlabel("frequency at full scale [Hz]")
+    ax.set_ylabel("elevation spectrum at the pontoon [m²/Hz] (full scale)")
+    ax.set_title(f"Sea state {study.code}: Hs {sea.Hs:g} m, Tp {sea.Tp:g} s, "
+                 f"{'Pierson-Moskowitz' if sea.gamma == 1 else f'JONSWAP γ = {sea.gamma:g}'}", fontsize=10)  # fmt: skip
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(paths["spectrum"], dpi=110)
+    plt.close(fig)
+    # (2) raw vs Wk- and Wf-weighted cabin acceleration over a window, passive and the first LQR
+    labels = [r.label for r in study.rows][:2]
+    fig, axes = plt.subplots(len(labels), 1, figsize=(10, 6), sharex=True)
+    for ax, label in zip(np.atleast_1d(axes), labels, strict=True):
+        d = study.runs[label].data
+        t = d["time"]
+        keep = (t >= study.transient) & (t <= study.transient + window)
+        ax.plot(t[keep] * ts, d["vessel.zs_ddot"][keep], lw=0.8, color="0.6", label="raw zs''")
+        ax.plot(t[keep] * ts, d["comfort.a_wk"][keep], lw=1.2, color="C0", label="Wk-weighted")
+        ax.plot(t[keep] * ts, d["comfort.a_wf"][keep], lw=1.2, color="C3", label="Wf-weighted")
+        ax.set_ylabel(f"{label}\n[m/s²]", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("time at full scale [s]")
+    fig.suptitle("Cabin acceleration: raw and ISO 2631-1 weighted (full scale)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(paths["weighted"], dpi=110)
+    plt.close(fig)
+    # (3) the motion sickness dose over time (the ComfortMeter's running MSDV), every row
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for r in study.rows:
+        d = study.runs[r.label].data
+        ax.plot(d["time"] * ts / 60.0, d["comfort.msdv"], label=f"{r.label}: MSI 2 h {r.comfort.msi:.1f} %")
+    ax.set_xlabel("time at full scale [min]")
+    ax.set_ylabel("MSDV_z [m/s^1.5]")
+    ax.set_title("Motion sickness dose value (ISO 2631-1, Wf), from the start", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(paths["msdv"], dpi=110)
+    plt.close(fig)
+    return paths

@@ -57,7 +57,8 @@ from .params import G, InvalidValue, VesselParams
 from .plant import OUTPUTS
 
 __all__ = ["Indicator", "INDICATORS", "EQ19", "indicator", "series", "rms", "Comfort", "comfort", "AirTime",
-           "air_time", "static_deflection", "MSI_KM", "EXPOSURE", "RunningComfort"]  # fmt: skip
+           "air_time", "static_deflection", "MSI_KM", "EXPOSURE", "RunningComfort",
+           "weighted_comfort"]  # fmt: skip
 
 
 class Indicator(NamedTuple):
@@ -193,12 +194,23 @@ def comfort(acc, dt: float, *, transient: float = 0.0, time_scale: float = 1.0,
     with np.errstate(over="ignore", invalid="ignore"):
         ak = iso2631.weighting("Wk").apply(a, h)[keep]
         af = iso2631.weighting("Wf").apply(a, h)[keep]
-        duration = ak.size * h
+    return weighted_comfort(ak, af, h, exposure)
+
+
+def weighted_comfort(a_wk, a_wf, h: float, exposure: float = EXPOSURE) -> Comfort:
+    """The measures of `comfort` from records already weighted (Wk and Wf), sampled every full-scale h.
+
+    For the ComfortMeter FMU's recorded ``a_wk`` and ``a_wf`` after a transient, for example.
+    """
+    ak, af = np.asarray(a_wk, dtype=float), np.asarray(a_wf, dtype=float)
+    if ak.size == 0 or ak.size != af.size:
+        raise InvalidValue("a_wk", f"{ak.size} samples", f"as many samples as a_wf ({af.size}), at least one")
+    with np.errstate(over="ignore", invalid="ignore"):
         wrms = float(np.sqrt(np.mean(ak**2)))
         wrms_f = float(np.sqrt(np.mean(af**2)))
         return Comfort(wrms, float(np.max(np.abs(ak))) / wrms if wrms > 0 else math.nan,
                        float(np.sum(ak**4) * h) ** 0.25, wrms_f, float(np.sqrt(np.sum(af**2) * h)),
-                       MSI_KM * wrms_f * math.sqrt(exposure), duration, exposure)  # fmt: skip
+                       MSI_KM * wrms_f * math.sqrt(exposure), ak.size * h, exposure)  # fmt: skip
 
 
 class AirTime(NamedTuple):

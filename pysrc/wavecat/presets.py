@@ -21,7 +21,8 @@ import scipy.optimize
 from .analysis import analyze
 from .params import LqrWeights, Scenario, VesselParams, WaveParams
 
-__all__ = ["REPORTED_REDUCTION_PCT", "REPORTED_FITNESS", "PRESETS", "get_preset", "fit_reported", "FitResult"]
+__all__ = ["REPORTED_REDUCTION_PCT", "REPORTED_FITNESS", "PRESETS", "TUNED_WEIGHTS", "get_preset", "fit_reported",
+           "FitResult"]  # fmt: skip
 
 REPORTED_REDUCTION_PCT = {"acc": 85.82, "travel": 85.03, "pontoon": 24.42}
 """Section 5 / Conclusions: RMS reductions of the GA-tuned LQR vs the passive suspension [%]."""
@@ -33,6 +34,15 @@ PRESETS: dict[str, Scenario] = {
     "paper-as-printed": Scenario(VesselParams(), WaveParams(), LqrWeights(), name="paper-as-printed"),
     "paper-reported": Scenario(VesselParams(), WaveParams(f0=0.03364), LqrWeights(R=9.258e-4), name="paper-reported"),
 }
+
+
+TUNED_WEIGHTS: dict[str, tuple[float, float, float]] = {
+    "paper-as-printed": (295078.79023877153, 408754.9487834719, 296.0578435859082),
+    "paper-reported": (993378.1222028985, 923350.301540538, 60.097691871669134),
+}
+"""The project's optimum (e1, e2, e3) of each preset: the GA of Table 2 over co-simulations of the FMUs
+(``wavecat optimize --preset P``: linear space, seed 0, 5 ms / 10 ms steps, 50 s per candidate), which
+`make run` reproduces exactly; docs/ga.md gives their exact fitness and reductions."""
 
 
 def get_preset(name: str) -> Scenario:

@@ -302,6 +302,21 @@ class SpectralSea(_Validated, WaveModel):
     def parameters(self) -> dict[str, float]:
         return dataclasses.asdict(self)
 
+    def encounter_spectrum(self, edges, n: int = 1_000_000) -> np.ndarray:
+        """The elevation's spectrum at encounter frequency: variance per bin [m²/Hz] of the bins `edges`
+        of |we| / 2 pi [Hz] (model scale), by quadrature on n points of absolute frequency.
+
+        Following and quartering seas fold two wave frequencies onto one encounter frequency and
+        overtaking components onto |we|: both branches are summed, with no Jacobian dw/dwe.
+        """
+        _, tp, u = self.model_scale
+        wp = 2.0 * math.pi / tp
+        w = np.linspace(BAND[0] * wp, BAND[1] * wp, int(n))
+        f = np.abs(spectra.encounter_frequency(w, u, self.heading)) / (2.0 * math.pi)
+        edges = np.asarray(edges, dtype=float)
+        energy, _ = np.histogram(f, bins=edges, weights=self.spectrum(w) * self.length_factor(w) ** 2 * (w[1] - w[0]))
+        return energy / np.diff(edges)
+
     def record(self, seed: int, w0: float | None = None) -> SpectralRecord:
         """The record of `seed`; `w0` must be None (a spectral record starts where it is at t = 0)."""
         if w0 is not None:

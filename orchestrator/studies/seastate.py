@@ -1,0 +1,197 @@
+"""A sea state met at a speed and heading: passive vs LQR by plain RMS, ISO 2631-1 comfort and the time in the air.
+
+`seastate_study` co-simulates ``passive_comfort.ssd`` and ``semi_active_comfort.ssd`` (wave, pontoon,
+vessel, (controller,) and the ComfortMeter FMU on the cabin acceleration) in one irregular sea
+(`wavecat.waves.SpectralSea`: a sea state code at full scale, Froude-scaled to the model), with
+the same wave record for every run, three times: passive, the LQR with the paper's weights, and
+the LQR with the project's co-simulated GA optimum (`wavecat.presets.TUNED_WEIGHTS`). For each it
+reports the plain RMS of the paper's indicators (model scale), the ISO 2631-1 measures at full
+scale (from the ComfortMeter's weighted outputs after the transient, `wavecat.indicators`), and
+how often and how long the pontoon is out of the water (zu - w above its static deflection).
+`write_seastate` writes JSON, CSV, Markdown and three plots: the spectrum at encounter frequency,
+the weighted vs the raw acceleration, and the MSDV over time.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from wavecat import indicators
+from wavecat.analysis import RmsResult
+from wavecat.indicators import EQ19, AirTime, Comfort
+from wavecat.params import InvalidValue, Scenario
+from wavecat.presets import PRESETS, TUNED_WEIGHTS
+from wavecat.spectra import KNOT
+from wavecat.waves import SpectralSea
+
+from ..cosim.master import CosimResult, RunFailed, simulate_system
+from .compare import signals
+from .loops import LoopPair
+
+__all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate"]
+
+SYSTEMS = ("passive_comfort", "semi_active_comfort")
+"""The pair of shipped systems the study runs (`LoopPair.read(names=SYSTEMS)`)."""
+
+
+class SeaStateRow(NamedTuple):
+    """One suspension in the sea."""
+
+    label: str  #: "passive", "LQR, paper's e", "LQR, GA optimum"
+    e: tuple[float, float, float] | None  #: the LQR weights (None: passive)
+    rms: RmsResult  #: plain RMS after the transient (model scale)
+    comfort: Comfort  #: ISO 2631-1 at full scale, after the transient
+    air: AirTime  #: time in the air, after the transient
+
+
+class SeaStateStudy(NamedTuple):
+    """Result of `seastate_study`."""
+
+    code: int
+    sea: SpectralSea
+    scenario: Scenario
+    stop_time: float  #: model-scale time co-simulated [s]
+    transient: float  #: model-scale start left out [s]
+    seed: int
+    rows: list[SeaStateRow]
+    runs: dict[str, CosimResult]  #: by row label
+
+    def as_dict(self) -> dict[str, Any]:
+        hs, tp, u = self.sea.model_scale
+        return {
+            "sea_state": self.code,
+            "full_scale": {
+                "Hs_m": self.sea.Hs,
+                "Tp_s": self.sea.Tp,
+                "speed_kn": self.sea.speed / KNOT,
+                "heading_deg": self.sea.heading,
+                "gamma": self.sea.gamma,
+            },  # fmt: skip
+            "scale": self.sea.scale,
+            "model_scale": {"Hs_m": hs, "Tp_s": tp, "speed_m_s": u},
+            "stop_time": self.stop_time,
+            "transient": self.transient,
+            "seed": self.seed,
+            "rows": [
+                {
+                    "label": r.label,
+                    "e": list(r.e) if r.e else None,
+                    "rms": r.rms._asdict(),
+                    "comfort": r.comfort._asdict(),
+                    "air": r.air._asdict(),
+                }
+                for r in self.rows
+            ],  # fmt: skip
+        }
+
+
+def seastate_study(
+    code: int = 4,
+    *,
+    speed_kn: float = 30.0,
+    heading: float = 180.0,
+    scale: float | None = None,
+    scenario: Scenario | None = None,
+    loops: LoopPair | None = None,
+    stop_time: float = 300.0,
+    transient: float = 10.0,
+    seed: int = 1,
+    weights: dict[str, tuple[float, float, float]] | None = None,
+) -> SeaStateStudy:
+    """Passive vs LQR in sea state `code` met at `speed_kn` (full scale) and `heading` [deg].
+
+    Parameters
+    ----------
+    code : int
+        Sea state code (`wavecat.spectra.SEA_STATES`).
+    speed_kn, heading, scale
+        Full-scale speed [kn], heading (180 head ... 0 following seas) and the Froude scale
+        (default `wavecat.spectra.DEFAULT_SCALE`).
+    scenario : Scenario, optional
+        Vessel and LQR R (default: `paper-as-printed`).
+    loops : LoopPair, optional
+        The two comfort systems (default: the shipped ones).
+    stop_time, transient : float
+        Model-scale time co-simulated and left out at the start [s].
+    weights : dict, optional
+        The LQR rows: label -> (e1, e2, e3) (default: the paper's and the GA optimum).
+    """
+    if not 0.0 <= transient < stop_time:
+        raise InvalidValue("transient", transient, f"in [0, stop_time = {stop_time!r} s)", "s")
+    if not (math.isfinite(speed_kn) and speed_kn >= 0):
+        raise InvalidValue("speed", speed_kn, "a finite number >= 0", "kn")
+    extra = {} if scale is None else {"scale": float(scale)}
+    sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading), **extra)
+    sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
+    loops = loops if loops is not None else LoopPair.read(names=SYSTEMS)
+    if weights is None:
+        weights = {"LQR, paper's e": sc.weights.e, "LQR, GA optimum": TUNED_WEIGHTS["paper-as-printed"]}
+    cases = [("passive", None)] + list(weights.items())
+    threshold = indicators.static_deflection(sc.vessel)
+    time_scale = math.sqrt(sea.scale)
+    rows, runs = [], {}
+    for label, e in cases:
+        controlled = e is not None
+        tuned = sc.replace(e1=e[0], e2=e[1], e3=e[2]) if controlled else sc
+        values = loops.start_values(tuned, controlled, seed=seed, sea=sea)
+        system = loops.system(controlled)
+        r = simulate_system(system, stop_time=stop_time, start_values=values)
+        if r.error:
+            raise RunFailed(f"{system.name} ({label})", r.error)
+        runs[label] = r
+        d = r.data
+        keep = d["time"] >= transient
+        h_full = system.base_step * time_scale
+        rows.append(SeaStateRow(label, tuple(e) if controlled else None, indicators.rms(signals(d), transient),
+                                indicators.weighted_comfort(d["comfort.a_wk"][keep], d["comfort.a_wf"][keep], h_full),
+                                indicators.air_time((d["vessel.zu"] - d["wave.w"])[keep], threshold)))  # fmt: skip
+    return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs)
+
+
+def seastate_markdown(study: SeaStateStudy) -> str:
+    """The study's table (Markdown)."""
+    s = study.sea
+    head = (f"Sea state {study.code} (Hs {s.Hs:g} m, Tp {s.Tp:g} s) at {s.speed / KNOT:g} kn, heading "
+            f"{s.heading:g}°, scale 1:{s.scale:g}")  # fmt: skip
+    lines = [
+        head,
+        "",
+        "| suspension | RMS zs'' [m/s²] | RMS zs−zu [mm] | RMS zu−w [mm] | a_w (Wk) [m/s²] | crest | VDV [m/s^1.75] "
+        "| MSDV [m/s^1.5] | MSI 2 h [%] | in the air [%] | take-offs |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in study.rows:
+        c, a = r.comfort, r.air
+        lines.append(f"| {r.label} | {r.rms.acc:.3g} | {1e3 * r.rms.travel:.3g} | {1e3 * r.rms.pontoon:.3g} "
+                     f"| {c.wrms:.3g} | {c.crest:.3g} | {c.vdv:.3g} | {c.msdv:.3g} | {c.msi:.3g} "
+                     f"| {100 * a.fraction:.2f} | {a.events} |")  # fmt: skip
+    p = study.rows[0]
+    kept = study.stop_time - study.transient
+    lines += ["", f"Full-scale exposure of the doses: {p.comfort.duration:.0f} s ({kept:g} s at model scale); MSI for "
+              f"{p.comfort.exposure / 3600:g} h at the weighted RMS; in the air: zu − w above the static deflection "
+              f"{1e3 * p.air.static_deflection:.1f} mm."]  # fmt: skip
+    return "\n".join(lines)
+
+
+def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dict[str, Path]:
+    """JSON, CSV (per row), Markdown and the three plots into `out`."""
+    from .plots import plot_seastate
+
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"seastate{study.code}_{study.sea.speed / KNOT:g}kn_{study.sea.heading:g}deg"
+    paths = {"json": out / f"{stem}.json", "csv": out / f"{stem}.csv", "md": out / f"{stem}.md"}
+    paths["json"].write_text(json.dumps(study.as_dict(), indent=2, default=lambda v: None if v != v else v))
+    paths["md"].write_text(seastate_markdown(study) + "\n")
+    with paths["csv"].open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["suspension", *(f"rms_{k}" for k in (*EQ19, "U")), *Comfort._fields, "air_fraction",
+                    "air_events"])  # fmt: skip
+        for r in study.rows:
+            w.writerow([r.label, *(f"{v:.6g}" for v in r.rms), *(f"{v:.6g}" for v in r.comfort),
+                        f"{r.air.fraction:.6g}", r.air.events])  # fmt: skip
+    paths.update(plot_seastate(study, out, stem, window=window))
+    return paths
