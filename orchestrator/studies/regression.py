@@ -4,8 +4,8 @@ Each scenario has a folder ``tests/regression/<Name>/`` with ``<Name>_ref.csv`` 
 10 variables, named as in modelDescription.xml, or ``component.variable`` for a system) and
 ``<Name>_ref.opt`` (StartTime, StopTime, StepSize, RelTol), as the FMI Cross-Check and the
 Reference-FMUs store them. The scenarios: every FMU alone with its default experiment (inputs from
-``fmus/examples`` where it has inputs), the pontoon in gas mode, and the passive, the LQR
-(multi-rate) and the single-rate closed loops.
+``fmus/examples`` where it has inputs), the pontoon in gas mode, the wave in a spectral sea, and
+the passive, the LQR (multi-rate), the single-rate and the comfort (sea state 4) closed loops.
 
 Tolerance. fmpy's cross-check rule puts a band of 10 % of a signal's range around the reference,
 too wide to notice a 1 % change of a parameter. These computations are deterministic double
@@ -68,7 +68,18 @@ SCENARIOS: dict[str, Scenario] = {
         start_values={"mode": "gas"},
         input_file="pontoon_input.csv",
     ),  # fmt: skip
+    "WaveSource_spectral": Scenario(
+        "fmu", "WaveSource", 20.0, 0.01, ("w", "w_dot"), start_values={"model": "spectral", "heading": 135.0, "seed": 2}
+    ),  # fmt: skip
     "LqrController": Scenario("fmu", "LqrController", 10.0, 0.01, ("U_cmd",), input_file="controller_input.csv"),
+    "ComfortMeter": Scenario(
+        "fmu",
+        "ComfortMeter",
+        10.0,
+        0.01,
+        ("a_wk", "a_wf", "wrms", "wrms_f", "msdv", "vdv", "msi"),
+        input_file="comfort_input.csv",
+    ),  # fmt: skip
     "passive": Scenario(
         "system",
         "passive",
@@ -82,6 +93,13 @@ SCENARIOS: dict[str, Scenario] = {
         10.0,
         0.01,
         ("vessel.zs", "vessel.zu", "vessel.zs_ddot", "vessel.travel", "pontoon.F", "wave.w", "controller.U_cmd"),
+    ),  # fmt: skip
+    "semi_active_comfort": Scenario(
+        "system",
+        "semi_active_comfort",
+        10.0,
+        0.01,
+        ("vessel.zs_ddot", "vessel.travel", "wave.w", "controller.U_cmd", "comfort.a_wk", "comfort.msdv"),
     ),  # fmt: skip
     "semi_active_single_rate": Scenario(
         "system",
