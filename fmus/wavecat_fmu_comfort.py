@@ -33,6 +33,7 @@ class ComfortMeter(TableSlave):
         Var(
             "scale",
             "parameter",
+            unit="1",
             start=DEFAULT_SCALE,
             valid=Interval(1e-3, 1e3, True, True),
             description="Froude scale factor lambda of the model (1: the input is at full scale); time is "

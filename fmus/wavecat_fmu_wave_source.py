@@ -86,6 +86,7 @@ class WaveSource(TableSlave):
         return None
 
     def step(self, t, h):
+        self._gen.t = float(t)  # the master's time: a spectral record is exact at t + h, with no drift of a sum
         w_new = float(self._gen.advance(h)[0])
         self.w_dot = (w_new - self.w) / h
         self.w = w_new

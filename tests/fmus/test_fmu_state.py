@@ -8,24 +8,30 @@ from wavecat.orchestrator.cosim.registry import FMUS
 from fmu_util import Instance
 
 FMU_NAMES = tuple(FMUS)
+CASES = [(n, n) for n in FMU_NAMES] + [("WaveSource", "WaveSource_spectral")]
+"""(FMU, parameter set): every FMU, and the wave in a spectral sea."""
 
 OUTPUTS = {
     "WaveSource": ("w", "w_dot"),
     "PontoonGasSpring": ("F", "U_act", "stiffness", "compression"),
     "VesselPlant": ("zs", "zu", "zs_dot", "zu_dot", "zs_ddot", "travel"),
     "LqrController": ("U_cmd",),
+    "ComfortMeter": ("a_wk", "a_wf", "wrms", "wrms_f", "msdv", "vdv", "msi"),
 }
 INPUTS = {
     "WaveSource": (),
     "PontoonGasSpring": ("w", "zu", "U_cmd"),
     "VesselPlant": ("F", "stiffness"),
     "LqrController": ("zs_dot", "zu_dot", "zs", "zu", "w"),
+    "ComfortMeter": ("acc",),
 }
 PARAMS = {
     "WaveSource": {"seed": 11, "f0": 0.4},
     "PontoonGasSpring": {"kp": 17000.0},
     "VesselPlant": {"ms": 14.0, "zs_start": 0.02},
     "LqrController": {"e1": 5000.0, "R": 0.002},
+    "ComfortMeter": {"scale": 4.0},
+    "WaveSource_spectral": {"model": "spectral", "seed": 3, "heading": 45.0, "components": 64},
 }
 
 
@@ -45,12 +51,12 @@ def _run(inst, name, t0, steps, u):
     return np.array(out), t
 
 
-@pytest.mark.parametrize("name", FMU_NAMES)
-def test_rollback_and_serialised_state_reproduce_the_run(fmus, name):
+@pytest.mark.parametrize("name, case", CASES)
+def test_rollback_and_serialised_state_reproduce_the_run(fmus, name, case):
     steps = np.tile([1e-3, 2e-3, 4e-3], 100)
     u = _inputs(name, 2 * len(steps))
     inst = Instance(fmus[name])
-    inst.init(**PARAMS[name])
+    inst.init(**PARAMS[case])
     _, t1 = _run(inst, name, 0.0, steps, u[: len(steps)])
     state = inst.slave.getFMUstate()
     first, _ = _run(inst, name, t1, steps, u[len(steps) :])
@@ -68,23 +74,23 @@ def test_rollback_and_serialised_state_reproduce_the_run(fmus, name):
     third, _ = _run(fresh, name, t1, steps, u[len(steps) :])
     fresh.free()
     assert np.array_equal(first, third)
-    if name in ("WaveSource", "VesselPlant"):  # stateful: the second half differs from the first
+    if name in ("WaveSource", "VesselPlant", "ComfortMeter"):  # stateful: the second half differs from the first
         assert not np.array_equal(first[0], first[-1])
 
 
-@pytest.mark.parametrize("name", FMU_NAMES)
-def test_reset_gives_the_trajectory_of_a_fresh_instance(fmus, name):
+@pytest.mark.parametrize("name, case", CASES)
+def test_reset_gives_the_trajectory_of_a_fresh_instance(fmus, name, case):
     steps = np.full(200, 1e-3)
     u = _inputs(name, len(steps), seed=5)
     inst = Instance(fmus[name])
-    inst.init(**PARAMS[name])
+    inst.init(**PARAMS[case])
     first, _ = _run(inst, name, 0.0, steps, u)
     inst.slave.reset()
-    inst.init(**PARAMS[name])
+    inst.init(**PARAMS[case])
     after_reset, _ = _run(inst, name, 0.0, steps, u)
     inst.free()
     fresh = Instance(fmus[name], name="fresh")
-    fresh.init(**PARAMS[name])
+    fresh.init(**PARAMS[case])
     new, _ = _run(fresh, name, 0.0, steps, u)
     fresh.free()
     assert np.array_equal(first, after_reset) and np.array_equal(first, new)

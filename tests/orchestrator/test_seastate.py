@@ -1,0 +1,98 @@
+"""Sea states in co-simulation: the WaveSource and ComfortMeter FMUs against the library they wrap, the study, the CLI."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from wavecat import indicators
+from wavecat.iso2631 import weighting
+from wavecat.presets import PRESETS
+from wavecat.waves import SpectralSea
+
+
+@pytest.fixture(scope="module")
+def comfort_loops(systems_dir):
+    from wavecat.orchestrator.studies.loops import LoopPair
+    from wavecat.orchestrator.studies.seastate import SYSTEMS
+
+    return LoopPair.read(systems_dir, names=SYSTEMS)
+
+
+@pytest.fixture(scope="module")
+def study(comfort_loops):
+    from wavecat.orchestrator.studies.seastate import seastate_study
+
+    return seastate_study(4, speed_kn=30.0, heading=180.0, loops=comfort_loops, stop_time=12.0, transient=2.0)
+
+
+def test_the_wave_fmu_plays_the_spectral_record_of_the_library(study):
+    d = study.runs["passive"].data
+    rec = study.sea.record(study.seed)
+    want = rec.at(d["time"])
+    assert np.allclose(d["wave.w"], want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def test_the_comfort_meter_fmu_equals_the_library_on_the_recorded_acceleration(study):
+    """The ComfortMeter holds the vessel's zs'' over each base step: the library's exact weighting of the record."""
+    d = study.runs["LQR, paper's e"].data
+    h, ts = 0.001, math.sqrt(study.sea.scale)
+    acc = d["vessel.zs_ddot"]
+    for out, name in (("comfort.a_wk", "Wk"), ("comfort.a_wf", "Wf")):
+        lib = weighting(name).apply(acc, h * ts)
+        assert np.allclose(d[out], lib, rtol=0, atol=1e-9 * np.abs(lib).max()), out
+    meter = indicators.RunningComfort(ts)
+    for a in acc[:-1]:
+        meter.step(a, h)
+    m = meter.measures()
+    assert d["comfort.msdv"][-1] == pytest.approx(m.msdv, rel=1e-9)
+    assert d["comfort.vdv"][-1] == pytest.approx(m.vdv, rel=1e-9)
+    assert d["comfort.msi"][-1] == pytest.approx(m.msi, rel=1e-9)
+
+
+def test_study_rows_are_the_indicators_of_their_runs(study):
+    rows = {r.label: r for r in study.rows}
+    assert list(rows) == ["passive", "LQR, paper's e", "LQR, GA optimum"]
+    for label, r in rows.items():
+        d = study.runs[label].data
+        keep = d["time"] >= study.transient
+        assert r.rms.acc == pytest.approx(math.sqrt(np.mean(d["vessel.zs_ddot"][keep] ** 2)), rel=1e-14)
+        up = (d["vessel.zu"] - d["wave.w"])[keep] > indicators.static_deflection(PRESETS["paper-as-printed"].vessel)
+        assert r.air.fraction == pytest.approx(np.mean(up)) and r.air.events == int(up[0]) + int(np.sum(up[1:] & ~up[:-1]))
+        assert r.comfort.duration == pytest.approx(np.count_nonzero(keep) * 0.001 * math.sqrt(study.sea.scale))
+    # the paper's LQR, tuned for the plain RMS, also cuts the ISO 2631-1 weighted acceleration in this sea
+    assert rows["LQR, paper's e"].comfort.wrms < 0.6 * rows["passive"].comfort.wrms
+    assert rows["LQR, paper's e"].rms.acc < rows["passive"].rms.acc
+
+
+def test_the_controlled_runs_differ_only_by_the_weights(study):
+    a, b = study.runs["LQR, paper's e"].data, study.runs["LQR, GA optimum"].data
+    assert np.array_equal(a["wave.w"], b["wave.w"])  # the same sea for every suspension
+    assert not np.allclose(a["controller.U_cmd"], b["controller.U_cmd"])
+
+
+def test_cli_seastate_json_files_and_bad_options(systems_dir, tmp_path):
+    cmd = [sys.executable, "-m", "wavecat.orchestrator", "seastate"]
+    r = subprocess.run([*cmd, "--state", "3", "--heading", "following", "--speed-kn", "20", "--stop-time", "6",
+                        "--transient", "1", "--systems", str(systems_dir), "--out", str(tmp_path), "--json"],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["sea_state"] == 3 and out["full_scale"]["heading_deg"] == 0.0 and len(out["rows"]) == 3
+    assert out["model_scale"]["Hs_m"] == pytest.approx(0.88 / 5) and out["full_scale"]["speed_kn"] == pytest.approx(20)
+    for key in ("json", "csv", "md", "spectrum", "weighted", "msdv"):
+        assert (tmp_path / out["files"][key].split("/")[-1]).stat().st_size > 0, key
+    for bad, text in ((["--state", "7"], "--state 7: must be one of 2, 3, 4, 5, 6"),
+                      (["--heading", "sideways"], "--heading"), (["--speed-kn", "-3"], "--speed-kn -3"),
+                      (["--scale", "0"], "--scale 0")):  # fmt: skip
+        r = subprocess.run([*cmd, *bad, "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and text in r.stderr, (bad, r.stderr)
+
+
+def test_encounter_spectrum_of_the_study_sea_holds_its_variance():
+    sea = SpectralSea.from_sea_state(4)
+    edges = np.linspace(0, 20, 4001)
+    assert np.sum(sea.encounter_spectrum(edges) * np.diff(edges)) == pytest.approx(sea.variance(), rel=1e-3)
