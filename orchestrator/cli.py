@@ -465,6 +465,20 @@ def _add_optimize_parser(sub) -> None:
     g.add_argument("--bounds", type=_finite, nargs=2, default=E_BOUNDS, metavar=("LO", "HI"),
                    help=f"bounds of each e_i, eq (20) (default {E_BOUNDS[0]:g} {E_BOUNDS[1]:g})")  # fmt: skip
     g.add_argument("--seed", type=int, default=0, help="seed of the GA (default 0)")
+    g.add_argument("--objective", default="eq19",
+                   help="what the GA minimises: eq19 (the sum of the three RMS ratios, the paper), wrms (ISO "
+                        "2631-1 Wk-weighted RMS cabin acceleration ratio) or msdv (motion sickness dose value "
+                        "ratio); the constraints of eq (21) hold in every case (default eq19)")  # fmt: skip
+    g.add_argument(
+        "--sea-state",
+        type=int,
+        default=None,
+        metavar="CODE",
+        help="the candidates' wave: a sea state code (2-6, spectral, full scale) instead of eq (3)",
+    )
+    g.add_argument("--speed-kn", type=_finite, default=30.0, help="with --sea-state: full-scale speed [kn] (30)")
+    g.add_argument("--heading", type=_heading, default=180.0,
+                   help="with --sea-state: heading [deg] or name (default head)")  # fmt: skip
     g = p.add_argument_group("GA options (Table 2)")
     g.add_argument("--population", type=int, default=ga.population_size, help=f"(default {ga.population_size})")
     g.add_argument("--elite", type=int, default=ga.elite_count, help=f"elite count (default {ga.elite_count})")
@@ -553,7 +567,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             cosim=CosimSettings(systems_dir=str(args.systems or SYSTEMS_DIR), base_step=args.base_step,
                                 controller_step=args.controller_step, stop_time=args.stop_time,
                                 transient=args.transient, wave_seed=args.wave_seed, schedule=args.schedule,
-                                timeout=args.timeout, overrides=overrides),
+                                timeout=args.timeout, overrides=overrides, objective=args.objective,
+                                sea_state=args.sea_state, speed_kn=args.speed_kn, heading=args.heading),
         )  # fmt: skip
     except ValueError as exc:
         raise _UsageError(_option_names(exc)) from None
@@ -604,7 +619,8 @@ _OPTION_NAMES = {"population_size": "--population", "elite_count": "--elite", "c
                  "wave_seed": "--wave-seed", "workers": "--workers", "bounds": "--bounds", "space": "--space",
                  "method": "--method", "fitness": "--fitness", "transient": "--transient", "timeout": "--timeout",
                  "schedule": "--schedule", "seed": "--seed", "scheduler": "--scheduler",
-                 "output_interval": "--output-interval"}  # fmt: skip
+                 "output_interval": "--output-interval", "objective": "--objective", "sea_state": "--sea-state",
+                 "sea state": "--sea-state", "speed_kn": "--speed-kn", "heading": "--heading"}  # fmt: skip
 
 
 def _option_names(exc: ValueError) -> str:

@@ -20,18 +20,21 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from wavecat.analysis import RmsResult, fitness
+from wavecat.analysis import OBJECTIVES, RmsResult, fitness
+from wavecat.indicators import comfort
 from wavecat.params import InvalidValue, Scenario
+from wavecat.spectra import DEFAULT_SCALE, KNOT, sea_state
 from wavecat.tuning import (
     AnalyticFitness,
     Evaluation,
     diverging,
     failed_evaluation,
 )
+from wavecat.waves import SpectralSea
 
 from ..cosim.master import MAX_BASE_STEPS, RunFailed, Simulation
 from ..cosim.shipped_systems import SYSTEMS_DIR
@@ -40,7 +43,7 @@ from .compare import indicator_rms
 from .loops import LoopPair
 
 BACKENDS = ("cosim", "analytic")
-RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]
+RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]  # every base step
 log = logging.getLogger("wavecat.optimize")
 
 
@@ -63,6 +66,10 @@ class CosimSettings:
     #: start values ((component, variable, value), ...) for the systems, e.g. the pontoon's mode and
     #: actuator; the passive baseline gets the pontoon's but not its actuator's
     overrides: tuple[tuple[str, str, Any], ...] = ()
+    objective: str = "eq19"  #: what the GA minimises (`wavecat.analysis.OBJECTIVES`)
+    sea_state: int | None = None  #: the candidates' sea: None, eq (3); a code, that spectral sea
+    speed_kn: float = 30.0  #: full-scale speed in the sea state [kn]
+    heading: float = 180.0  #: heading in the sea state [deg] (180: head seas)
 
     def __post_init__(self) -> None:
         def bad(name: str, rule: str) -> InvalidValue:
@@ -86,6 +93,14 @@ class CosimSettings:
             raise bad("schedule", "zero-delay or jacobi")
         if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or not 0 <= self.wave_seed < 2**31:
             raise bad("wave_seed", "an integer in [0, 2147483647]")
+        if self.objective not in OBJECTIVES:
+            raise bad("objective", f"one of {', '.join(OBJECTIVES)}")
+        if self.sea_state is not None:
+            sea_state(self.sea_state)  # InvalidValue naming the codes
+            if not (math.isfinite(self.speed_kn) and 0 <= self.speed_kn <= 100):
+                raise bad("speed_kn", "in [0, 100] kn")
+            if not (math.isfinite(self.heading) and 0 <= self.heading <= 180):
+                raise bad("heading", "in [0, 180] deg")
         object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
         for o in self.overrides:
             if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):
@@ -109,10 +124,26 @@ class CosimSettings:
                 out.setdefault(comp, {})[var] = value
         return out
 
+    def sea(self) -> SpectralSea | None:
+        """The candidates' sea: the spectral sea of `sea_state`, or None for eq (3) of the scenario."""
+        if self.sea_state is None:
+            return None
+        return SpectralSea.from_sea_state(self.sea_state, speed=self.speed_kn * KNOT, heading=self.heading)
+
     def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
         """The scenario's start values for one system, on the candidates' wave, with the overrides."""
-        return self.loops().start_values(scenario, controlled, seed=self.wave_seed,
+        return self.loops().start_values(scenario, controlled, seed=self.wave_seed, sea=self.sea(),
                                          overrides=self.overrides_for(controlled))  # fmt: skip
+
+    def measure(self, data: np.ndarray) -> float | None:
+        """The comfort measure of the objective (wrms or msdv, at full scale) of a recorded run; None for eq19."""
+        if self.objective == "eq19":
+            return None
+        sea = self.sea()
+        scale = sea.scale if sea is not None else DEFAULT_SCALE
+        dt = float(data["time"][1] - data["time"][0])
+        c = comfort(data["vessel.zs_ddot"], dt, transient=self.transient, time_scale=math.sqrt(scale))
+        return float(getattr(c, self.objective))
 
 
 def _diverging(rows: np.ndarray) -> str | None:
@@ -120,21 +151,29 @@ def _diverging(rows: np.ndarray) -> str | None:
     return diverging(rows[:, 2], rows[:, 3] - rows[:, 4])
 
 
+class Baseline(NamedTuple):
+    """The passive suspension on the candidates' wave: its RMS, and the objective's comfort measure."""
+
+    rms: RmsResult
+    measure: float | None = None  #: `CosimSettings.measure` (None for eq19)
+
+
 class CosimFitness:
-    """Fitness of eq (19) from co-simulations of the FMUs (the `cosim` backend).
+    """Fitness of eq (19) (or the settings' objective) from co-simulations of the FMUs (the `cosim` backend).
 
     Parameters
     ----------
     scenario : Scenario
         Vessel, wave and R; the candidates' e replace its weights.
     settings : CosimSettings
-    passive : RmsResult, optional
+    passive : Baseline, optional
         The passive baseline on the same wave; co-simulated here if not given.
     """
 
-    def __init__(self, scenario: Scenario, settings: CosimSettings, passive: RmsResult | None = None):
+    def __init__(self, scenario: Scenario, settings: CosimSettings, passive: Baseline | None = None):
         self.scenario, self.settings = scenario, settings
-        self.passive = passive if passive is not None else cosim_baseline(scenario, settings)
+        self.baseline = passive if passive is not None else cosim_baseline(scenario, settings)
+        self.passive = self.baseline.rms
         self.values = settings.start_values(self.scenario, controlled=True)
         self.sim = Simulation(settings.loops().controlled, schedule=settings.schedule, record=RECORD)
 
@@ -150,7 +189,9 @@ class CosimFitness:
             t_last = float(r.data["time"][-1]) if len(r.data) else 0.0
             return failed_evaluation(e, r.error, time.perf_counter() - started, t_last / s.stop_time)
         rms = indicator_rms(r.data, s.transient)
-        return Evaluation(e, fitness(self.passive, rms, e), rms, None, time.perf_counter() - started)
+        measures = None if s.objective == "eq19" else (self.baseline.measure, s.measure(r.data))
+        f = fitness(self.passive, rms, e, objective=s.objective, measures=measures)
+        return Evaluation(e, f, rms, None, time.perf_counter() - started)
 
     def __call__(self, E) -> list[Evaluation]:
         return [self.evaluate(row) for row in np.atleast_2d(E)]
@@ -159,15 +200,14 @@ class CosimFitness:
         self.sim.close()
 
 
-def cosim_baseline(scenario: Scenario, settings: CosimSettings) -> RmsResult:
-    """RMS of the passive system co-simulated on the candidates' wave."""
-    sc = scenario
+def cosim_baseline(scenario: Scenario, settings: CosimSettings) -> Baseline:
+    """The passive system co-simulated on the candidates' wave: its RMS and the objective's measure."""
     with Simulation(settings.loops().passive, schedule=settings.schedule, record=RECORD) as sim:
-        r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(sc, controlled=False),
+        r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(scenario, controlled=False),
                     timeout=settings.timeout)  # fmt: skip
     if r.error:
         raise RunFailed("the passive baseline", r.error)
-    return indicator_rms(r.data, settings.transient)
+    return Baseline(indicator_rms(r.data, settings.transient), settings.measure(r.data))
 
 
 @dataclass(frozen=True)
@@ -177,12 +217,12 @@ class FitnessSpec:
     backend: str
     scenario: Scenario
     cosim: CosimSettings | None = None
-    passive: tuple[float, ...] | None = None  #: the cosim passive baseline (RmsResult fields)
+    passive: Baseline | None = None  #: the cosim passive baseline
 
     def build(self):
         if self.backend == "analytic":
             return AnalyticFitness(self.scenario)
-        return CosimFitness(self.scenario, self.cosim, RmsResult(*self.passive) if self.passive else None)
+        return CosimFitness(self.scenario, self.cosim, self.passive)
 
 
 def one_blas_thread():

@@ -39,7 +39,7 @@ from wavecat.tuning import (
     differential_evolution,
 )
 
-from .cosim_fitness import BACKENDS, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
+from .cosim_fitness import BACKENDS, Baseline, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
 from .executors import Executor, Interrupted, Sigint
 
 log = logging.getLogger("wavecat.optimize")
@@ -69,6 +69,12 @@ class OptimizeConfig:
             raise InvalidValue("space", self.space, f"one of {', '.join(SPACES)}")
         get_preset(self.preset)
         SearchSpace(self.space, self.bounds)
+        if self.fitness == "analytic" and self.cosim.objective != "eq19":
+            raise InvalidValue("objective", self.cosim.objective, "eq19 with the analytic fitness (the comfort "
+                               "measures come from co-simulations: fitness cosim)")  # fmt: skip
+        if self.fitness == "analytic" and self.cosim.sea_state is not None:
+            raise InvalidValue("sea_state", self.cosim.sea_state, "None with the analytic fitness (eq 3 only; a "
+                               "sea state is co-simulated: fitness cosim)")  # fmt: skip
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InvalidValue("seed", self.seed, "an integer >= 0")
 
@@ -138,9 +144,10 @@ class _RunFiles:
         self.generations_csv, self.generations_json = out / "generations.csv", out / "generations.json"
         self.evaluations_csv = out / "evaluations.csv"
 
-    def start(self, config: OptimizeConfig, passive: RmsResult) -> None:
+    def start(self, config: OptimizeConfig, baseline: Baseline) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
-        _write_atomic(self.config, json.dumps({"config": config.to_dict(), "passive": passive._asdict()}, indent=2))
+        saved = {"config": config.to_dict(), "passive": baseline.rms._asdict(), "passive_measure": baseline.measure}
+        _write_atomic(self.config, json.dumps(saved, indent=2))
         with self.evaluations_csv.open("w", newline="") as fh:
             csv.writer(fh).writerow(_EVAL_FIELDS)
 
@@ -151,7 +158,7 @@ class _RunFiles:
         except (OSError, ValueError, KeyError, TypeError):
             return None
 
-    def load(self) -> tuple[OptimizeConfig, RmsResult, dict[str, Any]]:
+    def load(self) -> tuple[OptimizeConfig, Baseline, dict[str, Any]]:
         if not self.checkpoint.is_file() or not self.config.is_file():
             raise ValueError(f"{self.out} holds no run to resume (no config.json and checkpoint.json)")
         cfg = json.loads(self.config.read_text())
@@ -164,7 +171,8 @@ class _RunFiles:
             w = csv.writer(fh)
             w.writerow(_EVAL_FIELDS)
             w.writerows(r for r in rows[1:] if r and int(r[0]) <= keep_gen)
-        return OptimizeConfig.from_dict(cfg["config"]), RmsResult(**cfg["passive"]), ck
+        baseline = Baseline(RmsResult(**cfg["passive"]), cfg.get("passive_measure"))
+        return OptimizeConfig.from_dict(cfg["config"]), baseline, ck
 
     def log_evaluations(self, generation: int, evs: list[Evaluation]) -> None:
         with self.evaluations_csv.open("a", newline="") as fh:
@@ -187,9 +195,9 @@ class _RunFiles:
         _write_atomic(self.generations_json, json.dumps(rows, indent=1))
 
 
-def _passive(config: OptimizeConfig) -> RmsResult:
+def _baseline(config: OptimizeConfig) -> Baseline:
     if config.fitness == "analytic":
-        return AnalyticFitness(get_preset(config.preset)).passive
+        return Baseline(AnalyticFitness(get_preset(config.preset)).passive)
     return cosim_baseline(get_preset(config.preset), config.cosim)
 
 
@@ -200,14 +208,14 @@ class OptimizeRun:
     `execute` runs the optimiser to the end (see `run_optimize`).
     """
 
-    def __init__(self, config: OptimizeConfig, files: _RunFiles, passive: RmsResult, state: GaState | None = None,
+    def __init__(self, config: OptimizeConfig, files: _RunFiles, baseline: Baseline, state: GaState | None = None,
                  rows: list[dict] | None = None, seconds_before: float = 0.0):  # fmt: skip
-        self.config, self.files, self.passive, self.state = config, files, passive, state
+        self.config, self.files, self.passive, self.state = config, files, baseline.rms, state
         self.rows, self.seconds_before = rows if rows is not None else [], seconds_before
         self.space = SearchSpace(config.space, config.bounds)
         cosim = config.fitness == "cosim"
         self.spec = FitnessSpec(config.fitness, get_preset(config.preset), config.cosim if cosim else None,
-                                tuple(passive) if cosim else None)  # fmt: skip
+                                baseline if cosim else None)  # fmt: skip
         self.generation = 0 if state is None else state.generation + 1
         self.evs: list[Evaluation] = []  #: the running generation's candidates
         self.best: Evaluation | None = None  #: the best candidate evaluated in this session
@@ -222,20 +230,20 @@ class OptimizeRun:
                 raise ValueError(f"{files.out} already holds a run (checkpoint.json): resume it (--resume), discard "
                                  "it (--force) or choose another folder")  # fmt: skip
             files.checkpoint.unlink()
-        passive = _passive(config)
-        files.start(config, passive)
-        return cls(config, files, passive)
+        baseline = _baseline(config)
+        files.start(config, baseline)
+        return cls(config, files, baseline)
 
     @classmethod
     def resume(cls, out: Path) -> OptimizeRun:
         """The run in `out`, after the generation of its checkpoint."""
         files = _RunFiles(out)
-        config, passive, ck = files.load()
+        config, baseline, ck = files.load()
         if config.method != "ga":
             raise ValueError("only GA runs can be resumed (method = ga)")
         state = GaState.from_json(json.dumps(ck["state"]))
         log.info("resuming %s after generation %d", files.out, state.generation)
-        return cls(config, files, passive, state, ck["log"], float(ck["seconds"]))
+        return cls(config, files, baseline, state, ck["log"], float(ck["seconds"]))
 
     def evaluate(self, Y: np.ndarray) -> np.ndarray:
         """The fitness of the rows of Y (points of the search space): one generation, with a progress bar."""

@@ -46,8 +46,10 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         }
         for k in EQ19
     }
+    objective = cfg.cosim.objective if cfg.fitness == "cosim" else "eq19"
     agreement = {
         "run": ev.value,
+        "run_eq19": fitness(result.passive, ev.rms, result.e).value if ev.rms else math.nan,
         "analytic": exact.fitness.value,
         "discrete_exact": fitness(disc_p, disc_c, result.e).value,
         "paper_e_analytic": paper_here.fitness.value,
@@ -58,6 +60,10 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         **result.summary(),
         "method": cfg.method,
         "fitness_backend": cfg.fitness,
+        "objective": objective,
+        "sea_state": cfg.cosim.sea_state if cfg.fitness == "cosim" else None,
+        "speed_kn": cfg.cosim.speed_kn,
+        "heading": cfg.cosim.heading,
         "preset": cfg.preset,
         "space": cfg.space,
         "seed": cfg.seed,
@@ -94,11 +100,15 @@ def report_markdown(report: dict[str, Any]) -> str:
     """The Markdown of optimize.md: best e, K, the RMS/reduction table and the fitness agreement."""
     b, t, a = report["best"], report["table"], report["fitness_agreement"]
     names = {k: f"{INDICATORS[k].label} [{INDICATORS[k].pretty_unit}]" for k in EQ19}
+    objective = report.get("objective", "eq19")
+    what = {"eq19": "fitness (19)", "wrms": "objective: Wk-weighted RMS ratio", "msdv": "objective: MSDV ratio"}
+    sea = (f", sea state {report['sea_state']} at {report['speed_kn']:g} kn, heading {report['heading']:g}°"
+           if report.get("sea_state") is not None else ", wave of eq (3)")  # fmt: skip
     lines = [
         f"# LQR weights tuned by {report['method'].upper()} ({report['fitness_backend']} fitness, "
-        f"preset {report['preset']}, {report['space']} space, seed {report['seed']})",
+        f"preset {report['preset']}, {report['space']} space, seed {report['seed']}{sea})",
         "",
-        f"Best e = ({b['e1']:.6g}, {b['e2']:.6g}, {b['e3']:.6g}), fitness (19) = {report['fitness']:.6g} after "
+        f"Best e = ({b['e1']:.6g}, {b['e2']:.6g}, {b['e3']:.6g}), {what[objective]} = {report['fitness']:.6g} after "
         f"{report['generations']} generations, {report['evaluations']} evaluations, {report['seconds']:.1f} s.",
         "",
         "K = [" + ", ".join(f"{k:.6g}" for k in report["K"]) + "] (U = −K x, x = [zs', zu', zs, zu, w])",
@@ -115,15 +125,25 @@ def report_markdown(report: dict[str, Any]) -> str:
         )
     lines += [
         "",
-        "| fitness (19) | value |",
+        "| fitness | value |",
         "|---|---|",
-        f"| this run ({report['fitness_backend']}) | {a['run']:.5f} |",
+        *(
+            [
+                f"| this run's objective ({objective}, controlled / passive) | {a['run']:.5f} |",
+                f"| this run, eq (19) of its RMS | {a['run_eq19']:.5f} |",
+            ]
+            if objective != "eq19"
+            else [f"| this run ({report['fitness_backend']}) | {a['run']:.5f} |"]
+        ),
         f"| analytic (Lyapunov) at this e | {a['analytic']:.5f} |",
         f"| exact co-simulated loop at this e | {a['discrete_exact']:.5f} |",
         f"| paper's e, same scenario (analytic) | {a['paper_e_analytic']:.5f} |",
         f"| paper reported | {a['paper_reported']:.5f} |",
         "",
     ]
+    if report.get("sea_state") is not None:
+        lines += ["The run's RMS and objective are of the sea state; the exact (Lyapunov, loop) values are of the "
+                  "preset's wave of eq (3), which the LQR is designed on.", ""]  # fmt: skip
     if report.get("overrides"):
         sets = ", ".join(f"{c}.{v} = {x}" for c, v, x in report["overrides"])
         lines += [f"Co-simulated with {sets}; the exact (Lyapunov, loop) values are those of the linear pontoon "

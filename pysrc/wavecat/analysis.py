@@ -37,11 +37,12 @@ import numpy as np
 import scipy.linalg
 
 from .lqr import LqrResult, lqr_design
-from .params import Scenario
+from .params import InvalidValue, Scenario
 from .plant import OUTPUTS, PlantModel, state_space
 
 __all__ = [
     "PENALTY",
+    "OBJECTIVES",
     "FAILED_FITNESS",
     "INFEASIBLE_MAX",
     "E_BOUNDS",
@@ -157,8 +158,21 @@ def reduction_pct(passive: RmsResult, controlled: RmsResult) -> dict[str, float]
     }
 
 
-def fitness(passive: RmsResult, controlled: RmsResult, e: tuple[float, float, float] | None = None) -> Fitness:
-    """GA fitness of eq (19) with constraints (20)-(21) and the documented penalty.
+OBJECTIVES = ("eq19", "wrms", "msdv")
+"""What the GA minimises: eq (19), the sum of the three RMS ratios (the paper); ``wrms``, the ratio of
+the ISO 2631-1 Wk-weighted RMS cabin acceleration (comfort); ``msdv``, the ratio of the motion
+sickness dose value (Wf). The constraints are eq (20)-(21) in every case: no RMS ratio may reach 1."""
+
+
+def fitness(
+    passive: RmsResult,
+    controlled: RmsResult,
+    e: tuple[float, float, float] | None = None,
+    *,
+    objective: str = "eq19",
+    measures: tuple[float, float] | None = None,
+) -> Fitness:
+    """GA fitness of eq (19) (or another `OBJECTIVES` entry) with constraints (20)-(21) and the documented penalty.
 
     Parameters
     ----------
@@ -166,18 +180,28 @@ def fitness(passive: RmsResult, controlled: RmsResult, e: tuple[float, float, fl
         RMS of the passive and the controlled suspension (same wave).
     e : (e1, e2, e3), optional
         The candidate's weights, to check eq (20); None skips that check.
+    objective : {"eq19", "wrms", "msdv"}
+        The objective O: eq (19), or the controlled / passive ratio of `measures`.
+    measures : (passive, controlled), optional
+        The comfort measure of the two suspensions (`wavecat.indicators.Comfort` ``wrms`` or
+        ``msdv``); needed unless the objective is eq19.
 
     Returns
     -------
     Fitness
     """
+    if objective not in OBJECTIVES:
+        raise InvalidValue("objective", objective, f"one of {', '.join(OBJECTIVES)}")
+    if objective != "eq19" and measures is None:
+        raise InvalidValue("measures", measures, f"(passive, controlled) values of {objective}")
     p = passive.indicators()
     c = controlled.indicators()
-    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(p)) and np.all(p > 0)):
+    comfort_ok = objective == "eq19" or (all(math.isfinite(m) for m in measures) and measures[0] > 0)
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(p)) and np.all(p > 0) and comfort_ok):
         nan = (math.nan, math.nan, math.nan)
         return Fitness(FAILED_FITNESS, math.nan, nan, False)
     ratios = c / p
-    objective = float(ratios.sum())
+    objective = float(ratios.sum()) if objective == "eq19" else float(measures[1] / measures[0])
     violation = float(np.maximum(ratios - 1.0, 0.0).sum())
     feasible = bool(np.all(ratios < 1.0))
     if e is not None:

@@ -65,7 +65,7 @@ def test_reset_between_candidates_equals_fresh_instances(settings):
         runs = fit.sim.runs
     finally:
         fit.close()
-    fresh = CosimFitness(PRESETS["paper-as-printed"], settings, passive=fit.passive)
+    fresh = CosimFitness(PRESETS["paper-as-printed"], settings, passive=fit.baseline)
     try:
         b2 = fresh.evaluate(OTHER_E)
     finally:
@@ -77,7 +77,7 @@ def test_reset_between_candidates_equals_fresh_instances(settings):
 def test_a_failed_candidate_gets_the_graded_penalty_and_the_run_goes_on(settings):
     fit = CosimFitness(PRESETS["paper-as-printed"], settings)
     slow = CosimFitness(
-        PRESETS["paper-as-printed"], CosimSettings(**{**settings.__dict__, "timeout": 1e-9}), fit.passive
+        PRESETS["paper-as-printed"], CosimSettings(**{**settings.__dict__, "timeout": 1e-9}), fit.baseline
     )
     try:
         timed_out = slow.evaluate(PAPER_E)

@@ -1,4 +1,4 @@
-"""Sea states in co-simulation: the WaveSource and ComfortMeter FMUs against the library they wrap, the study, the CLI."""
+"""Sea states in co-simulation: the WaveSource and ComfortMeter FMUs against the library they wrap, study, CLI."""
 
 import json
 import math
@@ -61,7 +61,8 @@ def test_study_rows_are_the_indicators_of_their_runs(study):
         keep = d["time"] >= study.transient
         assert r.rms.acc == pytest.approx(math.sqrt(np.mean(d["vessel.zs_ddot"][keep] ** 2)), rel=1e-14)
         up = (d["vessel.zu"] - d["wave.w"])[keep] > indicators.static_deflection(PRESETS["paper-as-printed"].vessel)
-        assert r.air.fraction == pytest.approx(np.mean(up)) and r.air.events == int(up[0]) + int(np.sum(up[1:] & ~up[:-1]))
+        assert r.air.fraction == pytest.approx(np.mean(up))
+        assert r.air.events == int(up[0]) + int(np.sum(up[1:] & ~up[:-1]))
         assert r.comfort.duration == pytest.approx(np.count_nonzero(keep) * 0.001 * math.sqrt(study.sea.scale))
     # the paper's LQR, tuned for the plain RMS, also cuts the ISO 2631-1 weighted acceleration in this sea
     assert rows["LQR, paper's e"].comfort.wrms < 0.6 * rows["passive"].comfort.wrms
@@ -96,3 +97,30 @@ def test_encounter_spectrum_of_the_study_sea_holds_its_variance():
     sea = SpectralSea.from_sea_state(4)
     edges = np.linspace(0, 20, 4001)
     assert np.sum(sea.encounter_spectrum(edges) * np.diff(edges)) == pytest.approx(sea.variance(), rel=1e-3)
+
+
+def test_cosim_fitness_with_a_comfort_objective_in_a_sea_state(systems_dir):
+    """The GA's comfort objective is the ratio of the ISO measures of the two co-simulations, computed here anew."""
+    from wavecat.orchestrator.cosim.master import simulate_system
+    from wavecat.orchestrator.studies.cosim_fitness import CosimFitness, CosimSettings
+
+    settings = CosimSettings(systems_dir=str(systems_dir), stop_time=6.0, transient=1.0, objective="msdv",
+                             sea_state=3, speed_kn=25.0, heading=135.0)  # fmt: skip
+    sc = PRESETS["paper-as-printed"]
+    fit = CosimFitness(sc, settings)
+    try:
+        ev = fit.evaluate(sc.weights.e)
+    finally:
+        fit.close()
+    sea = SpectralSea.from_sea_state(3, speed=25.0 * 1852 / 3600, heading=135.0)  # the knot: 1852 m per hour
+    assert settings.sea().speed == pytest.approx(sea.speed, rel=1e-15) and settings.sea().Hs == sea.Hs
+    sea = settings.sea()
+    loops = settings.loops()
+    msdv = []
+    for controlled in (False, True):
+        values = loops.start_values(sc, controlled, seed=1, sea=sea)
+        assert values["wave"]["model"] == "spectral" and values["wave"]["Hs"] == 0.88
+        d = simulate_system(loops.system(controlled), stop_time=6.0, start_values=values).data
+        msdv.append(indicators.comfort(d["vessel.zs_ddot"], 0.005, transient=1.0, time_scale=math.sqrt(5.0)).msdv)
+    assert ev.fitness.objective == pytest.approx(msdv[1] / msdv[0], rel=1e-12)
+    assert fit.baseline.measure == pytest.approx(msdv[0], rel=1e-12)

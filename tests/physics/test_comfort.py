@@ -116,3 +116,21 @@ def test_indicator_table_and_series_from_signals():
     assert r.pontoon == pytest.approx(math.sqrt(np.mean(Y[10:, 2] ** 2)), rel=1e-15)
     assert indicators.rms({k: v for k, v in sig.items() if k != "U"}).U == 0.0  # passive: no control force
     assert indicators.INDICATORS["travel"].plain_label == "suspension travel zs-zu"
+
+
+def test_fitness_objectives_keep_the_constraints_of_eq21():
+    from wavecat.analysis import PENALTY, RmsResult, fitness
+
+    p, c = RmsResult(2.0, 0.02, 0.01, 0.0), RmsResult(1.0, 0.01, 0.009, 5.0)
+    eq19 = fitness(p, c, (1.0, 1.0, 1.0))
+    assert eq19.value == pytest.approx(0.5 + 0.5 + 0.9) and eq19.feasible
+    w = fitness(p, c, (1.0, 1.0, 1.0), objective="wrms", measures=(4.0, 1.0))
+    assert w.value == 0.25 and w.objective == 0.25 and w.feasible and w.ratios == eq19.ratios
+    worse = RmsResult(1.0, 0.01, 0.011, 5.0)  # the pontoon displacement grows: eq (21) violated
+    m = fitness(p, worse, (1.0, 1.0, 1.0), objective="msdv", measures=(4.0, 1.0))
+    assert not m.feasible and m.value >= PENALTY
+    with pytest.raises(InvalidValue, match="objective = 'comfort'"):
+        fitness(p, c, objective="comfort")
+    with pytest.raises(InvalidValue, match="measures"):
+        fitness(p, c, objective="wrms")
+    assert fitness(p, c, objective="msdv", measures=(0.0, 1.0)).value >= 1e6  # no passive dose: cannot be judged
