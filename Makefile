@@ -57,7 +57,9 @@ test: venv fmus
 # the paper's GA (Table 2) over FMU co-simulations for both presets: Figures 15-17 and the RMS table
 # against the paper's values in $(OUT)/optimize-<preset>/ (about 30 s each on 2 cores); the
 # gas-spring pontoon's Figures 8, 11 (synthetic test data) and 12, the pneumatic actuator-lag study,
-# and the three shipped systems as self-contained .ssp archives (SSP 1.0, FMUs inside) in $(OUT)/.
+# the sea-state table (sea states 3, 4, 5 at 30 kn in head seas: plain RMS, ISO 2631-1 comfort and
+# motion sickness, time in the air; also written into README.md between its seastate markers, about
+# 1 min per state), and the shipped systems as self-contained .ssp archives (SSP 1.0, FMUs inside).
 run: venv fmus
 	$(VENV)/bin/wavecat analyze --preset paper-as-printed
 	$(VENV)/bin/wavecat analyze --preset paper-reported
@@ -69,9 +71,11 @@ run: venv fmus
 	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
 	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
 	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
+	$(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --out $(OUT) --readme README.md
 	$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp
 	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
 	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
+	$(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp
 
 # The Modelica package checked with rumoca alone (also part of make test).
 modelica: venv

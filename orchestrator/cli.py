@@ -200,7 +200,7 @@ def _add_seastate_parser(sub) -> None:
         "and the GA optimum, on one wave record; table, CSV, JSON and plots.",
     )
     codes = ", ".join(f"{c} (Hs {s.Hs:g} m, Tp {s.Tp:g} s)" for c, s in SEA_STATES.items())
-    p.add_argument("--state", type=int, default=4, help=f"sea state code: {codes} (default 4)")
+    p.add_argument("--state", type=int, nargs="+", default=[4], help=f"sea state code(s): {codes} (default 4)")
     p.add_argument("--speed-kn", type=_finite, default=30.0, help="full-scale speed [kn] (default 30)")
     p.add_argument("--heading", type=_heading, default=180.0,
                    help="degrees (180 head, 135 bow, 90 beam, 45 quartering, 0 following seas) or the name "
@@ -214,6 +214,8 @@ def _add_seastate_parser(sub) -> None:
     )
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--readme", type=Path, default=None, metavar="FILE.md",
+                   help="write the table of all the states between the seastate markers of this file")  # fmt: skip
     p.set_defaults(func=_cmd_seastate)
 
 
@@ -221,13 +223,18 @@ def _cmd_seastate(args: argparse.Namespace) -> int:
     from wavecat.spectra import SEA_STATES
 
     from .cosim.master import RunFailed
-    from .cosim.shipped_systems import SYSTEMS_DIR
-    from .cosim.ssp import SystemDescriptionError
-    from .studies.loops import LoopPair
-    from .studies.seastate import SYSTEMS, seastate_markdown, seastate_study, write_seastate
+    from .studies.seastate import (
+        SYSTEMS,
+        replace_block,
+        sea_states_markdown,
+        seastate_markdown,
+        seastate_study,
+        write_seastate,  # fmt: skip
+    )
 
-    if args.state not in SEA_STATES:
-        raise _UsageError(f"--state {args.state}: must be one of {', '.join(map(str, SEA_STATES))}")
+    for code in args.state:
+        if code not in SEA_STATES:
+            raise _UsageError(f"--state {code}: must be one of {', '.join(map(str, SEA_STATES))}")
     if not 0 <= args.speed_kn <= 100:
         raise _UsageError(f"--speed-kn {args.speed_kn:g}: must be in [0, 100] kn")
     if not 1e-3 <= args.scale <= 1e3:
@@ -237,24 +244,44 @@ def _cmd_seastate(args: argparse.Namespace) -> int:
                           "stop <= 1e5 s")  # fmt: skip
     if not 0 <= args.seed < 2**31:
         raise _UsageError(f"--seed {args.seed}: must be an integer in [0, 2147483647]")
-    try:
-        loops = LoopPair.read(args.systems or SYSTEMS_DIR, names=SYSTEMS)
-    except SystemDescriptionError as exc:
-        raise _UsageError(str(exc)) from None
-    try:
-        study = seastate_study(args.state, speed_kn=args.speed_kn, heading=args.heading, scale=args.scale, loops=loops,
-                               stop_time=args.stop_time, transient=args.transient, seed=args.seed)  # fmt: skip
-    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
-        print(f"wavecat seastate: error: {exc}", file=sys.stderr)
-        return 1
-    paths = write_seastate(study, args.out)
+    readme = None
+    if args.readme is not None:
+        try:
+            readme = args.readme.read_text()
+            replace_block(readme, "")
+        except (OSError, ValueError) as exc:
+            raise _UsageError(f"--readme {args.readme}: {exc}") from None
+    loops = _loop_pair(args.systems, names=SYSTEMS)
+    studies, files = [], {}
+    for code in args.state:
+        try:
+            study = seastate_study(code, speed_kn=args.speed_kn, heading=args.heading, scale=args.scale, loops=loops,
+                                   stop_time=args.stop_time, transient=args.transient, seed=args.seed)  # fmt: skip
+        except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
+            print(f"wavecat seastate: error: {exc}", file=sys.stderr)
+            return 1
+        studies.append(study)
+        files[code] = write_seastate(study, args.out)
+        if not args.json:
+            print(_plain(seastate_markdown(study)))
+            print("wrote " + ", ".join(str(p) for p in files[code].values()))
+            print()
+    table = sea_states_markdown(studies)
+    (args.out / "seastates.md").write_text(table + "\n")
+    if readme is not None:
+        args.readme.write_text(replace_block(readme, table))
     if args.json:
-        print(json.dumps({**study.as_dict(), "files": {k: str(v) for k, v in paths.items()}},
-                         default=lambda v: None if v != v else v))  # fmt: skip
-        return 0
-    print(seastate_markdown(study).replace("−", "-").replace("²", "2").replace("°", " deg"))
-    print("wrote " + ", ".join(str(p) for p in paths.values()))
+        out = [{**st.as_dict(), "files": {k: str(v) for k, v in files[st.code].items()}} for st in studies]
+        print(json.dumps(out[0] if len(out) == 1 else out, default=lambda v: None if v != v else v))
+    elif len(studies) > 1 or readme is not None:
+        print(_plain(table))
+        print(f"wrote {args.out / 'seastates.md'}" + (f" and the table in {args.readme}" if readme is not None else ""))
     return 0
+
+
+def _plain(markdown: str) -> str:
+    """A table for a terminal of any encoding (ASCII minus, units)."""
+    return markdown.replace("−", "-").replace("²", "2").replace("°", " deg")
 
 
 def _add_pontoon_parser(sub) -> None:
@@ -816,14 +843,14 @@ def _named_system(arg: str):
         raise _UsageError(str(exc)) from None
 
 
-def _loop_pair(folder: Path | None):
+def _loop_pair(folder: Path | None, names: tuple[str, str] = ("passive", "semi_active")):
     """--systems: the passive and semi-active system of a folder (default: the shipped ones), read."""
     from .cosim.shipped_systems import SYSTEMS_DIR
     from .cosim.ssp import SystemDescriptionError
     from .studies.loops import LoopPair
 
     try:
-        return LoopPair.read(folder or SYSTEMS_DIR)
+        return LoopPair.read(folder or SYSTEMS_DIR, names=names)
     except SystemDescriptionError as exc:
         raise _UsageError(str(exc)) from None
 

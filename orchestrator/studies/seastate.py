@@ -32,7 +32,11 @@ from ..cosim.master import CosimResult, RunFailed, simulate_system
 from .compare import signals
 from .loops import LoopPair
 
-__all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate"]
+__all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
+           "sea_states_markdown", "replace_block", "README_BEGIN", "README_END"]  # fmt: skip
+
+README_BEGIN = "<!-- wavecat seastate: begin (make run writes this table) -->"
+README_END = "<!-- wavecat seastate: end -->"
 
 SYSTEMS = ("passive_comfort", "semi_active_comfort")
 """The pair of shipped systems the study runs (`LoopPair.read(names=SYSTEMS)`)."""
@@ -195,3 +199,39 @@ def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dic
                         f"{r.air.fraction:.6g}", r.air.events])  # fmt: skip
     paths.update(plot_seastate(study, out, stem, window=window))
     return paths
+
+
+def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
+    """One table of several sea states (the README's): per state and suspension the plain and ISO 2631-1 figures."""
+    first = studies[0]
+    lines = [
+        "| sea state (Hs, Tp) | suspension | RMS zs'' [m/s²] | a_w (Wk) [m/s²] | VDV [m/s^1.75] | MSDV [m/s^1.5] "
+        "| MSI 2 h [%] | in the air [%] | take-offs |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for st in studies:
+        for r in st.rows:
+            c = r.comfort
+            lines.append(f"| {st.code} ({st.sea.Hs:g} m, {st.sea.Tp:g} s) | {r.label} | {r.rms.acc:.3g} | {c.wrms:.3g} "
+                         f"| {c.vdv:.3g} | {c.msdv:.3g} | {c.msi:.3g} | {100 * r.air.fraction:.1f} "
+                         f"| {r.air.events} |")  # fmt: skip
+    s = first.sea
+    lines += ["", f"At {s.speed / KNOT:g} kn, heading {s.heading:g}° (full scale, Froude scale 1:{s.scale:g}), "
+              f"{first.stop_time - first.transient:g} s of model time after a {first.transient:g} s transient "
+              f"({first.rows[0].comfort.duration:.0f} s at full scale), wave seed {first.seed}; MSDV over that "
+              "time, MSI for 2 h at its weighted RMS."]  # fmt: skip
+    return "\n".join(lines)
+
+
+def replace_block(text: str, block: str, begin: str = README_BEGIN, end: str = README_END) -> str:
+    """`text` with what lies between the lines `begin` and `end` replaced by `block`.
+
+    Raises
+    ------
+    ValueError
+        If the markers are missing or out of order.
+    """
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"the markers {begin!r} and {end!r} are missing or out of order")
+    return text[: i + len(begin)] + "\n" + block.strip("\n") + "\n" + text[j:]

@@ -124,3 +124,25 @@ def test_cosim_fitness_with_a_comfort_objective_in_a_sea_state(systems_dir):
         msdv.append(indicators.comfort(d["vessel.zs_ddot"], 0.005, transient=1.0, time_scale=math.sqrt(5.0)).msdv)
     assert ev.fitness.objective == pytest.approx(msdv[1] / msdv[0], rel=1e-12)
     assert fit.baseline.measure == pytest.approx(msdv[0], rel=1e-12)
+
+
+def test_make_runs_table_goes_between_the_readme_markers(systems_dir, tmp_path):
+    from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END, replace_block
+
+    text = f"# x\n\n{README_BEGIN}\nold table\n{README_END}\n\nafter\n"
+    assert replace_block(text, "new\n") == f"# x\n\n{README_BEGIN}\nnew\n{README_END}\n\nafter\n"
+    with pytest.raises(ValueError, match="missing or out of order"):
+        replace_block(f"{README_END}\n{README_BEGIN}", "t")
+    readme = tmp_path / "README.md"
+    readme.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "seastate", "--state", "2", "3", "--stop-time",
+                        "3", "--transient", "1", "--systems", str(systems_dir), "--out", str(tmp_path), "--readme",
+                        str(readme)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    body = readme.read_text()
+    assert "old table" not in body and body.endswith(f"{README_END}\n\nafter\n")
+    rows = [line for line in body.splitlines() if line.startswith("| 2 (") or line.startswith("| 3 (")]
+    assert len(rows) == 6 and (tmp_path / "seastates.md").read_text().strip() in body
+    r = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "seastate", "--readme", str(tmp_path / "no.md"),
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--readme" in r.stderr
