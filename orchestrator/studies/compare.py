@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -44,6 +45,12 @@ class Comparison(NamedTuple):
     lyapunov: dict[str, Any]  #: {"passive", "controlled", "reduction_pct"} of the continuous model
     discrete: dict[str, Any]  #: the same for the exact co-simulated loop
     runs: dict[str, CosimResult]  #: "passive", "controlled"
+    e: tuple[float, float, float] = (math.nan, math.nan, math.nan)  #: the LQR weights of the controlled run
+
+    @property
+    def weights_label(self) -> str:
+        """'e = (e1, e2, e3)' to 4 digits, for titles: which weights the controlled run has."""
+        return "e = (" + ", ".join(f"{x:.4g}" for x in self.e) + ")"
 
     def as_dict(self) -> dict[str, Any]:
         def rms(r):
@@ -51,6 +58,7 @@ class Comparison(NamedTuple):
 
         return {
             "preset": self.preset,
+            "e": list(self.e),
             "schedule": self.schedule,
             "stop_time": self.stop_time,
             "transient": self.transient,
@@ -136,8 +144,9 @@ def compare_systems(
     passive, controlled = (indicator_rms(runs[k].data, transient) for k in ("passive", "controlled"))
     a = analyze(sc)
     reductions = reduction_pct(passive, controlled)
+    exact = _pack(*loops.exact(sc, schedule))
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
-                      _pack(a.passive, a.controlled), _pack(*loops.exact(sc, schedule)), runs)  # fmt: skip
+                      _pack(a.passive, a.controlled), exact, runs, sc.weights.e)  # fmt: skip
 
 
 def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:
@@ -161,7 +170,7 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
         for i in range(len(p["time"])):
             w.writerow([f"{p['time'][i]:.6f}", *(f"{p[k][i]:.9g}" for k in EQ19),
                         *(f"{c[k][i]:.9g}" for k in EQ19), f"{c['U'][i]:.9g}"])  # fmt: skip
-    plot_time_histories(p, c, paths["figure16"], window=(cmp.transient, cmp.transient + window),
-                        title=f"Figure 16 ({cmp.preset}, co-simulation, {cmp.schedule})")  # fmt: skip
+    title = f"Figure 16 ({cmp.preset}, {cmp.weights_label}, co-simulation, {cmp.schedule})"
+    plot_time_histories(p, c, paths["figure16"], window=(cmp.transient, cmp.transient + window), title=title)
     plot_comparison_bars(cmp, paths["figure17"])
     return paths

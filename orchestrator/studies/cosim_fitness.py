@@ -97,10 +97,10 @@ class CosimSettings:
             raise bad("objective", f"one of {', '.join(OBJECTIVES)}")
         if self.sea_state is not None:
             sea_state(self.sea_state)  # InvalidValue naming the codes
-            if not (math.isfinite(self.speed_kn) and 0 <= self.speed_kn <= 100):
-                raise bad("speed_kn", "in [0, 100] kn")
-            if not (math.isfinite(self.heading) and 0 <= self.heading <= 180):
-                raise bad("heading", "in [0, 180] deg")
+        if not (isinstance(self.speed_kn, int | float) and math.isfinite(self.speed_kn) and 0 <= self.speed_kn <= 100):
+            raise bad("speed_kn", "in [0, 100] kn")
+        if not (isinstance(self.heading, int | float) and math.isfinite(self.heading) and 0 <= self.heading <= 180):
+            raise bad("heading", "in [0, 180] deg")
         object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
         for o in self.overrides:
             if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):

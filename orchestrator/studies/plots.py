@@ -84,7 +84,7 @@ def plot_comparison_bars(cmp, path: Path) -> Path:
     ax.set_ylabel("RMS relative to passive")
     ax.set_ylim(0, 1.45)
     ax.legend(fontsize=8, loc="upper center", ncol=2)
-    ax.set_title(f"Figure 17 ({cmp.preset}): semi-active vs passive")
+    ax.set_title(f"Figure 17 ({cmp.preset}, {cmp.weights_label}): semi-active vs passive", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

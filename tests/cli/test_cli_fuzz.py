@@ -46,6 +46,7 @@ BASE = {
     ("pontoon", "curves"): [],
     ("pontoon", "compare"): ["--measured", str(REPO / "docs" / "data" / "compression_test_synthetic.csv")],
     ("pontoon", "lag-study"): ["--stop-time", "0.3", "--conductances", "1e-6"],
+    ("seastate",): ["--stop-time", "0.3", "--transient", "0.1"],
 }
 _RUNS = itertools.count()
 _NON_FINITE = re.compile(r"\b(nan|inf)\b", re.IGNORECASE)

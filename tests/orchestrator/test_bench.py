@@ -2,6 +2,7 @@
 
 import json
 
+from wavecat.orchestrator.cosim.registry import FMUS
 from wavecat.orchestrator.studies.bench import main
 
 
@@ -18,6 +19,6 @@ def test_bench_fmu_costs_against_the_null_fmu(fmu_dir, tmp_path):
     from wavecat.orchestrator.studies.bench import fmu_costs
 
     costs = fmu_costs(fmu_dir, n=50, reps=1)
-    assert set(costs) == {"NullSlave", "WaveSource", "PontoonGasSpring", "VesselPlant", "LqrController"}
+    assert set(costs) == {"NullSlave", *FMUS}  # every FMU of the registry
     assert costs["NullSlave"]["ratio_to_null"] == 1.0
     assert all(v["doStep_us"] > 0 and v["set_doStep_get_us"] > 0 for v in costs.values())

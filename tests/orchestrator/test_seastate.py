@@ -86,11 +86,28 @@ def test_cli_seastate_json_files_and_bad_options(systems_dir, tmp_path):
     assert out["model_scale"]["Hs_m"] == pytest.approx(0.88 / 5) and out["full_scale"]["speed_kn"] == pytest.approx(20)
     for key in ("json", "csv", "md", "spectrum", "weighted", "msdv"):
         assert (tmp_path / out["files"][key].split("/")[-1]).stat().st_size > 0, key
-    for bad, text in ((["--state", "7"], "--state 7: must be one of 2, 3, 4, 5, 6"),
-                      (["--heading", "sideways"], "--heading"), (["--speed-kn", "-3"], "--speed-kn -3"),
-                      (["--scale", "0"], "--scale 0")):  # fmt: skip
-        r = subprocess.run([*cmd, *bad, "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
-        assert r.returncode == 2 and r.stderr.count("\n") == 1 and text in r.stderr, (bad, r.stderr)
+
+
+BAD = [
+    (["--state", "7"], "--state 7: must be one of 2, 3, 4, 5, 6"),
+    (["--heading", "sideways"], "--heading"),
+    (["--speed-kn", "-3"], "--speed-kn -3"),
+    (["--scale", "0"], "--scale 0"),
+    (["--transient", "5", "--stop-time", "4"], "--transient 5 / --stop-time 4"),
+]
+
+
+@pytest.mark.parametrize("bad, text", BAD)
+def test_cli_seastate_bad_options_exit_2_with_one_line(bad, text, capsys, tmp_path):
+    from wavecat.orchestrator.cli import main
+
+    try:
+        code = main(["seastate", *bad, "--out", str(tmp_path)])
+    except SystemExit as exc:  # argparse's own check of --heading
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and text in err, err
+    assert not any(tmp_path.iterdir())  # nothing written
 
 
 def test_encounter_spectrum_of_the_study_sea_holds_its_variance():

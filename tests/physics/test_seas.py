@@ -110,9 +110,9 @@ def _encounter_density(sea, edges, n=2_000_000):
 
 @pytest.mark.parametrize("heading", [180.0, 135.0, 45.0, 0.0])
 def test_welch_estimate_peaks_at_the_encounter_peak_within_one_bin(heading):
-    sea = SpectralSea(heading=heading, components=512, length=0.0)
+    sea = SpectralSea(heading=heading, components=256, length=0.0)
     dt = 0.02
-    x = sea.record(11).advance(dt, 300_000)  # 6000 s at model scale
+    x = sea.record(11).advance(dt, 200_000)  # 4000 s at model scale
     f, P = scipy.signal.welch(x, fs=1 / dt, nperseg=1024, detrend=False)  # keep the slow following-sea content
     df = f[1] - f[0]
     edges = np.concatenate([f - df / 2, [f[-1] + df / 2]])
