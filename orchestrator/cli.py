@@ -571,7 +571,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from .cosim.shipped_systems import SYSTEMS_DIR
     from .cosim.ssp import SystemDescriptionError, read_system
     from .studies.cosim_fitness import CosimSettings
-    from .studies.executors import Interrupted
+    from .studies.executors import Interrupted, Stuck
     from .studies.optimize import OptimizeConfig, run_optimize
     from .studies.optimize_report import write_report
 
@@ -622,8 +622,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         return 130
     except (ValueError, SystemDescriptionError) as exc:
         raise _UsageError(_option_names(exc)) from None
-    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
-        print(f"wavecat optimize: error: {exc}", file=sys.stderr)
+    except RunFailed as exc:  # a co-simulation the command needs whole failed, or a worker is stuck: exit 1, one line
+        hint = f"; resume it: wavecat optimize --resume {out}" if isinstance(exc, Stuck) else ""
+        print(f"wavecat optimize: error: {exc}{hint}", file=sys.stderr)
         return 1
     if not result.evaluation.fitness.feasible:
         print(f"wavecat optimize: error: no feasible candidate in {result.evaluations} evaluations (every loop "

@@ -25,11 +25,32 @@ import numpy as np
 
 from wavecat.params import InvalidValue
 
+from ..cosim.master import RunFailed
 from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk, one_blas_thread
 
 
 class Interrupted(Exception):
     """Ctrl-C during a run: the last checkpoint is kept."""
+
+
+class Stuck(RunFailed):
+    """A batch of candidates whose workers did not answer within the batch's deadline (a worker hung,
+    or a Dask worker was lost without its future failing). The running generation is abandoned; the
+    checkpoint of the last finished one is kept."""
+
+
+GRACE = 120.0
+"""[s] Added to every batch's deadline: start-up of the workers' backends (FMU extraction), scheduling."""
+ANALYTIC_SECONDS = 10.0
+"""[s] The deadline's allowance per candidate of the analytic fitness (which takes milliseconds)."""
+
+
+def batch_deadline(spec: FitnessSpec, chunks: int, chunk_size: int, workers: int) -> float:
+    """How long a batch may take [s]: every chunk's candidates at their co-simulation timeout, in the rounds
+    that `workers` need for `chunks`, plus `GRACE`. A candidate's own co-simulation stops at its timeout,
+    so only a stuck or lost worker can exceed it."""
+    per = spec.cosim.timeout if spec.cosim is not None else ANALYTIC_SECONDS
+    return math.ceil(chunks / max(1, workers)) * chunk_size * per + GRACE
 
 
 class Sigint:
@@ -114,7 +135,13 @@ class Executor:
             self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
                                             initargs=(os.getpid(),))  # fmt: skip
 
-    def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: Sigint, on_done: Callable[[int], None]) -> list:
+    def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: Sigint, on_done: Callable[[int], None],
+                 deadline: float | None = None) -> list:  # fmt: skip
+        """The evaluations of the rows of E, in order; `on_done(n)` after every n finished.
+
+        With workers, the batch must finish within `deadline` seconds (default `batch_deadline`),
+        or `Stuck` is raised and the workers are stopped.
+        """
         m = E.shape[0]
         if self.pool is None and self.client is None:
             out = []
@@ -132,8 +159,15 @@ class Executor:
         index = {id(f): i for i, f in enumerate(futures)}
         results: list = [None] * len(chunks)
         pending = set(futures)
+        limit = deadline if deadline is not None else batch_deadline(spec, len(chunks), size, self.workers)
+        ends = time.monotonic() + limit
         try:
             while pending:
+                if time.monotonic() > ends:
+                    self._stuck = True
+                    raise Stuck("a generation", f"{len(pending)} of {len(chunks)} chunks of candidates did not come "
+                                f"back within {limit:.0f} s: a worker is stuck or lost (the checkpoint of the last "
+                                "finished generation is kept)")  # fmt: skip
                 if self.client is not None:  # Dask futures: poll (no default client to wait on)
                     done = {f for f in pending if f.done()}
                     if not done:
@@ -153,7 +187,10 @@ class Executor:
 
     def close(self) -> None:
         if self.pool is not None:
-            self.pool.shutdown(wait=True, cancel_futures=True)
+            if getattr(self, "_stuck", False):  # a stuck worker would never join: stop them all
+                for proc in list(getattr(self.pool, "_processes", {}).values()):
+                    proc.terminate()
+            self.pool.shutdown(wait=not getattr(self, "_stuck", False), cancel_futures=True)
             self.pool = None
         if self.client is not None:
             self.client.close()

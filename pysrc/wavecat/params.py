@@ -92,19 +92,8 @@ class InvalidValue(ValueError):
 
 
 class ParameterError(InvalidValue):
-    """A parameter value outside its valid interval.
-
-    Attributes
-    ----------
-    field : str
-        Name of the offending field (e.g. ``"ms"``).
-    value : float
-        The rejected value.
-    valid : Interval
-        The valid interval of the field.
-    unit : str
-        SI unit of the field.
-    """
+    """A parameter value outside its valid interval: an `InvalidValue` (field, value, rule, unit) that
+    also names the table it belongs to (``owner``, e.g. ``"VesselParams"``) and the interval (``valid``)."""
 
     def __init__(self, owner: str, field: str, value: Any, valid: Interval, unit: str):
         self.owner, self.valid = owner, valid

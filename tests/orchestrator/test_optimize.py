@@ -334,3 +334,36 @@ def _running(pid: str) -> bool:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
     except OSError:
         return False
+
+
+@dataclasses.dataclass(frozen=True)
+class _HangingSpec:
+    """A backend whose evaluations never come back (a stuck worker)."""
+
+    cosim: None = None
+
+    def build(self):
+        def hang(E):
+            time.sleep(600)
+
+        return hang
+
+
+def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_stop():
+    from wavecat.orchestrator.cosim.master import RunFailed
+    from wavecat.orchestrator.studies.executors import Executor, Sigint, Stuck, batch_deadline
+
+    assert batch_deadline(_HangingSpec(), chunks=8, chunk_size=3, workers=2) == 4 * 3 * 10.0 + 120.0
+    ex = Executor(workers=2)
+    started = time.perf_counter()
+    try:
+        with pytest.raises(Stuck) as err, Sigint() as sigint:
+            ex.evaluate(_HangingSpec(), np.ones((4, 3)), sigint, lambda n: None, deadline=1.0)
+        assert isinstance(err.value, RunFailed) and "did not come back within 1 s" in str(err.value)
+        procs = list(ex.pool._processes.values())
+    finally:
+        ex.close()
+    assert time.perf_counter() - started < 15.0  # neither the batch nor the close waited for the workers
+    for p in procs:
+        p.join(timeout=5)
+        assert not p.is_alive()
