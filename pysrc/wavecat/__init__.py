@@ -6,16 +6,22 @@ Control of Flexible Pontoon", 2023); each module's docstring lists the equations
 
 - `wavecat.params`   Table 1, eq (3) and eq (14)-(15) parameters, validation
 - `wavecat.plant`    eqs (2)-(4): state-space model
-- `wavecat.waves`    eq (3): filtered white noise, exact discretisation
+- `wavecat.waves`    the wave models: eq (3) filtered white noise (exact discretisation) and
+  irregular seas from a spectrum (`SpectralSea`), behind one interface (`WaveModel`)
+- `wavecat.spectra`  Pierson-Moskowitz and JONSWAP spectra, encounter frequency, Froude scale,
+  sea states 2-6 (beyond the paper)
 - `wavecat.lqr`      eqs (14)-(18): LQR design
-- `wavecat.analysis` Lyapunov RMS, reductions, eqs (19)-(21) fitness, Figure 3 sweep
+- `wavecat.analysis` Lyapunov RMS, reductions, eqs (19)-(21) fitness and its objectives, Figure 3 sweep
+- `wavecat.indicators` the indicators (acc, travel, pontoon, U) in one table; ISO 2631-1 comfort
+  and motion sickness measures at full scale; the time the pontoon spends in the air
+- `wavecat.iso2631`  ISO 2631-1 frequency weightings Wk and Wf as the standard's filters
 - `wavecat.timedomain` time-domain cross-check of the model (exact ZOH): `timedomain.simulate`; a
   co-simulation of FMUs is `wavecat.orchestrator.cosim.master.simulate_system` (``wavecat simulate``)
 - `wavecat.gasspring` section 3, eqs (5)-(13): the inflatable pontoon as a gas spring
 - `wavecat.actuator` Figure 13: the pneumatic semi-active actuator (valve, ISO 6358 flow)
 - `wavecat.pontoon`  the pontoon on the pontoon mass: linear or gas, with its ideal or pneumatic actuator
 - `wavecat.sampled`  the co-simulated loop as an exact discrete-time system
-- `wavecat.presets`  `paper-as-printed` and `paper-reported` scenarios
+- `wavecat.presets`  `paper-as-printed` and `paper-reported` scenarios, the GA optima (`TUNED_WEIGHTS`)
 - `wavecat.ga`       section 4.3, Table 2: genetic algorithm with MATLAB `ga` semantics
 - `wavecat.tuning`   the tuning problem: search spaces, analytic fitness, differential evolution
 
@@ -34,18 +40,24 @@ from .analysis import (
     stationary_covariance,
     stationary_rms,
 )
+from .indicators import INDICATORS, Comfort, comfort
 from .lqr import LqrResult, lqr_design, lqr_weights
-from .params import Interval, LqrWeights, ParameterError, Scenario, VesselParams, WaveParams
+from .params import Interval, InvalidValue, LqrWeights, ParameterError, Scenario, VesselParams, WaveParams
 from .plant import OUTPUTS, STATES, PlantModel, state_space
-from .presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, fit_reported, get_preset
-from .waves import WaveGenerator
+from .presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, TUNED_WEIGHTS, fit_reported, get_preset
+from .spectra import SEA_STATES
+from .waves import WAVE_MODELS, FilteredWhiteNoise, SpectralSea, WaveGenerator, WaveModel
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Analysis",
+    "Comfort",
+    "FilteredWhiteNoise",
     "Fitness",
+    "INDICATORS",
     "Interval",
+    "InvalidValue",
     "KpSweep",
     "LqrResult",
     "LqrWeights",
@@ -56,12 +68,18 @@ __all__ = [
     "REPORTED_FITNESS",
     "REPORTED_REDUCTION_PCT",
     "RmsResult",
+    "SEA_STATES",
     "STATES",
     "Scenario",
+    "SpectralSea",
+    "TUNED_WEIGHTS",
     "VesselParams",
+    "WAVE_MODELS",
     "WaveGenerator",
+    "WaveModel",
     "WaveParams",
     "analyze",
+    "comfort",
     "fit_reported",
     "fitness",
     "get_preset",

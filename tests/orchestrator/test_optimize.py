@@ -367,3 +367,18 @@ def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_sto
     for p in procs:
         p.join(timeout=5)
         assert not p.is_alive()
+
+
+def test_the_stored_ga_optima_beat_the_papers_weights_in_the_gas_own_fitness(systems_dir):
+    """presets.TUNED_WEIGHTS are the cosim GA's optima (make run reproduces them): in that fitness they are
+    feasible and better than the paper's e, for both presets."""
+    from wavecat.presets import TUNED_WEIGHTS
+
+    settings = CosimSettings(systems_dir=str(systems_dir))  # the GA's defaults: 5 ms / 10 ms, 50 s
+    for preset, e in TUNED_WEIGHTS.items():
+        fit = CosimFitness(PRESETS[preset], settings)
+        try:
+            tuned, paper = fit.evaluate(e), fit.evaluate(PRESETS[preset].weights.e)
+        finally:
+            fit.close()
+        assert tuned.fitness.feasible and tuned.value < paper.value, (preset, tuned.value, paper.value)
