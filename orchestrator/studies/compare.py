@@ -21,9 +21,10 @@ import numpy as np
 
 from wavecat import indicators
 from wavecat.analysis import RmsResult, analyze, reduction_pct
-from wavecat.indicators import EQ19
+from wavecat.indicators import EQ19, AirTime
 from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
+from wavecat.waves import WaveModel
 
 from ..cosim.master import CosimResult, RunFailed, simulate_system
 from ..cosim.shipped_systems import WAVE_SEED
@@ -46,6 +47,8 @@ class Comparison(NamedTuple):
     discrete: dict[str, Any]  #: the same for the exact co-simulated loop
     runs: dict[str, CosimResult]  #: "passive", "controlled"
     e: tuple[float, float, float] = (math.nan, math.nan, math.nan)  #: the LQR weights of the controlled run
+    sea: WaveModel | None = None  #: the wave (None: eq 3 of the scenario)
+    air: dict[str, AirTime] | None = None  #: time in the air after the transient, "passive", "controlled"
 
     @property
     def weights_label(self) -> str:
@@ -69,6 +72,8 @@ class Comparison(NamedTuple):
             "lyapunov": self.lyapunov,
             "discrete": self.discrete,
             "wall_seconds": {k: r.wall_seconds for k, r in self.runs.items()},
+            "sea": None if self.sea is None else {"model": self.sea.kind, **self.sea.parameters()},
+            "air": None if self.air is None else {k: a._asdict() for k, a in self.air.items()},
         }
 
 
@@ -111,6 +116,7 @@ def compare_systems(
     seed: int = WAVE_SEED,
     overrides: dict[str, dict[str, Any]] | None = None,
     passive_overrides: dict[str, dict[str, Any]] | None = None,
+    sea: WaveModel | None = None,
 ) -> Comparison:
     """Co-simulate the passive and the semi-active system with `scenario`'s parameters on the same wave.
 
@@ -125,6 +131,8 @@ def compare_systems(
         Label of the result and its files (default: the scenario's name).
     seed : int
         The wave FMU's seed, the same for both runs (common random numbers).
+    sea : WaveModel, optional
+        The wave (default: eq 3 with the scenario's f0, G0, v); the exact predictions are of eq 3.
     overrides, passive_overrides : dict, optional
         Start values {component: {variable: value}} for both systems; `passive_overrides`, if
         given, replaces them for the passive one.
@@ -136,7 +144,7 @@ def compare_systems(
     runs: dict[str, CosimResult] = {}
     for key, controlled in (("passive", False), ("controlled", True)):
         chosen = overrides if controlled or passive_overrides is None else passive_overrides
-        values = loops.start_values(sc, controlled, seed=seed, overrides=chosen)
+        values = loops.start_values(sc, controlled, seed=seed, overrides=chosen, sea=sea)
         system = loops.system(controlled)
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
@@ -145,8 +153,13 @@ def compare_systems(
     a = analyze(sc)
     reductions = reduction_pct(passive, controlled)
     exact = _pack(*loops.exact(sc, schedule))
+    threshold = indicators.static_deflection(sc.vessel)
+    air = {}
+    for k, r in runs.items():
+        s = indicator_series(r.data)
+        air[k] = indicators.air_time(s["pontoon"][s["time"] >= transient], threshold)
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
-                      _pack(a.passive, a.controlled), exact, runs, sc.weights.e)  # fmt: skip
+                      _pack(a.passive, a.controlled), exact, runs, sc.weights.e, sea, air)  # fmt: skip
 
 
 def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:

@@ -90,9 +90,14 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         cmp = compare_systems(tuned, loops=LoopPair.read(cfg.cosim.systems_dir), name=cfg.preset,
                               stop_time=report_stop_time, transient=min(5.0, 0.1 * report_stop_time),
                               seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
-                              passive_overrides=cfg.cosim.overrides_for(False))  # fmt: skip
+                              passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea())  # fmt: skip
         for k, p in write_comparison(cmp, out).items():
             paths[k if k.startswith("figure") else f"compare_{k}"] = p
+        a, b = cmp.air["passive"], cmp.air["controlled"]
+        paths["markdown"].write_text(paths["markdown"].read_text() + (
+            f"\nFigures 16-17 ({report_stop_time:g} s at 1 ms): the pontoon is out of the water (zu − w above "
+            f"{1e3 * a.static_deflection:.1f} mm) {100 * b.fraction:.2f} % of the time at the optimum, {b.events} "
+            f"take-offs (passive: {100 * a.fraction:.2f} %, {a.events}).\n"))  # fmt: skip
     return paths
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from wavecat.analysis import analyze
+from wavecat.indicators import EQ19, INDICATORS
 from wavecat.params import LqrWeights
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT
 
@@ -13,9 +14,11 @@ __all__ = ["results_markdown", "coupling_markdown", "ga_markdown"]
 
 def results_markdown() -> str:
     """Passive vs LQR table of section 5 for every preset, beside the paper's reported values."""
+    acc, travel, pontoon = (INDICATORS[k] for k in EQ19)
     lines = [
-        "| scenario | R | f0 [Hz] | RMS zs'' passive → LQR [m/s²] | RMS zs−zu [mm] | RMS zu−w [mm] "
-        "| reduction acc / travel / pontoon [%] | fitness (19) |",
+        f"| scenario | R | f0 [Hz] | RMS {acc.symbol} passive → LQR [{acc.pretty_unit}] | RMS {travel.symbol} "
+        f"[{travel.plot_unit}] | RMS {pontoon.symbol} [{pontoon.plot_unit}] | reduction {' / '.join(EQ19)} [%] "
+        "| fitness (19) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, sc in PRESETS.items():

@@ -163,3 +163,20 @@ def test_make_runs_table_goes_between_the_readme_markers(systems_dir, tmp_path):
     r = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "seastate", "--readme", str(tmp_path / "no.md"),
                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=60)  # fmt: skip
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--readme" in r.stderr
+
+
+def test_compare_in_a_sea_state_reports_the_time_in_the_air(systems_dir):
+    from wavecat.orchestrator.studies.compare import compare_systems
+    from wavecat.orchestrator.studies.loops import LoopPair
+
+    sea = SpectralSea.from_sea_state(3, heading=135.0)
+    cmp = compare_systems(loops=LoopPair.read(systems_dir), stop_time=4.0, transient=1.0, sea=sea, seed=4)
+    d = cmp.runs["passive"].data
+    assert np.allclose(d["wave.w"], sea.record(4).at(d["time"]), rtol=0, atol=1e-12)
+    for key, run in cmp.runs.items():
+        s = run.data
+        keep = s["time"] >= 1.0
+        want = indicators.air_time((s["vessel.zu"] - s["wave.w"])[keep], indicators.static_deflection(
+            PRESETS["paper-as-printed"].vessel))  # fmt: skip
+        assert cmp.air[key] == want
+    assert cmp.as_dict()["sea"]["model"] == "spectral" and cmp.as_dict()["air"]["controlled"]["events"] >= 0
