@@ -189,6 +189,16 @@ def _heading(text: str) -> float:
     return value
 
 
+def _sea_state(text: str) -> int:
+    """--state / --sea-state: a code (4, ss4) or a name (moderate), as its code."""
+    from wavecat.spectra import sea_state
+
+    try:
+        return sea_state(text).code
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{text}: must be {getattr(exc, 'rule', exc)}") from None
+
+
 def _add_seastate_parser(sub) -> None:
     from wavecat.spectra import DEFAULT_SCALE, SEA_STATES
 
@@ -199,8 +209,9 @@ def _add_seastate_parser(sub) -> None:
         "sea state met at a speed and heading (full scale, Froude-scaled to the model): passive, the paper's LQR "
         "and the GA optimum, on one wave record; table, CSV, JSON and plots.",
     )
-    codes = ", ".join(f"{c} (Hs {s.Hs:g} m, Tp {s.Tp:g} s)" for c, s in SEA_STATES.items())
-    p.add_argument("--state", type=int, nargs="+", default=[4], help=f"sea state code(s): {codes} (default 4)")
+    codes = ", ".join(f"{c} {s.name} (Hs {s.Hs:g} m, Tp {s.Tp:g} s)" for c, s in SEA_STATES.items())
+    p.add_argument("--state", type=_sea_state, nargs="+", default=[4],
+                   help=f"sea state code(s) or name(s): {codes} (default 4)")  # fmt: skip
     p.add_argument("--speed-kn", type=_finite, default=30.0, help="full-scale speed [kn] (default 30)")
     p.add_argument("--heading", type=_heading, default=180.0,
                    help="degrees (180 head, 135 bow, 90 beam, 45 quartering, 0 following seas) or the name "
@@ -498,10 +509,11 @@ def _add_optimize_parser(sub) -> None:
                         "ratio); the constraints of eq (21) hold in every case (default eq19)")  # fmt: skip
     g.add_argument(
         "--sea-state",
-        type=int,
+        type=_sea_state,
         default=None,
         metavar="CODE",
-        help="the candidates' wave: a sea state code (2-6, spectral, full scale) instead of eq (3)",
+        help="the candidates' wave: a sea state code or name (2-6, smooth ... very rough; spectral, full scale) "
+        "instead of eq (3)",
     )
     g.add_argument("--speed-kn", type=_finite, default=30.0, help="with --sea-state: full-scale speed [kn] (30)")
     g.add_argument("--heading", type=_heading, default=180.0,

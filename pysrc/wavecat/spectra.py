@@ -79,6 +79,7 @@ class SeaState(NamedTuple):
     """One sea state code at full scale."""
 
     code: int
+    name: str  #: the WMO sea state name
     description: str
     Hs: float  #: significant wave height [m] (mean of the code's range)
     Tp: float  #: most probable modal (peak) period [s]
@@ -87,22 +88,33 @@ class SeaState(NamedTuple):
 SEA_STATES: dict[int, SeaState] = {
     s.code: s
     for s in (
-        SeaState(2, "smooth (wavelets), Hs 0.1-0.5 m", 0.3, 7.5),
-        SeaState(3, "slight, Hs 0.5-1.25 m", 0.88, 7.5),
-        SeaState(4, "moderate, Hs 1.25-2.5 m", 1.88, 8.8),
-        SeaState(5, "rough, Hs 2.5-4 m", 3.25, 9.7),
-        SeaState(6, "very rough, Hs 4-6 m", 5.0, 12.4),
+        SeaState(2, "smooth", "smooth (wavelets), Hs 0.1-0.5 m", 0.3, 7.5),
+        SeaState(3, "slight", "slight, Hs 0.5-1.25 m", 0.88, 7.5),
+        SeaState(4, "moderate", "moderate, Hs 1.25-2.5 m", 1.88, 8.8),
+        SeaState(5, "rough", "rough, Hs 2.5-4 m", 3.25, 9.7),
+        SeaState(6, "very rough", "very rough, Hs 4-6 m", 5.0, 12.4),
     )
 }
 """Sea state codes 2-6, open ocean North Atlantic (NATO STANAG 4154, after Lee and Bales 1984)."""
 
 
-def sea_state(code: int) -> SeaState:
-    """The sea state `code`; `InvalidValue` naming the known codes otherwise."""
+def sea_state(code: int | str) -> SeaState:
+    """The sea state by code (4, "4", "ss4") or name ("moderate"); `InvalidValue` naming the known ones otherwise."""
+    if isinstance(code, str):
+        text = code.strip().lower()
+        by_name = {s.name: s for s in SEA_STATES.values()}
+        if text in by_name:
+            return by_name[text]
+        text = text.removeprefix("ss")
+    else:
+        text = code
     try:
-        return SEA_STATES[int(code)]
+        if isinstance(text, bool) or float(text) != int(float(text)):
+            raise ValueError
+        return SEA_STATES[int(float(text))]
     except (KeyError, TypeError, ValueError):
-        raise InvalidValue("sea state", code, f"one of {', '.join(map(str, SEA_STATES))}") from None
+        known = ", ".join(f"{c} ({s.name})" for c, s in SEA_STATES.items())
+        raise InvalidValue("sea state", code, f"one of {known}") from None
 
 
 def _check(name: str, value: float, unit: str, lo: float = 0.0) -> float:

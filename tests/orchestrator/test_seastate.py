@@ -89,7 +89,7 @@ def test_cli_seastate_json_files_and_bad_options(systems_dir, tmp_path):
 
 
 BAD = [
-    (["--state", "7"], "--state 7: must be one of 2, 3, 4, 5, 6"),
+    (["--state", "7"], "--state: 7: must be one of 2 (smooth), 3 (slight), 4 (moderate), 5 (rough), 6 (very rough)"),
     (["--heading", "sideways"], "--heading"),
     (["--speed-kn", "-3"], "--speed-kn -3"),
     (["--scale", "0"], "--scale 0"),

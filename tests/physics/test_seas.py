@@ -55,8 +55,12 @@ def test_bad_spectrum_parameters_name_the_field():
         spectra.pierson_moskowitz([1.0], -1.0, 8.0)
     with pytest.raises(InvalidValue, match="gamma = 0.5 is invalid"):
         spectra.jonswap([1.0], 1.0, 8.0, gamma=0.5)
-    with pytest.raises(InvalidValue, match="sea state = 9 is invalid: must be one of 2, 3, 4, 5, 6"):
+    with pytest.raises(InvalidValue, match=r"sea state = 9 is invalid: must be one of 2 \(smooth\), 3 \(slight\)"):
         spectra.sea_state(9)
+    assert spectra.sea_state("moderate") == spectra.sea_state("ss4") == spectra.sea_state("4") == spectra.sea_state(4)
+    for bad in ("4.5", "heavy", True, None):
+        with pytest.raises(InvalidValue):
+            spectra.sea_state(bad)
     with pytest.raises(InvalidValue, match="SpectralSea.heading"):
         SpectralSea(heading=270.0)
     with pytest.raises(InvalidValue, match="components = 100.5"):
