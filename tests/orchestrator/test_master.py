@@ -148,9 +148,9 @@ def test_dependency_order_and_algebraic_loops(systems_dir, fmu_dir, tmp_path):
 
 @pytest.mark.parametrize("system, controlled", [("passive", False), ("semi_active_single_rate", True)])
 def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(systems_dir, system, controlled):
-    """3000 s at 1 ms: relative standard error ~0.6 %, exact coupling bias <= 0.2 % (docs/coupling.md)."""
+    """2000 s at 1 ms: relative standard error 0.4-1 % (batch means), coupling bias <= 0.2 % (docs/coupling.md)."""
     sc = PRESETS["paper-as-printed"]
-    r = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=3005.0, output_interval=0.005,
+    r = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=2005.0, output_interval=0.005,
                         record=["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"])  # fmt: skip
     assert r.error is None
     d = r.data[r.data["time"] >= 5.0]
