@@ -54,29 +54,28 @@ class ComfortMeter(TableSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._meter = None
+        self._show()
 
     def initialize(self):
         self._meter = RunningComfort(math.sqrt(self.scale), self.exposure)
+        self._show()
         return None
 
     def step(self, t, h):
         self._meter.step(self.acc, h)
+        self._show()
 
-    def _measure(self, name):
+    def _show(self) -> None:
+        """Set the outputs from the meter, once per step (before the first step the doses are 0)."""
         if self._meter is None:
-            return 0.0
-        if name in ("a_wk", "a_wf"):
-            return getattr(self._meter, name)
-        value = getattr(self._meter.measures(), name)
-        return 0.0 if math.isnan(value) else value  # before the first step: no dose yet
-
-    a_wk = property(lambda self: self._measure("a_wk"))
-    a_wf = property(lambda self: self._measure("a_wf"))
-    wrms = property(lambda self: self._measure("wrms"))
-    wrms_f = property(lambda self: self._measure("wrms_f"))
-    msdv = property(lambda self: self._measure("msdv"))
-    vdv = property(lambda self: self._measure("vdv"))
-    msi = property(lambda self: self._measure("msi"))
+            for name, _, _ in _OUTPUTS:
+                setattr(self, name, 0.0)
+            return
+        self.a_wk, self.a_wf = self._meter.a_wk, self._meter.a_wf
+        m = self._meter.measures()
+        for name in ("wrms", "wrms_f", "msdv", "vdv", "msi"):
+            value = getattr(m, name)
+            setattr(self, name, 0.0 if math.isnan(value) else value)
 
     def internal_state(self):
         return {"meter": None if self._meter is None else self._meter.get_state()}
@@ -84,6 +83,7 @@ class ComfortMeter(TableSlave):
     def restore_internal_state(self, state):
         if state["meter"] is None:
             self._meter = None
-            return
-        self._meter = RunningComfort(math.sqrt(self.scale), self.exposure)
-        self._meter.set_state(state["meter"])
+        else:
+            self._meter = RunningComfort(math.sqrt(self.scale), self.exposure)
+            self._meter.set_state(state["meter"])
+        self._show()

@@ -145,17 +145,17 @@ def param(name: str, start: Any = None, source: Any = None, field: str | None = 
     """
     if source is None:
         row = next(r for r in field_info() if r["name"] == name)
-    else:
-        f = next(f for f in dataclasses.fields(source) if f.name == (field or name))
-        row = {"default": f.default, "unit": f.metadata["unit"], "doc": f.metadata["doc"], "valid": f.metadata["valid"]}
-    start = row["default"] if start is None else start
-    return Var(name, "parameter", unit=row["unit"], description=row["doc"], start=start, valid=row["valid"])
+        return Var(name, "parameter", unit=row["unit"], description=row["doc"],
+                   start=row["default"] if start is None else start, valid=row["valid"])  # fmt: skip
+    f = next(f for f in dataclasses.fields(source) if f.name == (field or name))
+    return field_param(f, name=name, start=start)
 
 
-def field_param(f: dataclasses.Field) -> Var:
+def field_param(f: dataclasses.Field, name: str | None = None, start: Any = None) -> Var:
     """A Real parameter row from one field of a wavecat parameter table (its metadata: unit, doc, valid)."""
     m = f.metadata
-    return Var(f.name, "parameter", unit=m["unit"], description=m["doc"], start=f.default, valid=m["valid"])
+    return Var(name or f.name, "parameter", unit=m["unit"], description=m["doc"],
+               start=f.default if start is None else start, valid=m["valid"])  # fmt: skip
 
 
 class TableSlave(Fmi2Slave):

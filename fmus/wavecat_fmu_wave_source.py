@@ -8,7 +8,7 @@ vessel's speed and heading). Every model's parameters are declared from its fiel
 from pythonfmu import DefaultExperiment
 
 from wavecat.params import Interval
-from wavecat.waves import WAVE_MODELS, wave_model, wave_rate
+from wavecat.waves import WAVE_MODELS, wave_model
 
 from wavecat_fmu_support import TableSlave, Var, field_param
 
@@ -82,7 +82,7 @@ class WaveSource(TableSlave):
             return f"random_start = false (w(0) = w_start) is for model eq3 only; model = {self.model!r}"
         self._gen = model.record(int(self.seed), w0=None if self.random_start else float(self.w_start))
         self.w = self._gen.w
-        self.w_dot = -wave_rate(model.wave) * self.w if self.model == "eq3" else self._gen.rate(0.0)
+        self.w_dot = self._gen.rate()  # eq 3: its drift; a spectral sea: the exact derivative
         return None
 
     def step(self, t, h):

@@ -231,7 +231,6 @@ def _add_seastate_parser(sub) -> None:
 
 
 def _cmd_seastate(args: argparse.Namespace) -> int:
-    from wavecat.spectra import SEA_STATES
 
     from .cosim.master import RunFailed
     from .studies.seastate import (
@@ -243,9 +242,6 @@ def _cmd_seastate(args: argparse.Namespace) -> int:
         write_seastate,  # fmt: skip
     )
 
-    for code in args.state:
-        if code not in SEA_STATES:
-            raise _UsageError(f"--state {code}: must be one of {', '.join(map(str, SEA_STATES))}")
     if not 0 <= args.speed_kn <= 100:
         raise _UsageError(f"--speed-kn {args.speed_kn:g}: must be in [0, 100] kn")
     if not 1e-3 <= args.scale <= 1e3:

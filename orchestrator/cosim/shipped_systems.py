@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
-from wavecat.waves import SpectralSea, WaveModel
+from wavecat.waves import FilteredWhiteNoise, SpectralSea, WaveModel
 
 from .registry import by_component
 from .ssp import write_ssd
@@ -45,8 +45,7 @@ def _source(fmu_prefix: str, component: str) -> str:
 
 def _wave_parameters(scenario: Scenario, sea: WaveModel | None) -> dict[str, Any]:
     if sea is None:  # the paper's eq (3) with the scenario's f0, G0, v (the .ssd files keep model at its default)
-        w = scenario.wave
-        return {"f0": w.f0, "G0": w.G0, "v": w.v}
+        return FilteredWhiteNoise(scenario.wave).parameters()
     return {"model": sea.kind, **sea.parameters()}
 
 

@@ -141,8 +141,7 @@ class CosimSettings:
             return None
         sea = self.sea()
         scale = sea.scale if sea is not None else DEFAULT_SCALE
-        dt = float(data["time"][1] - data["time"][0])
-        c = comfort(data["vessel.zs_ddot"], dt, transient=self.transient, time_scale=math.sqrt(scale))
+        c = comfort(data["vessel.zs_ddot"], self.base_step, transient=self.transient, time_scale=math.sqrt(scale))
         return float(getattr(c, self.objective))
 
 

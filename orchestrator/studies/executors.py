@@ -120,6 +120,7 @@ class Executor:
             raise InvalidValue("workers", workers, f"an integer in [1, {MAX_WORKERS}]")
         self.workers, self.scheduler = workers, scheduler
         self.pool = self.client = None
+        self._stuck = False  #: a batch ran out of time: the pool's workers are stopped, not joined
         if scheduler is not None:
             try:
                 from distributed import Client
@@ -180,17 +181,24 @@ class Executor:
                 pending -= set(done)
                 sigint.check()
         except BaseException:
-            for f in pending:
-                f.cancel()
+            if not (self._stuck and self.pool is not None):  # a broken pool fails its own futures (`close`)
+                for f in pending:
+                    f.cancel()
             raise
         return [ev for chunk in results for ev in chunk]
 
     def close(self) -> None:
         if self.pool is not None:
-            if getattr(self, "_stuck", False):  # a stuck worker would never join: stop them all
-                for proc in list(getattr(self.pool, "_processes", {}).values()):
+            if self._stuck:  # a stuck worker would never join: stop them all (SIGTERM: they remove their
+                procs = list(getattr(self.pool, "_processes", {}).values())  # extractions; SIGKILL if they hang)
+                for proc in procs:
                     proc.terminate()
-            self.pool.shutdown(wait=not getattr(self, "_stuck", False), cancel_futures=True)
+                for proc in procs:
+                    proc.join(timeout=2.0)
+                    if proc.is_alive():
+                        proc.kill()
+                        proc.join(timeout=2.0)
+            self.pool.shutdown(wait=not self._stuck, cancel_futures=not self._stuck)
             self.pool = None
         if self.client is not None:
             self.client.close()

@@ -80,24 +80,24 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
             "mean_feasible": result.mean_feasible.tolist(),
         },  # fmt: skip
     }
-    paths["json"].write_text(json.dumps(report, indent=2))
-    paths["markdown"].write_text(report_markdown(report))
-    plot_convergence(result.best, result.mean_feasible, paths["figure15"], penalty=PENALTY,
-                     title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip
+    cmp = None
     if figures and ev.rms is not None:  # no figures of a candidate that failed
-        from .compare import compare_systems, write_comparison
+        from .compare import compare_systems
 
         cmp = compare_systems(tuned, loops=LoopPair.read(cfg.cosim.systems_dir), name=cfg.preset,
                               stop_time=report_stop_time, transient=min(5.0, 0.1 * report_stop_time),
                               seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
                               passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea())  # fmt: skip
+        report["figures_air"] = {"stop_time": report_stop_time, **{k: a._asdict() for k, a in cmp.air.items()}}
+    paths["json"].write_text(json.dumps(report, indent=2))
+    paths["markdown"].write_text(report_markdown(report))
+    plot_convergence(result.best, result.mean_feasible, paths["figure15"], penalty=PENALTY,
+                     title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip
+    if cmp is not None:
+        from .compare import write_comparison
+
         for k, p in write_comparison(cmp, out).items():
             paths[k if k.startswith("figure") else f"compare_{k}"] = p
-        a, b = cmp.air["passive"], cmp.air["controlled"]
-        paths["markdown"].write_text(paths["markdown"].read_text() + (
-            f"\nFigures 16-17 ({report_stop_time:g} s at 1 ms): the pontoon is out of the water (zu − w above "
-            f"{1e3 * a.static_deflection:.1f} mm) {100 * b.fraction:.2f} % of the time at the optimum, {b.events} "
-            f"take-offs (passive: {100 * a.fraction:.2f} %, {a.events}).\n"))  # fmt: skip
     return paths
 
 
@@ -146,6 +146,12 @@ def report_markdown(report: dict[str, Any]) -> str:
         f"| paper reported | {a['paper_reported']:.5f} |",
         "",
     ]
+    air = report.get("figures_air")
+    if air:
+        a, b = air["passive"], air["controlled"]
+        lines += [f"Figures 16-17 ({air['stop_time']:g} s at 1 ms): the pontoon is out of the water (zu − w above "
+                  f"{1e3 * a['static_deflection']:.1f} mm) {100 * b['fraction']:.2f} % of the time at the optimum, "
+                  f"{b['events']} take-offs (passive: {100 * a['fraction']:.2f} %, {a['events']}).", ""]  # fmt: skip
     if report.get("sea_state") is not None:
         lines += ["The run's RMS and objective are of the sea state; the exact (Lyapunov, loop) values are of the "
                   "preset's wave of eq (3), which the LQR is designed on.", ""]  # fmt: skip

@@ -12,7 +12,6 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from wavecat.analysis import KpSweep  # noqa: E402
 from wavecat.indicators import EQ19, INDICATORS  # noqa: E402
-from wavecat.params import G  # noqa: E402
 from wavecat.spectra import KNOT  # noqa: E402
 
 __all__ = ["plot_kp_sweep", "plot_seastate"]
@@ -226,18 +225,11 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     ts = float(np.sqrt(sea.scale))  # full-scale time per model-scale time
     paths = {k: out / f"{stem}_{k}.png" for k in ("spectrum", "weighted", "msdv")}
     # (1) the spectrum at encounter frequency (full scale) beside the spectrum in absolute frequency
-    _, tp, _ = sea.model_scale
-    fe_max = 4.0 / tp * (1.0 + (sea.speed / np.sqrt(sea.scale)) * 2 * np.pi / tp / G)
-    edges = np.linspace(0.0, fe_max, 301)
-    mid = 0.5 * (edges[1:] + edges[:-1])
-    dens = sea.encounter_spectrum(edges)
-    w = 2 * np.pi * mid
-    absolute = sea.spectrum(w) * sea.length_factor(w) ** 2 * 2 * np.pi  # per Hz
+    f_hi = 4.0 * max(sea.encounter_peak_hz(), 1.0 / sea.Tp)
+    mid, absolute, dens = sea.full_scale_spectra(np.linspace(0.0, f_hi, 301))
     fig, ax = plt.subplots(figsize=(8, 4))
-    # at full scale: f / sqrt(lambda), S(f) * lambda^2 * sqrt(lambda) (lengths^2 per frequency)
-    sf = sea.scale**2 * ts
-    ax.plot(mid / ts, absolute * sf, color="0.5", ls="--", label="wave spectrum, absolute frequency")
-    ax.plot(mid / ts, dens * sf, color="C0", label=f"met at {sea.speed / KNOT:.0f} kn, heading {sea.heading:g}°")
+    ax.plot(mid, absolute, color="0.5", ls="--", label="wave spectrum, absolute frequency")
+    ax.plot(mid, dens, color="C0", label=f"met at {sea.speed / KNOT:.0f} kn, heading {sea.heading:g}°")
     ax.set_xlabel("frequency at full scale [Hz]")
     ax.set_ylabel("elevation spectrum at the pontoon [m²/Hz] (full scale)")
     ax.set_title(f"Sea state {study.code}: Hs {sea.Hs:g} m, Tp {sea.Tp:g} s, "

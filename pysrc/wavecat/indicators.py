@@ -56,7 +56,7 @@ from .analysis import RmsResult
 from .params import G, InvalidValue, VesselParams
 from .plant import OUTPUTS
 
-__all__ = ["Indicator", "INDICATORS", "EQ19", "indicator", "series", "rms", "Comfort", "comfort", "AirTime",
+__all__ = ["Indicator", "INDICATORS", "EQ19", "series", "rms", "Comfort", "comfort", "AirTime",
            "air_time", "static_deflection", "MSI_KM", "EXPOSURE", "RunningComfort",
            "weighted_comfort"]  # fmt: skip
 
@@ -116,14 +116,6 @@ INDICATORS: dict[str, Indicator] = {
 
 EQ19: tuple[str, ...] = OUTPUTS
 """The indicators of the fitness of eq (19), in the order of its ratios: the plant's outputs y of eq (14)."""
-
-
-def indicator(key: str) -> Indicator:
-    """The indicator `key`; ValueError naming the known keys otherwise."""
-    try:
-        return INDICATORS[key]
-    except KeyError:
-        raise ValueError(f"unknown indicator {key!r}: must be one of {', '.join(INDICATORS)}") from None
 
 
 def series(signals: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -16,8 +16,8 @@ Wf     0.08    0.63    inf     0.25    0.86  0.0625  0.80  0.1     0.80
 =====  ======  ======  ======  ======  ====  ======  ====  ======  ====
 
 Wk weights vertical (z-axis) acceleration for health and comfort, Wf for motion sickness. A
-`Weighting` holds that filter as a state-space system (order 8 for Wk, 7 for Wf; strictly
-proper) and samples it **exactly** for a held input: with the acceleration constant over each
+`Weighting` holds that filter as a state-space system (the four second-order blocks in series,
+order 8; strictly proper) and samples it **exactly** for a held input: with the acceleration constant over each
 step of length h (what a co-simulation master hands an FMU), x[k+1] = Ad x[k] + Bd a[k] with
 Ad = e^(A h) (zero-order-hold equivalent), any h, and the state says everything (`Weighting.step`
 for an FMU, `Weighting.apply` for a record). The sampled response equals the analogue one at the

@@ -99,6 +99,10 @@ class WaveRecord(ABC):
         """Advance n steps of size h; return the n new elevations w(t + h), ..., w(t + n h)."""
 
     @abstractmethod
+    def rate(self, t: float | None = None) -> float:
+        """dw/dt [m/s] at time t (default: now)."""
+
+    @abstractmethod
     def get_state(self) -> dict[str, Any]:
         """The whole state as a JSON-safe dict."""
 
@@ -127,7 +131,12 @@ class WaveModel(ABC):
 
     @abstractmethod
     def parameters(self) -> dict[str, float]:
-        """{field name: value} of `parameter_fields`: ``wave_model(kind, **parameters())`` rebuilds the model."""
+        """{field name: value} of `parameter_fields`: ``from_parameters(**parameters())`` rebuilds the model."""
+
+    @classmethod
+    def from_parameters(cls, **parameters: float) -> WaveModel:
+        """The model from its parameters by field name (the fields are the model's own by default)."""
+        return cls(**parameters)
 
 
 class WaveGenerator(WaveRecord):
@@ -178,6 +187,12 @@ class WaveGenerator(WaveRecord):
         self.t += n * h
         return out
 
+    def rate(self, t: float | None = None) -> float:
+        """The drift -2 pi f0 w of eq (3) now (the process has no derivative; `t` must be None or now)."""
+        if t is not None and t != self.t:
+            raise InvalidValue("t", t, f"None or the record's time {self.t!r} (eq 3 is not a function of time)", "s")
+        return -wave_rate(self.wave) * self.w
+
     def get_state(self) -> dict[str, Any]:
         """The whole state (elevation and generator) as a JSON-safe dict."""
         return {"w": self.w, "t": self.t, "rng": self._rng.bit_generator.state}
@@ -207,6 +222,10 @@ class FilteredWhiteNoise(WaveModel):
 
     def parameters(self) -> dict[str, float]:
         return dataclasses.asdict(self.wave)
+
+    @classmethod
+    def from_parameters(cls, **parameters: float) -> FilteredWhiteNoise:
+        return cls(WaveParams(**parameters))
 
 
 BAND = (0.5, 6.0)
@@ -317,6 +336,27 @@ class SpectralSea(_Validated, WaveModel):
         energy, _ = np.histogram(f, bins=edges, weights=self.spectrum(w) * self.length_factor(w) ** 2 * (w[1] - w[0]))
         return energy / np.diff(edges)
 
+    def full_scale_spectra(self, edges_hz) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(centres, absolute, encounter) of the bins `edges_hz` of full-scale frequency [Hz]: the elevation's
+        spectrum at the pontoon [m²/Hz] at full scale, in absolute and in encounter frequency.
+
+        Froude scale: a model frequency is sqrt(lambda) times the full-scale one and a density per Hz
+        at full scale is lambda² sqrt(lambda) times the model's (a length squared per frequency).
+        """
+        edges = np.asarray(edges_hz, dtype=float)
+        ts = math.sqrt(self.scale)
+        to_full = self.scale**2 * ts
+        centres = 0.5 * (edges[1:] + edges[:-1])
+        w = 2.0 * math.pi * centres * ts  # model-scale angular frequency
+        absolute = self.spectrum(w) * self.length_factor(w) ** 2 * 2.0 * math.pi * to_full
+        return centres, absolute, self.encounter_spectrum(edges * ts) * to_full
+
+    def encounter_peak_hz(self) -> float:
+        """The full-scale encounter frequency [Hz] of the spectrum's peak component (head seas raise it)."""
+        _, tp, u = self.model_scale
+        we = spectra.encounter_frequency([2.0 * math.pi / tp], u, self.heading)[0]
+        return abs(we) / (2.0 * math.pi) / math.sqrt(self.scale)
+
     def record(self, seed: int, w0: float | None = None) -> SpectralRecord:
         """The record of `seed`; `w0` must be None (a spectral record starts where it is at t = 0)."""
         if w0 is not None:
@@ -357,9 +397,10 @@ class SpectralRecord(WaveRecord):
             out[i : i + self.CHUNK] = np.cos(np.outer(tt, self.we) + self.phase) @ self.amplitude
         return out
 
-    def rate(self, t: float) -> float:
-        """The exact dw/dt [m/s] at time t."""
-        return float(-np.sin(self.we * float(t) + self.phase) @ (self.amplitude * self.we))
+    def rate(self, t: float | None = None) -> float:
+        """The exact dw/dt [m/s] at time t (default: now)."""
+        t = self.t if t is None else float(t)
+        return float(-np.sin(self.we * t + self.phase) @ (self.amplitude * self.we))
 
     def advance(self, h: float, n: int = 1) -> np.ndarray:
         if not (math.isfinite(h) and h > 0.0):
@@ -384,6 +425,4 @@ def wave_model(kind: str, **parameters: float) -> WaveModel:
     """The wave model `kind` with its parameters by field name (eq3: f0, G0, v; spectral: Hs, Tp, ...)."""
     if kind not in WAVE_MODELS:
         raise InvalidValue("model", kind, f"one of {', '.join(WAVE_MODELS)}")
-    if kind == FilteredWhiteNoise.kind:
-        return FilteredWhiteNoise(WaveParams(**parameters))
-    return WAVE_MODELS[kind](**parameters)
+    return WAVE_MODELS[kind].from_parameters(**parameters)

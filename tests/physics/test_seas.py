@@ -101,17 +101,6 @@ def test_synthesised_variance_equals_m0_within_3_percent(heading):
     assert sea.variance() == pytest.approx(hs**2 / 16 * (1 - (1 - math.exp(-1.25 / BAND[1] ** 4))), rel=2e-3)
 
 
-def _encounter_density(sea, edges, n=2_000_000):
-    """The sea's spectrum at encounter frequency: variance per bin [Hz] of |we| / 2 pi, by quadrature on a
-    fine grid of absolute frequency (following seas: both branches of w -> we, no Jacobian)."""
-    _, tp, u = sea.model_scale
-    wp = 2 * math.pi / tp
-    w = np.linspace(BAND[0] * wp, BAND[1] * wp, n)
-    f = np.abs(spectra.encounter_frequency(w, u, sea.heading)) / (2 * math.pi)
-    energy, _ = np.histogram(f, bins=edges, weights=sea.spectrum(w) * sea.length_factor(w) ** 2 * (w[1] - w[0]))
-    return energy / np.diff(edges)
-
-
 @pytest.mark.parametrize("heading", [180.0, 135.0, 45.0, 0.0])
 def test_welch_estimate_peaks_at_the_encounter_peak_within_one_bin(heading):
     sea = SpectralSea(heading=heading, components=256, length=0.0)
@@ -120,7 +109,7 @@ def test_welch_estimate_peaks_at_the_encounter_peak_within_one_bin(heading):
     f, P = scipy.signal.welch(x, fs=1 / dt, nperseg=1024, detrend=False)  # keep the slow following-sea content
     df = f[1] - f[0]
     edges = np.concatenate([f - df / 2, [f[-1] + df / 2]])
-    density = _encounter_density(sea, edges)
+    density = sea.encounter_spectrum(edges, n=2_000_000)
     i_welch, i_exact = int(np.argmax(P)), int(np.argmax(density))
     assert abs(i_welch - i_exact) <= 1, (f[i_welch], f[i_exact])
     assert np.sum(P) * df == pytest.approx(np.sum(density) * df, rel=0.05)  # the same variance
@@ -131,7 +120,7 @@ def test_head_seas_raise_and_following_seas_lower_the_encounter_peak():
     fp = 1 / tp
     edges = np.linspace(0.0, 5 * fp, 2001)
     mid = (edges[1:] + edges[:-1]) / 2
-    peak = {c: mid[np.argmax(_encounter_density(SpectralSea(heading=c, length=0.0), edges))]
+    peak = {c: mid[np.argmax(SpectralSea(heading=c, length=0.0).encounter_spectrum(edges))]
             for c in (180.0, 90.0, 0.0)}  # fmt: skip
     assert peak[180.0] > 1.3 * fp and peak[0.0] < 0.8 * fp
     assert peak[90.0] == pytest.approx(fp, rel=0.05)  # beam seas: we = w
