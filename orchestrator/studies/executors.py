@@ -20,6 +20,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from multiprocessing.connection import wait as wait_ready
 
 import numpy as np
 
@@ -112,6 +113,23 @@ def _die_with_parent(parent: int | None) -> None:
     one_blas_thread()  # for the life of the worker process
 
 
+def _stop_workers(procs: list, grace: float = 2.0) -> None:
+    """Stop a stuck pool's workers: SIGTERM (they remove their FMU extractions), then SIGKILL those that hang.
+
+    A worker's end is read from its sentinel, never from `join`: the pool's manager thread reaps the
+    workers of a broken pool itself, and a second `waitpid` on a reaped child reports it as running.
+    """
+    for stop in ("terminate", "kill"):
+        for proc in procs:  # a worker not yet exited is not reaped either: its pid is still its own
+            getattr(proc, stop)()
+        ends = time.monotonic() + grace
+        while procs and time.monotonic() < ends:
+            ended = wait_ready([p.sentinel for p in procs], timeout=max(0.0, ends - time.monotonic()))
+            procs = [p for p in procs if p.sentinel not in ended]
+        if not procs:
+            return
+
+
 class Executor:
     """Evaluates a batch of candidates in chunks, in order, on one of three kinds of workers."""
 
@@ -189,15 +207,8 @@ class Executor:
 
     def close(self) -> None:
         if self.pool is not None:
-            if self._stuck:  # a stuck worker would never join: stop them all (SIGTERM: they remove their
-                procs = list(getattr(self.pool, "_processes", {}).values())  # extractions; SIGKILL if they hang)
-                for proc in procs:
-                    proc.terminate()
-                for proc in procs:
-                    proc.join(timeout=2.0)
-                    if proc.is_alive():
-                        proc.kill()
-                        proc.join(timeout=2.0)
+            if self._stuck:
+                _stop_workers(list(getattr(self.pool, "_processes", {}).values()))
             self.pool.shutdown(wait=not self._stuck, cancel_futures=not self._stuck)
             self.pool = None
         if self.client is not None:

@@ -341,15 +341,19 @@ class _HangingSpec:
     """A backend whose evaluations never come back (a stuck worker)."""
 
     cosim: None = None
+    deaf: bool = False  #: the worker ignores SIGTERM too (stuck inside native code, say)
 
     def build(self):
         def hang(E):
+            if self.deaf:
+                signal.signal(signal.SIGTERM, signal.SIG_IGN)
             time.sleep(600)
 
         return hang
 
 
-def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_stop():
+@pytest.mark.parametrize("deaf", [False, True], ids=["terminated", "killed"])
+def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_stop(deaf):
     from wavecat.orchestrator.cosim.master import RunFailed
     from wavecat.orchestrator.studies.executors import Executor, Sigint, Stuck, batch_deadline
 
@@ -358,15 +362,17 @@ def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_sto
     started = time.perf_counter()
     try:
         with pytest.raises(Stuck) as err, Sigint() as sigint:
-            ex.evaluate(_HangingSpec(), np.ones((4, 3)), sigint, lambda n: None, deadline=1.0)
+            ex.evaluate(_HangingSpec(deaf=deaf), np.ones((4, 3)), sigint, lambda n: None, deadline=1.0)
         assert isinstance(err.value, RunFailed) and "did not come back within 1 s" in str(err.value)
         procs = list(ex.pool._processes.values())
     finally:
         ex.close()
     assert time.perf_counter() - started < 15.0  # neither the batch nor the close waited for the workers
-    for p in procs:
-        p.join(timeout=5)
-        assert not p.is_alive()
+    pids = [str(p.pid) for p in procs]  # not is_alive(): the pool's manager thread reaps a broken pool's workers
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and [p for p in pids if _running(p)]:
+        time.sleep(0.05)
+    assert len(pids) == 2 and not [p for p in pids if _running(p)], "the stuck workers outlived the run"
 
 
 def test_the_stored_ga_optima_beat_the_papers_weights_in_the_gas_own_fitness(systems_dir):
