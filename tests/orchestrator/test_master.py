@@ -2,6 +2,8 @@
 
 import logging
 import math
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
@@ -146,20 +148,38 @@ def test_dependency_order_and_algebraic_loops(systems_dir, fmu_dir, tmp_path):
         feedthrough_order(read_system(write_ssd(tmp_path / "loop.ssd", "loop", comps, cons, 0.001, 1.0)))
 
 
-@pytest.mark.parametrize("system, controlled", [("passive", False), ("semi_active_single_rate", True)])
-def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(systems_dir, system, controlled):
-    """2000 s at 1 ms: relative standard error 0.4-1 % (batch means), coupling bias <= 0.2 % (docs/coupling.md)."""
-    sc = PRESETS["paper-as-printed"]
-    r = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=2005.0, output_interval=0.005,
+LONG_RUNS = {"passive": False, "semi_active_single_rate": True}  #: system -> controlled
+
+
+def _long_run(ssd):
+    """2000 s at 1 ms after a 5 s transient: the RMS of the three indicators and their 40 batch means of y^2."""
+    r = simulate_system(read_system(ssd), stop_time=2005.0, output_interval=0.005,
                         record=["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"])  # fmt: skip
-    assert r.error is None
+    if r.error is not None:
+        return r.error, None, None
     d = r.data[r.data["time"] >= 5.0]
     y = np.column_stack([d["vessel.zs_ddot"], d["vessel.travel"], d["vessel.zu"] - d["wave.w"]])
-    got = np.sqrt(np.mean(y**2, axis=0))
+    batches = (y[: len(y) // 40 * 40] ** 2).reshape(40, -1, 3).mean(axis=1)
+    return None, np.sqrt(np.mean(y**2, axis=0)), batches
+
+
+@pytest.fixture(scope="module")
+def long_runs(systems_dir):
+    """Both long runs at once, one per core (each is a single-threaded co-simulation of 2M steps)."""
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=len(LONG_RUNS), mp_context=ctx) as pool:
+        yield {name: pool.submit(_long_run, systems_dir / f"{name}.ssd") for name in LONG_RUNS}
+
+
+@pytest.mark.parametrize("system", LONG_RUNS)
+def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(long_runs, system):
+    """2000 s at 1 ms: relative standard error 0.4-1 % (batch means), coupling bias <= 0.2 % (docs/coupling.md)."""
+    sc, controlled = PRESETS["paper-as-printed"], LONG_RUNS[system]
+    error, got, batches = long_runs[system].result(timeout=900)
+    assert error is None
     a = analyze(sc)
     lyapunov = np.array(a.controlled if controlled else a.passive)[:3]
     assert np.all(np.abs(got / lyapunov - 1) < 0.02), got / lyapunov - 1
-    batches = (y[: len(y) // 40 * 40] ** 2).reshape(40, -1, 3).mean(axis=1)
     se = 0.5 * batches.std(axis=0, ddof=1) / math.sqrt(40) / batches.mean(axis=0)
     exact = np.array(CoupledLoop(sc, 0.001, 1, controlled=controlled).stationary_rms())[:3]
     assert np.all(np.abs(got / exact - 1) < 4 * se), (got / exact - 1, se)
