@@ -43,20 +43,24 @@ def null_fmus(tmp_path_factory):
     return plain, native
 
 
-def _valgrind_log(fmu: Path, tmp: Path) -> str:
+def _valgrind_logs(fmus: list[Path], tmp: Path) -> list[str]:
+    """valgrind's reports of the host running each FMU (the runs side by side, one per core)."""
     valgrind = shutil.which("valgrind")
     assert valgrind, "valgrind is needed for this test (apt: valgrind)"
-    log = tmp / f"{fmu.stem}.vg"
     env = dict(os.environ, PYTHONMALLOC="malloc")
-    proc = subprocess.run([valgrind, "--error-limit=no", f"--log-file={log}", sys.executable, "-c", HOST, str(fmu)],
-                          env=env, capture_output=True, text=True, timeout=600)  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    return log.read_text()
+    logs = [tmp / f"{fmu.stem}.vg" for fmu in fmus]
+    procs = [subprocess.Popen([valgrind, "--error-limit=no", f"--log-file={log}", sys.executable, "-c", HOST, str(fmu)],
+                              env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+             for fmu, log in zip(fmus, logs, strict=True)]  # fmt: skip
+    for proc in procs:
+        _, err = proc.communicate(timeout=600)
+        assert proc.returncode == 0, err
+    return [log.read_text() for log in logs]
 
 
 def test_native_layer_has_no_exit_time_double_free(null_fmus, tmp_path):
-    plain, native = null_fmus
-    assert "finalizePythonInterpreter" in _valgrind_log(plain, tmp_path)  # pythonfmu's own bug
-    records = re.split(r"==\d+== \n", _valgrind_log(native, tmp_path))  # one block per report
+    plain, native = _valgrind_logs(list(null_fmus), tmp_path)
+    assert "finalizePythonInterpreter" in plain  # pythonfmu's own bug
+    records = re.split(r"==\d+== \n", native)  # one block per report
     ours = [r for r in records if "wavecat_fmi2" in r and re.search(r"Invalid|Mismatched|uninitialised", r)]
     assert not ours, ours[:3]  # (the dynamic linker's own strncmp over-reads are not about this FMU)
