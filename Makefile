@@ -27,7 +27,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# The four FMUs (pythonfmu + completed modelDescription + the native FMI layer, fmus/native); needs gcc
+# The FMUs of the registry (pythonfmu + completed modelDescription + the native FMI layer, fmus/native); needs gcc
 # and the Python headers.
 # ... and the shipped semi-active and passive systems packed as one FMU each (wavecat pack).
 fmus: $(FMUS) $(PACKED)
@@ -42,7 +42,7 @@ $(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/*/*.py orchestrat
 list-fmus:
 	@echo $(FMU_NAMES) $(PACKED_NAMES)
 
-# The four FMUs and the packed ones with a Python runtime inside (resources/python): they run on a
+# The FMUs and the packed ones with a Python runtime inside (resources/python): they run on a
 # Linux x86-64 machine without Python (glibc no older than this one's); sizes and instantiate
 # times in build/fmus-portable/report.md.
 fmus-portable: venv fmus

@@ -23,7 +23,7 @@ FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.cosim.registry: one row per FMU
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory) -> Path:
-    """The four FMUs: $WAVECAT_FMU_DIR (make test builds them there) or a fresh build.
+    """The FMUs of the registry: $WAVECAT_FMU_DIR (make test builds them there) or a fresh build.
 
     The build runs in a subprocess: building imports the slave scripts, and a module imported at
     build time would serve the FMUs of this process instead of their bundled copies.
@@ -41,7 +41,7 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def packed_dir(fmu_dir, systems_dir, tmp_path_factory) -> Path:
-    """The packed FMUs (wavecat pack): beside the four in $WAVECAT_FMU_DIR (make fmus builds them), or packed here."""
+    """The packed FMUs (wavecat pack): beside the others in $WAVECAT_FMU_DIR (make fmus builds them), or packed here."""
     from wavecat.orchestrator.cosim.pack import PACKED
 
     if os.environ.get("WAVECAT_FMU_DIR") and all((fmu_dir / f"{n}.fmu").is_file() for n in PACKED):

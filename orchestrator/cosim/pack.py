@@ -18,7 +18,7 @@ variable                  causality  from
 ========================  =========  ===========================================================
 
 The default experiment is the system's (start and stop time), with the step of its slowest member
-(a whole number of base steps). The packed FMU is built like the four (pythonfmu, the completed
+(a whole number of base steps). The packed FMU is built like the others (pythonfmu, the completed
 modelDescription, the native FMI layer; `wavecat.orchestrator.cosim.fmu_build`), so it needs a source
 checkout of wavecat, gcc and the Python headers.
 """
