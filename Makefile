@@ -48,8 +48,11 @@ list-fmus:
 fmus-portable: venv fmus
 	$(PY) -m wavecat.orchestrator.cosim.portable --fmus $(FMU_DIR) --out build/fmus-portable --report
 
+# Two pytest workers, one per core of the machines it runs on; a file's tests stay in one worker (its
+# module fixtures run once). TEST_WORKERS=0 runs them in this process.
+TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest
+	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The main job on embedded defaults: passive vs LQR table (section 5) for both presets from the
 # analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
