@@ -264,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.portable", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    parser.add_argument("names", nargs="*", help="FMUs to make portable (default: every FMU of the registry and the packed ones)")
+    parser.add_argument("names", nargs="*", help="FMUs to make portable (default: all, packed ones too)")
     parser.add_argument("--fmus", type=Path, required=True, help="folder of the built FMUs (make fmus)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument(
