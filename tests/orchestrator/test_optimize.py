@@ -160,10 +160,13 @@ def test_two_worker_processes_give_the_in_process_result(settings, reference_run
 
 
 def test_a_dask_local_cluster_gives_the_in_process_result(settings, reference_run, tmp_path):
-    distributed = pytest.importorskip("distributed", reason="installed by the test extras; see pyproject.toml")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None, silence_logs=50) as cluster:  # fmt: skip
-        res = run_optimize(_config(settings), tmp_path, scheduler=cluster.scheduler_address, progress=False)
+    import dask  # the test extras install dask.distributed
+    import distributed
+
+    scratch = dask.config.set({"temporary-directory": str(tmp_path / "dask")})  # its scratch space and locks
+    with scratch, distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                           dashboard_address=None, silence_logs=50) as cluster:  # fmt: skip
+        res = run_optimize(_config(settings), tmp_path / "run", scheduler=cluster.scheduler_address, progress=False)
     _same(res, reference_run)
 
 
