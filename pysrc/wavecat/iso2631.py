@@ -40,6 +40,9 @@ from .params import InvalidValue
 __all__ = ["WeightingSpec", "WK", "WF", "WEIGHTINGS", "Weighting", "weighting"]
 
 
+_ZOH_CACHE = 8  #: step sizes whose exact step a Weighting keeps (oldest dropped first)
+
+
 class WeightingSpec(NamedTuple):
     """The parameters of one weighting of ISO 2631-1 Table A.2 (frequencies in Hz)."""
 
@@ -135,6 +138,8 @@ class Weighting:
             M = np.zeros((n + 1, n + 1))
             M[:n, :n], M[:n, n] = self.A * h, self.B[:, 0] * h
             E = scipy.linalg.expm(M)
+            if len(self._zoh) >= _ZOH_CACHE:  # a host that varies its step would grow it without bound
+                self._zoh.pop(next(iter(self._zoh)))
             got = self._zoh[h] = (E[:n, :n], E[:n, n].copy())
         return got
 

@@ -326,10 +326,17 @@ def test_workers_end_when_their_parent_is_killed(systems_dir, tmp_path):
     started = time.monotonic()
     proc.communicate(timeout=30)  # returns only when no process holds the pipes any more
     assert time.monotonic() - started < 30
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and [p for p in children if _running(p)]:
+    assert _all_gone(children, within=10), "workers outlived their parent"
+
+
+def _all_gone(pids: list[str], within: float) -> bool:
+    """No process of `pids` runs any more, waiting up to `within` seconds."""
+    deadline = time.monotonic() + within
+    while [p for p in pids if _running(p)]:
+        if time.monotonic() > deadline:
+            return False
         time.sleep(0.05)
-    assert not [p for p in children if _running(p)], "workers outlived their parent"
+    return True
 
 
 def _running(pid: str) -> bool:
@@ -372,10 +379,7 @@ def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_sto
         ex.close()
     assert time.perf_counter() - started < 15.0  # neither the batch nor the close waited for the workers
     pids = [str(p.pid) for p in procs]  # not is_alive(): the pool's manager thread reaps a broken pool's workers
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline and [p for p in pids if _running(p)]:
-        time.sleep(0.05)
-    assert len(pids) == 2 and not [p for p in pids if _running(p)], "the stuck workers outlived the run"
+    assert len(pids) == 2 and _all_gone(pids, within=5), "the stuck workers outlived the run"
 
 
 def test_the_stored_ga_optima_beat_the_papers_weights_in_the_gas_own_fitness(systems_dir):

@@ -52,6 +52,18 @@ def test_the_sampled_weighting_is_the_exact_step_of_the_state():
     assert np.allclose(ys, y, rtol=0, atol=1e-9 * np.abs(y).max())
 
 
+def test_a_host_that_varies_its_step_keeps_the_exact_steps_bounded():
+    from wavecat import iso2631
+
+    W = weighting("Wf")
+    x0 = np.ones(W.order)
+    first = W.step(x0, 0.3, 0.001)
+    for k in range(50):  # a variable-step master: a new communication step every call
+        W.step(x0, 0.3, 0.001 * (1 + 0.01 * (k + 1)))
+    assert len(W._zoh) <= iso2631._ZOH_CACHE
+    np.testing.assert_array_equal(W.step(x0, 0.3, 0.001), first)  # an evicted step is made again, the same
+
+
 def test_msdv_vdv_and_crest_of_a_sinusoid_against_the_closed_forms():
     f, A, dt, T, skip = 0.16, 0.8, 0.01, 2100.0, 100.0  # 100 s for the filters' transient
     t = np.arange(0.0, T, dt)
