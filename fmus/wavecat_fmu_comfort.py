@@ -6,7 +6,7 @@ from pythonfmu import DefaultExperiment
 
 from wavecat.indicators import EXPOSURE, RunningComfort
 from wavecat.params import Interval
-from wavecat.spectra import DEFAULT_SCALE
+from wavecat.spectra import DEFAULT_SCALE, time_scale
 
 from wavecat_fmu_support import TableSlave, Var
 
@@ -57,7 +57,7 @@ class ComfortMeter(TableSlave):
         self._show()
 
     def initialize(self):
-        self._meter = RunningComfort(math.sqrt(self.scale), self.exposure)
+        self._meter = RunningComfort(time_scale(self.scale), self.exposure)
         self._show()
         return None
 
@@ -84,6 +84,6 @@ class ComfortMeter(TableSlave):
         if state["meter"] is None:
             self._meter = None
         else:
-            self._meter = RunningComfort(math.sqrt(self.scale), self.exposure)
+            self._meter = RunningComfort(time_scale(self.scale), self.exposure)
             self._meter.set_state(state["meter"])
         self._show()

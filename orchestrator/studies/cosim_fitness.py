@@ -27,7 +27,7 @@ import numpy as np
 from wavecat.analysis import OBJECTIVES, RmsResult, fitness
 from wavecat.indicators import comfort
 from wavecat.params import InvalidValue, Scenario
-from wavecat.spectra import DEFAULT_SCALE, KNOT, sea_state
+from wavecat.spectra import DEFAULT_SCALE, KNOT, sea_state, time_scale
 from wavecat.tuning import (
     AnalyticFitness,
     Evaluation,
@@ -140,8 +140,8 @@ class CosimSettings:
         if self.objective == "eq19":
             return None
         sea = self.sea()
-        scale = sea.scale if sea is not None else DEFAULT_SCALE
-        c = comfort(data["vessel.zs_ddot"], self.base_step, transient=self.transient, time_scale=math.sqrt(scale))
+        ts = sea.time_scale if sea is not None else time_scale(DEFAULT_SCALE)
+        c = comfort(data["vessel.zs_ddot"], self.base_step, transient=self.transient, time_scale=ts)
         return float(getattr(c, self.objective))
 
 

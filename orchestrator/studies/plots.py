@@ -222,7 +222,7 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     import numpy as np
 
     sea = study.sea
-    ts = float(np.sqrt(sea.scale))  # full-scale time per model-scale time
+    ts = sea.time_scale
     paths = {k: out / f"{stem}_{k}.png" for k in ("spectrum", "weighted", "msdv")}
     # (1) the spectrum at encounter frequency (full scale) beside the spectrum in absolute frequency
     f_hi = 4.0 * max(sea.encounter_peak_hz(), 1.0 / sea.Tp)

@@ -136,7 +136,7 @@ def seastate_study(
         weights = {"LQR, paper's e": sc.weights.e, "LQR, GA optimum": TUNED_WEIGHTS["paper-as-printed"]}
     cases = [("passive", None)] + list(weights.items())
     threshold = indicators.static_deflection(sc.vessel)
-    time_scale = math.sqrt(sea.scale)
+    time_scale = sea.time_scale
     rows, runs = [], {}
     for label, e in cases:
         controlled = e is not None

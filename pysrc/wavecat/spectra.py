@@ -55,6 +55,7 @@ from .params import G, InvalidValue
 __all__ = [
     "G",
     "DEFAULT_SCALE",
+    "time_scale",
     "HEADINGS",
     "SeaState",
     "SEA_STATES",
@@ -179,3 +180,8 @@ def froude_scale(Hs: float, Tp: float, speed: float, scale: float) -> tuple[floa
     """(Hs, Tp, U) at model scale from full scale: Hs / lambda, Tp / sqrt(lambda), U / sqrt(lambda)."""
     lam = _check("scale", scale, "")
     return Hs / lam, Tp / math.sqrt(lam), speed / math.sqrt(lam)
+
+
+def time_scale(scale: float) -> float:
+    """Full-scale time per model-scale time under Froude scale lambda: sqrt(lambda)."""
+    return math.sqrt(_check("scale", scale, ""))

@@ -278,6 +278,11 @@ class SpectralSea(_Validated, WaveModel):
         return cls(Hs=s.Hs, Tp=s.Tp, **kw)
 
     @property
+    def time_scale(self) -> float:
+        """Full-scale time per model-scale time: sqrt(scale)."""
+        return spectra.time_scale(self.scale)
+
+    @property
     def model_scale(self) -> tuple[float, float, float]:
         """(Hs [m], Tp [s], U [m/s]) met by the model."""
         return spectra.froude_scale(self.Hs, self.Tp, self.speed, self.scale)
@@ -344,7 +349,7 @@ class SpectralSea(_Validated, WaveModel):
         at full scale is lambda² sqrt(lambda) times the model's (a length squared per frequency).
         """
         edges = np.asarray(edges_hz, dtype=float)
-        ts = math.sqrt(self.scale)
+        ts = self.time_scale
         to_full = self.scale**2 * ts
         centres = 0.5 * (edges[1:] + edges[:-1])
         w = 2.0 * math.pi * centres * ts  # model-scale angular frequency
@@ -355,7 +360,7 @@ class SpectralSea(_Validated, WaveModel):
         """The full-scale encounter frequency [Hz] of the spectrum's peak component (head seas raise it)."""
         _, tp, u = self.model_scale
         we = spectra.encounter_frequency([2.0 * math.pi / tp], u, self.heading)[0]
-        return abs(we) / (2.0 * math.pi) / math.sqrt(self.scale)
+        return abs(we) / (2.0 * math.pi) / self.time_scale
 
     def record(self, seed: int, w0: float | None = None) -> SpectralRecord:
         """The record of `seed`; `w0` must be None (a spectral record starts where it is at t = 0)."""
