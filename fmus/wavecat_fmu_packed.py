@@ -35,7 +35,7 @@ from typing import Any
 from pythonfmu.enums import Fmi2Status
 
 from wavecat.orchestrator.cosim.fmu_instance import CosimError
-from wavecat.orchestrator.cosim.master import SCHEDULES, Simulation
+from wavecat.orchestrator.cosim.master import MAX_BASE_STEPS, SCHEDULES, Simulation
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.params import Interval
 
@@ -191,6 +191,11 @@ class PackedSystem(TableSlave):
                         "or failed earlier (fmi2Reset, or fmi2SetFMUstate to a saved state)")  # fmt: skip
             return False
         ratio = step_size / self._base
+        if not ratio <= MAX_BASE_STEPS + 0.5:  # checked before rounding: round(1e19) overflows the kernel's count
+            self.reject(f"{self.instance_name}: doStep(t = {current_time!r} s, h = {step_size!r} s) is refused: "
+                        f"a step is at most {MAX_BASE_STEPS:.0e} base steps of {self._base!r} s "
+                        f"({MAX_BASE_STEPS * self._base:g} s); nothing was computed")  # fmt: skip
+            return False
         n = round(ratio)
         if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
             self.log(f"{self.instance_name}: communication step {step_size!r} s is not a whole number of the "

@@ -1,6 +1,6 @@
 """FMU fuzz harness: trials as a host would run them, each in its own process, in a C and a Python host.
 
-A trial is a script of FMI calls (tests/native/fmi2_host.c's language). A host server
+A trial is a script of FMI calls (orchestrator/cosim/c/fmi2_host.c's language). A host server
 (`fmi2_host --serve`, or tests/native/fmi2_host.py) loads the FMU's binary once, warms the runtime
 up, and forks a child for every trial, so a crash ends that trial only and is seen as its signal.
 The C host runs under ``env -i``: no Python in the process, no LD_PRELOAD, no PYTHONPATH.
@@ -39,7 +39,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-C_HOST_SOURCE = HERE / "native" / "fmi2_host.c"
 PY_HOST = HERE / "native" / "fmi2_host.py"
 OUTCOMES = ("crash", "fatal", "unlogged", "silent", "error", "ok")
 
@@ -100,11 +99,10 @@ def load_fmu(fmu: Path, dest: Path) -> FmuUnderTest:
     return out
 
 
-def compile_c_host(out_dir: Path) -> Path:
-    target = out_dir / "fmi2_host"
-    subprocess.run(["gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(target), str(C_HOST_SOURCE), "-ldl"],
-                   check=True)  # fmt: skip
-    return target
+def compile_c_host(out_dir: Path, sanitize: bool = False) -> Path:
+    from wavecat.orchestrator.cosim.fmu_build import build_host
+
+    return build_host(out_dir / "fmi2_host", sanitize=sanitize)
 
 
 # -- trials -------------------------------------------------------------------------------------------

@@ -31,17 +31,20 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "fmi2Functions.h"
 #include "wavecat_fmi2.h"
+#include "wavecat_util.h"
 
-#define FMI2_EXPORT __attribute__((visibility("default")))
 #define ENGINE_FILE "wavecat_fmi2_python.so"
+#define PROCESS_FILE "wavecat_process.so"
 #define CONFIG_FILE "wavecat_runtime.txt"
 
-#define DECLARE_POINTER(ret, name, args) static ret(*wc_##name) args;
+#define DECLARE_POINTER(name) static name##TYPE *wc_##name;
 WC_FUNCTIONS(DECLARE_POINTER)
+#undef DECLARE_POINTER
+static wc_start_runtime_fn wc_start_runtime;
 static wc_instantiate_fn wc_instantiate;
-static int engine_loaded;
-static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+static int engine_loaded; /* written under the process's start-up lock, read after it */
 static char chosen_home[4096];
 static char chosen_path[8192];
 static int chosen_home_set;
@@ -63,74 +66,6 @@ static void report(const fmi2CallbackFunctions *f, fmi2String name, const char *
     }
     *q = '\0';
     f->logger(f->componentEnvironment, name ? name : "", fmi2Error, "logStatusError", escaped);
-}
-
-/* ---- resourceLocation ---------------------------------------------------------------------------- */
-
-static int hexval(int ch) {
-    if (ch >= '0' && ch <= '9') return ch - '0';
-    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
-    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
-    return -1;
-}
-
-/* Decode a file URI to a path; on failure return 0 with the reason in `why`. */
-static int uri_to_path(const char *uri, char *out, size_t size, const char **why) {
-    if (!uri) {
-        *why = "resourceLocation is NULL";
-        return 0;
-    }
-    if (strncasecmp(uri, "file:", 5) != 0) {
-        *why = "it is not a file URI (file:///path)";
-        return 0;
-    }
-    const char *p = uri + 5;
-    if (p[0] == '/' && p[1] == '/') { /* an authority: empty or localhost */
-        p += 2;
-        const char *slash = strchr(p, '/');
-        size_t auth = slash ? (size_t)(slash - p) : strlen(p);
-        if (!(auth == 0 || (auth == 9 && strncasecmp(p, "localhost", 9) == 0))) {
-            *why = "its host is neither empty nor localhost (only local files can be read)";
-            return 0;
-        }
-        p += auth;
-    }
-    if (p[0] != '/') {
-        *why = "its path is not absolute";
-        return 0;
-    }
-    size_t n = 0;
-    for (; *p; ++p) {
-        unsigned char ch = (unsigned char)*p;
-        if (ch == '?' || ch == '#') {
-            *why = "it has a query or fragment ('?' or '#' must be percent-encoded in a path)";
-            return 0;
-        }
-        if (ch == '%') {
-            int hi = hexval((unsigned char)p[1]), lo = hi >= 0 ? hexval((unsigned char)p[2]) : -1;
-            if (hi < 0 || lo < 0) {
-                *why = "it has a '%' that is not followed by two hexadecimal digits";
-                return 0;
-            }
-            ch = (unsigned char)(hi * 16 + lo);
-            if (ch == 0) {
-                *why = "it encodes a NUL byte (%00)";
-                return 0;
-            }
-            p += 2;
-        } else if (ch < 0x20 || ch == 0x7f) {
-            *why = "it contains a control character";
-            return 0;
-        }
-        if (n + 1 >= size) {
-            *why = "its path is longer than this FMU accepts (4095 bytes)";
-            return 0;
-        }
-        out[n++] = (char)ch;
-    }
-    while (n > 1 && out[n - 1] == '/') --n;
-    out[n] = '\0';
-    return 1;
 }
 
 /* ---- the build's facts: resources/wavecat_runtime.txt -------------------------------------------- */
@@ -245,31 +180,37 @@ static int try_home(const char *label, const char *home, const Config *cfg, char
     return 1;
 }
 
-static int load_engine(char *why, size_t why_size) {
+/* The path of a file beside this library (binaries/linux64/<file>). */
+static int beside_me(const char *file, char *out, size_t size) {
     Dl_info info;
-    if (!dladdr((void *)&load_engine, &info) || !info.dli_fname) {
+    if (!dladdr((void *)&beside_me, &info) || !info.dli_fname) return 0;
+    snprintf(out, size, "%s", info.dli_fname);
+    char *slash = strrchr(out, '/');
+    size_t dir_len = slash ? (size_t)(slash - out + 1) : 0;
+    snprintf(out + dir_len, size - dir_len, "%s", file);
+    return 1;
+}
+
+static int load_engine(char *why, size_t why_size) {
+    char path[4200];
+    if (!beside_me(ENGINE_FILE, path, sizeof path)) {
         snprintf(why, why_size, "the FMU's binary cannot locate itself");
         return 0;
     }
-    char path[4200];
-    snprintf(path, sizeof path, "%s", info.dli_fname);
-    char *slash = strrchr(path, '/');
-    size_t dir_len = slash ? (size_t)(slash - path + 1) : 0;
-    snprintf(path + dir_len, sizeof path - dir_len, "%s", ENGINE_FILE);
     void *engine = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!engine) {
         const char *e = dlerror();
         snprintf(why, why_size, "the engine %s cannot be loaded: %s", path, e ? e : "unknown error");
         return 0;
     }
+    wc_start_runtime = (wc_start_runtime_fn)dlsym(engine, "wc_start_runtime");
     wc_instantiate = (wc_instantiate_fn)dlsym(engine, "wc_instantiate");
-#define RESOLVE(ret, name, args) wc_##name = (ret(*) args)dlsym(engine, "wc_" #name);
+    int complete = wc_start_runtime != NULL && wc_instantiate != NULL;
+#define RESOLVE(name)                                                                               \
+    wc_##name = (name##TYPE *)dlsym(engine, "wc_" #name);                                           \
+    complete = complete && wc_##name != NULL;
     WC_FUNCTIONS(RESOLVE)
 #undef RESOLVE
-    int complete = wc_instantiate != NULL;
-#define CHECK(ret, name, args) complete = complete && wc_##name != NULL;
-    WC_FUNCTIONS(CHECK)
-#undef CHECK
     if (!complete) {
         snprintf(why, why_size, "the engine %s lacks FMI functions", path);
         return 0;
@@ -277,10 +218,37 @@ static int load_engine(char *why, size_t why_size) {
     return 1;
 }
 
+/* The process's one shared object, the same for every copy of this layer (wavecat_process.c): this
+   copy's wavecat_process.so joins the global scope, and the first definition there is the one. A
+   copy whose wavecat_process.so cannot be loaded uses an object of its own. */
+static WcProcess own = {WC_PROCESS_VERSION, PTHREAD_MUTEX_INITIALIZER, PTHREAD_RECURSIVE_MUTEX_INITIALIZER_NP};
+
+static WcProcess *process_object(void) {
+    static WcProcess *shared;
+    WcProcess *p = __atomic_load_n(&shared, __ATOMIC_ACQUIRE);
+    if (!p) {
+        p = (WcProcess *)dlsym(RTLD_DEFAULT, "wavecat_process_v1");
+        char path[4200];
+        if (!p && beside_me(PROCESS_FILE, path, sizeof path) && dlopen(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE))
+            p = (WcProcess *)dlsym(RTLD_DEFAULT, "wavecat_process_v1");
+        if (!p || p->version != WC_PROCESS_VERSION) p = &own;
+        __atomic_store_n(&shared, p, __ATOMIC_RELEASE);
+    }
+    return p;
+}
+
+/* The version number at the start of Py_GetVersion's text ("3.12.1 (main, ...)" -> "3.12.1"). */
+static void version_number(const char *text, char *out, size_t size) {
+    size_t n = strcspn(text, " ");
+    snprintf(out, size, "%.*s", (int)(n < 40 ? n : 40), text);
+}
+
 /* Find a runtime and load the engine, once per process. */
 static int prepare(const Config *cfg, const char *resources, char *why, size_t why_size) {
     int ok = 1;
-    pthread_mutex_lock(&load_lock);
+    if (__atomic_load_n(&engine_loaded, __ATOMIC_ACQUIRE)) return 1;
+    pthread_mutex_t *lock = &process_object()->startup;
+    pthread_mutex_lock(lock);
     if (engine_loaded) goto done;
     char tried[4096] = "";
     const char *(*version)(void) = (const char *(*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
@@ -289,10 +257,12 @@ static int prepare(const Config *cfg, const char *resources, char *why, size_t w
         const char *v = version();
         size_t n = strlen(cfg->python_version);
         if (!(strncmp(v, cfg->python_version, n) == 0 && v[n] == '.')) {
+            char running[48];
+            version_number(v, running, sizeof running);
             snprintf(why, why_size,
-                     "this FMU needs Python %s, but the process already runs Python %.20s: load it in a "
+                     "this FMU needs Python %s, but the process already runs Python %s: load it in a "
                      "Python %s host, or in a host without Python",
-                     cfg->python_version, v, cfg->python_version);
+                     cfg->python_version, running, cfg->python_version);
             ok = 0;
             goto done;
         }
@@ -348,18 +318,22 @@ static int prepare(const Config *cfg, const char *resources, char *why, size_t w
         snprintf(chosen_path, sizeof chosen_path, "%s", joined);
     }
     ok = load_engine(why, why_size);
-    engine_loaded = ok;
+    if (ok) {
+        WcSetup start = {.python_home = chosen_home_set ? chosen_home : NULL, .python_path = chosen_path};
+        ok = wc_start_runtime(&start, why, why_size) == 0;
+    }
+    if (ok) __atomic_store_n(&engine_loaded, 1, __ATOMIC_RELEASE);
 done:
-    pthread_mutex_unlock(&load_lock);
+    pthread_mutex_unlock(lock);
     return ok;
 }
 
 /* ---- FMI 2.0 ------------------------------------------------------------------------------------ */
 
-FMI2_EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
-FMI2_EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+const char *fmi2GetTypesPlatform(void) { return "default"; }
+const char *fmi2GetVersion(void) { return "2.0"; }
 
-FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
                                           fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
                                           fmi2Boolean visible, fmi2Boolean loggingOn) {
     const fmi2CallbackFunctions *f = functions;
@@ -380,7 +354,7 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     }
     char resources[4096];
     const char *why = NULL;
-    if (!uri_to_path(resourceLocation, resources, sizeof resources, &why)) {
+    if (!wc_uri_to_path(resourceLocation, resources, sizeof resources, &why)) {
         report(f, instanceName, "%s: fmi2Instantiate: resourceLocation '%.1000s' is not usable: %s", instanceName,
                resourceLocation ? resourceLocation : "(null)", why);
         return NULL;
@@ -402,12 +376,14 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     }
     WcSetup setup = {
         .instance_name = instanceName,
+        .guid = cfg.guid,
         .resources = resources,
         .module = cfg.module,
         .class_name = cfg.class_name,
         .python_home = chosen_home_set ? chosen_home : NULL,
         .python_path = chosen_path,
         .functions = functions,
+        .process = process_object(),
         .visible = visible,
         .logging_on = loggingOn,
     };
@@ -416,12 +392,12 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     return c;
 }
 
-FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) {
+void fmi2FreeInstance(fmi2Component c) {
     if (c && engine_loaded) wc_fmi2FreeInstance(c);
 }
 
 #define FORWARD(name, params, args)                                                                 \
-    FMI2_EXPORT fmi2Status name params {                                                            \
+    fmi2Status name params {                                                            \
         if (!c || !engine_loaded) return fmi2Error;                                                 \
         return wc_##name args;                                                                      \
     }

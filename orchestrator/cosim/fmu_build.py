@@ -55,6 +55,7 @@ REPO = Path(__file__).resolve().parents[2]
 FMU_SOURCES = REPO / "fmus"
 NATIVE_SOURCES = FMU_SOURCES / "native"
 ENGINE_FILE = "wavecat_fmi2_python.so"
+PROCESS_FILE = "wavecat_process.so"
 RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
@@ -177,18 +178,27 @@ def _deps(index: dict[str, int], names: Iterable[str]) -> str:
 
 
 class Native(NamedTuple):
-    """The compiled native layer: the loader (the FMU's binary) and the engine beside it."""
+    """The compiled native layer: the loader (the FMU's binary), the engine and the process object
+    beside it (fmus/native: the files and their jobs)."""
 
     loader: Path
     engine: Path
+    process: Path
 
 
-_CFLAGS = ["-O2", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", "-shared", "-fPIC",
-           "-fvisibility=hidden"]  # fmt: skip
+_CFLAGS = ["-O2", "-g", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", "-shared", "-fPIC",
+           "-fvisibility=hidden", f"-I{NATIVE_SOURCES / 'fmi2'}", f"-I{NATIVE_SOURCES}"]  # fmt: skip
+#: The flags of `build_native(sanitize=True)`: AddressSanitizer and UndefinedBehaviorSanitizer (make fuzz).
+SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined"]
+LOADER_SOURCES = ("wavecat_fmi2_loader.c", "wavecat_util.c")
+ENGINE_SOURCES = ("engine_calls.c", "engine_log.c", "engine_runtime.c", "engine_state.c", "engine_values.c",
+                  "wavecat_util.c")  # fmt: skip
 
 
-def build_native(out_dir: Path) -> Native:
-    """Compile the loader and the engine (gcc, this Python's headers); return their paths."""
+def build_native(out_dir: Path, sanitize: bool = False) -> Native:
+    """Compile the loader, the engine (gcc, this Python's headers) and the process object; return
+    their paths. With `sanitize`, under AddressSanitizer and UndefinedBehaviorSanitizer (the host
+    must load libasan first: `SANITIZE`, make fuzz)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
@@ -196,12 +206,33 @@ def build_native(out_dir: Path) -> Native:
     include = sysconfig.get_paths()["include"]
     if not (Path(include) / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native layer needs the Python headers: no Python.h in {include}")
-    loader, engine = out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE
-    subprocess.run([cc, *_CFLAGS, "-Wl,-z,nodelete", "-o", str(loader), str(NATIVE_SOURCES / "wavecat_fmi2_loader.c"),
-                    "-ldl", "-lpthread"], check=True)  # fmt: skip
-    subprocess.run([cc, *_CFLAGS, f"-I{include}", "-o", str(engine), str(NATIVE_SOURCES / "wavecat_fmi2_python.c"),
-                    "-lpthread", "-lm"], check=True)  # fmt: skip
-    return Native(loader, engine)
+    flags = _CFLAGS + (SANITIZE if sanitize else [])
+    native = Native(out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE)
+
+    def cc_run(target: Path, sources: Sequence[str], *extra: str) -> None:
+        subprocess.run([cc, *flags, *extra, "-o", str(target), *(str(NATIVE_SOURCES / f) for f in sources),
+                        "-ldl", "-lpthread", "-lm"], check=True)  # fmt: skip
+
+    cc_run(native.loader, LOADER_SOURCES, "-Wl,-z,nodelete")
+    cc_run(native.process, ("wavecat_process.c",), "-Wl,-z,nodelete")
+    cc_run(native.engine, ENGINE_SOURCES, f"-I{include}")
+    return native
+
+
+HOST_SOURCE = REPO / "orchestrator" / "cosim" / "c" / "fmi2_host.c"
+
+
+def build_host(target: Path, sanitize: bool = False, source: Path = HOST_SOURCE) -> Path:
+    """Compile a C FMI 2.0 host (default: the scripted host ``fmi2_host.c``, no Python in its process)
+    against the standard's headers; with `sanitize` under the sanitizers of `build_native`."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise RuntimeError("building a C FMI host needs a C compiler (gcc or cc) on PATH")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    subprocess.run([cc, "-O2", "-g", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE_SOURCES / 'fmi2'}",
+                    *(SANITIZE if sanitize else []), "-o", str(target), str(source), "-ldl", "-lpthread"],
+                   check=True)  # fmt: skip
+    return target
 
 
 def runtime_facts(guid: str, module: str, class_name: str) -> str:
@@ -286,6 +317,7 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
             elif item.filename == linux_bin and native is not None:
                 dst.writestr(item, native.loader.read_bytes())
                 dst.writestr(f"binaries/linux64/{ENGINE_FILE}", native.engine.read_bytes())
+                dst.writestr(f"binaries/linux64/{PROCESS_FILE}", native.process.read_bytes())
             elif "__pycache__" not in item.filename:
                 dst.writestr(item, src.read(item))
         if native is not None:

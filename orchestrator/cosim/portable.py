@@ -259,7 +259,7 @@ def measure(fmu: Path, host: Path, work: Path) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m wavecat.orchestrator.cosim.portable --fmus build/fmus --out build/fmus-portable [NAME ...]``"""
-    from .fmu_build import FMUS, REPO
+    from .fmu_build import FMUS, build_host
     from .pack import PACKED
 
     parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.portable", description=__doc__,
@@ -292,9 +292,7 @@ def main(argv: list[str] | None = None) -> int:
             out = make_portable(args.fmus / f"{name}.fmu", runtimes[packed], args.out / f"{name}.fmu")
             print(f"built {out}: {_mb(out):.1f} MB zipped ({time.perf_counter() - t0:.1f} s)")
         if args.report:
-            host = Path(tmp) / "fmi2_host"
-            subprocess.run(["gcc", "-O2", "-o", str(host), str(REPO / "tests" / "native" / "fmi2_host.c"), "-ldl"],
-                           check=True)  # fmt: skip
+            host = build_host(Path(tmp) / "fmi2_host")
             rows = {n: measure(args.out / f"{n}.fmu", host, Path(tmp)) for n in names}
             report = {"glibc": glibc_version(), "python": sys.version.split()[0], "limit_packed_MB": 80.0,
                       "fmus": rows}  # fmt: skip

@@ -42,7 +42,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "../../fmus/native/wavecat_fmi2.h"
+#include "fmi2Functions.h"
 
 typedef fmi2Component (*instantiate_t)(fmi2String, fmi2Type, fmi2String, fmi2String, const fmi2CallbackFunctions *,
                                        fmi2Boolean, fmi2Boolean);

@@ -1,0 +1,50 @@
+/*
+ * wavecat native FMI 2.0 layer: pure C helpers shared by the loader and the engine (no Python, no
+ * FMI calls), unit-tested by tests/native/test_wavecat_util.c.
+ */
+#ifndef WAVECAT_UTIL_H
+#define WAVECAT_UTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Decode a file URI (RFC 8089: file:///p, file://localhost/p, file:/p; percent-encoded octets
+   decoded, RFC 3986) to a path without trailing slash. Returns 1, or 0 with the reason in `why`. */
+int wc_uri_to_path(const char *uri, char *out, size_t size, const char **why);
+
+/* Offset of the first byte that breaks UTF-8 (RFC 3629: no overlongs, no surrogates,
+   <= U+10FFFF), or -1 if `s` is valid. */
+long wc_utf8_error(const unsigned char *s);
+
+/* `text` with every '%' doubled (a printf format that prints `text`), malloc'd; NULL if out of memory. */
+char *wc_escape_percent(const char *text);
+
+/* The FMI part of a serialized FMU state: the header before the slave's own bytes.
+ *
+ *   "WCFMUST\0" | uint32 version | uint32 guid length | GUID bytes | int32 fmi_state,
+ *   time_defined, stop_defined, terminated | double time, stop | uint64 payload length | payload
+ *
+ * (native byte order: a state is read back by the same FMU on the same platform). */
+#define WC_STATE_FORMAT 2u
+
+typedef struct {
+    int32_t fmi_state;
+    int32_t time_defined;
+    int32_t stop_defined;
+    int32_t terminated;
+    double time;
+    double stop;
+} WcStateHeader;
+
+/* Bytes of the header for this GUID. */
+size_t wc_header_size(const char *guid);
+
+/* Write the header (wc_header_size(guid) bytes) to `out`. */
+void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *h, uint64_t payload);
+
+/* Read and check a header of `size` bytes in all: NULL on success (the header in `h`, the payload
+   at `in + *offset`, `size - *offset` bytes), else what is wrong, written to `why`. */
+const char *wc_header_read(const unsigned char *in, size_t size, const char *guid, WcStateHeader *h, size_t *offset,
+                           char *why, size_t why_size);
+
+#endif
