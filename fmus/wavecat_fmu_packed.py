@@ -155,6 +155,12 @@ class PackedSystem(TableSlave):
         self._running = False
         self.reject(f"{self.instance_name}: {what}: {exc}")
 
+    @property
+    def max_step_size(self) -> float:
+        """The longest communication step [s]: MAX_BASE_STEPS base steps (the native engine refuses a
+        longer one before it runs, and the instance stays as it was)."""
+        return MAX_BASE_STEPS * self._base
+
     # -- FMI callbacks ----------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None):
         self._start_time = float(start_time)

@@ -92,6 +92,7 @@ extern const char *const METHOD_NAMES[N_METHODS];
 #define STATE_FROM_BYTES "_fmu_state_from_bytes"
 #define HOOK_RESET "_wavecat_reset"     /* fmi2Reset in place (else a new slave object is made) */
 #define HOOK_RELEASE "_wavecat_release" /* free what the slave holds outside Python, before it is dropped */
+#define MAX_STEP "max_step_size"         /* the longest communication step the slave takes [s], if it has a bound */
 
 /* ---- messages ------------------------------------------------------------------------------------- */
 typedef struct {
@@ -145,6 +146,9 @@ typedef struct {
     double stop;
     int terminated;
     int time_warned; /* a communication point that was not the FMU's time was reported once */
+    unsigned long long *kinds; /* the slave's variables, sorted: value reference << 8 | type letter (R, I, B, S) */
+    size_t n_kinds;
+    double max_step; /* the slave's MAX_STEP (inf if it has none): a longer step is refused before it runs */
     int depth;       /* calls in progress on this instance (> 1: made from the host's logger) */
     int doomed;      /* freed by the host during a call: destroyed when the outermost call ends */
     CallId active;   /* the outermost call in progress */
@@ -211,6 +215,8 @@ int make_slave(Inst *c);  /* needs the GIL; -1 with an exception */
 void clear_slave(Inst *c); /* needs the GIL */
 int import_class(Inst *c, char *error, size_t error_size); /* needs the GIL */
 PyObject *vr_list(const fmi2ValueReference vr[], size_t n);
+/* The first value reference of vr[0..n) that is not a variable of type `kind` (R, I, B, S), or -1. */
+long bad_reference(const Inst *c, const fmi2ValueReference vr[], size_t n, char kind);
 void var_name(Inst *c, fmi2ValueReference vr, char *out, size_t size); /* needs the GIL */
 
 /* engine_state.c */

@@ -107,6 +107,7 @@ static void destroy(Inst *c) {
     clear_messages(&c->log);
     for (size_t i = 0; i < c->n_categories; ++i) free(c->categories[i]);
     free(c->categories);
+    free(c->kinds);
     free(c->name);
     free(c->guid);
     free(c->resources);

@@ -13,6 +13,7 @@
  */
 #include "engine.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -103,6 +104,56 @@ void clear_slave(Inst *c) {
     Py_CLEAR(c->slave);
 }
 
+static int by_key(const void *a, const void *b) {
+    unsigned long long x = *(const unsigned long long *)a, y = *(const unsigned long long *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The slave's variables (pythonfmu's `vars`: value reference -> variable of class Real, Integer,
+   Boolean or String) as a sorted C table, so that value references are checked before Python. */
+static int load_kinds(Inst *c) {
+    free(c->kinds);
+    c->kinds = NULL;
+    c->n_kinds = 0;
+    PyObject *vars = PyObject_GetAttrString(c->slave, "vars");
+    if (!vars || !PyDict_Check(vars)) {
+        Py_XDECREF(vars);
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "the slave's vars is not a dict");
+        return -1;
+    }
+    size_t n = (size_t)PyDict_GET_SIZE(vars);
+    c->kinds = (unsigned long long *)calloc(n ? n : 1, sizeof *c->kinds);
+    if (!c->kinds) {
+        Py_DECREF(vars);
+        PyErr_NoMemory();
+        return -1;
+    }
+    PyObject *key, *var;
+    Py_ssize_t pos = 0;
+    while (PyDict_Next(vars, &pos, &key, &var)) {
+        unsigned long vr = PyLong_AsUnsignedLong(key);
+        const char *kind = Py_TYPE(var)->tp_name;
+        const char *dot = strrchr(kind, '.');
+        kind = dot ? dot + 1 : kind;
+        char letter = !strcmp(kind, "Real") ? 'R' : !strcmp(kind, "Integer") ? 'I' : !strcmp(kind, "Boolean") ? 'B'
+                    : !strcmp(kind, "String") ? 'S' : 0;  /* (an enumeration is none of them) */
+        if (PyErr_Occurred()) break;
+        if (letter && vr <= 0xFFFFFFFFul) c->kinds[c->n_kinds++] = ((unsigned long long)vr << 8) | (unsigned char)letter;
+    }
+    Py_DECREF(vars);
+    if (PyErr_Occurred()) return -1;
+    qsort(c->kinds, c->n_kinds, sizeof *c->kinds, by_key);
+    return 0;
+}
+
+long bad_reference(const Inst *c, const fmi2ValueReference vr[], size_t n, char kind) {
+    for (size_t i = 0; i < n; ++i) {
+        unsigned long long key = ((unsigned long long)vr[i] << 8) | (unsigned char)kind;
+        if (!bsearch(&key, c->kinds, c->n_kinds, sizeof key, by_key)) return (long)i;
+    }
+    return -1;
+}
+
 int make_slave(Inst *c) {
     clear_slave(c);
     PyObject *args = PyTuple_New(0);
@@ -114,6 +165,15 @@ int make_slave(Inst *c) {
     if (!c->slave) return -1;
     for (int i = 0; i < N_METHODS; ++i)
         if (!(c->m[i] = PyObject_GetAttrString(c->slave, METHOD_NAMES[i]))) return -1;
+    if (load_kinds(c) != 0) return -1;
+    c->max_step = INFINITY;
+    if (PyObject_HasAttrString(c->slave, MAX_STEP)) {
+        PyObject *bound = PyObject_GetAttrString(c->slave, MAX_STEP);
+        double h = bound ? PyFloat_AsDouble(bound) : -1.0;
+        Py_XDECREF(bound);
+        if (PyErr_Occurred()) return -1;
+        if (h > 0.0) c->max_step = h;
+    }
     c->queue = PyObject_CallNoArgs(c->m[M__get_log_queue]);
     return c->queue ? 0 : -1;
 }

@@ -161,22 +161,30 @@ static int get_string_work(Inst *c, void *ctx) {
     return rc;
 }
 
-#define GETTER(fn, type, method_id, work)                                                             \
+/* A value reference that is not a variable of the call's type: refused, nothing changes. */
+#define CHECK_REFERENCES(fn, type, kind)                                                              \
+    long bad_ = bad_reference(c, vr, n, kind);                                                        \
+    if (bad_ >= 0)                                                                                    \
+        REJECT("%s: " #fn ": valueReference %u (argument %ld) is not a variable of type " #type " of this FMU", \
+               c->name, vr[bad_], bad_)
+
+#define GETTER(fn, type, kind, method_id, work)                                                       \
     EXPORT fmi2Status wc_##fn(fmi2Component comp, const fmi2ValueReference vr[], size_t n, type value[]) { \
         BEGIN(fn);                                                                                    \
         if (n > 0 && (!vr || !value))                                                                 \
             REJECT("%s: " #fn " with %zu values and a NULL %s array", c->name, n, !vr ? "valueReference" : "value"); \
         if (n == 0) goto end;                                                                         \
+        CHECK_REFERENCES(fn, type, kind);                                                             \
         Values v = {vr, n, NULL, value, method_id};                                                   \
         call.enter_error = 1; /* a value that cannot be given is a failed computation */              \
         CHECK(py_run(c, METHOD_NAMES[method_id], work, &v));                                          \
         END;                                                                                          \
     }
 
-GETTER(fmi2GetReal, fmi2Real, M_get_real, get_real_work)
-GETTER(fmi2GetInteger, fmi2Integer, M_get_integer, get_int_work)
-GETTER(fmi2GetBoolean, fmi2Boolean, M_get_boolean, get_bool_work)
-GETTER(fmi2GetString, fmi2String, M_get_string, get_string_work)
+GETTER(fmi2GetReal, fmi2Real, 'R', M_get_real, get_real_work)
+GETTER(fmi2GetInteger, fmi2Integer, 'I', M_get_integer, get_int_work)
+GETTER(fmi2GetBoolean, fmi2Boolean, 'B', M_get_boolean, get_bool_work)
+GETTER(fmi2GetString, fmi2String, 'S', M_get_string, get_string_work)
 
 /* ---- setters ---------------------------------------------------------------------------------------- */
 
@@ -223,21 +231,22 @@ static int set_string_work(Inst *c, void *ctx) {
 }
 
 /* A rejected value changes nothing: the instance stays in its state. */
-#define SETTER(fn, type, method_id, work)                                                             \
+#define SETTER(fn, type, kind, method_id, work)                                                       \
     EXPORT fmi2Status wc_##fn(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const type value[]) { \
         BEGIN(fn);                                                                                    \
         if (n > 0 && (!vr || !value))                                                                 \
             REJECT("%s: " #fn " with %zu values and a NULL %s array", c->name, n, !vr ? "valueReference" : "value"); \
         if (n == 0) goto end;                                                                         \
+        CHECK_REFERENCES(fn, type, kind);                                                             \
         Values v = {vr, n, value, NULL, method_id};                                                   \
         CHECK(py_run(c, METHOD_NAMES[method_id], work, &v));                                          \
         END;                                                                                          \
     }
 
-SETTER(fmi2SetReal, fmi2Real, M_set_real, set_real_work)
-SETTER(fmi2SetInteger, fmi2Integer, M_set_integer, set_int_work)
-SETTER(fmi2SetBoolean, fmi2Boolean, M_set_boolean, set_bool_work)
-SETTER(fmi2SetString, fmi2String, M_set_string, set_string_work)
+SETTER(fmi2SetReal, fmi2Real, 'R', M_set_real, set_real_work)
+SETTER(fmi2SetInteger, fmi2Integer, 'I', M_set_integer, set_int_work)
+SETTER(fmi2SetBoolean, fmi2Boolean, 'B', M_set_boolean, set_bool_work)
+SETTER(fmi2SetString, fmi2String, 'S', M_set_string, set_string_work)
 
 /* ---- doStep ---------------------------------------------------------------------------------------- */
 
@@ -270,6 +279,9 @@ EXPORT fmi2Status wc_fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2
         problem = "communicationStepSize must be in (0, inf)";
     } else if (!isfinite(t + h)) {
         problem = "the step ends at a time that is not a finite number";
+    } else if (h > c->max_step) {
+        snprintf(detail, sizeof detail, " (%.17g s); nothing was computed", c->max_step);
+        problem = "the step is longer than the longest step this FMU takes in one call";
     } else if (c->stop_defined && t + h > c->stop * (1.0 + 1e-12) + 1e-9 * h) {
         snprintf(detail, sizeof detail, " (stopTime = %.17g s)", c->stop);
         problem = "the step ends after the stop time given to fmi2SetupExperiment";

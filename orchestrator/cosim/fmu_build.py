@@ -328,6 +328,24 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
     return target
 
 
+def sanitized_fmu(fmu: Path, target: Path, native: Native | None = None) -> Path:
+    """A copy of `fmu` whose native layer (and its members', for a packed FMU) is built under the
+    sanitizers of `build_native(sanitize=True)` (make fuzz). The host must be sanitized too (or load
+    libasan first)."""
+    if native is None:
+        native = build_native(target.parent / ".sanitized-native", sanitize=True)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    by_file = {ENGINE_FILE: native.engine, PROCESS_FILE: native.process}
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            folder, _, file = item.filename.rpartition("/")
+            if folder.endswith("binaries/linux64") and file.endswith(".so"):
+                dst.writestr(item, by_file.get(file, native.loader).read_bytes())
+            else:
+                dst.writestr(item, src.read(item))
+    return target
+
+
 def build_plain(script: Path, out_dir: Path) -> Path:
     """Build a plain pythonfmu FMU from `script` (no completion, no native layer): test and benchmark FMUs."""
     out_dir.mkdir(parents=True, exist_ok=True)

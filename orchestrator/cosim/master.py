@@ -516,7 +516,7 @@ class Simulation:
             raise RuntimeError("advance: the run failed earlier (restore a saved state or start again)")
         n_steps = int(n_steps)
         if not 1 <= n_steps <= MAX_BASE_STEPS:
-            raise ValueError(f"n_steps = {n_steps} is invalid: must be in [1, {MAX_BASE_STEPS:.0e}] base steps per call")
+            raise ValueError(f"n_steps = {n_steps} is invalid: must be in [1, {MAX_BASE_STEPS:.0e}] per call")
         k0, t0 = live.k, live.t0
         try:
             if live.runner is not None:

@@ -139,6 +139,11 @@ class Host:
             buf = C.create_string_buffer(self.buffer, len(self.buffer) or 1)
             print("deserialize", f.fmi2DeSerializeFMUstate(c, buf, C.c_size_t(len(self.buffer)),
                                                             C.byref(self.slots[k])))  # fmt: skip
+        elif cmd == "patch":
+            offset, data = int(args[0]), bytes.fromhex(args[1])
+            data = data[: max(0, len(self.buffer) - offset)]
+            self.buffer = self.buffer[:offset] + data + self.buffer[offset + len(data) :]
+            print("patch", len(data))
         elif cmd == "status":
             kind = int(args[0])
             if kind == 3:

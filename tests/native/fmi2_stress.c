@@ -9,9 +9,10 @@
  *       "threads ROUNDS OK FAILED CRASHED".
  *   fmi2_stress reentrant DEPTH H FMU
  *       A logger that calls the same instance again while it forwards a message: fmi2GetReal of an
- *       unknown value reference and fmi2DoStep with h = -1, nested up to DEPTH levels. Prints one
- *       line per nested call ("nested LEVEL getreal STATUS dostep STATUS") and, after it, that the
- *       instance still steps ("after dostep STATUS").
+ *       unknown value reference and fmi2DoStep with h = -1, nested up to DEPTH levels, while an outer
+ *       fmi2DoStep(h = -1) and then an outer fmi2GetReal of an unknown value reference hand over
+ *       their messages. Prints one line per nested call ("nested LEVEL getreal STATUS dostep
+ *       STATUS") and, between the two, that the instance still steps ("after dostep STATUS").
  *   fmi2_stress freeinlogger H FMU
  *       A logger that frees the instance while a call on it forwards a message (then the call
  *       returns and later calls on the stale handle return fmi2Error).
@@ -181,8 +182,8 @@ static int reentrant_mode(int free_mode) {
     free_in_logger = free_mode;
     const fmi2ValueReference unknown = 987654321u;
     fmi2Real x = 0.0;
-    printf("outer getreal %d\n", target.get_real(instance, &unknown, 1, &x));
     if (free_mode) {
+        printf("outer getreal %d\n", target.get_real(instance, &unknown, 1, &x));
         printf("after getreal %d\n", target.get_real(instance, &unknown, 1, &x));
         printf("after dostep %d\n", target.do_step(instance, now, step_size, fmi2True));
         target.free_instance(instance); /* a stale handle: nothing happens */
@@ -190,9 +191,13 @@ static int reentrant_mode(int free_mode) {
         return 0;
     }
     printf("outer dostep %d\n", target.do_step(instance, now, -1.0, fmi2True));
-    free_in_logger = 0;
+    int saved = max_depth;
     max_depth = 0;
-    printf("after dostep %d\n", target.do_step(instance, now, step_size, fmi2True));
+    printf("after dostep %d\n", target.do_step(instance, now, step_size, fmi2True)); /* the instance is intact */
+    now += step_size;
+    max_depth = saved;
+    printf("outer getreal %d\n", target.get_real(instance, &unknown, 1, &x));
+    max_depth = 0;
     printf("terminate %d\n", target.terminate(instance));
     target.free_instance(instance);
     printf("end\n");

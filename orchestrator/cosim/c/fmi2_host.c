@@ -20,6 +20,7 @@
  *   dostep T H [NOSETPRIOR]
  *   getstate SLOT | setstate SLOT | freestate SLOT      FMU states in slots 0..7
  *   serialize SLOT | deserialize SLOT                   through one byte buffer
+ *   patch OFFSET HEX                                    overwrite bytes of that buffer (a corrupted state)
  *   status KIND                                         fmi2GetRealStatus / fmi2GetBooleanStatus
  *   run START STOP H VR,VR,... FILE            doStep from START to STOP with step H (integer step
  *                                              counter), writing time and the Reals to a CSV FILE
@@ -227,6 +228,12 @@ static int command(char *line) {
         } else if (strcmp(cmd, "deserialize") == 0) {
             int k = atoi(arg(&save)) & 7;
             printf("deserialize %d\n", ((deser_t)sym("fmi2DeSerializeFMUstate"))(c, buffer, buffer_size, &slots[k]));
+        } else if (strcmp(cmd, "patch") == 0) {
+            size_t offset = strtoul(arg(&save), NULL, 10);
+            char bytes[256];
+            size_t n = parse_hex(arg(&save), bytes, sizeof bytes);
+            for (size_t i = 0; i < n && offset + i < buffer_size; ++i) buffer[offset + i] = bytes[i];
+            printf("patch %zu\n", n);
         } else if (strcmp(cmd, "status") == 0) {
             int kind = atoi(arg(&save));
             if (kind == fmi2Terminated) {

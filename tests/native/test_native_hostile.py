@@ -1,0 +1,238 @@
+"""The native FMI layer (fmus/native) under a hostile host: threads, re-entrant loggers, huge steps,
+foreign FMU states, and the pure C helpers (tests/native/test_wavecat_util.c).
+
+The hosts are C programs with no Python in the process (tests/native/fmi2_stress.c, the scripted
+orchestrator/cosim/c/fmi2_host.c) and the same script in a Python host (tests/native/fmi2_host.py).
+Every case must end with a status and a log line, never a signal. `make fuzz` runs the same cases
+with more rounds, under AddressSanitizer and UndefinedBehaviorSanitizer
+(WAVECAT_SANITIZE=1, WAVECAT_THREAD_ROUNDS=50).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from fuzz_harness import FmuUnderTest, compile_c_host, load_fmu
+
+from wavecat.orchestrator.cosim.fmu_build import NATIVE_SOURCES, SANITIZE, build_host, sanitized_fmu
+from wavecat.orchestrator.cosim.registry import FMUS
+
+HERE = Path(__file__).resolve().parent
+SANITIZED = os.environ.get("WAVECAT_SANITIZE") == "1"
+ROUNDS = int(os.environ.get("WAVECAT_THREAD_ROUNDS", "8"))
+PACKED = "SemiActiveCatamaran"
+#: What a sanitizer report looks like on stderr (make fuzz: zero of them).
+SANITIZER_REPORT = re.compile(r"ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer|UndefinedBehaviorSanitizer")
+
+
+def _env() -> dict[str, str]:
+    """A C host's environment: nothing of this process (env -i), sanitizer options when sanitized."""
+    env = {"PATH": "/usr/bin:/bin"}
+    if SANITIZED:  # Python is never finalized: its memory at exit is not a leak of the layer
+        env["ASAN_OPTIONS"] = "detect_leaks=0:abort_on_error=0:halt_on_error=1"
+        env["UBSAN_OPTIONS"] = "print_stacktrace=1:halt_on_error=1"
+    return env
+
+
+def _run(cmd: list[str], timeout: float = 600, env: dict | None = None) -> subprocess.CompletedProcess:
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env or _env())
+    assert not SANITIZER_REPORT.search(proc.stderr), proc.stderr[-4000:]
+    return proc
+
+
+@pytest.fixture(scope="module")
+def hosts(tmp_path_factory) -> dict[str, Path]:
+    out = tmp_path_factory.mktemp("hosts")
+    return {
+        "stress": build_host(out / "fmi2_stress", sanitize=SANITIZED, source=HERE / "fmi2_stress.c"),
+        "c": compile_c_host(out, sanitize=SANITIZED),
+    }
+
+
+@pytest.fixture(scope="module")
+def extracted(fmu_dir, packed_dir, tmp_path_factory) -> dict[str, FmuUnderTest]:
+    """Every FMU extracted once, and WaveSource and the packed FMU a second time in other folders."""
+    root = tmp_path_factory.mktemp("hostile")
+    sources = {n: fmu_dir / f"{n}.fmu" for n in FMUS} | {PACKED: packed_dir / f"{PACKED}.fmu"}
+    if SANITIZED:
+        sources = {n: sanitized_fmu(p, root / "sanitized" / p.name) for n, p in sources.items()}
+    fmus = {n: load_fmu(p, root / n) for n, p in sources.items()}
+    fmus["WaveSource#2"] = load_fmu(sources["WaveSource"], root / "second" / "WaveSource")
+    fmus[f"{PACKED}#2"] = load_fmu(sources[PACKED], root / "second" / PACKED)
+    return fmus
+
+
+def _spec(f: FmuUnderTest) -> str:
+    return f"{f.binary},{f.guid},{f.folder}"
+
+
+def _threads(hosts, fmus: list[FmuUnderTest], rounds: int, h: float = 0.01) -> str:
+    proc = _run([str(hosts["stress"]), "threads", str(rounds), repr(h), *map(_spec, fmus)])
+    summary = proc.stdout.strip().splitlines()[-1]
+    assert summary == f"threads {rounds} {rounds} 0 0", proc.stdout[-3000:] + proc.stderr[-2000:]
+    return proc.stdout
+
+
+# -- 1. threads: the first instantiation of the process from several threads at once ----------------
+def test_every_fmu_from_its_own_thread_at_once(hosts, extracted):
+    """A C host starts every FMU of the registry from as many threads at once, in a new process
+    each round (so each round is the process's first fmi2Instantiate): every call fmi2OK."""
+    _threads(hosts, [extracted[n] for n in FMUS], ROUNDS)
+
+
+def test_one_fmu_from_two_folders_at_once(hosts, extracted):
+    _threads(hosts, [extracted["WaveSource"], extracted["WaveSource#2"]], ROUNDS)
+
+
+def test_the_packed_fmu_from_two_threads_at_once(hosts, extracted):
+    """The closed loop as one FMU, from one folder and from two (its members are FMUs too)."""
+    one, two = extracted[PACKED], extracted[f"{PACKED}#2"]
+    _threads(hosts, [one, one], max(2, ROUNDS // 4))
+    _threads(hosts, [one, two], max(2, ROUNDS // 4))
+
+
+# -- 2. a logger that calls the instance again ---------------------------------------------------------
+@pytest.mark.parametrize("depth", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("name", ["VesselPlant", PACKED])
+def test_a_logger_that_calls_the_instance_again(hosts, extracted, name, depth):
+    """While a call hands over its messages the logger calls the instance again (fmi2GetReal of an
+    unknown value reference, fmi2DoStep with h = -1), nested `depth` deep: each nested call gets
+    fmi2Error with its line, the outer calls return, and the instance still steps."""
+    proc = _run([str(hosts["stress"]), "reentrant", str(depth), "0.01", _spec(extracted[name])])
+    out = proc.stdout
+    assert proc.returncode == 0 and out.rstrip().endswith("end"), out[-3000:] + proc.stderr[-2000:]
+    nested = re.findall(r"^nested (\d+) getreal (\d+) dostep (\d+)$", out, re.M)
+    assert {int(level) for level, _, _ in nested} == set(range(1, depth + 1))
+    assert all(g == "3" and s == "3" for _, g, s in nested)  # every nested call: fmi2Error
+    # a nested fmi2DoStep is refused (it would change the instance under the outer call), with one line
+    assert "was called from the host's logger during fmi2" in out
+    assert re.search(r"^outer dostep 3$", out, re.M) and re.search(r"^outer getreal 3$", out, re.M)
+    assert re.search(r"^after dostep 0$", out, re.M), out[-2000:]  # the instance was left intact
+
+
+@pytest.mark.parametrize("name", ["VesselPlant", PACKED])
+def test_a_logger_that_frees_the_instance(hosts, extracted, name):
+    """fmi2FreeInstance from the logger during a call: the call returns, the handle is dead at once."""
+    proc = _run([str(hosts["stress"]), "freeinlogger", "0.01", _spec(extracted[name])])
+    out = proc.stdout
+    assert proc.returncode == 0 and out.rstrip().endswith("end"), out[-3000:] + proc.stderr[-2000:]
+    assert "freed in the logger" in out
+    assert re.search(r"^outer getreal 3$", out, re.M)
+    assert re.search(r"^after getreal 3$", out, re.M) and re.search(r"^after dostep 3$", out, re.M)
+
+
+# -- 3 and 4: scripts in the C and the Python host -------------------------------------------------------
+def _script(hosts, fmu: FmuUnderTest, script: str, kind: str) -> str:
+    if kind == "c":
+        cmd, env = [str(hosts["c"]), str(fmu.binary)], _env()
+    else:
+        cmd, env = [sys.executable, str(HERE / "fmi2_host.py"), str(fmu.binary)], None
+        if SANITIZED:
+            return pytest.skip("the Python host runs the sanitized layer only with libasan preloaded")
+    proc = subprocess.run(cmd, input=textwrap.dedent(script), capture_output=True, text=True, timeout=300, env=env)
+    assert not SANITIZER_REPORT.search(proc.stderr), proc.stderr[-4000:]
+    assert proc.returncode == 0 and proc.stdout.rstrip().endswith("end"), proc.stdout[-3000:] + proc.stderr[-3000:]
+    return proc.stdout
+
+
+def _replies(out: str) -> list[str]:
+    return [line for line in out.splitlines() if not line.startswith("LOG ")]
+
+
+@pytest.mark.parametrize("kind", ["c", "python"])
+def test_a_huge_step_of_the_packed_fmu_is_refused_and_changes_nothing(hosts, extracted, kind):
+    """With no stop time, fmi2DoStep(0, 1e16) and (0, 1e18) are fmi2Error naming the bound (1e9 base
+    steps per call), before anything runs; the FMU's time stays 0 and the next step works."""
+    f = extracted[PACKED]
+    out = _script(hosts, f, f"""
+        instantiate x 1 {f.guid} {f.uri} 0
+        setup 0 0 0 0 0
+        enter
+        exit
+        dostep 0 1e16
+        status 2
+        dostep 0 1e18
+        dostep 0 0.01
+        status 2
+        free
+        """, kind)  # fmt: skip
+    replies = _replies(out)
+    assert replies[4:9] == ["dostep 3", "status 0 0.0" if kind == "python" else "status 0 0", "dostep 3", "dostep 0",
+                            "status 0 0.01"], out  # fmt: skip
+    refusals = [line for line in out.splitlines() if line.startswith("LOG 3") and "longest step" in line]
+    assert len(refusals) == 2 and all("1000000 s" in line for line in refusals), out  # 1e9 x 1 ms
+
+
+@pytest.mark.parametrize("kind", ["c", "python"])
+def test_another_fmus_or_another_formats_state_is_refused(hosts, extracted, kind):
+    """Serialized bytes carry the FMU's GUID and the format version: PontoonGasSpring refuses a
+    WaveSource state, and its own state with another version number; its own bytes restore."""
+    wave, pontoon = extracted["WaveSource"], extracted["PontoonGasSpring"]
+    begin = "setup 0 0 0 0 0\n        enter\n        exit\n        dostep 0 0.001"
+    out = _script(hosts, wave, f"""
+        instantiate w 1 {wave.guid} {wave.uri} 0
+        {begin}
+        getstate 0
+        serialize 0
+        free
+        instantiate p 1 {pontoon.guid} {pontoon.uri} 0
+        {begin}
+        deserialize 1
+        getstate 2
+        serialize 2
+        patch 8 03000000
+        deserialize 3
+        getstate 2
+        serialize 2
+        deserialize 4
+        setstate 4
+        free
+        """, kind)  # fmt: skip
+    replies = [r for r in _replies(out) if r.split()[0] in ("deserialize", "setstate")]
+    assert replies == ["deserialize 3", "deserialize 3", "deserialize 0", "setstate 0"], out
+    assert re.search(r"LOG 3 \S+ p: fmi2DeSerializeFMUstate: a state of another FMU \(GUID '" + re.escape(wave.guid),
+                     out), out  # fmt: skip
+    assert "a state of serialization format 3 (this FMU reads format 2)" in out
+
+
+# -- the engine leaves a Python host's sys.path alone -------------------------------------------------------
+SYS_PATH_HOST = """
+import sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+before = list(sys.path)
+for path in sys.argv[1:]:
+    md = read_model_description(path)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="x")
+    s.instantiate()
+    s.freeInstance()
+    assert sys.path == before, (path, [p for p in sys.path if p not in before])
+print("unchanged", len(sys.argv) - 1)
+"""
+
+
+def test_sys_path_of_a_python_host_is_unchanged(fmu_dir, packed_dir, tmp_path):
+    fmus = [str(fmu_dir / f"{n}.fmu") for n in FMUS] + [str(packed_dir / f"{PACKED}.fmu")]
+    proc = subprocess.run([sys.executable, "-c", SYS_PATH_HOST, *fmus], capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, TMPDIR=str(tmp_path)))  # fmt: skip
+    assert proc.returncode == 0 and f"unchanged {len(fmus)}" in proc.stdout, proc.stdout + proc.stderr[-3000:]
+
+
+# -- the pure C helpers ------------------------------------------------------------------------------------
+def test_the_c_helpers(tmp_path):
+    """URI decoding, the UTF-8 check, '%' escaping and the state header (tests/native/test_wavecat_util.c),
+    under AddressSanitizer and UndefinedBehaviorSanitizer."""
+    exe = tmp_path / "test_wavecat_util"
+    subprocess.run(["gcc", "-g", "-Wall", "-Wextra", "-Werror", *SANITIZE, f"-I{NATIVE_SOURCES}", "-o", str(exe),
+                    str(HERE / "test_wavecat_util.c"), str(NATIVE_SOURCES / "wavecat_util.c"), "-lm"],
+                   check=True)  # fmt: skip
+    proc = _run([str(exe)], timeout=60)
+    assert proc.returncode == 0 and re.search(r"checks (\d+) failed 0", proc.stdout), proc.stdout + proc.stderr
+    assert int(re.search(r"checks (\d+)", proc.stdout).group(1)) > 100

@@ -1,0 +1,149 @@
+/*
+ * Unit tests of the native layer's pure C helpers (fmus/native/wavecat_util.c): URI decoding, the
+ * UTF-8 check, '%' escaping and the serialized state's header. Compiled with the helpers (under the
+ * sanitizers by tests/native/test_native_hostile.py) and run; prints one line per failed check and
+ * "checks N failed M", exit status 1 if any failed.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "wavecat_util.h"
+
+static int checks, failed;
+
+#define EXPECT(cond, ...)                                                                             \
+    do {                                                                                              \
+        ++checks;                                                                                     \
+        if (!(cond)) {                                                                                \
+            ++failed;                                                                                 \
+            printf("FAIL line %d: ", __LINE__);                                                       \
+            printf(__VA_ARGS__);                                                                      \
+            printf("\n");                                                                             \
+        }                                                                                             \
+    } while (0)
+
+static void uri_ok(const char *uri, const char *path) {
+    char out[64];
+    const char *why = NULL;
+    int ok = wc_uri_to_path(uri, out, sizeof out, &why);
+    EXPECT(ok && strcmp(out, path) == 0, "%s -> %s (expected %s; %s)", uri, ok ? out : "refused", path, why ? why : "");
+}
+
+static void uri_refused(const char *uri, const char *reason_part) {
+    char out[64];
+    const char *why = NULL;
+    int ok = wc_uri_to_path(uri, out, sizeof out, &why);
+    EXPECT(!ok && why && strstr(why, reason_part), "%s must be refused for '%s' (got %s)", uri ? uri : "(null)",
+           reason_part, ok ? out : why);
+}
+
+static void test_uri(void) {
+    uri_ok("file:///a/b", "/a/b");
+    uri_ok("file://localhost/a/b/", "/a/b");
+    uri_ok("FILE://LocalHost/a", "/a");
+    uri_ok("file:/a%20b/c", "/a b/c");
+    uri_ok("file:///d%C3%A9%25", "/d\xc3\xa9%");
+    uri_ok("file:///", "/");
+    uri_refused(NULL, "NULL");
+    uri_refused("http://x/a", "not a file URI");
+    uri_refused("file://server/a", "neither empty nor localhost");
+    uri_refused("file:a/b", "not absolute");
+    uri_refused("file:///a?b", "query or fragment");
+    uri_refused("file:///a#b", "query or fragment");
+    uri_refused("file:///a%2", "two hexadecimal digits");
+    uri_refused("file:///a%zz", "two hexadecimal digits");
+    uri_refused("file:///a%00b", "NUL");
+    uri_refused("file:///a\tb", "control character");
+    uri_refused("file:///aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa", "longer");
+}
+
+static void test_utf8(void) {
+    struct {
+        const char *s;
+        long bad;
+    } cases[] = {
+        {"", -1},          {"plain", -1},        {"d\xc3\xa9", -1},         {"\xe2\x82\xac", -1},
+        {"\xf0\x9f\x8c\x8a", -1}, {"\xff", 0},   {"a\xc0\xaf", 1},          {"ab\xed\xa0\x80", 2},
+        {"\xf4\x90\x80\x80", 0},  {"\xc3", 0},   {"x\xe2\x82", 1},          {"\x80", 0},
+        {"\xe0\x80\x80", 0},      {"\xf0\x80\x80\x80", 0},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        long got = wc_utf8_error((const unsigned char *)cases[i].s);
+        EXPECT(got == cases[i].bad, "utf8 case %zu: %ld, expected %ld", i, got, cases[i].bad);
+    }
+}
+
+static void test_escape(void) {
+    const char *in[] = {"", "no percent", "%", "100 %d %s %%", "%%%"};
+    const char *out[] = {"", "no percent", "%%", "100 %%d %%s %%%%", "%%%%%%"};
+    for (size_t i = 0; i < 5; ++i) {
+        char *e = wc_escape_percent(in[i]);
+        EXPECT(e && strcmp(e, out[i]) == 0, "escape '%s' -> '%s'", in[i], e ? e : "(null)");
+        char printed[64];
+        snprintf(printed, sizeof printed, e, 0); /* the escaped text prints as the text itself */
+        EXPECT(strcmp(printed, in[i]) == 0, "escaped '%s' printed as '%s'", in[i], printed);
+        free(e);
+    }
+}
+
+static void test_header(void) {
+    const char *guid = "{0f4e7e1c-0000-4000-8000-000000000001}";
+    WcStateHeader h = {4, 1, 1, 0, 12.5, 60.0}, back;
+    const char payload[] = "slave bytes";
+    size_t head = wc_header_size(guid), n = sizeof payload, offset = 0;
+    EXPECT(head == 8 + 4 + 4 + strlen(guid) + 16 + 16 + 8, "header size %zu", head);
+    unsigned char *buf = malloc(head + n);
+    wc_header_write(buf, guid, &h, n);
+    memcpy(buf + head, payload, n);
+    char why[256];
+    const char *err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
+    EXPECT(!err, "a state reads back (%s)", err ? err : "");
+    EXPECT(!err && offset == head && memcmp(&back, &h, sizeof h) == 0, "header fields round-trip");
+    /* another FMU's GUID */
+    err = wc_header_read(buf, head + n, "{another}", &back, &offset, why, sizeof why);
+    EXPECT(err && strstr(err, "another FMU") && strstr(err, guid), "another GUID refused (%s)", err ? err : "accepted");
+    /* another format version */
+    unsigned char saved = buf[8];
+    buf[8] = 3;
+    err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
+    EXPECT(err && strstr(err, "format 3"), "format 3 refused (%s)", err ? err : "accepted");
+    buf[8] = saved;
+    /* the first format's magic ("WCFMUST1") */
+    buf[7] = '1';
+    err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
+    EXPECT(err && strstr(err, "format 1"), "format 1 refused (%s)", err ? err : "accepted");
+    buf[7] = '\0';
+    /* every truncation, and one byte too many */
+    for (size_t size = 0; size < head + n; ++size)
+        EXPECT(wc_header_read(buf, size, guid, &back, &offset, why, sizeof why) != NULL, "%zu bytes accepted", size);
+    unsigned char *longer = malloc(head + n + 1);
+    memcpy(longer, buf, head + n);
+    longer[head + n] = 0;
+    EXPECT(wc_header_read(longer, head + n + 1, guid, &back, &offset, why, sizeof why) != NULL, "a byte too many");
+    free(longer);
+    /* a GUID length beyond the buffer */
+    unsigned char glen[4] = {0xff, 0xff, 0xff, 0x7f};
+    memcpy(buf + 12, glen, 4);
+    EXPECT(wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why) != NULL, "huge GUID length");
+    uint32_t real_len = (uint32_t)strlen(guid);
+    memcpy(buf + 12, &real_len, 4);
+    /* a non-finite time */
+    double nan_time = NAN;
+    memcpy(buf + 16 + strlen(guid) + 16, &nan_time, 8);
+    EXPECT(wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why) != NULL, "NaN time accepted");
+    free(buf);
+    /* not a state at all */
+    EXPECT(wc_header_read((const unsigned char *)"0123456789abcdefgh", 18, guid, &back, &offset, why, sizeof why),
+           "random bytes accepted");
+}
+
+int main(void) {
+    test_uri();
+    test_utf8();
+    test_escape();
+    test_header();
+    printf("checks %d failed %d\n", checks, failed);
+    return failed ? 1 : 0;
+}
