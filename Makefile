@@ -19,12 +19,12 @@ FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/waveca
 
 venv: $(STAMP)
 
-# Idempotent: rebuilt only when the project's dependency declaration changes.
-$(STAMP): pyproject.toml
+# Idempotent: rebuilt only when the project's dependency declaration or its pins (constraints.txt) change.
+$(STAMP): pyproject.toml constraints.txt
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "wavecat needs Python >= 3.11, found " + sys.version.split()[0])'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
 # The FMUs of the registry (pythonfmu + completed modelDescription + the native FMI layer, fmus/native); needs gcc

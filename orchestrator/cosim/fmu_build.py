@@ -209,12 +209,14 @@ def build_native(out_dir: Path, sanitize: bool = False) -> Native:
     flags = _CFLAGS + (SANITIZE if sanitize else [])
     native = Native(out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE)
 
-    def cc_run(target: Path, sources: Sequence[str], *extra: str) -> None:
+    def cc_run(target: Path, sources: Sequence[str], *extra: str, flags: Sequence[str] = flags) -> None:
         subprocess.run([cc, *flags, *extra, "-o", str(target), *(str(NATIVE_SOURCES / f) for f in sources),
                         "-ldl", "-lpthread", "-lm"], check=True)  # fmt: skip
 
     cc_run(native.loader, LOADER_SOURCES, "-Wl,-z,nodelete")
-    cc_run(native.process, ("wavecat_process.c",), "-Wl,-z,nodelete")
+    # The process object has no code, and its copies may meet in the global scope (wavecat_process.c):
+    # never instrumented (AddressSanitizer would call the second copy of its one symbol an ODR violation).
+    cc_run(native.process, ("wavecat_process.c",), "-Wl,-z,nodelete", flags=_CFLAGS)
     cc_run(native.engine, ENGINE_SOURCES, f"-I{include}")
     return native
 
