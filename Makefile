@@ -93,10 +93,16 @@ regression-update: venv fmus
 	$(PY) -m wavecat.orchestrator.studies.regression update --fmus $(FMU_DIR)
 
 # The long fuzz of the FMUs (tests/fuzz_harness.py): the whole grid of values x variables x phases
-# and random call sequences in a C host (env -i) and a Python host, the table in $(OUT)/fuzz/;
-# then the property tests with 400 examples each and 200 clean C-host exits.
+# and random call sequences in a C host (env -i) and a Python host, the table in $(OUT)/fuzz/; the
+# same grid with the native layer under AddressSanitizer and UndefinedBehaviorSanitizer (its table,
+# with a column of sanitizer reports, in $(OUT)/fuzz-sanitized/); the hostile-host cases (threads: 50
+# rounds; re-entrant loggers; huge steps; foreign states) plain and sanitized; then the property tests
+# with 400 examples each and 200 clean C-host exits.
 fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
+	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-sanitized --sanitize --sequences 50
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py
 
 bench: venv fmus

@@ -28,6 +28,7 @@ import json
 import math
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -41,6 +42,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 PY_HOST = HERE / "native" / "fmi2_host.py"
 OUTCOMES = ("crash", "fatal", "unlogged", "silent", "error", "ok")
+SANITIZER_REPORT = re.compile(r"ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer")
+"""A sanitizer's report on a host's stderr (``--sanitize``: the table's last column counts them)."""
 
 REAL_VALUES = ("nan", "inf", "-inf", "0", "-1", "1e300", "-1e300", "5e-324", "1e-300")
 INTEGER_VALUES = ("0", "-1", "1", "2147483647", "-2147483648")
@@ -208,14 +211,16 @@ class Trial:
 class Server:
     """A host process that forks a child per trial (see the module docstring)."""
 
-    def __init__(self, kind: str, fmu: FmuUnderTest, c_host: Path | None = None, c_env: tuple[str, ...] = ()):
+    def __init__(self, kind: str, fmu: FmuUnderTest, c_host: Path | None = None, c_env: tuple[str, ...] = (),
+                 py_env: dict[str, str] | None = None, stderr: Path | None = None):  # fmt: skip
         if kind == "c":
             cmd, env = ["env", "-i", *c_env, str(c_host), str(fmu.binary), "--serve"], None
         else:
-            cmd, env = [sys.executable, str(PY_HOST), str(fmu.binary), "--serve"], dict(os.environ)
+            cmd, env = [sys.executable, str(PY_HOST), str(fmu.binary), "--serve"], dict(os.environ, **(py_env or {}))
         self.kind, self.fmu = kind, fmu
+        self._stderr = open(stderr, "a") if stderr else None  # noqa: SIM115 - closed in close()
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
-                                     cwd=fmu.folder, errors="replace")  # fmt: skip
+                                     cwd=fmu.folder, errors="replace", stderr=self._stderr)  # fmt: skip
         warm = self.run([f"instantiate warm 1 {fmu.guid} {fmu.uri} 0", "free"])
         if "instantiate ptr" not in warm.lines:
             raise RuntimeError(f"{kind} host cannot instantiate {fmu.name}: {warm.lines}")
@@ -247,6 +252,8 @@ class Server:
         if self.proc.poll() is None:
             self.proc.stdin.close()
             self.proc.wait(timeout=30)
+        if self._stderr:
+            self._stderr.close()
 
 
 def classify(trial: Trial, acceptable: bool = True) -> str:
@@ -299,17 +306,36 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--c-env", nargs="*", default=[], metavar="VAR=VALUE",
                         help="environment of the C host (default none; FMUs of stock pythonfmu need LD_PRELOAD of "
                         "libpython and PYTHONPATH)")  # fmt: skip
+    parser.add_argument("--sanitize", action="store_true",
+                        help="run the FMUs' native layer built under AddressSanitizer and "
+                        "UndefinedBehaviorSanitizer (a sanitized C host; the Python host with the sanitizers "
+                        "preloaded) and count their reports")  # fmt: skip
     args = parser.parse_args(argv)
+    from wavecat.orchestrator.cosim.fmu_build import build_native, sanitized_fmu, sanitizer_env
+
     tmp = Path(tempfile.mkdtemp(prefix="wavecat_fuzz_"))
     table: Counter = Counter()
+    reports: Counter = Counter()
     findings: list[str] = []
+    c_env, py_env = tuple(args.c_env), None
+    if args.sanitize:
+        c_env += tuple(f"{k}={v}" for k, v in sanitizer_env().items())
+        py_env = sanitizer_env(preload=True)
     try:
-        c_host = compile_c_host(tmp)
+        c_host = compile_c_host(tmp, sanitize=args.sanitize)
+        native = build_native(tmp / "sanitized-native", sanitize=True) if args.sanitize else None
         for fmu_path in sorted(args.fmus.glob("*.fmu")):
+            if native is not None:
+                fmu_path = sanitized_fmu(fmu_path, tmp / "sanitized" / fmu_path.name, native)
             fmu = load_fmu(fmu_path, tmp / args.folder / fmu_path.stem)
             for kind in ("c", "python"):
+                log = tmp / f"{fmu.name}-{kind}.stderr"
+
+                def start(kind=kind, log=log, fmu=fmu) -> Server:
+                    return Server(kind, fmu, c_host, c_env, py_env, log if args.sanitize else None)
+
                 try:
-                    server = Server(kind, fmu, c_host, tuple(args.c_env))
+                    server = start()
                 except RuntimeError as exc:  # the host cannot even instantiate the FMU
                     findings.append(f"{fmu.name} {kind}: {exc}")
                     table[fmu.name, kind, "crash"] += 1
@@ -319,37 +345,47 @@ def main(argv: list[str] | None = None) -> int:
                     for label, value, ok in value_cases(var):
                         for phase in ("before", "after"):
                             if not server.alive:  # a crash outside a forked trial: a new host for the next
-                                server = Server(kind, fmu, c_host, tuple(args.c_env))
+                                server = start()
                             outcome = classify(server.run(value_trial(fmu, var, value, phase)), ok)
                             table[fmu.name, kind, outcome] += 1
                             if outcome not in ("ok", "error"):
                                 findings.append(f"{fmu.name} {kind} {var.name}={label} {phase}: {outcome}")
                 for _ in range(args.sequences):
                     if not server.alive:
-                        server = Server(kind, fmu, c_host, tuple(args.c_env))
+                        server = start()
                     script = sequence_trial(fmu, rng)
                     outcome = classify(server.run(script))
                     table[fmu.name, kind, outcome] += 1
                     if outcome not in ("ok", "error"):
                         findings.append(f"{fmu.name} {kind} sequence: {outcome}\n  " + "\n  ".join(script))
                 server.close()
-                print(f"{fmu.name} ({kind} host): " + ", ".join(f"{o} {table[fmu.name, kind, o]}" for o in OUTCOMES),
+                if args.sanitize:
+                    text = log.read_text(errors="replace") if log.exists() else ""
+                    reports[fmu.name, kind] = len(SANITIZER_REPORT.findall(text))
+                    if reports[fmu.name, kind]:
+                        findings.append(f"{fmu.name} {kind}: sanitizer reports\n{text[-6000:]}")
+                print(f"{fmu.name} ({kind} host): " + ", ".join(f"{o} {table[fmu.name, kind, o]}" for o in OUTCOMES)
+                      + (f", sanitizer reports {reports[fmu.name, kind]}" if args.sanitize else ""),
                       flush=True)  # fmt: skip
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     rows = sorted({(f, k) for f, k, _ in table})
-    md = ["| FMU | host | trials | crashes | fatal | unlogged errors | silent acceptances | clean errors | accepted |",
-          "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    san = " | sanitizer reports" if args.sanitize else ""
+    md = ["| FMU | host | trials | crashes | fatal | unlogged errors | silent acceptances | clean errors | "
+          f"accepted{san} |",
+          "|---|---|---|---|---|---|---|---|---|" + ("---|" if san else "")]  # fmt: skip
     for f, k in rows:
         n = sum(table[f, k, o] for o in OUTCOMES)
-        md.append(f"| {f} | {k} | {n} | " + " | ".join(str(table[f, k, o]) for o in OUTCOMES) + " |")
+        md.append(f"| {f} | {k} | {n} | " + " | ".join(str(table[f, k, o]) for o in OUTCOMES)
+                  + (f" | {reports[f, k]}" if san else "") + " |")  # fmt: skip
     print("\n".join(md))
     for line in findings[:50]:
         print(line)
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "fuzz.md").write_text("\n".join(md) + "\n")
-        data = [{"fmu": f, "host": k, **{o: table[f, k, o] for o in OUTCOMES}} for f, k in rows]
+        data = [{"fmu": f, "host": k, **{o: table[f, k, o] for o in OUTCOMES},
+                 **({"sanitizer_reports": reports[f, k]} if args.sanitize else {})} for f, k in rows]  # fmt: skip
         (args.out / "fuzz.json").write_text(json.dumps({"table": data, "findings": findings}, indent=1) + "\n")
     return 1 if findings else 0
 

@@ -330,6 +330,21 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
     return target
 
 
+def sanitizer_env(preload: bool = False) -> dict[str, str]:
+    """The environment of a host that runs the sanitized layer: the sanitizers' options (no leak
+    check: Python is never finalized, so its memory at exit is no leak of the layer; stop at the
+    first report) and, for a host that is not sanitized itself (a Python host), `preload`: the
+    sanitizers' runtimes in LD_PRELOAD."""
+    env = {"ASAN_OPTIONS": "detect_leaks=0:halt_on_error=1:detect_odr_violation=2",
+           "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}  # fmt: skip
+    if preload:
+        cc = shutil.which("gcc") or "gcc"
+        libs = [subprocess.run([cc, f"-print-file-name={lib}"], capture_output=True, text=True,
+                               check=True).stdout.strip() for lib in ("libasan.so", "libubsan.so")]  # fmt: skip
+        env["LD_PRELOAD"] = " ".join(libs)
+    return env
+
+
 def sanitized_fmu(fmu: Path, target: Path, native: Native | None = None) -> Path:
     """A copy of `fmu` whose native layer (and its members', for a packed FMU) is built under the
     sanitizers of `build_native(sanitize=True)` (make fuzz). The host must be sanitized too (or load

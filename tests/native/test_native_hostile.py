@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, compile_c_host, load_fmu
 
-from wavecat.orchestrator.cosim.fmu_build import NATIVE_SOURCES, SANITIZE, build_host, sanitized_fmu
+from wavecat.orchestrator.cosim.fmu_build import NATIVE_SOURCES, SANITIZE, build_host, sanitized_fmu, sanitizer_env
 from wavecat.orchestrator.cosim.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
@@ -33,11 +33,7 @@ SANITIZER_REPORT = re.compile(r"ERROR: AddressSanitizer|runtime error:|ERROR: Le
 
 def _env() -> dict[str, str]:
     """A C host's environment: nothing of this process (env -i), sanitizer options when sanitized."""
-    env = {"PATH": "/usr/bin:/bin"}
-    if SANITIZED:  # Python is never finalized: its memory at exit is not a leak of the layer
-        env["ASAN_OPTIONS"] = "detect_leaks=0:abort_on_error=0:halt_on_error=1"
-        env["UBSAN_OPTIONS"] = "print_stacktrace=1:halt_on_error=1"
-    return env
+    return {"PATH": "/usr/bin:/bin", **(sanitizer_env() if SANITIZED else {})}
 
 
 def _run(cmd: list[str], timeout: float = 600, env: dict | None = None) -> subprocess.CompletedProcess:
@@ -132,9 +128,8 @@ def _script(hosts, fmu: FmuUnderTest, script: str, kind: str) -> str:
     if kind == "c":
         cmd, env = [str(hosts["c"]), str(fmu.binary)], _env()
     else:
-        cmd, env = [sys.executable, str(HERE / "fmi2_host.py"), str(fmu.binary)], None
-        if SANITIZED:
-            return pytest.skip("the Python host runs the sanitized layer only with libasan preloaded")
+        cmd = [sys.executable, str(HERE / "fmi2_host.py"), str(fmu.binary)]
+        env = dict(os.environ, **(sanitizer_env(preload=True) if SANITIZED else {}))
     proc = subprocess.run(cmd, input=textwrap.dedent(script), capture_output=True, text=True, timeout=300, env=env)
     assert not SANITIZER_REPORT.search(proc.stderr), proc.stderr[-4000:]
     assert proc.returncode == 0 and proc.stdout.rstrip().endswith("end"), proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -236,3 +231,34 @@ def test_the_c_helpers(tmp_path):
     proc = _run([str(exe)], timeout=60)
     assert proc.returncode == 0 and re.search(r"checks (\d+) failed 0", proc.stdout), proc.stdout + proc.stderr
     assert int(re.search(r"checks (\d+)", proc.stdout).group(1)) > 100
+
+
+# -- the bounded part of make fuzz's sanitized run, in make test -----------------------------------------
+def test_a_bounded_fuzz_under_sanitizers(fmu_dir, tmp_path):
+    """The layer built under AddressSanitizer and UndefinedBehaviorSanitizer, in a sanitized C host:
+    two FMUs from two threads at once, a logger re-entering 3 deep, and 20 random call sequences
+    (tests/fuzz_harness.py): no crash, no unlogged error, no sanitizer report (make fuzz: all FMUs,
+    the whole grid, both hosts)."""
+    import random
+
+    from fuzz_harness import Server, classify, sequence_trial
+
+    from wavecat.orchestrator.cosim.fmu_build import build_native
+
+    native = build_native(tmp_path / "native", sanitize=True)
+    fmus = {n: load_fmu(sanitized_fmu(fmu_dir / f"{n}.fmu", tmp_path / "s" / f"{n}.fmu", native), tmp_path / n)
+            for n in ("VesselPlant", "WaveSource")}  # fmt: skip
+    stress = build_host(tmp_path / "stress", sanitize=True, source=HERE / "fmi2_stress.c")
+    env = {"PATH": "/usr/bin:/bin", **sanitizer_env()}
+    threads = _run([str(stress), "threads", "1", "0.01", *map(_spec, fmus.values())], env=env)
+    assert threads.stdout.strip().endswith("threads 1 1 0 0"), threads.stdout[-2000:] + threads.stderr[-3000:]
+    nested = _run([str(stress), "reentrant", "3", "0.01", _spec(fmus["VesselPlant"])], env=env)
+    assert nested.returncode == 0 and nested.stdout.rstrip().endswith("end"), nested.stderr[-3000:]
+    log = tmp_path / "c-host.stderr"
+    server = Server("c", fmus["VesselPlant"], compile_c_host(tmp_path, sanitize=True),
+                    tuple(f"{k}={v}" for k, v in sanitizer_env().items()), stderr=log)  # fmt: skip
+    rng = random.Random(0)
+    outcomes = [classify(server.run(sequence_trial(fmus["VesselPlant"], rng))) for _ in range(20)]
+    server.close()
+    assert set(outcomes) <= {"ok", "error"}, outcomes
+    assert not SANITIZER_REPORT.search(log.read_text(errors="replace")), log.read_text()[-4000:]
