@@ -5,7 +5,7 @@ description, start, direct feedthrough). That table drives the variables pythonf
 checks at initialization and at each step, and the modelDescription.xml post-processing at build
 time (`wavecat.orchestrator.cosim.fmu_build`). No physics here: the slaves call `wavecat`.
 
-Status rule (see fmus/native/wavecat_fmi2_python.c, the engine that calls these methods): a
+Status rule (see fmus/native/engine_*.c, the engine that calls these methods): a
 rejected value is logged once, with Fmi2Status.error, naming the variable, its value and the
 valid range; the callback then returns without raising, and the engine makes the call fmi2Error.
 

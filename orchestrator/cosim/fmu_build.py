@@ -11,8 +11,9 @@ checkout: it reads fmus/ and pysrc/). For each FMU:
    dependencies.
 3. Install the native layer (fmus/native/) in place of pythonfmu's Linux binary:
    binaries/linux64/<id>.so is the loader (no Python symbols: it finds a Python runtime, see
-   docs/fmus.md) and binaries/linux64/wavecat_fmi2_python.so the engine (the FMI 2.0 state
-   machine over the slave object, compiled against this Python's headers);
+   docs/fmus.md), binaries/linux64/wavecat_fmi2_python.so the engine (the FMI 2.0 state
+   machine over the slave object, compiled against this Python's headers) and
+   binaries/linux64/wavecat_process.so the process object (the locks all copies share);
    resources/wavecat_runtime.txt records the GUID, the slave and the Python the FMU was built
    with. The win64 binary stays pythonfmu's own.
 
@@ -378,7 +379,7 @@ def build_plain(script: Path, out_dir: Path) -> Path:
 
 
 def build_all(out_dir: Path, names: Sequence[str] | None = None, native: bool = True) -> list[Path]:
-    """Build the named FMUs (default: all four) into out_dir."""
+    """Build the named FMUs (default: those of the registry) into out_dir."""
     compiled = build_native(out_dir / "native") if native else None
     return [build_fmu(n, out_dir, compiled) for n in (names or FMUS)]
 
