@@ -18,8 +18,12 @@
  *    (wavecat_fmi2_python.so beside this file), which runs the slave. If no runtime loads,
  *    fmi2Instantiate returns NULL and logs one line that says what was looked for and how to fix
  *    it.
- * 3. forwards every other call to the engine. Calls with a NULL instance return fmi2Error
- *    (fmi2FreeInstance(NULL) does nothing).
+ *    When the process runs another Python (or its Python cannot import the slave: numpy, scipy,
+ *    control missing, another `wavecat`), or $WAVECAT_PROCESS=out asks for it, the instance runs in
+ *    a worker process instead (wavecat_remote.c, wavecat_worker.c), with a warning that says why;
+ *    $WAVECAT_PROCESS=in forbids that.
+ * 3. forwards every other call to the engine, or to the worker. Calls with a NULL instance return
+ *    fmi2Error (fmi2FreeInstance(NULL) does nothing).
  */
 #define _GNU_SOURCE
 #include <dirent.h>
@@ -33,10 +37,12 @@
 
 #include "fmi2Functions.h"
 #include "wavecat_fmi2.h"
+#include "wavecat_remote.h"
 #include "wavecat_util.h"
 
 #define ENGINE_FILE "wavecat_fmi2_python.so"
 #define PROCESS_FILE "wavecat_process.so"
+#define WORKER_FILE "wavecat_worker"
 #define CONFIG_FILE "wavecat_runtime.txt"
 
 #define DECLARE_POINTER(name) static name##TYPE *wc_##name;
@@ -244,7 +250,7 @@ static void version_number(const char *text, char *out, size_t size) {
 }
 
 /* Find a runtime and load the engine, once per process. */
-static int prepare(const Config *cfg, const char *resources, char *why, size_t why_size) {
+static int prepare(const Config *cfg, const char *resources, char *why, size_t why_size, int *foreign) {
     int ok = 1;
     if (__atomic_load_n(&engine_loaded, __ATOMIC_ACQUIRE)) return 1;
     pthread_mutex_t *lock = &process_object()->startup;
@@ -260,9 +266,9 @@ static int prepare(const Config *cfg, const char *resources, char *why, size_t w
             char running[48];
             version_number(v, running, sizeof running);
             snprintf(why, why_size,
-                     "this FMU needs Python %s, but the process already runs Python %s: load it in a "
-                     "Python %s host, or in a host without Python",
-                     cfg->python_version, running, cfg->python_version);
+                     "this FMU runs in process in a Python %s host (with numpy, scipy and control), but this "
+                     "process runs Python %s", cfg->python_version, running);
+            *foreign = 1;
             ok = 0;
             goto done;
         }
@@ -328,6 +334,25 @@ done:
     return ok;
 }
 
+/* ---- out of process ------------------------------------------------------------------------------ */
+
+static fmi2Component out_of_process(const Config *cfg, fmi2String name, fmi2String guid, fmi2String uri,
+                                    const fmi2CallbackFunctions *f, fmi2Boolean visible, fmi2Boolean logging,
+                                    const char *why) {
+    (void)cfg;
+    char loader[4200], worker[4200], error[6000];
+    Dl_info info;
+    if (!dladdr((void *)&out_of_process, &info) || !info.dli_fname || !beside_me(WORKER_FILE, worker, sizeof worker)) {
+        report(f, name, "%s: fmi2Instantiate: %s; and the FMU's binary cannot locate itself to start a worker", name,
+               why);
+        return NULL;
+    }
+    snprintf(loader, sizeof loader, "%s", info.dli_fname);
+    fmi2Component c = remote_instantiate(loader, worker, name, guid, uri, f, visible, logging, why, error, sizeof error);
+    if (!c) report(f, name, "%s: fmi2Instantiate: %s; out of process: %s", name, why, error);
+    return c;
+}
+
 /* ---- FMI 2.0 ------------------------------------------------------------------------------------ */
 
 const char *fmi2GetTypesPlatform(void) { return "default"; }
@@ -370,8 +395,22 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                "and binary do not belong together)", instanceName, guid ? guid : "(null)", cfg.guid);
         return NULL;
     }
-    if (!prepare(&cfg, resources, reason, sizeof reason)) {
-        report(f, instanceName, "%s: fmi2Instantiate: %s", instanceName, reason);
+    const char *mode = getenv("WAVECAT_PROCESS");
+    int out = mode && strcmp(mode, "out") == 0, in_only = mode && strcmp(mode, "in") == 0;
+    if (mode && *mode && !out && !in_only) {
+        report(f, instanceName, "%s: fmi2Instantiate: WAVECAT_PROCESS = '%.100s' is invalid: must be 'in' (in this "
+               "process only), 'out' (in a worker process) or unset (in process when this process can serve the "
+               "FMU, else out of process)", instanceName, mode);
+        return NULL;
+    }
+    if (out) return out_of_process(&cfg, instanceName, guid, resourceLocation, functions, visible, loggingOn,
+                                   "WAVECAT_PROCESS=out");
+    int foreign = 0;
+    if (!prepare(&cfg, resources, reason, sizeof reason, &foreign)) {
+        if (foreign && !in_only)
+            return out_of_process(&cfg, instanceName, guid, resourceLocation, functions, visible, loggingOn, reason);
+        report(f, instanceName, "%s: fmi2Instantiate: %s%s", instanceName, reason,
+               foreign ? " (WAVECAT_PROCESS=in forbids a worker process)" : "");
         return NULL;
     }
     WcSetup setup = {
@@ -388,16 +427,26 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         .logging_on = loggingOn,
     };
     fmi2Component c = wc_instantiate(&setup, reason, sizeof reason);
-    if (!c) report(f, instanceName, "%s: fmi2Instantiate: %s", instanceName, reason);
-    return c;
+    if (c) return c;
+    /* the Python of this process lacks what the slave imports (numpy, scipy, control; or holds
+       another `wavecat`): a worker process with the FMU's own runtime can serve it */
+    if (!in_only && strstr(reason, "importing the slave module")) {
+        char why[6200];
+        snprintf(why, sizeof why, "in this process, %s", reason);
+        return out_of_process(&cfg, instanceName, guid, resourceLocation, functions, visible, loggingOn, why);
+    }
+    report(f, instanceName, "%s: fmi2Instantiate: %s", instanceName, reason);
+    return NULL;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
-    if (c && engine_loaded) wc_fmi2FreeInstance(c);
+    if (remote_owns(c)) remote_fmi2FreeInstance(c);
+    else if (c && engine_loaded) wc_fmi2FreeInstance(c);
 }
 
 #define FORWARD(name, params, args)                                                                 \
     fmi2Status name params {                                                            \
+        if (remote_owns(c)) return remote_##name args;                                              \
         if (!c || !engine_loaded) return fmi2Error;                                                 \
         return wc_##name args;                                                                      \
     }

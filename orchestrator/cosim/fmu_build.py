@@ -57,6 +57,7 @@ FMU_SOURCES = REPO / "fmus"
 NATIVE_SOURCES = FMU_SOURCES / "native"
 ENGINE_FILE = "wavecat_fmi2_python.so"
 PROCESS_FILE = "wavecat_process.so"
+WORKER_FILE = "wavecat_worker"
 RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
@@ -185,13 +186,15 @@ class Native(NamedTuple):
     loader: Path
     engine: Path
     process: Path
+    worker: Path
 
 
-_CFLAGS = ["-O2", "-g", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", "-shared", "-fPIC",
-           "-fvisibility=hidden", f"-I{NATIVE_SOURCES / 'fmi2'}", f"-I{NATIVE_SOURCES}"]  # fmt: skip
+_CFLAGS = ["-O2", "-g", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", "-fPIC", "-fvisibility=hidden",
+           f"-I{NATIVE_SOURCES / 'fmi2'}", f"-I{NATIVE_SOURCES}"]  # fmt: skip
 #: The flags of `build_native(sanitize=True)`: AddressSanitizer and UndefinedBehaviorSanitizer (make fuzz).
 SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined"]
-LOADER_SOURCES = ("wavecat_fmi2_loader.c", "wavecat_util.c")
+LOADER_SOURCES = ("wavecat_fmi2_loader.c", "wavecat_remote.c", "wavecat_wire.c", "wavecat_util.c")
+WORKER_SOURCES = ("wavecat_worker.c", "wavecat_wire.c")
 ENGINE_SOURCES = ("engine_calls.c", "engine_log.c", "engine_runtime.c", "engine_state.c", "engine_values.c",
                   "wavecat_util.c")  # fmt: skip
 
@@ -208,17 +211,19 @@ def build_native(out_dir: Path, sanitize: bool = False) -> Native:
     if not (Path(include) / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native layer needs the Python headers: no Python.h in {include}")
     flags = _CFLAGS + (SANITIZE if sanitize else [])
-    native = Native(out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE)
+    native = Native(out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE,
+                    out_dir / WORKER_FILE)
 
     def cc_run(target: Path, sources: Sequence[str], *extra: str, flags: Sequence[str] = flags) -> None:
         subprocess.run([cc, *flags, *extra, "-o", str(target), *(str(NATIVE_SOURCES / f) for f in sources),
                         "-ldl", "-lpthread", "-lm"], check=True)  # fmt: skip
 
-    cc_run(native.loader, LOADER_SOURCES, "-Wl,-z,nodelete")
+    cc_run(native.loader, LOADER_SOURCES, "-shared", "-Wl,-z,nodelete")
     # The process object has no code, and its copies may meet in the global scope (wavecat_process.c):
     # never instrumented (AddressSanitizer would call the second copy of its one symbol an ODR violation).
-    cc_run(native.process, ("wavecat_process.c",), "-Wl,-z,nodelete", flags=_CFLAGS)
-    cc_run(native.engine, ENGINE_SOURCES, f"-I{include}")
+    cc_run(native.process, ("wavecat_process.c",), "-shared", "-Wl,-z,nodelete", flags=_CFLAGS)
+    cc_run(native.engine, ENGINE_SOURCES, "-shared", f"-I{include}")
+    cc_run(native.worker, WORKER_SOURCES, "-pie")
     return native
 
 
@@ -321,6 +326,10 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
                 dst.writestr(item, native.loader.read_bytes())
                 dst.writestr(f"binaries/linux64/{ENGINE_FILE}", native.engine.read_bytes())
                 dst.writestr(f"binaries/linux64/{PROCESS_FILE}", native.process.read_bytes())
+                worker = zipfile.ZipInfo(f"binaries/linux64/{WORKER_FILE}", item.date_time)
+                worker.external_attr = 0o100755 << 16  # a program (hosts that keep the run bit; else ld.so runs it)
+                worker.compress_type = zipfile.ZIP_DEFLATED
+                dst.writestr(worker, native.worker.read_bytes())
             elif "__pycache__" not in item.filename:
                 dst.writestr(item, src.read(item))
         if native is not None:
@@ -353,11 +362,11 @@ def sanitized_fmu(fmu: Path, target: Path, native: Native | None = None) -> Path
     if native is None:
         native = build_native(target.parent / ".sanitized-native", sanitize=True)
     target.parent.mkdir(parents=True, exist_ok=True)
-    by_file = {ENGINE_FILE: native.engine, PROCESS_FILE: native.process}
+    by_file = {ENGINE_FILE: native.engine, PROCESS_FILE: native.process, WORKER_FILE: native.worker}
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             folder, _, file = item.filename.rpartition("/")
-            if folder.endswith("binaries/linux64") and file.endswith(".so"):
+            if folder.endswith("binaries/linux64") and (file.endswith(".so") or file == WORKER_FILE):
                 dst.writestr(item, by_file.get(file, native.loader).read_bytes())
             else:
                 dst.writestr(item, src.read(item))
