@@ -16,8 +16,16 @@
  *   fmi2_stress freeinlogger H FMU
  *       A logger that frees the instance while a call on it forwards a message (then the call
  *       returns and later calls on the stale handle return fmi2Error).
+ *   fmi2_stress worker kill|stop H FMU      (WAVECAT_PROCESS=out)
+ *       Steps the instance, then kills its worker process (SIGKILL), or stops it (SIGSTOP: a hang;
+ *       WAVECAT_WORKER_TIMEOUT=1 from then on), and steps again: prints each status, and "end".
+ *   fmi2_stress many N CYCLES H FMU
+ *       N instances alive at once (each initialized and stepped), then CYCLES instantiate /
+ *       initialize / step / free cycles: prints "alive N BAD", the resident memory before and
+ *       after the cycles ("rss KB KB") and "end".
  */
 #include <dlfcn.h>
+#include <signal.h>
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -204,6 +212,82 @@ static int reentrant_mode(int free_mode) {
     return 0;
 }
 
+/* ---- out of process: the worker killed, stopped; many instances --------------------------------------- */
+
+static int worker_pid;
+
+static void pid_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                       fmi2String message, ...) {
+    (void)env, (void)name, (void)category;
+    const char *p = message ? strstr(message, "worker pid ") : NULL;
+    if (p) worker_pid = atoi(p + 11);
+    printf("LOG %d %.600s\n", (int)status, message ? message : "");
+}
+
+static int worker_mode(const char *how) {
+    static const fmi2CallbackFunctions cb = {pid_logger, calloc, free, NULL, NULL};
+    if (!load(&target)) return 3;
+    instance = target.instantiate("remote", fmi2CoSimulation, target.guid, target.uri, &cb, fmi2False, fmi2False);
+    printf("instantiate %s worker %d\n", instance ? "ptr" : "null", worker_pid);
+    if (!instance || worker_pid <= 0) return 1;
+    target.setup(instance, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+    target.enter(instance);
+    printf("exit %d\n", target.exit_init(instance));
+    printf("step %d\n", target.do_step(instance, 0.0, step_size, fmi2True));
+    if (strcmp(how, "stop") == 0) setenv("WAVECAT_WORKER_TIMEOUT", "1", 1); /* read at each call */
+    kill(worker_pid, strcmp(how, "kill") == 0 ? SIGKILL : SIGSTOP);
+    printf("step %d\n", target.do_step(instance, step_size, step_size, fmi2True));
+    printf("step %d\n", target.do_step(instance, step_size, step_size, fmi2True));
+    const fmi2ValueReference vr = 0;
+    fmi2Real x;
+    printf("getreal %d\n", target.get_real(instance, &vr, 1, &x));
+    target.free_instance(instance);
+    printf("gone %d\n", kill(worker_pid, 0) != 0);
+    printf("end\n");
+    return 0;
+}
+
+static long rss_kb(void) {
+    FILE *f = fopen("/proc/self/status", "r");
+    char line[256];
+    long kb = -1;
+    while (f && fgets(line, sizeof line, f))
+        if (strncmp(line, "VmRSS:", 6) == 0) kb = atol(line + 6);
+    if (f) fclose(f);
+    return kb;
+}
+
+static int life_of(fmi2Component *out, int steps) {
+    static const fmi2CallbackFunctions cb = {quiet_logger, calloc, free, NULL, NULL};
+    fmi2Component c = target.instantiate("many", fmi2CoSimulation, target.guid, target.uri, &cb, fmi2False, fmi2False);
+    if (!c) return 1;
+    int bad = target.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) != fmi2OK;
+    bad += target.enter(c) != fmi2OK;
+    bad += target.exit_init(c) != fmi2OK;
+    for (int k = 0; k < steps; ++k) bad += target.do_step(c, k * step_size, step_size, fmi2True) > fmi2Warning;
+    if (out) *out = c;
+    else target.free_instance(c);
+    return bad;
+}
+
+static int many_mode(int n, int cycles) {
+    if (!load(&target)) return 3;
+    fmi2Component *all = calloc((size_t)n, sizeof *all);
+    int bad = 0;
+    for (int i = 0; i < n; ++i) bad += life_of(&all[i], 10);
+    for (int i = 0; i < n; ++i) bad += all[i] ? target.do_step(all[i], 10 * step_size, step_size, fmi2True) > 1 : 1;
+    printf("alive %d %d\n", n, bad);
+    for (int i = 0; i < n; ++i)
+        if (all[i]) target.free_instance(all[i]);
+    free(all);
+    int warm = cycles / 10 > 0 ? cycles / 10 : 1;
+    for (int i = 0; i < warm; ++i) bad += life_of(NULL, 10); /* allocators settle */
+    long before = rss_kb();
+    for (int i = 0; i < cycles; ++i) bad += life_of(NULL, 10);
+    printf("rss %ld %ld\ncycles %d %d\nend\n", before, rss_kb(), cycles, bad);
+    return 0;
+}
+
 int main(int argc, char **argv) {
     setvbuf(stdout, NULL, _IOLBF, 0);
     if (argc >= 5 && strcmp(argv[1], "threads") == 0) {
@@ -225,6 +309,15 @@ int main(int argc, char **argv) {
         step_size = strtod(argv[2], NULL);
         return parse(argv[3], &target) ? reentrant_mode(1) : 2;
     }
-    fprintf(stderr, "usage: fmi2_stress threads ROUNDS H FMU... | reentrant DEPTH H FMU | freeinlogger H FMU\n");
+    if (argc == 5 && strcmp(argv[1], "worker") == 0) {
+        step_size = strtod(argv[3], NULL);
+        return parse(argv[4], &target) ? worker_mode(argv[2]) : 2;
+    }
+    if (argc == 6 && strcmp(argv[1], "many") == 0) {
+        step_size = strtod(argv[4], NULL);
+        return parse(argv[5], &target) ? many_mode(atoi(argv[2]), atoi(argv[3])) : 2;
+    }
+    fprintf(stderr, "usage: fmi2_stress threads ROUNDS H FMU... | reentrant DEPTH H FMU | freeinlogger H FMU | "
+                    "worker kill|stop H FMU | many N CYCLES H FMU\n");
     return 2;
 }

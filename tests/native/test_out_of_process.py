@@ -1,0 +1,231 @@
+"""Out-of-process execution (fmus/native/wavecat_remote.c, wavecat_worker.c): the FMUs run wherever
+FMI runs, in Python hosts of other versions or without the packages, and in a worker process on request.
+
+The other Pythons are found on this machine (pyenv's, or python3.X on PATH); a venv with only fmpy
+is made for each once per run. A machine without them fails the test, unless
+WAVECAT_ALLOW_NO_OTHER_PYTHON=1 says that is expected. `make fuzz` runs the long forms (100
+instances alive at once, 1000 instantiate/free cycles: WAVECAT_MANY=100 WAVECAT_CYCLES=1000).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import fmpy
+import pytest
+from fuzz_harness import FmuUnderTest, Server, classify, compile_c_host, load_fmu, sequence_trial
+
+from wavecat.orchestrator.cosim.fmu_build import build_host
+from wavecat.orchestrator.cosim.registry import FMUS
+
+HERE = Path(__file__).resolve().parent
+PACKED = ("SemiActiveCatamaran", "PassiveCatamaran")
+MANY = int(os.environ.get("WAVECAT_MANY", "4"))
+CYCLES = int(os.environ.get("WAVECAT_CYCLES", "5"))
+
+
+def _other_python(version: str) -> str | None:
+    """pyenv's Python `version` (its versions folder: pyenv's shims run only a selected version), or
+    python<version> on PATH."""
+    root = Path(os.environ.get("PYENV_ROOT", Path.home() / ".pyenv")) / "versions"
+    for candidate in sorted(root.glob(f"{version}.*/bin/python{version}"), reverse=True):
+        return str(candidate)
+    found = shutil.which(f"python{version}")
+    return found if found and "/shims/" not in found else None
+
+
+def _bare_311() -> str:
+    """This venv's own base interpreter (3.11): a venv of it holds only what is installed there."""
+    base = Path(sys.base_prefix) / "bin" / f"python{sys.version_info.major}.{sys.version_info.minor}"
+    return str(base)
+
+
+def _make_venv(python: str, folder: Path) -> Path:
+    subprocess.run([python, "-m", "venv", str(folder)], check=True, capture_output=True, timeout=300)
+    pip = [str(folder / "bin" / "python"), "-m", "pip", "install", "--quiet", f"fmpy=={fmpy.__version__}"]
+    subprocess.run(pip, check=True, capture_output=True, timeout=600)
+    return folder / "bin" / "fmpy"
+
+
+@pytest.fixture(scope="session")
+def other_hosts(tmp_path_factory) -> dict[str, Path]:
+    """`fmpy` of venvs with only fmpy in them: Python 3.12, 3.13, and 3.11 without scipy or control."""
+    pythons = {"3.12": _other_python("3.12"), "3.13": _other_python("3.13"), "3.11 bare": _bare_311()}
+    missing = [v for v, p in pythons.items() if not p]
+    if missing and os.environ.get("WAVECAT_ALLOW_NO_OTHER_PYTHON") != "1":
+        pytest.fail(f"no Python {', '.join(missing)} on this machine (pyenv install, or set "
+                    "WAVECAT_ALLOW_NO_OTHER_PYTHON=1 to test without them)")  # fmt: skip
+    root = tmp_path_factory.mktemp("hosts")
+    with concurrent.futures.ThreadPoolExecutor(3) as pool:
+        futures = {v: pool.submit(_make_venv, p, root / v.replace(" ", "-")) for v, p in pythons.items() if p}
+        return {v: f.result() for v, f in futures.items()}
+
+
+def _simulate(fmpy_cli: Path | str, fmu: Path, out: Path, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([str(fmpy_cli), "simulate", str(fmu), "--output-file", str(out)], capture_output=True,
+                          text=True, timeout=600, env=env or dict(os.environ, TMPDIR=str(out.parent)))  # fmt: skip
+
+
+def test_fmpy_simulate_in_other_pythons_equals_the_in_process_run(other_hosts, fmu_dir, packed_dir, tmp_path):
+    """`fmpy simulate` of every FMU and both packed FMUs in Python 3.12, 3.13 and a 3.11 without
+    numpy/scipy/control: exit 0, a warning that says why it runs out of process, and the CSV of
+    the in-process run byte for byte (the same arithmetic runs: the same build, in the worker)."""
+    fmus = [fmu_dir / f"{n}.fmu" for n in FMUS] + [packed_dir / f"{n}.fmu" for n in PACKED]
+    own = Path(sys.executable).with_name("fmpy")
+
+    def one(host: str, fmu: Path) -> tuple[str, str, str | None]:
+        folder = tmp_path / host.replace(" ", "-") / fmu.stem
+        folder.mkdir(parents=True)
+        proc = _simulate(other_hosts[host] if host != "in process" else own, fmu, folder / "out.csv",
+                         dict(os.environ, TMPDIR=str(folder)))  # fmt: skip
+        if proc.returncode != 0:
+            return host, fmu.stem, f"exit {proc.returncode}: {proc.stderr[-2000:]}{proc.stdout[-2000:]}"
+        why = "runs out of process" in proc.stdout + proc.stderr
+        if (host == "in process") == why:
+            return host, fmu.stem, f"out-of-process warning {'present' if why else 'missing'}: {proc.stdout[-500:]}"
+        return host, fmu.stem, None
+
+    hosts = ["in process", *other_hosts]
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        problems = [p for p in pool.map(lambda a: one(*a), [(h, f) for h in hosts for f in fmus]) if p[2]]
+    assert not problems, problems
+    for host in other_hosts:
+        for fmu in fmus:
+            mine = (tmp_path / "in-process" / fmu.stem / "out.csv").read_bytes()
+            theirs = (tmp_path / host.replace(" ", "-") / fmu.stem / "out.csv").read_bytes()
+            assert theirs == mine, (host, fmu.stem)
+
+
+def test_a_refused_in_process_load_says_why(other_hosts, fmu_dir, tmp_path):
+    """What was found, what is needed, and that the worker process is used."""
+    proc = _simulate(other_hosts["3.12"], fmu_dir / "LqrController.fmu", tmp_path / "a.csv")
+    expected = (
+        r"runs out of process \(worker pid \d+\): this FMU runs in process in a Python 3\.11 host "
+        r"\(with numpy, scipy and control\), but this process runs Python 3\.12\.\d+\s"
+    )
+    assert re.search(expected, proc.stdout), proc.stdout
+    proc = _simulate(other_hosts["3.11 bare"], fmu_dir / "LqrController.fmu", tmp_path / "b.csv")
+    assert "runs out of process" in proc.stdout and "No module named" in proc.stdout, proc.stdout
+    env = dict(os.environ, WAVECAT_PROCESS="in", TMPDIR=str(tmp_path))
+    proc = _simulate(other_hosts["3.12"], fmu_dir / "LqrController.fmu", tmp_path / "c.csv", env)
+    assert proc.returncode != 0 and "WAVECAT_PROCESS=in forbids a worker process" in proc.stdout + proc.stderr
+
+
+# -- WAVECAT_PROCESS=out in a C host and a Python host --------------------------------------------------------
+@pytest.fixture(scope="module")
+def extracted(fmu_dir, packed_dir, tmp_path_factory) -> dict[str, FmuUnderTest]:
+    root = tmp_path_factory.mktemp("remote")
+    sources = {**{n: fmu_dir / f"{n}.fmu" for n in FMUS}, PACKED[0]: packed_dir / f"{PACKED[0]}.fmu"}
+    return {n: load_fmu(p, root / n) for n, p in sources.items()}
+
+
+@pytest.fixture(scope="module")
+def stress(tmp_path_factory) -> Path:
+    return build_host(tmp_path_factory.mktemp("stress") / "fmi2_stress", source=HERE / "fmi2_stress.c")
+
+
+def _spec(f: FmuUnderTest) -> str:
+    return f"{f.binary},{f.guid},{f.folder}"
+
+
+OUT = {"PATH": "/usr/bin:/bin", "WAVECAT_PROCESS": "out"}
+
+
+DEATHS = [
+    ("kill", r"ended during fmi2DoStep, killed by signal 9"),
+    ("stop", r"did not answer within 1 s \(WAVECAT_WORKER_TIMEOUT\) and was stopped"),
+]
+
+
+@pytest.mark.parametrize("how, what", DEATHS)
+def test_a_worker_that_dies_or_hangs_is_an_error_of_that_call(stress, extracted, how, what):
+    """SIGKILL of the worker mid-run, or a worker that stops answering: that doStep is fmi2Error with
+    a line naming the instance, the call and what happened; later calls are fmi2Error; the host
+    frees the instance, the worker is gone, and the host exits cleanly."""
+    proc = subprocess.run([str(stress), "worker", how, "0.01", _spec(extracted["VesselPlant"])], env=OUT,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    out = proc.stdout
+    assert proc.returncode == 0 and out.rstrip().endswith("end"), out + proc.stderr
+    assert [line for line in out.splitlines() if not line.startswith("LOG")][1:] == [
+        "exit 0", "step 0", "step 3", "step 3", "getreal 3", "gone 1", "end"]  # fmt: skip
+    assert re.search(r"LOG 3 remote: fmi2DoStep: the worker process \(pid \d+\) " + what, out), out
+
+
+PY_KILL = """
+import os, signal, sys
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+guid, folder, name = sys.argv[1:4]
+s = FMU2Slave(guid=guid, unzipDirectory=folder, modelIdentifier=name, instanceName="x")
+s.instantiate(loggingOn=False)
+s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializationMode()
+s.doStep(0.0, 0.01)
+kids = [int(p) for p in os.listdir("/proc") if p.isdigit() and os.path.exists(f"/proc/{p}/stat")
+        and int(open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[1]) == os.getpid()]
+assert len(kids) == 1, kids  # the instance's worker
+os.kill(kids[0], signal.SIGKILL)
+for _ in range(2):
+    try:
+        s.doStep(0.01, 0.01)
+        print("no error")
+    except FMICallException as e:
+        print("error", e.status)
+s.freeInstance()
+print("gone", not os.path.exists(f"/proc/{kids[0]}"))
+"""
+
+
+def test_a_killed_worker_in_a_python_host(extracted):
+    """The same in fmpy: FMICallException (fmi2Error) from the steps after the worker's SIGKILL, the
+    worker reaped, and a clean exit."""
+    f = extracted["VesselPlant"]
+    proc = subprocess.run([sys.executable, "-c", PY_KILL, f.guid, str(f.folder), f.name], capture_output=True,
+                          text=True, timeout=120, env=dict(os.environ, WAVECAT_PROCESS="out"))  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    replies = [line for line in proc.stdout.splitlines() if not line.startswith("[")]  # fmpy prints the log
+    assert replies == ["error 3", "error 3", "gone True"], proc.stdout + proc.stderr
+    assert "x: fmi2DoStep: the worker process" in proc.stdout and "killed by signal 9" in proc.stdout
+
+
+def test_many_instances_alive_and_cycles_without_growth(stress, extracted):
+    """MANY instances alive at once, each in its worker, and CYCLES instantiate/free cycles: every
+    call fmi2OK and the host's resident memory after the cycles within 4 kB per cycle of before
+    (make fuzz: 100 alive, 1000 cycles; the kB per cycle in its report)."""
+    proc = subprocess.run([str(stress), "many", str(MANY), str(CYCLES), "0.01", _spec(extracted["WaveSource"])],
+                          env=OUT, capture_output=True, text=True, timeout=3600)  # fmt: skip
+    out = proc.stdout
+    assert proc.returncode == 0 and out.rstrip().endswith("end"), out[-2000:] + proc.stderr[-2000:]
+    assert f"alive {MANY} 0" in out and f"cycles {CYCLES} 0" in out, out[-2000:]
+    before, after = (int(x) for x in re.search(r"^rss (\d+) (\d+)$", out, re.M).groups())
+    print(f"host RSS {before} -> {after} kB over {CYCLES} cycles: {(after - before) / CYCLES:.2f} kB per cycle")
+    assert after - before <= 4 * CYCLES + 64, (before, after)
+
+
+@pytest.mark.parametrize("kind", ["c", "python"])
+def test_random_call_sequences_out_of_process(extracted, tmp_path, kind):
+    """The fuzz's random call sequences with every instance in a worker: a clean status for each
+    call, never a crash, the same classification as in process (tests/fuzz_harness.py)."""
+    import random
+
+    f = extracted["PontoonGasSpring"]
+    host = compile_c_host(tmp_path) if kind == "c" else None
+    server = Server(kind, f, host, ("WAVECAT_PROCESS=out",), {"WAVECAT_PROCESS": "out"})
+    rng = random.Random(1)
+    outcomes = [classify(server.run(sequence_trial(f, rng))) for _ in range(8)]
+    server.close()
+    assert set(outcomes) <= {"ok", "error"}, outcomes
+
+
+def test_regression_references_out_of_process(fmu_dir, tmp_path):
+    """Every regression scenario (FMUs alone and the closed loops, through the project's master)
+    with every FMU in a worker process: the stored references."""
+    proc = subprocess.run([sys.executable, "-m", "wavecat.orchestrator.studies.regression", "check", "--fmus",
+                           str(fmu_dir), "--plots", str(tmp_path)], capture_output=True, text=True, timeout=1800,
+                          env=dict(os.environ, WAVECAT_PROCESS="out", TMPDIR=str(tmp_path)))  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
