@@ -96,11 +96,15 @@ regression-update: venv fmus
 # and random call sequences in a C host (env -i) and a Python host, the table in $(OUT)/fuzz/; the
 # same grid with the native layer under AddressSanitizer and UndefinedBehaviorSanitizer (its table,
 # with a column of sanitizer reports, in $(OUT)/fuzz-sanitized/); the hostile-host cases (threads: 50
-# rounds; re-entrant loggers; huge steps; foreign states) plain and sanitized; then the property tests
-# with 400 examples each and 200 clean C-host exits.
+# rounds; re-entrant loggers; huge steps; foreign states) plain and sanitized; a sample of the grid with
+# every instance in a worker process (2 values per variable, 20 sequences: a trial starts a worker) and
+# 100 instances alive at once, 1000 instantiate/free cycles out of process; then the property tests with
+# 400 examples each and 200 clean C-host exits.
 fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-sanitized --sanitize --sequences 50
+	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-out-of-process --process out --sample 2 --sequences 20
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 $(PY) -m pytest -s tests/native/test_out_of_process.py -k many
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py

@@ -310,6 +310,15 @@ def main(argv: list[str] | None = None) -> int:
                         help="run the FMUs' native layer built under AddressSanitizer and "
                         "UndefinedBehaviorSanitizer (a sanitized C host; the Python host with the sanitizers "
                         "preloaded) and count their reports")  # fmt: skip
+    parser.add_argument(
+        "--process",
+        choices=("in", "out"),
+        default=None,
+        help="WAVECAT_PROCESS for both hosts (out: every instance in a worker process)",
+    )
+    parser.add_argument("--sample", type=int, default=0, metavar="K",
+                        help="K value cases per variable (drawn with --seed) instead of all of them; with --process "
+                        "out each trial starts a worker, so the whole grid takes hours")  # fmt: skip
     args = parser.parse_args(argv)
     from wavecat.orchestrator.cosim.fmu_build import build_native, sanitized_fmu, sanitizer_env
 
@@ -321,6 +330,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.sanitize:
         c_env += tuple(f"{k}={v}" for k, v in sanitizer_env().items())
         py_env = sanitizer_env(preload=True)
+    if args.process:
+        c_env += (f"WAVECAT_PROCESS={args.process}",)
+        py_env = {**(py_env or {}), "WAVECAT_PROCESS": args.process}
     try:
         c_host = compile_c_host(tmp, sanitize=args.sanitize)
         native = build_native(tmp / "sanitized-native", sanitize=True) if args.sanitize else None
@@ -342,7 +354,10 @@ def main(argv: list[str] | None = None) -> int:
                     continue
                 rng = random.Random(args.seed)
                 for var in [v for v in fmu.variables if v.causality != "output"]:
-                    for label, value, ok in value_cases(var):
+                    cases = value_cases(var)
+                    if args.sample:
+                        cases = rng.sample(cases, min(args.sample, len(cases)))
+                    for label, value, ok in cases:
                         for phase in ("before", "after"):
                             if not server.alive:  # a crash outside a forked trial: a new host for the next
                                 server = start()

@@ -211,8 +211,9 @@ def build_native(out_dir: Path, sanitize: bool = False) -> Native:
     if not (Path(include) / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native layer needs the Python headers: no Python.h in {include}")
     flags = _CFLAGS + (SANITIZE if sanitize else [])
-    native = Native(out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE,
-                    out_dir / WORKER_FILE)
+    native = Native(
+        out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE, out_dir / WORKER_FILE
+    )
 
     def cc_run(target: Path, sources: Sequence[str], *extra: str, flags: Sequence[str] = flags) -> None:
         subprocess.run([cc, *flags, *extra, "-o", str(target), *(str(NATIVE_SOURCES / f) for f in sources),

@@ -454,6 +454,11 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
         if packed.is_file():
             results["packed"] = packed_speed(packed, systems / "semi_active.ssd", 2.0 if quick else 20.0, reps)
         results["ga"] = ga_speed(systems, quick)
+        from .bench_process import process_speed
+
+        names = [*_fmu_io()][1:] + ["SemiActiveCatamaran"]  # (not the null FMU: plain pythonfmu)
+        results["process"] = process_speed(fmu_dir, [n for n in names if (fmu_dir / f"{n}.fmu").is_file()],
+                                           reps=2 if quick else 5, n=500 if quick else 3000, tmp=systems)  # fmt: skip
 
     return {
         "wavecat": wavecat.__version__,
@@ -574,9 +579,16 @@ def to_markdown(report: dict) -> str:
             f"| long-run RMS at 1 ms (LQR) | {lr['realtime_factor']:.0f}× real time "
             f"({lr['simulated_seconds']:.0f} s in {lr['wall_seconds']:.2f} s) |",
             *fmu_lines,
+            *(_process_lines(r["process"]) if "process" in r else []),
             "",
         ]
     )
+
+
+def _process_lines(r: dict) -> list[str]:
+    from .bench_process import markdown
+
+    return markdown(r)
 
 
 def main(argv: list[str] | None = None) -> int:
