@@ -104,7 +104,7 @@ fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-sanitized --sanitize --sequences 50
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-out-of-process --process out --sample 2 --sequences 20
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 $(PY) -m pytest -s tests/native/test_out_of_process.py -k many
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 WAVECAT_HOSTS_FULL=1 $(PY) -m pytest -s tests/native/test_out_of_process.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py

@@ -203,6 +203,10 @@ class PackedSystem(TableSlave):
                         f"({MAX_BASE_STEPS * self._base:g} s); nothing was computed")  # fmt: skip
             return False
         n = round(ratio)
+        # A step within rounding of a whole number of base steps (1e-9 of a base step, or of the step count
+        # above 1) is that number, zero included: OMSimulator ends a run with a step of about 1.7e-13 s.
+        if n == 0 and abs(ratio) <= 1e-9:
+            return True  # nothing to compute: the members stay on their integer grid
         if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
             self.log(f"{self.instance_name}: communication step {step_size!r} s is not a whole number of the "
                      f"system's base step {self._base!r} s (the members step on that grid; use a multiple such as "

@@ -20,13 +20,13 @@ class WaveSource(TableSlave):
     """The elevation of the chosen wave model, exact at every communication point (any step)."""
 
     description = (
-        "Wave elevation at the pontoon: eq (3) filtered white noise (model = eq3, exact steps) or a "
-        "JONSWAP/Pierson-Moskowitz sea state met at the vessel's speed and heading (model = spectral)"
+        "Wave elevation at the pontoon: eq (3) filtered white noise (wave_model = eq3, exact steps) or a "
+        "JONSWAP/Pierson-Moskowitz sea state met at the vessel's speed and heading (wave_model = spectral)"
     )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.01)
     VARIABLES = (
         Var(
-            "model",
+            "wave_model",  # (not "model": a reserved-looking name that tools' path handling trips over)
             "parameter",
             "String",
             start="eq3",
@@ -72,14 +72,16 @@ class WaveSource(TableSlave):
         self._gen = None
 
     def _model(self):
-        if self.model not in WAVE_MODELS:
-            raise ValueError(f"model = {self.model!r} is invalid: must be one of {', '.join(WAVE_MODELS)}")
-        return wave_model(self.model, **{f.name: getattr(self, f.name) for f in _FIELDS[self.model]})
+        if self.wave_model not in WAVE_MODELS:
+            raise ValueError(
+                f"wave_model = {self.wave_model!r} is invalid: must be one of {', '.join(WAVE_MODELS)}"
+            )
+        return wave_model(self.wave_model, **{f.name: getattr(self, f.name) for f in _FIELDS[self.wave_model]})
 
     def initialize(self):
         model = self._model()
-        if not self.random_start and self.model != "eq3":
-            return f"random_start = false (w(0) = w_start) is for model eq3 only; model = {self.model!r}"
+        if not self.random_start and self.wave_model != "eq3":
+            return f"random_start = false (w(0) = w_start) is for wave_model eq3 only; wave_model = {self.wave_model!r}"
         self._gen = model.record(int(self.seed), w0=None if self.random_start else float(self.w_start))
         self.w = self._gen.w
         self.w_dot = self._gen.rate()  # eq 3: its drift; a spectral sea: the exact derivative

@@ -44,9 +44,9 @@ def _source(fmu_prefix: str, component: str) -> str:
 
 
 def _wave_parameters(scenario: Scenario, sea: WaveModel | None) -> dict[str, Any]:
-    if sea is None:  # the paper's eq (3) with the scenario's f0, G0, v (the .ssd files keep model at its default)
+    if sea is None:  # the paper's eq (3) with the scenario's f0, G0, v (the .ssd files keep wave_model at its default)
         return FilteredWhiteNoise(scenario.wave).parameters()
-    return {"model": sea.kind, **sea.parameters()}
+    return {"wave_model": sea.kind, **sea.parameters()}
 
 
 def components(
@@ -96,7 +96,7 @@ def start_values(
     comps = components(scenario, CONTROLLER_STEP if controlled else None, sea=sea, comfort=True)
     values = {c: dict(p) for c, _, _, p in comps}
     values["wave"]["seed"] = int(seed)
-    values["wave"].setdefault("model", "eq3")  # explicit: a system file may choose another sea
+    values["wave"].setdefault("wave_model", "eq3")  # explicit: a system file may choose another sea
     return values
 
 

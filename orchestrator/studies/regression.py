@@ -69,7 +69,7 @@ SCENARIOS: dict[str, Scenario] = {
         input_file="pontoon_input.csv",
     ),  # fmt: skip
     "WaveSource_spectral": Scenario(
-        "fmu", "WaveSource", 20.0, 0.01, ("w", "w_dot"), start_values={"model": "spectral", "heading": 135.0, "seed": 2}
+        "fmu", "WaveSource", 20.0, 0.01, ("w", "w_dot"), start_values={"wave_model": "spectral", "heading": 135.0, "seed": 2}
     ),  # fmt: skip
     "LqrController": Scenario("fmu", "LqrController", 10.0, 0.01, ("U_cmd",), input_file="controller_input.csv"),
     "ComfortMeter": Scenario(
@@ -256,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dir", type=Path, default=REPO / "tests" / "regression", help="reference folder")
     parser.add_argument("--fmus", type=Path, default=REPO / "build" / "fmus", help="built FMUs (make fmus)")
     parser.add_argument("--plots", type=Path, default=Path("results") / "regression", help="plots of failures")
+    parser.add_argument("--only", nargs="+", metavar="NAME", choices=list(SCENARIOS), help="check these scenarios only")
     args = parser.parse_args(argv)
     import tempfile
 
@@ -267,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
             for p in update(args.dir, args.fmus, Path(tmp)):
                 print(f"wrote {p}")
             return 0
-        results = check(args.dir, args.fmus, Path(tmp), args.plots)
+        results = check(args.dir, args.fmus, Path(tmp), args.plots, names=args.only)
     print(report(results))
     failed = [f"{n}.{d.variable}" for n, devs in results.items() for d in devs if not d.ok]
     if failed:

@@ -31,7 +31,7 @@ PARAMS = {
     "VesselPlant": {"ms": 14.0, "zs_start": 0.02},
     "LqrController": {"e1": 5000.0, "R": 0.002},
     "ComfortMeter": {"scale": 4.0},
-    "WaveSource_spectral": {"model": "spectral", "seed": 3, "heading": 45.0, "components": 64},
+    "WaveSource_spectral": {"wave_model": "spectral", "seed": 3, "heading": 45.0, "components": 64},
 }
 
 

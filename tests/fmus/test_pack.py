@@ -194,6 +194,25 @@ def test_a_step_that_is_not_a_multiple_of_the_base_step_is_discarded_with_the_re
     s.slave.freeInstance()
 
 
+def test_a_step_of_rounding_only_is_a_whole_number_of_base_steps(packed_dir, tmp_path):
+    """OMSimulator ends a run with a step of about 1.7e-13 s: that is 0 base steps (fmi2OK, nothing
+    computed), and a step of 10 ms plus rounding is 10 base steps: the run goes on on its grid,
+    equal to a run without the rounding."""
+    a, b = _Slave(packed_dir / "SemiActiveCatamaran.fmu", tmp_path / "a"), _Slave(
+        packed_dir / "SemiActiveCatamaran.fmu", tmp_path / "b")  # fmt: skip
+    for s in (a, b):
+        s.init()
+        s.steps(0.0, 3, 0.01)
+    before = a.read()
+    a.slave.doStep(0.03, 1.7e-13)  # fmi2OK (fmpy raises on anything else)
+    assert np.array_equal(a.read(), before)
+    a.slave.doStep(0.03 + 1.7e-13, 0.01 + 3e-15)
+    b.slave.doStep(0.03, 0.01)
+    assert np.array_equal(a.read(), b.read())
+    for s in (a, b):
+        s.slave.freeInstance()
+
+
 def test_a_member_that_rejects_a_value_fails_initialization_with_its_message(packed_dir, tmp_path):
     s = _Slave(packed_dir / "SemiActiveCatamaran.fmu", tmp_path)
     logged = s.messages

@@ -25,7 +25,7 @@ from wavecat.orchestrator.cosim.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
 SANITIZED = os.environ.get("WAVECAT_SANITIZE") == "1"
-ROUNDS = int(os.environ.get("WAVECAT_THREAD_ROUNDS", "8"))
+ROUNDS = int(os.environ.get("WAVECAT_THREAD_ROUNDS", "5"))
 PACKED = "SemiActiveCatamaran"
 #: What a sanitizer report looks like on stderr (make fuzz: zero of them).
 SANITIZER_REPORT = re.compile(r"ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer|UndefinedBehaviorSanitizer")

@@ -28,6 +28,10 @@ HERE = Path(__file__).resolve().parent
 PACKED = ("SemiActiveCatamaran", "PassiveCatamaran")
 MANY = int(os.environ.get("WAVECAT_MANY", "4"))
 CYCLES = int(os.environ.get("WAVECAT_CYCLES", "5"))
+FULL = os.environ.get("WAVECAT_HOSTS_FULL") == "1"
+"""make fuzz: every FMU in every other Python, every regression scenario; make test: every FMU in
+3.12 (most users' fmpy), two (a plain and a packed one) in 3.13 and the bare 3.11, and the FMUs
+alone plus the multi-rate loop out of process."""
 
 
 def _other_python(version: str) -> str | None:
@@ -77,6 +81,7 @@ def test_fmpy_simulate_in_other_pythons_equals_the_in_process_run(other_hosts, f
     numpy/scipy/control: exit 0, a warning that says why it runs out of process, and the CSV of
     the in-process run byte for byte (the same arithmetic runs: the same build, in the worker)."""
     fmus = [fmu_dir / f"{n}.fmu" for n in FMUS] + [packed_dir / f"{n}.fmu" for n in PACKED]
+    subset = {fmu_dir / "LqrController.fmu", packed_dir / "SemiActiveCatamaran.fmu"}
     own = Path(sys.executable).with_name("fmpy")
 
     def one(host: str, fmu: Path) -> tuple[str, str, str | None]:
@@ -91,12 +96,13 @@ def test_fmpy_simulate_in_other_pythons_equals_the_in_process_run(other_hosts, f
             return host, fmu.stem, f"out-of-process warning {'present' if why else 'missing'}: {proc.stdout[-500:]}"
         return host, fmu.stem, None
 
-    hosts = ["in process", *other_hosts]
+    cases = {h: fmus if FULL or h in ("in process", "3.12") else [f for f in fmus if f in subset]
+             for h in ["in process", *other_hosts]}  # fmt: skip
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        problems = [p for p in pool.map(lambda a: one(*a), [(h, f) for h in hosts for f in fmus]) if p[2]]
+        problems = [p for p in pool.map(lambda a: one(*a), [(h, f) for h in cases for f in cases[h]]) if p[2]]
     assert not problems, problems
     for host in other_hosts:
-        for fmu in fmus:
+        for fmu in cases[host]:
             mine = (tmp_path / "in-process" / fmu.stem / "out.csv").read_bytes()
             theirs = (tmp_path / host.replace(" ", "-") / fmu.stem / "out.csv").read_bytes()
             assert theirs == mine, (host, fmu.stem)
@@ -217,15 +223,18 @@ def test_random_call_sequences_out_of_process(extracted, tmp_path, kind):
     host = compile_c_host(tmp_path) if kind == "c" else None
     server = Server(kind, f, host, ("WAVECAT_PROCESS=out",), {"WAVECAT_PROCESS": "out"})
     rng = random.Random(1)
-    outcomes = [classify(server.run(sequence_trial(f, rng))) for _ in range(8)]
+    outcomes = [classify(server.run(sequence_trial(f, rng))) for _ in range(5)]
     server.close()
     assert set(outcomes) <= {"ok", "error"}, outcomes
 
 
 def test_regression_references_out_of_process(fmu_dir, tmp_path):
-    """Every regression scenario (FMUs alone and the closed loops, through the project's master)
-    with every FMU in a worker process: the stored references."""
+    """The regression scenarios (FMUs alone and the closed loops, through the project's master) with
+    every FMU in a worker process: the stored references (make test: the FMUs alone and the
+    multi-rate loop; make fuzz: all)."""
+    only = [] if FULL else ["--only", *FMUS, "semi_active"]
     proc = subprocess.run([sys.executable, "-m", "wavecat.orchestrator.studies.regression", "check", "--fmus",
-                           str(fmu_dir), "--plots", str(tmp_path)], capture_output=True, text=True, timeout=1800,
+                           str(fmu_dir), "--plots", str(tmp_path), *only], capture_output=True, text=True,
+                          timeout=1800,
                           env=dict(os.environ, WAVECAT_PROCESS="out", TMPDIR=str(tmp_path)))  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

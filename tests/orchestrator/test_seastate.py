@@ -136,7 +136,7 @@ def test_cosim_fitness_with_a_comfort_objective_in_a_sea_state(systems_dir):
     msdv = []
     for controlled in (False, True):
         values = loops.start_values(sc, controlled, seed=1, sea=sea)
-        assert values["wave"]["model"] == "spectral" and values["wave"]["Hs"] == 0.88
+        assert values["wave"]["wave_model"] == "spectral" and values["wave"]["Hs"] == 0.88
         d = simulate_system(loops.system(controlled), stop_time=6.0, start_values=values).data
         msdv.append(indicators.comfort(d["vessel.zs_ddot"], 0.005, transient=1.0, time_scale=math.sqrt(5.0)).msdv)
     assert ev.fitness.objective == pytest.approx(msdv[1] / msdv[0], rel=1e-12)
