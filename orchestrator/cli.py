@@ -139,6 +139,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("system", help="SSP system file, or the name of a shipped system")
     p.add_argument("-o", "--output", type=Path, default=None, help="the .ssp to write (default results/<name>.ssp)")
+    p.add_argument("--for", dest="flavour", choices=("standard", "omsimulator"), default="standard",
+                   help="standard (default: SSP 1.0 with each component's OSP step hint, for libcosim, Ecos and "
+                   "wavecat) or omsimulator (OMSimulator's system annotation, no component hints: single-rate)")  # fmt: skip
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser(
@@ -879,12 +882,17 @@ def _cmd_export(args: argparse.Namespace) -> int:
     system = _named_system(args.system)
     target = args.output or Path("results") / f"{system.name}.ssp"
     _output_file(target, ".ssp")
-    export_ssp(system, target)
+    export_ssp(system, target, args.flavour)
     problems = schema_problems(target)
     if problems:  # a defect of this writer, not of the user's input
         print(f"wavecat export: error: {target} does not validate against SSP 1.0: {problems[0]}", file=sys.stderr)
         return 1
     print(f"wrote {target} ({len(system.components)} components, SSP 1.0 schema: valid)")
+    if args.flavour == "omsimulator":
+        rates = sorted({c.step for c in system.components.values()})
+        print(f"for OMSimulator: it runs single-rate, every component at the base step {system.base_step:g} s"
+              + (f" (this system's components step at {', '.join(f'{r:g}' for r in rates)} s in wavecat, "
+                 "libcosim and Ecos)" if len(rates) > 1 or rates[0] != system.base_step else ""))  # fmt: skip
     return 0
 
 

@@ -62,6 +62,12 @@ NS = {
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
 OSP_ANNOTATION = "com.opensimulationplatform"
+OMS_NAMESPACE = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+FLAVOURS = ("standard", "omsimulator")
+"""What `write_ssd` writes for: ``standard`` (SSP 1.0 with the OSP step-size hint of every component,
+which libcosim and Ecos read) or ``omsimulator`` (OMSimulator 3.0's reader takes a system's type only
+from its own ``org.openmodelica`` annotation and refuses annotations inside components: the system
+carries its fixed-step master at the base step, the components no hints; OMSimulator runs single-rate)."""
 PARAMETER_SET = "initial"
 """Name of every component's inline ParameterSet. libcosim applies inline sets whatever their name;
 Ecos applies the sets of one name, given to its init (``EcosSimulation.init(0, "initial")``)."""
@@ -423,6 +429,7 @@ def write_ssd(
     base_step: float,
     stop_time: float,
     start_time: float = 0.0,
+    flavour: str = "standard",
 ) -> Path:
     """Write an SSP 1.0 ``.ssd`` with OSP rate annotations (the shipped systems are made by this).
 
@@ -430,8 +437,12 @@ def write_ssd(
     ----------
     components : list of (name, source relative to the file, step [s], {parameter: value})
     connections : list of (start component, output, end component, input)
+    flavour : {"standard", "omsimulator"}
+        See `FLAVOURS`.
     """
-    for prefix, uri in NS.items():
+    if flavour not in FLAVOURS:
+        raise ValueError(f"flavour = {flavour!r} is invalid: must be one of {', '.join(FLAVOURS)}")
+    for prefix, uri in {**NS, "oms": OMS_NAMESPACE}.items():
         ET.register_namespace(prefix, uri)
     root = ET.Element(_tag("ssd", "SystemStructureDescription"), {"version": "1.0", "name": name})
     system = ET.SubElement(root, _tag("ssd", "System"), {"name": name})
@@ -462,13 +473,22 @@ def write_ssd(
                     ET.SubElement(p, _tag("ssv", "Real"), {"value": repr(value)})
                 else:
                     ET.SubElement(p, _tag("ssv", "String"), {"value": str(value)})
-        ann = ET.SubElement(ET.SubElement(c, _tag("ssd", "Annotations")), _tag("ssc", "Annotation"),
-                            {"type": OSP_ANNOTATION})  # fmt: skip
-        ET.SubElement(ann, _tag("osp", "StepSizeHint"), {"value": repr(float(step))})
+        if flavour == "standard":
+            ann = ET.SubElement(ET.SubElement(c, _tag("ssd", "Annotations")), _tag("ssc", "Annotation"),
+                                {"type": OSP_ANNOTATION})  # fmt: skip
+            ET.SubElement(ann, _tag("osp", "StepSizeHint"), {"value": repr(float(step))})
     cons = ET.SubElement(system, _tag("ssd", "Connections"))
     for s, o, e, i in connections:
         ET.SubElement(cons, _tag("ssd", "Connection"),
                       {"startElement": s, "startConnector": o, "endElement": e, "endConnector": i})  # fmt: skip
+    if flavour == "omsimulator":
+        ann = ET.SubElement(ET.SubElement(system, _tag("ssd", "Annotations")), _tag("ssc", "Annotation"),
+                            {"type": "org.openmodelica"})  # fmt: skip
+        info = ET.SubElement(ET.SubElement(ann, f"{{{OMS_NAMESPACE}}}Annotations"),
+                             f"{{{OMS_NAMESPACE}}}SimulationInformation")  # fmt: skip
+        ET.SubElement(info, f"{{{OMS_NAMESPACE}}}FixedStepMaster", {"description": "oms-ma",
+                      "stepSize": repr(float(base_step)), "absoluteTolerance": "0.0001",
+                      "relativeTolerance": "0.0001"})  # fmt: skip
     exp = ET.SubElement(root, _tag("ssd", "DefaultExperiment"), {"startTime": repr(float(start_time)),
                                                                  "stopTime": repr(float(stop_time))})  # fmt: skip
     ann = ET.SubElement(ET.SubElement(exp, _tag("ssd", "Annotations")), _tag("ssc", "Annotation"),
@@ -482,7 +502,7 @@ def write_ssd(
     return path
 
 
-def export_ssp(system: System | Path | str, target: Path | str) -> Path:
+def export_ssp(system: System | Path | str, target: Path | str, flavour: str = "standard") -> Path:
     """Write `system` as a self-contained SSP 1.0 archive.
 
     The archive holds ``SystemStructure.ssd`` and ``resources/<Name>.fmu`` for every FMU the system
@@ -497,12 +517,14 @@ def export_ssp(system: System | Path | str, target: Path | str) -> Path:
         A system, or a file `read_system` reads (``.ssd``, folder, ``.ssp``).
     target : path
         The ``.ssp`` file to write (replaced atomically).
+    flavour : {"standard", "omsimulator"}
+        See `FLAVOURS` (omsimulator: no component step hints, OMSimulator's own system annotation).
     """
     if not isinstance(system, System):
         system = read_system(system)
     target = Path(target)
     with tempfile.TemporaryDirectory(prefix="wavecat_export_") as tmp:
-        write_package(system, Path(tmp))
+        write_package(system, Path(tmp), flavour)
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_name(f".{target.name}.tmp")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
@@ -513,7 +535,7 @@ def export_ssp(system: System | Path | str, target: Path | str) -> Path:
     return target
 
 
-def write_package(system: System, folder: Path | str) -> dict[Path, str]:
+def write_package(system: System, folder: Path | str, flavour: str = "standard") -> dict[Path, str]:
     """Write `system` in the SSP folder form: ``folder/SystemStructure.ssd`` and
     ``folder/resources/<Name>.fmu`` (what `export_ssp` zips); return {FMU file: its entry name}."""
     folder = Path(folder)
@@ -534,6 +556,7 @@ def write_package(system: System, folder: Path | str) -> dict[Path, str]:
         system.base_step,
         system.stop_time,
         system.start_time,
+        flavour,
     )
     for source, entry in names.items():
         shutil.copyfile(source, folder / "resources" / entry)

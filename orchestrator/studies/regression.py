@@ -69,7 +69,12 @@ SCENARIOS: dict[str, Scenario] = {
         input_file="pontoon_input.csv",
     ),  # fmt: skip
     "WaveSource_spectral": Scenario(
-        "fmu", "WaveSource", 20.0, 0.01, ("w", "w_dot"), start_values={"wave_model": "spectral", "heading": 135.0, "seed": 2}
+        "fmu",
+        "WaveSource",
+        20.0,
+        0.01,
+        ("w", "w_dot"),
+        start_values={"wave_model": "spectral", "heading": 135.0, "seed": 2},
     ),  # fmt: skip
     "LqrController": Scenario("fmu", "LqrController", 10.0, 0.01, ("U_cmd",), input_file="controller_input.csv"),
     "ComfortMeter": Scenario(
