@@ -73,9 +73,7 @@ class WaveSource(TableSlave):
 
     def _model(self):
         if self.wave_model not in WAVE_MODELS:
-            raise ValueError(
-                f"wave_model = {self.wave_model!r} is invalid: must be one of {', '.join(WAVE_MODELS)}"
-            )
+            raise ValueError(f"wave_model = {self.wave_model!r} is invalid: must be one of {', '.join(WAVE_MODELS)}")
         return wave_model(self.wave_model, **{f.name: getattr(self, f.name) for f in _FIELDS[self.wave_model]})
 
     def initialize(self):

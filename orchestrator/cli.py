@@ -140,8 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("system", help="SSP system file, or the name of a shipped system")
     p.add_argument("-o", "--output", type=Path, default=None, help="the .ssp to write (default results/<name>.ssp)")
     p.add_argument("--for", dest="flavour", choices=("standard", "omsimulator"), default="standard",
-                   help="standard (default: SSP 1.0 with each component's OSP step hint, for libcosim, Ecos and "
-                   "wavecat) or omsimulator (OMSimulator's system annotation, no component hints: single-rate)")  # fmt: skip
+                   help="standard (default: SSP 1.0 with each component's OSP step hint, for libcosim, Ecos "
+                   "and wavecat) or omsimulator (OMSimulator's system annotation, no component hints: "
+                   "single-rate)")  # fmt: skip
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser(

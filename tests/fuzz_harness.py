@@ -51,7 +51,8 @@ BOOLEAN_VALUES = ("0", "1", "2", "-1", "255")
 STRING_VALUES = ("", b"nonsense".hex(), "ff", "c0af", "eda080", "41" * 3000)  # hex bytes: '', text, not UTF-8
 # (0xff; the overlong c0 af; the surrogate ed a0 80), 3000 x 'A'
 STRING_OPTIONS = {"mode": ("linear", "gas"), "geometry": ("closed", "paper"), "actuator": ("ideal", "pneumatic"),
-                  "schedule": ("zero-delay", "jacobi", "libcosim", "ecos"), "wave_model": ("eq3", "spectral")}  # fmt: skip
+                  "schedule": ("zero-delay", "jacobi", "libcosim", "ecos"),
+                  "wave_model": ("eq3", "spectral")}  # fmt: skip
 """The valid values of the String parameters (a packed FMU's "pontoon.mode" is its member's "mode")."""
 
 

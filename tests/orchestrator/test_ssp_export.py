@@ -101,9 +101,18 @@ def test_the_omsimulator_flavour(systems_dir, tmp_path):
     reader refuses them); read back, every component steps at the base step, and the run equals the
     shipped single-rate system's bit for bit."""
     target = tmp_path / "om.ssp"
-    proc = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "export", "semi_active", "--for", "omsimulator",
-                           "-o", str(target)], capture_output=True, text=True, timeout=300,
-                          env=None, cwd=tmp_path)  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "wavecat.orchestrator",
+        "export",
+        "semi_active",
+        "--for",
+        "omsimulator",
+        "-o",
+        str(target),
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0 and "runs single-rate, every component at the base step 0.001 s" in proc.stdout, (
         proc.stdout + proc.stderr)  # fmt: skip
     assert schema_problems(target) == []
