@@ -95,3 +95,28 @@ def test_portable_fmu_is_under_the_size_limit_and_says_what_it_needs(portable):
     trimmed = ("/test/", "/tests/", "/tkinter/", "/idlelib/", "/ensurepip/", "/config-", "__pycache__", "/fmpy/gui/")
     assert not [n for n in names if n.startswith(RUNTIME_FOLDER) and any(t in n for t in trimmed)]
     assert f"glibc {glibc_version()} or newer" in md.get("description")
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="a mount namespace needs root (CI runs as root)")
+def test_portable_packed_fmu_in_a_python_312_fmpy_host_with_the_build_python_hidden(portable, packed_dir,
+                                                                                    other_hosts, tmp_path):  # fmt: skip
+    """`fmpy simulate` of the portable packed FMU in a Python 3.12 venv that holds only fmpy, with the
+    build Python and the project's venv hidden: the host's Python cannot serve it, so it runs in a
+    worker process on the runtime inside the FMU; its CSV equals the plain packed FMU's in-process run."""
+    own = Path(sys.executable).with_name("fmpy")
+    plain_run = [str(own), "simulate", str(packed_dir / "SemiActiveCatamaran.fmu"), "--output-file",
+                 str(tmp_path / "plain.csv")]  # fmt: skip
+    subprocess.run(plain_run, check=True, capture_output=True, env=dict(os.environ, TMPDIR=str(tmp_path)))
+    libpython = Path(sys.base_prefix) / "lib" / sysconfig.get_config_var("INSTSONAME")
+    mounts = " && ".join(f"mount -t tmpfs none {shlex.quote(p)}" for p in _hidden())
+    fmpy_312 = shlex.quote(str(other_hosts["3.12"]))
+    run = (f"{mounts} && test ! -e {shlex.quote(str(libpython))} && exec env -i PATH=/usr/bin:/bin "
+           f"TMPDIR={shlex.quote(str(tmp_path))} {fmpy_312} simulate {shlex.quote(str(portable))} --output-file "
+           f"{shlex.quote(str(tmp_path / 'portable.csv'))}")  # fmt: skip
+    proc = subprocess.run(["unshare", "-m", "sh", "-c", run], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "runs out of process" in proc.stdout and "Python 3.12" in proc.stdout, proc.stdout[-2000:]
+    plain = np.genfromtxt(tmp_path / "plain.csv", delimiter=",", names=True)
+    ours = np.genfromtxt(tmp_path / "portable.csv", delimiter=",", names=True)
+    assert ours.dtype.names == plain.dtype.names and len(ours) == len(plain) > 100
+    assert max(np.abs(ours[n] - plain[n]).max() for n in plain.dtype.names) <= 1e-12

@@ -12,12 +12,10 @@ from __future__ import annotations
 import concurrent.futures
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-import fmpy
 import pytest
 from fuzz_harness import FmuUnderTest, Server, classify, compile_c_host, load_fmu, sequence_trial
 
@@ -32,43 +30,6 @@ FULL = os.environ.get("WAVECAT_HOSTS_FULL") == "1"
 """make fuzz: every FMU in every other Python, every regression scenario; make test: every FMU in
 3.12 (most users' fmpy), two (a plain and a packed one) in 3.13 and the bare 3.11, and the FMUs
 alone plus the multi-rate loop out of process."""
-
-
-def _other_python(version: str) -> str | None:
-    """pyenv's Python `version` (its versions folder: pyenv's shims run only a selected version), or
-    python<version> on PATH."""
-    root = Path(os.environ.get("PYENV_ROOT", Path.home() / ".pyenv")) / "versions"
-    for candidate in sorted(root.glob(f"{version}.*/bin/python{version}"), reverse=True):
-        return str(candidate)
-    found = shutil.which(f"python{version}")
-    return found if found and "/shims/" not in found else None
-
-
-def _bare_311() -> str:
-    """This venv's own base interpreter (3.11): a venv of it holds only what is installed there."""
-    base = Path(sys.base_prefix) / "bin" / f"python{sys.version_info.major}.{sys.version_info.minor}"
-    return str(base)
-
-
-def _make_venv(python: str, folder: Path) -> Path:
-    subprocess.run([python, "-m", "venv", str(folder)], check=True, capture_output=True, timeout=300)
-    pip = [str(folder / "bin" / "python"), "-m", "pip", "install", "--quiet", f"fmpy=={fmpy.__version__}"]
-    subprocess.run(pip, check=True, capture_output=True, timeout=600)
-    return folder / "bin" / "fmpy"
-
-
-@pytest.fixture(scope="session")
-def other_hosts(tmp_path_factory) -> dict[str, Path]:
-    """`fmpy` of venvs with only fmpy in them: Python 3.12, 3.13, and 3.11 without scipy or control."""
-    pythons = {"3.12": _other_python("3.12"), "3.13": _other_python("3.13"), "3.11 bare": _bare_311()}
-    missing = [v for v, p in pythons.items() if not p]
-    if missing and os.environ.get("WAVECAT_ALLOW_NO_OTHER_PYTHON") != "1":
-        pytest.fail(f"no Python {', '.join(missing)} on this machine (pyenv install, or set "
-                    "WAVECAT_ALLOW_NO_OTHER_PYTHON=1 to test without them)")  # fmt: skip
-    root = tmp_path_factory.mktemp("hosts")
-    with concurrent.futures.ThreadPoolExecutor(3) as pool:
-        futures = {v: pool.submit(_make_venv, p, root / v.replace(" ", "-")) for v, p in pythons.items() if p}
-        return {v: f.result() for v, f in futures.items()}
 
 
 def _simulate(fmpy_cli: Path | str, fmu: Path, out: Path, env: dict | None = None) -> subprocess.CompletedProcess:
