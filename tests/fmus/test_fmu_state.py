@@ -51,8 +51,12 @@ def _run(inst, name, t0, steps, u):
     return np.array(out), t
 
 
+@pytest.mark.parametrize("process", ["in", "out"])
 @pytest.mark.parametrize("name, case", CASES)
-def test_rollback_and_serialised_state_reproduce_the_run(fmus, name, case):
+def test_rollback_and_serialised_state_reproduce_the_run(fmus, name, case, process, monkeypatch):
+    """In process, and with every instance in a worker process (WAVECAT_PROCESS=out: the states live
+    there, the serialized bytes cross over)."""
+    monkeypatch.setenv("WAVECAT_PROCESS", process)
     steps = np.tile([1e-3, 2e-3, 4e-3], 100)
     u = _inputs(name, 2 * len(steps))
     inst = Instance(fmus[name])
@@ -76,6 +80,34 @@ def test_rollback_and_serialised_state_reproduce_the_run(fmus, name, case):
     assert np.array_equal(first, third)
     if name in ("WaveSource", "VesselPlant", "ComfortMeter"):  # stateful: the second half differs from the first
         assert not np.array_equal(first[0], first[-1])
+
+
+def test_a_state_serialized_out_of_process_restores_in_process(fmus, monkeypatch):
+    """The serialized bytes are the same format on both sides: a state taken in a worker process
+    restores in process (and back) to the same future."""
+    steps, name = np.full(100, 1e-3), "VesselPlant"
+    u = _inputs(name, 2 * len(steps), seed=3)
+    blobs, futures = {}, {}
+    for process in ("out", "in"):
+        monkeypatch.setenv("WAVECAT_PROCESS", process)
+        inst = Instance(fmus[name], name=process)
+        inst.init(**PARAMS[name])
+        _, t1 = _run(inst, name, 0.0, steps, u[: len(steps)])
+        state = inst.slave.getFMUstate()
+        blobs[process] = bytes(inst.slave.serializeFMUstate(state))
+        inst.slave.freeFMUstate(state)
+        futures[process], _ = _run(inst, name, t1, steps, u[len(steps) :])
+        inst.free()
+    assert blobs["in"] == blobs["out"] and np.array_equal(futures["in"], futures["out"])
+    for process, other in (("in", "out"), ("out", "in")):
+        monkeypatch.setenv("WAVECAT_PROCESS", process)
+        fresh = Instance(fmus[name], name="fresh")
+        restored = fresh.slave.deSerializeFMUstate(blobs[other])
+        fresh.slave.setFMUstate(restored)
+        fresh.slave.freeFMUstate(restored)
+        again, _ = _run(fresh, name, t1, steps, u[len(steps) :])
+        fresh.free()
+        assert np.array_equal(again, futures["in"]), process
 
 
 @pytest.mark.parametrize("name, case", CASES)
