@@ -262,6 +262,9 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
         posix_spawn_file_actions_adddup2(&actions, r->out_fd, 2);
     }
     posix_spawn_file_actions_adddup2(&actions, sv[1], 3);
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 34))
+    posix_spawn_file_actions_addclosefrom_np(&actions, 4); /* none of the host's other files (its pipes) */
+#endif
     int direct = access(worker, X_OK) == 0; /* an extraction that kept the run bit */
     char *argv_direct[] = {(char *)worker, (char *)loader, NULL};
     char *argv_ld[] = {(char *)DYNAMIC_LOADER, (char *)worker, (char *)loader, NULL};
