@@ -262,3 +262,79 @@ def test_a_bounded_fuzz_under_sanitizers(fmu_dir, tmp_path):
     server.close()
     assert set(outcomes) <= {"ok", "error"}, outcomes
     assert not SANITIZER_REPORT.search(log.read_text(errors="replace")), log.read_text()[-4000:]
+
+
+# -- the same in a Python host (fmpy's FMU2Slave through ctypes: the GIL is released in each call) -------------
+PY_THREADS = """
+import sys, threading
+from fmpy.fmi2 import FMU2Slave
+specs = [s.split(",") for s in sys.argv[1:]]
+barrier, failures = threading.Barrier(len(specs)), []
+def life(binary, guid, folder):
+    name = binary.rsplit("/", 1)[-1][:-3]
+    s = FMU2Slave(guid=guid, unzipDirectory=folder, modelIdentifier=name, instanceName=f"t-{name}")
+    barrier.wait()
+    try:
+        s.instantiate()
+        s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializationMode()
+        for k in range(10):
+            s.doStep(k * 0.01, 0.01)
+        s.terminate(); s.freeInstance()
+    except Exception as exc:  # noqa: BLE001
+        failures.append(f"{name}: {exc!r}")
+threads = [threading.Thread(target=life, args=spec) for spec in specs]
+[t.start() for t in threads]; [t.join() for t in threads]
+print("failures", failures)
+"""
+
+
+def test_every_fmu_from_its_own_thread_in_a_python_host(extracted, tmp_path):
+    """fmpy in threads, every FMU and the packed one at once, in a new process each round (each
+    round imports the FMUs' modules for the first time)."""
+    specs = [_spec(extracted[n]) for n in [*FMUS, PACKED]]
+    for _ in range(max(2, ROUNDS // 2)):
+        proc = subprocess.run([sys.executable, "-c", PY_THREADS, *specs], capture_output=True, text=True,
+                              timeout=600, env=dict(os.environ, TMPDIR=str(tmp_path)))  # fmt: skip
+        assert proc.returncode == 0 and "failures []" in proc.stdout, proc.stdout[-3000:] + proc.stderr[-3000:]
+
+
+PY_REENTRANT = """
+import ctypes, sys
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CallbackAllocateMemoryTYPE
+from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE, calloc, free
+binary, guid, folder = sys.argv[1].split(","); depth_max = int(sys.argv[2])
+name = binary.rsplit("/", 1)[-1][:-3]
+s = FMU2Slave(guid=guid, unzipDirectory=folder, modelIdentifier=name, instanceName="r")
+depth, nested = [0], []
+def log(env, inst, status, category, message):
+    if depth[0] >= depth_max:
+        return
+    depth[0] += 1
+    vr = (ctypes.c_uint * 1)(987654321); out = (ctypes.c_double * 1)()
+    g = s.dll.fmi2GetReal(s.component, vr, 1, out)  # the raw calls: fmpy's wrappers raise on errors
+    d = s.dll.fmi2DoStep(s.component, ctypes.c_double(0.01), ctypes.c_double(-1.0), 1)
+    nested.append((depth[0], g, d))
+    depth[0] -= 1
+cb = fmi2CallbackFunctions()
+cb.logger = fmi2CallbackLoggerTYPE(log)
+cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+s.instantiate(callbacks=cb)
+s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializationMode()
+s.doStep(0.0, 0.01)
+outer = s.dll.fmi2DoStep(s.component, ctypes.c_double(0.01), ctypes.c_double(-1.0), 1)
+keep, depth_max = depth_max, 0
+after = s.dll.fmi2DoStep(s.component, ctypes.c_double(0.01), ctypes.c_double(0.01), 1)
+s.freeInstance()
+print("outer", outer, "after", after, "levels", sorted({d for d, _, _ in nested}),
+      "statuses", sorted({(g, d) for _, g, d in nested}))
+"""
+
+
+@pytest.mark.parametrize("name", ["VesselPlant", PACKED])
+def test_a_logger_that_calls_the_instance_again_in_a_python_host(extracted, name):
+    proc = subprocess.run([sys.executable, "-c", PY_REENTRANT, _spec(extracted[name]), "5"], capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert proc.stdout.strip().splitlines()[-1] == "outer 3 after 0 levels [1, 2, 3, 4, 5] statuses [(3, 3)]", (
+        proc.stdout[-2000:])  # fmt: skip
