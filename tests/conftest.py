@@ -111,14 +111,29 @@ def _make_venv(python: str, folder: Path) -> Path:
 
 
 @pytest.fixture(scope="session")
-def other_hosts(tmp_path_factory) -> dict[str, Path]:
-    """`fmpy` of venvs with only fmpy in them: Python 3.12, 3.13, and 3.11 without scipy or control."""
-    pythons = {"3.12": _other_python("3.12"), "3.13": _other_python("3.13"), "3.11 bare": _bare_311()}
-    missing = [v for v, p in pythons.items() if not p]
-    if missing and os.environ.get("WAVECAT_ALLOW_NO_OTHER_PYTHON") != "1":
-        pytest.fail(f"no Python {', '.join(missing)} on this machine (pyenv install, or set "
-                    "WAVECAT_ALLOW_NO_OTHER_PYTHON=1 to test without them)")  # fmt: skip
+def other_host(tmp_path_factory):
+    """`other_host(version)`: the `fmpy` of a venv with only fmpy in it, for "3.12", "3.13" or "3.11
+    bare" (this Python's base interpreter: no numpy, scipy or control), made once per session."""
+    made: dict[str, Path] = {}
     root = tmp_path_factory.mktemp("hosts")
+
+    def get(version: str) -> Path:
+        if version not in made:
+            python = _bare_311() if version == "3.11 bare" else _other_python(version)
+            if not python:
+                if os.environ.get("WAVECAT_ALLOW_NO_OTHER_PYTHON") == "1":
+                    pytest.skip(f"no Python {version} here (WAVECAT_ALLOW_NO_OTHER_PYTHON=1)")
+                pytest.fail(f"no Python {version} on this machine (pyenv install {version}, or set "
+                            "WAVECAT_ALLOW_NO_OTHER_PYTHON=1 to test without it)")  # fmt: skip
+            made[version] = _make_venv(python, root / version.replace(" ", "-"))
+        return made[version]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def other_hosts(other_host) -> dict[str, Path]:
+    """The three of `other_host`, made side by side."""
+    versions = ("3.12", "3.13", "3.11 bare")
     with concurrent.futures.ThreadPoolExecutor(3) as pool:
-        futures = {v: pool.submit(_make_venv, p, root / v.replace(" ", "-")) for v, p in pythons.items() if p}
-        return {v: f.result() for v, f in futures.items()}
+        return dict(zip(versions, pool.map(other_host, versions), strict=True))

@@ -99,7 +99,7 @@ def test_portable_fmu_is_under_the_size_limit_and_says_what_it_needs(portable):
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="a mount namespace needs root (CI runs as root)")
 def test_portable_packed_fmu_in_a_python_312_fmpy_host_with_the_build_python_hidden(portable, packed_dir,
-                                                                                    other_hosts, tmp_path):  # fmt: skip
+                                                                                    other_host, tmp_path):  # fmt: skip
     """`fmpy simulate` of the portable packed FMU in a Python 3.12 venv that holds only fmpy, with the
     build Python and the project's venv hidden: the host's Python cannot serve it, so it runs in a
     worker process on the runtime inside the FMU; its CSV equals the plain packed FMU's in-process run."""
@@ -109,7 +109,7 @@ def test_portable_packed_fmu_in_a_python_312_fmpy_host_with_the_build_python_hid
     subprocess.run(plain_run, check=True, capture_output=True, env=dict(os.environ, TMPDIR=str(tmp_path)))
     libpython = Path(sys.base_prefix) / "lib" / sysconfig.get_config_var("INSTSONAME")
     mounts = " && ".join(f"mount -t tmpfs none {shlex.quote(p)}" for p in _hidden())
-    fmpy_312 = shlex.quote(str(other_hosts["3.12"]))
+    fmpy_312 = shlex.quote(str(other_host("3.12")))
     run = (f"{mounts} && test ! -e {shlex.quote(str(libpython))} && exec env -i PATH=/usr/bin:/bin "
            f"TMPDIR={shlex.quote(str(tmp_path))} {fmpy_312} simulate {shlex.quote(str(portable))} --output-file "
            f"{shlex.quote(str(tmp_path / 'portable.csv'))}")  # fmt: skip

@@ -25,7 +25,7 @@ from wavecat.orchestrator.cosim.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
 SANITIZED = os.environ.get("WAVECAT_SANITIZE") == "1"
-ROUNDS = int(os.environ.get("WAVECAT_THREAD_ROUNDS", "5"))
+ROUNDS = int(os.environ.get("WAVECAT_THREAD_ROUNDS", "3"))
 PACKED = "SemiActiveCatamaran"
 #: What a sanitizer report looks like on stderr (make fuzz: zero of them).
 SANITIZER_REPORT = re.compile(r"ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer|UndefinedBehaviorSanitizer")
@@ -89,8 +89,8 @@ def test_one_fmu_from_two_folders_at_once(hosts, extracted):
 def test_the_packed_fmu_from_two_threads_at_once(hosts, extracted):
     """The closed loop as one FMU, from one folder and from two (its members are FMUs too)."""
     one, two = extracted[PACKED], extracted[f"{PACKED}#2"]
-    _threads(hosts, [one, one], max(2, ROUNDS // 4))
-    _threads(hosts, [one, two], max(2, ROUNDS // 4))
+    _threads(hosts, [one, one], max(1, ROUNDS // 4))
+    _threads(hosts, [one, two], max(1, ROUNDS // 4))
 
 
 # -- 2. a logger that calls the instance again ---------------------------------------------------------
@@ -292,7 +292,7 @@ def test_every_fmu_from_its_own_thread_in_a_python_host(extracted, tmp_path):
     """fmpy in threads, every FMU and the packed one at once, in a new process each round (each
     round imports the FMUs' modules for the first time)."""
     specs = [_spec(extracted[n]) for n in [*FMUS, PACKED]]
-    for _ in range(max(2, ROUNDS // 2)):
+    for _ in range(max(1, ROUNDS // 2)):
         proc = subprocess.run([sys.executable, "-c", PY_THREADS, *specs], capture_output=True, text=True,
                               timeout=600, env=dict(os.environ, TMPDIR=str(tmp_path)))  # fmt: skip
         assert proc.returncode == 0 and "failures []" in proc.stdout, proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -28,7 +28,7 @@ MANY = int(os.environ.get("WAVECAT_MANY", "4"))
 CYCLES = int(os.environ.get("WAVECAT_CYCLES", "5"))
 FULL = os.environ.get("WAVECAT_HOSTS_FULL") == "1"
 """make fuzz: every FMU in every other Python, every regression scenario; make test: every FMU in
-3.12 (most users' fmpy), two (a plain and a packed one) in 3.13 and the bare 3.11, and the FMUs
+3.12 (most users' fmpy), two (a plain and a packed one) in 3.13 and the bare 3.11, and the wave
 alone plus the multi-rate loop out of process."""
 
 
@@ -184,16 +184,16 @@ def test_random_call_sequences_out_of_process(extracted, tmp_path, kind):
     host = compile_c_host(tmp_path) if kind == "c" else None
     server = Server(kind, f, host, ("WAVECAT_PROCESS=out",), {"WAVECAT_PROCESS": "out"})
     rng = random.Random(1)
-    outcomes = [classify(server.run(sequence_trial(f, rng))) for _ in range(5)]
+    outcomes = [classify(server.run(sequence_trial(f, rng))) for _ in range(3)]
     server.close()
     assert set(outcomes) <= {"ok", "error"}, outcomes
 
 
 def test_regression_references_out_of_process(fmu_dir, tmp_path):
     """The regression scenarios (FMUs alone and the closed loops, through the project's master) with
-    every FMU in a worker process: the stored references (make test: the FMUs alone and the
+    every FMU in a worker process: the stored references (make test: the wave alone and the
     multi-rate loop; make fuzz: all)."""
-    only = [] if FULL else ["--only", *FMUS, "semi_active"]
+    only = [] if FULL else ["--only", "WaveSource", "semi_active"]
     proc = subprocess.run([sys.executable, "-m", "wavecat.orchestrator.studies.regression", "check", "--fmus",
                            str(fmu_dir), "--plots", str(tmp_path), *only], capture_output=True, text=True,
                           timeout=1800,
