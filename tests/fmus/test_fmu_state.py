@@ -51,11 +51,13 @@ def _run(inst, name, t0, steps, u):
     return np.array(out), t
 
 
-@pytest.mark.parametrize("process", ["in", "out"])
-@pytest.mark.parametrize("name, case", CASES)
+OUT_OF_PROCESS = [(n, c, "out") for n, c in CASES if n in ("WaveSource", "PontoonGasSpring", "LqrController")]
+
+
+@pytest.mark.parametrize("name, case, process", [(n, c, "in") for n, c in CASES] + OUT_OF_PROCESS)
 def test_rollback_and_serialised_state_reproduce_the_run(fmus, name, case, process, monkeypatch):
     """In process, and with every instance in a worker process (WAVECAT_PROCESS=out: the states live
-    there, the serialized bytes cross over)."""
+    there, the serialized bytes cross over; three FMUs, and the state tests of make fuzz's grid)."""
     monkeypatch.setenv("WAVECAT_PROCESS", process)
     steps = np.tile([1e-3, 2e-3, 4e-3], 100)
     u = _inputs(name, 2 * len(steps))

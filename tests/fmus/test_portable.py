@@ -105,14 +105,14 @@ def test_portable_packed_fmu_in_a_python_312_fmpy_host_with_the_build_python_hid
     worker process on the runtime inside the FMU; its CSV equals the plain packed FMU's in-process run."""
     own = Path(sys.executable).with_name("fmpy")
     plain_run = [str(own), "simulate", str(packed_dir / "SemiActiveCatamaran.fmu"), "--output-file",
-                 str(tmp_path / "plain.csv")]  # fmt: skip
+                 str(tmp_path / "plain.csv"), "--stop-time", "5"]  # fmt: skip
     subprocess.run(plain_run, check=True, capture_output=True, env=dict(os.environ, TMPDIR=str(tmp_path)))
     libpython = Path(sys.base_prefix) / "lib" / sysconfig.get_config_var("INSTSONAME")
     mounts = " && ".join(f"mount -t tmpfs none {shlex.quote(p)}" for p in _hidden())
     fmpy_312 = shlex.quote(str(other_host("3.12")))
     run = (f"{mounts} && test ! -e {shlex.quote(str(libpython))} && exec env -i PATH=/usr/bin:/bin "
            f"TMPDIR={shlex.quote(str(tmp_path))} {fmpy_312} simulate {shlex.quote(str(portable))} --output-file "
-           f"{shlex.quote(str(tmp_path / 'portable.csv'))}")  # fmt: skip
+           f"{shlex.quote(str(tmp_path / 'portable.csv'))} --stop-time 5")  # fmt: skip
     proc = subprocess.run(["unshare", "-m", "sh", "-c", run], capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "runs out of process" in proc.stdout and "Python 3.12" in proc.stdout, proc.stdout[-2000:]

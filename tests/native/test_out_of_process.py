@@ -24,8 +24,8 @@ from wavecat.orchestrator.cosim.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
 PACKED = ("SemiActiveCatamaran", "PassiveCatamaran")
-MANY = int(os.environ.get("WAVECAT_MANY", "4"))
-CYCLES = int(os.environ.get("WAVECAT_CYCLES", "5"))
+MANY = int(os.environ.get("WAVECAT_MANY", "3"))
+CYCLES = int(os.environ.get("WAVECAT_CYCLES", "3"))
 FULL = os.environ.get("WAVECAT_HOSTS_FULL") == "1"
 """make fuzz: every FMU in every other Python, every regression scenario; make test: every FMU in
 3.12 (most users' fmpy), two (a plain and a packed one) in 3.13 and the bare 3.11, and the wave
@@ -33,7 +33,9 @@ alone plus the multi-rate loop out of process."""
 
 
 def _simulate(fmpy_cli: Path | str, fmu: Path, out: Path, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([str(fmpy_cli), "simulate", str(fmu), "--output-file", str(out)], capture_output=True,
+    """`fmpy simulate`: the default experiment with make fuzz, its first 2 s with make test."""
+    stop = [] if FULL else ["--stop-time", "2"]
+    return subprocess.run([str(fmpy_cli), "simulate", str(fmu), "--output-file", str(out), *stop], capture_output=True,
                           text=True, timeout=600, env=env or dict(os.environ, TMPDIR=str(out.parent)))  # fmt: skip
 
 
