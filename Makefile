@@ -15,7 +15,7 @@ PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p'
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/cosim/fmu_build.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable list-fmus test run bench lint clean regression regression-update modelica fuzz
+.PHONY: venv fmus fmus-portable list-fmus test test-hosts run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -52,7 +52,13 @@ fmus-portable: venv fmus
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
+	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts"
+
+# The FMUs in Python hosts of other versions (venvs of pyenv's 3.12, 3.13 and a bare 3.11 with only
+# fmpy, made once per run), the portable packed FMU in a 3.12 host with the build Python hidden, and
+# regression references out of process (CI runs it after make test; about 2 min).
+test-hosts: venv fmus
+	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m hosts
 
 # The main job on embedded defaults: passive vs LQR table (section 5) for both presets from the
 # analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the

@@ -97,6 +97,7 @@ def test_portable_fmu_is_under_the_size_limit_and_says_what_it_needs(portable):
     assert f"glibc {glibc_version()} or newer" in md.get("description")
 
 
+@pytest.mark.hosts
 @pytest.mark.skipif(os.geteuid() != 0, reason="a mount namespace needs root (CI runs as root)")
 def test_portable_packed_fmu_in_a_python_312_fmpy_host_with_the_build_python_hidden(portable, packed_dir,
                                                                                     other_host, tmp_path):  # fmt: skip
