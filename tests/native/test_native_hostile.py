@@ -4,8 +4,8 @@ foreign FMU states, and the pure C helpers (tests/native/test_wavecat_util.c).
 The hosts are C programs with no Python in the process (tests/native/fmi2_stress.c, the scripted
 orchestrator/cosim/c/fmi2_host.c) and the same script in a Python host (tests/native/fmi2_host.py).
 Every case must end with a status and a log line, never a signal. `make fuzz` runs the same cases
-with more rounds, under AddressSanitizer and UndefinedBehaviorSanitizer
-(WAVECAT_SANITIZE=1, WAVECAT_THREAD_ROUNDS=50).
+with 50 thread rounds, and again with the layer under AddressSanitizer and UndefinedBehaviorSanitizer
+(WAVECAT_SANITIZE=1, 10 rounds).
 """
 
 from __future__ import annotations
