@@ -64,14 +64,10 @@ static void report(const fmi2CallbackFunctions *f, fmi2String name, const char *
     va_start(ap, fmt);
     vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
-    char escaped[2 * sizeof text];
-    char *q = escaped;
-    for (const char *p = text; *p && q < escaped + sizeof escaped - 2; ++p) {
-        *q++ = *p;
-        if (*p == '%') *q++ = '%';
-    }
-    *q = '\0';
+    char *escaped = wc_escape_percent(text); /* a printf format that prints `text` */
+    if (!escaped) return;
     f->logger(f->componentEnvironment, name ? name : "", fmi2Error, "logStatusError", escaped);
+    free(escaped);
 }
 
 /* ---- the build's facts: resources/wavecat_runtime.txt -------------------------------------------- */
