@@ -105,7 +105,8 @@ regression-update: venv fmus
 # rounds; re-entrant loggers; huge steps; foreign states) plain and sanitized; a sample of the grid with
 # every instance in a worker process (2 values per variable, 20 sequences: a trial starts a worker) and
 # 100 instances alive at once, 1000 instantiate/free cycles out of process; then the property tests with
-# 400 examples each and 200 clean C-host exits.
+# 400 examples each and 200 clean C-host exits, and the property tests once more with 40 examples each and
+# every instance of both hosts in a worker process.
 fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-sanitized --sanitize --sequences 50
@@ -114,6 +115,7 @@ fuzz: venv fmus
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
 	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py
+	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=40 WAVECAT_FUZZ_PROCESS=out $(PY) -m pytest -n $(TEST_WORKERS) tests/fmus/test_fmu_fuzz.py -k any_
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.studies.bench --out $(OUT)/bench --fmus $(FMU_DIR)

@@ -31,6 +31,7 @@ from wavecat.spectra import DEFAULT_SCALE, KNOT, sea_state, time_scale
 from wavecat.tuning import (
     AnalyticFitness,
     Evaluation,
+    divergence_time,
     diverging,
     failed_evaluation,
 )
@@ -185,8 +186,12 @@ class CosimFitness:
         r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout, watch=_diverging)
         if r.error:
             log.info("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
-            t_last = float(r.data["time"][-1]) if len(r.data) else 0.0
-            return failed_evaluation(e, r.error, time.perf_counter() - started, t_last / s.stop_time)
+            t_out = None
+            if len(r.data):  # how long the loop stayed within the bound, to the base step
+                d = r.data
+                t_out = divergence_time(d["time"], d["vessel.travel"], d["vessel.zu"] - d["wave.w"])
+                t_out = float(d["time"][-1]) if t_out is None else t_out
+            return failed_evaluation(e, r.error, time.perf_counter() - started, (t_out or 0.0) / s.stop_time)
         rms = indicator_rms(r.data, s.transient)
         measures = None if s.objective == "eq19" else (self.baseline.measure, s.measure(r.data))
         f = fitness(self.passive, rms, e, objective=s.objective, measures=measures)

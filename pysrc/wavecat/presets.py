@@ -37,8 +37,8 @@ PRESETS: dict[str, Scenario] = {
 
 
 TUNED_WEIGHTS: dict[str, tuple[float, float, float]] = {
-    "paper-as-printed": (295078.79023877153, 408754.9487834719, 296.0578435859082),
-    "paper-reported": (993378.1222028985, 923350.301540538, 60.097691871669134),
+    "paper-as-printed": (891922.6987179018, 826743.2615688109, 328.0827936173391),
+    "paper-reported": (191917.62067603093, 369960.02558826975, 41.3187345143551),
 }
 """The project's optimum (e1, e2, e3) of each preset: the GA of Table 2 over co-simulations of the FMUs
 (``wavecat optimize --preset P``: linear space, seed 0, 5 ms / 10 ms steps, 50 s per candidate), which

@@ -45,6 +45,7 @@ __all__ = [
     "Evaluation",
     "failed_evaluation",
     "DIVERGENCE_BOUND",
+    "divergence_time",
     "diverging",
     "AnalyticFitness",
     "DeResult",
@@ -114,6 +115,20 @@ def diverging(travel: np.ndarray, pontoon: np.ndarray) -> str | None:
         if bad.any():
             return f"{name} = {float(x[np.argmax(bad)]):.3g} m left +-{DIVERGENCE_BOUND:g} m: the loop diverges"
     return None
+
+
+def divergence_time(time: np.ndarray, travel: np.ndarray, pontoon: np.ndarray) -> float | None:
+    """The first sample time at which |travel| or |pontoon| leaves `DIVERGENCE_BOUND` (or is NaN);
+    None if neither does.
+
+    The graded penalty of `failed_evaluation` ranks diverging candidates by this time, at the
+    resolution of the record (every base step), not of the watch that stops the run: with high
+    gains most loops of the initial population leave the bound within the first second.
+    """
+    bad = ~(np.abs(np.asarray(travel)) <= DIVERGENCE_BOUND) | ~(np.abs(np.asarray(pontoon)) <= DIVERGENCE_BOUND)
+    if not bad.any():
+        return None
+    return float(np.asarray(time)[np.argmax(bad)])
 
 
 def failed_evaluation(e: Sequence[float], error: str, seconds: float = 0.0, completed: float = 0.0) -> Evaluation:

@@ -5,7 +5,8 @@ initialization, and random call sequences, each trial in its own forked process 
 Python in the process, ``env -i``) and of a Python host. Every trial must end in a clean fmi2Error
 (with a message) or an accepted value with finite outputs, with the same statuses in both hosts.
 A bounded number of examples here (WAVECAT_FUZZ_EXAMPLES, default 40); ``make fuzz`` runs the
-whole grid and prints the table.
+whole grid and prints the table, and runs these tests once more with WAVECAT_FUZZ_PROCESS=out:
+every instance of both hosts in a worker process (WAVECAT_PROCESS=out), the same properties.
 """
 
 from __future__ import annotations
@@ -57,13 +58,21 @@ def fuzz_fmus(fmu_dir, packed_dir, tmp_path_factory):
     return fmus
 
 
+PROCESS = os.environ.get("WAVECAT_FUZZ_PROCESS")  # WAVECAT_PROCESS of both hosts' trials (None: the default)
+
+
 @pytest.fixture(scope="module")
 def servers(fuzz_fmus, c_host):
     started: dict[tuple[str, str], Server] = {}
+    c_env, py_env = ((f"WAVECAT_PROCESS={PROCESS}",), {"WAVECAT_PROCESS": PROCESS}) if PROCESS else ((), None)
 
     def get(name: str, kind: str) -> Server:
         if (name, kind) not in started:
-            started[name, kind] = Server(kind, fuzz_fmus[name], c_host)
+            server = started[name, kind] = Server(kind, fuzz_fmus[name], c_host, c_env, py_env)
+            if PROCESS == "out":  # the trials do run in a worker: its instantiate says so
+                fmu = fuzz_fmus[name]
+                lines = server.run([f"instantiate probe 1 {fmu.guid} {fmu.uri} 0", "free"]).lines
+                assert any("runs out of process (worker pid" in line for line in lines), (kind, name, lines)
         return started[name, kind]
 
     yield get

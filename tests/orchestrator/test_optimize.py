@@ -114,9 +114,27 @@ def test_a_diverging_candidate_stops_when_its_states_leave_the_bound(settings):
     d = unwatched.data
     crossed = np.argmax(~((np.abs(d["vessel.travel"]) <= DIVERGENCE_BOUND)
                           & (np.abs(d["vessel.zu"] - d["wave.w"]) <= DIVERGENCE_BOUND)))  # fmt: skip
-    # stopped within one watch period (200 base steps) after the first value beyond the bound
-    assert d["time"][crossed] <= survived * longer.stop_time <= d["time"][crossed] + 200 * longer.base_step + 1e-9
+    # the penalty is graded by the first sample beyond the bound (the run stops at the next watch)
+    assert survived * longer.stop_time == pytest.approx(d["time"][crossed], abs=1e-9)
     assert again.error is None and again.value < 3
+
+
+def test_the_penalty_ranks_loops_that_diverge_within_one_watch_period(settings):
+    """With the paper-reported R every initial candidate of Table 2 leaves the bound within the first
+    second (one watch period of 200 base steps): their penalties still differ, the faster divergence
+    ranking last, so the GA has a direction (make run's GA found no stable loop when they were equal)."""
+    from wavecat.orchestrator.cosim.master import WATCH_STEPS
+
+    fit = CosimFitness(PRESETS["paper-reported"], settings)
+    try:
+        fast, slow = fit.evaluate((1e6, 1e6, 1e6)), fit.evaluate((636961.69, 269786.72, 40973.53))
+    finally:
+        fit.close()
+    period = WATCH_STEPS * settings.base_step
+    t_fast, t_slow = ((2.0 - ev.value / FAILED_FITNESS) * settings.stop_time for ev in (fast, slow))
+    assert "the loop diverges" in fast.error and "the loop diverges" in slow.error
+    assert 0 < t_fast < t_slow < period  # both within the first watch period, distinct and ordered
+    assert fast.value > slow.value
 
 
 def test_a_worker_builds_its_backend_once_and_reuses_it(settings):
