@@ -13,9 +13,9 @@ FMU_NAMES := $(shell sed -n 's/^ *FmuEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orche
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
 PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p' orchestrator/cosim/registry.py)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
-FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h pysrc/wavecat/*.py) orchestrator/cosim/fmu_build.py pyproject.toml
+FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/cosim/fmu_build.py orchestrator/cosim/fmu_home.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable list-fmus test test-hosts run bench lint clean regression regression-update modelica fuzz
+.PHONY: venv fmus fmus-portable list-fmus test test-hosts test-install run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -52,13 +52,20 @@ fmus-portable: venv fmus
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts"
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install"
+
+# The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
+# (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
+# an empty HOME, the FMUs built once into the user cache and simulate, export, pack, compare, seastate,
+# optimize and fmpy simulate outside any checkout (CI runs it; about 2 min, most of it pip).
+test-install: venv fmus
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m install tests/orchestrator/test_install.py
 
 # The FMUs in Python hosts of other versions (venvs of pyenv's 3.12, 3.13 and a bare 3.11 with only
 # fmpy, made once per run), the portable packed FMU in a 3.12 host with the build Python hidden, and
 # regression references out of process (CI runs it after make test; about 2 min).
 test-hosts: venv fmus
-	WAVECAT_FMU_DIR=$(FMU_DIR) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m hosts
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m hosts
 
 # The main job on embedded defaults: passive vs LQR table (section 5) for both presets from the
 # analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
@@ -111,18 +118,18 @@ fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-sanitized --sanitize --sequences 50
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-out-of-process --process out --sample 2 --sequences 20
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 WAVECAT_HOSTS_FULL=1 $(PY) -m pytest -s tests/native/test_out_of_process.py
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py
-	WAVECAT_FMU_DIR=$(FMU_DIR) WAVECAT_FUZZ_EXAMPLES=40 WAVECAT_FUZZ_PROCESS=out $(PY) -m pytest -n $(TEST_WORKERS) tests/fmus/test_fmu_fuzz.py -k any_
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 WAVECAT_HOSTS_FULL=1 $(PY) -m pytest -s tests/native/test_out_of_process.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_FUZZ_EXAMPLES=40 WAVECAT_FUZZ_PROCESS=out $(PY) -m pytest -n $(TEST_WORKERS) tests/fmus/test_fmu_fuzz.py -k any_
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.studies.bench --out $(OUT)/bench --fmus $(FMU_DIR)
 
 lint: venv
-	$(VENV)/bin/ruff check pysrc orchestrator fmus tests
-	$(VENV)/bin/ruff format --check pysrc orchestrator fmus tests
+	$(VENV)/bin/ruff check pysrc orchestrator fmus tests setup.py
+	$(VENV)/bin/ruff format --check pysrc orchestrator fmus tests setup.py
 
 clean:
 	rm -rf build $(OUT) .pytest_cache

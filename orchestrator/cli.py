@@ -15,9 +15,11 @@ Examples
     wavecat optimize --resume results/optimize   # continue a killed or interrupted run
     wavecat export semi_active -o results/semi_active.ssp          # one self-contained .ssp
     wavecat pack semi_active -o build/fmus/SemiActiveCatamaran.fmu  # the closed loop as one FMU
+    fmpy simulate "$(wavecat fmus)/VesselPlant.fmu"                 # this installation's FMUs, in another tool
 
-Exit codes: 0 success, 1 failed run, 2 invalid command line or parameter value (one line on
-stderr), 130 interrupted (Ctrl-C; an optimisation keeps its checkpoint).
+Exit codes: 0 success, 1 failed run or an installation that lacks what the command needs (one line
+that names the fix), 2 invalid command line or parameter value (one line on stderr), 130
+interrupted (Ctrl-C; an optimisation keeps its checkpoint).
 """
 
 from __future__ import annotations
@@ -81,6 +83,14 @@ def _check_out(path: Path, option: str = "--out") -> None:
         raise _UsageError(f"{option} {path}: not writable")
 
 
+def _version() -> str:
+    import fmpy
+
+    import wavecat
+
+    return f"{wavecat.__version__} (Python {sys.version.split()[0]}, fmpy {fmpy.__version__}, numpy {np.__version__})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="wavecat",
@@ -90,7 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("-v", "--verbose", action="count", default=0,
-                        help="log FMU and master messages (-v: info, -vv: FMU debug logging)")  # fmt: skip
+                        help="log FMU and master messages (-v: info, -vv: FMU debug logging); also after the "
+                        "subcommand")  # fmt: skip
+    parser.add_argument("--version", action="version", version=f"wavecat {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser(
@@ -151,8 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Build one FMU from an SSP system: inside, the multi-rate master runs the member FMUs with "
         "their own step sizes (the String parameter schedule, zero-delay by default); outside, every member "
         "parameter and output as component.variable, the undriven member inputs as inputs, and the system's "
-        "default experiment. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name. Needs a source "
-        "checkout of wavecat, gcc and the Python headers (as make fmus).",
+        "default experiment. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name. From an installed "
+        "wheel it needs nothing more (the native layer comes precompiled); from a checkout or an sdist without "
+        "its build, gcc and the Python headers (as make fmus).",
     )
     p.add_argument("system", help="SSP system file, or the name of a shipped system")
     p.add_argument("-o", "--output", type=Path, required=True, help="the .fmu to write")
@@ -175,10 +188,36 @@ def build_parser() -> argparse.ArgumentParser:
     _add_cosim_options(p)
     p.set_defaults(func=_cmd_compare)
 
+    p = sub.add_parser(
+        "fmus",
+        help="print the folder of this installation's FMUs (built on first use)",
+        description="Print the folder that holds the FMUs the commands use, for other tools (fmpy simulate "
+        '"$(wavecat fmus)/VesselPlant.fmu"): $WAVECAT_FMU_DIR if set; in a source checkout its build/fmus '
+        "(make fmus); from an installed package a per-user cache, built on first use (WAVECAT_CACHE moves it).",
+    )
+    p.add_argument("--packed", action="store_true", help="also the packed systems (SemiActiveCatamaran, ...)")
+    p.set_defaults(func=_cmd_fmus)
+
     _add_optimize_parser(sub)
     _add_pontoon_parser(sub)
     _add_seastate_parser(sub)
+    _verbose_after_subcommand(sub)
     return parser
+
+
+def _verbose_after_subcommand(sub) -> None:
+    """-v/--verbose after the subcommand too (wavecat analyze -v), adding to any before it."""
+    for p in set(sub.choices.values()):
+        p.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        for action in p._subparsers._group_actions if p._subparsers else ():
+            _verbose_after_subcommand(action)
+
+
+def _cmd_fmus(args: argparse.Namespace) -> int:
+    from .cosim.fmu_home import fmu_dir
+
+    print(fmu_dir(packed=args.packed))
+    return 0
 
 
 def _heading(text: str) -> float:
@@ -1007,6 +1046,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from .cosim.fmu_home import BuildUnavailable, FmusUnavailable
+
     parser = build_parser()
     args = parser.parse_args(argv)
     level = {0: logging.CRITICAL, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
@@ -1021,6 +1062,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as exc:
         print(f"wavecat {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except (FmusUnavailable, BuildUnavailable) as exc:  # an installation problem, not a usage error: exit 1
+        print(f"wavecat {args.command}: error: {exc}", file=sys.stderr)
+        return 1
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
         # values that pass each option's own check but not the model together: the numbers are the cause
         print(f"wavecat {args.command}: error: the model cannot be solved for these values: {exc}", file=sys.stderr)

@@ -13,6 +13,8 @@ import wavecat  # noqa: F401  - the installed package first, before any FMU is l
 from wavecat.orchestrator.cosim.registry import FMUS
 
 REPO = Path(__file__).resolve().parents[1]
+if os.environ.get("WAVECAT_FMU_DIR"):  # absolute, for the subprocesses that run in other folders
+    os.environ["WAVECAT_FMU_DIR"] = str(Path(os.environ["WAVECAT_FMU_DIR"]).resolve())
 
 
 @pytest.fixture(scope="session")

@@ -15,7 +15,8 @@ checkout: it reads fmus/ and pysrc/). For each FMU:
    machine over the slave object, compiled against this Python's headers) and
    binaries/linux64/wavecat_process.so the process object (the locks all copies share);
    resources/wavecat_runtime.txt records the GUID, the slave and the Python the FMU was built
-   with. The win64 binary stays pythonfmu's own.
+   with. pythonfmu's binaries of other platforms (win64, darwin64) are left out: the project builds and
+   tests Linux x86-64 only (docs/fmus.md).
 
 The FMUs run in any host: a Python 3.11 host with the packages of resources/requirements.txt, or
 a host without Python, where the loader starts the build's Python (or $WAVECAT_PYTHON_HOME).
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import shutil
 import subprocess
 import sys
@@ -37,12 +39,17 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
+import wavecat as _wavecat
+import wavecat.fmus as _fmu_sources
+
+from .fmu_home import BuildUnavailable
 from .registry import FMUS as REGISTRY
 
 __all__ = [
     "FMUS",
     "UNITS",
     "complete_model_description",
+    "BuildUnavailable",
     "Native",
     "build_native",
     "build_fmu",
@@ -53,8 +60,16 @@ __all__ = [
 ]
 
 REPO = Path(__file__).resolve().parents[2]
-FMU_SOURCES = REPO / "fmus"
+"""The checkout root (in an installed package: site-packages; use the paths below, not this)."""
+FMU_SOURCES = Path(_fmu_sources.__file__).resolve().parent
+"""The slave scripts and the native layer: fmus/ of a checkout, the ``wavecat.fmus`` package data installed."""
 NATIVE_SOURCES = FMU_SOURCES / "native"
+PREBUILT = NATIVE_SOURCES / "prebuilt"
+"""The native layer compiled when the wheel was built (setup.py), with prebuilt.json naming its Python."""
+LIBRARY_SOURCES = Path(_wavecat.__file__).resolve().parent
+"""The `wavecat` package the FMUs bundle (without its orchestrator and fmus subpackages)."""
+ORCHESTRATOR_SOURCES = Path(__file__).resolve().parents[1]
+"""The `wavecat.orchestrator` package (orchestrator/ of a checkout)."""
 ENGINE_FILE = "wavecat_fmi2_python.so"
 PROCESS_FILE = "wavecat_process.so"
 WORKER_FILE = "wavecat_worker"
@@ -88,7 +103,7 @@ UNITS = {
 """Unit -> exponents of the SI base units (FMI UnitDefinitions/BaseUnit); None: a unit without a BaseUnit."""
 
 # used by the orchestrator only, never by the bundled library
-_EXCLUDED_REQUIREMENTS = ("matplotlib", "tqdm", "threadpoolctl", "packaging")
+_EXCLUDED_REQUIREMENTS = ("matplotlib", "tqdm", "threadpoolctl", "packaging", "platformdirs")
 
 
 def complete_model_description(xml_text: str, variables: Sequence, description: str | None = None) -> str:
@@ -189,46 +204,68 @@ class Native(NamedTuple):
     worker: Path
 
 
-_CFLAGS = ["-O2", "-g", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", "-fPIC", "-fvisibility=hidden",
-           f"-I{NATIVE_SOURCES / 'fmi2'}", f"-I{NATIVE_SOURCES}"]  # fmt: skip
+#: The native layer's files, sources and flags (fmus/native/build.json, which setup.py reads too).
+NATIVE_BUILD = json.loads((NATIVE_SOURCES / "build.json").read_text())
+_CFLAGS = [*NATIVE_BUILD["cflags"], "-Werror", f"-I{NATIVE_SOURCES / 'fmi2'}", f"-I{NATIVE_SOURCES}"]
 #: The flags of `build_native(sanitize=True)`: AddressSanitizer and UndefinedBehaviorSanitizer (make fuzz).
 SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined"]
-LOADER_SOURCES = ("wavecat_fmi2_loader.c", "wavecat_remote.c", "wavecat_wire.c", "wavecat_util.c")
-WORKER_SOURCES = ("wavecat_worker.c", "wavecat_wire.c")
-ENGINE_SOURCES = ("engine_calls.c", "engine_log.c", "engine_runtime.c", "engine_state.c", "engine_values.c",
-                  "wavecat_util.c")  # fmt: skip
 
 
-def build_native(out_dir: Path, sanitize: bool = False) -> Native:
-    """Compile the loader, the engine (gcc, this Python's headers) and the process object; return
-    their paths. With `sanitize`, under AddressSanitizer and UndefinedBehaviorSanitizer (the host
-    must load libasan first: `SANITIZE`, make fuzz)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    cc = shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        raise RuntimeError("building the FMUs' native layer needs a C compiler (gcc or cc) on PATH")
-    include = sysconfig.get_paths()["include"]
-    if not (Path(include) / "Python.h").is_file():
-        raise RuntimeError(f"building the FMUs' native layer needs the Python headers: no Python.h in {include}")
-    flags = _CFLAGS + (SANITIZE if sanitize else [])
-    native = Native(
-        out_dir / "wavecat_fmi2_loader.so", out_dir / ENGINE_FILE, out_dir / PROCESS_FILE, out_dir / WORKER_FILE
-    )
+def _native_files(folder: Path) -> Native:
+    return Native(folder / "wavecat_fmi2_loader.so", folder / ENGINE_FILE, folder / PROCESS_FILE, folder / WORKER_FILE)
 
-    def cc_run(target: Path, sources: Sequence[str], *extra: str, flags: Sequence[str] = flags) -> None:
-        subprocess.run([cc, *flags, *extra, "-o", str(target), *(str(NATIVE_SOURCES / f) for f in sources),
-                        "-ldl", "-lpthread", "-lm"], check=True)  # fmt: skip
 
-    cc_run(native.loader, LOADER_SOURCES, "-shared", "-Wl,-z,nodelete")
-    # The process object has no code, and its copies may meet in the global scope (wavecat_process.c):
-    # never instrumented (AddressSanitizer would call the second copy of its one symbol an ODR violation).
-    cc_run(native.process, ("wavecat_process.c",), "-shared", "-Wl,-z,nodelete", flags=_CFLAGS)
-    cc_run(native.engine, ENGINE_SOURCES, "-shared", f"-I{include}")
-    cc_run(native.worker, WORKER_SOURCES, "-pie")
+def prebuilt_native() -> Native | None:
+    """The native layer the wheel carries (`PREBUILT`), if it was compiled for this Python; else None."""
+    import json
+
+    try:
+        facts = json.loads((PREBUILT / "prebuilt.json").read_text())
+    except (OSError, ValueError):
+        return None
+    native = _native_files(PREBUILT)
+    this = f"{sys.version_info.major}.{sys.version_info.minor}"
+    if facts.get("python_version") != this or not all(p.is_file() for p in native):
+        return None
     return native
 
 
-HOST_SOURCE = REPO / "orchestrator" / "cosim" / "c" / "fmi2_host.c"
+def build_native(out_dir: Path, sanitize: bool = False, prebuilt: bool = True) -> Native:
+    """Compile the loader, the engine (gcc, this Python's headers) and the process object; return
+    their paths. With `sanitize`, under AddressSanitizer and UndefinedBehaviorSanitizer (the host
+    must load libasan first: `SANITIZE`, make fuzz). With `prebuilt` (and not `sanitize`), the
+    layer the wheel carries for this Python is used as it is, without a compiler.
+
+    Raises
+    ------
+    BuildUnavailable
+        No C compiler, no Python headers, or the compiler failed (its last lines).
+    """
+    if prebuilt and not sanitize and (ready := prebuilt_native()) is not None:
+        return ready
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise BuildUnavailable("building the FMUs' native layer needs a C compiler (gcc or cc) on PATH")
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        version = f"{sys.version_info.major}.{sys.version_info.minor}"
+        raise BuildUnavailable(f"building the FMUs' native layer needs the Python headers: no Python.h in {include} "
+                               f"(install the python{version}-dev package)")  # fmt: skip
+    native = _native_files(out_dir)
+    for file, t in NATIVE_BUILD["targets"].items():
+        flags = [*_CFLAGS, *(SANITIZE if sanitize and t["sanitize"] else []), *t["flags"]]
+        flags += [f"-I{include}"] if t["python"] else []
+        sources = [str(NATIVE_SOURCES / f) for f in t["sources"]]
+        proc = subprocess.run([cc, *flags, "-o", str(out_dir / file), *sources, *NATIVE_BUILD["libs"]],
+                              capture_output=True, text=True)  # fmt: skip
+        if proc.returncode != 0:
+            tail = " / ".join(proc.stderr.strip().splitlines()[-3:])
+            raise BuildUnavailable(f"{Path(cc).name} failed on {', '.join(t['sources'])}: {tail}")
+    return native
+
+
+HOST_SOURCE = Path(__file__).resolve().parent / "c" / "fmi2_host.c"
 
 
 def build_host(target: Path, sanitize: bool = False, source: Path = HOST_SOURCE) -> Path:
@@ -236,7 +273,7 @@ def build_host(target: Path, sanitize: bool = False, source: Path = HOST_SOURCE)
     against the standard's headers; with `sanitize` under the sanitizers of `build_native`."""
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
-        raise RuntimeError("building a C FMI host needs a C compiler (gcc or cc) on PATH")
+        raise BuildUnavailable("building a C FMI host needs a C compiler (gcc or cc) on PATH")
     target.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([cc, "-O2", "-g", "-Wall", "-Wextra", "-Werror", f"-I{NATIVE_SOURCES / 'fmi2'}",
                     *(SANITIZE if sanitize else []), "-o", str(target), str(source), "-ldl", "-lpthread"],
@@ -260,9 +297,18 @@ def runtime_facts(guid: str, module: str, class_name: str) -> str:
     return "".join(f"{k}={v}\n" for k, v in facts.items())
 
 
+def _dependencies() -> list[str]:
+    """The project's dependencies: pyproject.toml of a checkout, else the installed distribution's metadata."""
+    if (REPO / "pyproject.toml").is_file() and FMU_SOURCES == REPO / "fmus":
+        return tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]
+    from importlib.metadata import requires
+
+    return [r.split(";")[0].strip() for r in requires("wavecat") or [] if "extra ==" not in r]
+
+
 def requirements(packed: bool = False) -> str:
     """resources/requirements.txt: what the bundled `wavecat` imports (a packed FMU's master also needs fmpy)."""
-    deps = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]
+    deps = _dependencies()
     excluded = _EXCLUDED_REQUIREMENTS + (("pythonfmu",) if packed else ("fmpy", "pythonfmu"))
     keep = [d for d in deps if not d.startswith(excluded)]
     return "\n".join(keep) + "\n"
@@ -276,6 +322,17 @@ def load_slave_class(script: Path, name: str):
     return getattr(module, name)
 
 
+def copy_library(target: Path, orchestrator: bool = False) -> None:
+    """Copy the `wavecat` package the FMUs bundle to `target`: the library, and with `orchestrator` the
+    co-simulation master as ``wavecat.orchestrator`` (a packed FMU's); never caches or compiled files."""
+    skip = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc")
+    top = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc", "orchestrator", "fmus")
+    shutil.copytree(LIBRARY_SOURCES, target, ignore=lambda d, names: (top if Path(d) == LIBRARY_SOURCES else skip)(
+        d, names))  # fmt: skip
+    if orchestrator:
+        shutil.copytree(ORCHESTRATOR_SOURCES, target / "orchestrator", ignore=skip)
+
+
 def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
     """Build one FMU (see the module docstring); return the path of ``<out_dir>/<name>.fmu``."""
     from pythonfmu.builder import FmuBuilder
@@ -287,7 +344,7 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
         script = stage / script_name
         shutil.copy2(FMU_SOURCES / script_name, script)
         shutil.copy2(FMU_SOURCES / SUPPORT, stage / SUPPORT)
-        shutil.copytree(REPO / "pysrc" / "wavecat", stage / "wavecat", ignore=shutil.ignore_patterns("__pycache__"))
+        copy_library(stage / "wavecat")
         (stage / "requirements.txt").write_text(requirements())
         if str(stage) not in sys.path:
             sys.path.insert(0, str(stage))
@@ -331,6 +388,9 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
                 worker.external_attr = 0o100755 << 16  # a program (hosts that keep the run bit; else ld.so runs it)
                 worker.compress_type = zipfile.ZIP_DEFLATED
                 dst.writestr(worker, native.worker.read_bytes())
+            elif native is not None and item.filename.startswith("binaries/") and not item.filename.startswith(
+                    "binaries/linux64/"):  # fmt: skip
+                continue  # pythonfmu's own binaries of other platforms: untested, without this layer's contract
             elif "__pycache__" not in item.filename:
                 dst.writestr(item, src.read(item))
         if native is not None:

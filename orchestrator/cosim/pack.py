@@ -187,9 +187,7 @@ def pack_system(
         script.write_text(_script(name))
         for module in (fmu_build.SUPPORT, SLAVE):
             shutil.copy2(fmu_build.FMU_SOURCES / module, stage / module)
-        skip = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc")
-        shutil.copytree(fmu_build.REPO / "pysrc" / "wavecat", stage / "wavecat", ignore=skip)
-        shutil.copytree(fmu_build.REPO / "orchestrator", stage / "wavecat" / "orchestrator", ignore=skip)
+        fmu_build.copy_library(stage / "wavecat", orchestrator=True)
         compile_beside(stage / "wavecat" / "orchestrator" / "cosim" / "c")
         names = write_package(system, stage / "system")
         for entry in names.values():

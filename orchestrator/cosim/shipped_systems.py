@@ -11,7 +11,8 @@
   Froude-scaled to the model; `wavecat seastate` sets other seas).
 
 Parameter values come from a preset (default `paper-as-printed`); FMU sources are relative to the
-files (``../../build/fmus/<Name>.fmu``, built by ``make fmus``). ``python -m
+files (``../../build/fmus/<Name>.fmu``, built by ``make fmus``), and wavecat's reader resolves them
+through `wavecat.orchestrator.cosim.fmu_home` (an installed package's own FMUs, $WAVECAT_FMU_DIR). ``python -m
 wavecat.orchestrator.cosim.shipped_systems`` rewrites them; a test checks that the shipped files are current.
 """
 
@@ -25,14 +26,14 @@ from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
 from wavecat.waves import FilteredWhiteNoise, SpectralSea, WaveModel
 
+from .fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
 from .registry import by_component
 from .ssp import write_ssd
 
 __all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "components", "start_values", "connections",
            "write_systems"]  # fmt: skip
 
-SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
-FMU_PREFIX = "../../build/fmus"
+FMU_PREFIX = str(SHIPPED_PREFIX)
 BASE_STEP = 0.001
 CONTROLLER_STEP = 0.01
 STOP_TIME = 60.0

@@ -37,6 +37,8 @@ from fmpy import read_model_description
 
 from wavecat.params import InvalidValue
 
+from .fmu_home import shipped_source
+
 __all__ = [
     "retime",
     "NS",
@@ -257,7 +259,8 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
         if not source:
             raise SystemDescriptionError(shown, where, "has no source")
         try:
-            fmu = (ssd.parent / source).resolve()
+            shipped = shipped_source(ssd, source)  # a shipped system: the FMUs of this installation
+            fmu = shipped if shipped is not None else (ssd.parent / source).resolve()
             found = fmu.is_file()
         except OSError as exc:  # a name too long for the file system, ...
             raise SystemDescriptionError(shown, where, f"source {source[:80]!r}...: {exc.strerror}") from None

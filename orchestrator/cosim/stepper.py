@@ -4,7 +4,8 @@
 the master then runs its Python loop, which makes the same calls (bit-identical results). The
 library is named by the hash of its source: a copy compiled beside the source (`compile_beside`,
 what a packed FMU carries) is used first, then one cached in ``$WAVECAT_CACHE`` (default
-``~/.cache/wavecat``), compiled on first use. A cache that cannot be written means the Python loop.
+the user cache folder, ``~/.cache/wavecat``), compiled on first use. A cache that cannot be
+written means the Python loop.
 """
 
 from __future__ import annotations
@@ -57,14 +58,20 @@ def _compile(cc: str, out: Path) -> str | None:
 def compile_beside(folder: Path | None = None) -> Path:
     """Compile the kernel next to its source (or into `folder`, next to a copy of the source), where
     `stepper` finds it without a compiler or a writable cache; return the library's path."""
+    from .fmu_home import BuildUnavailable
+
     folder = SOURCE.parent if folder is None else Path(folder)
+    out = folder / _library_name()
+    beside = SOURCE.parent / _library_name()
+    if beside.is_file() and beside != out:  # compiled when the wheel was built (setup.py): no compiler needed
+        shutil.copyfile(beside, out)
+        return out
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
-        raise RuntimeError("compiling the stepping kernel needs a C compiler (gcc or cc) on PATH")
-    out = folder / _library_name()
+        raise BuildUnavailable("compiling the stepping kernel needs a C compiler (gcc or cc) on PATH")
     why = _compile(cc, out)
     if why is not None:
-        raise RuntimeError(f"the stepping kernel did not compile: {why}")
+        raise BuildUnavailable(f"the stepping kernel did not compile: {why}")
     return out
 
 
@@ -74,7 +81,9 @@ def _cached_library() -> Path | None:
     if cc is None:
         log.info("no C compiler: the master runs its Python loop")
         return None
-    cache = Path(os.environ.get("WAVECAT_CACHE", Path.home() / ".cache" / "wavecat"))
+    from .fmu_home import cache_dir
+
+    cache = cache_dir()
     lib_path = cache / _library_name()
     if lib_path.is_file():
         return lib_path

@@ -78,7 +78,11 @@ def plot_comparison_bars(cmp, path: Path) -> Path:
     ax.bar(x + 0.09, disc, 0.18, label="semi-active, exact co-simulated loop")
     ax.bar(x + 0.27, lyap, 0.18, label="semi-active, continuous model (Lyapunov)")
     for xi, v in zip(x, cosim, strict=True):
-        ax.text(xi - 0.09, v + 0.02, f"−{100 * (1 - v):.1f}%", ha="center", fontsize=8)
+        if np.isfinite(v) and v <= 1.35:
+            ax.text(xi - 0.09, v + 0.02, f"−{100 * (1 - v):.1f}%", ha="center", fontsize=8)
+        else:  # a loop that diverged in the co-simulation: the bar leaves the axes, the label stays on them
+            shown = f"{v:.3g}×" if np.isfinite(v) else "not finite"
+            ax.text(xi - 0.09, 1.37, shown, ha="center", fontsize=8, color="C3")
     ax.set_xticks(x, [_LABELS[k][0] for k in keys], fontsize=9)
     ax.set_ylabel("RMS relative to passive")
     ax.set_ylim(0, 1.45)

@@ -1,13 +1,23 @@
-"""Packaging: one distribution `wavecat`; orchestrator/ installed as wavecat.orchestrator."""
+"""Packaging: one distribution `wavecat`; orchestrator/ installed as wavecat.orchestrator, fmus/ as
+wavecat.fmus; and (marker ``install``, make test-install) the package as a user installs it: an sdist,
+a wheel built from it in a fresh venv, the commands run there outside any checkout."""
 
+import functools
+import json
+import os
 import shutil
 import subprocess
 import sys
+import tarfile
 import zipfile
 from pathlib import Path
 
+import pytest
+
 import wavecat
 import wavecat.orchestrator
+from wavecat import __version__ as wavecat_version
+from wavecat.orchestrator.cosim.registry import FMUS, PACKED
 
 
 def test_editable_install_maps_both_folders(repo: Path):
@@ -17,12 +27,7 @@ def test_editable_install_maps_both_folders(repo: Path):
 
 def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
     # built from a copy: setuptools writes build/ and *.egg-info beside the sources it builds
-    source = tmp_path / "source"
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
-        shutil.copy2(repo / name, source / name)
-    for folder in ("pysrc", "orchestrator"):
-        shutil.copytree(repo / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyc"))
+    source = _tracked_copy(repo, tmp_path / "source")
     build_before = sorted(p.name for p in (repo / "build").iterdir()) if (repo / "build").is_dir() else []
     wheels = tmp_path / "wheels"
     subprocess.run(
@@ -74,3 +79,117 @@ def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
     assert '"reduction_pct"' in lines[2]
     after = sorted(p.name for p in (repo / "build").iterdir()) if (repo / "build").is_dir() else []
     assert after == build_before  # no build/lib, build/bdist.* left in the checkout
+
+
+# -- the package as a user installs it (make test-install) ------------------------------------------------
+def _tracked_copy(repo: Path, target: Path) -> Path:
+    """The checkout's tracked files (what a clone holds, and so what the sdist is made from)."""
+    names = subprocess.run(["git", "-C", str(repo), "ls-files", "-z"], capture_output=True, check=True).stdout
+    for name in names.decode().split("\0"):
+        if name and (repo / name).is_file():
+            (target / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(repo / name, target / name)
+    return target
+
+
+@pytest.fixture(scope="module")
+def installed(repo: Path, tmp_path_factory):
+    """An sdist of the checkout, a wheel built from it in a fresh venv, installed there with the pins:
+    (venv bin folder, a run helper with PATH = that folder only, HOME = a temporary one)."""
+    tmp = tmp_path_factory.mktemp("install")
+    source = _tracked_copy(repo, tmp / "source")
+    run = functools.partial(subprocess.run, capture_output=True, text=True, check=True)
+    run([sys.executable, "-m", "build", "--sdist", "--no-isolation", "-o", str(tmp / "dist"), str(source)])
+    (sdist,) = (tmp / "dist").glob("wavecat-*.tar.gz")
+    members = tarfile.open(sdist).getnames()
+    for needed in ("setup.py", "fmus/native/wavecat_fmi2_loader.c", "fmus/native/build.json", "fmus/wavecat_fmu_lqr.py",
+                   "docs/data/compression_test_synthetic.csv", "orchestrator/systems/semi_active.ssd"):  # fmt: skip
+        assert any(m.endswith("/" + needed) for m in members), needed
+    venv = tmp / "venv"
+    run([sys._base_executable, "-m", "venv", str(venv)])
+    pip = [str(venv / "bin" / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
+    run([*pip, "wheel", "--no-deps", "-w", str(tmp / "wheels"), str(sdist)], cwd=tmp)
+    (wheel,) = (tmp / "wheels").glob("wavecat-*.whl")
+    tag = f"cp{sys.version_info.major}{sys.version_info.minor}"
+    assert wheel.name.endswith(f"-{tag}-{tag}-linux_x86_64.whl"), wheel.name  # a platform wheel: it carries the engine
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "wavecat/fmus/native/prebuilt/wavecat_fmi2_python.so" in names and "wavecat/fmus/wavecat_fmu_lqr.py" in names
+    assert not any(n.endswith(".fmu") for n in names)
+    run([*pip, "install", "-c", str(repo / "constraints.txt"), str(wheel)], cwd=tmp)
+    home, work = tmp / "home", tmp / "work"
+    home.mkdir()
+    work.mkdir()
+    env = {"PATH": str(venv / "bin"), "HOME": str(home), "LANG": "C.UTF-8"}  # no gcc, no checkout, no cache yet
+
+    def wavecat(*args: str, extra: dict | None = None, tool: str = "wavecat") -> subprocess.CompletedProcess:
+        return subprocess.run([str(venv / "bin" / tool), *args], capture_output=True, text=True, cwd=work,
+                              env={**env, **(extra or {})}, timeout=600)  # fmt: skip
+
+    return venv, wavecat, home, work
+
+
+@pytest.mark.install
+def test_the_installed_package_builds_its_fmus_once_without_a_compiler(installed, fmu_dir):
+    venv, wavecat, home, _ = installed
+    first = wavecat("fmus", "--packed")
+    assert first.returncode == 0, first.stderr
+    folder = Path(first.stdout.strip())
+    assert folder.is_relative_to(home / ".cache" / "wavecat" / "fmus"), folder  # the per-user cache (platformdirs)
+    assert "first use of this installation: building 7 FMUs" in first.stderr
+    assert sorted(p.name for p in folder.glob("*.fmu")) == sorted(f"{n}.fmu" for n in (*FMUS, *PACKED))
+    again = wavecat("fmus", "--packed")
+    assert again.returncode == 0 and again.stdout == first.stdout and again.stderr == ""  # built once
+    version = wavecat("--version")
+    assert version.returncode == 0 and version.stdout.startswith(f"wavecat {wavecat_version}")
+    site = next((venv / "lib").glob("python3*/site-packages/wavecat"))
+    assert not (site / "build").exists()  # nothing written into the installed package
+    for name in FMUS:  # the same FMU as the checkout's make fmus, but for its GUID and build time
+        with zipfile.ZipFile(folder / f"{name}.fmu") as mine, zipfile.ZipFile(fmu_dir / f"{name}.fmu") as theirs:
+            assert _comparable(mine.read("modelDescription.xml")) == _comparable(theirs.read("modelDescription.xml"))
+            assert sorted(mine.namelist()) == sorted(theirs.namelist()), name
+            assert not any(n.startswith("binaries/") and not n.startswith("binaries/linux64/") for n in mine.namelist())
+
+
+def _comparable(xml: bytes) -> str:
+    import re
+
+    return re.sub(r'(guid|generationDateAndTime)="[^"]*"', r'\1=""', xml.decode())
+
+
+@pytest.mark.install
+def test_the_installed_package_runs_every_command_that_needs_the_fmus(installed, fmu_dir, tmp_path):
+    _, wavecat, _, work = installed
+    sim = wavecat("simulate", "semi_active", "--stop-time", "2", "--out", "sim")
+    assert sim.returncode == 0, sim.stderr
+    # the checkout's FMUs on the same system give the same numbers, bit for bit
+    ref = subprocess.run([sys.executable, "-m", "wavecat.orchestrator.cli", "simulate", "semi_active", "--stop-time",
+                          "2", "--out", str(tmp_path)], capture_output=True, text=True, check=True,
+                         env={**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)})  # fmt: skip
+    assert (work / "sim" / "semi_active.csv").read_text() == (tmp_path / "semi_active.csv").read_text()
+    assert ref.returncode == 0
+    export = wavecat("export", "semi_active", "-o", "x.ssp")
+    assert export.returncode == 0, export.stderr
+    assert sum(n.endswith(".fmu") for n in zipfile.ZipFile(work / "x.ssp").namelist()) == 4
+    pack = wavecat("pack", "semi_active", "-o", "x.fmu")
+    assert pack.returncode == 0, pack.stderr
+    packed = wavecat("simulate", str(work / "x.fmu"), "--stop-time", "1", "--output-file", "x.csv", tool="fmpy")
+    assert packed.returncode == 0, packed.stderr
+    plain = wavecat("simulate", str(Path(wavecat("fmus").stdout.strip()) / "VesselPlant.fmu"), tool="fmpy")
+    assert plain.returncode == 0, plain.stderr
+    cmp = wavecat("compare", "--stop-time", "10", "--transient", "1", "--out", "cmp")
+    assert cmp.returncode == 0 and (work / "cmp" / "compare_paper-as-printed.json").is_file(), cmp.stderr
+    sea = wavecat("seastate", "--state", "4", "--stop-time", "20", "--out", "sea")
+    assert sea.returncode == 0, sea.stderr
+    opt = wavecat("optimize", "--fitness", "analytic", "--generations", "2", "--population", "10", "--elite", "2",
+                  "--json", "--out", "opt", "--report-stop-time", "5")  # fmt: skip
+    assert opt.returncode == 0, opt.stderr
+    assert json.loads(opt.stdout.splitlines()[-1])["evaluations"] > 0
+
+
+@pytest.mark.install
+def test_a_folder_without_the_fmus_is_one_line_and_exit_1(installed):
+    _, wavecat, _, work = installed
+    (work / "empty").mkdir(exist_ok=True)
+    proc = wavecat("simulate", "semi_active", "--stop-time", "1", extra={"WAVECAT_FMU_DIR": str(work / "empty")})
+    assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "WAVECAT_FMU_DIR" in proc.stderr and "WaveSource.fmu" in proc.stderr and "Traceback" not in proc.stderr

@@ -1,0 +1,81 @@
+"""Where the commands find the FMUs (orchestrator/cosim/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
+build/fmus, or an installed package's cache (built there on first use: tests/orchestrator/test_install.py)."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from wavecat.orchestrator.cosim import fmu_home
+from wavecat.orchestrator.cosim.registry import FMUS
+from wavecat.orchestrator.cosim.ssp import read_system
+
+
+def test_the_shipped_systems_take_their_fmus_from_wavecat_fmu_dir(fmu_dir, tmp_path, monkeypatch):
+    mine = tmp_path / "my fmus"
+    mine.mkdir()
+    for name in FMUS:
+        shutil.copy2(fmu_dir / f"{name}.fmu", mine / f"{name}.fmu")
+    monkeypatch.setenv("WAVECAT_FMU_DIR", str(mine))
+    system = read_system(fmu_home.SYSTEMS_DIR / "semi_active.ssd")
+    assert {c.source.parent for c in system.components.values()} == {mine}
+    assert sorted(c.source.name for c in system.components.values()) == sorted(
+        f"{n}.fmu" for n in ("WaveSource", "PontoonGasSpring", "VesselPlant", "LqrController")
+    )
+
+
+def test_another_systems_relative_sources_are_its_own(systems_dir, fmu_dir, tmp_path, monkeypatch):
+    """Only the shipped files are redirected: a user's .ssd resolves its sources relative to itself."""
+    monkeypatch.setenv("WAVECAT_FMU_DIR", str(tmp_path / "elsewhere"))  # would fail if it were consulted
+    system = read_system(systems_dir / "semi_active.ssd")
+    assert all(c.source.is_file() and c.source.parent != tmp_path / "elsewhere" for c in system.components.values())
+
+
+def test_a_folder_without_the_fmus_names_them_and_the_fix(tmp_path, monkeypatch):
+    monkeypatch.setenv("WAVECAT_FMU_DIR", str(tmp_path))
+    with pytest.raises(fmu_home.FmusUnavailable, match=r"WAVECAT_FMU_DIR = .* has no WaveSource\.fmu, .*unset it"):
+        fmu_home.fmu_dir()
+    with pytest.raises(fmu_home.FmusUnavailable, match="has no WaveSource.fmu"):
+        read_system(fmu_home.SYSTEMS_DIR / "passive.ssd")
+
+
+def test_a_checkout_uses_its_build_and_says_make_fmus_when_it_is_missing(repo, monkeypatch, tmp_path):
+    monkeypatch.delenv("WAVECAT_FMU_DIR", raising=False)
+    assert fmu_home.checkout() == repo
+    if all((repo / "build" / "fmus" / f"{n}.fmu").is_file() for n in FMUS):
+        assert fmu_home.fmu_dir() == repo / "build" / "fmus"
+    monkeypatch.setattr(fmu_home, "checkout", lambda: tmp_path)  # a checkout that has not run make fmus
+    with pytest.raises(fmu_home.FmusUnavailable, match=r"run `make fmus` there"):
+        fmu_home.fmu_dir()
+
+
+def test_the_cache_follows_wavecat_cache_and_the_user_cache_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("WAVECAT_CACHE", str(tmp_path / "c"))
+    assert fmu_home.cache_dir() == tmp_path / "c"
+    monkeypatch.delenv("WAVECAT_CACHE")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert fmu_home.cache_dir() == tmp_path / "xdg" / "wavecat"
+
+
+def test_cli_fmus_version_and_verbose_after_the_subcommand(fmu_dir, tmp_path):
+    run = [sys.executable, "-m", "wavecat.orchestrator.cli"]
+    env = {**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)}
+    where = subprocess.run([*run, "fmus"], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert where.returncode == 0 and Path(where.stdout.strip()) == fmu_dir, where.stderr
+    import wavecat
+
+    version = subprocess.run([*run, "--version"], capture_output=True, text=True, cwd=tmp_path)
+    assert version.returncode == 0 and version.stdout.startswith(f"wavecat {wavecat.__version__} (Python ")
+    sim = [*run, "simulate", "semi_active", "--stop-time", "0.01", "--out", "o"]
+    quiet = subprocess.run(sim, capture_output=True, text=True, cwd=tmp_path, env=env)
+    loud = subprocess.run([*sim, "-vv"], capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert quiet.returncode == loud.returncode == 0, loud.stderr
+    assert "controller: K =" not in quiet.stderr and "controller: K =" in loud.stderr  # -vv after it: FMU logging
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    missing = subprocess.run([*run, "fmus"], capture_output=True, text=True, cwd=tmp_path,
+                             env={**env, "WAVECAT_FMU_DIR": str(empty)})  # fmt: skip
+    assert missing.returncode == 1 and missing.stderr.count("\n") == 1 and "has no WaveSource.fmu" in missing.stderr
