@@ -103,6 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="log FMU and master messages (-v: info, -vv: FMU debug logging); also after the "
                         "subcommand")  # fmt: skip
     parser.add_argument("--version", action="version", version=f"wavecat {_version()}")
+    parser.add_argument("-q", "--quiet", action="store_true", default=False,
+                        help="no progress bars (they are off anyway when stderr is not a terminal)")  # fmt: skip
+    parser.add_argument("--progress", action="store_true", default=False,
+                        help="progress bars even when stderr is not a terminal (a log file)")  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser(
@@ -206,9 +210,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _verbose_after_subcommand(sub) -> None:
-    """-v/--verbose after the subcommand too (wavecat analyze -v), adding to any before it."""
+    """-v/--verbose, -q/--quiet and --progress after the subcommand too (wavecat analyze -v)."""
     for p in set(sub.choices.values()):
         p.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        p.add_argument("--progress", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
         for action in p._subparsers._group_actions if p._subparsers else ():
             _verbose_after_subcommand(action)
 
@@ -348,8 +354,9 @@ def _add_pontoon_parser(sub) -> None:
 
     def spring_options(q):
         for f in dataclasses.fields(GasSpringParams):
-            q.add_argument(f"--{f.name}", type=_finite, default=None, metavar="X",
-                           help=f"{f.metadata['doc']} [{f.metadata['unit']}] (default {f.default:g})")  # fmt: skip
+            doc = f"{f.metadata['doc']} [{f.metadata['unit']}] (default {f.default:g})"
+            q.add_argument(f"--{_SPRING_OPTIONS.get(f.name, f.name)}", dest=f.name, type=_finite, default=None,
+                           metavar="X", help=doc)  # fmt: skip
         q.add_argument("--geometry", default=None,
                        help=f"{' or '.join(GEOMETRIES)} (default closed, or a compression test's own)")  # fmt: skip
         q.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -388,6 +395,10 @@ def _add_pontoon_parser(sub) -> None:
     q.set_defaults(func=_cmd_pontoon_lag)
 
 
+_SPRING_OPTIONS = {"R": "radius"}
+"""Gas-spring fields whose option is not the field's name: --R is the LQR control weight (analyze)."""
+
+
 def _spring(args: argparse.Namespace, base: dict | None = None):
     """The pontoon of the options; `base` (a compression test's own parameters) fills those not given."""
     import dataclasses
@@ -402,7 +413,8 @@ def _spring(args: argparse.Namespace, base: dict | None = None):
     try:
         return GasSpring(GasSpringParams(**values), geometry)
     except ParameterError as exc:
-        raise _UsageError(f"--{exc.field} {exc.value:g}: invalid value, must be a finite number in {exc.valid}"
+        option = _SPRING_OPTIONS.get(exc.field, exc.field)
+        raise _UsageError(f"--{option} {exc.value:g}: invalid value, must be a finite number in {exc.valid}"
                           + (f" [{exc.unit}]" if exc.unit else "")) from None  # fmt: skip
     except (ValueError, ArithmeticError) as exc:
         raise _UsageError(f"{_spring_given(args)}: {exc}") from None
@@ -414,7 +426,12 @@ def _spring_given(args: argparse.Namespace) -> str:
 
     from wavecat.gasspring import GasSpringParams
 
-    return _given(args, [f.name for f in dataclasses.fields(GasSpringParams)] + ["load"], "the default pontoon")
+    return _given(
+        args,
+        [f.name for f in dataclasses.fields(GasSpringParams)] + ["load"],
+        "the default pontoon",
+        options=_SPRING_OPTIONS,
+    )
 
 
 def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
@@ -607,7 +624,11 @@ def _add_optimize_parser(sub) -> None:
     g.add_argument("--stop-after", type=int, default=None, metavar="G", help="stop (resumably) after generation G")
     g.add_argument("--report-stop-time", type=_finite, default=300.0,
                    help="co-simulated time of Figures 16-17 [s] (default 300)")  # fmt: skip
-    g.add_argument("--no-figures", action="store_true", help="skip the co-simulation of Figures 16-17")
+    g.add_argument("--figures", choices=("auto", "cosim", "none"), default="auto",
+                   help="Figures 16-17 of the optimum: cosim co-simulates them (--report-stop-time), none leaves "
+                   "them out; auto (default): cosim with the cosim fitness, none with the analytic one (which then "
+                   "needs no FMUs and takes about 1.5 s). Figure 15 and the RMS table are always written")  # fmt: skip
+    g.add_argument("--no-figures", action="store_true", help="the same as --figures none")
     g.add_argument("--no-progress", action="store_true", help="no progress bar and generation lines")
     g.add_argument("--json", action="store_true", help="print one JSON object (best, fitness, reductions, ...)")
     p.set_defaults(func=_cmd_optimize)
@@ -662,9 +683,12 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     out = args.resume if args.resume is not None else args.out
     if args.force and args.resume is None and out.exists():
         shutil.rmtree(out)
+    from .cosim.master import RUN_PROGRESS
+
+    token = RUN_PROGRESS.set(None)  # the GA has its own bar per generation, not one per candidate
     try:
         result = run_optimize(config, out, resume=args.resume is not None, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.no_progress,
+                              scheduler=args.scheduler, progress=not (args.no_progress or args.quiet),
                               stop_after=args.stop_after)  # fmt: skip
     except Interrupted:
         print(
@@ -677,12 +701,15 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         hint = f"; resume it: wavecat optimize --resume {out}" if isinstance(exc, Stuck) else ""
         print(f"wavecat optimize: error: {exc}{hint}", file=sys.stderr)
         return 1
+    finally:
+        RUN_PROGRESS.reset(token)  # the report's Figures 16-17 show theirs
     if not result.evaluation.fitness.feasible:
         print(f"wavecat optimize: error: no feasible candidate in {result.evaluations} evaluations (every loop "
               f"diverged or failed; the best fitness is the penalty {result.evaluation.value:.4g}); the run is kept in "
               f"{result.out}", file=sys.stderr)  # fmt: skip
         return 1
-    paths = write_report(result, report_stop_time=args.report_stop_time, figures=not args.no_figures)
+    cosim_figures = args.figures == "cosim" or (args.figures == "auto" and config.fitness == "cosim")
+    paths = write_report(result, report_stop_time=args.report_stop_time, figures=cosim_figures and not args.no_figures)
     if args.json:
         print(json.dumps(result.summary()))
     else:
@@ -796,11 +823,19 @@ def format_table(a: Analysis) -> str:
     return "\n".join(lines)
 
 
-def _given(args: argparse.Namespace, names: Sequence[str] | None = None, default: str | None = None) -> str:
-    """The options the user gave among `names` (default: the model's), for messages: '--ms 1e+300 --R 0.001'."""
+def _given(
+    args: argparse.Namespace,
+    names: Sequence[str] | None = None,
+    default: str | None = None,
+    options: dict[str, str] | None = None,
+) -> str:
+    """The options the user gave among `names` (default: the model's), for messages: '--ms 1e+300 --R 0.001';
+    `options` maps a name to its option where they differ."""
     if names is None:
         names = [r["name"] for r in field_info()] + ["kp_min", "kp_max"]
-    given = [f"--{n.replace('_', '-')} {getattr(args, n):g}" for n in names if getattr(args, n, None) is not None]
+    options = options or {}
+    given = [f"--{options.get(n, n).replace('_', '-')} {getattr(args, n):g}" for n in names
+             if getattr(args, n, None) is not None]  # fmt: skip
     return " ".join(given) or default or f"the preset {args.preset}"
 
 
@@ -1047,6 +1082,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     from .cosim.fmu_home import BuildUnavailable, FmusUnavailable
+    from .progress import run_progress
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -1058,7 +1094,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = getattr(args, "out", None)
         if isinstance(out, Path) and getattr(args, "resume", None) is None:
             _check_out(out)
-        return args.func(args)
+        with run_progress(False if args.quiet else (True if args.progress else None)):
+            return args.func(args)
     except _UsageError as exc:
         print(f"wavecat {args.command}: error: {exc}", file=sys.stderr)
         return 2

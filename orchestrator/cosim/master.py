@@ -44,6 +44,7 @@ list of steps per phase k mod L, so the loop only calls preallocated raw fmi2 fu
 
 from __future__ import annotations
 
+import contextvars
 import ctypes
 import logging
 import math
@@ -70,6 +71,10 @@ MAX_RECORDED_ROWS = 2 * 10**7
 CACHED_SCHEDULES = ("libcosim", "ecos")
 WATCH_STEPS = 200
 """Base steps between two calls of a run's `watch`."""
+RUN_PROGRESS: contextvars.ContextVar = contextvars.ContextVar("wavecat_run_progress", default=None)
+"""``progress(system_name, steps_done, n_steps)``, called by every `Simulation.run` in this context after
+each chunk of steps (and once at its end), or None. The command line sets a progress bar here
+(`wavecat.orchestrator.progress`); the master itself prints nothing."""
 log = logging.getLogger("wavecat.orchestrator")
 
 
@@ -316,9 +321,12 @@ class Simulation:
             kernel = stepper() if isinstance(coupling, _Direct) else None
             chunk = max(1, min(n_steps, WATCH_STEPS if watch is not None else 2000))
             watched = 0  # rows handed to watch so far
+            progress = RUN_PROGRESS.get()
 
             def check(k_done: int) -> None:
                 nonlocal watched
+                if progress is not None:
+                    progress(system.name, k_done, n_steps)
                 t = t0 + k_done * base
                 if _time.perf_counter() > deadline:
                     raise CosimError(system.name, t, f"timeout: the run took over {timeout:g} s")

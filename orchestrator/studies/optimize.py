@@ -201,6 +201,19 @@ def _baseline(config: OptimizeConfig) -> Baseline:
     return cosim_baseline(get_preset(config.preset), config.cosim)
 
 
+def generation_line(row: dict[str, Any], feasible: int, population: int) -> str:
+    """The progress line of one generation: the best, how many members are feasible and their mean
+    (the plain mean would mix in the failure penalties of 10^6), the best e, evaluations and time."""
+    if feasible:
+        members = f"{feasible}/{population} feasible, mean {row['mean_feasible']:.6g}"
+    else:
+        members = f"none of {population} feasible (best is a penalty)"
+    return (
+        f"generation {row['generation']:3d}: best {row['best']:.6g}  {members}  e = ({row['e1']:.6g}, "
+        f"{row['e2']:.6g}, {row['e3']:.6g})  [{row['evaluations']} evaluations, {row['seconds']:.1f} s]"
+    )
+
+
 class OptimizeRun:
     """One tuning run: its folder (`_RunFiles`), the backend on an executor, and the log of its generations.
 
@@ -274,9 +287,7 @@ class OptimizeRun:
                      "failed": sum(ev.error is not None for ev in evs),
                      "seconds": self.seconds_before + time.perf_counter() - self.started})  # fmt: skip
         if self.progress:
-            r = rows[-1]
-            print(f"generation {g:3d}: best {best:.6g}  mean {mean:.6g}  e = ({e[0]:.6g}, {e[1]:.6g}, {e[2]:.6g})"
-                  f"  [{r['evaluations']} evaluations, {r['seconds']:.1f} s]", file=sys.stderr)  # fmt: skip
+            print(generation_line(rows[-1], len(ok), len(scores)), file=sys.stderr)
         self.generation = g + 1
 
     def _ga(self, stop_after: int | None):

@@ -147,11 +147,20 @@ def report_markdown(report: dict[str, Any]) -> str:
         "",
     ]
     air = report.get("figures_air")
+    cosim = report["config"]["cosim"]
+    if report["fitness_backend"] == "cosim":
+        lines += [f"\"Reduction, this run\" is over the run's window: {cosim['stop_time']:g} s co-simulated at "
+                  f"{cosim['base_step']:g} s / {cosim['controller_step']:g} s, the first {cosim['transient']:g} s "
+                  "left out." + (" Figures 16-17 beside this file are of a longer run (below), so their reductions "
+                                 "differ by the scatter of the window." if air else ""), ""]  # fmt: skip
     if air:
         a, b = air["passive"], air["controlled"]
         lines += [f"Figures 16-17 ({air['stop_time']:g} s at 1 ms): the pontoon is out of the water (zu − w above "
                   f"{1e3 * a['static_deflection']:.1f} mm) {100 * b['fraction']:.2f} % of the time at the optimum, "
                   f"{b['events']} take-offs (passive: {100 * a['fraction']:.2f} %, {a['events']}).", ""]  # fmt: skip
+    else:
+        lines += ["Figures 16-17: not drawn (`wavecat optimize --figures cosim` co-simulates them for the optimum).",
+                  ""]  # fmt: skip
     if report.get("sea_state") is not None:
         lines += ["The run's RMS and objective are of the sea state; the exact (Lyapunov, loop) values are of the "
                   "preset's wave of eq (3), which the LQR is designed on.", ""]  # fmt: skip

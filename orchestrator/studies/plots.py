@@ -110,18 +110,17 @@ def plot_convergence(best, mean_feasible, path: Path, title: str = "", penalty: 
     m = np.isfinite(mean)
     ax.plot(g[m], mean[m], "s--", label="mean of the feasible members", color="C1", alpha=0.8)
     ax.plot(g[ok], best[ok], "o-", label="best", color="C0")
-    if not ok.all():
-        lo = ax.get_ylim()[0] if ok.any() else 0.0
-        ax.plot(g[~ok], np.full((~ok).sum(), lo), "x", color="C3", ms=8,
-                label="no feasible candidate (all penalised)")  # fmt: skip
+    if not ok.all():  # along the bottom edge (axes coordinates), not at a fitness value it never had
+        ax.plot(g[~ok], np.full((~ok).sum(), 0.03), "x", color="C3", ms=8, transform=ax.get_xaxis_transform(),
+                clip_on=False, label="no feasible candidate (all penalised)")  # fmt: skip
     ax.set_xlabel("generation")
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("fitness O, eq (19)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     if ok.any():
-        ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-60, -14),
-                    fontsize=8)  # fmt: skip
+        ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-6, 8),
+                    ha="right", va="bottom", fontsize=8)  # fmt: skip
     ax.set_title(title or "Figure 15: fitness value")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

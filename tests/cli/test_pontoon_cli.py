@@ -12,7 +12,7 @@ SYNTHETIC = "docs/data/compression_test_synthetic.csv"
 
 
 def test_curves_json_is_the_library_and_the_files_are_written(tmp_path, capsys):
-    assert main(["pontoon", "curves", "--R", "0.3", "--p0", "30000", "--out", str(tmp_path), "--json"]) == 0
+    assert main(["pontoon", "curves", "--radius", "0.3", "--p0", "30000", "--out", str(tmp_path), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     g = GasSpring(GasSpringParams(R=0.3, p0=30000.0))
     assert res["compression_mm"] == [5.0, 10.0, 20.0, 40.0, 60.0]

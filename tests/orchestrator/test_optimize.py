@@ -413,3 +413,14 @@ def test_the_stored_ga_optima_beat_the_papers_weights_in_the_gas_own_fitness(sys
         finally:
             fit.close()
         assert tuned.fitness.feasible and tuned.value < paper.value, (preset, tuned.value, paper.value)
+
+
+def test_the_generation_line_gives_the_feasible_count_and_their_mean_not_the_penalties():
+    from wavecat.orchestrator.studies.optimize import generation_line
+
+    row = {"generation": 3, "best": 0.99, "mean": 7.0e5, "mean_feasible": 1.25, "e1": 1.0, "e2": 2.0, "e3": 3.0,
+           "evaluations": 370, "seconds": 12.5}  # fmt: skip
+    line = generation_line(row, 30, 100)
+    assert "30/100 feasible, mean 1.25" in line and "7e+05" not in line and "best 0.99" in line
+    none = generation_line({**row, "best": 1.98e6, "mean_feasible": math.nan}, 0, 100)
+    assert "none of 100 feasible (best is a penalty)" in none and "nan" not in none
