@@ -15,7 +15,7 @@ PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p'
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/cosim/fmu_build.py orchestrator/cosim/fmu_home.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable list-fmus test test-hosts test-install run bench lint clean regression regression-update modelica fuzz
+.PHONY: venv fmus fmus-portable list-fmus test test-hosts test-install test-readme readme run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -52,7 +52,7 @@ fmus-portable: venv fmus
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install"
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install and not readme"
 
 # The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
 # (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
@@ -67,15 +67,15 @@ test-install: venv fmus
 test-hosts: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m hosts
 
-# The main job on embedded defaults: passive vs LQR table (section 5) for both presets from the
-# analytic model, the Figure-3 sweep, and the FMU co-simulation of passive vs semi-active on the
-# same wave with the paper's optimum for both presets (Figures 16-17, JSON, CSV) in $(OUT)/, and
-# the paper's GA (Table 2) over FMU co-simulations for both presets: Figures 15-17 and the RMS table
-# against the paper's values in $(OUT)/optimize-<preset>/ (about 30 s each on 2 cores); the
+# The main job on embedded defaults, into $(OUT)/ only (each folder gets a manifest.json): passive vs
+# LQR table (section 5) for both presets from the analytic model, the Figure-3 sweep, and the FMU
+# co-simulation of passive vs semi-active on the same wave with the paper's optimum for both presets
+# (Figures 16-17, JSON, CSV), the paper's GA (Table 2) over FMU co-simulations for both presets:
+# Figures 15-17 and the RMS table against the paper's values in $(OUT)/optimize-<preset>/; the
 # gas-spring pontoon's Figures 8, 11 (synthetic test data) and 12, the pneumatic actuator-lag study,
 # the sea-state table (sea states 3, 4, 5 at 30 kn in head seas: plain RMS, ISO 2631-1 comfort and
-# motion sickness, time in the air; also written into README.md between its seastate markers, about
-# 1 min per state), and the shipped systems as self-contained .ssp archives (SSP 1.0, FMUs inside).
+# motion sickness, time in the air; make readme writes it into README.md), and the shipped systems as
+# self-contained .ssp archives (SSP 1.0, FMUs inside). How long each phase takes: README.md.
 run: venv fmus
 	$(VENV)/bin/wavecat analyze --preset paper-as-printed
 	$(VENV)/bin/wavecat analyze --preset paper-reported
@@ -87,11 +87,20 @@ run: venv fmus
 	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
 	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
 	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
-	$(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --out $(OUT) --readme README.md
+	$(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --out $(OUT)
 	$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp
 	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
 	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
 	$(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp
+
+# The README's tables from the code: the sea-state table (the same command as make run's, about 3 min)
+# and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's
+# is checked by make test). make test-readme checks the sea-state table (CI runs it).
+readme: venv fmus
+	$(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --out $(OUT) --readme README.md
+
+test-readme: venv fmus
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m readme tests/cli/test_docs.py
 
 # The Modelica package checked with rumoca alone (also part of make test).
 modelica: venv

@@ -29,6 +29,7 @@ import json
 import logging
 import os
 import sys
+import time
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -71,16 +72,33 @@ MAX_SWEEP_POINTS = 100_000
 """kp-sweep --points: the most kp values (each is one LQR design and one Lyapunov solution)."""
 
 
-def _check_out(path: Path, option: str = "--out") -> None:
-    """The output folder exists or can be made, and is writable; else a usage error naming it."""
+def _check_out(path: Path, option: str = "--out", create: bool = False) -> None:
+    """The output folder exists or can be made, and is writable; else a usage error naming it. It is
+    made only with `create` (a command that is refused later leaves no folder behind)."""
     if path.exists() and not path.is_dir():
         raise _UsageError(f"{option} {path}: exists and is not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
+    if create:
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise _UsageError(f"{option} {path}: cannot create it: {exc.strerror or exc}") from None
+    existing = path
+    while not existing.exists():  # the folder that would hold it
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        raise _UsageError(f"{option} {path}: cannot create it: {existing} is not a folder")
+    if existing == path:
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise _UsageError(f"{option} {path}: not writable")
+        return
+    try:  # can a folder be made there? (tried and removed: nothing is left behind)
+        import tempfile
+
+        os.rmdir(tempfile.mkdtemp(prefix=".wavecat-probe-", dir=existing))
     except OSError as exc:
         raise _UsageError(f"{option} {path}: cannot create it: {exc.strerror or exc}") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise _UsageError(f"{option} {path}: not writable")
 
 
 def _version() -> str:
@@ -206,7 +224,23 @@ def build_parser() -> argparse.ArgumentParser:
     _add_pontoon_parser(sub)
     _add_seastate_parser(sub)
     _verbose_after_subcommand(sub)
+    _force_where_results_are_kept(sub)
     return parser
+
+
+def _force_where_results_are_kept(sub) -> None:
+    """--force for the commands whose --out folder keeps a manifest (`wavecat.orchestrator.manifest`)."""
+    from .manifest import NAMING
+
+    for command in NAMING:
+        name, _, inner = command.partition(" ")
+        p = sub.choices[name]
+        if inner:
+            (action,) = p._subparsers._group_actions
+            p = action.choices[inner]
+        p.add_argument("--force", action="store_true",
+                       help="write into --out even if it holds this command's results under the same names made "
+                       "with other settings (its manifest.json says which)")  # fmt: skip
 
 
 def _verbose_after_subcommand(sub) -> None:
@@ -948,7 +982,7 @@ def _output_file(target: Path, suffix: str) -> None:
         raise _UsageError(f"--output {target}: must end in {suffix}")
     if target.exists() and not target.is_file():
         raise _UsageError(f"--output {target}: exists and is not a file")
-    _check_out(target.parent, "--output")
+    _check_out(target.parent, "--output", create=True)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -1082,6 +1116,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     from .cosim.fmu_home import BuildUnavailable, FmusUnavailable
+    from .manifest import NAMING, OutputConflict, claim, record, settings_of
     from .progress import run_progress
 
     parser = build_parser()
@@ -1090,12 +1125,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.verbose:  # numerical warnings of extreme values: the error line says what went wrong
         warnings.simplefilter("ignore")
     logging.basicConfig(level=level, format="%(name)s %(levelname)s: %(message)s", force=True)
+    command = args.command + (f" {args.pontoon_command}" if args.command == "pontoon" else "")
     try:
         out = getattr(args, "out", None)
         if isinstance(out, Path) and getattr(args, "resume", None) is None:
             _check_out(out)
+        kept = command in NAMING and isinstance(out, Path)
+        if kept:
+            try:
+                claim(out, command, settings_of(args), force=args.force)
+            except OutputConflict as exc:
+                raise _UsageError(str(exc)) from None
+        started = time.perf_counter()
         with run_progress(False if args.quiet else (True if args.progress else None)):
-            return args.func(args)
+            rc = args.func(args)
+        if rc == 0 and kept and out.is_dir():
+            record(out, command, settings_of(args), sys.argv[1:] if argv is None else list(argv),
+                   time.perf_counter() - started)  # fmt: skip
+        return rc
     except _UsageError as exc:
         print(f"wavecat {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -21,7 +21,7 @@ import numpy as np
 
 from wavecat import indicators
 from wavecat.analysis import RmsResult, analyze, reduction_pct
-from wavecat.indicators import EQ19, AirTime
+from wavecat.indicators import EQ19, INDICATORS, AirTime
 from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
 from wavecat.waves import WaveModel
@@ -178,8 +178,9 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
     p, c = (indicator_series(cmp.runs[k].data) for k in ("passive", "controlled"))
     with paths["csv"].open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["time", *(f"passive.{k}" for k in EQ19), *(f"controlled.{k}" for k in EQ19),
-                    "controlled.U"])  # fmt: skip
+        units = {k: INDICATORS[k].unit for k in (*EQ19, "U")}
+        w.writerow(["time [s]", *(f"passive.{k} [{units[k]}]" for k in EQ19),
+                    *(f"controlled.{k} [{units[k]}]" for k in EQ19), f"controlled.U [{units['U']}]"])  # fmt: skip
         for i in range(len(p["time"])):
             w.writerow([f"{p['time'][i]:.6f}", *(f"{p[k][i]:.9g}" for k in EQ19),
                         *(f"{c[k][i]:.9g}" for k in EQ19), f"{c['U'][i]:.9g}"])  # fmt: skip

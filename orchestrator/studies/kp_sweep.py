@@ -18,7 +18,7 @@ def write_kp_sweep(sweep: KpSweep, out: Path, kp_nominal: float | None = None) -
     paths = {"csv": out / "figure3_kp_sweep.csv", "png": out / "figure3_kp_sweep.png"}
     with paths["csv"].open("w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["kp", "acc_rms", "travel_rms", "pontoon_rms", "force_rms"])
+        writer.writerow(["kp [N/m]", "acc_rms [m/s2]", "travel_rms [m]", "pontoon_rms [m]", "force_rms [N]"])
         for row in zip(sweep.kp, sweep.acc, sweep.travel, sweep.pontoon, sweep.force, strict=True):
             writer.writerow([f"{v:.12g}" for v in row])
     plot_kp_sweep(sweep, paths["png"], kp_nominal=kp_nominal)

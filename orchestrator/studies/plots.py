@@ -227,6 +227,8 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     sea = study.sea
     ts = sea.time_scale
     paths = {k: out / f"{stem}_{k}.png" for k in ("spectrum", "weighted", "msdv")}
+    where = (f"sea state {study.code} (Hs {sea.Hs:g} m, Tp {sea.Tp:g} s), {sea.speed / KNOT:.0f} kn, "
+             f"heading {sea.heading:g}°")  # fmt: skip
     # (1) the spectrum at encounter frequency (full scale) beside the spectrum in absolute frequency
     f_hi = 4.0 * max(sea.encounter_peak_hz(), 1.0 / sea.Tp)
     mid, absolute, dens = sea.full_scale_spectra(np.linspace(0.0, f_hi, 301))
@@ -236,15 +238,16 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     ax.set_xlabel("frequency at full scale [Hz]")
     ax.set_ylabel("elevation spectrum at the pontoon [m²/Hz] (full scale)")
     ax.set_title(f"Sea state {study.code}: Hs {sea.Hs:g} m, Tp {sea.Tp:g} s, "
-                 f"{'Pierson-Moskowitz' if sea.gamma == 1 else f'JONSWAP γ = {sea.gamma:g}'}", fontsize=10)  # fmt: skip
+                 f"{'Pierson-Moskowitz' if sea.gamma == 1 else f'JONSWAP γ = {sea.gamma:g}'}; met at "
+                 f"{sea.speed / KNOT:.0f} kn, heading {sea.heading:g}°", fontsize=10)  # fmt: skip
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(paths["spectrum"], dpi=110)
     plt.close(fig)
-    # (2) raw vs Wk- and Wf-weighted cabin acceleration over a window, passive and the first LQR
-    labels = [r.label for r in study.rows][:2]
-    fig, axes = plt.subplots(len(labels), 1, figsize=(10, 6), sharex=True)
+    # (2) raw vs Wk- and Wf-weighted cabin acceleration over a window, every suspension of the table
+    labels = [r.label for r in study.rows]
+    fig, axes = plt.subplots(len(labels), 1, figsize=(10, 2.2 * len(labels) + 1), sharex=True)
     for ax, label in zip(np.atleast_1d(axes), labels, strict=True):
         d = study.runs[label].data
         t = d["time"]
@@ -256,18 +259,21 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     np.atleast_1d(axes)[-1].set_xlabel("time at full scale [s]")
-    fig.suptitle("Cabin acceleration: raw and ISO 2631-1 weighted (full scale)", fontsize=10)
+    fig.suptitle(f"Cabin acceleration, raw and ISO 2631-1 weighted (full scale): {where}", fontsize=10)
     fig.tight_layout()
     fig.savefig(paths["weighted"], dpi=110)
     plt.close(fig)
-    # (3) the motion sickness dose over time (the ComfortMeter's running MSDV), every row
+    # (3) the motion sickness dose over the table's window (after the transient): each curve ends at
+    # the table's MSDV (the same sum as `wavecat.indicators.weighted_comfort`)
     fig, ax = plt.subplots(figsize=(8, 4))
+    from .seastate import dose_curve
+
     for r in study.rows:
-        d = study.runs[r.label].data
-        ax.plot(d["time"] * ts / 60.0, d["comfort.msdv"], label=f"{r.label}: MSI 2 h {r.comfort.msi:.1f} %")
-    ax.set_xlabel("time at full scale [min]")
+        t, dose = dose_curve(study, r.label)
+        ax.plot(t / 60.0, dose, label=f"{r.label}: MSDV {r.comfort.msdv:.3g}, MSI 2 h {r.comfort.msi:.1f} %")
+    ax.set_xlabel(f"time at full scale after the {study.transient * ts:g} s transient [min]")
     ax.set_ylabel("MSDV_z [m/s^1.5]")
-    ax.set_title("Motion sickness dose value (ISO 2631-1, Wf), from the start", fontsize=10)
+    ax.set_title(f"Motion sickness dose (ISO 2631-1, Wf): {where}", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

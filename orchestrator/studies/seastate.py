@@ -20,6 +20,8 @@ import math
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from wavecat import indicators
 from wavecat.analysis import RmsResult
 from wavecat.indicators import EQ19, AirTime, Comfort
@@ -192,13 +194,30 @@ def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dic
     paths["md"].write_text(seastate_markdown(study) + "\n")
     with paths["csv"].open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["suspension", *(f"rms_{k}" for k in (*EQ19, "U")), *Comfort._fields, "air_fraction",
-                    "air_events"])  # fmt: skip
+        # the units of the Markdown table (mm for the displacements, % for the time in the air)
+        w.writerow(["suspension", *(f"rms_{k} [{u}]" for k, u in zip((*EQ19, "U"), CSV_RMS_UNITS, strict=True)),
+                    *(f"{f} [{COMFORT_UNITS[f]}]" for f in Comfort._fields), "air [%]", "air_events [1]"])  # fmt: skip
         for r in study.rows:
-            w.writerow([r.label, *(f"{v:.6g}" for v in r.rms), *(f"{v:.6g}" for v in r.comfort),
-                        f"{r.air.fraction:.6g}", r.air.events])  # fmt: skip
+            w.writerow([r.label, *(f"{v * s:.6g}" for v, s in zip(r.rms, CSV_RMS_SCALE, strict=True)),
+                        *(f"{v:.6g}" for v in r.comfort), f"{100 * r.air.fraction:.6g}", r.air.events])  # fmt: skip
     paths.update(plot_seastate(study, out, stem, window=window))
     return paths
+
+
+def dose_curve(study: SeaStateStudy, label: str) -> tuple[np.ndarray, np.ndarray]:
+    """The motion sickness dose of one suspension over the table's window: (full-scale time after the
+    transient [s], MSDV so far [m/s^1.5]); it ends at the table's MSDV (the same sum)."""
+    d = study.runs[label].data
+    keep = d["time"] >= study.transient
+    h_full = float(d["time"][1] - d["time"][0]) * study.sea.time_scale
+    dose = np.sqrt(np.cumsum(d["comfort.a_wf"][keep] ** 2) * h_full)
+    return (d["time"][keep] - study.transient) * study.sea.time_scale, dose
+
+
+CSV_RMS_UNITS = ("m/s2", "mm", "mm", "N")  #: rms_acc, rms_travel, rms_pontoon, rms_U in the CSV (as the table)
+CSV_RMS_SCALE = (1.0, 1e3, 1e3, 1.0)
+COMFORT_UNITS = {"wrms": "m/s2", "crest": "1", "vdv": "m/s1.75", "wrms_f": "m/s2", "msdv": "m/s1.5", "msi": "%",
+                 "duration": "s", "exposure": "s"}  # fmt: skip
 
 
 def sea_states_markdown(studies: list[SeaStateStudy]) -> str:

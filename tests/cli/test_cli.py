@@ -78,8 +78,8 @@ def test_kp_sweep_writes_png_and_csv(capsys, tmp_path: Path):
     png = tmp_path / "figure3_kp_sweep.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rows = list(csv.DictReader((tmp_path / "figure3_kp_sweep.csv").open()))
-    assert len(rows) == 5 and float(rows[0]["kp"]) == 2000.0
-    assert float(rows[-1]["force_rms"]) == pytest.approx(64000.0 * float(rows[-1]["pontoon_rms"]), rel=1e-9)
+    assert len(rows) == 5 and float(rows[0]["kp [N/m]"]) == 2000.0  # every header names its unit
+    assert float(rows[-1]["force_rms [N]"]) == pytest.approx(64000.0 * float(rows[-1]["pontoon_rms [m]"]), rel=1e-9)
 
 
 def test_console_script_is_installed():

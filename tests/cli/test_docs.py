@@ -1,9 +1,17 @@
-"""The README's results table and equation map stay true to the code."""
+"""The README's results table, sea-state table and equation map stay true to the code."""
 
 import importlib
+import os
 import re
+import subprocess
+import sys
+
+import pytest
 
 from wavecat.orchestrator.studies.report import results_markdown
+
+MAKE_README_SEASTATE = ["seastate", "--state", "3", "4", "5", "--speed-kn", "30", "--heading", "head"]
+"""What `make readme` runs for the README's sea-state table (and `make run` into results/)."""
 
 
 def test_readme_results_table_is_current(repo):
@@ -53,3 +61,24 @@ def test_ga_tables_are_current(repo):
     text = (repo / "docs" / "ga.md").read_text()
     block = text.split("<!-- ga-tables:begin -->\n", 1)[1].split("\n<!-- ga-tables:end -->", 1)[0]
     assert block == ga_markdown(), "docs/ga.md is stale: python -m wavecat.orchestrator.studies.report"
+
+
+@pytest.mark.readme
+def test_readme_sea_state_table_is_what_make_readme_writes(repo, fmu_dir, tmp_path):
+    """The table between the README's seastate markers is the one `make readme` computes now (CI:
+    make test-readme, about 3 min: three sea states co-simulated for 200 s each)."""
+    from wavecat.orchestrator.studies.seastate import replace_block
+
+    cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_SEASTATE, "--out", str(tmp_path)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)})
+    assert proc.returncode == 0, proc.stderr
+    readme = (repo / "README.md").read_text()
+    table = (tmp_path / "seastates.md").read_text()
+    assert replace_block(readme, table) == readme, "README's sea-state table is stale: run make readme"
+
+
+def test_make_readme_runs_the_command_of_this_test(repo):
+    makefile = (repo / "Makefile").read_text()
+    assert f"wavecat {' '.join(MAKE_README_SEASTATE)} --out $(OUT) --readme README.md" in makefile
+    run = makefile.split("\nrun:", 1)[1].split("\n\n", 1)[0]
+    assert "--readme" not in run  # make run writes into results/ only

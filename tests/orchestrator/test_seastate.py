@@ -1,5 +1,6 @@
 """Sea states in co-simulation: the WaveSource and ComfortMeter FMUs against the library they wrap, study, CLI."""
 
+import csv
 import json
 import math
 import subprocess
@@ -67,6 +68,21 @@ def test_study_rows_are_the_indicators_of_their_runs(study):
     # the paper's LQR, tuned for the plain RMS, also cuts the ISO 2631-1 weighted acceleration in this sea
     assert rows["LQR, paper's e"].comfort.wrms < 0.6 * rows["passive"].comfort.wrms
     assert rows["LQR, paper's e"].rms.acc < rows["passive"].rms.acc
+
+
+def test_the_dose_curves_end_at_the_tables_msdv_and_the_csv_has_the_tables_units(study, tmp_path):
+    from wavecat.orchestrator.studies.seastate import dose_curve, write_seastate
+
+    for r in study.rows:
+        t, dose = dose_curve(study, r.label)
+        assert t[0] == 0.0 and t[-1] == pytest.approx((study.stop_time - study.transient) * study.sea.time_scale)
+        assert dose[-1] == pytest.approx(r.comfort.msdv, rel=1e-12) and np.all(np.diff(dose) >= 0)
+    paths = write_seastate(study, tmp_path)
+    rows = list(csv.DictReader(paths["csv"].open()))
+    first = study.rows[0]
+    assert float(rows[0]["rms_travel [mm]"]) == pytest.approx(1e3 * first.rms.travel, rel=1e-5)
+    assert float(rows[0]["air [%]"]) == pytest.approx(100 * first.air.fraction, rel=1e-5, abs=1e-9)
+    assert float(rows[0]["msdv [m/s1.5]"]) == pytest.approx(first.comfort.msdv, rel=1e-5)
 
 
 def test_the_controlled_runs_differ_only_by_the_weights(study):

@@ -1,0 +1,110 @@
+"""Every results folder says how its results were made: ``manifest.json``.
+
+A command that writes into an ``--out`` folder records one entry there: the command line, its
+settings (every option but the output ones), the versions of wavecat, Python, fmpy, numpy and scipy,
+the platform and the time. An entry is identified by the command and the options that name its
+files (`NAMING`: ``compare --preset P`` writes ``compare_P.*``); a second run of the same identity
+with other settings would overwrite the first one's files under the same names, so it is refused
+unless ``--force`` (as an interrupted GA's checkpoint is). Runs of other identities live side by
+side (``make run`` writes both presets' comparisons into one folder).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["FILE", "NAMING", "OutputConflict", "claim", "record"]
+
+FILE = "manifest.json"
+NAMING: dict[str, tuple[str, ...]] = {
+    "kp-sweep": (),
+    "simulate": ("system",),
+    "compare": ("preset",),
+    "seastate": ("state", "speed_kn", "heading"),
+    "pontoon curves": (),
+    "pontoon compare": ("measured",),
+    "pontoon lag-study": ("preset", "mode"),
+}
+"""command -> the options that name its output files (the commands with an --out folder of results)."""
+_NOT_SETTINGS = {"func", "command", "pontoon_command", "out", "force", "json", "verbose", "quiet", "progress"}
+
+
+class OutputConflict(Exception):
+    """The folder holds results of the same command and names made with other settings."""
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _identity(command: str, settings: dict[str, Any]) -> dict[str, Any]:
+    return {k: settings.get(k) for k in NAMING[command]}
+
+
+def settings_of(args) -> dict[str, Any]:
+    """The options of a parsed command line that decide its results."""
+    return {k: _plain(v) for k, v in sorted(vars(args).items()) if k not in _NOT_SETTINGS}
+
+
+def _load(folder: Path) -> list[dict[str, Any]]:
+    try:
+        data = json.loads((folder / FILE).read_text())
+    except (OSError, ValueError):
+        return []
+    runs = data.get("runs") if isinstance(data, dict) else None
+    return [r for r in runs if isinstance(r, dict)] if isinstance(runs, list) else []
+
+
+def claim(folder: Path, command: str, settings: dict[str, Any], force: bool = False) -> None:
+    """Raise OutputConflict if `folder` holds this command's results under the same names with other settings."""
+    if command not in NAMING or force:
+        return
+    ident = _identity(command, settings)
+    for run in _load(folder):
+        if run.get("command") == command and run.get("identity") == ident and run.get("settings") != settings:
+            mine, theirs = settings, run.get("settings") or {}
+            diff = [k for k in sorted(set(mine) | set(theirs)) if mine.get(k) != theirs.get(k)]
+            shown = "; ".join(f"{k}: {theirs.get(k)!r} there, {mine.get(k)!r} now" for k in diff[:3])
+            raise OutputConflict(f"{folder} holds the results of `{' '.join(run.get('argv') or [command])}` with "
+                                 f"other settings ({shown}); this run would overwrite them under the same names: "
+                                 "give another --out, or --force")  # fmt: skip
+
+
+def record(folder: Path, command: str, settings: dict[str, Any], argv: Sequence[str], seconds: float) -> Path:
+    """Add this run's entry to ``folder/manifest.json`` (replacing an entry of the same identity)."""
+    import fmpy
+    import numpy
+    import scipy
+
+    import wavecat
+
+    ident = _identity(command, settings) if command in NAMING else {}
+    runs = [r for r in _load(folder) if not (r.get("command") == command and r.get("identity") == ident)]
+    runs.append({
+        "command": command,
+        "identity": ident,
+        "settings": settings,
+        "argv": ["wavecat", *argv],
+        "versions": {"wavecat": wavecat.__version__, "python": sys.version.split()[0], "fmpy": fmpy.__version__,
+                     "numpy": numpy.__version__, "scipy": scipy.__version__},
+        "platform": platform.platform(),
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "seconds": round(seconds, 3),
+    })  # fmt: skip
+    path = folder / FILE
+    tmp = path.with_name(f".{FILE}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps({"manifest": "how the results in this folder were made (wavecat)", "runs": runs},
+                              indent=1) + "\n")  # fmt: skip
+    tmp.replace(path)
+    return path
