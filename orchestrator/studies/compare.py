@@ -49,11 +49,14 @@ class Comparison(NamedTuple):
     e: tuple[float, float, float] = (math.nan, math.nan, math.nan)  #: the LQR weights of the controlled run
     sea: WaveModel | None = None  #: the wave (None: eq 3 of the scenario)
     air: dict[str, AirTime] | None = None  #: time in the air after the transient, "passive", "controlled"
+    overrides: dict[str, dict[str, Any]] | None = None  #: start values set on the controlled system (--set)
 
     @property
     def weights_label(self) -> str:
-        """'e = (e1, e2, e3)' to 4 digits, for titles: which weights the controlled run has."""
-        return "e = (" + ", ".join(f"{x:.4g}" for x in self.e) + ")"
+        """'e = (e1, e2, e3)' to 4 digits, for titles: which weights the controlled run has, and any
+        start value set beyond the scenario's ('pontoon.mode = gas')."""
+        label = "e = (" + ", ".join(f"{x:.4g}" for x in self.e) + ")"
+        return label + "".join(f", {c}.{v} = {x}" for c, vs in (self.overrides or {}).items() for v, x in vs.items())
 
     def as_dict(self) -> dict[str, Any]:
         def rms(r):
@@ -74,6 +77,7 @@ class Comparison(NamedTuple):
             "wall_seconds": {k: r.wall_seconds for k, r in self.runs.items()},
             "sea": None if self.sea is None else {"model": self.sea.kind, **self.sea.parameters()},
             "air": None if self.air is None else {k: a._asdict() for k, a in self.air.items()},
+            "overrides": {c: dict(vs) for c, vs in (self.overrides or {}).items()},
         }
 
 
@@ -159,7 +163,8 @@ def compare_systems(
         s = indicator_series(r.data)
         air[k] = indicators.air_time(s["pontoon"][s["time"] >= transient], threshold)
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
-                      _pack(a.passive, a.controlled), exact, runs, sc.weights.e, sea, air)  # fmt: skip
+                      _pack(a.passive, a.controlled), exact, runs, sc.weights.e, sea, air,
+                      {c: dict(vs) for c, vs in (overrides or {}).items()})  # fmt: skip
 
 
 def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:

@@ -48,6 +48,11 @@ def test_an_override_is_another_configuration_and_other_presets_live_side_by_sid
     assert reported.returncode == 0, reported.stderr
     runs = json.loads((tmp_path / "r" / "manifest.json").read_text())["runs"]
     assert sorted(r["identity"]["preset"] for r in runs) == ["paper-as-printed", "paper-reported"]
+    elsewhere = _wavecat(tmp_path, *args[:-1], "g", "--set", "pontoon.mode=gas", "--json", fmu_dir=fmu_dir)
+    assert elsewhere.returncode == 0, elsewhere.stderr
+    result = json.loads((tmp_path / "g" / "compare_paper-as-printed.json").read_text())
+    assert result["overrides"] == {"pontoon": {"mode": "gas"}} == json.loads(elsewhere.stdout)["overrides"]
+    assert json.loads(_wavecat(tmp_path, *args, "--json", fmu_dir=fmu_dir).stdout)["overrides"] == {}
 
 
 def test_a_refused_command_creates_no_out_folder(tmp_path):
