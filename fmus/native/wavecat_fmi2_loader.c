@@ -12,7 +12,11 @@
  *        ecospy), if its version is the one the FMU was built for;
  *      - $WAVECAT_PYTHON_HOME, a Python installation prefix (libpython in <prefix>/lib);
  *      - the runtime bundled in the FMU, resources/python (make fmus-portable);
- *      - the Python the FMU was built with (its prefix and site-packages, from the build).
+ *      - the Python the FMU was built with (its prefix and site-packages, from the build: a hint
+ *        that holds on the build's machine);
+ *      - a Python of that version whose site folders hold the modules the slave imports
+ *        (`requires`), in the usual places: $VIRTUAL_ENV, $CONDA_PREFIX, pyenv, /usr/local, /usr
+ *        (wavecat_search.c).
  *    $WAVECAT_PYTHON_PATH (':'-separated folders) adds site folders to any of them.
  *    libpython is loaded with global symbols (RTLD_GLOBAL), then the engine
  *    (wavecat_fmi2_python.so beside this file), which runs the slave. If no runtime loads,
@@ -38,6 +42,7 @@
 #include "fmi2Functions.h"
 #include "wavecat_fmi2.h"
 #include "wavecat_remote.h"
+#include "wavecat_search.h"
 #include "wavecat_util.h"
 
 #define ENGINE_FILE "wavecat_fmi2_python.so"
@@ -80,6 +85,7 @@ typedef struct {
     char python_library[256];
     char python_home[4096];
     char python_path[8192];
+    char requires[512]; /* the modules the slave imports, comma-separated (numpy,scipy,control) */
 } Config;
 
 static int read_config(const char *resources, Config *cfg, char *why, size_t why_size) {
@@ -107,6 +113,7 @@ static int read_config(const char *resources, Config *cfg, char *why, size_t why
         KEY("python_library", python_library)
         KEY("python_home", python_home)
         KEY("python_path", python_path)
+        KEY("requires", requires)
 #undef KEY
     }
     fclose(f);
@@ -164,9 +171,16 @@ static void preload_deps(const char *home) {
     for (int i = 0; i < n; ++i) free(names[i]);
 }
 
+static int try_runtime(const char *label, const char *home, const char *lib, char *tried, size_t tried_size);
+
 static int try_home(const char *label, const char *home, const Config *cfg, char *tried, size_t tried_size) {
     char lib[4500];
     snprintf(lib, sizeof lib, "%s/lib/%s", home, cfg->python_library);
+    return try_runtime(label, home, lib, tried, tried_size);
+}
+
+/* dlopen the runtime's library `lib` (of the installation `home`) with global symbols. */
+static int try_runtime(const char *label, const char *home, const char *lib, char *tried, size_t tried_size) {
     if (!is_file(lib)) {
         append(tried, tried_size, "%s%s (%s: no such file)", tried[0] ? "; " : "", label, lib);
         return 0;
@@ -303,6 +317,16 @@ static int prepare(const Config *cfg, const char *resources, char *why, size_t w
         if (!found && cfg->python_home[0] &&
             (found = try_home("the Python the FMU was built with", cfg->python_home, cfg, tried, sizeof tried)))
             snprintf(chosen_path, sizeof chosen_path, "%s", cfg->python_path);
+        if (!found) { /* a Python of this version with the modules the slave imports, in the usual places */
+            static WcRuntime rt; /* large: not on the host's stack; under the start-up lock */
+            char places[3000] = "";
+            const char *modules = cfg->requires[0] ? cfg->requires : "numpy,scipy,control";
+            if (wc_find_runtime(cfg->python_version, cfg->python_library, modules, &rt, places, sizeof places))
+                found = try_runtime(rt.label, rt.home, rt.library, tried, sizeof tried);
+            else
+                append(tried, sizeof tried, "; the usual places: %s", places[0] ? places : "none present");
+            if (found) snprintf(chosen_path, sizeof chosen_path, "%s", rt.path);
+        }
         if (!found) {
             snprintf(why, why_size,
                      "no Python %s runtime found: looked for %s. Fix: install Python %s with numpy, scipy and "

@@ -281,8 +281,19 @@ def build_host(target: Path, sanitize: bool = False, source: Path = HOST_SOURCE)
     return target
 
 
-def runtime_facts(guid: str, module: str, class_name: str) -> str:
-    """resources/wavecat_runtime.txt: what the loader needs to find the slave and a Python runtime."""
+def required_modules(requirements_txt: str) -> str:
+    """The top-level modules of a requirements.txt's distributions, comma-separated (numpy,scipy,control)."""
+    import re
+
+    names = [re.split(r"[<>=!~;\[ ]", line.strip(), maxsplit=1)[0] for line in requirements_txt.splitlines()]
+    return ",".join(n.lower().replace("-", "_") for n in names if n and not n.startswith("#"))
+
+
+def runtime_facts(guid: str, module: str, class_name: str, requires: str = "numpy,scipy,control") -> str:
+    """resources/wavecat_runtime.txt: what the loader needs to find the slave and a Python runtime: the
+    Python version and library and the modules the slave imports (`requires`), which any suitable
+    installation has; and the build's own Python (prefix, site folders), a hint that holds on the
+    build's machine (docs/fmus.md: the search order)."""
     paths = sysconfig.get_paths()
     site = [paths["purelib"]] + ([paths["platlib"]] if paths["platlib"] != paths["purelib"] else [])
     facts = {
@@ -293,6 +304,7 @@ def runtime_facts(guid: str, module: str, class_name: str) -> str:
         "python_library": sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY"),
         "python_home": sys.base_prefix,
         "python_path": ":".join(site),
+        "requires": requires,
     }
     return "".join(f"{k}={v}\n" for k, v in facts.items())
 
@@ -396,7 +408,10 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
         if native is not None:
             module = src.read("resources/slavemodule.txt").decode("utf-8").strip()
             guid = ET.fromstring(md).get("guid")
-            dst.writestr(f"resources/{RUNTIME_FILE}", runtime_facts(guid, module, name))
+            names = set(src.namelist())
+            reqs = src.read("resources/requirements.txt").decode() if "resources/requirements.txt" in names else ""
+            requires = required_modules(reqs) or "numpy,scipy,control"
+            dst.writestr(f"resources/{RUNTIME_FILE}", runtime_facts(guid, module, name, requires))
     tmp_target.replace(target)
     return target
 

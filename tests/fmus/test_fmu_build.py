@@ -131,6 +131,7 @@ def test_loader_is_the_fmu_binary_and_needs_no_python(fmu_dir, tmp_path):
         f'guid="{facts["guid"]}"' in md and facts["module"] == "wavecat_fmu_vessel" and facts["class"] == "VesselPlant"
     )
     assert facts["python_version"] == f"{sys.version_info.major}.{sys.version_info.minor}"
+    assert facts["requires"] == "numpy,scipy,control"  # what any suitable runtime must hold (wavecat_search.c)
     assert Path(facts["python_home"], "lib", facts["python_library"]).is_file()
 
 
