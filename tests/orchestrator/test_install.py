@@ -180,6 +180,8 @@ def test_the_installed_package_runs_every_command_that_needs_the_fmus(installed,
     assert cmp.returncode == 0 and (work / "cmp" / "compare_paper-as-printed.json").is_file(), cmp.stderr
     sea = wavecat("seastate", "--state", "4", "--stop-time", "20", "--out", "sea")
     assert sea.returncode == 0, sea.stderr
+    lag = wavecat("pontoon", "lag-study", "--stop-time", "4", "--conductances", "1e-6", "--out", "lag")
+    assert lag.returncode == 0 and (work / "lag" / "actuator_lag_paper-as-printed_gas.json").is_file(), lag.stderr
     opt = wavecat("optimize", "--fitness", "analytic", "--generations", "2", "--population", "10", "--elite", "2",
                   "--json", "--out", "opt", "--report-stop-time", "5")  # fmt: skip
     assert opt.returncode == 0, opt.stderr
