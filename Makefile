@@ -15,7 +15,7 @@ PACKED_NAMES := $(shell sed -n 's/^ *PackedEntry$(LP)"\([A-Za-z0-9_]*\)".*/\1/p'
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/cosim/fmu_build.py orchestrator/cosim/fmu_home.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable list-fmus test test-hosts test-install test-readme readme run bench lint clean regression regression-update modelica fuzz
+.PHONY: venv fmus fmus-portable list-fmus test test-hosts test-install test-readme test-long readme run bench lint clean regression regression-update modelica fuzz
 
 venv: $(STAMP)
 
@@ -52,7 +52,7 @@ fmus-portable: venv fmus
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install and not readme"
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install and not readme and not long"
 
 # The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
 # (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
@@ -92,6 +92,11 @@ run: venv fmus
 	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
 	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
 	$(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp
+
+# The long studies of the suite: the 2000 s single-rate co-simulations against the Lyapunov RMS (both
+# systems, one per core) and the GA's log10-vs-linear reliability over ten seeds (CI runs it; about 3 min).
+test-long: venv fmus
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m long tests/orchestrator/test_master.py tests/physics/test_tuning.py
 
 # The README's tables from the code: the sea-state table (the same command as make run's, about 3 min)
 # and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's

@@ -171,6 +171,7 @@ def long_runs(systems_dir):
         yield {name: pool.submit(_long_run, systems_dir / f"{name}.ssd") for name in LONG_RUNS}
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("system", LONG_RUNS)
 def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(long_runs, system):
     """2000 s at 1 ms: relative standard error 0.4-1 % (batch means), coupling bias <= 0.2 % (docs/coupling.md)."""

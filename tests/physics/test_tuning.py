@@ -64,6 +64,7 @@ def test_ga_beats_the_papers_weights_and_agrees_with_differential_evolution():
     assert space.weights(res.x)[0, 1] > 9e5 and space.weights(de.x)[0, 1] > 9e5
 
 
+@pytest.mark.long
 def test_log10_space_is_more_reliable_than_linear_on_the_same_seeds():
     """docs/ga.md: the worst of three seeds is better in log10 space (Table 2 settings otherwise)."""
     f = AnalyticFitness(PRESETS["paper-reported"])
