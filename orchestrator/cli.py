@@ -228,6 +228,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _claim(args: argparse.Namespace) -> None:
+    """Refuse (usage error) to write into an --out folder that holds this command's results under the same
+    names made with other settings (`wavecat.orchestrator.manifest.claim`). Called by each command after
+    its own checks, so that a bad value is reported as such, and before its work."""
+    from .manifest import OutputConflict, claim, settings_of
+
+    command = args.command + (f" {args.pontoon_command}" if args.command == "pontoon" else "")
+    try:
+        claim(args.out, command, settings_of(args), force=args.force)
+    except OutputConflict as exc:
+        raise _UsageError(str(exc)) from None
+
+
 def _force_where_results_are_kept(sub) -> None:
     """--force for the commands whose --out folder keeps a manifest (`wavecat.orchestrator.manifest`)."""
     from .manifest import NAMING
@@ -342,6 +355,7 @@ def _cmd_seastate(args: argparse.Namespace) -> int:
         except (OSError, ValueError) as exc:
             raise _UsageError(f"--readme {args.readme}: {exc}") from None
     loops = _loop_pair(args.systems, names=SYSTEMS)
+    _claim(args)
     studies, files = [], {}
     for code in args.state:
         try:
@@ -472,6 +486,7 @@ def _cmd_pontoon_curves(args: argparse.Namespace) -> int:
     from .studies.curves import pontoon_curves
 
     spring = _spring(args)
+    _claim(args)
     try:
         res = pontoon_curves(spring, args.out, load=args.load)
     except (ValueError, ArithmeticError) as exc:
@@ -513,6 +528,10 @@ def _cmd_pontoon_lag(args: argparse.Namespace) -> int:
         sc = get_preset(args.preset)
         if args.weights:
             sc = sc.replace(e1=args.weights[0], e2=args.weights[1], e3=args.weights[2])
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    _claim(args)
+    try:
         study = actuator_lag_study(sc, tuple(args.conductances or DEFAULT_CONDUCTANCES), mode=args.mode,
                                    loops=loops, stop_time=args.stop_time, transient=min(5.0, 0.1 * args.stop_time),
                                    seed=args.seed, deadband=args.deadband)  # fmt: skip
@@ -555,6 +574,7 @@ def _cmd_pontoon_compare(args: argparse.Namespace) -> int:
         raise _UsageError(f"{args.measured}: compression {1e3 * x[-1]:g} mm is beyond the model's geometric "
                           f"limit {1e3 * spring.x_max:.6g} mm")  # fmt: skip
     cmp = _solved(lambda: compare_measured(spring, x, f), "the comparison", _spring_given(args))
+    _claim(args)
     paths = write_measured_comparison(spring, cmp, args.out, args.measured.stem, synthetic=header.synthetic)
     d = measured_dict(cmp, spring, header.synthetic)
     if args.json:
@@ -923,6 +943,7 @@ def _cmd_kp_sweep(args: argparse.Namespace) -> int:
     sc = _scenario(args, skip=("kp",))
     kp = np.linspace(args.kp_min, args.kp_max, args.points)
     sweep = _solved(lambda: kp_sweep(kp, sc), "the kp sweep", _given(args))
+    _claim(args)
     from .studies.kp_sweep import write_kp_sweep
 
     paths = write_kp_sweep(sweep, args.out, kp_nominal=sc.vessel.kp)
@@ -1037,6 +1058,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise _UsageError(f"--schedule {args.schedule}: must be one of {', '.join(SCHEDULES)}")
     system = _named_system(args.system)
     values = _typed_sets(system, _parse_sets(args.set))
+    _claim(args)
     try:
         result = simulate_system(system, stop_time=args.stop_time, schedule=args.schedule,
                                  output_interval=args.output_interval, start_values=values)  # fmt: skip
@@ -1090,6 +1112,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     loops = _loop_pair(args.systems)
     overrides = _typed_sets(loops.controlled, _parse_sets(args.set))
     seed = {} if args.seed is None else {"seed": args.seed}
+    _claim(args)
     try:
         cmp = compare_systems(get_preset(args.preset), loops=loops, stop_time=args.stop_time, transient=args.transient,
                               schedule=args.schedule, overrides=overrides, **seed)  # fmt: skip
@@ -1116,7 +1139,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     from .cosim.fmu_home import BuildUnavailable, FmusUnavailable
-    from .manifest import NAMING, OutputConflict, claim, record, settings_of
+    from .manifest import NAMING, record, settings_of
     from .progress import run_progress
 
     parser = build_parser()
@@ -1130,12 +1153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = getattr(args, "out", None)
         if isinstance(out, Path) and getattr(args, "resume", None) is None:
             _check_out(out)
-        kept = command in NAMING and isinstance(out, Path)
-        if kept:
-            try:
-                claim(out, command, settings_of(args), force=args.force)
-            except OutputConflict as exc:
-                raise _UsageError(str(exc)) from None
+        kept = command in NAMING and isinstance(out, Path)  # the command calls _claim once its values are checked
         started = time.perf_counter()
         with run_progress(False if args.quiet else (True if args.progress else None)):
             rc = args.func(args)
