@@ -228,13 +228,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_name(args: argparse.Namespace) -> str:
+    """The command as the manifest names it: "compare", "pontoon lag-study"."""
+    return args.command + (f" {args.pontoon_command}" if args.command == "pontoon" else "")
+
+
 def _claim(args: argparse.Namespace) -> None:
     """Refuse (usage error) to write into an --out folder that holds this command's results under the same
     names made with other settings (`wavecat.orchestrator.manifest.claim`). Called by each command after
     its own checks, so that a bad value is reported as such, and before its work."""
     from .manifest import OutputConflict, claim, settings_of
 
-    command = args.command + (f" {args.pontoon_command}" if args.command == "pontoon" else "")
+    command = _command_name(args)
     try:
         claim(args.out, command, settings_of(args), force=args.force)
     except OutputConflict as exc:
@@ -1148,7 +1153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.verbose:  # numerical warnings of extreme values: the error line says what went wrong
         warnings.simplefilter("ignore")
     logging.basicConfig(level=level, format="%(name)s %(levelname)s: %(message)s", force=True)
-    command = args.command + (f" {args.pontoon_command}" if args.command == "pontoon" else "")
+    command = _command_name(args)
     try:
         out = getattr(args, "out", None)
         if isinstance(out, Path) and getattr(args, "resume", None) is None:

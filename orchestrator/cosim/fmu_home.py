@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import hashlib
 import os
 import sys
@@ -91,7 +92,9 @@ def _sources_digest() -> str:
     return h.hexdigest()[:12]
 
 
+@functools.lru_cache(maxsize=1)
 def _key() -> str:
+    """The cache folder's name (hashing the sources once per process: every shipped component asks)."""
     import wavecat
 
     env = hashlib.sha256(f"{sys.prefix}\0{sys.version}".encode()).hexdigest()[:8]
