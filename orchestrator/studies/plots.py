@@ -271,7 +271,7 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     for r in study.rows:
         t, dose = dose_curve(study, r.label)
         ax.plot(t / 60.0, dose, label=f"{r.label}: MSDV {r.comfort.msdv:.3g}, MSI 2 h {r.comfort.msi:.1f} %")
-    ax.set_xlabel(f"time at full scale after the {study.transient * ts:g} s transient [min]")
+    ax.set_xlabel(f"time at full scale after the {study.transient * ts:.3g} s transient [min]")
     ax.set_ylabel("MSDV_z [m/s^1.5]")
     ax.set_title(f"Motion sickness dose (ISO 2631-1, Wf): {where}", fontsize=10)
     ax.grid(True, alpha=0.3)
