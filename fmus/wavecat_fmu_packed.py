@@ -3,8 +3,8 @@
 The packed FMU carries, in its resources folder, the system (``system/SystemStructure.ssd`` with
 its FMUs in ``system/resources/``), the member FMUs already extracted (``members/<name>/``), the
 `wavecat` package with its orchestrator, and ``wavecat_pack.json``: the variable table that
-`wavecat.orchestrator.cosim.pack` derived from the members when it packed them. Inside, the project's
-multi-rate master (`wavecat.orchestrator.cosim.master.Simulation`) runs the members with their own step
+`wavecat.orchestrator.build.pack` derived from the members when it packed them. Inside, the project's
+multi-rate master (`wavecat.orchestrator.cosim.Simulation`) runs the members with their own step
 sizes and the schedule of the ``schedule`` parameter; its state is the members' FMU states and the
 master's step counter and coupling buffers together.
 
@@ -34,9 +34,7 @@ from typing import Any
 
 from pythonfmu.enums import Fmi2Status
 
-from wavecat.orchestrator.cosim.fmu_instance import CosimError
-from wavecat.orchestrator.cosim.master import MAX_BASE_STEPS, SCHEDULES, Simulation
-from wavecat.orchestrator.cosim.ssp import read_system
+from wavecat.orchestrator.cosim import MAX_BASE_STEPS, SCHEDULES, CosimError, Simulation, read_system
 from wavecat.params import Interval
 
 from wavecat_fmu_support import TableSlave, Var

@@ -8,7 +8,7 @@ vessel's speed and heading). Every model's parameters are declared from its fiel
 from pythonfmu import DefaultExperiment
 
 from wavecat.params import Interval
-from wavecat.waves import WAVE_MODELS, wave_model
+from wavecat.waves import SEEDS, WAVE_MODELS, wave_model
 
 from wavecat_fmu_support import TableSlave, Var, field_param
 
@@ -39,7 +39,7 @@ class WaveSource(TableSlave):
             "Integer",
             description="seed of the PCG64 random generator (same seed, same wave)",
             start=1,
-            valid=Interval(0, 2**31 - 1, lo_closed=True, hi_closed=True),
+            valid=SEEDS,
         ),
         Var(
             "random_start",

@@ -33,7 +33,7 @@ NAMING: dict[str, tuple[str, ...]] = {
     "pontoon lag-study": ("preset", "mode"),
 }
 """command -> the options that name its output files (the commands with an --out folder of results)."""
-_NOT_SETTINGS = {"func", "command", "pontoon_command", "out", "force", "json", "verbose", "quiet", "progress"}
+_NOT_SETTINGS = {"spec", "command", "pontoon_command", "out", "force", "json", "verbose", "quiet", "progress"}
 
 
 class OutputConflict(Exception):

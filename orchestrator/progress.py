@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import sys
 
-from .cosim.master import RUN_PROGRESS
+from .cosim import RUN_PROGRESS
 
 __all__ = ["RunBars", "run_progress"]
 

@@ -27,6 +27,8 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from .errors import CosimError
+
 __all__ = ["CosimError", "FmuInstance", "STATUS"]
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -42,15 +44,6 @@ def remove_extractions() -> None:
 
 
 _LEVELS = (logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL, logging.INFO)
-
-
-class CosimError(RuntimeError):
-    """A failed co-simulation: the message names the instance, the time and the variable or call."""
-
-    def __init__(self, instance: str, time: float, what: str, detail: str = ""):
-        self.instance, self.time, self.what, self.detail = instance, time, what, detail
-        text = f"{instance} at t = {time:.6g} s: {what}"
-        super().__init__(f"{text}: {detail}" if detail else text)
 
 
 class FmuInstance:

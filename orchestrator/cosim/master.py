@@ -55,9 +55,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wavecat.params import InvalidValue
-
-from .fmu_instance import CosimError, FmuInstance
+from .errors import CosimError, InvalidValue, RunFailed
+from .fmu_instance import FmuInstance
 from .ssp import System, SystemDescriptionError
 from .stepper import stepper
 
@@ -76,22 +75,6 @@ RUN_PROGRESS: contextvars.ContextVar = contextvars.ContextVar("wavecat_run_progr
 each chunk of steps (and once at its end), or None. The command line sets a progress bar here
 (`wavecat.orchestrator.progress`); the master itself prints nothing."""
 log = logging.getLogger("wavecat.orchestrator")
-
-
-class RunFailed(RuntimeError):
-    """A co-simulation that a study needs whole stopped with an error (its `CosimResult.error`).
-
-    Attributes
-    ----------
-    what : str
-        Which run (for example ``"passive"`` or ``"seed 3, passive"``).
-    error : str
-        The run's error: the instance, the time and the variable or call.
-    """
-
-    def __init__(self, what: str, error: str):
-        self.what, self.error = what, error
-        super().__init__(f"{what}: {error}")
 
 
 class CosimResult(NamedTuple):

@@ -29,15 +29,14 @@ import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from fmpy import read_model_description
 
-from wavecat.params import InvalidValue
-
-from .fmu_home import shipped_source
+from .errors import StartValueError, SystemDescriptionError
 
 __all__ = [
     "retime",
@@ -84,12 +83,18 @@ MAX_DECIMATION = 10**9
 """fmi2Integer is a 32-bit int: a wider value would wrap."""
 
 
-class SystemDescriptionError(ValueError):
-    """A system file that cannot be simulated; the message names file, element and problem."""
+SOURCE_RESOLVERS: list[Callable[[Path, str], Path | None]] = []
+"""Asked in turn, ``resolver(ssd_file, source)``, for the FMU of each component before its source is taken
+relative to the file; None passes to the next. `wavecat.orchestrator` installs one: the shipped systems
+take the FMUs of this installation (`wavecat.orchestrator.build.fmu_home.shipped_source`)."""
 
-    def __init__(self, file: Path | str, element: str, problem: str):
-        self.file, self.element, self.problem = str(file), element, problem
-        super().__init__(f"{file}: {element}: {problem}")
+
+def _resolve_source(ssd: Path, source: str) -> Path:
+    for resolver in SOURCE_RESOLVERS:
+        found = resolver(ssd, source)
+        if found is not None:
+            return found
+    return (ssd.parent / source).resolve()
 
 
 @dataclass
@@ -259,8 +264,7 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
         if not source:
             raise SystemDescriptionError(shown, where, "has no source")
         try:
-            shipped = shipped_source(ssd, source)  # a shipped system: the FMUs of this installation
-            fmu = shipped if shipped is not None else (ssd.parent / source).resolve()
+            fmu = _resolve_source(ssd, source)
             found = fmu.is_file()
         except OSError as exc:  # a name too long for the file system, ...
             raise SystemDescriptionError(shown, where, f"source {source[:80]!r}...: {exc.strerror}") from None
@@ -381,17 +385,6 @@ def _typed(shown: Path, where: str, kind: str, text: str | None) -> Any:
         return fmi_value(kind, text)
     except ValueError as exc:
         raise SystemDescriptionError(shown, where, str(exc)) from None
-
-
-class StartValueError(InvalidValue):
-    """A start value given as text that the system cannot take; `field` is ``component.variable``.
-
-    The message reads ``"component.variable=text: why"``.
-    """
-
-    def __init__(self, field: str, value: str, why: str):
-        super().__init__(field, value, why)
-        self.args = (f"{field}={value}: {why}",)
 
 
 def typed_start_values(system: System, text: dict[str, dict[str, str]]) -> dict[str, dict[str, Any]]:

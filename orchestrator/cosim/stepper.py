@@ -48,6 +48,18 @@ def _library_name() -> str:
     return f"wavecat_stepper_{hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]}.so"
 
 
+def cache_dir() -> Path:
+    """``$WAVECAT_CACHE``, else the user cache folder of platformdirs for ``wavecat``."""
+    env = os.environ.get("WAVECAT_CACHE")
+    if env:
+        return Path(env)
+    try:
+        from platformdirs import user_cache_dir
+    except ImportError:  # a packed FMU's master (its runtime need not have platformdirs): the XDG default
+        return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wavecat"
+    return Path(user_cache_dir("wavecat", appauthor=False))
+
+
 def _compile(cc: str, out: Path) -> str | None:
     """Compile the kernel to `out`; the compiler's complaint, or None on success."""
     proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-o", str(out), str(SOURCE), "-lm"],
@@ -58,7 +70,7 @@ def _compile(cc: str, out: Path) -> str | None:
 def compile_beside(folder: Path | None = None) -> Path:
     """Compile the kernel next to its source (or into `folder`, next to a copy of the source), where
     `stepper` finds it without a compiler or a writable cache; return the library's path."""
-    from .fmu_home import BuildUnavailable
+    from .errors import BuildUnavailable
 
     folder = SOURCE.parent if folder is None else Path(folder)
     out = folder / _library_name()
@@ -81,8 +93,6 @@ def _cached_library() -> Path | None:
     if cc is None:
         log.info("no C compiler: the master runs its Python loop")
         return None
-    from .fmu_home import cache_dir
-
     cache = cache_dir()
     lib_path = cache / _library_name()
     if lib_path.is_file():

@@ -150,8 +150,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--var", action="append", default=[], help="component.variable to record (repeatable)")
     p.add_argument("--out", type=Path, required=True, help=".npz file")
     args = p.parse_args(argv)
-    import wavecat  # noqa: F401  - the installed package before any FMU (docs/fmus.md)
-
+    # (`wavecat` itself is imported already, as this module's package: the installed one before any FMU)
     run = run_libcosim if args.engine == "libcosim" else run_ecos
     result = run(args.system, args.stop_time, args.var)
     np.savez(args.out, **result)

@@ -24,7 +24,7 @@ import wavecat
 from wavecat.analysis import analyze
 from wavecat.indicators import EQ19
 from wavecat.presets import PRESETS
-from wavecat.timedomain import _propagate, long_run_rms, zoh_matrices
+from wavecat.timedomain import long_run_rms, propagate, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
 
 
@@ -40,8 +40,8 @@ def _median_seconds(fn: Callable[[], object], repeats: int) -> float:
 def _fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
     """Per FMU of the registry: the inputs it takes and the outputs it gives in the semi-active
     loop (what the master sets and reads each step); the do-nothing FMU's u and y."""
-    from ..cosim.registry import FMUS
-    from ..cosim.shipped_systems import connections
+    from ..build.registry import FMUS
+    from .shipped_systems import connections
 
     cons = connections(controlled=True)
     io = {"NullSlave": (("u",), ("y",))}
@@ -54,7 +54,7 @@ def _fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
 
 def _null_fmu(out_dir: Path) -> Path:
     """Build the do-nothing pythonfmu FMU (plain pythonfmu: its own binary, no wavecat) for the baseline."""
-    from ..cosim.fmu_build import FMU_SOURCES, build_plain
+    from ..build.fmu_build import FMU_SOURCES, build_plain
 
     return build_plain(FMU_SOURCES / "wavecat_fmu_null.py", out_dir)
 
@@ -118,10 +118,8 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     calls the orchestrator makes (replayed in a loop with no master logic), libcosim and Ecos."""
     import ctypes
 
-    from ..cosim.fmu_instance import FmuInstance
+    from ..cosim import FmuInstance, read_system, run_in_subprocess
     from ..cosim.master import _Direct, feedthrough_order, simulate_system
-    from ..cosim.ssp import read_system
-    from ..cosim.third_party import run_in_subprocess
 
     system = read_system(system_file)
     n = int(round(stop_time / system.base_step))
@@ -232,8 +230,7 @@ def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats:
     ``fmpy simulate`` (fmpy.simulate_fmu, whose Python loop around the calls is fmpy's own cost)."""
     from fmpy import simulate_fmu
 
-    from ..cosim.master import simulate_system
-    from ..cosim.ssp import read_system
+    from ..cosim import read_system, simulate_system
 
     out: dict[str, dict] = {}
     for interval in (0.01, 0.001):  # the packed FMU's default experiment step, and every base step
@@ -265,7 +262,7 @@ def ga_speed(systems: Path, quick: bool) -> dict:
 
     from wavecat.ga import GaOptions
 
-    from ..cosim.master import RunFailed
+    from ..cosim import RunFailed
     from .cosim_fitness import CosimSettings
     from .optimize import OptimizeConfig, run_optimize
 
@@ -313,7 +310,7 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
     from wavecat.analysis import fitness, reduction_pct
     from wavecat.presets import get_preset
 
-    from ..cosim.master import RunFailed, Simulation
+    from ..cosim import RunFailed, Simulation
     from .compare import indicator_rms
     from .cosim_fitness import RECORD
 
@@ -404,8 +401,8 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
         return out
 
     t_naive = _median_seconds(naive, reps)
-    t_block = _median_seconds(lambda: _propagate(Phi, Gam, w, np.zeros(4)), reps)
-    err = float(np.abs(naive() - _propagate(Phi, Gam, w, np.zeros(4))).max())
+    t_block = _median_seconds(lambda: propagate(Phi, Gam, w, np.zeros(4)), reps)
+    err = float(np.abs(naive() - propagate(Phi, Gam, w, np.zeros(4))).max())
     results["zoh_recursion"] = {
         "steps": n,
         "naive_us_per_step": 1e6 * t_naive / n,
@@ -445,7 +442,7 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
 
     if fmu_dir is not None:
         results["fmu_step"] = fmu_costs(fmu_dir, n=500 if quick else 3000, reps=reps)
-        from ..cosim.shipped_systems import write_systems
+        from .shipped_systems import write_systems
 
         systems = fmu_dir / "bench" / "systems"
         write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -22,15 +23,27 @@ import numpy as np
 from wavecat import indicators
 from wavecat.analysis import RmsResult, analyze, reduction_pct
 from wavecat.indicators import EQ19, INDICATORS, AirTime
-from wavecat.params import InvalidValue, Scenario
-from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT
+from wavecat.params import Scenario
+from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.waves import WaveModel
 
-from ..cosim.master import CosimResult, RunFailed, simulate_system
-from ..cosim.shipped_systems import WAVE_SEED
+from ..build import SYSTEMS_DIR
+from ..cosim import CosimResult, RunFailed, simulate_system
+from . import options
 from .loops import LoopPair
+from .result import StudyResult
+from .shipped_systems import WAVE_SEED
 
-__all__ = ["Comparison", "signals", "indicator_series", "indicator_rms", "compare_systems", "write_comparison"]
+__all__ = [
+    "Comparison",
+    "signals",
+    "indicator_series",
+    "indicator_rms",
+    "compare_systems",
+    "write_comparison",
+    "comparison_text",
+    "run_compare",
+]
 
 
 class Comparison(NamedTuple):
@@ -141,8 +154,7 @@ def compare_systems(
         Start values {component: {variable: value}} for both systems; `passive_overrides`, if
         given, replaces them for the passive one.
     """
-    if not 0.0 <= transient < stop_time:
-        raise InvalidValue("transient", transient, f"in [0, stop_time = {stop_time!r} s)", "s")
+    options.check_window(transient, stop_time)
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
     loops = loops if loops is not None else LoopPair.read()
     runs: dict[str, CosimResult] = {}
@@ -193,3 +205,48 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
     plot_time_histories(p, c, paths["figure16"], window=(cmp.transient, cmp.transient + window), title=title)
     plot_comparison_bars(cmp, paths["figure17"])
     return paths
+
+
+def comparison_text(cmp: Comparison) -> str:
+    """The RMS table of a comparison beside the exact loop, Lyapunov and the paper (fixed width)."""
+    lines = [f"Co-simulation {cmp.preset} ({cmp.schedule}, {cmp.stop_time:g} s, RMS after {cmp.transient:g} s):",
+             f"{'indicator':34s} {'passive':>10s} {'LQR':>10s} {'reduction':>10s} {'exact loop':>11s} "
+             f"{'Lyapunov':>9s} {'paper':>7s}"]  # fmt: skip
+    for key in EQ19:
+        label = f"{INDICATORS[key].plain_label} [{INDICATORS[key].unit}]"
+        lines.append(f"{label:34s} {getattr(cmp.passive, key):10.4g} {getattr(cmp.controlled, key):10.4g}"
+                     f" {cmp.reduction_pct[key]:9.2f}% {cmp.discrete['reduction_pct'][key]:10.2f}%"
+                     f" {cmp.lyapunov['reduction_pct'][key]:8.2f}% {REPORTED_REDUCTION_PCT[key]:6.2f}%")  # fmt: skip
+    lines.append(f"{'control force U [N]':34s} {cmp.passive.U:10.4g} {cmp.controlled.U:10.4g}")
+    return "\n".join(lines)
+
+
+def run_compare(*, preset: str = "paper-as-printed", systems: Path | None = None, stop_time: float = 300.0,
+                transient: float = 5.0, seed: int | None = None, set: Sequence[str] = (),  # noqa: A002
+                schedule: str = "zero-delay", out: Path = Path("results")) -> StudyResult:  # fmt: skip
+    """``wavecat compare``: passive vs semi-active co-simulated with a preset on one wave; JSON, CSV, Figures 16-17.
+
+    Parameters
+    ----------
+    preset : str
+    systems : path, optional
+        Folder with passive.ssd and semi_active.ssd (default: the shipped ones).
+    stop_time, transient : float
+        Co-simulated time and the start left out of the RMS [s].
+    seed : int, optional
+        The wave seed (default: the systems').
+    set : sequence of str
+        ``COMPONENT.VARIABLE=VALUE`` start values for both systems.
+    schedule : str
+    out : path
+    """
+    from .systems import start_values
+
+    options.check(preset=preset, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule)
+    loops = LoopPair.read(systems or SYSTEMS_DIR)
+    overrides = start_values(loops.controlled, set)
+    seeded = {} if seed is None else {"seed": seed}
+    cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,
+                          schedule=schedule, overrides=overrides, **seeded)  # fmt: skip
+    paths = write_comparison(cmp, out)
+    return StudyResult(cmp.as_dict(), comparison_text(cmp), paths, None, cmp)

@@ -17,17 +17,16 @@ and a worker builds it once (`evaluate_chunk`).
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from wavecat.analysis import OBJECTIVES, RmsResult, fitness
+from wavecat.analysis import RmsResult, fitness
 from wavecat.indicators import comfort
 from wavecat.params import InvalidValue, Scenario
-from wavecat.spectra import DEFAULT_SCALE, KNOT, sea_state, time_scale
+from wavecat.spectra import DEFAULT_SCALE, KNOT, time_scale
 from wavecat.tuning import (
     AnalyticFitness,
     Evaluation,
@@ -37,13 +36,13 @@ from wavecat.tuning import (
 )
 from wavecat.waves import SpectralSea
 
-from ..cosim.master import MAX_BASE_STEPS, RunFailed, Simulation
-from ..cosim.shipped_systems import SYSTEMS_DIR
-from ..cosim.ssp import MAX_DECIMATION, MIN_BASE_STEP
+from ..build import SYSTEMS_DIR
+from ..cosim import MAX_BASE_STEPS, MAX_DECIMATION, MIN_BASE_STEP, RunFailed, Simulation
+from . import options
 from .compare import indicator_rms
 from .loops import LoopPair
 
-BACKENDS = ("cosim", "analytic")
+BACKENDS = options.OPTIONS["fitness"].valid
 RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]  # every base step
 log = logging.getLogger("wavecat.optimize")
 
@@ -76,10 +75,10 @@ class CosimSettings:
         def bad(name: str, rule: str) -> InvalidValue:
             return InvalidValue(name, getattr(self, name), rule)
 
-        for name in ("base_step", "controller_step", "stop_time", "timeout"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise bad(name, "a number > 0")
+        options.check(base_step=self.base_step, controller_step=self.controller_step, stop_time=self.stop_time,
+                      transient=self.transient, timeout=self.timeout, wave_seed=self.wave_seed,
+                      objective=self.objective, sea_state=self.sea_state, speed_kn=self.speed_kn,
+                      heading=self.heading)  # fmt: skip
         if self.base_step < MIN_BASE_STEP:
             raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
         if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
@@ -88,20 +87,8 @@ class CosimSettings:
         if not ratio <= MAX_DECIMATION or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise bad("controller_step", f"a positive integer multiple of base_step = {self.base_step!r} s (at most "
                       f"{MAX_DECIMATION:.0e} of them)")  # fmt: skip
-        if not 0.0 <= self.transient < self.stop_time:
-            raise bad("transient", f"in [0, stop_time = {self.stop_time!r} s)")
         if self.schedule not in ("zero-delay", "jacobi"):
-            raise bad("schedule", "zero-delay or jacobi")
-        if isinstance(self.wave_seed, bool) or not isinstance(self.wave_seed, int) or not 0 <= self.wave_seed < 2**31:
-            raise bad("wave_seed", "an integer in [0, 2147483647]")
-        if self.objective not in OBJECTIVES:
-            raise bad("objective", f"one of {', '.join(OBJECTIVES)}")
-        if self.sea_state is not None:
-            sea_state(self.sea_state)  # InvalidValue naming the codes
-        if not (isinstance(self.speed_kn, int | float) and math.isfinite(self.speed_kn) and 0 <= self.speed_kn <= 100):
-            raise bad("speed_kn", "in [0, 100] kn")
-        if not (isinstance(self.heading, int | float) and math.isfinite(self.heading) and 0 <= self.heading <= 180):
-            raise bad("heading", "in [0, 180] deg")
+            raise bad("schedule", "zero-delay or jacobi (the GA's candidates run the shipped master's schedules)")
         object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
         for o in self.overrides:
             if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):

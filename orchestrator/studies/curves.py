@@ -17,12 +17,17 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wavecat.gasspring import GasSpring, MeasuredComparison
+from wavecat.exceptions import InvalidValue
+from wavecat.gasspring import GasSpring, GasSpringParams, MeasuredComparison, compare_measured
 from wavecat.pontoon import default_static_load
+
+from . import options
+from .result import StudyResult
 
 __all__ = ["REPORT_COMPRESSIONS_MM", "CompressionFileError", "pontoon_curves", "read_compression_test",
            "read_test_header", "CompressionTestHeader", "spring_label",
-           "write_measured_comparison", "measured_dict"]  # fmt: skip
+           "write_measured_comparison", "measured_dict", "spring_of", "run_pontoon_curves",
+           "run_pontoon_compare"]  # fmt: skip
 
 REPORT_COMPRESSIONS_MM = (5.0, 10.0, 20.0, 40.0, 60.0)
 
@@ -237,3 +242,81 @@ def measured_dict(cmp: MeasuredComparison, spring: GasSpring | None = None, synt
         "rel_floor_N": cmp.rel_floor,
         "paper": {"max_abs_error_N": 84.278, "max_rel_error_pct": 10.5},
     }
+
+
+def spring_of(geometry: str | None = None, base: dict[str, Any] | None = None, **given: float | None) -> GasSpring:
+    """The pontoon of the options (`radius`, `a`, `L`, `p0`, `pa`; None: not given); `base` (a compression
+    test's own parameters) fills those not given. `InvalidValue` naming the option of a bad one."""
+
+    options.check(geometry=geometry)
+    base = dict(base or {})
+    geometry = geometry or base.pop("geometry", None) or "closed"
+    base.pop("geometry", None)
+    values = {**base, **{options.SPRING[name].field: v for name, v in given.items() if v is not None}}
+    try:
+        return GasSpring(GasSpringParams(**values), geometry)
+    except (ValueError, ArithmeticError) as exc:
+        if isinstance(exc, InvalidValue):
+            raise
+        raise options.Unsolvable(f"{_given(given)}: {exc}") from None
+
+
+def _given(given: dict[str, float | None]) -> str:
+
+    rows = {**options.SPRING, "load": options.OPTIONS["load"]}
+    return " ".join(f"{rows[k].option} {v:g}" for k, v in given.items() if v is not None) or "the default pontoon"
+
+
+def run_pontoon_curves(*, geometry: str | None = None, load: float | None = None, out: Path = Path("results"),
+                       **spring: float | None) -> StudyResult:  # fmt: skip
+    """``wavecat pontoon curves``: Figure 8 (F, k vs x) and Figure 12 (k vs p0) of the pontoon, PNG + CSV in `out`.
+
+    `spring` takes ``radius``, ``a``, ``L``, ``p0``, ``pa`` (None: the default pontoon's).
+    """
+
+    options.check(load=load)
+    g = spring_of(geometry, **spring)
+    try:
+        res = pontoon_curves(g, out, load=load)
+    except (ValueError, ArithmeticError) as exc:
+        raise options.Unsolvable(f"{_given({**spring, 'load': load})}: {exc}") from None
+    eq = res["equilibrium"]
+    lines = [f"Gas-spring pontoon ({res['geometry']} geometry): "
+             + ", ".join(f"{k} = {v:g}" for k, v in res["parameters"].items()),
+             f"{'x [mm]':>8s} {'F [N]':>10s} {'k [N/m]':>10s}"]  # fmt: skip
+    for x, f, k in zip(res["compression_mm"], res["force_N"], res["stiffness_N_per_m"], strict=False):
+        lines.append(f"{x:8g} {f:10.2f} {k:10.1f}")
+    lines.append(f"equilibrium under {eq['load_N']:.1f} N: x = {eq['compression_mm']:.2f} mm, "
+                 f"k = {eq['stiffness_N_per_m']:.1f} N/m, p1 = {eq['pressure_Pa']:.0f} Pa")  # fmt: skip
+    files = {k: Path(v) for k, v in res.pop("files").items()}
+    return StudyResult(res, "\n".join(lines), files, None, g)
+
+
+def run_pontoon_compare(*, measured: Path, geometry: str | None = None, out: Path = Path("results"),
+                        **spring: float | None) -> StudyResult:  # fmt: skip
+    """``wavecat pontoon compare``: the model's force against a compression test (Figure 11) and its errors.
+
+    The test's own pontoon (its header) is the model unless an option says otherwise.
+    """
+    try:
+        x, f = read_compression_test(measured)
+        header = read_test_header(measured)
+    except ValueError as exc:
+        raise InvalidValue("measured", measured, f"a compression test ({exc})") from None
+    g = spring_of(geometry, header.parameters, **spring)
+    if x[-1] > g.x_max:
+        raise InvalidValue("measured", measured, f"a test within the model's geometric limit {1e3 * g.x_max:.6g} mm "
+                           f"(it reaches {1e3 * x[-1]:g} mm)")  # fmt: skip
+    try:
+        cmp = compare_measured(g, x, f)
+    except (ValueError, ArithmeticError) as exc:
+        raise options.Unsolvable(f"the comparison for {_given(spring)}: {exc}") from None
+    paths = write_measured_comparison(g, cmp, out, Path(measured).stem, synthetic=header.synthetic)
+    d = measured_dict(cmp, g, header.synthetic)
+    kind = "synthetic test data" if header.synthetic else "measured"
+    text = (
+        f"{measured} ({kind}; model: {spring_label(g)}): {d['points']} points; max absolute error "
+        f"{d['max_abs_error_N']:.3f} N at {d['at_compression_mm']:g} mm, max relative error "
+        f"{d['max_rel_error_pct']:.2f} % at {d['rel_at_compression_mm']:g} mm (paper's rig: 84.278 N, 10.5 %)"
+    )
+    return StudyResult(d, text, paths, None, cmp)

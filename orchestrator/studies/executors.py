@@ -26,7 +26,7 @@ import numpy as np
 
 from wavecat.params import InvalidValue
 
-from ..cosim.master import RunFailed
+from ..cosim import RunFailed
 from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk, one_blas_thread
 
 
@@ -94,7 +94,7 @@ def _worker_init(parent: int | None = None) -> None:
 
 def _terminate_worker(*_) -> None:
     """SIGTERM in a worker (its parent died, or the pool ends): remove the FMU extractions, then exit at once."""
-    from ..cosim.fmu_instance import remove_extractions
+    from ..cosim import remove_extractions
 
     remove_extractions()
     os._exit(1)

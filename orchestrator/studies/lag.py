@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -20,14 +21,17 @@ import numpy as np
 
 from wavecat.analysis import reduction_pct
 from wavecat.indicators import EQ19
-from wavecat.params import InvalidValue, Scenario
-from wavecat.presets import PRESETS
+from wavecat.params import Scenario
+from wavecat.presets import PRESETS, get_preset
 
-from ..cosim.master import RunFailed, Simulation
+from ..build import SYSTEMS_DIR
+from ..cosim import RunFailed, Simulation
+from . import options
 from .compare import indicator_rms
 from .loops import LoopPair
+from .result import StudyResult
 
-__all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "write_lag_study"]
+__all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "run_lag_study", "write_lag_study"]
 
 DEFAULT_CONDUCTANCES = (3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
 """Valve sonic conductances [m^3/(s Pa)]: 300 down to 1 dm^3/(s bar)."""
@@ -62,11 +66,8 @@ def actuator_lag_study(
     `scenario` (default: the `paper-as-printed` preset) gives the vessel, the wave and the LQR
     weights; `loops` the two systems (default: the shipped ones).
     """
-    if not 0.0 <= transient < stop_time:
-        raise InvalidValue("transient", transient, f"in [0, stop_time = {stop_time!r} s)", "s")
-    for c in conductances:
-        if not (math.isfinite(c) and c > 0):
-            raise InvalidValue("conductance", c, "a finite number in (0, inf)", "m3/(s.Pa)")
+    options.check(stop_time=stop_time, transient=transient, conductances=list(conductances), mode=mode,
+                  deadband=deadband, seed=seed)  # fmt: skip
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
     loops = loops if loops is not None else LoopPair.read()
     mode_only = {"pontoon": {"mode": mode}}
@@ -134,3 +135,26 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
     paths["md"].write_text(lag_markdown(study) + "\n")
     plot_lag_study(study, paths["png"])
     return paths
+
+
+def run_lag_study(*, preset: str = "paper-as-printed", mode: str = "gas", conductances: Sequence[float] | None = None,
+                  weights: Sequence[float] | None = None, deadband: float = 0.0, stop_time: float = 120.0,
+                  seed: int = 1, systems: Path | None = None, out: Path = Path("results")) -> StudyResult:  # fmt: skip
+    """``wavecat pontoon lag-study``: the reductions against the valve's conductance; table, CSV, JSON, plot in `out`.
+
+    The transient left out of the RMS is 5 s, or a tenth of a shorter run.
+    """
+    options.check(preset=preset, mode=mode, conductances=conductances, weights=weights, deadband=deadband,
+                  stop_time=stop_time, seed=seed)  # fmt: skip
+    loops = LoopPair.read(systems or SYSTEMS_DIR)
+    sc = get_preset(preset)
+    if weights:
+        sc = sc.replace(e1=weights[0], e2=weights[1], e3=weights[2])
+    study = actuator_lag_study(sc, tuple(conductances or DEFAULT_CONDUCTANCES), mode=mode, loops=loops,
+                               stop_time=stop_time, transient=min(5.0, 0.1 * stop_time), seed=seed,
+                               deadband=deadband)  # fmt: skip
+    paths = write_lag_study(study, out)
+    head = (f"Actuator lag ({study['preset']}, {study['mode']} pontoon, {study['stop_time']:g} s, wave seed "
+            f"{study['seed']}): reductions vs passive")  # fmt: skip
+    data = {"rows": [r._asdict() for r in study["rows"]]}
+    return StudyResult(data, head + "\n" + lag_markdown(study), paths, None, study)

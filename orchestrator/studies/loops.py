@@ -2,7 +2,7 @@
 
 `LoopPair` holds the two `System` objects (``passive.ssd`` and ``semi_active.ssd`` of a folder,
 optionally retimed), turns a `Scenario` into each one's start values (the one place that does,
-over `wavecat.orchestrator.cosim.shipped_systems.start_values`), and gives the exact stationary
+over `wavecat.orchestrator.studies.shipped_systems.start_values`), and gives the exact stationary
 RMS that their co-simulations converge to (`wavecat.sampled.stationary_pair` at the pair's steps).
 `compare`, the GA's co-simulated fitness, the lag study and the bench all use it.
 """
@@ -18,8 +18,9 @@ from wavecat.params import Scenario
 from wavecat.sampled import stationary_pair
 from wavecat.waves import WaveModel
 
-from ..cosim.shipped_systems import SYSTEMS_DIR, WAVE_SEED, start_values
-from ..cosim.ssp import System, SystemDescriptionError, read_system, retime
+from ..build import SYSTEMS_DIR
+from ..cosim import System, SystemDescriptionError, read_system, retime
+from .shipped_systems import WAVE_SEED, start_values
 
 __all__ = ["LoopPair"]
 

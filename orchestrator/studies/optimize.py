@@ -32,19 +32,19 @@ from wavecat.ga import GaOptions, GaState, ga
 from wavecat.params import InvalidValue
 from wavecat.presets import get_preset
 from wavecat.tuning import (
-    SPACES,
     AnalyticFitness,
     Evaluation,
     SearchSpace,
     differential_evolution,
 )
 
-from .cosim_fitness import BACKENDS, Baseline, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
+from . import options
+from .cosim_fitness import Baseline, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
 from .executors import Executor, Interrupted, Sigint
 
 log = logging.getLogger("wavecat.optimize")
 
-METHODS = ("ga", "de")
+METHODS = options.OPTIONS["method"].valid
 
 
 @dataclass(frozen=True)
@@ -61,13 +61,8 @@ class OptimizeConfig:
     cosim: CosimSettings = field(default_factory=CosimSettings)
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise InvalidValue("method", self.method, f"one of {', '.join(METHODS)}")
-        if self.fitness not in BACKENDS:
-            raise InvalidValue("fitness", self.fitness, f"one of {', '.join(BACKENDS)}")
-        if self.space not in SPACES:
-            raise InvalidValue("space", self.space, f"one of {', '.join(SPACES)}")
-        get_preset(self.preset)
+        options.check(method=self.method, fitness=self.fitness, space=self.space, preset=self.preset,
+                      ga_seed=self.seed)  # fmt: skip
         SearchSpace(self.space, self.bounds)
         if self.fitness == "analytic" and self.cosim.objective != "eq19":
             raise InvalidValue("objective", self.cosim.objective, "eq19 with the analytic fitness (the comfort "
@@ -75,8 +70,6 @@ class OptimizeConfig:
         if self.fitness == "analytic" and self.cosim.sea_state is not None:
             raise InvalidValue("sea_state", self.cosim.sea_state, "None with the analytic fitness (eq 3 only; a "
                                "sea state is co-simulated: fitness cosim)")  # fmt: skip
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise InvalidValue("seed", self.seed, "an integer >= 0")
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

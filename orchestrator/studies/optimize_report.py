@@ -7,18 +7,29 @@ Markdown.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from wavecat.analysis import PENALTY, analyze, fitness
+from wavecat.analysis import E_BOUNDS, PENALTY, analyze, fitness
+from wavecat.exceptions import InvalidValue
+from wavecat.ga import GaOptions
 from wavecat.indicators import EQ19, INDICATORS
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.sampled import stationary_pair
 
+from ..build import SYSTEMS_DIR
+from ..cosim import read_system
+from . import options
+from .cosim_fitness import CosimSettings
 from .loops import LoopPair
-from .optimize import OptimizeResult
+from .optimize import OptimizeConfig, OptimizeResult, run_optimize
+from .result import StudyResult
+
+__all__ = ["report_markdown", "run_optimize_study", "write_report"]
 
 
 def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, figures: bool = True) -> dict[str, Path]:
@@ -169,3 +180,75 @@ def report_markdown(report: dict[str, Any]) -> str:
         lines += [f"Co-simulated with {sets}; the exact (Lyapunov, loop) values are those of the linear pontoon "
                   "with the ideal actuator.", ""]  # fmt: skip
     return "\n".join(lines)
+
+
+def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: str = "paper-as-printed",
+                       space: str = "linear", bounds: Sequence[float] = E_BOUNDS, ga_seed: int = 0,
+                       objective: str = "eq19", sea_state: int | None = None, speed_kn: float = 30.0,
+                       heading: float = 180.0, systems: Path | None = None, set: Sequence[str] = (),  # noqa: A002
+                       out: Path = Path("results/optimize"), force: bool = False, resume: Path | None = None,
+                       workers: int = 1, scheduler: str | None = None, stop_after: int | None = None,
+                       report_stop_time: float = 300.0, figures: str = "auto", progress: bool = True,
+                       **settings: Any) -> StudyResult:  # fmt: skip
+    """``wavecat optimize``: tune e1, e2, e3 (`run_optimize`) and write the report (`write_report`) into `out`.
+
+    `settings` are the GA options (`wavecat.ga.GaOptions`: population_size, elite_count, ...) and the
+    co-simulation settings (`CosimSettings`: base_step, controller_step, stop_time, transient, wave_seed,
+    schedule, timeout). With `resume`, the run in that folder continues and its config.json defines it.
+
+    Raises
+    ------
+    Interrupted
+        Ctrl-C or `stop_after`: the checkpoint is kept; the message says how to resume.
+    RunFailed
+        A co-simulation the run needs whole failed (the passive baseline), or a worker is stuck.
+    """
+    import shutil
+
+    from ..cosim import RUN_PROGRESS
+    from .executors import Interrupted, Stuck
+    from .systems import start_values
+
+    ga_fields = {f.name for f in dataclasses.fields(GaOptions)}
+    cosim_fields = {"base_step", "controller_step", "stop_time", "transient", "wave_seed", "schedule", "timeout"}
+    unknown = {*settings} - ga_fields - cosim_fields
+    if unknown:
+        raise TypeError(f"run_optimize_study() got unexpected keyword arguments: {', '.join(sorted(unknown))}")
+    options.check(figures=figures, stop_after=stop_after, workers=workers, report_stop_time=report_stop_time)
+    options.check_bounds(bounds)
+    if scheduler is not None:
+        host, sep, port = scheduler.removeprefix("tcp://").rpartition(":")
+        if not (scheduler.startswith("tcp://") and sep and host and port.isdigit() and 0 < int(port) < 65536):
+            raise InvalidValue("scheduler", scheduler, "tcp://HOST:PORT")
+    folder = Path(systems or SYSTEMS_DIR)
+    overrides: tuple = ()
+    if set:
+        typed = start_values(read_system(folder / "semi_active.ssd"), set)
+        overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
+    cosim = CosimSettings(systems_dir=str(folder), overrides=overrides, objective=objective, sea_state=sea_state,
+                          speed_kn=speed_kn, heading=heading,
+                          **{k: v for k, v in settings.items() if k in cosim_fields})  # fmt: skip
+    ga = GaOptions(**{k: v for k, v in settings.items() if k in ga_fields})
+    config = OptimizeConfig(method=method, fitness=fitness, preset=preset, space=space, bounds=tuple(bounds),
+                            seed=ga_seed, ga=ga, cosim=cosim)  # fmt: skip
+    where = resume if resume is not None else out
+    if force and resume is None and where.exists():
+        shutil.rmtree(where)
+    token = RUN_PROGRESS.set(None)  # the GA has its own bar per generation, not one per candidate
+    try:
+        result = run_optimize(config, where, resume=resume is not None, workers=workers, scheduler=scheduler,
+                              progress=progress, stop_after=stop_after)  # fmt: skip
+    except Interrupted:
+        raise Interrupted(f"interrupted; the checkpoint is kept: wavecat optimize --resume {where}") from None
+    except Stuck as exc:
+        raise Stuck(exc.what, f"{exc.error}; resume it: wavecat optimize --resume {where}") from None
+    finally:
+        RUN_PROGRESS.reset(token)  # the report's Figures 16-17 show theirs
+    if not result.evaluation.fitness.feasible:
+        error = (f"no feasible candidate in {result.evaluations} evaluations (every loop diverged or failed; the best "
+                 f"fitness is the penalty {result.evaluation.value:.4g}); the run is kept in {result.out}")  # fmt: skip
+        return StudyResult(result.summary(), "", {}, error, result)
+    cosim_figures = figures == "cosim" or (figures == "auto" and config.fitness == "cosim")
+    paths = write_report(result, report_stop_time=report_stop_time, figures=cosim_figures)
+    text = paths["markdown"].read_text() + "\nwrote " + ", ".join(str(p) for p in paths.values())
+    return StudyResult(result.summary(), text, {}, None, result)

@@ -141,8 +141,7 @@ def compute(name: str, fmu_dir: Path, systems_dir: Path, overrides: dict[str, An
                            output_interval=sc.step, input=inputs, output=list(sc.variables),
                            start_values={**sc.start_values, **(overrides or {})})  # fmt: skip
         return res
-    from ..cosim.master import RunFailed, simulate_system
-    from ..cosim.ssp import read_system
+    from ..cosim import RunFailed, read_system, simulate_system
 
     system = read_system(Path(systems_dir) / f"{sc.target}.ssd")
     r = simulate_system(system, stop_time=sc.stop_time, output_interval=sc.step, record=list(sc.variables),
@@ -265,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     import tempfile
 
-    from ..cosim.shipped_systems import write_systems
+    from .shipped_systems import write_systems
 
     with tempfile.TemporaryDirectory() as tmp:
         write_systems(Path(tmp), fmu_prefix=str(args.fmus.resolve()))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import csv
 import json
-import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -27,15 +27,18 @@ from wavecat.analysis import RmsResult
 from wavecat.indicators import EQ19, AirTime, Comfort
 from wavecat.params import InvalidValue, Scenario
 from wavecat.presets import PRESETS, TUNED_WEIGHTS
-from wavecat.spectra import KNOT
+from wavecat.spectra import DEFAULT_SCALE, KNOT
 from wavecat.waves import SpectralSea
 
-from ..cosim.master import CosimResult, RunFailed, simulate_system
+from ..build import SYSTEMS_DIR
+from ..cosim import CosimResult, RunFailed, simulate_system
+from . import options
 from .compare import signals
 from .loops import LoopPair
+from .result import StudyResult
 
 __all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
-           "sea_states_markdown", "replace_block", "README_BEGIN", "README_END"]  # fmt: skip
+           "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate"]  # fmt: skip
 
 README_BEGIN = "<!-- wavecat seastate: begin (make run writes this table) -->"
 README_END = "<!-- wavecat seastate: end -->"
@@ -126,10 +129,8 @@ def seastate_study(
     weights : dict, optional
         The LQR rows: label -> (e1, e2, e3) (default: the paper's and the GA optimum).
     """
-    if not 0.0 <= transient < stop_time:
-        raise InvalidValue("transient", transient, f"in [0, stop_time = {stop_time!r} s)", "s")
-    if not (math.isfinite(speed_kn) and speed_kn >= 0):
-        raise InvalidValue("speed", speed_kn, "a finite number >= 0", "kn")
+    options.check(stop_time=stop_time, transient=transient, speed_kn=speed_kn, heading=heading, scale=scale,
+                  seed=seed)  # fmt: skip
     extra = {} if scale is None else {"scale": float(scale)}
     sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading), **extra)
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
@@ -254,3 +255,45 @@ def replace_block(text: str, block: str, begin: str = README_BEGIN, end: str = R
     if i < 0 or j < i:
         raise ValueError(f"the markers {begin!r} and {end!r} are missing or out of order")
     return text[: i + len(begin)] + "\n" + block.strip("\n") + "\n" + text[j:]
+
+
+def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading: float = 180.0,
+                 scale: float = DEFAULT_SCALE, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
+                 systems: Path | None = None, out: Path = Path("results"),
+                 readme: Path | None = None) -> StudyResult:  # fmt: skip
+    """``wavecat seastate``: each sea state of `state` met at `speed_kn` and `heading`, passive vs LQR (plain RMS,
+    ISO 2631-1, time in the air): per state a table, CSV, JSON and plots in `out`, and the table of all states
+    (``seastates.md``; with `readme`, also between the seastate markers of that file).
+
+    The JSON (`StudyResult.data`) is the study's `as_dict` for one state; for several, ``{"states": [...]}``,
+    each with its own files.
+    """
+    options.check(state=list(state), speed_kn=speed_kn, heading=heading, scale=scale, stop_time=stop_time,
+                  transient=transient, seed=seed)  # fmt: skip
+    text = None
+    if readme is not None:
+        try:
+            text = Path(readme).read_text()
+            replace_block(text, "")
+        except (OSError, ValueError) as exc:
+            raise InvalidValue("readme", readme, f"a Markdown file with the seastate markers ({exc})") from None
+    loops = LoopPair.read(systems or SYSTEMS_DIR, names=SYSTEMS)
+    studies, files, parts, each = [], {}, [], []
+    for code in state:
+        study = seastate_study(code, speed_kn=speed_kn, heading=heading, scale=scale, loops=loops,
+                               stop_time=stop_time, transient=transient, seed=seed)  # fmt: skip
+        studies.append(study)
+        paths = write_seastate(study, out)
+        files.update({f"{key}_{code}" if len(state) > 1 else key: p for key, p in paths.items()})
+        each.append({**study.as_dict(), "files": {k: str(p) for k, p in paths.items()}})
+        parts.append(seastate_markdown(study) + "\n\nwrote " + ", ".join(str(p) for p in paths.values()))
+    table = sea_states_markdown(studies)
+    (out / "seastates.md").write_text(table + "\n")
+    files["table"] = out / "seastates.md"
+    if text is not None:
+        Path(readme).write_text(replace_block(text, table))
+        files["readme"] = Path(readme)
+    if len(studies) > 1 or readme is not None:
+        parts.append(table)
+    data = studies[0].as_dict() if len(studies) == 1 else {"states": each}
+    return StudyResult(data, "\n\n".join(parts), files, None, studies)

@@ -39,7 +39,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .params import NONNEGATIVE, Interval, _param, _Validated
+from .params import NONNEGATIVE, Interval, Validated, param
 
 __all__ = ["ACTUATORS", "R_AIR", "RHO0", "T0", "ValveParams", "iso6358_flow", "PneumaticActuator"]
 
@@ -53,14 +53,14 @@ T0 = 293.15
 
 
 @dataclass(frozen=True)
-class ValveParams(_Validated):
+class ValveParams(Validated):
     """The valve, supply and gas of the pneumatic actuator (Figure 13)."""
 
-    conductance: float = _param(1e-7, "m3/(s.Pa)", "ISO 6358 sonic conductance C of the valve (1e-8 = 1 dm3/(s bar))")
-    critical_ratio: float = _param(0.3, "1", "ISO 6358 critical pressure ratio b", Interval(0.0, 1.0))
-    p_supply: float = _param(3e5, "Pa", "supply (storage tank) gauge pressure")
-    deadband: float = _param(0.0, "Pa", "relay hysteresis of the valve on the pressure error", NONNEGATIVE)
-    temperature: float = _param(293.15, "K", "gas temperature (isothermal)")
+    conductance: float = param(1e-7, "m3/(s.Pa)", "ISO 6358 sonic conductance C of the valve (1e-8 = 1 dm3/(s bar))")
+    critical_ratio: float = param(0.3, "1", "ISO 6358 critical pressure ratio b", Interval(0.0, 1.0))
+    p_supply: float = param(3e5, "Pa", "supply (storage tank) gauge pressure")
+    deadband: float = param(0.0, "Pa", "relay hysteresis of the valve on the pressure error", NONNEGATIVE)
+    temperature: float = param(293.15, "K", "gas temperature (isothermal)")
 
 
 def iso6358_flow(p_up: float, p_down: float, C: float, b: float, T: float) -> float:

@@ -64,7 +64,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.optimize
 
-from .params import NONNEGATIVE, _param, _Validated
+from .params import NONNEGATIVE, Validated, param
 
 __all__ = [
     "GEOMETRIES",
@@ -84,7 +84,7 @@ GEOMETRIES = ("closed", "paper")
 
 
 @dataclass(frozen=True)
-class GasSpringParams(_Validated):
+class GasSpringParams(Validated):
     """Dimensions and inflation of one pontoon section (the quarter vessel's half pontoon).
 
     The paper gives none of them. The defaults are a plausible small inflatable pontoon (0.5 m
@@ -93,11 +93,11 @@ class GasSpringParams(_Validated):
     Table 1's kp = 16000 N/m (`GasSpring.calibrate`, docs/gas-spring.md).
     """
 
-    R: float = _param(0.25, "m", "radius of the undeformed pontoon cross-section")
-    a: float = _param(0.12, "m", "chord of the rigid sky (saddle) the pontoon is fitted to")
-    L: float = _param(1.2, "m", "length of the cylindrical section")
-    p0: float = _param(24860.0, "Pa", "initial internal gauge pressure (at x = 0)", NONNEGATIVE)
-    pa: float = _param(PA, "Pa", "ambient (atmospheric) pressure")
+    R: float = param(0.25, "m", "radius of the undeformed pontoon cross-section")
+    a: float = param(0.12, "m", "chord of the rigid sky (saddle) the pontoon is fitted to")
+    L: float = param(1.2, "m", "length of the cylindrical section")
+    p0: float = param(24860.0, "Pa", "initial internal gauge pressure (at x = 0)", NONNEGATIVE)
+    pa: float = param(PA, "Pa", "ambient (atmospheric) pressure")
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -17,6 +17,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from .exceptions import InvalidValue, ParameterError
+
 __all__ = [
     "G",
     "Interval",
@@ -27,6 +29,10 @@ __all__ = [
     "LqrWeights",
     "Scenario",
     "field_info",
+    "param",
+    "Validated",
+    "POSITIVE",
+    "NONNEGATIVE",
 ]
 
 
@@ -67,45 +73,11 @@ POSITIVE = Interval(0.0, math.inf)
 NONNEGATIVE = Interval(0.0, math.inf, lo_closed=True)
 
 
-class InvalidValue(ValueError):
-    """A value outside its valid set, naming the offending field.
-
-    The message reads ``"<field> = <value><unit> is invalid: must be <rule>"``; a caller that
-    knows the field by another name (a command-line option) rebuilds it from the attributes
-    instead of parsing the text.
-
-    Attributes
-    ----------
-    field : str
-        Name of the offending field (e.g. ``"population_size"``).
-    value : object
-        The rejected value.
-    rule : str
-        What a valid value is (e.g. ``"in [2, 10000]"``).
-    unit : str
-        Unit of the value, or "".
-    """
-
-    def __init__(self, field: str, value: Any, rule: str, unit: str = ""):
-        self.field, self.value, self.rule, self.unit = field, value, rule, unit
-        super().__init__(f"{field} = {value!r}{f' {unit}' if unit else ''} is invalid: must be {rule}")
-
-
-class ParameterError(InvalidValue):
-    """A parameter value outside its valid interval: an `InvalidValue` (field, value, rule, unit) that
-    also names the table it belongs to (``owner``, e.g. ``"VesselParams"``) and the interval (``valid``)."""
-
-    def __init__(self, owner: str, field: str, value: Any, valid: Interval, unit: str):
-        self.owner, self.valid = owner, valid
-        super().__init__(field, value, f"a finite number in {valid}", unit if unit != "1" else "")
-        self.args = (f"{owner}.{self}",)  # the message names the owner: VesselParams.ms = ...
-
-
-def _param(default: float, unit: str, doc: str, valid: Interval = POSITIVE) -> Any:
+def param(default: float, unit: str, doc: str, valid: Interval = POSITIVE) -> Any:
     return field(default=default, metadata={"unit": unit, "doc": doc, "valid": valid})
 
 
-class _Validated:
+class Validated:
     """Mixin: validate every field against its metadata interval after construction."""
 
     def __post_init__(self) -> None:
@@ -122,22 +94,22 @@ class _Validated:
 
 
 @dataclass(frozen=True)
-class VesselParams(_Validated):
+class VesselParams(Validated):
     """Table 1: the quarter-vessel two-degree-of-freedom model (Figure 2, eq 2).
 
     Table 1 prints the damping unit as "Nm/s"; the unit of a viscous damping coefficient is
     N s/m, which is what eq (2) needs (see docs/paper-notes.md).
     """
 
-    ms: float = _param(13.5, "kg", "mass of the quarter payload (sprung mass, cabin)")
-    mu: float = _param(36.0, "kg", "mass of half a pontoon (unsprung mass)")
-    ks: float = _param(4500.0, "N/m", "suspension spring stiffness")
-    bs: float = _param(294.0, "N.s/m", "suspension damping coefficient")
-    kp: float = _param(16000.0, "N/m", "pontoon equivalent (linearised) stiffness")
+    ms: float = param(13.5, "kg", "mass of the quarter payload (sprung mass, cabin)")
+    mu: float = param(36.0, "kg", "mass of half a pontoon (unsprung mass)")
+    ks: float = param(4500.0, "N/m", "suspension spring stiffness")
+    bs: float = param(294.0, "N.s/m", "suspension damping coefficient")
+    kp: float = param(16000.0, "N/m", "pontoon equivalent (linearised) stiffness")
 
 
 @dataclass(frozen=True)
-class WaveParams(_Validated):
+class WaveParams(Validated):
     """Eq (3): filtered white noise, w' = -2 pi f0 w + 2 pi sqrt(G0 v) omega(t).
 
     The paper gives no values. Defaults (see docs/paper-notes.md): v = 30 kn, the speed the paper
@@ -147,22 +119,22 @@ class WaveParams(_Validated):
     RMS *ratios* (reductions, fitness) do not depend on G0 v, but they do depend on f0.
     """
 
-    f0: float = _param(0.17, "Hz", "lower cut-off frequency of the wave filter")
-    G0: float = _param(1.0e-6, "m", "wave elevation spectral coefficient (G0 v is the noise intensity)")
-    v: float = _param(15.43, "m/s", "vessel speed (30 kn)")
+    f0: float = param(0.17, "Hz", "lower cut-off frequency of the wave filter")
+    G0: float = param(1.0e-6, "m", "wave elevation spectral coefficient (G0 v is the noise intensity)")
+    v: float = param(15.43, "m/s", "vessel speed (30 kn)")
 
 
 @dataclass(frozen=True)
-class LqrWeights(_Validated):
+class LqrWeights(Validated):
     """Eqs (14)-(15): output weights E = diag(e3, e1, e2) on y = [zs'', zs - zu, zu - w], and R.
 
     Defaults: the GA optimum reported in section 5 and the printed R = 0.01.
     """
 
-    e1: float = _param(951632.4648260964, "1/m2", "weight on the suspension travel zs - zu", NONNEGATIVE)
-    e2: float = _param(6.581172322675923, "1/m2", "weight on the pontoon displacement zu - w", NONNEGATIVE)
-    e3: float = _param(15.251, "s4/m2", "weight on the cabin acceleration zs''", NONNEGATIVE)
-    R: float = _param(0.01, "1/N2", "weight on the control force U")
+    e1: float = param(951632.4648260964, "1/m2", "weight on the suspension travel zs - zu", NONNEGATIVE)
+    e2: float = param(6.581172322675923, "1/m2", "weight on the pontoon displacement zu - w", NONNEGATIVE)
+    e3: float = param(15.251, "s4/m2", "weight on the cabin acceleration zs''", NONNEGATIVE)
+    R: float = param(0.01, "1/N2", "weight on the control force U")
 
     @property
     def e(self) -> tuple[float, float, float]:

@@ -36,7 +36,7 @@ from .analysis import RmsResult
 from .plant import PlantModel, zoh_discretize
 from .waves import WaveGenerator
 
-__all__ = ["SimulationResult", "LongRunRms", "zoh_matrices", "simulate", "long_run_rms"]
+__all__ = ["SimulationResult", "LongRunRms", "zoh_matrices", "propagate", "simulate", "long_run_rms"]
 
 _FEEDBACK = ("continuous", "zoh")
 BLOCK = 64
@@ -119,7 +119,7 @@ def simulate(
     w[1:] = wave_generator.advance(step, n)
     xm = np.empty((n + 1, 4))
     xm[0] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
-    xm[1:] = _propagate(Phi, Gam, w[:-1], xm[0])
+    xm[1:] = propagate(Phi, Gam, w[:-1], xm[0])
     X = np.column_stack([xm, w])
     y = X @ np.asarray(plant.C).T
     U = np.zeros(n + 1) if K is None else -(X @ np.asarray(K, dtype=float).reshape(-1))
@@ -127,7 +127,7 @@ def simulate(
     return SimulationResult(time=time, x=X, y=y, U=U)
 
 
-def _propagate(Phi: np.ndarray, Gam: np.ndarray, w: np.ndarray, x0: np.ndarray, block: int = BLOCK) -> np.ndarray:
+def propagate(Phi: np.ndarray, Gam: np.ndarray, w: np.ndarray, x0: np.ndarray, block: int = BLOCK) -> np.ndarray:
     """States x[1..n] of x[k+1] = Phi x[k] + Gam w[k], k = 0..n-1, from x[0] = x0 (block evaluation)."""
     n, d, m = w.shape[0], Phi.shape[0], block
     P = np.empty((m + 1, d, d))

@@ -44,7 +44,7 @@ import numpy as np
 import scipy.signal
 
 from . import spectra
-from .params import NONNEGATIVE, G, Interval, InvalidValue, WaveParams, _param, _Validated
+from .params import NONNEGATIVE, G, Interval, InvalidValue, Validated, WaveParams, param
 
 __all__ = [
     "wave_rate",
@@ -59,7 +59,11 @@ __all__ = [
     "SpectralRecord",
     "WAVE_MODELS",
     "wave_model",
+    "SEEDS",
 ]
+
+SEEDS = Interval(0, 2**31 - 1, lo_closed=True, hi_closed=True)
+"""The seeds of a wave FMU and of the studies (an FMI Integer); the library's records take any seed >= 0."""
 
 
 def wave_rate(wave: WaveParams) -> float:
@@ -235,7 +239,7 @@ below 0.5 wp exp(-20) ≈ 2e-9)."""
 
 
 @dataclass(frozen=True)
-class SpectralSea(_Validated, WaveModel):
+class SpectralSea(Validated, WaveModel):
     """An irregular sea from a spectrum at full scale, at the pontoon of the Froude-scaled model.
 
     The spectrum is JONSWAP with peak enhancement `gamma` (gamma = 1: the two-parameter
@@ -250,20 +254,20 @@ class SpectralSea(_Validated, WaveModel):
     """
 
     kind: ClassVar[str] = "spectral"
-    Hs: float = _param(1.88, "m", "significant wave height at full scale (sea state 4)")
-    Tp: float = _param(8.8, "s", "peak period at full scale (sea state 4)")
-    speed: float = _param(30 * spectra.KNOT, "m/s", "vessel speed at full scale (30 kn = 15.43 m/s)", NONNEGATIVE)
-    heading: float = _param(180.0, "deg", "heading: 180 head, 135 bow, 90 beam, 45 quartering, 0 following seas",
+    Hs: float = param(1.88, "m", "significant wave height at full scale (sea state 4)")
+    Tp: float = param(8.8, "s", "peak period at full scale (sea state 4)")
+    speed: float = param(30 * spectra.KNOT, "m/s", "vessel speed at full scale (30 kn = 15.43 m/s)", NONNEGATIVE)
+    heading: float = param(180.0, "deg", "heading: 180 head, 135 bow, 90 beam, 45 quartering, 0 following seas",
                             Interval(0.0, 180.0, True, True))  # fmt: skip
-    gamma: float = _param(1.0, "1", "JONSWAP peak enhancement (1: Pierson-Moskowitz, 3.3: mean JONSWAP)",
+    gamma: float = param(1.0, "1", "JONSWAP peak enhancement (1: Pierson-Moskowitz, 3.3: mean JONSWAP)",
                           Interval(1.0, 20.0, True, True))  # fmt: skip
-    sigma_a: float = _param(0.07, "1", "JONSWAP spectral width below the peak", Interval(0.0, 1.0, False, True))
-    sigma_b: float = _param(0.09, "1", "JONSWAP spectral width above the peak", Interval(0.0, 1.0, False, True))
-    scale: float = _param(spectra.DEFAULT_SCALE, "1", "Froude scale factor lambda (full-scale / model length)",
+    sigma_a: float = param(0.07, "1", "JONSWAP spectral width below the peak", Interval(0.0, 1.0, False, True))
+    sigma_b: float = param(0.09, "1", "JONSWAP spectral width above the peak", Interval(0.0, 1.0, False, True))
+    scale: float = param(spectra.DEFAULT_SCALE, "1", "Froude scale factor lambda (full-scale / model length)",
                           Interval(1e-3, 1e3, True, True))  # fmt: skip
-    components: float = _param(256.0, "1", "number of wave components of the record",
+    components: float = param(256.0, "1", "number of wave components of the record",
                                Interval(8.0, 4096.0, True, True))  # fmt: skip
-    length: float = _param(6.0, "m", "full-scale length the pontoon averages the elevation over (0: a point)",
+    length: float = param(6.0, "m", "full-scale length the pontoon averages the elevation over (0: a point)",
                            Interval(0.0, 1e3, True, True))  # fmt: skip
 
     def __post_init__(self) -> None:

@@ -53,15 +53,15 @@ def test_analyze_table(capsys):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["analyze", "--ms", "-1"], "--ms -1: invalid value, must be a finite number in (0, inf) [kg]"),
-        (["analyze", "--f0", "0"], "--f0 0: invalid value"),
+        (["analyze", "--ms", "-1"], "--ms -1: must be a finite number in (0, inf) [kg]"),
+        (["analyze", "--f0", "0"], "--f0 0: must be a finite number in (0, inf) [Hz]"),
         (["analyze", "--R", "nan"], "argument --R: 'nan' is not a finite number"),
         (["analyze", "--e1", "-3"], "in [0, inf)"),
         (["analyze", "--ms", "abc"], "argument --ms: 'abc' is not a number"),
-        (["analyze", "--preset", "nope"], "unknown preset 'nope'"),
+        (["analyze", "--preset", "nope"], "--preset nope: must be one of paper-as-printed, paper-reported"),
         (["analyze", "--bogus", "1"], "unrecognized arguments: --bogus"),
-        (["kp-sweep", "--kp-min", "5", "--kp-max", "1"], "need 0 < kp-min < kp-max"),
-        (["kp-sweep", "--points", "1"], "--points 1"),
+        (["kp-sweep", "--kp-min", "5", "--kp-max", "1"], "--kp-min 5: must be below kp_max = 1.0 [N/m]"),
+        (["kp-sweep", "--points", "1"], "--points 1: must be an integer in [2, 100000]"),
     ],
 )
 def test_invalid_values_exit_2_with_one_line(capsys, argv, needle):

@@ -45,7 +45,7 @@ def test_simulate_reports_fmu_failure_with_exit_1(capsys, systems_dir, tmp_path)
         (["--set", "controller.Q=1"], "controller has no variable 'Q'"),
         (["--set", "ship.ms=1"], "unknown component 'ship'"),
         (["--set", "wave.seed=1.5"], "wave.seed=1.5: not a valid Integer"),
-        (["--set", "controller"], "expected COMPONENT.VARIABLE=VALUE"),
+        (["--set", "controller"], "--set controller: must be COMPONENT.VARIABLE=VALUE"),
         (["--schedule", "gauss"], "--schedule gauss: must be one of zero-delay, jacobi"),
         (["--output-interval", "0.0015"], "--output-interval"),
     ],
@@ -84,7 +84,7 @@ def test_compare_json_files_and_plots(capsys, systems_dir, tmp_path):
     "extra, needle",
     [
         (["--preset", "nope"], "--preset nope"),
-        (["--transient", "50", "--stop-time", "10"], "need 0 <= transient < stop"),
+        (["--transient", "50", "--stop-time", "10"], "--transient 50: must be in [0, stop_time = 10.0 s)"),
         (["--seed", "-1"], "--seed -1"),
     ],
 )

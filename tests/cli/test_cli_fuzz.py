@@ -19,7 +19,8 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from wavecat.orchestrator.cli import _finite, build_parser, main
+from wavecat.orchestrator.cli import build_parser, main
+from wavecat.orchestrator.studies.options import finite as _finite
 
 BAD_FLOATS = ("nan", "inf", "-inf", "0", "-1", "1e300", "-1e300", "5e-324", "1e-300", "abc")
 BAD_INTS = ("-1", "0", "4294967297", "-4294967297", "99999999999999999999", "1.5", "x")

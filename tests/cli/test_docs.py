@@ -40,11 +40,11 @@ def test_paper_notes_cover_the_known_ambiguities(repo):
 
 
 def test_fmu_datasheets_are_current(repo):
-    from wavecat.orchestrator.cosim.fmu_build import datasheets_markdown
+    from wavecat.orchestrator.build.fmu_build import datasheets_markdown
 
     text = (repo / "docs" / "fmus.md").read_text()
     block = text.split("<!-- datasheets:begin -->\n", 1)[1].split("<!-- datasheets:end -->", 1)[0]
-    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.cosim.fmu_build --datasheets"
+    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.build.fmu_build --datasheets"
     assert block == datasheets_markdown(), hint
 
 

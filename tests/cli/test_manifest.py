@@ -66,5 +66,4 @@ def test_a_bad_value_is_reported_as_such_even_where_another_run_is_kept(tmp_path
     """The folder's manifest is consulted after the command's own checks: a bad value gets its own line."""
     assert _wavecat(tmp_path, "kp-sweep", "--points", "3", "--out", "r").returncode == 0
     bad = _wavecat(tmp_path, "kp-sweep", "--points", "1", "--out", "r")
-    assert bad.returncode == 2 and "--points 1: must be in [2," in bad.stderr, bad.stderr
-
+    assert bad.returncode == 2 and "--points 1: must be an integer in [2," in bad.stderr, bad.stderr

@@ -82,7 +82,7 @@ def test_a_bad_parameters_line_exits_2_with_the_line(tmp_path, capsys, line, say
         ("# comment\ncompression [mm],force [N]\n-1,2\n", ":3: compression -1 mm is negative"),
         ("compression [mm],force [N]\n1\n", ":2: expected 2 columns, found 1"),
         ("compression [mm],force [N]\n", ":1: no data rows"),
-        ("compression [mm],force [N]\n900,2\n", "beyond the model's geometric limit"),
+        ("compression [mm],force [N]\n900,2\n", "within the model's geometric limit"),
         ("compression [mm],force [N]\n1,2\n# caf\xe9\n", "test.csv:3: is not UTF-8 text (byte 0xe9)"),
     ],
 )

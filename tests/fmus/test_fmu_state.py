@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.cosim.registry import FMUS
+from wavecat.orchestrator.build.registry import FMUS
 
 from fmu_util import Instance
 

@@ -21,8 +21,8 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from wavecat.orchestrator.build.pack import PACKED
 from wavecat.orchestrator.cosim.master import simulate_system
-from wavecat.orchestrator.cosim.pack import PACKED
 from wavecat.orchestrator.cosim.ssp import read_system, write_ssd
 
 SYSTEM_OF = {v: k for k, v in PACKED.items()}
@@ -287,7 +287,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     "args, says",
     [
         (["semi_active", "-o", "{tmp}/X.zip"], "--output"),
-        (["semi_active", "-o", "{tmp}/X.fmu", "--name", "1bad"], "--name '1bad'"),
+        (["semi_active", "-o", "{tmp}/X.fmu", "--name", "1bad"], "--name 1bad: must be a C identifier"),
         (["semi_active", "-o", "{tmp}/X.fmu", "--schedule", "gauss"], "--schedule gauss"),
         (["{tmp}/missing.ssd", "-o", "{tmp}/X.fmu"], "does not exist"),
     ],

@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, Server, classify, compile_c_host, load_fmu, sequence_trial
 
-from wavecat.orchestrator.cosim.fmu_build import build_host
-from wavecat.orchestrator.cosim.registry import FMUS
+from wavecat.orchestrator.build.fmu_build import build_host
+from wavecat.orchestrator.build.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
 PACKED = ("SemiActiveCatamaran", "PassiveCatamaran")

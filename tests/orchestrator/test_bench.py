@@ -2,7 +2,7 @@
 
 import json
 
-from wavecat.orchestrator.cosim.registry import FMUS
+from wavecat.orchestrator.build.registry import FMUS
 from wavecat.orchestrator.studies.bench import main
 
 

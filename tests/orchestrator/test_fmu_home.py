@@ -1,4 +1,4 @@
-"""Where the commands find the FMUs (orchestrator/cosim/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
+"""Where the commands find the FMUs (orchestrator/build/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
 build/fmus, or an installed package's cache (built there on first use: tests/orchestrator/test_install.py)."""
 
 import os
@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from wavecat.orchestrator.cosim import fmu_home
-from wavecat.orchestrator.cosim.registry import FMUS
+from wavecat.orchestrator.build import fmu_home
+from wavecat.orchestrator.build.registry import FMUS
 from wavecat.orchestrator.cosim.ssp import read_system
 
 

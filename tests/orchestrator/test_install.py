@@ -17,7 +17,7 @@ import pytest
 import wavecat
 import wavecat.orchestrator
 from wavecat import __version__ as wavecat_version
-from wavecat.orchestrator.cosim.registry import FMUS, PACKED
+from wavecat.orchestrator.build.registry import FMUS, PACKED
 
 
 def test_editable_install_maps_both_folders(repo: Path):

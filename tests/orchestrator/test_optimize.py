@@ -271,13 +271,16 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(syste
 @pytest.mark.parametrize(
     "args, text",
     [
-        (["--population", "1"], "--population = 1 is invalid: must be in [2, 100000]"),
-        (["--population", "10", "--elite", "10"], "--elite = 10 is invalid"),
-        (["--bounds", "10", "1"], "bounds of variable 1 = [10.0, 1.0] are invalid"),
-        (["--workers", "0"], "workers = 0 is invalid"),
-        (["--space", "log"], "--space = 'log' is invalid"),
-        (["--stop-time", "1", "--transient", "2"], "--transient = 2.0 is invalid"),
-        (["--base-step", "0.004", "--controller-step", "0.01"], "--controller-step = 0.01 is invalid"),
+        (["--population", "1"], "--population 1: must be in [2, 100000]"),
+        (["--population", "10", "--elite", "10"], "--elite 10: must be in [0, population_size - 1 = 9]"),
+        (["--bounds", "10", "1"], "--bounds 10 1: must be 0 <= LO < HI"),
+        (["--workers", "0"], "--workers 0: must be an integer in [1, 1024]"),
+        (["--space", "log"], "--space log: must be one of linear, log10"),
+        (["--stop-time", "1", "--transient", "2"], "--transient 2: must be in [0, stop_time = 1.0 s)"),
+        (
+            ["--base-step", "0.004", "--controller-step", "0.01"],
+            "--controller-step 0.01: must be a positive integer multiple of",
+        ),
     ],
 )
 def test_cli_bad_options_exit_2_with_one_line(tmp_path, args, text):

@@ -57,7 +57,7 @@ def test_a_failure_writes_a_plot(fmu_dir, systems_dir, tmp_path, monkeypatch):
 
 
 def test_every_fmu_of_the_registry_has_a_regression_scenario_and_every_fmu_scenario_names_one():
-    from wavecat.orchestrator.cosim.registry import FMUS
+    from wavecat.orchestrator.build.registry import FMUS
     from wavecat.orchestrator.studies.regression import SCENARIOS
 
     fmu_targets = {s.target for s in SCENARIOS.values() if s.kind == "fmu"}

@@ -109,7 +109,7 @@ BAD = [
     (["--heading", "sideways"], "--heading"),
     (["--speed-kn", "-3"], "--speed-kn -3"),
     (["--scale", "0"], "--scale 0"),
-    (["--transient", "5", "--stop-time", "4"], "--transient 5 / --stop-time 4"),
+    (["--transient", "5", "--stop-time", "4"], "--transient 5: must be in [0, stop_time = 4.0 s)"),
 ]
 
 

@@ -5,8 +5,8 @@ import zipfile
 
 import pytest
 
-from wavecat.orchestrator.cosim.shipped_systems import SYSTEMS_DIR, write_systems
 from wavecat.orchestrator.cosim.ssp import SystemDescriptionError, read_system, write_ssd
+from wavecat.orchestrator.studies.shipped_systems import SYSTEMS_DIR, write_systems
 from wavecat.presets import PRESETS
 
 
@@ -14,7 +14,7 @@ def test_shipped_systems_are_current(tmp_path):
     fresh = write_systems(tmp_path)
     for path in fresh:
         shipped = SYSTEMS_DIR / path.name
-        fix = "python -m wavecat.orchestrator.cosim.shipped_systems"
+        fix = "python -m wavecat.orchestrator.studies.shipped_systems"
         assert shipped.read_text() == path.read_text(), f"{shipped} is stale: {fix}"
 
 

@@ -89,7 +89,10 @@ def test_cli_export_of_a_shipped_name_and_its_errors(tmp_path, fmu_dir):
     proc = subprocess.run([*run, "semi_active", "-o", str(target)], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 0 and "SSP 1.0 schema: valid" in proc.stdout, proc.stderr
     assert schema_problems(target) == [] and read_system(target).name == "semi_active"
-    for argv, needle in ((["nowhere.ssd"], "does not exist"), (["semi_active", "-o", "x.zip"], "must end in .ssp")):
+    for argv, needle in (
+        (["nowhere.ssd"], "does not exist"),
+        (["semi_active", "-o", "x.zip"], "--output x.zip: must be a file name"),
+    ):
         proc = subprocess.run([*run, *argv], capture_output=True, text=True, cwd=tmp_path)
         assert proc.returncode == 2 and needle in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # nothing else written

@@ -113,7 +113,7 @@ def test_cli_lag_study_bad_options_exit_2(capsys):
     from wavecat.orchestrator.cli import main
 
     assert main(["pontoon", "lag-study", "--conductances", "-1"]) == 2
-    assert "--conductances -1: every conductance must be > 0" in capsys.readouterr().err
+    assert "--conductances -1: must be a number in (0, inf) [m3/(s.Pa)]" in capsys.readouterr().err
     assert main(["pontoon", "lag-study", "--mode", "rubber"]) == 2
 
 

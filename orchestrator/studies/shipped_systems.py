@@ -12,8 +12,8 @@
 
 Parameter values come from a preset (default `paper-as-printed`); FMU sources are relative to the
 files (``../../build/fmus/<Name>.fmu``, built by ``make fmus``), and wavecat's reader resolves them
-through `wavecat.orchestrator.cosim.fmu_home` (an installed package's own FMUs, $WAVECAT_FMU_DIR). ``python -m
-wavecat.orchestrator.cosim.shipped_systems`` rewrites them; a test checks that the shipped files are current.
+through `wavecat.orchestrator.build.fmu_home` (an installed package's own FMUs, $WAVECAT_FMU_DIR). ``python -m
+wavecat.orchestrator.studies.shipped_systems`` rewrites them; a test checks that the shipped files are current.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
 from wavecat.waves import FilteredWhiteNoise, SpectralSea, WaveModel
 
-from .fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
-from .registry import by_component
-from .ssp import write_ssd
+from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
+from ..build.registry import by_component
+from ..cosim import write_ssd
 
 __all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "components", "start_values", "connections",
            "write_systems"]  # fmt: skip

@@ -19,7 +19,7 @@ variable                  causality  from
 
 The default experiment is the system's (start and stop time), with the step of its slowest member
 (a whole number of base steps). The packed FMU is built like the others (pythonfmu, the completed
-modelDescription, the native FMI layer; `wavecat.orchestrator.cosim.fmu_build`), so it needs a source
+modelDescription, the native FMI layer; `wavecat.orchestrator.build.fmu_build`), so it needs a source
 checkout of wavecat, gcc and the Python headers.
 """
 
@@ -37,9 +37,8 @@ from pathlib import Path
 from typing import Any
 
 from . import fmu_build
-from .master import SCHEDULES
+from ..cosim import SCHEDULES, System, read_system, write_package
 from .registry import PACKED as REGISTRY_PACKED
-from .ssp import System, read_system, write_package
 
 __all__ = ["IDENTIFIER", "PACKED", "pack_spec", "pack_system"]
 
@@ -176,7 +175,7 @@ def pack_system(
     spec = pack_spec(system, name, schedule)
     from pythonfmu.builder import FmuBuilder
 
-    from .stepper import compile_beside
+    from ..cosim import compile_beside
 
     with tempfile.TemporaryDirectory(prefix=f"wavecat_pack_{name}_") as tmp:
         stage = Path(tmp) / "stage"
@@ -197,8 +196,7 @@ def pack_system(
         (stage / "requirements.txt").write_text(fmu_build.requirements(packed=True))
         project = [stage / n for n in (fmu_build.SUPPORT, SLAVE, "wavecat", "system", "members", "wavecat_pack.json",
                                        "requirements.txt")]  # fmt: skip
-        sys.path.insert(0, str(stage))
-        try:
+        with fmu_build.staged_imports(stage):
             slave = fmu_build.load_slave_class(script, name)
             raw = FmuBuilder.build_FMU(
                 script,
@@ -209,10 +207,6 @@ def pack_system(
                 canSerializeFMUstate="true",
                 canHandleVariableCommunicationStepSize="true",
             )
-        finally:
-            sys.path.remove(str(stage))
-            for module in ("wavecat_fmu_packed", script.stem):
-                sys.modules.pop(module, None)
 
         def md_fix(xml: str) -> str:
             return _default_experiment(fmu_build.complete_model_description(xml, slave.VARIABLES, spec["description"]),
@@ -239,13 +233,15 @@ def _default_experiment(xml_text: str, spec: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m wavecat.orchestrator.cosim.pack --out build/fmus``: the packed FMUs of `PACKED` (``make fmus``)."""
+    """``python -m wavecat.orchestrator.build.pack --out build/fmus``: the packed FMUs of `PACKED` (``make fmus``)."""
     import argparse
 
-    from .shipped_systems import SYSTEMS_DIR
+    from .fmu_home import SYSTEMS_DIR, checkout
 
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.pack", description=main.__doc__)
-    parser.add_argument("--out", type=Path, default=fmu_build.REPO / "build" / "fmus", help="output folder")
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.build.pack", description=main.__doc__)
+    root = checkout()
+    parser.add_argument("--out", type=Path, default=root / "build" / "fmus" if root else None, required=root is None,
+                        help="output folder (default: the checkout's build/fmus)")  # fmt: skip
     args = parser.parse_args(argv)
     native = fmu_build.build_native(args.out / "native")
     for name, system in PACKED.items():

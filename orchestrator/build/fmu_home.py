@@ -30,6 +30,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path, PurePosixPath
 
+from ..cosim import BuildUnavailable, FmusUnavailable, cache_dir
 from .registry import FMUS, PACKED
 
 __all__ = [
@@ -50,30 +51,10 @@ SHIPPED_PREFIX = PurePosixPath("../../build/fmus")
 """The folder the shipped systems name for their FMUs (relative to orchestrator/systems)."""
 
 
-class BuildUnavailable(RuntimeError):
-    """Building needs what this machine lacks (a C compiler, the Python headers); the message says what."""
-
-
-class FmusUnavailable(RuntimeError):
-    """The FMUs a command needs are not there and cannot be built here; the message says how to fix it."""
-
-
 def checkout() -> Path | None:
     """The root of the source checkout this module runs from, or None for an installed package."""
     root = _HERE.parents[1]
     return root if (root / "Makefile").is_file() and (root / "fmus" / "native").is_dir() else None
-
-
-def cache_dir() -> Path:
-    """``$WAVECAT_CACHE``, else the user cache folder of platformdirs for ``wavecat``."""
-    env = os.environ.get("WAVECAT_CACHE")
-    if env:
-        return Path(env)
-    try:
-        from platformdirs import user_cache_dir
-    except ImportError:  # a packed FMU's master (its runtime need not have platformdirs): the XDG default
-        return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wavecat"
-    return Path(user_cache_dir("wavecat", appauthor=False))
 
 
 def _sources_digest() -> str:

@@ -1,18 +1,18 @@
 """The wavecat FMUs in one table: everything that lists them reads it.
 
 Adding an FMU is one slave script in fmus/ plus one `FmuEntry` here. The build
-(`wavecat.orchestrator.cosim.fmu_build`), the Makefile (which reads the names of the rows below with
-sed, so keep one ``FmuEntry("Name", ...)`` per line), the test fixtures, the shipped systems
-(`wavecat.orchestrator.cosim.shipped_systems`) and the benchmark (`wavecat.orchestrator.studies.bench`) take their lists
+(`wavecat.orchestrator.build.fmu_build`), the Makefile (which asks this file for the names:
+``python orchestrator/build/registry.py plain``; it imports nothing of wavecat), the test fixtures, the shipped systems
+(`wavecat.orchestrator.studies.shipped_systems`) and the benchmark (`wavecat.orchestrator.studies.bench`) take their lists
 from `FMUS`; the regression (`wavecat.orchestrator.studies.regression`) must hold a scenario for each (a
-test checks it). The packed FMUs of ``make fmus`` (`wavecat.orchestrator.cosim.pack`) are in `PACKED`.
+test checks it). The packed FMUs of ``make fmus`` (`wavecat.orchestrator.build.pack`) are in `PACKED`.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
-__all__ = ["FmuEntry", "FMUS", "PackedEntry", "PACKED", "by_component"]
+__all__ = ["FmuEntry", "FMUS", "PackedEntry", "PACKED", "by_component", "main"]
 
 
 class FmuEntry(NamedTuple):
@@ -50,3 +50,23 @@ def by_component(component: str) -> FmuEntry:
         if entry.component == component:
             return entry
     raise KeyError(f"no FMU plays the component {component!r}: components {[e.component for e in FMUS.values()]}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python orchestrator/build/registry.py [plain|packed]``: the names, one line (the Makefile reads them).
+
+    It imports nothing of wavecat, so that the Makefile can ask before the venv exists.
+    """
+    import sys
+
+    which = (sys.argv[1:] if argv is None else argv) or ["plain", "packed"]
+    if not set(which) <= {"plain", "packed"}:
+        print(f"usage: registry.py [plain] [packed]; got {' '.join(which)}", file=sys.stderr)
+        return 2
+    names = [*(FMUS if "plain" in which else ()), *(PACKED if "packed" in which else ())]
+    print(" ".join(names))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,6 +1,6 @@
 """Build the wavecat FMUs: pythonfmu, then a complete modelDescription.xml, then the native layer.
 
-``make fmus`` runs ``python -m wavecat.orchestrator.cosim.fmu_build --out build/fmus`` (from a source
+``make fmus`` runs ``python -m wavecat.orchestrator.build.fmu_build --out build/fmus`` (from a source
 checkout: it reads fmus/ and pysrc/). For each FMU:
 
 1. Stage the slave script (fmus/), the shared support module, the `wavecat` package and a
@@ -25,6 +25,7 @@ a host without Python, where the loader starts the build's Python (or $WAVECAT_P
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import json
 import shutil
@@ -42,7 +43,8 @@ from typing import NamedTuple
 import wavecat as _wavecat
 import wavecat.fmus as _fmu_sources
 
-from .fmu_home import BuildUnavailable
+from ..cosim import BuildUnavailable
+from .fmu_home import checkout
 from .registry import FMUS as REGISTRY
 
 __all__ = [
@@ -59,8 +61,6 @@ __all__ = [
     "main",
 ]
 
-REPO = Path(__file__).resolve().parents[2]
-"""The checkout root (in an installed package: site-packages; use the paths below, not this)."""
 FMU_SOURCES = Path(_fmu_sources.__file__).resolve().parent
 """The slave scripts and the native layer: fmus/ of a checkout, the ``wavecat.fmus`` package data installed."""
 NATIVE_SOURCES = FMU_SOURCES / "native"
@@ -77,7 +77,7 @@ RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
 FMUS = {name: entry.script for name, entry in REGISTRY.items()}
-"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.cosim.registry`)."""
+"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.build.registry`)."""
 
 UNITS = {
     "kg": {"kg": 1},
@@ -311,8 +311,9 @@ def runtime_facts(guid: str, module: str, class_name: str, requires: str = "nump
 
 def _dependencies() -> list[str]:
     """The project's dependencies: pyproject.toml of a checkout, else the installed distribution's metadata."""
-    if (REPO / "pyproject.toml").is_file() and FMU_SOURCES == REPO / "fmus":
-        return tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]
+    root = checkout()
+    if root is not None and FMU_SOURCES == root / "fmus":
+        return tomllib.loads((root / "pyproject.toml").read_text())["project"]["dependencies"]
     from importlib.metadata import requires
 
     return [r.split(";")[0].strip() for r in requires("wavecat") or [] if "extra ==" not in r]
@@ -326,7 +327,26 @@ def requirements(packed: bool = False) -> str:
     return "\n".join(keep) + "\n"
 
 
+@contextlib.contextmanager
+def staged_imports(*folders: Path):
+    """Import from `folders` (a build's stage, the slave scripts) for the duration of the block, and leave the
+    process as it was: `sys.path` restored, and every module imported from those folders (the slave
+    script, the support module, a bundled ``wavecat``) removed from `sys.modules` again."""
+    saved_path, saved_modules = list(sys.path), set(sys.modules)
+    roots = [str(Path(f).resolve()) for f in folders]
+    sys.path[:0] = [str(f) for f in folders]
+    try:
+        yield
+    finally:
+        sys.path[:] = saved_path
+        for name in set(sys.modules) - saved_modules:
+            where = getattr(sys.modules[name], "__file__", None) or ""
+            if any(where.startswith(root) for root in roots) or name.startswith("wavecat_"):
+                del sys.modules[name]
+
+
 def load_slave_class(script: Path, name: str):
+    """The slave class `name` of `script` (call it inside `staged_imports`, which also removes the module)."""
     spec = importlib.util.spec_from_file_location(script.stem, script)
     module = importlib.util.module_from_spec(spec)
     sys.modules[script.stem] = module
@@ -358,19 +378,17 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
         shutil.copy2(FMU_SOURCES / SUPPORT, stage / SUPPORT)
         copy_library(stage / "wavecat")
         (stage / "requirements.txt").write_text(requirements())
-        if str(stage) not in sys.path:
-            sys.path.insert(0, str(stage))
-        slave = load_slave_class(script, name)
-        raw = FmuBuilder.build_FMU(
-            script,
-            dest=stage / "out",
-            project_files=[stage / SUPPORT, stage / "wavecat", stage / "requirements.txt"],
-            needsExecutionTool="false",
-            canGetAndSetFMUstate="true",
-            canSerializeFMUstate="true",
-            canHandleVariableCommunicationStepSize="true",
-        )
-        sys.path.remove(str(stage))
+        with staged_imports(stage):
+            slave = load_slave_class(script, name)
+            raw = FmuBuilder.build_FMU(
+                script,
+                dest=stage / "out",
+                project_files=[stage / SUPPORT, stage / "wavecat", stage / "requirements.txt"],
+                needsExecutionTool="false",
+                canGetAndSetFMUstate="true",
+                canSerializeFMUstate="true",
+                canHandleVariableCommunicationStepSize="true",
+            )
 
         def md_fix(xml: str) -> str:
             return complete_model_description(xml, slave.VARIABLES, getattr(slave, "description", None))
@@ -471,11 +489,10 @@ def build_all(out_dir: Path, names: Sequence[str] | None = None, native: bool = 
 
 def datasheets_markdown() -> str:
     """The variable table of every FMU as Markdown (docs/fmus.md shows it; a test keeps it current)."""
-    if str(FMU_SOURCES) not in sys.path:
-        sys.path.insert(0, str(FMU_SOURCES))
     parts = []
     for name, script in FMUS.items():
-        slave = load_slave_class(FMU_SOURCES / script, name)
+        with staged_imports(FMU_SOURCES):
+            slave = load_slave_class(FMU_SOURCES / script, name)
         ex = slave.default_experiment
         parts += [
             f"### {name}",
@@ -500,10 +517,12 @@ def datasheets_markdown() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.cosim.fmu_build", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.build.fmu_build", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
-    parser.add_argument("--out", type=Path, default=REPO / "build" / "fmus", help="output folder")
+    root = checkout()
+    parser.add_argument("--out", type=Path, default=root / "build" / "fmus" if root else None, required=root is None,
+                        help="output folder (default: the checkout's build/fmus)")  # fmt: skip
     parser.add_argument("--no-native", action="store_true", help="keep pythonfmu's Linux binary (for comparisons)")
     parser.add_argument("--datasheets", action="store_true", help="print the variable tables as Markdown and exit")
     args = parser.parse_args(argv)

@@ -1,0 +1,147 @@
+"""One system of FMUs as entry points: ``wavecat simulate``, ``wavecat export``, ``wavecat pack``.
+
+A system is named by a file (``.ssd``, ``.ssp``, a folder) or by a shipped system's name
+(`SHIPPED`); start values come as ``COMPONENT.VARIABLE=VALUE`` texts typed by the system's own
+model descriptions (`start_values`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wavecat.exceptions import InvalidValue
+
+from ..build import IDENTIFIER, SYSTEMS_DIR, pack_system
+from ..cosim import System, export_ssp, read_system, schema_problems, simulate_system, typed_start_values
+from . import options
+from .result import StudyResult
+from .shipped_systems import SPECS
+
+__all__ = [
+    "SHIPPED",
+    "check_output_file",
+    "resolve_system",
+    "run_export",
+    "run_fmus",
+    "run_pack",
+    "run_simulate",
+    "start_values",
+]
+
+SHIPPED = tuple(SPECS)
+"""The shipped systems' names (orchestrator/systems/<name>.ssd)."""
+
+
+def resolve_system(system: System | str | Path) -> System:
+    """A shipped system's name or a system file, read (`SystemDescriptionError` for a bad one)."""
+    if isinstance(system, System):
+        return system
+    return read_system(SYSTEMS_DIR / f"{system}.ssd" if str(system) in SPECS else Path(system))
+
+
+def start_values(system: System, items: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``COMPONENT.VARIABLE=VALUE`` texts as typed start values of `system` (`StartValueError` for a bad one)."""
+    raw: dict[str, dict[str, str]] = {}
+    for item in items:
+        target, sep, value = item.partition("=")
+        comp, dot, var = target.partition(".")
+        if not sep or not dot or not comp or not var:
+            raise InvalidValue("set", item, "COMPONENT.VARIABLE=VALUE")
+        raw.setdefault(comp, {})[var] = value
+    return typed_start_values(system, raw)
+
+
+def check_output_file(target: Path, suffix: str) -> None:
+    """An output file: ending in `suffix`, not an existing folder, in a folder that exists or can be made."""
+    if target.suffix != suffix:
+        raise InvalidValue("output", target, f"a file name ending in {suffix}")
+    if target.exists() and not target.is_file():
+        raise InvalidValue("output", target, "a file (it exists and is not one)")
+    options.check_folder(target.parent, "output")
+
+
+def run_simulate(system: System | str | Path, *, stop_time: float | None = None, output_interval: float | None = None,
+                 set: Sequence[str] = (), schedule: str = "zero-delay", out: Path = Path("results")) -> StudyResult:  # noqa: A002  # fmt: skip
+    """``wavecat simulate``: one co-simulation of `system`, its outputs as CSV (fmpy's format) in `out` and their RMS.
+
+    A run that stops (an FMU fails, an output is not finite) keeps what it recorded, and the result's
+    `error` says why.
+    """
+    from fmpy.util import write_csv
+
+    options.check(stop_time=stop_time, output_interval=output_interval, schedule=schedule)
+    system = resolve_system(system)
+    values = start_values(system, set)
+    result = simulate_system(system, stop_time=stop_time, schedule=schedule, output_interval=output_interval,
+                             start_values=values)  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / f"{system.name}.csv"
+    write_csv(str(csv_path), result.data)
+    d = result.data
+    rms = {n: float(np.sqrt(np.mean(d[n] ** 2))) for n in d.dtype.names[1:]} if len(d) else {}
+    data = {
+        "system": system.name,
+        "schedule": result.schedule,
+        "stop_time": float(d["time"][-1]) if len(d) else None,
+        "steps": result.steps,
+        "wall_seconds": result.wall_seconds,
+        "csv": str(csv_path),
+        "rms": rms,
+        "error": result.error,
+    }
+    per = f" ({1e6 * result.wall_seconds / result.steps:.1f} us/step)" if result.steps else ""
+    lines = [f"{system.name}: {result.steps} base steps of {system.base_step:g} s ({result.schedule}) in "
+             f"{result.wall_seconds:.2f} s{per}; wrote {csv_path}"]  # fmt: skip
+    lines += [f"  RMS {name:24s} {value:.6g}" for name, value in rms.items()]
+    if result.error:
+        lines.append(f"stopped: {result.error}")
+    return StudyResult(data, "\n".join(lines), {}, result.error, result)
+
+
+def run_export(system: System | str | Path, *, output: Path | None = None, flavour: str = "standard") -> StudyResult:
+    """``wavecat export``: `system` as one self-contained SSP 1.0 archive (default results/<name>.ssp)."""
+    options.check(flavour=flavour)
+    system = resolve_system(system)
+    target = output or Path("results") / f"{system.name}.ssp"
+    check_output_file(target, ".ssp")
+    export_ssp(system, target, flavour)
+    problems = schema_problems(target)
+    data = {"ssp": str(target), "components": len(system.components), "schema_problems": problems}
+    if problems:  # a defect of this writer, not of the user's input
+        return StudyResult(data, "", {}, f"{target} does not validate against SSP 1.0: {problems[0]}")
+    text = f"wrote {target} ({len(system.components)} components, SSP 1.0 schema: valid)"
+    if flavour == "omsimulator":
+        rates = sorted({c.step for c in system.components.values()})
+        text += (f"\nfor OMSimulator: it runs single-rate, every component at the base step {system.base_step:g} s"
+                 + (f" (this system's components step at {', '.join(f'{r:g}' for r in rates)} s in wavecat, "
+                    "libcosim and Ecos)" if len(rates) > 1 or rates[0] != system.base_step else ""))  # fmt: skip
+    return StudyResult(data, text, {}, None, target)
+
+
+def run_pack(system: System | str | Path, *, output: Path, name: str | None = None,
+             schedule: str = "zero-delay") -> StudyResult:  # fmt: skip
+    """``wavecat pack``: `system` as one FMI 2.0 Co-Simulation FMU (`wavecat.orchestrator.build.pack_system`)."""
+    options.check(schedule=schedule)
+    if output.suffix != ".fmu":  # checked before the system is read: the cheap mistakes first
+        raise InvalidValue("output", output, "a file name ending in .fmu")
+    name = output.stem if name is None else name
+    if not IDENTIFIER.match(name):
+        raise InvalidValue("name", name, "a C identifier ([A-Za-z_][A-Za-z0-9_]*), the modelIdentifier")
+    system = resolve_system(system)
+    check_output_file(output, ".fmu")
+    fmu = pack_system(system, output, name=name, schedule=schedule)
+    text = (f"wrote {fmu} ({name}: {len(system.components)} members of {system.name} on a base step of "
+            f"{system.base_step:g} s)")  # fmt: skip
+    return StudyResult({"fmu": str(fmu), "name": name, "members": len(system.components)}, text, {}, None, fmu)
+
+
+def run_fmus(*, packed: bool = False) -> StudyResult:
+    """``wavecat fmus``: the folder of this installation's FMUs, built on first use (`build.fmu_dir`)."""
+    from ..build import fmu_dir
+
+    folder = fmu_dir(packed=packed)
+    return StudyResult({"folder": str(folder)}, str(folder), {}, None, folder)

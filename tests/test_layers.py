@@ -1,0 +1,159 @@
+"""The layer rules of docs/architecture.md, checked on the source tree: which package may import which.
+
+Every ``import`` and ``from ... import`` of every module in pysrc/, fmus/ and orchestrator/ (at any
+depth: lazy imports inside functions count) is resolved to its absolute module and checked against
+`RULES`. Two more rules: outside the engine no module imports a private name (``_x``) of another
+module, and the packed FMU's slave and the engine's users outside build/studies take the engine
+only through its public API (``wavecat.orchestrator.cosim.__all__``).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+ROOTS = {"pysrc/wavecat": "wavecat", "fmus": "wavecat.fmus", "orchestrator": "wavecat.orchestrator"}
+ENGINE = "wavecat.orchestrator.cosim"
+BUILD = "wavecat.orchestrator.build"
+STUDIES = "wavecat.orchestrator.studies"
+LIBRARY_ERRORS = "wavecat.exceptions"
+
+# package -> the wavecat packages it may import (besides itself); a package not named here is a module of
+# the library (pysrc), which may import only the library.
+RULES = {
+    ENGINE: (LIBRARY_ERRORS,),  # FMI, no physics: of the library only its errors
+    BUILD: (ENGINE, "wavecat", "wavecat.fmus", LIBRARY_ERRORS),  # the library as a whole is what it bundles
+    STUDIES: (ENGINE, BUILD, "wavecat.*"),
+    "wavecat.orchestrator": (ENGINE, BUILD, STUDIES, "wavecat.*"),  # cli, manifest, progress, __init__
+    "wavecat.fmus": ("wavecat.*", "wavecat_fmu_support"),  # the adapters: physics, never the orchestrator
+}
+PACKED_SLAVE = "wavecat.fmus.wavecat_fmu_packed"  # an adapter over the engine: its public API only
+
+
+def _modules():
+    for root, package in ROOTS.items():
+        for path in sorted((REPO / root).rglob("*.py")):
+            rel = path.relative_to(REPO / root).with_suffix("")
+            parts = [p for p in rel.parts if p != "__init__"]
+            name = ".".join([package, *parts])
+            if package == "wavecat" and parts and parts[0] in ("orchestrator", "fmus"):
+                continue  # (not there: the namespaces are the other roots)
+            yield name, path, path.name == "__init__.py"
+
+
+def _imports(name: str, path: Path, is_package: bool):
+    """(imported module, imported names or None, line) of every import in the file, absolute."""
+    tree = ast.parse(path.read_text(), str(path))
+    here = name if is_package else name.rpartition(".")[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, None, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            if module == "__future__":
+                continue
+            yield module, [a.name for a in node.names], node.lineno
+
+
+def _owner(module: str) -> str:
+    """The rule that governs a wavecat module (the longest matching package of RULES), or "wavecat"."""
+    for pkg in sorted(RULES, key=len, reverse=True):
+        if module == pkg or module.startswith(pkg + "."):
+            return pkg
+    return "wavecat"
+
+
+def _allowed(owner: str, target: str) -> bool:
+    if _owner(target) == owner and owner != "wavecat.orchestrator":
+        return True  # within its own package
+    if owner == "wavecat.orchestrator" and _owner(target) == "wavecat.orchestrator":
+        return True
+    allowed = RULES.get(owner, ("wavecat.*",))  # the library: itself
+    for rule in allowed:
+        if rule.endswith(".*"):
+            if _owner(target) == "wavecat" and target.startswith(rule[:-2]):
+                return True
+        elif target == rule or (rule != "wavecat" and target.startswith(rule + ".")):
+            return True
+    return False
+
+
+MODULES = list(_modules())
+
+
+def test_the_tree_is_what_the_rules_describe():
+    names = {m for m, _, _ in MODULES}
+    for required in ("wavecat.params", "wavecat.exceptions", ENGINE, ENGINE + ".master", BUILD + ".pack",
+                     STUDIES + ".options", "wavecat.orchestrator.cli", PACKED_SLAVE):  # fmt: skip
+        assert required in names, required
+
+
+@pytest.mark.parametrize("module, path, is_package", MODULES, ids=[m for m, _, _ in MODULES])
+def test_each_module_imports_only_what_its_layer_may(module, path, is_package):
+    owner = _owner(module)
+    bad = []
+    for target, names, line in _imports(module, path, is_package):
+        if target in ("wavecat_fmu_support",) and owner == "wavecat.fmus":
+            continue
+        if not (target == "wavecat" or target.startswith("wavecat.")):
+            if owner == "wavecat" and target.split(".")[0] in ("fmpy", "pythonfmu", "libcosimpy", "ecospy"):
+                bad.append(f"{path.name}:{line}: the library imports {target} (it knows no FMI)")
+            continue
+        if module == PACKED_SLAVE and target == ENGINE:
+            continue  # the slave of a packed FMU runs the engine: through its public API (checked below)
+        targets = [target] if names is None else [target] + [f"{target}.{n}" for n in names]
+        if not any(_allowed(owner, t) for t in targets) or (names is None and not _allowed(owner, target)):
+            bad.append(f"{path.name}:{line}: {module} ({owner}) imports {target}")
+        if module == PACKED_SLAVE and target.startswith(ENGINE) and target != ENGINE:
+            bad.append(f"{path.name}:{line}: the packed slave imports {target}, not the engine's public API")
+    assert not bad, bad
+
+
+@pytest.mark.parametrize("module, path, is_package", MODULES, ids=[m for m, _, _ in MODULES])
+def test_no_private_name_is_imported_from_another_module_outside_the_engine(module, path, is_package):
+    if _owner(module) == ENGINE:
+        return
+    bad = [f"{path.name}:{line}: {n} from {target}" for target, names, line in _imports(module, path, is_package)
+           for n in names or () if n.startswith("_") and not n.startswith("__") and target != module]  # fmt: skip
+    assert not bad, bad
+
+
+def test_the_engines_public_api_is_what_its_users_import():
+    """Outside the engine, `from wavecat.orchestrator.cosim.<module> import x` is allowed only for names of the
+    engine's __all__ (the submodule is then just where they live); the packed slave takes the package itself."""
+    import wavecat.orchestrator.cosim as engine
+
+    public = set(engine.__all__)
+    bad = []
+    for module, path, is_package in MODULES:
+        if _owner(module) == ENGINE:
+            continue
+        for target, names, line in _imports(module, path, is_package):
+            if target.startswith(ENGINE + ".") and names:
+                if target.endswith(".stepper") and _owner(module) == BUILD:
+                    continue
+                outside = [n for n in names if n not in public]
+                if outside:
+                    bad.append(f"{path.name}:{line}: {', '.join(outside)} from {target}")
+    assert not bad, bad
+
+
+def test_a_forbidden_import_is_caught(tmp_path):
+    """The checker itself: an engine module importing physics, and a library module importing FMI, are found."""
+    engine_file = tmp_path / "master.py"
+    engine_file.write_text("from wavecat.params import Scenario\nfrom ..studies import compare\n")
+    found = [t for t, _, _ in _imports(ENGINE + ".master", engine_file, False)]
+    assert found == ["wavecat.params", "wavecat.orchestrator.studies"]
+    assert not _allowed(ENGINE, "wavecat.params.Scenario") and not _allowed(ENGINE, STUDIES)
+    assert _allowed(ENGINE, "wavecat.exceptions") and _allowed(STUDIES, ENGINE) and not _allowed(BUILD, STUDIES)
+    assert not _allowed("wavecat", "wavecat.orchestrator.cosim") and _allowed("wavecat", "wavecat.params")
+    assert not _allowed("wavecat.fmus", "wavecat.orchestrator.cosim.master")
