@@ -52,7 +52,7 @@ fmus-portable: venv fmus
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install and not readme and not long"
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install and not readme and not long and not slow"
 
 # The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
 # (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
@@ -93,10 +93,12 @@ run: venv fmus
 	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
 	$(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp
 
-# The long studies of the suite: the 2000 s single-rate co-simulations against the Lyapunov RMS (both
-# systems, one per core) and the GA's log10-vs-linear reliability over ten seeds (CI runs it; about 3 min).
+# The long studies of the suite (markers long and slow): the 2000 s single-rate co-simulations against the
+# Lyapunov RMS (both systems, one per core), the GA's log10-vs-linear reliability over ten seeds, the 2005 s
+# cross-check at 1 ms, the GA tables of docs/ga.md recomputed, the portable build, valgrind on the layer's exit,
+# the bounded sanitized fuzz, the C-host exits and the out-of-process stress (CI runs it; about 5 min).
 test-long: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m long tests/orchestrator/test_master.py tests/physics/test_tuning.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "long or slow"
 
 # The README's tables from the code: the sea-state table (the same command as make run's, about 3 min)
 # and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's

@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 
@@ -20,6 +21,42 @@ if os.environ.get("WAVECAT_FMU_DIR"):  # absolute, for the subprocesses that run
 @pytest.fixture(scope="session")
 def repo() -> Path:
     return REPO
+
+
+class CliRun(NamedTuple):
+    """One command line run: its exit code and what it printed."""
+
+    code: int
+    out: str
+    err: str
+
+
+@pytest.fixture
+def cli(capsys):
+    """The one runner of the ``wavecat`` command line in the tests: ``cli("analyze", "--json")``.
+
+    In this process by default (`main`, as the ``wavecat`` script calls it; argparse's own exits give
+    their code); with ``process=True`` in a child process (``python -m wavecat.orchestrator``), for
+    what needs one: a working folder (`cwd`), an environment (`env`), a clean interpreter.
+    """
+
+    def run(*argv, process: bool = False, cwd=None, env=None, timeout: float = 600) -> CliRun:
+        argv = [str(a) for a in argv]
+        if process or cwd is not None or env is not None:
+            r = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", *argv], capture_output=True, text=True,
+                               cwd=cwd, env=env, timeout=timeout)  # fmt: skip
+            return CliRun(r.returncode, r.stdout, r.stderr)
+        from wavecat.orchestrator.cli import main
+
+        capsys.readouterr()
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's errors and --version
+            code = exc.code
+        out, err = capsys.readouterr()
+        return CliRun(code, out, err)
+
+    return run
 
 
 FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.build.registry: one row per FMU

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -90,3 +91,20 @@ class Instance:
     def free(self) -> None:
         self.slave.terminate()
         self.slave.freeInstance()
+
+
+def all_gone(pids: list[str], within: float) -> bool:
+    """No process of `pids` runs any more, waiting up to `within` seconds."""
+    deadline = time.monotonic() + within
+    while [p for p in pids if _running(p)]:
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def _running(pid: str) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
+    except OSError:
+        return False

@@ -104,7 +104,7 @@ def load_fmu(fmu: Path, dest: Path) -> FmuUnderTest:
 
 
 def compile_c_host(out_dir: Path, sanitize: bool = False) -> Path:
-    from wavecat.orchestrator.build.fmu_build import build_host
+    from wavecat.orchestrator.build.native import build_host
 
     return build_host(out_dir / "fmi2_host", sanitize=sanitize)
 
@@ -321,7 +321,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="K value cases per variable (drawn with --seed) instead of all of them; with --process "
                         "out each trial starts a worker, so the whole grid takes hours")  # fmt: skip
     args = parser.parse_args(argv)
-    from wavecat.orchestrator.build.fmu_build import build_native, sanitized_fmu, sanitizer_env
+    from wavecat.orchestrator.build.fmu_build import sanitized_fmu
+    from wavecat.orchestrator.build.native import build_native, sanitizer_env
 
     tmp = Path(tempfile.mkdtemp(prefix="wavecat_fuzz_"))
     table: Counter = Counter()

@@ -29,15 +29,14 @@ import json
 import math
 import re
 import shutil
-import sys
 import tempfile
 import zipfile
 from math import lcm
 from pathlib import Path
 from typing import Any
 
-from . import fmu_build
 from ..cosim import SCHEDULES, System, read_system, write_package
+from . import fmu_build
 from .registry import PACKED as REGISTRY_PACKED
 
 __all__ = ["IDENTIFIER", "PACKED", "pack_spec", "pack_system"]

@@ -259,7 +259,8 @@ def measure(fmu: Path, host: Path, work: Path) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m wavecat.orchestrator.build.portable --fmus build/fmus --out build/fmus-portable [NAME ...]``"""
-    from .fmu_build import FMUS, build_host
+    from .fmu_build import FMUS
+    from .native import build_host
     from .pack import PACKED
 
     parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.build.portable", description=__doc__,

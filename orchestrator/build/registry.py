@@ -2,10 +2,11 @@
 
 Adding an FMU is one slave script in fmus/ plus one `FmuEntry` here. The build
 (`wavecat.orchestrator.build.fmu_build`), the Makefile (which asks this file for the names:
-``python orchestrator/build/registry.py plain``; it imports nothing of wavecat), the test fixtures, the shipped systems
-(`wavecat.orchestrator.studies.shipped_systems`) and the benchmark (`wavecat.orchestrator.studies.bench`) take their lists
-from `FMUS`; the regression (`wavecat.orchestrator.studies.regression`) must hold a scenario for each (a
-test checks it). The packed FMUs of ``make fmus`` (`wavecat.orchestrator.build.pack`) are in `PACKED`.
+``python orchestrator/build/registry.py plain``; it imports nothing of wavecat), the test fixtures,
+the shipped systems (`wavecat.orchestrator.studies.shipped_systems`) and the benchmark
+(`wavecat.orchestrator.studies.bench`) take their lists from `FMUS`; the regression
+(`wavecat.orchestrator.studies.regression`) must hold a scenario for each (a test checks it). The packed FMUs of
+``make fmus`` (`wavecat.orchestrator.build.pack`) are in `PACKED`.
 """
 
 from __future__ import annotations

@@ -4,13 +4,18 @@ Its public API is `__all__` below; the studies, the builds, the benchmark and th
 use nothing else. The modules:
 
 - `ssp`: SSP 1.0 systems: read, validate, retime, write, export as .ssp; typed start values.
-- `master`: the multi-rate master (schedules, `Simulation`, `simulate_system`).
+- `master`: the multi-rate master's schedules, described; it gathers the names of the four below.
+- `algorithm`: the plan of each schedule, pure data from a system (no FMU loaded).
+- `kernel`: the plan executed on FMU instances, in Python or in C (`make_kernel`).
+- `observer`: the recorder, which takes what the kernel fetched and fetches only the rest.
+- `execution`: `Simulation` (recorded runs and caller-driven ones) and `simulate_system`.
 - `fmu_instance`: one instantiated FMU (fmpy's FMU2Slave, raw fmi2 calls).
 - `stepper`: the C stepping kernel (`c/wavecat_stepper.c`), compiled on first use.
 - `third_party`: libcosim and Ecos running the same systems.
 - `errors`: every error of the engine (`CosimError`, `RunFailed`, `SystemDescriptionError`, ...).
 """
 
+from .algorithm import CachedPlan, DirectPlan, feedthrough_order, plan
 from .errors import (
     BuildUnavailable,
     CosimError,
@@ -20,16 +25,17 @@ from .errors import (
     StartValueError,
     SystemDescriptionError,
 )
-from .fmu_instance import FmuInstance, remove_extractions
-from .master import (
+from .execution import (
     MAX_BASE_STEPS,
     RUN_PROGRESS,
     SCHEDULES,
+    WATCH_STEPS,
     CosimResult,
     Simulation,
-    feedthrough_order,
     simulate_system,
 )
+from .fmu_instance import FmuInstance, remove_extractions
+from .kernel import KERNELS, CachedKernel, DirectKernel, make_kernel
 from .ssp import (
     FLAVOURS,
     MAX_DECIMATION,
@@ -52,6 +58,14 @@ from .third_party import ENGINES, run_in_subprocess
 
 __all__ = [
     "BuildUnavailable",
+    "CachedKernel",
+    "CachedPlan",
+    "DirectKernel",
+    "DirectPlan",
+    "KERNELS",
+    "WATCH_STEPS",
+    "make_kernel",
+    "plan",
     "Component",
     "Connection",
     "CosimError",

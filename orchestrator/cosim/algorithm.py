@@ -156,9 +156,11 @@ def plan(system: System, schedule: str, order: list[str] | None = None) -> Direc
             if con.output not in outs[index[con.start]]:
                 outs[index[con.start]].append(con.output)
             ins[index[con.end]].append(con.input)
-        links = tuple((lcm(dec[index[c.start]], dec[index[c.end]]), index[c.start], outs[index[c.start]].index(c.output),
-                       index[c.end], ins[index[c.end]].index(c.input)) for c in system.connections)  # fmt: skip
-        return CachedPlan(schedule, tuple(order), dec, tuple(map(tuple, outs)), tuple(map(tuple, ins)), links)
+        links = []
+        for c in system.connections:
+            s, d = index[c.start], index[c.end]
+            links.append((lcm(dec[s], dec[d]), s, outs[s].index(c.output), d, ins[d].index(c.input)))
+        return CachedPlan(schedule, tuple(order), dec, tuple(map(tuple, outs)), tuple(map(tuple, ins)), tuple(links))
     zero_delay = schedule == "zero-delay"
     feeds = [feedthrough_outputs(system, name) for name in order]
     split: list[list[list[str]]] = [[[], []] for _ in order]

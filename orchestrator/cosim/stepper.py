@@ -1,7 +1,8 @@
 """The native stepping kernel (orchestrator/cosim/c/wavecat_stepper.c), compiled on first use.
 
-`stepper()` returns the loaded kernel, or None when there is no C compiler or ``WAVECAT_NATIVE=0``;
-the master then runs its Python loop, which makes the same calls (bit-identical results). The
+`stepper()` returns the loaded kernel, or None when there is no C compiler; the master then runs
+its Python loop, which makes the same calls (bit-identical results; the master's ``kernel``
+argument chooses one or the other by name). The
 library is named by the hash of its source: a copy compiled beside the source (`compile_beside`,
 what a packed FMU carries) is used first, then one cached in ``$WAVECAT_CACHE`` (default
 the user cache folder, ``~/.cache/wavecat``), compiled on first use. A cache that cannot be
@@ -115,7 +116,7 @@ def _cached_library() -> Path | None:
 @lru_cache(maxsize=1)
 def stepper():
     """The kernel's ws_run function, or None (see the module docstring)."""
-    if os.environ.get("WAVECAT_NATIVE", "1") == "0" or not SOURCE.is_file():
+    if not SOURCE.is_file():
         return None
     beside = SOURCE.parent / _library_name()
     lib_path = beside if beside.is_file() else _cached_library()
@@ -125,21 +126,21 @@ def stepper():
     fn = lib.ws_run
     fn.restype = ctypes.c_int
     fn.argtypes = [
-        ctypes.POINTER(WsOp),
-        ctypes.POINTER(ctypes.c_int),
-        ctypes.c_int,
-        ctypes.c_long,
-        ctypes.c_long,
-        ctypes.c_double,
-        ctypes.c_double,
-        ctypes.POINTER(WsOp),
-        ctypes.c_int,
-        ctypes.c_long,
-        ctypes.c_long,
-        ctypes.c_void_p,
-        ctypes.c_long,
-        ctypes.POINTER(ctypes.c_long),
-        ctypes.POINTER(ctypes.c_long),
-        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(WsOp),  # ops
+        ctypes.POINTER(ctypes.c_int),  # phase_start
+        ctypes.POINTER(ctypes.c_int),  # phase_lead
+        ctypes.c_int,  # n_phases
+        ctypes.c_long,  # k0
+        ctypes.c_long,  # n
+        ctypes.c_double,  # t0
+        ctypes.c_double,  # base
+        ctypes.c_void_p,  # rec: n_phases + 1 record plans
+        ctypes.c_long,  # rec_every
+        ctypes.c_long,  # k_total
+        ctypes.c_void_p,  # rows (NULL: nothing recorded)
+        ctypes.c_long,  # stride
+        ctypes.POINTER(ctypes.c_long),  # n_rows
+        ctypes.POINTER(ctypes.c_long),  # fail_step
+        ctypes.POINTER(ctypes.c_int),  # fail_op
     ]
     return fn

@@ -10,12 +10,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
-import shutil
-import statistics
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -27,232 +23,7 @@ from wavecat.presets import PRESETS
 from wavecat.timedomain import long_run_rms, propagate, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
 
-
-def _median_seconds(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
-def _fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
-    """Per FMU of the registry: the inputs it takes and the outputs it gives in the semi-active
-    loop (what the master sets and reads each step); the do-nothing FMU's u and y."""
-    from ..build.registry import FMUS
-    from .shipped_systems import connections
-
-    cons = connections(controlled=True)
-    io = {"NullSlave": (("u",), ("y",))}
-    for name, entry in FMUS.items():
-        ins = tuple(dict.fromkeys(i for _, _, end, i in cons if end == entry.component))
-        outs = tuple(dict.fromkeys(o for start, o, _, _ in cons if start == entry.component))
-        io[name] = (ins, outs)
-    return io
-
-
-def _null_fmu(out_dir: Path) -> Path:
-    """Build the do-nothing pythonfmu FMU (plain pythonfmu: its own binary, no wavecat) for the baseline."""
-    from ..build.fmu_build import FMU_SOURCES, build_plain
-
-    return build_plain(FMU_SOURCES / "wavecat_fmu_null.py", out_dir)
-
-
-def fmu_costs(fmu_dir: Path, n: int, reps: int) -> dict:
-    """Microseconds per doStep, and per setReal(inputs) + doStep + getReal(outputs), via FMU2Slave."""
-    paths = {"NullSlave": _null_fmu(fmu_dir / "bench")}
-    paths.update({name: fmu_dir / f"{name}.fmu" for name in _fmu_io() if name != "NullSlave"})
-    out = {name: _fmu_cost(name, path, n, reps) for name, path in paths.items()}
-    base = out["NullSlave"]["set_doStep_get_us"]
-    for v in out.values():
-        v["ratio_to_null"] = v["set_doStep_get_us"] / base
-    return out
-
-
-def _fmu_cost(name: str, path: Path, n: int, reps: int) -> dict:
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    ins, outs = _fmu_io()[name]
-    vin, vout = [vr[v] for v in ins], [vr[v] for v in outs]
-    values = [0.001] * len(vin)
-    unzip = extract(str(path))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=name, instanceName="bench")
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    h = 1e-3
-    clock = [0.0]
-
-    def step_only():
-        t = clock[0]
-        for k in range(n):
-            fmu.doStep(t + k * h, h)
-        clock[0] = t + n * h
-
-    def step_io():
-        t = clock[0]
-        for k in range(n):
-            if vin:
-                fmu.setReal(vin, values)
-            fmu.doStep(t + k * h, h)
-            fmu.getReal(vout)
-        clock[0] = t + n * h
-
-    cost = {
-        "doStep_us": 1e6 * _median_seconds(step_only, reps) / n,
-        "set_doStep_get_us": 1e6 * _median_seconds(step_io, reps) / n,
-    }
-    fmu.terminate()
-    fmu.freeInstance()
-    shutil.rmtree(unzip, ignore_errors=True)
-    return cost
-
-
-def cosim_speed(system_file: Path, stop_time: float) -> dict:
-    """Stepping cost of one system, side by side: the orchestrator (each schedule), the bare FMU
-    calls the orchestrator makes (replayed in a loop with no master logic), libcosim and Ecos."""
-    import ctypes
-
-    from ..cosim import FmuInstance, read_system, run_in_subprocess
-    from ..cosim.master import _Direct, feedthrough_order, simulate_system
-
-    system = read_system(system_file)
-    n = int(round(stop_time / system.base_step))
-    out: dict[str, float] = {}
-
-    from ..cosim import stepper as stepping
-
-    for schedule in ("zero-delay", "jacobi", "libcosim", "ecos"):
-        r = simulate_system(system, stop_time=stop_time, schedule=schedule, output_interval=stop_time,
-                            record=["vessel.zs"])  # fmt: skip
-        out[f"orchestrator_{schedule}"] = r.wall_seconds / stop_time
-    os.environ["WAVECAT_NATIVE"] = "0"  # the same plan through the Python loop
-    stepping.stepper.cache_clear()
-    try:
-        r = simulate_system(system, stop_time=stop_time, output_interval=stop_time, record=["vessel.zs"])
-        out["orchestrator_zero-delay_python_loop"] = r.wall_seconds / stop_time
-    finally:
-        del os.environ["WAVECAT_NATIVE"]
-        stepping.stepper.cache_clear()
-    order = feedthrough_order(system)
-    insts = [FmuInstance(c, system.components[c].source, system.components[c].model_description) for c in order]
-    try:
-        for inst in insts:
-            inst.enter_initialization(0.0, stop_time, system.components[inst.name].parameters)
-        plan = _Direct(system, order, insts, zero_delay=True)
-        plan.initialize(0.0)
-        calls = []
-        for ops, steps in plan.phases:
-            seq = []
-            for op in ops:
-                i, inst = op[1], insts[op[1]]
-                if op[0] == "get":
-                    seq.append(
-                        (inst.get_real, (inst.c, plan.out_vr[i][op[2]], plan.out_n[i][op[2]], plan.out_buf[i][op[2]]))
-                    )
-                else:
-                    seq.append((inst.set_real, (inst.c, plan.in_vr[i], plan.in_n[i], plan.in_buf[i])))
-            calls.append((seq, steps))
-        period = len(calls)
-        t0 = time.perf_counter()
-        for k in range(n):
-            seq, steps = calls[k % period]
-            for f, a in seq:
-                f(*a)
-            ct = ctypes.c_double(k * system.base_step)
-            for inst, h in steps:
-                inst.do_step(inst.c, ct, h, 1)
-        out["raw_fmu_calls"] = (time.perf_counter() - t0) / stop_time
-    finally:
-        for inst in insts:
-            inst.close()
-    for engine in ("libcosim", "ecos"):
-        r = run_in_subprocess(engine, system_file, stop_time, ["vessel.zs"])
-        out[engine] = float(r["wall_seconds"]) / stop_time
-    return {
-        "system": system.name,
-        "simulated_seconds": stop_time,
-        "base_steps": n,
-        "wall_seconds_per_simulated_second": out,
-        "orchestrator_vs_libcosim": out["orchestrator_zero-delay"] / out["libcosim"],
-        "orchestrator_overhead_over_raw_calls": out["orchestrator_zero-delay"] / out["raw_fmu_calls"] - 1,
-        "python_loop_vs_libcosim": out["orchestrator_zero-delay_python_loop"] / out["libcosim"],
-    }
-
-
-def _packed_host_loop(fmu: Path, stop_time: float, interval: float) -> float:
-    """Wall time of a minimal host running the packed FMU end to end: extract, instantiate,
-    initialize, then per communication step fmi2DoStep and fmi2GetReal of every output into a
-    preallocated record, then free (the calls of fmpy simulate without its Python loop around them)."""
-    import ctypes
-    import tempfile
-
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    started = time.perf_counter()
-    md = read_model_description(str(fmu), validate=False)
-    with tempfile.TemporaryDirectory(prefix="wavecat_bench_") as tmp:
-        folder = extract(str(fmu), unzipdir=tmp)
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
-                          instanceName="bench")  # fmt: skip
-        slave.instantiate()
-        slave.setupExperiment(startTime=0.0, stopTime=stop_time)
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
-        outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-        raw = ctypes.CDLL(slave.dll._name)
-        do_step, get_real = raw.fmi2DoStep, raw.fmi2GetReal
-        c, h = ctypes.c_void_p(slave.component), ctypes.c_double(interval)
-        vr, n, buf = (ctypes.c_uint * len(outs))(*outs), ctypes.c_size_t(len(outs)), (ctypes.c_double * len(outs))()
-        steps = int(round(stop_time / interval))
-        rows = np.empty((steps + 1, len(outs)))
-        get_real(c, vr, n, buf)
-        rows[0] = buf
-        for k in range(steps):
-            if do_step(c, ctypes.c_double(k * interval), h, 1) != 0 or get_real(c, vr, n, buf) != 0:
-                raise RuntimeError(f"the packed FMU failed at step {k}")
-            rows[k + 1] = buf
-        slave.terminate()
-        slave.freeInstance()
-    return time.perf_counter() - started
-
-
-def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats: int) -> dict:
-    """The packed FMU beside ``wavecat simulate`` (simulate_system) on the same system, every output
-    recorded at the same interval, end to end (extraction and instantiation included), the runs
-    alternating, medians of `repeats`: in a minimal host (`_packed_host_loop`) and in
-    ``fmpy simulate`` (fmpy.simulate_fmu, whose Python loop around the calls is fmpy's own cost)."""
-    from fmpy import simulate_fmu
-
-    from ..cosim import read_system, simulate_system
-
-    out: dict[str, dict] = {}
-    for interval in (0.01, 0.001):  # the packed FMU's default experiment step, and every base step
-        walls: dict[str, list[float]] = {"wavecat_simulate": [], "packed_fmu_minimal_host": [],
-                                         "packed_fmu_fmpy_simulate": []}  # fmt: skip
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            simulate_system(read_system(system_file), stop_time=stop_time, output_interval=interval)
-            walls["wavecat_simulate"].append(time.perf_counter() - t0)
-            walls["packed_fmu_minimal_host"].append(_packed_host_loop(packed_fmu, stop_time, interval))
-            t0 = time.perf_counter()
-            simulate_fmu(str(packed_fmu), stop_time=stop_time, output_interval=interval)
-            walls["packed_fmu_fmpy_simulate"].append(time.perf_counter() - t0)
-        med = {k: float(np.median(v)) / stop_time for k, v in walls.items()}
-        base = med["wavecat_simulate"]
-        out[f"{interval:g}"] = {
-            "wall_seconds_per_simulated_second": med,
-            "ratio_packed_vs_wavecat_simulate": med["packed_fmu_minimal_host"] / base,
-            "ratio_fmpy_simulate_vs_wavecat_simulate": med["packed_fmu_fmpy_simulate"] / base,
-        }
-    return {"fmu": packed_fmu.name, "simulated_seconds": stop_time, "repeats": repeats, "by_output_interval": out,
-            "limit": 1.15}  # fmt: skip
+from .bench_engine import cosim_speed, fmu_costs, fmu_io, median_seconds, packed_speed, recorder_speed
 
 
 def ga_speed(systems: Path, quick: bool) -> dict:
@@ -384,7 +155,7 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
 
     # 1. analytic fitness evaluation (the GA's fast path): LQR design + two Lyapunov solves
     n_eval = 50 if quick else 200
-    t = _median_seconds(lambda: [analyze(sc) for _ in range(n_eval)], reps) / n_eval
+    t = median_seconds(lambda: [analyze(sc) for _ in range(n_eval)], reps) / n_eval
     results["analyze"] = {"seconds_per_evaluation": t, "evaluations_per_second": 1.0 / t}
 
     # 2. ZOH recursion: block-vectorised vs step-by-step Python loop, same matrices and input
@@ -400,8 +171,8 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
             out[k] = x
         return out
 
-    t_naive = _median_seconds(naive, reps)
-    t_block = _median_seconds(lambda: propagate(Phi, Gam, w, np.zeros(4)), reps)
+    t_naive = median_seconds(naive, reps)
+    t_block = median_seconds(lambda: propagate(Phi, Gam, w, np.zeros(4)), reps)
     err = float(np.abs(naive() - propagate(Phi, Gam, w, np.zeros(4))).max())
     results["zoh_recursion"] = {
         "steps": n,
@@ -423,8 +194,8 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
             out[k] = v
         return out
 
-    t_loop = _median_seconds(wave_loop, reps)
-    t_gen = _median_seconds(lambda: WaveGenerator(sc.wave, seed=1).advance(h, n), reps)
+    t_loop = median_seconds(wave_loop, reps)
+    t_gen = median_seconds(lambda: WaveGenerator(sc.wave, seed=1).advance(h, n), reps)
     results["wave_sampling"] = {
         "steps": n,
         "loop_us_per_step": 1e6 * t_loop / n,
@@ -434,29 +205,14 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
 
     # 4. long-run time-domain RMS: simulated seconds per wall-clock second
     dur = 300.0 if quick else 1200.0
-    t = _median_seconds(
+    t = median_seconds(
         lambda: long_run_rms(a.plant, WaveGenerator(sc.wave, seed=2), step=h, duration=dur, K=a.lqr.K),
         max(1, reps // 2),
     )
     results["long_run_rms"] = {"simulated_seconds": dur, "wall_seconds": t, "realtime_factor": dur / t}
 
     if fmu_dir is not None:
-        results["fmu_step"] = fmu_costs(fmu_dir, n=500 if quick else 3000, reps=reps)
-        from .shipped_systems import write_systems
-
-        systems = fmu_dir / "bench" / "systems"
-        write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
-        results["cosim"] = cosim_speed(systems / "semi_active.ssd", 2.0 if quick else 20.0)
-        packed = fmu_dir / "SemiActiveCatamaran.fmu"
-        if packed.is_file():
-            results["packed"] = packed_speed(packed, systems / "semi_active.ssd", 2.0 if quick else 20.0, reps)
-        results["ga"] = ga_speed(systems, quick)
-        from .bench_process import process_speed
-
-        names = [*_fmu_io()][1:] + ["SemiActiveCatamaran"]  # (not the null FMU: plain pythonfmu)
-        results["process"] = process_speed(fmu_dir, [n for n in names if (fmu_dir / f"{n}.fmu").is_file()],
-                                           reps=2 if quick else 5, n=500 if quick else 3000, tmp=systems)  # fmt: skip
-
+        results.update(_fmu_results(fmu_dir, quick, reps))
     return {
         "wavecat": wavecat.__version__,
         "python": platform.python_version(),
@@ -465,6 +221,32 @@ def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
         "repeats": reps,
         "results": results,
     }
+
+
+def _fmu_results(fmu_dir: Path, quick: bool, reps: int) -> dict:
+    """The figures of the FMUs and the engine; their scratch files in a temporary folder, not beside the FMUs."""
+    import tempfile
+
+    from .shipped_systems import write_systems
+
+    results: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="wavecat_bench_") as tmp:
+        work = Path(tmp)
+        results["fmu_step"] = fmu_costs(fmu_dir, n=500 if quick else 3000, reps=reps, work=work)
+        systems = work / "systems"
+        write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
+        results["cosim"] = cosim_speed(systems / "semi_active.ssd", 2.0 if quick else 20.0)
+        packed = fmu_dir / "SemiActiveCatamaran.fmu"
+        if packed.is_file():
+            results["packed"] = packed_speed(packed, systems / "semi_active.ssd", 2.0 if quick else 20.0, reps)
+        results["recorder"] = recorder_speed(systems, quick, reps)
+        results["ga"] = ga_speed(systems, quick)
+        from .bench_process import process_speed
+
+        names = [*fmu_io()][1:] + ["SemiActiveCatamaran"]  # (not the null FMU: plain pythonfmu)
+        results["process"] = process_speed(fmu_dir, [n for n in names if (fmu_dir / f"{n}.fmu").is_file()],
+                                           reps=2 if quick else 5, n=500 if quick else 3000, tmp=systems)  # fmt: skip
+    return results
 
 
 def to_markdown(report: dict) -> str:
@@ -521,6 +303,21 @@ def to_markdown(report: dict) -> str:
             "",
             f"Limit for the packed FMU: {pk['limit']}× at its default experiment step (0.01 s). At 0.001 s every base "
             "step is also a communication step of the host.",
+        ]  # fmt: skip
+    if "recorder" in r:
+        rc = r["recorder"]
+        fmu_lines += [
+            "",
+            f"The recorder on one GA candidate (`semi_active`, {rc['simulated_seconds']:g} s at the GA's 5 ms / 10 ms, "
+            f"recording {', '.join(rc['record'])}): the columns a leading get of the kernel has just fetched copied "
+            "from its buffers, or every column fetched by the recorder (as before the split); alternating, medians:",
+            "",
+            "| kernel | shared [s] | fetched [s] | shared [µs / base step] | fetched [µs / base step] | speed-up | "
+            "identical rows |",
+            "|---|---|---|---|---|---|---|",
+            *(f"| {k} | {v['shared_seconds']:.3f} | {v['fetched_seconds']:.3f} | {v['shared_us_per_step']:.2f} | "
+              f"{v['fetched_us_per_step']:.2f} | **{v['speedup_shared_vs_fetched']:.3f}×** | {v['identical']} |"
+              for k, v in rc["kernels"].items()),
         ]  # fmt: skip
     if "ga" in r:
         g = r["ga"]

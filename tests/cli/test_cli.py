@@ -9,21 +9,11 @@ from pathlib import Path
 import pytest
 
 from wavecat.analysis import analyze
-from wavecat.orchestrator.cli import main
 from wavecat.presets import PRESETS
 
 
-def run(capsys, *argv):
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:  # argparse errors
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def test_analyze_json_contract(capsys):
-    rc, out, err = run(capsys, "analyze", "--preset", "paper-reported", "--json")
+def test_analyze_json_contract(cli):
+    rc, out, err = cli("analyze", "--preset", "paper-reported", "--json")
     assert rc == 0 and err == ""
     d = json.loads(out)
     for group in ("passive", "controlled"):
@@ -35,8 +25,8 @@ def test_analyze_json_contract(capsys):
     assert d["reduction_pct"]["acc"] == pytest.approx(a.reduction_pct["acc"], rel=1e-12)
 
 
-def test_analyze_overrides_reach_the_model(capsys):
-    rc, out, _ = run(capsys, "analyze", "--kp", "20000", "--R", "0.001", "--f0", "0.5", "--json")
+def test_analyze_overrides_reach_the_model(cli):
+    rc, out, _ = cli("analyze", "--kp", "20000", "--R", "0.001", "--f0", "0.5", "--json")
     assert rc == 0
     d = json.loads(out)
     a = analyze(PRESETS["paper-as-printed"].replace(kp=20000.0, R=0.001, f0=0.5))
@@ -44,8 +34,8 @@ def test_analyze_overrides_reach_the_model(capsys):
     assert d["controlled"]["acc"] == pytest.approx(a.controlled.acc, rel=1e-12)
 
 
-def test_analyze_table(capsys):
-    rc, out, _ = run(capsys, "analyze")
+def test_analyze_table(cli):
+    rc, out, _ = cli("analyze")
     assert rc == 0
     assert "paper-as-printed" in out and "fitness (19)" in out and "85.82%" in out
 
@@ -64,16 +54,16 @@ def test_analyze_table(capsys):
         (["kp-sweep", "--points", "1"], "--points 1: must be an integer in [2, 100000]"),
     ],
 )
-def test_invalid_values_exit_2_with_one_line(capsys, argv, needle):
-    rc, out, err = run(capsys, *argv)
+def test_invalid_values_exit_2_with_one_line(cli, argv, needle):
+    rc, out, err = cli(*argv)
     assert rc == 2
     assert out == ""
     assert err.count("\n") == 1, err
     assert needle in err
 
 
-def test_kp_sweep_writes_png_and_csv(capsys, tmp_path: Path):
-    rc, out, _ = run(capsys, "kp-sweep", "--out", str(tmp_path), "--points", "5")
+def test_kp_sweep_writes_png_and_csv(cli, tmp_path: Path):
+    rc, out, _ = cli("kp-sweep", "--out", str(tmp_path), "--points", "5")
     assert rc == 0
     png = tmp_path / "figure3_kp_sweep.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -6,20 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.cli import main
 
-
-def run(capsys, *argv):
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def test_simulate_writes_fmpy_csv_and_json(capsys, systems_dir, tmp_path):
-    rc, out, err = run(capsys, "simulate", systems_dir / "semi_active.ssd", "--stop-time", "0.5",
+def test_simulate_writes_fmpy_csv_and_json(cli, systems_dir, tmp_path):
+    rc, out, err = cli("simulate", systems_dir / "semi_active.ssd", "--stop-time", "0.5",
                        "--set", "controller.R=0.001", "--set", "wave.seed=7", "--output-interval", "0.01",
                        "--out", tmp_path, "--json")  # fmt: skip
     assert rc == 0 and err == ""
@@ -30,8 +19,8 @@ def test_simulate_writes_fmpy_csv_and_json(capsys, systems_dir, tmp_path):
     assert np.isfinite(d["rms"]["vessel.zs_ddot"])
 
 
-def test_simulate_reports_fmu_failure_with_exit_1(capsys, systems_dir, tmp_path):
-    rc, out, err = run(capsys, "simulate", systems_dir / "passive.ssd", "--stop-time", "0.1", "--set", "vessel.ms=-2",
+def test_simulate_reports_fmu_failure_with_exit_1(cli, systems_dir, tmp_path):
+    rc, out, err = cli("simulate", systems_dir / "passive.ssd", "--stop-time", "0.1", "--set", "vessel.ms=-2",
                        "--out", tmp_path)  # fmt: skip
     assert rc == 1
     assert (tmp_path / "passive.csv").read_text().startswith('"time"')  # what was recorded is written
@@ -50,21 +39,21 @@ def test_simulate_reports_fmu_failure_with_exit_1(capsys, systems_dir, tmp_path)
         (["--output-interval", "0.0015"], "--output-interval"),
     ],
 )
-def test_simulate_usage_errors_exit_2_with_one_line(capsys, systems_dir, tmp_path, extra, needle):
-    rc, out, err = run(capsys, "simulate", systems_dir / "semi_active.ssd", "--stop-time", "0.1", "--out", tmp_path,
+def test_simulate_usage_errors_exit_2_with_one_line(cli, systems_dir, tmp_path, extra, needle):
+    rc, out, err = cli("simulate", systems_dir / "semi_active.ssd", "--stop-time", "0.1", "--out", tmp_path,
                        *extra)  # fmt: skip
     assert rc == 2 and out == "" and err.count("\n") == 1 and needle in err, err
 
 
-def test_simulate_malformed_system_exits_2(capsys, tmp_path):
+def test_simulate_malformed_system_exits_2(cli, tmp_path):
     bad = tmp_path / "bad.ssd"
     bad.write_text("<notssp/>")
-    rc, _, err = run(capsys, "simulate", bad)
+    rc, _, err = cli("simulate", bad)
     assert rc == 2 and err.count("\n") == 1 and "is not an SSP 1.0 SystemStructureDescription" in err
 
 
-def test_compare_json_files_and_plots(capsys, systems_dir, tmp_path):
-    rc, out, err = run(capsys, "compare", "--systems", systems_dir, "--stop-time", "20", "--transient", "2",
+def test_compare_json_files_and_plots(cli, systems_dir, tmp_path):
+    rc, out, err = cli("compare", "--systems", systems_dir, "--stop-time", "20", "--transient", "2",
                        "--out", tmp_path, "--json")  # fmt: skip
     assert rc == 0, err
     d = json.loads(out)
@@ -88,12 +77,12 @@ def test_compare_json_files_and_plots(capsys, systems_dir, tmp_path):
         (["--seed", "-1"], "--seed -1"),
     ],
 )
-def test_compare_usage_errors(capsys, systems_dir, extra, needle):
-    rc, out, err = run(capsys, "compare", "--systems", systems_dir, *extra)
+def test_compare_usage_errors(cli, systems_dir, extra, needle):
+    rc, out, err = cli("compare", "--systems", systems_dir, *extra)
     assert rc == 2 and err.count("\n") == 1 and needle in err, err
 
 
-def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(capsys, systems_dir, tmp_path):
+def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(cli, systems_dir, tmp_path):
     from wavecat.orchestrator.cosim.master import RunFailed
     from wavecat.orchestrator.studies.compare import compare_systems
     from wavecat.orchestrator.studies.loops import LoopPair
@@ -102,7 +91,7 @@ def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(capsy
         compare_systems(loops=LoopPair.read(systems_dir), stop_time=0.3, transient=0.1,
                         overrides={"vessel": {"ms": -2.0}})  # fmt: skip
     assert err.value.what == "passive" and "ms = -2.0 kg is invalid" in err.value.error
-    rc, out, err_text = run(capsys, "compare", "--systems", systems_dir, "--stop-time", "0.3", "--transient", "0.1",
+    rc, out, err_text = cli("compare", "--systems", systems_dir, "--stop-time", "0.3", "--transient", "0.1",
                             "--set", "vessel.ms=-2", "--out", tmp_path)  # fmt: skip
     lines = err_text.strip().splitlines()
     assert rc == 1 and len(lines) == 1 and lines[0].startswith("wavecat compare: error: passive: vessel at t = 0 s")

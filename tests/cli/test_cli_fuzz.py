@@ -11,15 +11,13 @@ import argparse
 import itertools
 import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from wavecat.orchestrator.cli import build_parser, main
+from wavecat.orchestrator.cli import build_parser
 from wavecat.orchestrator.studies.options import finite as _finite
 
 BAD_FLOATS = ("nan", "inf", "-inf", "0", "-1", "1e300", "-1e300", "5e-324", "1e-300", "abc")
@@ -72,13 +70,9 @@ def _numeric_options():
 OPTIONS = _numeric_options()
 
 
-def _run(argv, capsys, tmp_path):
+def _run(argv, cli, tmp_path):
     before = set(Path.cwd().iterdir())
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's own errors (one line, exit 2)
-        code = exc.code
-    out, err = capsys.readouterr()
+    code, out, err = cli(*argv)
     assert set(Path.cwd().iterdir()) == before  # nothing written outside --out
     return code, out, err
 
@@ -98,7 +92,7 @@ CLI_FUZZ = settings(
 
 @CLI_FUZZ
 @given(data=st.data())
-def test_bad_option_values_exit_2_with_one_line(data, capsys, tmp_path, systems_dir):
+def test_bad_option_values_exit_2_with_one_line(data, cli, tmp_path, systems_dir):
     words, option, kind, nargs = data.draw(st.sampled_from(OPTIONS), label="option")
     value = data.draw(st.sampled_from(BAD_INTS if kind is int else BAD_FLOATS), label="value")
     values = [value] + ["1"] * ((nargs if isinstance(nargs, int) else 1) - 1)
@@ -106,7 +100,7 @@ def test_bad_option_values_exit_2_with_one_line(data, capsys, tmp_path, systems_
     argv = [*words, *base, option, *values]
     if words != ("analyze",):
         argv += ["--out", str(tmp_path / f"out{next(_RUNS)}")]  # every example its own folder
-    code, out, err = _run(argv, capsys, tmp_path)
+    code, out, err = _run(argv, cli, tmp_path)
     lines = [line for line in err.splitlines() if "error:" in line]  # (a GA's progress lines are not errors)
     if option == "--stop-after" and code == 130:  # a valid G: the run stops resumably, as documented
         return
@@ -150,27 +144,26 @@ def _shown(value: str) -> str | None:
         (["analyze", "--R", "1e-300"], "--R 1e-300"),
     ],
 )
-def test_the_issues_cases_exit_2_in_one_line(argv, needle, systems_dir, tmp_path):
+def test_the_issues_cases_exit_2_in_one_line(cli, argv, needle, systems_dir, tmp_path):
     argv = [str(systems_dir / "semi_active.ssd") if a == "SYSTEM" else a for a in argv]
     if argv[0] != "analyze":
         argv += ["--out", str(tmp_path / "out")]
-    proc = subprocess.run([sys.executable, "-m", "wavecat.orchestrator.cli", *argv], capture_output=True, text=True,
-                          timeout=300, cwd=tmp_path)  # fmt: skip
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert proc.returncode == 2, (argv, proc.returncode, proc.stderr[-2000:])
+    code, _, err = cli(*argv, cwd=tmp_path, timeout=300)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2, (argv, code, err[-2000:])
     assert len(lines) == 1 and needle in lines[0], (argv, lines)
 
 
 @pytest.mark.parametrize("where", ["a file", "under a file", "unwritable"])
-def test_out_that_cannot_be_written_exits_2(where, tmp_path, capsys):
+def test_out_that_cannot_be_written_exits_2(where, tmp_path, cli):
     taken = tmp_path / "taken"
     taken.write_text("x")
     out = {"a file": taken, "under a file": taken / "sub", "unwritable": Path("/proc/wavecat-out")}[where]
-    code, _, err = _run(["kp-sweep", "--points", "3", "--out", str(out)], capsys, tmp_path)  # (/proc: even for root)
+    code, _, err = _run(["kp-sweep", "--points", "3", "--out", str(out)], cli, tmp_path)  # (/proc: even for root)
     assert code == 2 and f"--out {out}" in err and len(err.strip().splitlines()) == 1, err
 
 
-def test_an_ssd_without_components_is_rejected(tmp_path, capsys, systems_dir):
+def test_an_ssd_without_components_is_rejected(tmp_path, cli, systems_dir):
     text = (systems_dir / "passive.ssd").read_text()
     start, end = text.index("<ssd:Elements>"), text.index("</ssd:Elements>") + len("</ssd:Elements>")
     empty = tmp_path / "empty.ssd"
@@ -178,5 +171,5 @@ def test_an_ssd_without_components_is_rejected(tmp_path, capsys, systems_dir):
     if "<ssd:Connections>" in rest:  # no components, so no connections either
         rest = rest.split("<ssd:Connections>")[0] + rest.split("</ssd:Connections>")[-1]
     empty.write_text(text[:start] + rest)
-    code, _, err = _run(["simulate", str(empty), "--out", str(tmp_path / "o")], capsys, tmp_path)
+    code, _, err = _run(["simulate", str(empty), "--out", str(tmp_path / "o")], cli, tmp_path)
     assert code == 2 and "no components" in err, err

@@ -55,6 +55,7 @@ def test_coupling_table_is_current(repo):
     assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.studies.report"
 
 
+@pytest.mark.slow
 def test_ga_tables_are_current(repo):
     from wavecat.orchestrator.studies.report import ga_markdown
 

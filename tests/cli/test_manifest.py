@@ -4,21 +4,17 @@ refused command creates no folder."""
 
 import json
 import os
-import subprocess
-import sys
 
 import wavecat
 
 
-def _wavecat(tmp_path, *args, fmu_dir=None):
-    env = {**os.environ, **({"WAVECAT_FMU_DIR": str(fmu_dir)} if fmu_dir else {})}
-    return subprocess.run([sys.executable, "-m", "wavecat.orchestrator.cli", *args], capture_output=True, text=True,
-                          cwd=tmp_path, env=env)  # fmt: skip
+def _env(fmu_dir=None) -> dict:
+    return {**os.environ, **({"WAVECAT_FMU_DIR": str(fmu_dir)} if fmu_dir else {})}
 
 
-def test_a_run_is_recorded_and_another_configuration_under_the_same_names_is_refused(tmp_path):
-    first = _wavecat(tmp_path, "kp-sweep", "--points", "3", "--out", "r")
-    assert first.returncode == 0, first.stderr
+def test_a_run_is_recorded_and_another_configuration_under_the_same_names_is_refused(cli, tmp_path):
+    first = cli("kp-sweep", "--points", "3", "--out", "r", cwd=tmp_path, env=_env())
+    assert first.code == 0, first.err
     (run,) = json.loads((tmp_path / "r" / "manifest.json").read_text())["runs"]
     assert run["command"] == "kp-sweep" and run["argv"] == ["wavecat", "kp-sweep", "--points", "3", "--out", "r"]
     assert run["settings"]["points"] == 3 and run["settings"]["kp_max"] == 64000.0
@@ -27,43 +23,43 @@ def test_a_run_is_recorded_and_another_configuration_under_the_same_names_is_ref
     )
     csv = tmp_path / "r" / "figure3_kp_sweep.csv"
     before = csv.read_bytes()
-    other = _wavecat(tmp_path, "kp-sweep", "--points", "5", "--out", "r")
-    assert other.returncode == 2 and other.stderr.count("\n") == 1, other.stderr
-    assert "points: 3 there, 5 now" in other.stderr and "--force" in other.stderr
+    other = cli("kp-sweep", "--points", "5", "--out", "r", cwd=tmp_path, env=_env())
+    assert other.code == 2 and other.err.count("\n") == 1, other.err
+    assert "points: 3 there, 5 now" in other.err and "--force" in other.err
     assert csv.read_bytes() == before  # nothing overwritten
-    same = _wavecat(tmp_path, "kp-sweep", "--points", "3", "--out", "r")
-    assert same.returncode == 0, same.stderr  # the same configuration again: its own results
-    forced = _wavecat(tmp_path, "kp-sweep", "--points", "5", "--out", "r", "--force")
-    assert forced.returncode == 0 and csv.read_bytes() != before
+    same = cli("kp-sweep", "--points", "3", "--out", "r", cwd=tmp_path, env=_env())
+    assert same.code == 0, same.err  # the same configuration again: its own results
+    forced = cli("kp-sweep", "--points", "5", "--out", "r", "--force", cwd=tmp_path, env=_env())
+    assert forced.code == 0 and csv.read_bytes() != before
     (run,) = json.loads((tmp_path / "r" / "manifest.json").read_text())["runs"]
     assert run["settings"]["points"] == 5  # the entry now describes what the folder holds
 
 
-def test_an_override_is_another_configuration_and_other_presets_live_side_by_side(tmp_path, fmu_dir):
+def test_an_override_is_another_configuration_and_other_presets_live_side_by_side(cli, tmp_path, fmu_dir):
     args = ["compare", "--stop-time", "2", "--transient", "0.5", "--out", "r"]
-    assert _wavecat(tmp_path, *args, fmu_dir=fmu_dir).returncode == 0
-    gas = _wavecat(tmp_path, *args, "--set", "pontoon.mode=gas", fmu_dir=fmu_dir)
-    assert gas.returncode == 2 and "set: [] there, ['pontoon.mode=gas'] now" in gas.stderr, gas.stderr
-    reported = _wavecat(tmp_path, *args, "--preset", "paper-reported", fmu_dir=fmu_dir)
-    assert reported.returncode == 0, reported.stderr
+    assert cli(*args, cwd=tmp_path, env=_env(fmu_dir)).code == 0
+    gas = cli(*args, "--set", "pontoon.mode=gas", cwd=tmp_path, env=_env(fmu_dir))
+    assert gas.code == 2 and "set: [] there, ['pontoon.mode=gas'] now" in gas.err, gas.err
+    reported = cli(*args, "--preset", "paper-reported", cwd=tmp_path, env=_env(fmu_dir))
+    assert reported.code == 0, reported.err
     runs = json.loads((tmp_path / "r" / "manifest.json").read_text())["runs"]
     assert sorted(r["identity"]["preset"] for r in runs) == ["paper-as-printed", "paper-reported"]
-    elsewhere = _wavecat(tmp_path, *args[:-1], "g", "--set", "pontoon.mode=gas", "--json", fmu_dir=fmu_dir)
-    assert elsewhere.returncode == 0, elsewhere.stderr
+    elsewhere = cli(*args[:-1], "g", "--set", "pontoon.mode=gas", "--json", cwd=tmp_path, env=_env(fmu_dir))
+    assert elsewhere.code == 0, elsewhere.err
     result = json.loads((tmp_path / "g" / "compare_paper-as-printed.json").read_text())
-    assert result["overrides"] == {"pontoon": {"mode": "gas"}} == json.loads(elsewhere.stdout)["overrides"]
-    assert json.loads(_wavecat(tmp_path, *args, "--json", fmu_dir=fmu_dir).stdout)["overrides"] == {}
+    assert result["overrides"] == {"pontoon": {"mode": "gas"}} == json.loads(elsewhere.out)["overrides"]
+    assert json.loads(cli(*args, "--json", cwd=tmp_path, env=_env(fmu_dir)).out)["overrides"] == {}
 
 
-def test_a_refused_command_creates_no_out_folder(tmp_path):
+def test_a_refused_command_creates_no_out_folder(cli, tmp_path):
     for args in (["kp-sweep", "--points", "0"], ["compare", "--stop-time", "-1"], ["seastate", "--state", "9"]):
-        proc = _wavecat(tmp_path, *args, "--out", "never/made")
-        assert proc.returncode == 2, (args, proc.stderr)
+        proc = cli(*args, "--out", "never/made", cwd=tmp_path, env=_env())
+        assert proc.code == 2, (args, proc.err)
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_bad_value_is_reported_as_such_even_where_another_run_is_kept(tmp_path):
+def test_a_bad_value_is_reported_as_such_even_where_another_run_is_kept(cli, tmp_path):
     """The folder's manifest is consulted after the command's own checks: a bad value gets its own line."""
-    assert _wavecat(tmp_path, "kp-sweep", "--points", "3", "--out", "r").returncode == 0
-    bad = _wavecat(tmp_path, "kp-sweep", "--points", "1", "--out", "r")
-    assert bad.returncode == 2 and "--points 1: must be an integer in [2," in bad.stderr, bad.stderr
+    assert cli("kp-sweep", "--points", "3", "--out", "r", cwd=tmp_path, env=_env()).code == 0
+    bad = cli("kp-sweep", "--points", "1", "--out", "r", cwd=tmp_path, env=_env())
+    assert bad.code == 2 and "--points 1: must be an integer in [2," in bad.err, bad.err

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from wavecat.gasspring import GasSpring, GasSpringParams
-from wavecat.orchestrator.cli import main
 
 SYNTHETIC = "docs/data/compression_test_synthetic.csv"
 
 
-def test_curves_json_is_the_library_and_the_files_are_written(tmp_path, capsys):
-    assert main(["pontoon", "curves", "--radius", "0.3", "--p0", "30000", "--out", str(tmp_path), "--json"]) == 0
-    res = json.loads(capsys.readouterr().out)
+def test_curves_json_is_the_library_and_the_files_are_written(tmp_path, cli):
+    r = cli(*["pontoon", "curves", "--radius", "0.3", "--p0", "30000", "--out", str(tmp_path), "--json"])
+    assert r.code == 0, r.err
+    res = json.loads(r.out)
     g = GasSpring(GasSpringParams(R=0.3, p0=30000.0))
     assert res["compression_mm"] == [5.0, 10.0, 20.0, 40.0, 60.0]
     np.testing.assert_allclose(res["force_N"], [g.force(x / 1e3) for x in res["compression_mm"]], rtol=1e-12)
@@ -27,10 +27,11 @@ def test_curves_json_is_the_library_and_the_files_are_written(tmp_path, capsys):
     assert np.all(np.diff(k_eq) > 0)  # Figure 12: the stiffness rises with the internal pressure
 
 
-def test_compare_reports_the_errors_of_the_model(repo, tmp_path, capsys):
+def test_compare_reports_the_errors_of_the_model(repo, tmp_path, cli):
     path = repo / SYNTHETIC
-    assert main(["pontoon", "compare", "--measured", str(path), "--out", str(tmp_path), "--json"]) == 0
-    res = json.loads(capsys.readouterr().out)
+    r = cli(*["pontoon", "compare", "--measured", str(path), "--out", str(tmp_path), "--json"])
+    assert r.code == 0, r.err
+    res = json.loads(r.out)
     data = np.array([[float(v) for v in line.split(",")] for line in path.read_text().splitlines()
                      if line and line[0].isdigit()])  # fmt: skip
     # the file's own pontoon (its "# wavecat-parameters:" line), as its header says it was made
@@ -46,11 +47,12 @@ def test_compare_reports_the_errors_of_the_model(repo, tmp_path, capsys):
     assert err.max() <= 0.03 * np.abs(data[:, 1]).max() + 4 * 4.0
 
 
-def test_compare_options_override_the_files_parameters(repo, tmp_path, capsys):
+def test_compare_options_override_the_files_parameters(repo, tmp_path, cli):
     path = repo / SYNTHETIC
     args = ["pontoon", "compare", "--measured", str(path), "--out", str(tmp_path), "--json"]
-    assert main([*args, "--p0", "24860", "--geometry", "closed"]) == 0
-    res = json.loads(capsys.readouterr().out)
+    r = cli(*[*args, "--p0", "24860", "--geometry", "closed"])
+    assert r.code == 0, r.err
+    res = json.loads(r.out)
     data = np.array([[float(v) for v in line.split(",")] for line in path.read_text().splitlines()
                      if line and line[0].isdigit()])  # fmt: skip
     g = GasSpring()  # the defaults: p0 = 24860 Pa, closed geometry; R, a, L from the file equal them
@@ -65,11 +67,12 @@ def test_compare_options_override_the_files_parameters(repo, tmp_path, capsys):
      ("# wavecat-parameters: p0=abc", "p0 = 'abc' is not a finite number"),
      ("# wavecat-parameters: p0=nan", "p0 = 'nan' is not a finite number")],
 )  # fmt: skip
-def test_a_bad_parameters_line_exits_2_with_the_line(tmp_path, capsys, line, says):
+def test_a_bad_parameters_line_exits_2_with_the_line(tmp_path, cli, line, says):
     f = tmp_path / "test.csv"
     f.write_text(f"{line}\ncompression [mm],force [N]\n1,2\n")
-    assert main(["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err
+    r = cli(*["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)])
+    err = r.err
+    assert r.code == 2, err
     assert "test.csv:1:" in err and says in err
 
 
@@ -86,15 +89,25 @@ def test_a_bad_parameters_line_exits_2_with_the_line(tmp_path, capsys, line, say
         ("compression [mm],force [N]\n1,2\n# caf\xe9\n", "test.csv:3: is not UTF-8 text (byte 0xe9)"),
     ],
 )
-def test_malformed_compression_files_exit_2_with_the_line(tmp_path, capsys, text, where):
+def test_malformed_compression_files_exit_2_with_the_line(tmp_path, cli, text, where):
     f = tmp_path / "test.csv"
     f.write_bytes(text.encode("latin-1"))
-    assert main(["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err
+    r = cli(*["pontoon", "compare", "--measured", str(f), "--out", str(tmp_path)])
+    err = r.err
+    assert r.code == 2, err
     assert err.count("\n") == 1 and where in err, err
 
 
-def test_bad_dimensions_exit_2(capsys):
-    assert main(["pontoon", "curves", "--a", "0.6"]) == 2
-    assert "a = 0.6 m is invalid" in capsys.readouterr().err
-    assert main(["pontoon", "curves", "--geometry", "round"]) == 2
+def test_bad_dimensions_exit_2(cli):
+    r = cli("pontoon", "curves", "--a", "0.6")
+    assert r.code == 2 and "a = 0.6 m is invalid" in r.err, r.err
+    r = cli("pontoon", "curves", "--geometry", "round")
+    assert r.code == 2 and "--geometry round: must be one of closed, paper" in r.err, r.err
+
+
+def test_cli_lag_study_bad_options_exit_2(cli, tmp_path):
+    r = cli("pontoon", "lag-study", "--conductances", "-1", "--out", tmp_path)
+    assert r.code == 2 and "--conductances -1: must be a number in (0, inf) [m3/(s.Pa)]" in r.err, r.err
+    r = cli("pontoon", "lag-study", "--mode", "rubber", "--out", tmp_path)
+    assert r.code == 2 and "--mode rubber: must be one of gas, linear" in r.err, r.err
+    assert not any(tmp_path.iterdir())

@@ -278,52 +278,12 @@ def test_the_packed_fmu_runs_in_a_c_host_under_env_i(packed_dir, systems_dir, tm
         assert np.array_equal(np.loadtxt(tmp_path / f"c{i}.csv", delimiter=",", ndmin=2), ours)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "wavecat.orchestrator", *args], capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-
-
-@pytest.mark.parametrize(
-    "args, says",
-    [
-        (["semi_active", "-o", "{tmp}/X.zip"], "--output"),
-        (["semi_active", "-o", "{tmp}/X.fmu", "--name", "1bad"], "--name 1bad: must be a C identifier"),
-        (["semi_active", "-o", "{tmp}/X.fmu", "--schedule", "gauss"], "--schedule gauss"),
-        (["{tmp}/missing.ssd", "-o", "{tmp}/X.fmu"], "does not exist"),
-    ],
-)
-def test_pack_command_rejects_bad_input_in_one_line(tmp_path, args, says):
-    proc = _cli("pack", *(a.format(tmp=tmp_path) for a in args))
-    assert proc.returncode == 2 and says in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert not list(tmp_path.iterdir())
-
-
-def test_pack_command_packs_an_ssp_archive_with_its_schedule(systems_dir, tmp_path):
-    from fmpy.validation import validate_fmu
-
-    from wavecat.orchestrator.cosim.ssp import export_ssp
-
-    archive = export_ssp(systems_dir / "passive.ssd", tmp_path / "in" / "passive.ssp")  # the .ssd form: make fmus
-    target = tmp_path / "out" / "Loop.fmu"
-    target.parent.mkdir()
-    proc = _cli("pack", str(archive), "-o", str(target), "--schedule", "jacobi")
-    assert proc.returncode == 0 and "wrote" in proc.stdout, proc.stderr
-    md = read_model_description(str(target))
-    assert md.coSimulation.modelIdentifier == "Loop" and validate_fmu(str(target)) == []
-    assert {v.name: v.start for v in md.modelVariables}["schedule"] == "jacobi"
-    assert [p.name for p in target.parent.iterdir()] == ["Loop.fmu"]  # nothing else written
-    ours = simulate_fmu(str(target), stop_time=0.5, output_interval=0.01)
-    ref = simulate_system(read_system(systems_dir / "passive.ssd"), stop_time=0.5, output_interval=0.01,
-                          schedule="jacobi").data  # fmt: skip
-    assert np.abs(ours["vessel.zs"] - ref["vessel.zs"]).max() <= 1e-12
-
-
-def test_a_member_with_integer_outputs_and_a_non_finite_output(counter_fmu, tmp_path):
+def test_a_member_with_integer_outputs_and_a_non_finite_output(cli, counter_fmu, tmp_path):
     """Any system: the test counter FMU (an Integer output; y = NaN from t = 0.5 s), packed alone."""
     ssd = write_ssd(tmp_path / "counting.ssd", "counting", [("counter", str(counter_fmu), 0.1, {})], [], 0.1, 1.0)
     target = tmp_path / "Counting.fmu"
-    proc = _cli("pack", str(ssd), "-o", str(target))
-    assert proc.returncode == 0, proc.stderr
+    r = cli("pack", ssd, "-o", target, process=True)
+    assert r.code == 0, r.err
     s = _Slave(target, tmp_path)
     md = s.md
     assert {v.name: v.type for v in md.modelVariables if v.causality == "output"} == {

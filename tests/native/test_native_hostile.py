@@ -20,7 +20,8 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, compile_c_host, load_fmu
 
-from wavecat.orchestrator.build.fmu_build import NATIVE_SOURCES, SANITIZE, build_host, sanitized_fmu, sanitizer_env
+from wavecat.orchestrator.build.fmu_build import sanitized_fmu
+from wavecat.orchestrator.build.native import NATIVE_SOURCES, SANITIZE, build_host, sanitizer_env
 from wavecat.orchestrator.build.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
@@ -233,7 +234,8 @@ def test_the_c_helpers(tmp_path):
     assert int(re.search(r"checks (\d+)", proc.stdout).group(1)) > 100
 
 
-# -- the bounded part of make fuzz's sanitized run, in make test -----------------------------------------
+# -- the bounded part of make fuzz's sanitized run, in make test-long ------------------------------------
+@pytest.mark.slow
 def test_a_bounded_fuzz_under_sanitizers(fmu_dir, tmp_path):
     """The layer built under AddressSanitizer and UndefinedBehaviorSanitizer, in a sanitized C host:
     two FMUs from two threads at once, a logger re-entering 3 deep, and 20 random call sequences
@@ -243,7 +245,7 @@ def test_a_bounded_fuzz_under_sanitizers(fmu_dir, tmp_path):
 
     from fuzz_harness import Server, classify, sequence_trial
 
-    from wavecat.orchestrator.build.fmu_build import build_native
+    from wavecat.orchestrator.build.native import build_native
 
     native = build_native(tmp_path / "native", sanitize=True)
     fmus = {n: load_fmu(sanitized_fmu(fmu_dir / f"{n}.fmu", tmp_path / "s" / f"{n}.fmu", native), tmp_path / n)

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, Server, classify, compile_c_host, load_fmu, sequence_trial
 
-from wavecat.orchestrator.build.fmu_build import build_host
+from wavecat.orchestrator.build.native import build_host
 from wavecat.orchestrator.build.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
@@ -164,6 +164,7 @@ def test_a_killed_worker_in_a_python_host(extracted):
     assert "x: fmi2DoStep: the worker process" in proc.stdout and "killed by signal 9" in proc.stdout
 
 
+@pytest.mark.slow
 def test_many_instances_alive_and_cycles_without_growth(stress, extracted):
     """MANY instances alive at once, each in its worker, and CYCLES instantiate/free cycles: every
     call fmi2OK and the host's resident memory after the cycles within 4 kB per cycle of before

@@ -1,4 +1,4 @@
-"""`make bench` works and its comparisons are of equal results."""
+"""`make bench` works, its comparisons are of equal results, and its report shows what it measured."""
 
 import json
 
@@ -11,14 +11,20 @@ def test_bench_quick_writes_json_and_markdown(tmp_path, capsys):
     report = json.loads((tmp_path / "bench.json").read_text())
     r = report["results"]
     assert r["zoh_recursion"]["max_abs_difference"] < 1e-12  # the two recursions compute the same states
-    assert r["analyze"]["seconds_per_evaluation"] > 0
-    assert "block-vectorised" in (tmp_path / "bench.md").read_text()
+    md = (tmp_path / "bench.md").read_text()
+    # the table is the JSON's: each figure appears as measured, not a stale or default text
+    assert f"{1e3 * r['analyze']['seconds_per_evaluation']:.3f} ms" in md
+    assert f"{r['zoh_recursion']['block_us_per_step']:.3f} µs/step" in md
+    assert f"**{r['zoh_recursion']['speedup_block_vs_naive']:.1f}×**" in md
 
 
 def test_bench_fmu_costs_against_the_null_fmu(fmu_dir, tmp_path):
-    from wavecat.orchestrator.studies.bench import fmu_costs
+    from wavecat.orchestrator.studies.bench_engine import fmu_costs
 
-    costs = fmu_costs(fmu_dir, n=50, reps=1)
+    before = sorted(p.name for p in fmu_dir.iterdir())
+    costs = fmu_costs(fmu_dir, n=50, reps=1, work=tmp_path)
     assert set(costs) == {"NullSlave", *FMUS}  # every FMU of the registry
-    assert costs["NullSlave"]["ratio_to_null"] == 1.0
-    assert all(v["doStep_us"] > 0 and v["set_doStep_get_us"] > 0 for v in costs.values())
+    assert sorted(p.name for p in fmu_dir.iterdir()) == before  # the do-nothing FMU went to its own folder
+    assert (tmp_path / "NullSlave.fmu").is_file()
+    # every real FMU does work (numpy, the model's equations) that the do-nothing FMU does not
+    assert all(v["ratio_to_null"] > 1.0 for name, v in costs.items() if name != "NullSlave"), costs

@@ -1,11 +1,7 @@
 """Where the commands find the FMUs (orchestrator/build/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
 build/fmus, or an installed package's cache (built there on first use: tests/orchestrator/test_install.py)."""
 
-import os
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -58,24 +54,3 @@ def test_the_cache_follows_wavecat_cache_and_the_user_cache_folder(tmp_path, mon
     monkeypatch.delenv("WAVECAT_CACHE")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert fmu_home.cache_dir() == tmp_path / "xdg" / "wavecat"
-
-
-def test_cli_fmus_version_and_verbose_after_the_subcommand(fmu_dir, tmp_path):
-    run = [sys.executable, "-m", "wavecat.orchestrator.cli"]
-    env = {**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)}
-    where = subprocess.run([*run, "fmus"], capture_output=True, text=True, env=env, cwd=tmp_path)
-    assert where.returncode == 0 and Path(where.stdout.strip()) == fmu_dir, where.stderr
-    import wavecat
-
-    version = subprocess.run([*run, "--version"], capture_output=True, text=True, cwd=tmp_path)
-    assert version.returncode == 0 and version.stdout.startswith(f"wavecat {wavecat.__version__} (Python ")
-    sim = [*run, "simulate", "semi_active", "--stop-time", "0.01", "--out", "o"]
-    quiet = subprocess.run(sim, capture_output=True, text=True, cwd=tmp_path, env=env)
-    loud = subprocess.run([*sim, "-vv"], capture_output=True, text=True, cwd=tmp_path, env=env)
-    assert quiet.returncode == loud.returncode == 0, loud.stderr
-    assert "controller: K =" not in quiet.stderr and "controller: K =" in loud.stderr  # -vv after it: FMU logging
-    empty = tmp_path / "empty"
-    empty.mkdir()
-    missing = subprocess.run([*run, "fmus"], capture_output=True, text=True, cwd=tmp_path,
-                             env={**env, "WAVECAT_FMU_DIR": str(empty)})  # fmt: skip
-    assert missing.returncode == 1 and missing.stderr.count("\n") == 1 and "has no WaveSource.fmu" in missing.stderr

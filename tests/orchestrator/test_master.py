@@ -65,6 +65,7 @@ def test_exact_coupling_bias_of_the_cosimulated_loop():
     assert np.all(np.abs(lqr) <= np.abs(held_lqr) + 1e-4)
 
 
+@pytest.mark.slow
 def test_long_cosimulation_matches_the_exact_discrete_statistics(systems_dir):
     sc = PRESETS["paper-as-printed"]
     r = simulate_system(read_system(systems_dir / "semi_active_single_rate.ssd"), stop_time=305.0)
@@ -186,49 +187,32 @@ def test_long_single_rate_cosimulation_within_2_percent_of_lyapunov(long_runs, s
     assert np.all(np.abs(got / exact - 1) < 4 * se), (got / exact - 1, se)
 
 
-@pytest.fixture
-def python_loop(monkeypatch):
-    """Run the master's Python loop instead of the C kernel."""
-    from wavecat.orchestrator.cosim import stepper as native
-
-    monkeypatch.setenv("WAVECAT_NATIVE", "0")
-    native.stepper.cache_clear()
-    yield
-    native.stepper.cache_clear()
-
-
 @pytest.mark.parametrize("schedule", ["zero-delay", "jacobi"])
 @pytest.mark.parametrize("system", ["passive", "semi_active", "semi_active_single_rate"])
-def test_native_kernel_is_bit_identical_to_the_python_loop(systems_dir, system, schedule, monkeypatch):
-    from wavecat.orchestrator.cosim import stepper as native
+def test_native_kernel_is_bit_identical_to_the_python_loop(systems_dir, system, schedule):
+    """The C kernel and the Python loop, and the recorder sharing the kernel's values or fetching its own."""
+    from wavecat.orchestrator.cosim import Simulation
 
-    assert native.stepper() is not None  # gcc is on every machine that builds the FMUs
     s = read_system(systems_dir / f"{system}.ssd")
-    fast = simulate_system(s, stop_time=1.0, schedule=schedule).data
-    monkeypatch.setenv("WAVECAT_NATIVE", "0")
-    native.stepper.cache_clear()
-    try:
-        slow = simulate_system(s, stop_time=1.0, schedule=schedule).data
-    finally:
-        native.stepper.cache_clear()
+    fast = simulate_system(s, stop_time=1.0, schedule=schedule, kernel="c").data  # gcc builds the FMUs: it is there
+    slow = simulate_system(s, stop_time=1.0, schedule=schedule, kernel="python").data
+    with Simulation(s, schedule=schedule, share=False, kernel="c") as sim:
+        fetched = sim.run(stop_time=1.0, output_interval=0.002).data
     assert all(np.array_equal(fast[n], slow[n]) for n in fast.dtype.names)
+    assert all(np.array_equal(fast[n][::2], fetched[n]) for n in fast.dtype.names)
 
 
-def test_non_finite_output_in_the_python_loop(fmu_dir, counter_fmu, tmp_path, python_loop):
+def test_non_finite_output_in_the_python_loop(fmu_dir, counter_fmu, tmp_path):
     comps = [("count", str(counter_fmu), 0.001, {}), ("pontoon", f"{fmu_dir}/PontoonGasSpring.fmu", 0.001, {})]
     path = write_ssd(tmp_path / "nan.ssd", "nan", comps, [("count", "y", "pontoon", "w")], 0.001, 1.0)
-    r = simulate_system(read_system(path), record=["count.y", "pontoon.F"])
+    r = simulate_system(read_system(path), record=["count.y", "pontoon.F"], kernel="python")
     assert r.error == "count at t = 0.5 s: output y = nan is not finite" and len(r.data) == 500
 
 
 @pytest.mark.parametrize("kernel", ["native", "python loop"])
-def test_a_watch_stops_the_run_and_the_fmus_stay_for_the_next(systems_dir, kernel, monkeypatch):
-    from wavecat.orchestrator.cosim import stepper as native
+def test_a_watch_stops_the_run_and_the_fmus_stay_for_the_next(systems_dir, kernel):
     from wavecat.orchestrator.cosim.master import WATCH_STEPS, Simulation
 
-    if kernel == "python loop":
-        monkeypatch.setenv("WAVECAT_NATIVE", "0")
-    native.stepper.cache_clear()
     seen: list[float] = []
 
     def watch(rows):
@@ -236,13 +220,10 @@ def test_a_watch_stops_the_run_and_the_fmus_stay_for_the_next(systems_dir, kerne
         return "enough" if rows[-1, 0] >= 0.5 else None
 
     system = read_system(systems_dir / "semi_active.ssd")
-    try:
-        with Simulation(system) as sim:
-            stopped = sim.run(stop_time=2.0, watch=watch)
-            after = sim.run(stop_time=1.0)
-            reference = simulate_system(system, stop_time=1.0).data
-    finally:
-        native.stepper.cache_clear()
+    with Simulation(system, kernel="c" if kernel == "native" else "python") as sim:
+        stopped = sim.run(stop_time=2.0, watch=watch)
+        after = sim.run(stop_time=1.0)
+        reference = simulate_system(system, stop_time=1.0).data
     base = system.base_step
     assert stopped.error == "semi_active at t = 0.6 s: enough"  # the first watch call at or after 0.5 s
     assert len(stopped.data) == round(0.6 / base) + 1 and stopped.steps < round(2.0 / base)

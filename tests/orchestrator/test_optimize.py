@@ -3,12 +3,8 @@
 import dataclasses
 import json
 import math
-import os
 import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +19,8 @@ from wavecat.orchestrator.studies.optimize_report import write_report
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop
 from wavecat.waves import WaveGenerator
+
+from fmu_util import all_gone
 
 PAPER_E = (951632.4648260964, 6.581172322675923, 15.251)
 OTHER_E = (2000.0, 50000.0, 40.0)
@@ -215,107 +213,6 @@ def test_report_files(settings, reference_run):
     assert "| cabin acceleration" in paths["markdown"].read_text()
 
 
-def _cli(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args], capture_output=True,
-                          text=True, **kw)  # fmt: skip
-
-
-CLI_RUN = ["--population", "8", "--elite", "1", "--generations", "3", "--space", "log10", "--stop-time", "20",
-           "--transient", "1", "--no-figures", "--seed", "2"]  # fmt: skip
-
-
-def _wait_for_generation(proc, ck, g, limit=120.0):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < limit:
-        if ck.is_file():
-            try:
-                if json.loads(ck.read_text())["state"]["generation"] >= g:
-                    return
-            except (ValueError, KeyError):
-                pass  # being replaced
-        assert proc.poll() is None, proc.stderr.read()
-        time.sleep(0.01)
-    raise AssertionError("no checkpoint")
-
-
-@pytest.mark.parametrize("how", ["kill", "ctrl-c"])
-def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(systems_dir, tmp_path, how):
-    args = [*CLI_RUN, "--systems", str(systems_dir)]
-    full = _cli(*args, "--out", str(tmp_path / "full"), "--json")
-    assert full.returncode == 0, full.stderr
-    out = tmp_path / "run"
-    killed_tmp = tmp_path / "tmp"  # a SIGKILLed process cannot remove its FMU extractions: keep them in here
-    killed_tmp.mkdir()
-    proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args, "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "TMPDIR": str(killed_tmp)})  # fmt: skip
-    _wait_for_generation(proc, out / "checkpoint.json", 1)
-    assert proc.poll() is None  # still running: the run is really cut short
-    proc.send_signal(signal.SIGKILL if how == "kill" else signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    if how == "kill":
-        assert proc.returncode == -signal.SIGKILL
-    else:
-        assert proc.returncode == 130, err
-        assert f"--resume {out}" in err
-    gen = json.loads((out / "checkpoint.json").read_text())["state"]["generation"]
-    assert 1 <= gen < 3
-    resumed = _cli("--resume", str(out), "--json", "--no-figures")
-    assert resumed.returncode == 0, resumed.stderr
-    a, b = json.loads(full.stdout), json.loads(resumed.stdout)
-    assert a["best"] == b["best"] and a["fitness"] == b["fitness"] and a["evaluations"] == b["evaluations"] == 8 + 3 * 7
-    assert set(a) == {"best", "fitness", "reduction_pct", "evaluations", "seconds"}
-    assert set(a["reduction_pct"]) == {"acc", "travel", "pontoon"} and set(a["best"]) == {"e1", "e2", "e3"}
-
-
-@pytest.mark.parametrize(
-    "args, text",
-    [
-        (["--population", "1"], "--population 1: must be in [2, 100000]"),
-        (["--population", "10", "--elite", "10"], "--elite 10: must be in [0, population_size - 1 = 9]"),
-        (["--bounds", "10", "1"], "--bounds 10 1: must be 0 <= LO < HI"),
-        (["--workers", "0"], "--workers 0: must be an integer in [1, 1024]"),
-        (["--space", "log"], "--space log: must be one of linear, log10"),
-        (["--stop-time", "1", "--transient", "2"], "--transient 2: must be in [0, stop_time = 1.0 s)"),
-        (
-            ["--base-step", "0.004", "--controller-step", "0.01"],
-            "--controller-step 0.01: must be a positive integer multiple of",
-        ),
-    ],
-)
-def test_cli_bad_options_exit_2_with_one_line(tmp_path, args, text):
-    r = _cli(*args, "--fitness", "analytic", "--out", str(tmp_path / "x"), "--no-progress")
-    assert r.returncode == 2, r.stderr
-    assert r.stderr.count("\n") == 1 and text in r.stderr, r.stderr
-
-
-def test_cli_resume_of_nothing_exits_2(tmp_path):
-    r = _cli("--resume", str(tmp_path / "nothing"))
-    assert r.returncode == 2 and "holds no run to resume" in r.stderr
-
-
-def test_cli_analytic_run_json_and_files(tmp_path):
-    r = _cli("--fitness", "analytic", "--generations", "3", "--out", str(tmp_path), "--json", "--no-figures")
-    assert r.returncode == 0, r.stderr
-    s = json.loads(r.stdout)
-    assert s["evaluations"] == 100 + 3 * 90 and math.isfinite(s["fitness"])
-    for name in ("optimize.json", "optimize.md", "figure15.png", "generations.csv", "evaluations.csv", "config.json"):
-        assert (tmp_path / name).is_file(), name
-    # feasible_fraction counts the whole population, as mean_feasible does: both agree in every generation
-    import csv
-
-    rows = list(csv.DictReader((tmp_path / "generations.csv").open()))
-    assert len(rows) == 4
-    for row in rows:
-        fraction, mean = float(row["feasible_fraction"]), float(row["mean_feasible"] or "nan")
-        assert 0.0 <= fraction <= 1.0 and (fraction > 0) == math.isfinite(mean), row
-    # an analytic run is seconds of work: the same command again replaces it, with the same result
-    again = _cli("--fitness", "analytic", "--generations", "3", "--out", str(tmp_path), "--json", "--no-figures")
-    assert again.returncode == 0, again.stderr
-    assert json.loads(again.stdout) == {**s, "seconds": json.loads(again.stdout)["seconds"]}
-    assert len(list(csv.DictReader((tmp_path / "generations.csv").open()))) == 4
-
-
 def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(settings):
     import dataclasses
 
@@ -329,42 +226,6 @@ def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(se
     assert back.cosim == s
     with pytest.raises(ValueError, match="override"):
         CosimSettings(overrides=(("ship", "x", 1),))
-
-
-def test_workers_end_when_their_parent_is_killed(systems_dir, tmp_path):
-    """Item 18: SIGKILL of the GA parent; its workers must not keep running (and holding its stdout)."""
-    out = tmp_path / "run"
-    args = [*CLI_RUN, "--generations", "20", "--systems", str(systems_dir), "--workers", "2", "--out", str(out)]
-    killed_tmp = tmp_path / "tmp"  # a SIGKILLed process cannot remove its FMU extractions: keep them in here
-    killed_tmp.mkdir()
-    proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator.cli", "optimize", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "TMPDIR": str(killed_tmp)})  # fmt: skip
-    _wait_for_generation(proc, out / "checkpoint.json", 1)
-    children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
-    assert children, "the run should have worker processes"
-    proc.send_signal(signal.SIGKILL)
-    started = time.monotonic()
-    proc.communicate(timeout=30)  # returns only when no process holds the pipes any more
-    assert time.monotonic() - started < 30
-    assert _all_gone(children, within=10), "workers outlived their parent"
-
-
-def _all_gone(pids: list[str], within: float) -> bool:
-    """No process of `pids` runs any more, waiting up to `within` seconds."""
-    deadline = time.monotonic() + within
-    while [p for p in pids if _running(p)]:
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.05)
-    return True
-
-
-def _running(pid: str) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
-    except OSError:
-        return False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -400,7 +261,7 @@ def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_sto
         ex.close()
     assert time.perf_counter() - started < 15.0  # neither the batch nor the close waited for the workers
     pids = [str(p.pid) for p in procs]  # not is_alive(): the pool's manager thread reaps a broken pool's workers
-    assert len(pids) == 2 and _all_gone(pids, within=5), "the stuck workers outlived the run"
+    assert len(pids) == 2 and all_gone(pids, within=5), "the stuck workers outlived the run"
 
 
 def test_the_stored_ga_optima_beat_the_papers_weights_in_the_gas_own_fitness(systems_dir):

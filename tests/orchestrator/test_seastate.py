@@ -1,10 +1,7 @@
 """Sea states in co-simulation: the WaveSource and ComfortMeter FMUs against the library they wrap, study, CLI."""
 
 import csv
-import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -61,7 +58,7 @@ def test_study_rows_are_the_indicators_of_their_runs(study):
         d = study.runs[label].data
         keep = d["time"] >= study.transient
         assert r.rms.acc == pytest.approx(math.sqrt(np.mean(d["vessel.zs_ddot"][keep] ** 2)), rel=1e-14)
-        up = (d["vessel.zu"] - d["wave.w"])[keep] > indicators.static_deflection(PRESETS["paper-as-printed"].vessel)
+        up = (d["vessel.zu"] - d["wave.w"])[keep] > (13.5 + 36.0) * 9.80665 / 16000.0  # (ms + mu) g / kp
         assert r.air.fraction == pytest.approx(np.mean(up))
         assert r.air.events == int(up[0]) + int(np.sum(up[1:] & ~up[:-1]))
         assert r.comfort.duration == pytest.approx(np.count_nonzero(keep) * 0.001 * math.sqrt(study.sea.scale))
@@ -89,41 +86,6 @@ def test_the_controlled_runs_differ_only_by_the_weights(study):
     a, b = study.runs["LQR, paper's e"].data, study.runs["LQR, GA optimum"].data
     assert np.array_equal(a["wave.w"], b["wave.w"])  # the same sea for every suspension
     assert not np.allclose(a["controller.U_cmd"], b["controller.U_cmd"])
-
-
-def test_cli_seastate_json_files_and_bad_options(systems_dir, tmp_path):
-    cmd = [sys.executable, "-m", "wavecat.orchestrator", "seastate"]
-    r = subprocess.run([*cmd, "--state", "3", "--heading", "following", "--speed-kn", "20", "--stop-time", "6",
-                        "--transient", "1", "--systems", str(systems_dir), "--out", str(tmp_path), "--json"],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
-    assert out["sea_state"] == 3 and out["full_scale"]["heading_deg"] == 0.0 and len(out["rows"]) == 3
-    assert out["model_scale"]["Hs_m"] == pytest.approx(0.88 / 5) and out["full_scale"]["speed_kn"] == pytest.approx(20)
-    for key in ("json", "csv", "md", "spectrum", "weighted", "msdv"):
-        assert (tmp_path / out["files"][key].split("/")[-1]).stat().st_size > 0, key
-
-
-BAD = [
-    (["--state", "7"], "--state: 7: must be one of 2 (smooth), 3 (slight), 4 (moderate), 5 (rough), 6 (very rough)"),
-    (["--heading", "sideways"], "--heading"),
-    (["--speed-kn", "-3"], "--speed-kn -3"),
-    (["--scale", "0"], "--scale 0"),
-    (["--transient", "5", "--stop-time", "4"], "--transient 5: must be in [0, stop_time = 4.0 s)"),
-]
-
-
-@pytest.mark.parametrize("bad, text", BAD)
-def test_cli_seastate_bad_options_exit_2_with_one_line(bad, text, capsys, tmp_path):
-    from wavecat.orchestrator.cli import main
-
-    try:
-        code = main(["seastate", *bad, "--out", str(tmp_path)])
-    except SystemExit as exc:  # argparse's own check of --heading
-        code = exc.code
-    err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1 and text in err, err
-    assert not any(tmp_path.iterdir())  # nothing written
 
 
 def test_encounter_spectrum_of_the_study_sea_holds_its_variance():
@@ -154,31 +116,13 @@ def test_cosim_fitness_with_a_comfort_objective_in_a_sea_state(systems_dir):
         values = loops.start_values(sc, controlled, seed=1, sea=sea)
         assert values["wave"]["wave_model"] == "spectral" and values["wave"]["Hs"] == 0.88
         d = simulate_system(loops.system(controlled), stop_time=6.0, start_values=values).data
-        msdv.append(indicators.comfort(d["vessel.zs_ddot"], 0.005, transient=1.0, time_scale=math.sqrt(5.0)).msdv)
+        # MSDV = sqrt(integral of a_wf^2 dt) at full scale (ISO 2631-1 eq 7): the standard's Wf filter
+        # (tested against its tables) on the recorded acceleration, summed here by hand
+        h = 0.005 * math.sqrt(5.0)  # the Froude-scaled step
+        a_wf = weighting("Wf").apply(d["vessel.zs_ddot"], h)
+        msdv.append(math.sqrt(np.sum(a_wf[d["time"] >= 1.0] ** 2) * h))
     assert ev.fitness.objective == pytest.approx(msdv[1] / msdv[0], rel=1e-12)
     assert fit.baseline.measure == pytest.approx(msdv[0], rel=1e-12)
-
-
-def test_make_runs_table_goes_between_the_readme_markers(systems_dir, tmp_path):
-    from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END, replace_block
-
-    text = f"# x\n\n{README_BEGIN}\nold table\n{README_END}\n\nafter\n"
-    assert replace_block(text, "new\n") == f"# x\n\n{README_BEGIN}\nnew\n{README_END}\n\nafter\n"
-    with pytest.raises(ValueError, match="missing or out of order"):
-        replace_block(f"{README_END}\n{README_BEGIN}", "t")
-    readme = tmp_path / "README.md"
-    readme.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "seastate", "--state", "2", "3", "--stop-time",
-                        "3", "--transient", "1", "--systems", str(systems_dir), "--out", str(tmp_path), "--readme",
-                        str(readme)], capture_output=True, text=True, timeout=300)  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    body = readme.read_text()
-    assert "old table" not in body and body.endswith(f"{README_END}\n\nafter\n")
-    rows = [line for line in body.splitlines() if line.startswith("| 2 (") or line.startswith("| 3 (")]
-    assert len(rows) == 6 and (tmp_path / "seastates.md").read_text().strip() in body
-    r = subprocess.run([sys.executable, "-m", "wavecat.orchestrator", "seastate", "--readme", str(tmp_path / "no.md"),
-                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=60)  # fmt: skip
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--readme" in r.stderr
 
 
 def test_compare_in_a_sea_state_reports_the_time_in_the_air(systems_dir):
@@ -189,10 +133,13 @@ def test_compare_in_a_sea_state_reports_the_time_in_the_air(systems_dir):
     cmp = compare_systems(loops=LoopPair.read(systems_dir), stop_time=4.0, transient=1.0, sea=sea, seed=4)
     d = cmp.runs["passive"].data
     assert np.allclose(d["wave.w"], sea.record(4).at(d["time"]), rtol=0, atol=1e-12)
+    static = (13.5 + 36.0) * 9.80665 / 16000.0  # Table 1: the pontoon's static deflection (ms + mu) g / kp
+    flights = 0
     for key, run in cmp.runs.items():
         s = run.data
-        keep = s["time"] >= 1.0
-        want = indicators.air_time((s["vessel.zu"] - s["wave.w"])[keep], indicators.static_deflection(
-            PRESETS["paper-as-printed"].vessel))  # fmt: skip
-        assert cmp.air[key] == want
-    assert cmp.as_dict()["sea"]["model"] == "spectral" and cmp.as_dict()["air"]["controlled"]["events"] >= 0
+        up = (s["vessel.zu"] - s["wave.w"])[s["time"] >= 1.0] > static  # the spring would be in tension
+        take_offs = int(up[0]) + int(np.sum(up[1:] & ~up[:-1]))  # counted by hand: each rise into the air
+        assert cmp.air[key].fraction == pytest.approx(np.mean(up), abs=1e-15) and cmp.air[key].events == take_offs
+        flights += take_offs
+        assert cmp.as_dict()["air"][key]["events"] == take_offs
+    assert cmp.as_dict()["sea"]["model"] == "spectral" and flights > 0  # sea state 3 lifts this small pontoon

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 import zipfile
 
@@ -81,56 +79,3 @@ def test_the_archive_runs_in_libcosim_and_ecos_as_the_loose_ssd(archives, system
     packed = run_in_subprocess(engine, archives["semi_active"], 1.0, cols)
     for col in cols:
         assert np.array_equal(loose[col], packed[col], equal_nan=True), col
-
-
-def test_cli_export_of_a_shipped_name_and_its_errors(tmp_path, fmu_dir):
-    target = tmp_path / "out" / "sa.ssp"
-    run = [sys.executable, "-m", "wavecat.orchestrator.cli", "export"]
-    proc = subprocess.run([*run, "semi_active", "-o", str(target)], capture_output=True, text=True, cwd=tmp_path)
-    assert proc.returncode == 0 and "SSP 1.0 schema: valid" in proc.stdout, proc.stderr
-    assert schema_problems(target) == [] and read_system(target).name == "semi_active"
-    for argv, needle in (
-        (["nowhere.ssd"], "does not exist"),
-        (["semi_active", "-o", "x.zip"], "--output x.zip: must be a file name"),
-    ):
-        proc = subprocess.run([*run, *argv], capture_output=True, text=True, cwd=tmp_path)
-        assert proc.returncode == 2 and needle in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # nothing else written
-
-
-def test_the_omsimulator_flavour(systems_dir, tmp_path):
-    """`wavecat export --for omsimulator`: SSP 1.0 still; the system carries OMSimulator's own
-    annotation (a fixed-step master at the base step) and no component carries annotations (its
-    reader refuses them); read back, every component steps at the base step, and the run equals the
-    shipped single-rate system's bit for bit."""
-    target = tmp_path / "om.ssp"
-    cmd = [
-        sys.executable,
-        "-m",
-        "wavecat.orchestrator",
-        "export",
-        "semi_active",
-        "--for",
-        "omsimulator",
-        "-o",
-        str(target),
-    ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
-    assert proc.returncode == 0 and "runs single-rate, every component at the base step 0.001 s" in proc.stdout, (
-        proc.stdout + proc.stderr)  # fmt: skip
-    assert schema_problems(target) == []
-    with zipfile.ZipFile(target) as z:
-        root = ET.fromstring(z.read("SystemStructure.ssd"))
-    oms = "{https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd}"
-    master = root.find(f"ssd:System/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']/{oms}Annotations/"
-                       f"{oms}SimulationInformation/{oms}FixedStepMaster", NS)  # fmt: skip
-    assert master is not None and float(master.get("stepSize")) == 0.001
-    assert all(
-        c.find("ssd:Annotations", NS) is None for c in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS)
-    )
-    system = read_system(target)
-    assert {c.step for c in system.components.values()} == {system.base_step}
-    single = simulate_system(read_system(systems_dir / "semi_active_single_rate.ssd"), stop_time=2.0)
-    mine = simulate_system(system, stop_time=2.0)
-    assert mine.error is None and single.error is None
-    assert all(np.array_equal(mine.data[k], single.data[k]) for k in single.data.dtype.names), "not bit for bit"

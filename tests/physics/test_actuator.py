@@ -109,14 +109,6 @@ def test_lag_study_ideal_row_equals_the_ideal_cosimulation_and_slow_valves_lose(
     assert all(p.stat().st_size > 0 for p in paths.values())
 
 
-def test_cli_lag_study_bad_options_exit_2(capsys):
-    from wavecat.orchestrator.cli import main
-
-    assert main(["pontoon", "lag-study", "--conductances", "-1"]) == 2
-    assert "--conductances -1: must be a number in (0, inf) [m3/(s.Pa)]" in capsys.readouterr().err
-    assert main(["pontoon", "lag-study", "--mode", "rubber"]) == 2
-
-
 def test_actuated_pontoon_composes_the_pontoon_and_its_actuator():
     """wavecat.pontoon.ActuatedPontoon, the physics behind the PontoonGasSpring FMU, by hand."""
     from wavecat.pontoon import ActuatedPontoon

@@ -1,0 +1,54 @@
+"""`wavecat seastate` on the command line: JSON and files, bad options, the README's table between its markers."""
+
+import json
+
+import pytest
+
+
+def test_cli_seastate_json_files_and_bad_options(cli, systems_dir, tmp_path):
+    r = cli("seastate", "--state", "3", "--heading", "following", "--speed-kn", "20", "--stop-time", "6",
+            "--transient", "1", "--systems", systems_dir, "--out", tmp_path, "--json")  # fmt: skip
+    assert r.code == 0, r.err
+    out = json.loads(r.out)
+    assert out["sea_state"] == 3 and out["full_scale"]["heading_deg"] == 0.0 and len(out["rows"]) == 3
+    assert out["model_scale"]["Hs_m"] == pytest.approx(0.88 / 5) and out["full_scale"]["speed_kn"] == pytest.approx(20)
+    for key in ("json", "csv", "md", "spectrum", "weighted", "msdv"):
+        assert (tmp_path / out["files"][key].split("/")[-1]).stat().st_size > 0, key
+
+
+BAD = [
+    (["--state", "7"], "--state: 7: must be one of 2 (smooth), 3 (slight), 4 (moderate), 5 (rough), 6 (very rough)"),
+    (["--heading", "sideways"], "--heading"),
+    (["--heading", "200"], "--heading 200: must be a number in [0, 180] [deg]"),
+    (["--speed-kn", "-3"], "--speed-kn -3: must be a number in [0, 100] [kn]"),
+    (["--scale", "0"], "--scale 0: must be a number in [0.001, 1000]"),
+    (["--seed", "-1"], "--seed -1: must be an integer in [0, 2147483647]"),
+    (["--transient", "5", "--stop-time", "4"], "--transient 5: must be in [0, stop_time = 4.0 s)"),
+]
+
+
+@pytest.mark.parametrize("bad, text", BAD)
+def test_cli_seastate_bad_options_exit_2_with_one_line(cli, bad, text, tmp_path):
+    r = cli("seastate", *bad, "--out", tmp_path)
+    assert r.code == 2 and r.err.count("\n") == 1 and text in r.err, r.err
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_make_runs_table_goes_between_the_readme_markers(cli, systems_dir, tmp_path):
+    from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END, replace_block
+
+    text = f"# x\n\n{README_BEGIN}\nold table\n{README_END}\n\nafter\n"
+    assert replace_block(text, "new\n") == f"# x\n\n{README_BEGIN}\nnew\n{README_END}\n\nafter\n"
+    with pytest.raises(ValueError, match="missing or out of order"):
+        replace_block(f"{README_END}\n{README_BEGIN}", "t")
+    readme = tmp_path / "README.md"
+    readme.write_text(text)
+    r = cli("seastate", "--state", "2", "3", "--stop-time", "3", "--transient", "1", "--systems", systems_dir,
+            "--out", tmp_path, "--readme", readme)  # fmt: skip
+    assert r.code == 0, r.err
+    body = readme.read_text()
+    assert "old table" not in body and body.endswith(f"{README_END}\n\nafter\n")
+    rows = [line for line in body.splitlines() if line.startswith("| 2 (") or line.startswith("| 3 (")]
+    assert len(rows) == 6 and (tmp_path / "seastates.md").read_text().strip() in body
+    r = cli("seastate", "--readme", tmp_path / "no.md", "--out", tmp_path)
+    assert r.code == 2 and r.err.count("\n") == 1 and "--readme" in r.err
