@@ -15,5 +15,7 @@ resolve their FMUs through `build.fmu_home` (`cosim.ssp.SOURCE_RESOLVERS`).
 from .build.fmu_home import shipped_source as _shipped_source
 from .cosim import SOURCE_RESOLVERS as _SOURCE_RESOLVERS
 
+__all__: list[str] = []  # a namespace of packages (cosim, build, studies) and the command line
+
 if _shipped_source not in _SOURCE_RESOLVERS:
     _SOURCE_RESOLVERS.append(_shipped_source)

@@ -157,3 +157,16 @@ def test_a_forbidden_import_is_caught(tmp_path):
     assert _allowed(ENGINE, "wavecat.exceptions") and _allowed(STUDIES, ENGINE) and not _allowed(BUILD, STUDIES)
     assert not _allowed("wavecat", "wavecat.orchestrator.cosim") and _allowed("wavecat", "wavecat.params")
     assert not _allowed("wavecat.fmus", "wavecat.orchestrator.cosim.master")
+
+
+@pytest.mark.parametrize("module, path, is_package", [m for m in MODULES if m[0].startswith("wavecat.orchestrator")],
+                         ids=[m[0] for m in MODULES if m[0].startswith("wavecat.orchestrator")])  # fmt: skip
+def test_every_orchestrator_module_declares_its_public_names(module, path, is_package):
+    import importlib
+
+    if module.endswith("__main__"):
+        return
+    mod = importlib.import_module(module)
+    assert isinstance(getattr(mod, "__all__", None), list), f"{module} declares no __all__"
+    missing = [n for n in mod.__all__ if not hasattr(mod, n)]
+    assert not missing, f"{module}.__all__ names what it lacks: {missing}"

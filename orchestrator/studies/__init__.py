@@ -7,3 +7,5 @@
 - `regression`: co-simulation regression against tests/regression (needs a source checkout).
 - `report`, `plots`: the tables and figures; `bench`: the speed figures of ``make bench``.
 """
+
+__all__: list[str] = []  # a namespace of modules; each declares its own

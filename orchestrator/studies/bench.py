@@ -25,6 +25,8 @@ from wavecat.waves import WaveGenerator, step_coefficients
 
 from .bench_engine import cosim_speed, fmu_costs, fmu_io, median_seconds, packed_speed, recorder_speed
 
+__all__ = ["fitness_noise", "ga_speed", "main", "run", "to_markdown"]
+
 
 def ga_speed(systems: Path, quick: bool) -> dict:
     """The full GA of Table 2 with analytic fitness, and with co-simulation fitness on 1 and on 2

@@ -16,6 +16,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+__all__ = ["markdown", "process_speed"]
+
 CHILD = """
 import json, sys, time
 from fmpy import extract, read_model_description
@@ -43,6 +45,7 @@ t2 = time.perf_counter()
 s.terminate()
 s.freeInstance()
 import shutil; shutil.rmtree(unzip, ignore_errors=True)
+
 print(json.dumps({"start_s": t1 - t0, "step_us": 1e6 * (t2 - t1) / n}))
 """
 

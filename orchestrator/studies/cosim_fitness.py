@@ -42,6 +42,19 @@ from . import options
 from .compare import indicator_rms
 from .loops import LoopPair
 
+__all__ = [
+    "BACKENDS",
+    "RECORD",
+    "Baseline",
+    "CosimFitness",
+    "CosimSettings",
+    "FitnessSpec",
+    "close_backends",
+    "cosim_baseline",
+    "evaluate_chunk",
+    "one_blas_thread",
+]
+
 BACKENDS = options.OPTIONS["fitness"].valid
 RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]  # every base step
 log = logging.getLogger("wavecat.optimize")

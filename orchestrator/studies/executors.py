@@ -29,6 +29,8 @@ from wavecat.params import InvalidValue
 from ..cosim import RunFailed
 from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk, one_blas_thread
 
+__all__ = ["ANALYTIC_SECONDS", "GRACE", "MAX_WORKERS", "Executor", "Interrupted", "Sigint", "Stuck", "batch_deadline"]
+
 
 class Interrupted(Exception):
     """Ctrl-C during a run: the last checkpoint is kept."""

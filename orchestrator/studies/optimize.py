@@ -42,6 +42,8 @@ from . import options
 from .cosim_fitness import Baseline, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
 from .executors import Executor, Interrupted, Sigint
 
+__all__ = ["METHODS", "OptimizeConfig", "OptimizeResult", "OptimizeRun", "generation_line", "run_optimize"]
+
 log = logging.getLogger("wavecat.optimize")
 
 METHODS = options.OPTIONS["method"].valid
