@@ -42,7 +42,9 @@ class DirectKernel:
         self.in_n = [ctypes.c_size_t(len(i)) for i in plan.inputs]
         self.route = [[(pos, self.out_buf[s][kind], sp) for pos, s, kind, sp in r] for r in plan.routes]
         self.h = [ctypes.c_double(d * base) for d in plan.decimation]
-        self._split = [(ph.ops[: ph.lead], ph.ops[ph.lead :], ph.steps) for ph in plan.phases]
+        self._split = [(self._compiled(ph.ops[: ph.lead]), self._compiled(ph.ops[ph.lead :]),
+                        tuple((instances[i].do_step, instances[i].c, self.h[i], instances[i]) for i in ph.steps))
+                       for ph in plan.phases]  # fmt: skip
         self.native = stepper() if native else None
 
     def buffers(self) -> list:
@@ -54,35 +56,44 @@ class DirectKernel:
             inst.exit_initialization(t0)
         # initial exchange: every connection once, in dependency order, so that no component
         # starts from the start values of its inputs (matters for jacobi)
-        self._ops(self.plan.initial, t0)
+        self._ops(self._compiled(self.plan.initial), t0)
 
-    def _ops(self, ops, t: float) -> None:
+    def _compiled(self, ops) -> tuple:
+        """The operations as flat tuples of what the loop calls (no attribute look-ups per base step)."""
+        out = []
         for op in ops:
             i = op.component
             inst = self.instances[i]
             if op.what == "get":
-                buf = self.out_buf[i][op.kind]
-                st = inst.get_real(inst.c, self.out_vr[i][op.kind], self.out_n[i][op.kind], buf)
+                out.append((True, inst.get_real, inst.c, self.out_vr[i][op.kind], self.out_n[i][op.kind],
+                            self.out_buf[i][op.kind], inst, self.plan.outputs[i][op.kind], self.route[i]))  # fmt: skip
+            else:
+                out.append((False, inst.set_real, inst.c, self.in_vr[i], self.in_n[i], self.in_buf[i], inst, (),
+                            self.route[i]))  # fmt: skip
+        return tuple(out)
+
+    def _ops(self, ops, t: float) -> None:
+        for get, fn, c, vr, n, buf, inst, names, route in ops:
+            if get:
+                st = fn(c, vr, n, buf)
                 if st > 1:
-                    inst.check(st, t, f"fmi2GetReal({', '.join(self.plan.outputs[i][op.kind])})")
+                    inst.check(st, t, f"fmi2GetReal({', '.join(names)})")
                 total = sum(buf)
                 if total - total != 0.0:  # NaN or +-inf among the values
-                    check_finite(inst, self.plan.outputs[i][op.kind], buf, t)
+                    check_finite(inst, names, buf, t)
             else:
-                buf = self.in_buf[i]
-                for pos, src, src_pos in self.route[i]:
+                for pos, src, src_pos in route:
                     buf[pos] = src[src_pos]
-                st = inst.set_real(inst.c, self.in_vr[i], self.in_n[i], buf)
+                st = fn(c, vr, n, buf)
                 if st > 1:
                     inst.check(st, t, "fmi2SetReal")
 
     def _steps(self, steps, t: float) -> None:
         ct = ctypes.c_double(t)
-        for i in steps:
-            inst = self.instances[i]
-            status = inst.do_step(inst.c, ct, self.h[i], 1)
+        for do_step, c, h, inst in steps:
+            status = do_step(c, ct, h, 1)
             if status > 1:
-                inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {self.h[i].value:g} s)")
+                inst.check(status, t, f"fmi2DoStep(t = {t:.6g} s, h = {h.value:g} s)")
 
     def advance(self, rec: Recorder | None, rows: np.ndarray | None, n_rows: int, k0: int, n: int, t0: float,
                 every: int, k_total: int) -> int:  # fmt: skip

@@ -1,6 +1,7 @@
 """`make bench` works, its comparisons are of equal results, and its report shows what it measured."""
 
 import json
+import math
 
 from wavecat.orchestrator.build.registry import FMUS
 from wavecat.orchestrator.studies.bench import main
@@ -26,5 +27,6 @@ def test_bench_fmu_costs_against_the_null_fmu(fmu_dir, tmp_path):
     assert set(costs) == {"NullSlave", *FMUS}  # every FMU of the registry
     assert sorted(p.name for p in fmu_dir.iterdir()) == before  # the do-nothing FMU went to its own folder
     assert (tmp_path / "NullSlave.fmu").is_file()
-    # every real FMU does work (numpy, the model's equations) that the do-nothing FMU does not
-    assert all(v["ratio_to_null"] > 1.0 for name, v in costs.items() if name != "NullSlave"), costs
+    # the baseline is the do-nothing FMU on pythonfmu's own binary: ours (the native layer) may be faster, so no
+    # order is asserted, only that each figure was measured (a broken timer gives 0 and an infinite ratio)
+    assert all(math.isfinite(x) and x > 0 for v in costs.values() for x in v.values()), costs
