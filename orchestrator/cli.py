@@ -81,16 +81,9 @@ class Command:
         return getattr(importlib.import_module(f"wavecat.orchestrator.studies.{module}"), function)(**kwargs)
 
 
-def _model(skip: Sequence[str] = ()) -> dict[str, None]:
-    from .studies.options import MODEL
-
-    return {n: None for n in MODEL if n not in skip}
-
-
-def _spring() -> dict[str, None]:
-    from .studies.options import SPRING
-
-    return {n: None for n in SPRING}
+def _unset(rows: dict, skip: Sequence[str] = ()) -> dict[str, None]:
+    """Options of a parameter table (`options.MODEL`, `options.SPRING`), each unset (the preset's value)."""
+    return {n: None for n in rows if n not in skip}
 
 
 def _optimize_extra(args: argparse.Namespace) -> dict[str, Any]:
@@ -104,16 +97,17 @@ def _commands() -> list[Command]:
     from wavecat.spectra import DEFAULT_SCALE
 
     from .studies.cosim_fitness import CosimSettings
+    from .studies.options import MODEL, SPRING
 
     ga, cs, out = GaOptions(), CosimSettings(), Path("results")
     cosim_run = {"set": [], "schedule": "zero-delay", "out": out, "json": False}
     return [
         Command("analyze", "analyze:run_analyze", "exact stationary RMS, passive vs LQR (section 5)",
                 "Exact (Lyapunov) stationary RMS of the passive and the LQR-controlled suspension, the reductions "
-                "and the GA fitness (19).", {"preset": "paper-as-printed", **_model(), "json": False}),
+                "and the GA fitness (19).", {"preset": "paper-as-printed", **_unset(MODEL), "json": False}),
         Command("kp-sweep", "analyze:run_kp_sweep", "Figure 3: passive RMS vs pontoon stiffness (PNG + CSV)",
                 "Passive (U = 0) RMS of zs'', zs-zu, zu-w and of the dynamic pontoon force kp (zu-w) against the "
-                "pontoon stiffness kp.", {"preset": "paper-as-printed", **_model(("kp",)), "kp_min": 2000.0,
+                "pontoon stiffness kp.", {"preset": "paper-as-printed", **_unset(MODEL, ("kp",)), "kp_min": 2000.0,
                                           "kp_max": 64000.0, "points": 63, "out": out, "json": False, "force": False}),
         Command("simulate", "systems:run_simulate", "co-simulate an SSP system of FMUs (multi-rate)",
                 "Co-simulate an SSP 1.0 system (.ssd or .ssp) with the multi-rate master; writes the recorded outputs "
@@ -179,10 +173,10 @@ def _commands() -> list[Command]:
         Command("pontoon curves", "curves:run_pontoon_curves", "Figure 8 (F, k vs x) and Figure 12 (k vs p0) as PNG + "
                 "CSV", "Force and stiffness vs compression (Figure 8) and stiffness vs initial pressure (Figure 12). "
                 "--json prints F and k at 5, 10, 20, 40 and 60 mm.",
-                {**_spring(), "geometry": None, "load": None, "out": out, "json": False, "force": False}),
+                {**_unset(SPRING), "geometry": None, "load": None, "out": out, "json": False, "force": False}),
         Command("pontoon compare", "curves:run_pontoon_compare", "model vs a measured compression test (Figure 11)",
                 "Maximum absolute and relative error of the model force against a compression test: a CSV with "
-                "columns compression [mm] and force [N].", {"measured": None, **_spring(), "geometry": None,
+                "columns compression [mm] and force [N].", {"measured": None, **_unset(SPRING), "geometry": None,
                                                              "out": out, "json": False, "force": False},
                 required=("measured",)),
         Command("pontoon lag-study", "lag:run_lag_study", "RMS reductions vs the pneumatic valve's flow capacity "
@@ -222,26 +216,14 @@ def _version() -> str:
 def _globals(p: argparse.ArgumentParser, hidden: bool) -> None:
     """-v, -q, --progress: on the main parser, and hidden after each subcommand (wavecat analyze -v)."""
 
-    def h(text: str) -> str:
-        return argparse.SUPPRESS if hidden else text
-
-    d = argparse.SUPPRESS if hidden else None
-    p.add_argument(
-        "-v",
-        "--verbose",
-        action="count",
-        default=d if hidden else 0,
-        help=h("log FMU and master messages (-v: info, -vv: FMU debug logging); also after the subcommand"),
-    )
-    p.add_argument(
-        "-q",
-        "--quiet",
-        action="store_true",
-        default=d if hidden else False,
-        help=h("no progress bars (they are off anyway when stderr is not a terminal)"),
-    )
-    p.add_argument("--progress", action="store_true", default=d if hidden else False,
-                   help=h("progress bars even when stderr is not a terminal (a log file)"))  # fmt: skip
+    for flags, action, default, text in (
+        (("-v", "--verbose"), "count", 0, "log FMU and master messages (-v: info, -vv: FMU debug logging); also "
+         "after the subcommand"),
+        (("-q", "--quiet"), "store_true", False, "no progress bars (off anyway when stderr is not a terminal)"),
+        (("--progress",), "store_true", False, "progress bars even when stderr is not a terminal (a log file)"),
+    ):  # fmt: skip
+        p.add_argument(*flags, action=action, default=argparse.SUPPRESS if hidden else default,
+                       help=argparse.SUPPRESS if hidden else text)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -328,11 +310,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (SystemDescriptionError, OutputConflict) as exc:
         print(f"{said} {exc}", file=sys.stderr)
         return 2
-    except RunFailed as exc:  # a co-simulation the command needs whole failed: exit 1, one line
-        print(f"{said} {exc}", file=sys.stderr)
-        return 1
-    except (FmusUnavailable, BuildUnavailable) as exc:  # an installation problem, not a usage error: exit 1
-        print(f"{said} {exc}", file=sys.stderr)
+    except (RunFailed, FmusUnavailable, BuildUnavailable) as exc:  # a run the command needs failed, or the
+        print(f"{said} {exc}", file=sys.stderr)  # installation lacks what it needs: exit 1, one line
         return 1
     except Interrupted as exc:
         print(f"wavecat {cmd.name}: {exc or 'interrupted'}", file=sys.stderr)
