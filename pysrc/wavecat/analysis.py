@@ -19,9 +19,12 @@ Penalty (the paper only says the value is "punished to make it far away from the
 an infeasible candidate gets ``PENALTY * (1 + log1p(m / PENALTY))`` with the raw measure
 ``m = O + PENALTY * violation``, ``violation`` the sum of the ratio excesses ``max(0, r_i - 1)``
 plus, for eq (20), the distance in decades outside the bounds. The order is monotone in three
-bands (`fitness_band`): every feasible O is below 3; every infeasible finished candidate lies in
-[PENALTY, INFEASIBLE_MAX) = [10, 7110), graded by m (the logarithm keeps an m of 1e94, a loop that
-diverges slowly but survives the window, inside the band); every failed evaluation (non-finite
+bands (`fitness_band`): every feasible value is below PENALTY (eq 19's O is below 3; a comfort
+objective's ratio above 5 is squashed into [5, 10) by `feasible_value`, keeping its order); every
+infeasible finished candidate lies in [PENALTY, INFEASIBLE_MAX) = [10, 7110), graded by m (the
+logarithm keeps an m of 1e94, a loop that diverges slowly but survives the window, inside the band;
+an m that overflows, or a weight e_i <= 0, gets the band's top, `INFEASIBLE_TOP`); every failed
+evaluation (non-finite
 statistics, or a co-simulation that stopped, `wavecat.tuning.failed_evaluation`) lies in
 [FAILED_FITNESS, 2 FAILED_FITNESS). The GA ranks by fitness (rank scaling), so only this order
 matters: infeasible candidates guide the population towards feasibility by how far they miss.
@@ -45,6 +48,9 @@ __all__ = [
     "OBJECTIVES",
     "FAILED_FITNESS",
     "INFEASIBLE_MAX",
+    "INFEASIBLE_TOP",
+    "SQUASH_FROM",
+    "feasible_value",
     "E_BOUNDS",
     "RmsResult",
     "Fitness",
@@ -65,8 +71,26 @@ PENALTY = 10.0
 FAILED_FITNESS = 1.0e6
 """Fitness of a candidate whose evaluation produced non-finite statistics."""
 
-INFEASIBLE_MAX = PENALTY * (1.0 + math.log1p(sys.float_info.max / PENALTY)) * (1.0 + 1e-12)
-"""Above every infeasible fitness (about 7110) and below FAILED_FITNESS."""
+INFEASIBLE_TOP = PENALTY * (1.0 + math.log1p(sys.float_info.max / PENALTY))
+"""The fitness of the worst finished infeasible candidate (about 7110): the largest finite raw measure's,
+and that of a measure which overflows or of a weight e_i <= 0 (infinitely far outside eq 20)."""
+
+INFEASIBLE_MAX = INFEASIBLE_TOP * (1.0 + 1e-12)
+"""Above every infeasible fitness and below FAILED_FITNESS."""
+
+SQUASH_FROM = 5.0
+"""A feasible objective above this (a comfort ratio; eq 19's O is below 3) is squashed into [5, PENALTY)."""
+
+
+def feasible_value(objective: float) -> float:
+    """The fitness of a feasible candidate: its objective O below `SQUASH_FROM`, else
+    ``5 + 5 tanh((O - 5) / 5)``, strictly below PENALTY. Monotone in O, so the GA's ranking (which is
+    all it uses) is that of O, and every feasible candidate stays ahead of every infeasible one."""
+    if objective < SQUASH_FROM:
+        return objective
+    squashed = SQUASH_FROM + (PENALTY - SQUASH_FROM) * math.tanh((objective - SQUASH_FROM) / (PENALTY - SQUASH_FROM))
+    return min(squashed, math.nextafter(PENALTY, 0.0))
+
 
 E_BOUNDS = (0.01, 1.0e6)
 """Eq (20): open bounds of each weighting coefficient e1, e2, e3."""
@@ -211,10 +235,10 @@ def fitness(
                 feasible = False
                 violation += abs(math.log10(ei / (lo if ei <= lo else hi))) if ei > 0 else math.inf
     if feasible:
-        value = objective
-    else:
+        value = feasible_value(objective)
+    else:  # a measure that overflows (or an e_i <= 0) is the worst finished candidate, not a failed one
         measure = objective + PENALTY * violation
-        value = PENALTY * (1.0 + math.log1p(measure / PENALTY)) if math.isfinite(measure) else FAILED_FITNESS
+        value = min(PENALTY * (1.0 + math.log1p(measure / PENALTY)), INFEASIBLE_TOP)
     return Fitness(value, objective, tuple(float(r) for r in ratios), feasible)
 
 

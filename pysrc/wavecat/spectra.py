@@ -25,7 +25,8 @@ following) meets a wave component of frequency w at the **encounter frequency**:
 
 Head and bow seas move the energy up in frequency; in following and quartering seas we(w) rises
 to a maximum g / (4 U cos chi) at w = g / (2 U cos chi) and falls again, so one encounter
-frequency comes from two wave frequencies, and components faster than the vessel overtake it
+frequency comes from two wave frequencies, and the components slower than the vessel along its
+course (phase speed g / w below U cos chi, that is w > g / (U cos chi)) are overtaken by it
 (we < 0; the elevation at the pontoon then moves at |we|). The synthesis in `wavecat.waves`
 therefore stays in absolute frequency and gives each component its own encounter frequency:
 no Jacobian dw/dwe, which is singular at that maximum, is ever needed.
@@ -171,7 +172,8 @@ def jonswap(w, Hs: float, Tp: float, gamma: float = 3.3, sigma_a: float = 0.07, 
 
 
 def encounter_frequency(w, speed: float, heading_deg: float) -> np.ndarray:
-    """we = w - w² U cos(chi) / g [rad/s] (signed; negative: the component overtakes the vessel)."""
+    """we = w - w² U cos(chi) / g [rad/s], signed: negative where the vessel overtakes the component (its
+    phase speed g / w below U cos chi)."""
     w = np.asarray(w, dtype=float)
     return w - w**2 * float(speed) * math.cos(math.radians(float(heading_deg))) / G
 

@@ -225,3 +225,31 @@ def test_the_penalty_order_is_monotone_feasible_then_infeasible_then_failed():
     assert {fitness_band(v) for v in failed} == {"failed"}
     # eq (20) violations far outside the bounds stay in the infeasible band too
     assert fitness_band(fitness(p, RmsResult(0.5, 0.5, 0.5, 0.0), (1e300, 1.0, 1.0)).value) == "infeasible"
+
+
+def test_the_bands_hold_for_every_objective_and_an_overflow_is_not_a_failure():
+    """Issue 23: a feasible comfort ratio of 12 ranked behind an infeasible candidate (12.0 > 10.198), and a
+    finished candidate whose measure overflows (or an e_i <= 0) got 1e6, the fitness of a co-simulation that
+    failed at its very end."""
+    from wavecat.analysis import INFEASIBLE_TOP, SQUASH_FROM
+    from wavecat.tuning import failed_evaluation
+
+    p, half = RmsResult(1.0, 1.0, 1.0, 0.0), RmsResult(0.5, 0.5, 0.5, 0.0)
+    for objective in ("wrms", "msdv"):
+        ratios = (0.1, 1.0, 4.9, 5.0, 12.0, 1e3, 1e300)  # the controlled / passive comfort measure
+        feasible = [fitness(p, half, (1.0, 1.0, 1.0), objective=objective, measures=(1.0, r)) for r in ratios]
+        values = [f.value for f in feasible]
+        assert all(f.feasible for f in feasible) and [f.objective for f in feasible] == list(ratios)
+        assert values == sorted(values) and max(values) < PENALTY  # the order of O, inside the band
+        assert values[:3] == [0.1, 1.0, 4.9] and values[3] == SQUASH_FROM  # unchanged below 5
+        worst_ok = fitness(p, RmsResult(1.0001, 0.5, 0.5, 0.0), (1.0, 1.0, 1.0), objective=objective,
+                           measures=(1.0, 0.0001))  # fmt: skip
+        assert not worst_ok.feasible and max(values) < PENALTY <= worst_ok.value
+    # eq (19) is untouched: its O is below 3
+    assert fitness(p, RmsResult(0.9, 0.8, 0.7, 0.0)).value == pytest.approx(0.9 + 0.8 + 0.7, rel=1e-15)
+    at_end = failed_evaluation((1.0, 1.0, 1.0), "stopped at the last step", completed=1.0).value
+    for e in ((0.0, 1.0, 1.0), (-5.0, 1.0, 1.0)):  # infinitely far outside eq (20), but the run finished
+        f = fitness(p, half, e)
+        assert f.value == INFEASIBLE_TOP and fitness_band(f.value) == "infeasible" and f.value < at_end
+    over = fitness(p, RmsResult(1e308, 1e308, 1e308, 0.0))  # O + 10 violation overflows to inf
+    assert over.value == INFEASIBLE_TOP < at_end and fitness_band(over.value) == "infeasible"

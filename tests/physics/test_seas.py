@@ -179,3 +179,17 @@ def test_the_pontoon_averages_waves_shorter_than_itself():
     # the record's variance is the averaged one
     rec = SpectralSea(length=6.0, components=512).record(2).advance(0.02, 100_000)
     assert rec.var() == pytest.approx(SpectralSea(length=6.0, components=512).variance(), rel=0.03)
+
+
+def test_a_negative_encounter_frequency_is_a_component_the_vessel_overtakes():
+    """Following seas at U = 10 m/s: a component of phase speed U / 2 (w = 2 g / U) is overtaken and met at
+    we = w (1 - w U / g) = -w; one of phase speed 2 U (w = g / 2U) overtakes the vessel, met at +w / 2."""
+    from wavecat.params import G
+    from wavecat.spectra import encounter_frequency
+
+    u = 10.0
+    slow, fast = 2 * G / u, G / (2 * u)
+    assert G / slow < u < G / fast  # their phase speeds, c = g / w
+    assert encounter_frequency(slow, u, 0.0) == pytest.approx(-slow, rel=1e-14)
+    assert encounter_frequency(fast, u, 0.0) == pytest.approx(fast / 2, rel=1e-14)
+    assert encounter_frequency(slow, u, 180.0) == pytest.approx(3 * slow, rel=1e-14)  # head seas: w + k U
