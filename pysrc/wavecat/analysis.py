@@ -21,7 +21,7 @@ an infeasible candidate gets ``PENALTY * (1 + log1p(m / PENALTY))`` with the raw
 plus, for eq (20), the distance in decades outside the bounds. The order is monotone in three
 bands (`fitness_band`): every feasible value is below PENALTY (eq 19's O is below 3; a comfort
 objective's ratio above 5 is squashed into [5, 10) by `feasible_value`, keeping its order); every
-infeasible finished candidate lies in [PENALTY, INFEASIBLE_MAX) = [10, 7110), graded by m (the
+infeasible finished candidate lies in [PENALTY, INFEASIBLE_MAX) = [10, 7085), graded by m (the
 logarithm keeps an m of 1e94, a loop that diverges slowly but survives the window, inside the band;
 an m that overflows, or a weight e_i <= 0, gets the band's top, `INFEASIBLE_TOP`); every failed
 evaluation (non-finite
@@ -72,7 +72,7 @@ FAILED_FITNESS = 1.0e6
 """Fitness of a candidate whose evaluation produced non-finite statistics."""
 
 INFEASIBLE_TOP = PENALTY * (1.0 + math.log1p(sys.float_info.max / PENALTY))
-"""The fitness of the worst finished infeasible candidate (about 7110): the largest finite raw measure's,
+"""The fitness of the worst finished infeasible candidate (about 7085): the largest finite raw measure's,
 and that of a measure which overflows or of a weight e_i <= 0 (infinitely far outside eq 20)."""
 
 INFEASIBLE_MAX = INFEASIBLE_TOP * (1.0 + 1e-12)
