@@ -294,6 +294,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
         Path(readme).write_text(replace_block(text, table))
         files["readme"] = Path(readme)
     if len(studies) > 1 or readme is not None:
-        parts.append(table)
+        also = f" and the table in {readme}" if readme is not None else ""
+        parts.append(f"{table}\n\nwrote {files['table']}{also}")
     data = studies[0].as_dict() if len(studies) == 1 else {"states": each}
     return StudyResult(data, "\n\n".join(parts), files, None, studies)
