@@ -123,10 +123,11 @@ class DirectKernel:
 
     # -- the C kernel ------------------------------------------------------------------------------
     def _native(self, rec: Recorder | None, rows: np.ndarray | None):
-        key = (id(rec), id(rows))
-        if getattr(self, "_runner_key", None) != key:
-            self._runner, self._runner_key = _NativeRunner(self, rec, rows), key
-        return self._runner
+        """The flattened plan for this recorder and these rows (built once: the same objects every call)."""
+        runner = getattr(self, "_runner", None)
+        if runner is None or runner.rec is not rec or runner.rows is not rows:
+            self._runner = runner = _NativeRunner(self, rec, rows)
+        return runner
 
 
 class _NativeRunner:
