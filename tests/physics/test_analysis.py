@@ -251,5 +251,6 @@ def test_the_bands_hold_for_every_objective_and_an_overflow_is_not_a_failure():
     for e in ((0.0, 1.0, 1.0), (-5.0, 1.0, 1.0)):  # infinitely far outside eq (20), but the run finished
         f = fitness(p, half, e)
         assert f.value == INFEASIBLE_TOP and fitness_band(f.value) == "infeasible" and f.value < at_end
-    over = fitness(p, RmsResult(1e308, 1e308, 1e308, 0.0))  # O + 10 violation overflows to inf
+    with np.errstate(over="ignore"):  # (the overflow is the case under test)
+        over = fitness(p, RmsResult(1e308, 1e308, 1e308, 0.0))  # O + 10 violation overflows to inf
     assert over.value == INFEASIBLE_TOP < at_end and fitness_band(over.value) == "infeasible"
