@@ -63,7 +63,7 @@ __all__ = [
 ]
 
 SEEDS = Interval(0, 2**31 - 1, lo_closed=True, hi_closed=True)
-"""The seeds of a wave FMU and of the studies (an FMI Integer); the library's records take any seed >= 0."""
+"""The seeds the project's tools pass on: a 32-bit signed integer >= 0 (the library's records take any seed >= 0)."""
 
 
 def wave_rate(wave: WaveParams) -> float:
