@@ -96,6 +96,9 @@ UNITS = {
     "1/m2": {"m": -2},
     "s4/m2": {"m": -2, "s": 4},
     "1/N2": {"kg": -2, "m": -2, "s": 4},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
     "deg": {"rad": 1, "factor": 0.017453292519943295},  # pi / 180
     "m/s1.5": None,  # dose values: no integer exponents of the base units, so no BaseUnit (FMI allows none)
     "m/s1.75": None,
@@ -288,7 +291,9 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
         stage = Path(tmp)
         script = stage / script_name
         shutil.copy2(FMU_SOURCES / script_name, script)
-        shutil.copy2(FMU_SOURCES / SUPPORT, stage / SUPPORT)
+        shared = (SUPPORT, *REGISTRY[name].shared)
+        for module in shared:
+            shutil.copy2(FMU_SOURCES / module, stage / module)
         copy_library(stage / "wavecat")
         (stage / "requirements.txt").write_text(requirements())
         with staged_imports(stage):
@@ -296,7 +301,7 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
             raw = FmuBuilder.build_FMU(
                 script,
                 dest=stage / "out",
-                project_files=[stage / SUPPORT, stage / "wavecat", stage / "requirements.txt"],
+                project_files=[*(stage / m for m in shared), stage / "wavecat", stage / "requirements.txt"],
                 needsExecutionTool="false",
                 canGetAndSetFMUstate="true",
                 canSerializeFMUstate="true",

@@ -22,6 +22,7 @@ class FmuEntry(NamedTuple):
     name: str  #: modelIdentifier and file name (<name>.fmu)
     script: str  #: its pythonfmu slave script in fmus/
     component: str  #: its component name in the shipped systems
+    shared: tuple[str, ...] = ()  #: modules of fmus/ its script imports beside wavecat_fmu_support (bundled too)
 
 
 class PackedEntry(NamedTuple):
@@ -37,6 +38,10 @@ FMUS: dict[str, FmuEntry] = {e.name: e for e in (
     FmuEntry("VesselPlant", "wavecat_fmu_vessel.py", "vessel"),
     FmuEntry("LqrController", "wavecat_fmu_lqr.py", "controller"),
     FmuEntry("ComfortMeter", "wavecat_fmu_comfort.py", "comfort"),
+    FmuEntry("HalfVesselPlant", "wavecat_fmu_half_vessel.py", "half_vessel", ("wavecat_fmu_bodies.py",)),
+    FmuEntry("WholeVesselPlant", "wavecat_fmu_whole_vessel.py", "whole_vessel", ("wavecat_fmu_bodies.py",)),
+    FmuEntry("HalfVesselLqr", "wavecat_fmu_half_lqr.py", "half_controller", ("wavecat_fmu_bodies.py",)),
+    FmuEntry("WholeVesselLqr", "wavecat_fmu_whole_lqr.py", "whole_controller", ("wavecat_fmu_bodies.py",)),
 )}  # fmt: skip
 
 PACKED: dict[str, PackedEntry] = {e.name: e for e in (

@@ -25,6 +25,7 @@ from wavecat.craft import get_craft
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
+from wavecat.vessels import KINDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
 from wavecat.waves import END_FIELDS, FilteredWhiteNoise, SpectralSea, WaveModel
 
 from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
@@ -32,7 +33,7 @@ from ..build.registry import by_component
 from ..cosim import write_ssd
 
 __all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "components", "start_values", "connections",
-           "write_systems"]  # fmt: skip
+           "vessel_model", "write_systems"]  # fmt: skip
 
 FMU_PREFIX = str(SHIPPED_PREFIX)
 BASE_STEP = 0.001
@@ -61,12 +62,15 @@ def components(
     *,
     sea: WaveModel | None = None,
     comfort: bool = False,
+    kind: str = "quarter",
 ) -> list[tuple[str, str, float, dict]]:
     """(name, source, step, parameters) of the system; no controller when controller_step is None.
 
     `sea`: the wave model (default: eq 3 with the scenario's wave); `comfort`: a ComfortMeter on the
-    cabin acceleration, at the sea's Froude scale (1 for a full-scale craft). A full-scale craft's
-    scenario (`wavecat.craft.CRAFTS`) puts its own pontoon (radius, half length, weight, water) in.
+    cabin acceleration (the half and whole vessel's: at the crew seat), at the sea's Froude scale (1 for a
+    full-scale craft). A full-scale craft's scenario (`wavecat.craft.CRAFTS`) puts its own pontoon (radius,
+    half length, weight, water) in. `kind`: the vessel of section 2.1 (`wavecat.vessels.KINDS`); the half
+    and whole vessel have one wave and one pontoon per end (`_end_components`).
     """
     v, w, e = scenario.vessel, scenario.wave, scenario.weights
     pontoon = {"kp": v.kp}
@@ -74,6 +78,9 @@ def components(
     if craft is not None:  # a full-scale craft stands on its own pontoon (its radiation table is made for it)
         pontoon.update(radius=craft.radius, length=craft.half_length, static_load=craft.weight,
                        water_density=craft.rho)  # fmt: skip
+    if kind != "quarter":
+        return _end_components(vessel_model(kind, scenario), scenario, controller_step, fmu_prefix, sea, comfort,
+                               pontoon)  # fmt: skip
     comps = [
         ("wave", _source(fmu_prefix, "wave"), BASE_STEP, {**_wave_parameters(scenario, sea), "seed": WAVE_SEED}),
         ("pontoon", _source(fmu_prefix, "pontoon"), BASE_STEP, pontoon),
@@ -94,8 +101,80 @@ def components(
     return comps
 
 
+def vessel_model(kind: str, scenario: Scenario) -> VesselModel:
+    """The vessel of `kind` for `scenario`: Table 1 per strut, the layout and the named points by the rules of
+    `wavecat.vessels.Layout.of_pontoons` and `craft_points` (the paper's 2.4 m pontoons, or the craft's own)."""
+    if kind not in KINDS:
+        raise ValueError(f"kind = {kind!r} is invalid: must be one of {', '.join(KINDS)}")
+    craft = get_craft(scenario.name)
+    length, layout = (MODEL_LENGTH, Layout()) if craft is None else (craft.length, Layout.of_pontoons(
+        craft.length, craft.radius))  # fmt: skip
+    return VesselModel(kind, scenario.vessel, layout, craft_points(length))
+
+
+_LAYOUT_FIELDS = {"half": ("strut_x", "pitch_gyradius"), "whole": ("strut_x", "strut_y", "pitch_gyradius",
+                                                                    "roll_gyradius")}  # fmt: skip
+
+
+def _end_components(model: VesselModel, scenario: Scenario, controller_step: float | None, fmu_prefix: str,
+                    sea: WaveModel | None, comfort: bool, pontoon: dict) -> list[tuple[str, str, float, dict]]:  # fmt: skip
+    """The half or whole vessel: a wave and a pontoon per end (``wave_<end>``, ``pontoon_<end>``), the vessel,
+    the MIMO controller. Every end's wave has the seed of the system (one sea): under eq (3) the end meets the
+    leading end's record its distance aft over v later (`delay`), in a spectral sea at its position (`x`, `y`,
+    full scale)."""
+    v, w, e, kind = scenario.vessel, scenario.wave, scenario.weights, model.kind
+    layout = {n: getattr(model.layout, n) for n in _LAYOUT_FIELDS[kind]}
+    bow, seat = (p for p in model.points if p.name != "centre")
+    points = {"bow_x": bow.x, "seat_x": seat.x, **({"seat_y": seat.y} if kind == "whole" else {})}
+    base = {**_wave_parameters(scenario, sea), "seed": WAVE_SEED}
+    delays = eq3_delays(model, w)
+    comps = []
+    for i, end in enumerate(model.ends):
+        if sea is None:
+            at = {"delay": float(delays[i])}
+        else:
+            at = {"x": end.x * sea.scale, "y": end.y * sea.scale}
+        comps.append((f"wave_{end.name}", _source(fmu_prefix, "wave"), BASE_STEP, {**base, **at}))
+    for end in model.ends:
+        comps.append((f"pontoon_{end.name}", _source(fmu_prefix, "pontoon"), BASE_STEP, dict(pontoon)))
+    comps.append(("vessel", _source(fmu_prefix, f"{kind}_vessel"), BASE_STEP,
+                  {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **layout, **points, "heave_start": 0.0}))  # fmt: skip
+    if controller_step is not None:
+        design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
+                  "kp": v.kp, "f0": w.f0, **layout}  # fmt: skip
+        comps.append(("controller", _source(fmu_prefix, f"{kind}_controller"), controller_step, design))
+    if comfort:
+        scale = getattr(sea, "scale", DEFAULT_SCALE if get_craft(scenario.name) is None else 1.0)
+        comps.append(("comfort", _source(fmu_prefix, "comfort"), BASE_STEP, {"scale": scale}))
+    return comps
+
+
+def _end_connections(model: VesselModel, controlled: bool, comfort: bool) -> list[tuple[str, str, str, str]]:
+    """The quarter loop's connections once per end (``<signal>_<end>`` on the vessel and the controller)."""
+    cons = []
+    for end in (e.name for e in model.ends):
+        wave, pontoon = f"wave_{end}", f"pontoon_{end}"
+        cons += [
+            (wave, "w", pontoon, "w"),
+            ("vessel", f"zu_{end}", pontoon, "zu"),
+            (pontoon, "F", "vessel", f"F_{end}"),
+            (pontoon, "stiffness", "vessel", f"stiffness_{end}"),
+            ("vessel", f"zu_dot_{end}", pontoon, "zu_dot"),
+            (wave, "w_dot", pontoon, "w_dot"),
+            (pontoon, "added_mass", "vessel", f"added_mass_{end}"),
+        ]
+    if controlled:
+        cons += [("vessel", s, "controller", s) for s in model.states]
+        for end in (e.name for e in model.ends):
+            cons += [(f"wave_{end}", "w", "controller", f"w_{end}"), ("controller", f"U_cmd_{end}", f"pontoon_{end}",
+                                                                      "U_cmd")]  # fmt: skip
+    if comfort:
+        cons.append(("vessel", "acc_seat", "comfort", "acc"))
+    return cons
+
+
 def start_values(
-    scenario: Scenario, *, controlled: bool, seed: int = WAVE_SEED, sea: WaveModel | None = None
+    scenario: Scenario, *, controlled: bool, seed: int = WAVE_SEED, sea: WaveModel | None = None, kind: str = "quarter"
 ) -> dict[str, dict[str, Any]]:
     """{component: {variable: value}} of `scenario` for the shipped systems, the wave FMU seeded with `seed`.
 
@@ -104,15 +183,18 @@ def start_values(
     controller when not `controlled`; a comfort meter's values in any case (a caller drops the
     components its system does not have).
     """
-    comps = components(scenario, CONTROLLER_STEP if controlled else None, sea=sea, comfort=True)
+    comps = components(scenario, CONTROLLER_STEP if controlled else None, sea=sea, comfort=True, kind=kind)
     values = {c: dict(p) for c, _, _, p in comps}
-    values["wave"]["seed"] = int(seed)
-    values["wave"].setdefault("wave_model", "eq3")  # explicit: a system file may choose another sea
+    for name in (c for c in values if c == "wave" or c.startswith("wave_")):
+        values[name]["seed"] = int(seed)
+        values[name].setdefault("wave_model", "eq3")  # explicit: a system file may choose another sea
     return values
 
 
-def connections(controlled: bool, comfort: bool = False) -> list[tuple[str, str, str, str]]:
+def connections(controlled: bool, comfort: bool = False, kind: str = "quarter") -> list[tuple[str, str, str, str]]:
     """(start, output, end, input) of the system."""
+    if kind != "quarter":
+        return _end_connections(VesselModel(kind), controlled, comfort)
     cons = [
         ("wave", "w", "pontoon", "w"),
         ("vessel", "zu", "pontoon", "zu"),
@@ -138,6 +220,7 @@ class Spec(NamedTuple):
     controller_step: float | None  #: None: passive (no controller)
     comfort: bool = False  #: a ComfortMeter on the cabin acceleration
     sea: str = "eq3"  #: the wave model: eq3 (the scenario's) or a sea state code "ss4"
+    kind: str = "quarter"  #: the vessel of section 2.1 (`wavecat.vessels.KINDS`)
 
     @property
     def controlled(self) -> bool:
@@ -150,8 +233,14 @@ SPECS = {
     "semi_active_single_rate": Spec(BASE_STEP),
     "passive_comfort": Spec(None, comfort=True, sea="ss4"),
     "semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4"),
+    "half_passive": Spec(None, kind="half"),
+    "half_semi_active": Spec(CONTROLLER_STEP, kind="half"),
+    "whole_passive": Spec(None, kind="whole"),
+    "whole_semi_active": Spec(CONTROLLER_STEP, kind="whole"),
+    "whole_semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", kind="whole"),
 }
-"""System name -> how it is made. The comfort systems meet sea state 4 head on at 30 kn (full scale)."""
+"""System name -> how it is made. The comfort systems meet sea state 4 head on at 30 kn (full scale); the whole
+vessel's ComfortMeter sits on the crew seat."""
 
 
 def _sea(spec: Spec) -> WaveModel | None:
@@ -168,8 +257,8 @@ def write_systems(
         write_ssd(
             directory / f"{name}.ssd",
             name,
-            components(sc, spec.controller_step, fmu_prefix, sea=_sea(spec), comfort=spec.comfort),
-            connections(spec.controlled, spec.comfort),
+            components(sc, spec.controller_step, fmu_prefix, sea=_sea(spec), comfort=spec.comfort, kind=spec.kind),
+            connections(spec.controlled, spec.comfort, spec.kind),
             BASE_STEP,
             STOP_TIME,
         )  # fmt: skip

@@ -226,23 +226,36 @@ class VesselModel:
         return np.diag([m, m * lay.pitch_gyradius**2, m * lay.roll_gyradius**2][: len(self.dofs)])
 
     # ---- the equations of motion
-    def mechanics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """x' = A x + Bu U + Bw w over x = [q', zu', q, zu] (U, w: one per end)."""
+    def force_mechanics(self, added_mass=None) -> tuple[np.ndarray, np.ndarray]:
+        """x' = A x + B F over x = [q', zu', q, zu] under the pontoons' forces F (one per end, on the pontoon masses).
+
+        The vessel without its water: what the vessel FMU integrates, the pontoon FMUs giving F (the
+        quarter vessel's `wavecat.plant.vessel_state_space`). `added_mass` [kg] (one per end, or None
+        for none) adds the water's inertia to each pontoon mass.
+        """
         p, T = self.vessel, self.T
         nq, ne = T.shape[1], T.shape[0]
+        mu = np.full(ne, p.mu) if added_mass is None else p.mu + np.asarray(added_mass, dtype=float).reshape(ne)
         Minv = np.linalg.inv(self.mass_matrix)
         # f = -ks (T q - zu) - bs (T q' - zu'): the struts' forces on the cabin, per state
-        f_qd, f_zd, f_q, f_z = -p.bs * T, p.bs * np.eye(ne), -p.ks * T, p.ks * np.eye(ne)
+        f = np.hstack([-p.bs * T, p.bs * np.eye(ne), -p.ks * T, p.ks * np.eye(ne)])
         n = 2 * (nq + ne)
         A = np.zeros((n, n))
-        A[:nq, :] = Minv @ T.T @ np.hstack([f_qd, f_zd, f_q, f_z])
-        A[nq : nq + ne, :] = -np.hstack([f_qd, f_zd, f_q, f_z]) / p.mu
-        A[nq : nq + ne, nq + ne + nq :] -= p.kp / p.mu * np.eye(ne)
+        A[:nq, :] = Minv @ T.T @ f
+        A[nq : nq + ne, :] = -f / mu[:, None]
         A[nq + ne :, : nq + ne] = np.eye(nq + ne)
-        Bu = np.zeros((n, ne))
-        Bu[nq : nq + ne, :] = np.eye(ne) / p.mu
-        Bw = Bu * p.kp
-        return A, Bu, Bw
+        B = np.zeros((n, ne))
+        B[nq : nq + ne, :] = np.diag(1.0 / mu)
+        return A, B
+
+    def mechanics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x' = A x + Bu U + Bw w over x = [q', zu', q, zu] (U, w: one per end): the linear pontoon
+        F_i = -kp (zu_i - w_i) + U_i in `force_mechanics`."""
+        A, Bu = self.force_mechanics()
+        nq, ne = len(self.dofs), len(self.ends)
+        kp = self.vessel.kp
+        A[nq : nq + ne, nq + ne + nq :] -= kp / self.vessel.mu * np.eye(ne)
+        return A, Bu, Bu * kp
 
     def outputs(self) -> Outputs:
         """Every output of the vessel, y = C x + Dw w.

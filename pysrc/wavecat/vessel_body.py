@@ -1,0 +1,126 @@
+"""The half and whole vessel as the vessel FMUs step them: the cabin and the pontoon masses under the pontoons' forces.
+
+`wavecat.vessels.VesselModel.force_mechanics` is the vessel without its water, x' = A x + B F over
+x = [q', zu', q, zu] with one pontoon force F_i per end; the pontoon FMUs (one instance per end)
+compute F_i, its tangent stiffness k_i = -dF_i/dzu_i and the water's added mass m_i. This is the
+quarter vessel's `wavecat.plant.VesselIntegrator` with one pontoon per end: within a step of h the
+force of end i is F_i - k_i (zu_i(t) - zu_i(t_k)) on a pontoon mass mu + m_i, integrated exactly (ZOH),
+so a stiff pontoon and an added mass above mu stay stable and the step size is free.
+
+The ZOH matrices are cached per (h, k, m); k and m are rounded to four significant digits first, as
+the quarter's are (its Notes give the error bound). With one varying pontoon per end (the gas or the
+floating pontoon) a step can miss the cache: one matrix exponential of the whole vessel (18 x 18)
+then costs about 30 us (against 7 us for a cached step; `make bench`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .plant import zoh_discretize
+from .vessels import VesselModel
+
+__all__ = ["VesselBodyIntegrator", "PLANT_OUTPUTS"]
+
+PLANT_OUTPUTS = ("dof", "dof_dot", "dof_acc", "acc_point", "acc_end", "travel", "zu", "zu_dot")
+"""The kinds of output of the vessel body, in `VesselBodyIntegrator.names`' order (see there)."""
+
+
+def _round4(values: np.ndarray) -> tuple[float, ...]:
+    return tuple(float(f"{v:.4g}") if v != 0.0 else 0.0 for v in values.tolist())
+
+
+class VesselBodyIntegrator:
+    """Exact stepping of a `VesselModel` (quarter, half or whole) under its pontoons' forces.
+
+    Parameters
+    ----------
+    model : VesselModel
+    x0 : array_like, optional
+        Initial state [q', zu', q, zu] (default: rest at equilibrium).
+
+    Attributes
+    ----------
+    names : tuple of str
+        The outputs, from `outputs`: ``heave``, ``pitch``, ``roll`` [m, rad] (as the kind has them),
+        their ``_dot`` and ``_acc``; ``acc_<point>`` for every named point; per end ``acc_<end>``
+        (the cabin above the strut), ``travel_<end>`` (strut travel, cabin minus pontoon mass),
+        ``zu_<end>`` and ``zu_dot_<end>`` (the pontoon mass).
+    units : tuple of str
+    """
+
+    def __init__(self, model: VesselModel, x0=None):
+        self.model = model
+        self.A, self.B = model.force_mechanics()
+        n, self.ne = self.A.shape[0], len(model.ends)
+        self.nq = len(model.dofs)
+        self.x = np.zeros(n) if x0 is None else np.array(x0, dtype=float).reshape(n)
+        self._zu = slice(2 * self.nq + self.ne, n)
+        self._cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self.names, self.units, self.C = self._outputs()
+
+    def _outputs(self) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray]:
+        out = self.model.outputs()  # its accelerations are the cabin's rows of A: the state's alone
+        eye = np.eye(self.A.shape[0])
+        dofs, ends = self.model.dofs, [e.name for e in self.model.ends]
+        rate = {"heave": "m/s", "pitch": "rad/s", "roll": "rad/s"}
+        names, units, rows = [], [], []
+        for i, d in enumerate(dofs):
+            names.append(d), units.append(out.units[out.names.index(d)]), rows.append(eye[self.nq + self.ne + i])
+        for i, d in enumerate(dofs):
+            names.append(f"{d}_dot"), units.append(rate[d]), rows.append(eye[i])
+        picked = [f"{d}_acc" for d in dofs] + [f"acc_{p.name}" for p in self.model.points]
+        picked += [f"acc_{e}" for e in ends] + [f"travel_{e}" for e in ends]
+        for name in picked:
+            k = out.names.index(name)
+            names.append(name), units.append(out.units[k]), rows.append(out.C[k])
+        for i, e in enumerate(ends):
+            names.append(f"zu_{e}"), units.append("m"), rows.append(eye[self._zu][i])
+        for i, e in enumerate(ends):
+            names.append(f"zu_dot_{e}"), units.append("m/s"), rows.append(eye[self.nq + i])
+        return tuple(names), tuple(units), np.array(rows)
+
+    def step(self, F, h: float, stiffness=None, added_mass=None) -> np.ndarray:
+        """Advance by h [s] under F_i(t) = F_i - stiffness_i (zu_i(t) - zu_i(t_k)); return the new state.
+
+        Parameters
+        ----------
+        F : (n_ends,) array_like
+            The pontoons' forces at the start of the step [N].
+        h : float
+            Step [s], finite and > 0.
+        stiffness : (n_ends,) array_like, optional
+            Tangent stiffness -dF_i/dzu_i [N/m] (default 0: F held over the step).
+        added_mass : (n_ends,) array_like, optional
+            The water's added mass on each pontoon mass [kg], finite and >= 0 (default 0).
+        """
+        ne = self.ne
+        F = np.asarray(F, dtype=float).reshape(ne)
+        k = np.zeros(ne) if stiffness is None else np.asarray(stiffness, dtype=float).reshape(ne)
+        m = np.zeros(ne) if added_mass is None else np.asarray(added_mass, dtype=float).reshape(ne)
+        key = (h, _round4(k), _round4(m))
+        mats = self._cache.get(key)
+        if mats is None:
+            if not (math.isfinite(h) and h > 0.0):
+                raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
+            bad = [f"added_mass[{i}] = {v!r} kg" for i, v in enumerate(key[2]) if not (math.isfinite(v) and v >= 0)]
+            bad += [f"stiffness[{i}] = {v!r} N/m" for i, v in enumerate(key[1]) if not math.isfinite(v)]
+            if bad:
+                raise ValueError(f"{bad[0]} is invalid: must be a finite number (added mass in [0, inf))")
+            if len(self._cache) > 4096:  # varying pontoons must not grow the cache forever
+                self._cache.clear()
+            A, B = self.model.force_mechanics(np.array(key[2])) if any(key[2]) else (self.A, self.B)
+            kr = np.array(key[1])
+            if kr.any():
+                A = A.copy()
+                A[:, self._zu] -= B * kr  # F_i - k_i zu_i: the contact's part within the step
+            mats = self._cache[key] = zoh_discretize(A, B, h)
+        Phi, Gam = mats
+        self.x = Phi @ self.x + Gam @ (F + np.array(key[1]) * self.x[self._zu])
+        return self.x
+
+    def outputs(self) -> np.ndarray:
+        """The values of `names` now (the accelerations depend on the state only: the forces act on the pontoons)."""
+        return self.C @ self.x
