@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from wavecat.orchestrator.build.registry import FMUS
+from wavecat.vessel_body import VesselBodyIntegrator
+from wavecat.vessels import MODEL_LENGTH, VesselModel, craft_points
 
 from fmu_util import Instance
 
@@ -33,6 +35,15 @@ PARAMS = {
     "ComfortMeter": {"scale": 4.0},
     "WaveSource_spectral": {"wave_model": "spectral", "seed": 3, "heading": 45.0, "components": 64},
 }
+
+for _kind in ("half", "whole"):  # the vessel FMUs of section 2.1: their variables from the library they wrap
+    _model = VesselModel(_kind, points=craft_points(MODEL_LENGTH))
+    _ends = [e.name for e in _model.ends]
+    _plant, _lqr = f"{_kind.capitalize()}VesselPlant", f"{_kind.capitalize()}VesselLqr"
+    OUTPUTS |= {_plant: VesselBodyIntegrator(_model).names, _lqr: tuple(f"U_cmd_{e}" for e in _ends)}
+    INPUTS |= {_plant: tuple(f"{s}_{e}" for e in _ends for s in ("F", "stiffness")),
+               _lqr: (*_model.states, *(f"w_{e}" for e in _ends))}  # fmt: skip
+    PARAMS |= {_plant: {"ms": 14.0, "pitch_start": 0.01}, _lqr: {"e1": 5000.0, "R": 0.002}}
 
 
 def _inputs(name, n, seed=0):

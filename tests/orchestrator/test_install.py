@@ -138,7 +138,7 @@ def test_the_installed_package_builds_its_fmus_once_without_a_compiler(installed
     assert first.returncode == 0, first.stderr
     folder = Path(first.stdout.strip())
     assert folder.is_relative_to(home / ".cache" / "wavecat" / "fmus"), folder  # the per-user cache (platformdirs)
-    assert "first use of this installation: building 7 FMUs" in first.stderr
+    assert f"first use of this installation: building {len(FMUS) + len(PACKED)} FMUs" in first.stderr
     assert sorted(p.name for p in folder.glob("*.fmu")) == sorted(f"{n}.fmu" for n in (*FMUS, *PACKED))
     again = wavecat("fmus", "--packed")
     assert again.returncode == 0 and again.stdout == first.stdout and again.stderr == ""  # built once
