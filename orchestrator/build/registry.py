@@ -47,6 +47,7 @@ FMUS: dict[str, FmuEntry] = {e.name: e for e in (
 PACKED: dict[str, PackedEntry] = {e.name: e for e in (
     PackedEntry("SemiActiveCatamaran", "semi_active"),
     PackedEntry("PassiveCatamaran", "passive"),
+    PackedEntry("WholeVesselCatamaran", "whole_semi_active"),
 )}  # fmt: skip
 
 

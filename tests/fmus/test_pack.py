@@ -87,7 +87,7 @@ def test_passive_packed_fmu_exposes_its_undriven_input(packed_dir, systems_dir):
 
 
 @pytest.mark.parametrize("interval", [0.001, 0.01, 0.05])
-@pytest.mark.parametrize("system", ["semi_active", "passive"])
+@pytest.mark.parametrize("system", ["semi_active", "passive", "whole_semi_active"])
 def test_fmpy_simulate_of_the_packed_fmu_equals_the_co_simulation(packed_dir, systems_dir, system, interval):
     stop = 2.0
     ours = simulate_fmu(str(packed_dir / f"{SYSTEM_OF[system]}.fmu"), stop_time=stop, output_interval=interval)
@@ -96,7 +96,23 @@ def test_fmpy_simulate_of_the_packed_fmu_equals_the_co_simulation(packed_dir, sy
     assert np.abs(ours["time"] - ref["time"]).max() <= 1e-12
     for col in ref.dtype.names[1:]:
         assert np.abs(ours[col] - ref[col]).max() <= 1e-12, col
-    assert np.ptp(ref["vessel.zs"]) > 1e-4  # the loop moves
+    moving = "vessel.zs" if "vessel.zs" in ref.dtype.names else "vessel.pitch"
+    assert np.ptp(ref[moving]) > 1e-4  # the loop moves
+
+
+def test_fmpy_simulate_runs_the_packed_whole_vessel_from_the_command_line(packed_dir, systems_dir, tmp_path):
+    """``fmpy simulate WholeVesselCatamaran.fmu``: its default experiment (60 s), the four ends' signals as the
+    co-simulation of whole_semi_active has them."""
+    out = tmp_path / "whole.csv"
+    fmpy = Path(sys.executable).with_name("fmpy")
+    proc = subprocess.run([str(fmpy), "simulate", str(packed_dir / "WholeVesselCatamaran.fmu"), "--output-file",
+                           str(out), "--output-interval", "0.05"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    ours = np.genfromtxt(out, delimiter=",", names=True, deletechars="")
+    ref = _reference(systems_dir, "whole_semi_active", 60.0, 0.05)
+    assert ours["time"][-1] == pytest.approx(60.0) and len(ours) == len(ref)
+    for col in ("vessel.acc_bow", "vessel.pitch", "pontoon_aft_port.F", "controller.U_cmd_fore_starboard"):
+        assert np.abs(ours[col] - ref[col]).max() <= 1e-9 * np.abs(ref[col]).max(), col
 
 
 def test_packed_parameters_reach_their_members(packed_dir, systems_dir):

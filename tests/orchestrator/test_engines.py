@@ -8,21 +8,24 @@ from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.orchestrator.cosim.third_party import run_in_subprocess
 
 VARS = ["vessel.zs_ddot", "vessel.zu", "vessel.travel", "wave.w", "pontoon.F"]
+WHOLE = ["vessel.acc_bow", "vessel.pitch", "vessel.travel_aft_port", "wave_aft_starboard.w", "pontoon_fore_port.F",
+         "controller.U_cmd_aft_port", "controller.U_cmd_fore_starboard"]  # fmt: skip
+SYSTEMS = ("passive", "semi_active", "semi_active_single_rate", "whole_semi_active")
 STOP = 2.0
 
 
 @pytest.fixture(scope="module")
 def engine_runs(systems_dir):
     runs = {}
-    for system in ("passive", "semi_active", "semi_active_single_rate"):
-        cols = VARS + (["controller.U_cmd"] if system != "passive" else [])
+    for system in SYSTEMS:
+        cols = WHOLE if system.startswith("whole") else VARS + (["controller.U_cmd"] if system != "passive" else [])
         for engine in ("libcosim", "ecos"):
             runs[system, engine] = run_in_subprocess(engine, systems_dir / f"{system}.ssd", STOP, cols)
     return runs
 
 
 @pytest.mark.parametrize("engine", ["libcosim", "ecos"])
-@pytest.mark.parametrize("system", ["passive", "semi_active", "semi_active_single_rate"])
+@pytest.mark.parametrize("system", SYSTEMS)
 def test_matching_schedule_reproduces_the_engine(systems_dir, engine_runs, system, engine):
     theirs = engine_runs[system, engine]
     ours = simulate_system(read_system(systems_dir / f"{system}.ssd"), stop_time=STOP, schedule=engine).data
