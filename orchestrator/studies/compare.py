@@ -33,6 +33,7 @@ from ..cosim import CosimResult, RunFailed, simulate_system
 from . import options
 from .loops import LoopPair
 from .result import StudyResult
+from .roles import Roles, end_signals, loop_rms
 from .shipped_systems import WAVE_SEED
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "indicator_series",
     "indicator_rms",
     "compare_systems",
+    "pair_names",
     "write_comparison",
     "comparison_text",
     "run_compare",
@@ -65,6 +67,13 @@ class Comparison(NamedTuple):
     air: dict[str, AirTime] | None = None  #: time in the air after the transient, "passive", "controlled"
     overrides: dict[str, dict[str, Any]] | None = None  #: start values set on the controlled system (--set)
     validity: dict[str, Validity] | None = None  #: where each run leaves its model, "passive", "controlled"
+    roles: dict[str, Roles] | None = None  #: each run's components, "passive", "controlled" (None: the quarter
+    #: loop's shipped names)
+
+    @property
+    def kind(self) -> str:
+        """The vessel of section 2.1 compared."""
+        return "quarter" if self.roles is None else self.roles["controlled"].kind
 
     @property
     def weights_label(self) -> str:
@@ -96,27 +105,34 @@ class Comparison(NamedTuple):
             if self.validity is None
             else {k: {**v._asdict(), "problems": list(v.problems), "ok": v.ok} for k, v in self.validity.items()},
             "overrides": {c: dict(vs) for c, vs in (self.overrides or {}).items()},
+            "vessel": self.kind,
         }
 
 
-def signals(data: np.ndarray) -> dict[str, np.ndarray]:
-    """The signals of a recorded co-simulation under the model's names (`wavecat.indicators`)."""
-    names = data.dtype.names
-    out = {"time": data["time"], "zs_ddot": data["vessel.zs_ddot"], "travel": data["vessel.travel"],
-           "zu": data["vessel.zu"], "w": data["wave.w"]}  # fmt: skip
-    if "controller.U_cmd" in names:
-        out["U"] = data["controller.U_cmd"]
-    return out
+def _roles(data: np.ndarray, roles: Roles | None) -> Roles:
+    if roles is not None:
+        return roles
+    cols = {"acc": "vessel.zs_ddot", "travel": "vessel.travel", "zu": "vessel.zu", "w": "wave.w"}
+    if "controller.U_cmd" in data.dtype.names:
+        cols["U"] = "controller.U_cmd"
+    return Roles("quarter", ("end",), "", {}, {}, None, None, {"end": cols})
 
 
-def indicator_series(data: np.ndarray) -> dict[str, np.ndarray]:
-    """acc = zs'', travel = zs - zu, pontoon = zu - w, U from a recorded co-simulation."""
-    return indicators.series(signals(data))
+def signals(data: np.ndarray, roles: Roles | None = None) -> dict[str, np.ndarray]:
+    """The signals of a recorded co-simulation under the model's names (`wavecat.indicators`): the first end's of
+    a loop of several (its leading end; default roles: the quarter loop's shipped component names)."""
+    return next(iter(end_signals(data, _roles(data, roles)).values()))
 
 
-def indicator_rms(data: np.ndarray, transient: float) -> RmsResult:
-    """RMS of acc, travel, pontoon and U over the samples at t >= transient of a co-simulation."""
-    return indicators.rms(signals(data), transient)
+def indicator_series(data: np.ndarray, roles: Roles | None = None) -> dict[str, np.ndarray]:
+    """acc = zs'', travel = zs - zu, pontoon = zu - w, U from a recorded co-simulation (`signals`' end)."""
+    return indicators.series(signals(data, roles))
+
+
+def indicator_rms(data: np.ndarray, transient: float, roles: Roles | None = None) -> RmsResult:
+    """RMS of acc, travel, pontoon and U over the samples at t >= transient of a co-simulation, over its ends
+    (`roles.loop_rms`)."""
+    return loop_rms(data, _roles(data, roles), transient)
 
 
 def _pack(passive: RmsResult, controlled: RmsResult) -> dict[str, Any]:
@@ -170,10 +186,14 @@ def compare_systems(
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
             raise RunFailed(system.name, runs[key].error)
-    passive, controlled = (indicator_rms(runs[k].data, transient) for k in ("passive", "controlled"))
-    a = analyze(sc)
+    roles = {"passive": loops.roles(False), "controlled": loops.roles(True)}
+    passive, controlled = (indicator_rms(runs[k].data, transient, roles[k]) for k in ("passive", "controlled"))
     reductions = reduction_pct(passive, controlled)
-    exact = _pack(*loops.exact(sc, schedule))
+    if loops.kind == "quarter":
+        a = analyze(sc)
+        continuous, exact = _pack(a.passive, a.controlled), _pack(*loops.exact(sc, schedule))
+    else:  # the half and whole vessel: the continuous loop with the ends' delays (their sampled loop is not modelled)
+        continuous, exact = _pack(*loops.continuous(sc)), None
     weight = (sc.vessel.ms + sc.vessel.mu) * G
     air, valid = {}, {}
     for k, r in runs.items():
@@ -182,14 +202,14 @@ def compare_systems(
         craft = get_craft(sc.name)
         threshold = indicators.contact_threshold(sc.vessel, "floating" if floating else "linear",
                                                  craft.section() if craft is not None else None)  # fmt: skip
-        s = indicator_series(r.data)
+        s = indicator_series(r.data, roles[k])
         keep = s["time"] >= transient
         air[k] = indicators.air_time(s["pontoon"][keep], threshold)
         valid[k] = indicators.validity(s["pontoon"][keep], threshold, s["U"][keep] if "U" in s else None, weight,
                                        unilateral=floating)  # fmt: skip
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
-                      _pack(a.passive, a.controlled), exact, runs, sc.weights.e, sea, air,
-                      {c: dict(vs) for c, vs in (overrides or {}).items()}, valid)  # fmt: skip
+                      continuous, exact, runs, sc.weights.e, sea, air,
+                      {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles)  # fmt: skip
 
 
 def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:
@@ -205,7 +225,7 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
         "figure17": out / f"figure17_{cmp.preset}.png",
     }
     paths["json"].write_text(json.dumps(cmp.as_dict(), indent=2))
-    p, c = (indicator_series(cmp.runs[k].data) for k in ("passive", "controlled"))
+    p, c = (indicator_series(cmp.runs[k].data, (cmp.roles or {}).get(k)) for k in ("passive", "controlled"))
     with paths["csv"].open("w", newline="") as fh:
         w = csv.writer(fh)
         units = {k: INDICATORS[k].unit for k in (*EQ19, "U")}
@@ -227,14 +247,26 @@ def comparison_text(cmp: Comparison) -> str:
              f"{'Lyapunov':>9s} {'paper':>7s}"]  # fmt: skip
     for key in EQ19:
         label = f"{INDICATORS[key].plain_label} [{INDICATORS[key].unit}]"
+        loop = f"{cmp.discrete['reduction_pct'][key]:10.2f}%" if cmp.discrete is not None else f"{'n/a':>11s}"
         lines.append(f"{label:34s} {getattr(cmp.passive, key):10.4g} {getattr(cmp.controlled, key):10.4g}"
-                     f" {cmp.reduction_pct[key]:9.2f}% {cmp.discrete['reduction_pct'][key]:10.2f}%"
+                     f" {cmp.reduction_pct[key]:9.2f}% {loop}"
                      f" {cmp.lyapunov['reduction_pct'][key]:8.2f}% {REPORTED_REDUCTION_PCT[key]:6.2f}%")  # fmt: skip
     lines.append(f"{'control force U [N]':34s} {cmp.passive.U:10.4g} {cmp.controlled.U:10.4g}")
+    if cmp.kind != "quarter":
+        lines.append(f"the {cmp.kind} vessel: each indicator is the root mean square over its "
+                     f"{len(cmp.roles['controlled'].ends)} ends; Lyapunov: the continuous loop under eq (3) with the "
+                     "ends' delays and the MIMO LQR")  # fmt: skip
     return "\n".join(lines)
 
 
-def run_compare(*, preset: str = "paper-as-printed", systems: Path | None = None, stop_time: float = 300.0,
+def pair_names(vessel: str) -> tuple[str, str]:
+    """The passive and the semi-active shipped system of a vessel (`wavecat.vessels.KINDS`)."""
+    options.check(vessel=vessel)
+    return ("passive", "semi_active") if vessel == "quarter" else (f"{vessel}_passive", f"{vessel}_semi_active")
+
+
+def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", systems: Path | None = None,
+                stop_time: float = 300.0,
                 transient: float = 5.0, seed: int | None = None, set: Sequence[str] = (),  # noqa: A002
                 schedule: str = "zero-delay", out: Path = Path("results")) -> StudyResult:  # fmt: skip
     """``wavecat compare``: passive vs semi-active co-simulated with a preset on one wave; JSON, CSV, Figures 16-17.
@@ -242,8 +274,10 @@ def run_compare(*, preset: str = "paper-as-printed", systems: Path | None = None
     Parameters
     ----------
     preset : str
+    vessel : {"quarter", "half", "whole"}
+        The vessel of section 2.1: which pair of systems of the folder (`pair_names`).
     systems : path, optional
-        Folder with passive.ssd and semi_active.ssd (default: the shipped ones).
+        Folder with the pair (default: the shipped ones).
     stop_time, transient : float
         Co-simulated time and the start left out of the RMS [s].
     seed : int, optional
@@ -255,8 +289,8 @@ def run_compare(*, preset: str = "paper-as-printed", systems: Path | None = None
     """
     from .systems import start_values
 
-    options.check(preset=preset, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule)
-    loops = LoopPair.read(systems or SYSTEMS_DIR)
+    options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule)
+    loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel))
     overrides = start_values(loops.controlled, set)
     seeded = {} if seed is None else {"seed": seed}
     cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,

@@ -5,10 +5,14 @@ optionally retimed), turns a `Scenario` into each one's start values (the one pl
 over `wavecat.orchestrator.studies.shipped_systems.start_values`), and gives the exact stationary
 RMS that their co-simulations converge to (`wavecat.sampled.stationary_pair` at the pair's steps).
 `compare`, the GA's co-simulated fitness, the lag study and the bench all use it.
+
+The pair knows its components by their roles (`wavecat.orchestrator.studies.roles`), not by their
+names: the quarter, half and whole vessel's shipped pairs and a user's own systems alike.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -16,10 +20,13 @@ from typing import Any, NamedTuple
 from wavecat.analysis import RmsResult
 from wavecat.params import Scenario
 from wavecat.sampled import stationary_pair
+from wavecat.vessel_analysis import eq3_rms, group_rms, mimo_lqr
+from wavecat.vessels import Layout, VesselModel
 from wavecat.waves import WaveModel
 
 from ..build import SYSTEMS_DIR
 from ..cosim import System, SystemDescriptionError, read_system, retime
+from .roles import Roles, roles_of, vessel_parameters
 from .shipped_systems import WAVE_SEED, start_values
 
 __all__ = ["LoopPair"]
@@ -57,6 +64,15 @@ class LoopPair(NamedTuple):
     def system(self, controlled: bool) -> System:
         return self.controlled if controlled else self.passive
 
+    def roles(self, controlled: bool = True) -> Roles:
+        """The roles of one system's components (`roles_of`)."""
+        return roles_of(self.system(controlled))
+
+    @property
+    def kind(self) -> str:
+        """The vessel of section 2.1 the pair holds: quarter, half or whole."""
+        return self.roles().kind
+
     @property
     def base_step(self) -> float:
         return self.passive.base_step
@@ -64,7 +80,7 @@ class LoopPair(NamedTuple):
     @property
     def decimation(self) -> int:
         """The controller's step in base steps."""
-        return self.controlled.components["controller"].decimation
+        return self.controlled.components[self.roles().controller].decimation
 
     def start_values(
         self,
@@ -81,16 +97,40 @@ class LoopPair(NamedTuple):
         passive one) are left out.
         """
         components = self.system(controlled).components
-        values = {c: v for c, v in start_values(scenario, controlled=controlled, seed=seed, sea=sea).items()
-                  if c in components}  # fmt: skip
+        roles = self.roles(controlled)
+        shipped = start_values(scenario, controlled=controlled, seed=seed, sea=sea, kind=roles.kind)
+        values = {}
+        for role, vals in shipped.items():  # the shipped systems' names are roles: this pair's components play them
+            comp = roles.component(role)
+            if comp is not None:
+                values[comp] = vals
         for comp, vals in (overrides or {}).items():
             if comp in components:
                 values.setdefault(comp, {}).update(vals)
         return values
 
-    def exact(self, scenario: Scenario, schedule: str = "zero-delay") -> tuple[RmsResult, RmsResult]:
-        """Exact stationary RMS (passive, controlled) of the two co-simulated loops at the pair's steps."""
+    def exact(self, scenario: Scenario, schedule: str = "zero-delay") -> tuple[RmsResult, RmsResult] | None:
+        """Exact stationary RMS (passive, controlled) of the two co-simulated loops at the pair's steps: the quarter
+        vessel's (`wavecat.sampled`); None for the half and whole vessel (their sampled loops are not modelled:
+        `continuous` is their prediction)."""
+        if self.kind != "quarter":
+            return None
         return stationary_pair(scenario, self.base_step, self.decimation, schedule)
+
+    def vessel_model(self, scenario: Scenario) -> VesselModel:
+        """The pair's vessel: Table 1 of `scenario`, the layout its vessel component has (bound, or the FMU's)."""
+        roles = self.roles()
+        bound = vessel_parameters(self.controlled, roles)
+        layout = {f.name: float(bound[f.name]) for f in dataclasses.fields(Layout) if f.name in bound}
+        return VesselModel(roles.kind, scenario.vessel, Layout(**layout))
+
+    def continuous(self, scenario: Scenario) -> tuple[RmsResult, RmsResult]:
+        """The stationary RMS (passive, controlled) of the continuous loop under eq (3) met by every end with its
+        delay (`wavecat.vessel_analysis.eq3_rms`; the quarter vessel: eq 4's Lyapunov RMS), the groups' as
+        `roles.loop_rms` forms them."""
+        model = self.vessel_model(scenario)
+        K = mimo_lqr(model, scenario.weights, scenario.wave).K
+        return tuple(group_rms(model, eq3_rms(model, scenario.wave, k)) for k in (None, K))
 
 
 def _stamp(path: Path) -> tuple[int, int] | None:
@@ -106,12 +146,15 @@ def _read(folder: str, names: tuple[str, str], stamps: tuple, base_step: float |
           controller_step: float | None) -> LoopPair:  # fmt: skip
     d = Path(folder)
     passive, controlled = (read_system(d / f"{n}.ssd") for n in names)
-    if "controller" not in controlled.components:
-        raise SystemDescriptionError(d / f"{names[1]}.ssd", "System", "has no component named 'controller'")
+    controller = roles_of(controlled).controller
+    if controller is None:
+        raise SystemDescriptionError(d / f"{names[1]}.ssd", "System", "has no controller (no component drives the "
+                                     "pontoons' U_cmd)")  # fmt: skip
+    roles_of(passive)  # a passive system must have a vessel and its ends too
     if base_step is not None:
         if controller_step is None:
-            controller_step = controlled.components["controller"].step
-        steps = {c: (controller_step if c == "controller" else base_step) for c in controlled.components}
+            controller_step = controlled.components[controller].step
+        steps = {c: (controller_step if c == controller else base_step) for c in controlled.components}
         passive = retime(passive, base_step, {c: base_step for c in passive.components})
         controlled = retime(controlled, base_step, steps)
     if passive.base_step != controlled.base_step:

@@ -68,14 +68,15 @@ def plot_comparison_bars(cmp, path: Path) -> Path:
     keys = list(_LABELS)
     cosim = [1 - cmp.reduction_pct[k] / 100 for k in keys]
     lyap = [1 - cmp.lyapunov["reduction_pct"][k] / 100 for k in keys]
-    disc = [1 - cmp.discrete["reduction_pct"][k] / 100 for k in keys]
     import numpy as np
 
     x = np.arange(len(keys))
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.bar(x - 0.27, [1, 1, 1], 0.18, label="passive", color="0.7")
     ax.bar(x - 0.09, cosim, 0.18, label="semi-active, co-simulation")
-    ax.bar(x + 0.09, disc, 0.18, label="semi-active, exact co-simulated loop")
+    if cmp.discrete is not None:  # the quarter vessel's sampled loop (the half and whole vessel's is not modelled)
+        disc = [1 - cmp.discrete["reduction_pct"][k] / 100 for k in keys]
+        ax.bar(x + 0.09, disc, 0.18, label="semi-active, exact co-simulated loop")
     ax.bar(x + 0.27, lyap, 0.18, label="semi-active, continuous model (Lyapunov)")
     for xi, v in zip(x, cosim, strict=True):
         if np.isfinite(v) and v <= 1.35:
@@ -87,7 +88,8 @@ def plot_comparison_bars(cmp, path: Path) -> Path:
     ax.set_ylabel("RMS relative to passive")
     ax.set_ylim(0, 1.45)
     ax.legend(fontsize=8, loc="upper center", ncol=2)
-    ax.set_title(f"Figure 17 ({cmp.preset}, {cmp.weights_label}): semi-active vs passive", fontsize=10)
+    vessel = "" if getattr(cmp, "kind", "quarter") == "quarter" else f"{cmp.kind} vessel, RMS over its ends, "
+    ax.set_title(f"Figure 17 ({cmp.preset}, {vessel}{cmp.weights_label}): semi-active vs passive", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

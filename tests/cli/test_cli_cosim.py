@@ -69,9 +69,35 @@ def test_compare_json_files_and_plots(cli, systems_dir, tmp_path):
     assert open(d["files"]["figure16"], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
 
 
+def test_compare_runs_on_the_whole_vessel_with_the_indicators_over_its_ends(cli, systems_dir, tmp_path):
+    """whole_passive and whole_semi_active: each indicator is the root mean square over the four ends of that end's
+    RMS (recomputed here from the runs' own columns), and the reductions are near the continuous loop's."""
+    from wavecat.orchestrator.studies.compare import compare_systems
+    from wavecat.orchestrator.studies.loops import LoopPair
+
+    rc, out, err = cli("compare", "--vessel", "whole", "--systems", systems_dir, "--stop-time", "60", "--transient",
+                       "5", "--out", tmp_path, "--json")  # fmt: skip
+    assert rc == 0, err
+    d = json.loads(out)
+    assert d["vessel"] == "whole" and d["discrete"] is None
+    for k in ("acc", "travel", "pontoon"):
+        assert abs(d["reduction_pct"][k] - d["lyapunov"]["reduction_pct"][k]) < 5, k
+    cmp = compare_systems(loops=LoopPair.read(systems_dir, names=("whole_passive", "whole_semi_active")),
+                          stop_time=20.0, transient=5.0)  # fmt: skip
+    ends = ("fore_port", "fore_starboard", "aft_port", "aft_starboard")
+    for key, r in (("passive", cmp.passive), ("controlled", cmp.controlled)):
+        data = cmp.runs[key].data
+        keep = data["time"] >= 5.0
+        acc = np.sqrt(np.mean([np.mean(data[f"vessel.acc_{e}"][keep] ** 2) for e in ends]))
+        pontoon = np.sqrt(np.mean([np.mean((data[f"vessel.zu_{e}"] - data[f"wave_{e}.w"])[keep] ** 2) for e in ends]))
+        assert r.acc == pytest.approx(acc, rel=1e-12) and r.pontoon == pytest.approx(pontoon, rel=1e-12)
+    assert np.mean(cmp.runs["controlled"].data["controller.U_cmd_aft_port"] ** 2) > 0
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
+        (["--vessel", "third"], "--vessel third"),
         (["--preset", "nope"], "--preset nope"),
         (["--transient", "50", "--stop-time", "10"], "--transient 50: must be in [0, stop_time = 10.0 s)"),
         (["--seed", "-1"], "--seed -1"),

@@ -41,6 +41,27 @@ def test_vessel_plant_released_from_offset(fmu_dir, tmp_path):
     np.testing.assert_allclose(com, 13.5 * 0.01 / 49.5, rtol=1e-9)
 
 
+def test_whole_vessel_plant_released_from_a_heave_pitch_and_roll_offset(fmu_dir, tmp_path):
+    """With every pontoon force 0 nothing acts on the vessel from outside: its momentum and its angular momenta
+    about the centre stay zero, so the centre of mass and the mass-weighted attitudes stay where they started
+    (4 ms heave + mu sum zu, I theta + mu sum x_i zu_i, I phi + mu sum y_i zu_i; the struts at x = +-0.6 m,
+    y = +-0.5047 m, the cabin 4 ms with radii of gyration 0.6 m and 0.5283 m: docs/vessels.md)."""
+    out = tmp_path / "v.csv"
+    r = _simulate(fmu_dir / "WholeVesselPlant.fmu", out, "--start-values", "pitch_start", "0.01", "roll_start", "0.02")
+    ms, mu, a, b = 13.5, 36.0, 0.6, 2.06 / 4.9 * 1.2
+    m, k_pitch, k_roll = 4 * ms, 0.6, 0.35 * (2 * b + 0.5)
+    ends = {"fore_port": (a, b), "fore_starboard": (a, -b), "aft_port": (-a, b), "aft_starboard": (-a, -b)}
+    heave = m * r["heave"] + mu * sum(r[f"zu_{e}"] for e in ends)
+    pitch = m * k_pitch**2 * r["pitch"] + mu * sum(x * r[f"zu_{e}"] for e, (x, _) in ends.items())
+    roll = m * k_roll**2 * r["roll"] + mu * sum(y * r[f"zu_{e}"] for e, (_, y) in ends.items())
+    np.testing.assert_allclose(heave, m * 0.01, rtol=1e-9)
+    np.testing.assert_allclose(pitch, m * k_pitch**2 * 0.01, rtol=1e-9)
+    np.testing.assert_allclose(roll, m * k_roll**2 * 0.02, rtol=1e-9)
+    assert abs(r["pitch"][-1] - r["pitch"][0]) > 1e-3  # and the struts did move
+    # the bow (x = 1.2 m) moves with heave and pitch: z + x theta at small angles
+    np.testing.assert_allclose(r["acc_bow"], r["heave_acc"] + 1.2 * r["pitch_acc"], rtol=1e-9, atol=1e-12)
+
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "fmus" / "examples"
 
 

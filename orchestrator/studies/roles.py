@@ -1,0 +1,141 @@
+"""What each component of a loop is for: the loop as a value, so that no study names a component.
+
+A study needs to know which component is the vessel, which pontoon and which wave stand at each of its
+ends, which component controls them, and which columns of a record hold the paper's indicators at every
+end. `roles_of` reads that from the system itself: the vessel is the component whose FMU is one of the
+vessel FMUs (`PLANTS`: the quarter, half or whole vessel of section 2.1), the pontoon of an end is the
+component that drives the vessel's ``F`` (``F_<end>``), the wave of an end is the one that drives that
+pontoon's ``w``, the controller is the one that drives the pontoons' ``U_cmd``, and a comfort meter is a
+component whose ``acc`` the vessel drives. A user's own system, with any component names, has its roles
+as long as it is wired as the shipped ones are (docs/architecture.md, "Adding a system").
+
+The indicators of a loop with several ends are the root mean square over its ends of each end's
+indicator (the cabin's acceleration above the strut, the strut's travel, the pontoon's displacement
+zu - w, the force), as `wavecat.vessel_analysis.group_rms` has them; with one end they are that
+end's, exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wavecat import indicators
+from wavecat.analysis import RmsResult
+from wavecat.vessels import VesselModel
+
+from ..cosim import System, SystemDescriptionError
+
+__all__ = ["PLANTS", "Roles", "roles_of", "end_signals", "loop_rms", "vessel_parameters"]
+
+PLANTS = {"VesselPlant": "quarter", "HalfVesselPlant": "half", "WholeVesselPlant": "whole"}
+"""The vessel FMUs by modelIdentifier, and the vessel of section 2.1 each is."""
+
+
+class Roles(NamedTuple):
+    """The components of a loop by what they do, and the record's columns of its indicators."""
+
+    kind: str  #: "quarter", "half" or "whole"
+    ends: tuple[str, ...]  #: the pontoon ends ("end" for the quarter vessel)
+    vessel: str
+    pontoons: dict[str, str]  #: end -> component
+    waves: dict[str, str]  #: end -> component
+    controller: str | None  #: None: passive
+    comfort: str | None
+    columns: dict[str, dict[str, str]]  #: end -> {"acc", "travel", "zu", "w"[, "U"]} -> record column
+
+    def component(self, role: str) -> str | None:
+        """The component of a shipped system's role name (``vessel``, ``controller``, ``comfort``, ``wave``,
+        ``pontoon``, ``wave_<end>``, ``pontoon_<end>``), None if the loop has none."""
+        if role in ("vessel", "controller", "comfort"):
+            return getattr(self, role)
+        kind, _, end = role.partition("_")
+        table = {"wave": self.waves, "pontoon": self.pontoons}.get(kind)
+        if table is None:
+            return None
+        return table.get(end or "end")
+
+    @property
+    def record(self) -> list[str]:
+        """Every column the indicators need."""
+        return list(dict.fromkeys(c for cols in self.columns.values() for c in cols.values()))
+
+
+def _identifier(system: System, component: str) -> str:
+    md = system.components[component].model_description
+    return md.coSimulation.modelIdentifier if md is not None and md.coSimulation is not None else ""
+
+
+def roles_of(system: System) -> Roles:
+    """The roles of `system`'s components (see the module docstring).
+
+    Raises
+    ------
+    SystemDescriptionError
+        No vessel FMU, more than one, or an end whose pontoon or wave is not connected.
+    """
+    plants = [c for c in system.components if _identifier(system, c) in PLANTS]
+    if len(plants) != 1:
+        raise SystemDescriptionError(system.file, "System", f"has {len(plants)} vessel components (FMUs "
+                                     f"{', '.join(PLANTS)}), not one: {plants}")  # fmt: skip
+    vessel = plants[0]
+    kind = PLANTS[_identifier(system, vessel)]
+    ends = ("end",) if kind == "quarter" else tuple(e.name for e in VesselModel(kind).ends)
+    driver = {(c.end, c.input): (c.start, c.output) for c in system.connections}
+
+    def suffix(name: str, end: str) -> str:
+        return name if kind == "quarter" else f"{name}_{end}"
+
+    pontoons, waves, columns, controllers = {}, {}, {}, set()
+    for end in ends:
+        found = driver.get((vessel, suffix("F", end)))
+        if found is None:
+            raise SystemDescriptionError(system.file, "Connections", f"nothing drives {vessel}.{suffix('F', end)}")
+        pontoon = pontoons[end] = found[0]
+        found = driver.get((pontoon, "w"))
+        if found is None:
+            raise SystemDescriptionError(system.file, "Connections", f"nothing drives {pontoon}.w")
+        waves[end] = found[0]
+        cols = {"acc": f"{vessel}.{'zs_ddot' if kind == 'quarter' else f'acc_{end}'}",
+                "travel": f"{vessel}.{suffix('travel', end)}", "zu": f"{vessel}.{suffix('zu', end)}",
+                "w": f"{found[0]}.{found[1]}"}  # fmt: skip
+        control = driver.get((pontoon, "U_cmd"))
+        if control is not None:
+            controllers.add(control[0])
+            cols["U"] = f"{control[0]}.{control[1]}"
+        columns[end] = cols
+    if len(controllers) > 1:
+        raise SystemDescriptionError(system.file, "Connections", f"the pontoons' U_cmd come from {sorted(controllers)}")
+    comfort = next((c.end for c in system.connections if c.start == vessel and c.input == "acc"), None)
+    return Roles(kind, ends, vessel, pontoons, waves, next(iter(controllers), None), comfort, columns)
+
+
+def end_signals(data: np.ndarray, roles: Roles) -> dict[str, dict[str, np.ndarray]]:
+    """Per end, the signals of `wavecat.indicators` (``time``, ``zs_ddot``, ``travel``, ``zu``, ``w``, ``U``)."""
+    out = {}
+    for end, cols in roles.columns.items():
+        s = {"time": data["time"], "zs_ddot": data[cols["acc"]], "travel": data[cols["travel"]],
+             "zu": data[cols["zu"]], "w": data[cols["w"]]}  # fmt: skip
+        if "U" in cols:
+            s["U"] = data[cols["U"]]
+        out[end] = s
+    return out
+
+
+def loop_rms(data: np.ndarray, roles: Roles, transient: float) -> RmsResult:
+    """The paper's indicators and U of a record: each end's RMS after `transient`, and over the ends their root mean
+    square (one end: its own, exactly)."""
+    per = [indicators.rms(s, transient) for s in end_signals(data, roles).values()]
+    if len(per) == 1:
+        return per[0]
+    return RmsResult(*(math.sqrt(sum(getattr(r, k) ** 2 for r in per) / len(per)) for k in RmsResult._fields))
+
+
+def vessel_parameters(system: System, roles: Roles) -> dict[str, Any]:
+    """The vessel component's parameters: the FMU's start values, then the system's bindings."""
+    comp = system.components[roles.vessel]
+    md = comp.model_description
+    values = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    return {**values, **comp.parameters}
