@@ -195,7 +195,9 @@ class VesselLqrSlave(_Outputs, TableSlave):
         model = _model(self, self.KIND, ("ms", "mu", "ks", "bs", "kp"), points=False)  # the design weighs the ends
         weights = LqrWeights(e1=self.e1, e2=self.e2, e3=self.e3, R=self.R)
         self._K = [[float(k) for k in row] for row in mimo_lqr(model, weights, WaveParams(f0=self.f0)).K]
-        self.log(f"{self.instance_name}: K ({len(self._K)} x {len(self._measured)}) for x = [{', '.join(self._measured)}]")
+        self.log(
+            f"{self.instance_name}: K ({len(self._K)} x {len(self._measured)}) for x = [{', '.join(self._measured)}]"
+        )
         return None
 
     def step(self, t, h):

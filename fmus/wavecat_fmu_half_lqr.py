@@ -1,4 +1,4 @@
-"""HalfVesselLqr FMU: the MIMO LQR of the half vessel, one force per pontoon end (wavecat.vessel_analysis.mimo_lqr)."""
+"""HalfVesselLqr FMU: the MIMO LQR of the half vessel, one force per end (wavecat.vessel_analysis)."""
 
 from pythonfmu import DefaultExperiment
 
@@ -9,6 +9,9 @@ class HalfVesselLqr(VesselLqrSlave):
     """Sampled-data full-state feedback U_cmd = -K [x, w] over the half vessel's state and its ends' elevations."""
 
     KIND = "half"
-    description = "MIMO LQR of the half vessel (eqs 14-18 generalised: every strut's travel, every pontoon's displacement, the acceleration above every strut; R on every force)"
+    description = (
+        "MIMO LQR of the half vessel (eqs 14-18 generalised: every strut's travel, every pontoon's displacement, "
+        "the acceleration above every strut; R on every force)"
+    )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
     VARIABLES = lqr_variables("half")

@@ -1,4 +1,4 @@
-"""HalfVesselPlant FMU: the half vessel of section 2.1 under its pontoons' forces (wavecat.vessels, wavecat.vessel_body)."""
+"""HalfVesselPlant FMU: the half vessel of section 2.1 under its pontoons' forces (wavecat.vessel_body)."""
 
 from pythonfmu import DefaultExperiment
 
@@ -6,9 +6,12 @@ from wavecat_fmu_bodies import VesselBodySlave, plant_variables
 
 
 class HalfVesselPlant(VesselBodySlave):
-    """The cabin in heave and pitch over the fore and aft pontoon ends of one hull, exact ZOH steps."""
+    """The cabin in heave and pitch on the fore and aft struts of one hull, over the pontoon masses; exact ZOH steps."""
 
     KIND = "half"
-    description = "Half-vessel 4-DOF model (section 2.1): cabin heave and pitch on the fore and aft struts of one hull, driven by the pontoon forces"
+    description = (
+        "Half-vessel 4-DOF model (section 2.1): "
+        "the cabin in heave and pitch on the fore and aft struts of one hull, driven by the pontoon forces"
+    )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
     VARIABLES = plant_variables("half")

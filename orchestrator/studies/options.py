@@ -27,9 +27,9 @@ from wavecat.analysis import OBJECTIVES
 from wavecat.exceptions import InvalidValue
 from wavecat.params import Interval, field_info
 from wavecat.presets import PRESETS
-from wavecat.vessels import KINDS
 from wavecat.spectra import HEADINGS, SEA_STATES, sea_state
 from wavecat.tuning import SPACES
+from wavecat.vessels import KINDS
 from wavecat.waves import SEEDS
 
 from ..cosim import SCHEDULES, StartValueError
@@ -180,7 +180,9 @@ OPTIONS: dict[str, Option] = {
     for o in (
         # what is run
         Option("preset", "scenario", "text", tuple(PRESETS)),
-        Option("vessel", "the vessel of section 2.1: quarter (2 DOF, eq 2), half (4 DOF) or whole (7 DOF)", "text", KINDS),
+        Option(
+            "vessel", "the vessel of section 2.1: quarter (2 DOF, eq 2), half (4 DOF) or whole (7 DOF)", "text", KINDS
+        ),
         Option("systems", "folder with the systems (default: the shipped ones)", "path", metavar="DIR"),
         Option(
             "system",

@@ -117,7 +117,7 @@ _LAYOUT_FIELDS = {"half": ("strut_x", "pitch_gyradius"), "whole": ("strut_x", "s
 
 
 def _end_components(model: VesselModel, scenario: Scenario, controller_step: float | None, fmu_prefix: str,
-                    sea: WaveModel | None, comfort: bool, pontoon: dict) -> list[tuple[str, str, float, dict]]:  # fmt: skip
+                    sea: WaveModel | None, comfort: bool, pontoon: dict) -> list[tuple]:  # fmt: skip
     """The half or whole vessel: a wave and a pontoon per end (``wave_<end>``, ``pontoon_<end>``), the vessel,
     the MIMO controller. Every end's wave has the seed of the system (one sea): under eq (3) the end meets the
     leading end's record its distance aft over v later (`delay`), in a spectral sea at its position (`x`, `y`,
@@ -137,8 +137,8 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
         comps.append((f"wave_{end.name}", _source(fmu_prefix, "wave"), BASE_STEP, {**base, **at}))
     for end in model.ends:
         comps.append((f"pontoon_{end.name}", _source(fmu_prefix, "pontoon"), BASE_STEP, dict(pontoon)))
-    comps.append(("vessel", _source(fmu_prefix, f"{kind}_vessel"), BASE_STEP,
-                  {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **layout, **points, "heave_start": 0.0}))  # fmt: skip
+    body = {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **layout, **points, "heave_start": 0.0}
+    comps.append(("vessel", _source(fmu_prefix, f"{kind}_vessel"), BASE_STEP, body))
     if controller_step is not None:
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
                   "kp": v.kp, "f0": w.f0, **layout}  # fmt: skip

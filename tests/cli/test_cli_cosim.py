@@ -94,6 +94,36 @@ def test_compare_runs_on_the_whole_vessel_with_the_indicators_over_its_ends(cli,
     assert np.mean(cmp.runs["controlled"].data["controller.U_cmd_aft_port"] ** 2) > 0
 
 
+def test_compare_knows_a_users_whole_vessel_by_its_wiring_not_its_names(systems_dir, tmp_path):
+    """The shipped whole vessel pair written again with other component names (docs/architecture.md's example):
+    compare gives the same figures to the bit; a pontoon left unconnected is refused by name."""
+    from wavecat.orchestrator.cosim.ssp import read_system, write_ssd
+    from wavecat.orchestrator.studies.compare import compare_systems
+    from wavecat.orchestrator.studies.loops import LoopPair
+
+    ends = ("fore_port", "fore_starboard", "aft_port", "aft_starboard")
+    rename = {"vessel": "hull", "controller": "lqr", **{f"wave_{e}": f"sea{i}" for i, e in enumerate(ends, 1)},
+              **{f"pontoon_{e}": f"tube{i}" for i, e in enumerate(ends, 1)}}  # fmt: skip
+    for name in ("whole_passive", "whole_semi_active"):
+        s = read_system(systems_dir / f"{name}.ssd")
+        comps = [(rename[c.name], str(c.source), c.step, c.parameters) for c in s.components.values()]
+        cons = [(rename[c.start], c.output, rename[c.end], c.input) for c in s.connections]
+        write_ssd(tmp_path / f"{name}.ssd", name, comps, cons, s.base_step, s.stop_time)
+    names = ("whole_passive", "whole_semi_active")
+    ours = compare_systems(loops=LoopPair.read(tmp_path, names=names), stop_time=3.0, transient=1.0)
+    shipped = compare_systems(loops=LoopPair.read(systems_dir, names=names), stop_time=3.0, transient=1.0)
+    assert ours.passive == shipped.passive and ours.controlled == shipped.controlled
+    assert ours.roles["controlled"].vessel == "hull" and ours.roles["controlled"].waves["aft_port"] == "sea3"
+    s = read_system(tmp_path / "whole_passive.ssd")
+    cons = [(c.start, c.output, c.end, c.input) for c in s.connections if c.input != "F_fore_port"]
+    comps = [(c.name, str(c.source), c.step, c.parameters) for c in s.components.values()]
+    write_ssd(tmp_path / "whole_passive.ssd", "whole_passive", comps, cons, s.base_step, s.stop_time)
+    from wavecat.orchestrator.cosim import SystemDescriptionError
+
+    with pytest.raises(SystemDescriptionError, match="nothing drives hull.F_fore_port"):
+        LoopPair.read(tmp_path, names=names)
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [

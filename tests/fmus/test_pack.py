@@ -105,8 +105,9 @@ def test_fmpy_simulate_runs_the_packed_whole_vessel_from_the_command_line(packed
     co-simulation of whole_semi_active has them."""
     out = tmp_path / "whole.csv"
     fmpy = Path(sys.executable).with_name("fmpy")
-    proc = subprocess.run([str(fmpy), "simulate", str(packed_dir / "WholeVesselCatamaran.fmu"), "--output-file",
-                           str(out), "--output-interval", "0.05"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    argv = [str(fmpy), "simulate", str(packed_dir / "WholeVesselCatamaran.fmu"), "--output-file", str(out),
+            "--output-interval", "0.05"]  # fmt: skip
+    proc = subprocess.run(argv, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     ours = np.genfromtxt(out, delimiter=",", names=True, deletechars="")
     ref = _reference(systems_dir, "whole_semi_active", 60.0, 0.05)

@@ -63,7 +63,11 @@ def test_a_long_run_of_the_whole_vessel_in_a_bow_quartering_sea_meets_the_exact_
     keep = data["time"] >= 10.0
     for name in ("heave", "pitch", "roll", "acc_centre", "acc_bow", "acc_seat", "travel_fore_port",
                  "travel_aft_starboard", "pontoon_aft_port"):  # fmt: skip
-        x = data[f"vessel.{name}"] if f"vessel.{name}" in data.dtype.names else data["vessel.zu_aft_port"] - data["wave_aft_port.w"]
+        x = (
+            data[f"vessel.{name}"]
+            if f"vessel.{name}" in data.dtype.names
+            else data["vessel.zu_aft_port"] - data["wave_aft_port.w"]
+        )
         x = x[keep]
         rms = float(np.sqrt(np.mean(x**2)))
         batches = [np.mean(b**2) for b in np.array_split(x, 20)]
