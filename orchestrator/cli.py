@@ -201,10 +201,12 @@ def _commands() -> list[Command]:
                 "plots. --preset wamv-12m: a 12 m WAM-V-class craft at full scale (docs/seas.md).",
                 {"preset": "paper-as-printed", "state": [4], "speed_kn": 30.0, "heading": 180.0, "scale": None,
                  "stop_time": 200.0, "transient": 10.0, "seed": 1, "systems": None, "out": out, "water": "linear",
-                 "operability": False, "criterion": 0.2 * G, "json": False, "readme": None, "force": False},
+                 "operability": False, "criterion": 0.2 * G, "vessel": "quarter", "json": False, "readme": None,
+                 "force": False},
                 helps={"stop_time": "time co-simulated (model scale; full scale for a craft)",
                        "transient": "start left out (model scale; full scale for a craft)",
-                       "systems": "folder with passive_comfort.ssd, semi_active_comfort.ssd"}),
+                       "systems": "folder with passive_comfort.ssd, semi_active_comfort.ssd (half and whole: "
+                       "<vessel>_passive_comfort.ssd, <vessel>_semi_active_comfort.ssd)"}),
         Command("regress check", "regress:run_check", "compare every case of a folder with its reference: exact, "
                 "funnel or statistic rules; JUnit XML and a report with plots", "Run each case of CASES (a folder "
                 "of <Name>/ in the FMI Cross-Check layout with a <Name>_case.toml: docs/regression.md) in its own "

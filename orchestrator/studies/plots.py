@@ -254,9 +254,9 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
         d = study.runs[label].data
         t = d["time"]
         keep = (t >= study.transient) & (t <= study.transient + window)
-        ax.plot(t[keep] * ts, d["vessel.zs_ddot"][keep], lw=0.8, color="0.6", label="raw zs''")
-        ax.plot(t[keep] * ts, d["comfort.a_wk"][keep], lw=1.2, color="C0", label="Wk-weighted")
-        ax.plot(t[keep] * ts, d["comfort.a_wf"][keep], lw=1.2, color="C3", label="Wf-weighted")
+        ax.plot(t[keep] * ts, d[study.column("acc")][keep], lw=0.8, color="0.6", label="raw zs''")
+        ax.plot(t[keep] * ts, d[study.column("a_wk")][keep], lw=1.2, color="C0", label="Wk-weighted")
+        ax.plot(t[keep] * ts, d[study.column("a_wf")][keep], lw=1.2, color="C3", label="Wf-weighted")
         ax.set_ylabel(f"{label}\n[m/s²]", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")

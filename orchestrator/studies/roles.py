@@ -24,11 +24,12 @@ import numpy as np
 
 from wavecat import indicators
 from wavecat.analysis import RmsResult
+from wavecat.indicators import AirTime, Validity
 from wavecat.vessels import VesselModel
 
 from ..cosim import System, SystemDescriptionError
 
-__all__ = ["PLANTS", "Roles", "roles_of", "end_signals", "loop_rms", "vessel_parameters"]
+__all__ = ["PLANTS", "Roles", "roles_of", "end_signals", "loop_rms", "loop_contact", "vessel_parameters"]
 
 PLANTS = {"VesselPlant": "quarter", "HalfVesselPlant": "half", "WholeVesselPlant": "whole"}
 """The vessel FMUs by modelIdentifier, and the vessel of section 2.1 each is."""
@@ -45,6 +46,7 @@ class Roles(NamedTuple):
     controller: str | None  #: None: passive
     comfort: str | None
     columns: dict[str, dict[str, str]]  #: end -> {"acc", "travel", "zu", "w"[, "U"]} -> record column
+    comfort_input: str | None = None  #: the record column the comfort meter measures (its ``acc``)
 
     def component(self, role: str) -> str | None:
         """The component of a shipped system's role name (``vessel``, ``controller``, ``comfort``, ``wave``,
@@ -108,8 +110,9 @@ def roles_of(system: System) -> Roles:
         columns[end] = cols
     if len(controllers) > 1:
         raise SystemDescriptionError(system.file, "Connections", f"the pontoons' U_cmd come from {sorted(controllers)}")
-    comfort = next((c.end for c in system.connections if c.start == vessel and c.input == "acc"), None)
-    return Roles(kind, ends, vessel, pontoons, waves, next(iter(controllers), None), comfort, columns)
+    meter = next((c for c in system.connections if c.start == vessel and c.input == "acc"), None)
+    comfort, measured = (None, None) if meter is None else (meter.end, f"{vessel}.{meter.output}")
+    return Roles(kind, ends, vessel, pontoons, waves, next(iter(controllers), None), comfort, columns, measured)
 
 
 def end_signals(data: np.ndarray, roles: Roles) -> dict[str, dict[str, np.ndarray]]:
@@ -131,6 +134,46 @@ def loop_rms(data: np.ndarray, roles: Roles, transient: float) -> RmsResult:
     if len(per) == 1:
         return per[0]
     return RmsResult(*(math.sqrt(sum(getattr(r, k) ** 2 for r in per) / len(per)) for k in RmsResult._fields))
+
+
+def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: float, weight: float,
+                 msi: float = math.nan, unilateral: bool = False) -> tuple[AirTime, Validity]:  # fmt: skip
+    """The time in the air and the validity of a record after `transient`, over the loop's ends.
+
+    One end: `wavecat.indicators.air_time` and `validity` of its zu - w and U. Several: the share of the time
+    in the air is the mean over the ends and the take-offs their sum; the validity is that of the worst end
+    (every ratio its largest over the ends), each problem naming its end, for a limit must hold at every end.
+    """
+    airs, valids = [], {}
+    for end, s in end_signals(data, roles).items():
+        keep = s["time"] >= transient
+        gap = (s["zu"] - s["w"])[keep]
+        airs.append(indicators.air_time(gap, threshold))
+        valids[end] = indicators.validity(gap, threshold, s["U"][keep] if "U" in s else None, weight, msi, unilateral)
+    if len(airs) == 1:
+        return airs[0], valids["end"]
+    air = AirTime(float(np.mean([a.fraction for a in airs])), sum(a.events for a in airs), airs[0].static_deflection)
+    # each limit once: as the end that is furthest past it says it (the problems of one limit share their opening)
+    problems: dict[str, tuple[float, str]] = {}
+    for end, v in valids.items():
+        for p in v.problems:
+            kind, size = p.split(" is ")[0].split(" pulls ")[0], _first_number(p)
+            if kind not in problems or size > problems[kind][0]:
+                problems[kind] = (size, f"{p} (at {end.replace('_', ' ')}, the worst of {len(valids)} ends)")
+    worst = next(iter(valids.values()))._replace(
+        **{k: max(getattr(v, k) for v in valids.values()) for k in ("contact_ratio", "beyond_contact", "force_ratio",
+                                                                     "peak_force_ratio")},
+        problems=tuple(text for _, text in problems.values()))  # fmt: skip
+    return air, worst
+
+
+def _first_number(text: str) -> float:
+    for word in text.replace("%", " ").split():
+        try:
+            return float(word)
+        except ValueError:
+            continue
+    return 0.0
 
 
 def vessel_parameters(system: System, roles: Roles) -> dict[str, Any]:

@@ -38,10 +38,10 @@ from wavecat.waves import SpectralSea
 from ..build import SYSTEMS_DIR
 from ..cosim import CosimResult, RunFailed, simulate_system
 from . import options
-from .compare import signals
 from .loops import LoopPair
 from .operability import CRITERION, held_speeds, operability_markdown, plot_operability
 from .result import StudyResult
+from .roles import Roles, loop_contact, loop_rms
 
 __all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
            "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate"]  # fmt: skip
@@ -50,7 +50,16 @@ README_BEGIN = "<!-- wavecat seastate: begin (make run writes this table) -->"
 README_END = "<!-- wavecat seastate: end -->"
 
 SYSTEMS = ("passive_comfort", "semi_active_comfort")
-"""The pair of shipped systems the study runs (`LoopPair.read(names=SYSTEMS)`)."""
+"""The pair of shipped systems the study runs for the quarter vessel (`comfort_pair`)."""
+
+
+def comfort_pair(vessel: str = "quarter") -> tuple[str, str]:
+    """The shipped comfort systems of a vessel (`wavecat.vessels.KINDS`; the half and whole vessel's meter on the
+    crew seat)."""
+    options.check(vessel=vessel)
+    return SYSTEMS if vessel == "quarter" else (f"{vessel}_passive_comfort", f"{vessel}_semi_active_comfort")
+
+
 CRAFT_BASE_STEP = 0.002
 """The base step of a full-scale craft's runs [s] (the controller keeps its 10 ms): its modes are sqrt(5)
 slower than the model's, and on the 12 m craft in sea state 4 at 30 kn 2 ms gives the RMS cabin
@@ -81,6 +90,14 @@ class SeaStateStudy(NamedTuple):
     runs: dict[str, CosimResult]  #: by row label
     water: str = "linear"  #: the water under the pontoon: linear (the paper's spring) or floating
     held: list | None = None  #: with operability: the speed each row's suspension holds (`operability.HeldSpeed`)
+    roles: Roles | None = None  #: the semi-active system's components (None: the quarter loop's shipped names)
+
+    def column(self, what: str) -> str:
+        """The record's column of the comfort meter's ``a_wk``, ``a_wf`` or of the acceleration it measures
+        (``acc``)."""
+        if self.roles is None:
+            return {"acc": "vessel.zs_ddot"}.get(what, f"comfort.{what}")
+        return self.roles.comfort_input if what == "acc" else f"{self.roles.comfort}.{what}"
 
     def as_dict(self) -> dict[str, Any]:
         hs, tp, u = self.sea.model_scale
@@ -165,13 +182,14 @@ def seastate_study(
         row, runs[label] = run_row(sea, sc, label, e, loops=loops, stop_time=stop_time, transient=transient,
                                    seed=seed, water=water)  # fmt: skip
         rows.append(row)
-    return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water)
+    return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water, roles=loops.roles())
 
 
-def study_loops(folder: Path, preset: str) -> LoopPair:
-    """The comfort systems of `folder` for `preset`: as they are, or retimed to `CRAFT_BASE_STEP` for a craft."""
+def study_loops(folder: Path, preset: str, vessel: str = "quarter") -> LoopPair:
+    """The comfort systems of `folder` for `preset` and `vessel`: as they are, or retimed to `CRAFT_BASE_STEP` for a
+    craft."""
     craft = get_craft(preset) is not None
-    return LoopPair.read(folder, names=SYSTEMS, base_step=CRAFT_BASE_STEP if craft else None)
+    return LoopPair.read(folder, names=comfort_pair(vessel), base_step=CRAFT_BASE_STEP if craft else None)
 
 
 def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, float, float] | None, *, loops: LoopPair,
@@ -190,19 +208,17 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     tuned = scenario.replace(e1=e[0], e2=e[1], e3=e[2]) if controlled else scenario
     values = loops.start_values(tuned, controlled, seed=seed, sea=sea,
                                 overrides={"pontoon": pontoon} if pontoon else None)  # fmt: skip
-    system = loops.system(controlled)
+    system, roles = loops.system(controlled), loops.roles(controlled)
     r = simulate_system(system, stop_time=stop_time, start_values=values)
     if r.error:
         raise RunFailed(f"{system.name} ({label})", r.error)
     d = r.data
     keep = d["time"] >= transient
     h_full = system.base_step * sea.time_scale
-    comfort = indicators.weighted_comfort(d["comfort.a_wk"][keep], d["comfort.a_wf"][keep], h_full)
-    gap = (d["vessel.zu"] - d["wave.w"])[keep]
-    valid = indicators.validity(gap, threshold, d["controller.U_cmd"][keep] if controlled else None, weight,
-                                comfort.msi, unilateral=water == "floating")  # fmt: skip
-    row = SeaStateRow(label, tuple(e) if controlled else None, indicators.rms(signals(d), transient), comfort,
-                      indicators.air_time(gap, threshold), valid)  # fmt: skip
+    meter = roles.comfort
+    comfort = indicators.weighted_comfort(d[f"{meter}.a_wk"][keep], d[f"{meter}.a_wf"][keep], h_full)
+    air, valid = loop_contact(d, roles, transient, threshold, weight, comfort.msi, unilateral=water == "floating")
+    row = SeaStateRow(label, tuple(e) if controlled else None, loop_rms(d, roles, transient), comfort, air, valid)
     return row, r
 
 
@@ -324,7 +340,7 @@ def dose_curve(study: SeaStateStudy, label: str) -> tuple[np.ndarray, np.ndarray
     d = study.runs[label].data
     keep = d["time"] >= study.transient
     h_full = float(d["time"][1] - d["time"][0]) * study.sea.time_scale
-    dose = np.sqrt(np.cumsum(d["comfort.a_wf"][keep] ** 2) * h_full)
+    dose = np.sqrt(np.cumsum(d[study.column("a_wf")][keep] ** 2) * h_full)
     return (d["time"][keep] - study.transient) * study.sea.time_scale, dose
 
 
@@ -386,7 +402,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
                  water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
-                 criterion: float = CRITERION) -> StudyResult:  # fmt: skip
+                 criterion: float = CRITERION, vessel: str = "quarter") -> StudyResult:  # fmt: skip
     """``wavecat seastate``: each sea state of `state` met at `speed_kn` and `heading`, passive vs LQR (plain RMS,
     ISO 2631-1, time in the air): per state a table, CSV, JSON and plots in `out`, and the table of all states
     (``seastates.md``; with `readme`, also between the seastate markers of that file).
@@ -399,7 +415,8 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     each with its own files.
     """
     options.check(state=list(state), speed_kn=speed_kn, heading=heading, scale=scale, stop_time=stop_time,
-                  transient=transient, seed=seed, water=water, preset=preset, criterion=criterion)  # fmt: skip
+                  transient=transient, seed=seed, water=water, preset=preset, criterion=criterion,
+                  vessel=vessel)  # fmt: skip
     sea_scale(preset, scale)  # a scale that does not fit the preset: say so before anything runs
     text = None
     if readme is not None:
@@ -408,7 +425,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
             replace_block(text, "")
         except (OSError, ValueError) as exc:
             raise InvalidValue("readme", readme, f"a Markdown file with the seastate markers ({exc})") from None
-    loops = study_loops(systems or SYSTEMS_DIR, preset)
+    loops = study_loops(systems or SYSTEMS_DIR, preset, vessel)
     scenario = PRESETS[preset]
     studies, files, parts, each = [], {}, [], []
     for code in state:

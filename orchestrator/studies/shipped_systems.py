@@ -237,6 +237,9 @@ SPECS = {
     "half_semi_active": Spec(CONTROLLER_STEP, kind="half"),
     "whole_passive": Spec(None, kind="whole"),
     "whole_semi_active": Spec(CONTROLLER_STEP, kind="whole"),
+    "half_passive_comfort": Spec(None, comfort=True, sea="ss4", kind="half"),
+    "half_semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", kind="half"),
+    "whole_passive_comfort": Spec(None, comfort=True, sea="ss4", kind="whole"),
     "whole_semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", kind="whole"),
 }
 """System name -> how it is made. The comfort systems meet sea state 4 head on at 30 kn (full scale); the whole

@@ -312,3 +312,39 @@ def test_every_study_puts_the_craft_on_its_own_pontoon(systems_dir):
         assert cmp.air[key].static_deflection == pytest.approx(c.draft, rel=1e-12)
         F = run.data["pontoon.F"]
         assert np.all(F >= -c.weight - 1e-9) and np.all(np.isfinite(F))
+
+
+def test_the_whole_vessel_in_a_bow_quartering_sea_by_hand(systems_dir):
+    """seastate --vessel whole: the meter on the crew seat, each indicator the root mean square over the four ends,
+    the time in the air the mean over the ends and the take-offs their sum, every validity ratio the worst end's
+    (its problem naming that end), all recomputed from the runs' own columns."""
+    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+
+    loops = study_loops(systems_dir, "paper-as-printed", "whole")
+    study = seastate_study(4, heading=135.0, loops=loops, stop_time=12.0, transient=2.0,
+                           weights={"LQR, paper's e": PRESETS["paper-as-printed"].weights.e})  # fmt: skip
+    ends = ("fore_port", "fore_starboard", "aft_port", "aft_starboard")
+    weight, h, ts = (13.5 + 36.0) * 9.80665, 0.001, math.sqrt(study.sea.scale)
+    x_s = weight / 16000.0
+    for r in study.rows:
+        d = study.runs[r.label].data
+        keep = d["time"] >= study.transient
+        assert np.allclose(d["comfort.a_wk"], weighting("Wk").apply(d["vessel.acc_seat"], h * ts), rtol=0,
+                           atol=1e-9 * np.abs(d["comfort.a_wk"]).max())  # fmt: skip
+        acc = [np.mean(d[f"vessel.acc_{e}"][keep] ** 2) for e in ends]
+        assert r.rms.acc == pytest.approx(math.sqrt(np.mean(acc)), rel=1e-12)
+        gaps = {e: (d[f"vessel.zu_{e}"] - d[f"wave_{e}.w"])[keep] for e in ends}
+        up = {e: g > x_s for e, g in gaps.items()}
+        assert r.air.fraction == pytest.approx(np.mean([np.mean(u) for u in up.values()]))
+        assert r.air.events == sum(int(u[0]) + int(np.sum(u[1:] & ~u[:-1])) for u in up.values())
+        ratio = {e: math.sqrt(np.mean(g**2)) / x_s for e, g in gaps.items()}
+        assert r.validity.contact_ratio == pytest.approx(max(ratio.values()), rel=1e-12)
+        worst = max(ratio, key=ratio.get).replace("_", " ")
+        assert any(
+            p.startswith("RMS(zu - w)") and f"(at {worst}, the worst of 4 ends)" in p for p in r.validity.problems
+        )
+        if r.e is not None:
+            u = max(math.sqrt(np.mean(d[f"controller.U_cmd_{e}"][keep] ** 2)) for e in ends)
+            assert r.validity.force_ratio == pytest.approx(u / weight, rel=1e-12)
+    roll = [np.sqrt(np.mean(study.runs[r.label].data["vessel.roll"] ** 2)) for r in study.rows]
+    assert min(roll) > 1e-4  # the quartering sea rolls the cabin
