@@ -75,6 +75,7 @@ class SeaStateRow(NamedTuple):
     comfort: Comfort  #: ISO 2631-1 at full scale, after the transient
     air: AirTime  #: time past the contact (in the air), after the transient
     validity: Validity  #: where the run leaves its model
+    motions: dict[str, float] | None = None  #: the half and whole vessel: RMS of `MOTIONS` after the transient
 
 
 class SeaStateStudy(NamedTuple):
@@ -124,6 +125,7 @@ class SeaStateStudy(NamedTuple):
                     "comfort": r.comfort._asdict(),
                     "air": r.air._asdict(),
                     "validity": {**r.validity._asdict(), "problems": list(r.validity.problems), "ok": r.validity.ok},
+                    "motions": r.motions,
                 }
                 for r in self.rows
             ],  # fmt: skip
@@ -218,8 +220,34 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     meter = roles.comfort
     comfort = indicators.weighted_comfort(d[f"{meter}.a_wk"][keep], d[f"{meter}.a_wf"][keep], h_full)
     air, valid = loop_contact(d, roles, transient, threshold, weight, comfort.msi, unilateral=water == "floating")
-    row = SeaStateRow(label, tuple(e) if controlled else None, loop_rms(d, roles, transient), comfort, air, valid)
+    cols = {m: f"{roles.vessel}.{m}" for m in MOTIONS if f"{roles.vessel}.{m}" in d.dtype.names}
+    motions = (
+        {m: float(np.sqrt(np.mean(d[c][keep] ** 2))) for m, c in cols.items()} if roles.kind != "quarter" else None
+    )
+    row = SeaStateRow(label, tuple(e) if controlled else None, loop_rms(d, roles, transient), comfort, air, valid,
+                      motions)  # fmt: skip
     return row, r
+
+
+MOTIONS = ("heave", "pitch", "roll", "acc_centre", "acc_bow", "acc_seat")
+"""The half and whole vessel's motions a row reports (the vessel FMU's outputs): heave [m], pitch and roll [rad],
+the vertical acceleration at the centre, the bow and the crew seat [m/s²]."""
+
+
+def motions_markdown(study: SeaStateStudy) -> str:
+    """The half or whole vessel's motions per row (Markdown): RMS heave, pitch, roll and the vertical acceleration
+    at the centre, the bow and the crew seat; '' for the quarter vessel."""
+    rows = [r for r in study.rows if r.motions]
+    if not rows:
+        return ""
+    names = [m for m in MOTIONS if m in rows[0].motions]
+    head = {"heave": "heave [mm]", "pitch": "pitch [deg]", "roll": "roll [deg]", "acc_centre": "centre [m/s²]",
+            "acc_bow": "bow [m/s²]", "acc_seat": "seat [m/s²]"}  # fmt: skip
+    scale = {"heave": 1e3, "pitch": 180 / np.pi, "roll": 180 / np.pi}
+    lines = ["| suspension | " + " | ".join(f"RMS {head[m]}" for m in names) + " |", "|---" * (len(names) + 1) + "|"]
+    for r in rows:
+        lines.append(f"| {r.label} | " + " | ".join(f"{r.motions[m] * scale.get(m, 1.0):.3g}" for m in names) + " |")
+    return "\n".join(lines)
 
 
 def sea_scale(preset: str, scale: float | None) -> dict[str, float]:
@@ -266,6 +294,10 @@ def seastate_markdown(study: SeaStateStudy) -> str:
               f"{p.comfort.exposure / 3600:g} h at the weighted RMS; {past}: zu − w above x_s = "
               f"{1e3 * p.air.static_deflection:.1f} mm ({what}); W the weight on the pontoon, U the force the LQR "
               "asks for."]  # fmt: skip
+    motions = motions_markdown(study)
+    if motions:
+        lines += ["", f"The {study.roles.kind} vessel: RMS zs'', zs−zu and zu−w over its {len(study.roles.ends)} ends "
+                  "(above each strut), a_w and the doses at the crew seat; its motions:", "", motions]  # fmt: skip
     problems = [f"- {r.label}: " + "; ".join(r.validity.problems) for r in study.rows if r.validity.problems]
     if problems:
         lines += ["", "Outside the model (`wavecat.indicators.validity`):", *problems]

@@ -318,7 +318,7 @@ def test_the_whole_vessel_in_a_bow_quartering_sea_by_hand(systems_dir):
     """seastate --vessel whole: the meter on the crew seat, each indicator the root mean square over the four ends,
     the time in the air the mean over the ends and the take-offs their sum, every validity ratio the worst end's
     (its problem naming that end), all recomputed from the runs' own columns."""
-    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.orchestrator.studies.seastate import seastate_markdown, seastate_study, study_loops
 
     loops = study_loops(systems_dir, "paper-as-printed", "whole")
     study = seastate_study(4, heading=135.0, loops=loops, stop_time=12.0, transient=2.0,
@@ -343,8 +343,10 @@ def test_the_whole_vessel_in_a_bow_quartering_sea_by_hand(systems_dir):
         assert any(
             p.startswith("RMS(zu - w)") and f"(at {worst}, the worst of 4 ends)" in p for p in r.validity.problems
         )
+        for m in ("heave", "pitch", "roll", "acc_centre", "acc_bow", "acc_seat"):
+            assert r.motions[m] == pytest.approx(math.sqrt(np.mean(d[f"vessel.{m}"][keep] ** 2)), rel=1e-12), m
         if r.e is not None:
             u = max(math.sqrt(np.mean(d[f"controller.U_cmd_{e}"][keep] ** 2)) for e in ends)
             assert r.validity.force_ratio == pytest.approx(u / weight, rel=1e-12)
-    roll = [np.sqrt(np.mean(study.runs[r.label].data["vessel.roll"] ** 2)) for r in study.rows]
-    assert min(roll) > 1e-4  # the quartering sea rolls the cabin
+    assert min(r.motions["roll"] for r in study.rows) > 1e-4  # the quartering sea rolls the cabin
+    assert "| suspension | RMS heave [mm] | RMS pitch [deg] | RMS roll [deg] |" in seastate_markdown(study)
