@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat.analysis import record_rms
+from wavecat.indicators import criterion_words
 from wavecat.lqr import lqr_gain
 from wavecat.params import G, LqrWeights
 from wavecat.plant import state_space
@@ -140,7 +141,7 @@ def operability_markdown(studies, criterion: float = CRITERION) -> str:
     grid = ", ".join(f"{k:g}" for k in speed_grid(studies[0].sea.speed / KNOT))
     lines += ["", f"Speed held: the highest of {grid} kn (there: at that speed, or at the lowest when none holds) "
               f"at which the co-simulated RMS cabin acceleration is at most {criterion:.3g} m/s² "
-              f"({criterion / G:.2g} g; NORDFORSK 1987: 0.2 g for light manual work), same sea record, heading and "
+              f"({criterion_words(criterion)}), same sea record, heading and "
               "water; `wavecat.orchestrator.studies.operability`."]  # fmt: skip
     return "\n".join(lines)
 
@@ -168,8 +169,8 @@ def plot_operability(studies, out, criterion: float = CRITERION):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, title="speed held", title_fontsize=8)
     axes[0][0].set_ylabel("RMS cabin acceleration [m/s²]\n(points: co-simulated; dotted: linear model)")
-    fig.suptitle(f"Operability: the speed held at RMS zs'' ≤ {criterion:.3g} m/s² ({criterion / G:.2g} g, "
-                 "NORDFORSK 1987), dashed", fontsize=10)  # fmt: skip
+    fig.suptitle(f"Operability: the speed held at RMS zs'' ≤ {criterion:.3g} m/s² ({criterion_words(criterion)}), "
+                 "dashed", fontsize=10)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -14,25 +14,27 @@ Rules between options: `check_window` (``0 <= transient < stop_time``) and `chec
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from wavecat.analysis import OBJECTIVES
 from wavecat.exceptions import InvalidValue
-from wavecat.params import Interval, field_info
+from wavecat.indicators import CRITERIA
+from wavecat.params import G, Interval, field_info
 from wavecat.presets import PRESETS
-from wavecat.spectra import HEADINGS, SEA_STATES, sea_state
+from wavecat.spectra import SEA_STATES, sea_state
 from wavecat.tuning import SPACES
 from wavecat.vessels import KINDS
 from wavecat.waves import SEEDS
 
 from ..cosim import SCHEDULES, StartValueError
+from .option_types import PARSE as _PARSE
+from .option_types import finite
 
 __all__ = [
     "MAX_SWEEP_POINTS",
@@ -69,39 +71,6 @@ class Unsolvable(InvalidValue):
         self.args = (message,)
 
 
-def finite(text: str) -> float:
-    """argparse type: a finite number (argparse adds the option's name)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return value
-
-
-def _heading(text: str) -> float:
-    """--heading: degrees or a name (head, bow, beam, quartering, following)."""
-    return HEADINGS[text] if text in HEADINGS else finite(text)
-
-
-def _sea_state(text: str) -> int:
-    try:
-        return sea_state(text).code
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"{text}: must be {getattr(exc, 'rule', exc)}") from None
-
-
-_PARSE: dict[str, Callable[[str], Any]] = {
-    "real": finite,
-    "int": int,
-    "text": str,
-    "path": Path,
-    "heading": _heading,
-    "sea_state": _sea_state,
-}
-
-
 @dataclass(frozen=True)
 class Option:
     """One run option: what a study's entry point takes and the command line offers.
@@ -112,7 +81,7 @@ class Option:
         The entry points' keyword and the parser's ``dest``.
     help : str
         One line; the command line adds the unit and the default.
-    kind : {"real", "int", "text", "path", "flag", "heading", "sea_state"}
+    kind : {"real", "int", "text", "path", "flag", "heading", "sea_state", "criterion"}
     valid : Interval or tuple of str, optional
         The valid numbers (`wavecat.params.Interval`) or the valid words; None: any value of the
         kind (a library table checks it: the model's parameters, `GaOptions`).
@@ -163,7 +132,7 @@ class Option:
             if value not in self.valid:
                 raise InvalidValue(self.name, value, self.rule())
             return
-        if self.kind in ("real", "int", "heading") and self.valid is not None:
+        if self.kind in ("real", "int", "heading", "criterion") and self.valid is not None:
             number = isinstance(value, int | float) and not isinstance(value, bool)
             if self.kind == "int" and not (number and float(value).is_integer()):
                 raise InvalidValue(self.name, value, self.rule(), self.unit)
@@ -227,24 +196,28 @@ OPTIONS: dict[str, Option] = {
             _closed(0.0, 180.0),
             "deg",
         ),  # fmt: skip
+        # fmt: off
         Option(
             "scale",
             "Froude scale (default: 5 for the paper's model, 1 for a full-scale craft)",
             valid=_closed(1e-3, 1e3),
-        ),  # fmt: skip
+        ),
         Option(
             "operability",
             "also the speed each suspension holds in each sea state under --criterion (5 kn "
             "steps down from --speed-kn)",
             "flag",
-        ),  # fmt: skip
+        ),
         Option(
             "criterion",
-            "operability: the largest RMS cabin acceleration a crew bears (default 0.2 g, "
-            "NORDFORSK 1987, light manual work)",
+            "operability: the largest RMS cabin acceleration a crew bears, or a name: "
+            + ", ".join(f"{k} ({v / G:.3g} g)" for k, (v, _) in CRITERIA.items())
+            + " (NORDFORSK 1987)",
+            "criterion",
             valid=Interval(0.0, 100.0),
             unit="m/s2",
-        ),  # fmt: skip
+        ),
+        # fmt: on
         # the analytic model
         Option("kp_min", "smallest kp", valid=Interval(0.0, math.inf), unit="N/m"),
         Option("kp_max", "largest kp", valid=Interval(0.0, math.inf), unit="N/m"),

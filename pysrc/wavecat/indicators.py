@@ -139,6 +139,24 @@ def rms(signals: Mapping[str, np.ndarray], transient: float = 0.0) -> RmsResult:
 
 MSI_KM = 1.0 / 3.0
 """K_m of ISO 2631-1 Annex D: MSI [%] = K_m MSDV_z, for a mixed population of adult men and women."""
+CRITERIA = {
+    "bridge": (0.275 * G, "NORDFORSK 1987: the bridge of a fast small craft"),
+    "light-work": (0.20 * G, "NORDFORSK 1987: light manual work"),
+    "heavy-work": (0.15 * G, "NORDFORSK 1987: heavy manual work"),
+    "intellectual": (0.10 * G, "NORDFORSK 1987: intellectual work"),
+    "transit": (0.05 * G, "NORDFORSK 1987: transit passengers"),
+}
+"""Seakeeping criteria on the RMS vertical acceleration by name: (limit [m/s²], its source and what it is for)."""
+
+
+def criterion_words(value: float) -> str:
+    """'0.2 g; NORDFORSK 1987: light manual work' for a named criterion's value, else '0.3 g, a criterion given'."""
+    for limit, words in CRITERIA.values():
+        if math.isclose(value, limit, rel_tol=1e-12):
+            return f"{value / G:.3g} g; {words}"
+    return f"{value / G:.3g} g, a criterion given"
+
+
 EXPOSURE = 2 * 3600.0
 """[s] The exposure of the motion sickness incidence `Comfort.msi`: a two-hour crossing."""
 

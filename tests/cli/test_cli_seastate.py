@@ -27,7 +27,26 @@ BAD = [
     (["--preset", "wamv-12m", "--scale", "5"], "--scale 5: must be 1 (or unset): the preset wamv-12m is a craft at"),
     (["--preset", "wamv-13m"], "--preset wamv-13m: must be one of paper-as-printed, paper-reported, wamv-12m"),
     (["--criterion", "0"], "--criterion 0: must be a number in (0, 100) [m/s2]"),
+    (
+        ["--criterion", "bridgee"],
+        "'bridgee' is neither a number nor one of bridge, light-work, heavy-work, intellectual,",
+    ),
+    (["--vessel", "third"], "--vessel third: must be one of quarter, half, whole"),
 ]
+
+
+def test_a_named_criterion_is_its_nordforsk_value_and_the_table_says_which(cli, systems_dir, tmp_path):
+    """--criterion bridge is 0.275 g (NORDFORSK 1987, the bridge of a fast small craft): the same speeds held as the
+    number, and the table names the criterion it applied."""
+    args = ("seastate", "--systems", systems_dir, "--state", "4", "--stop-time", "3", "--transient", "1",
+            "--operability", "--json")  # fmt: skip
+    named = cli(*args, "--criterion", "bridge", "--out", tmp_path / "named")
+    number = cli(*args, "--criterion", str(0.275 * 9.80665), "--out", tmp_path / "number")
+    assert named.code == 0 and number.code == 0, named.err + number.err
+    held = [[h["speed_kn"] for h in json.loads(r.out)["operability"]] for r in (named, number)]
+    assert held[0] == held[1]
+    table = (tmp_path / "named" / "seastates.md").read_text()
+    assert "at most 2.7 m/s² (0.275 g; NORDFORSK 1987: the bridge of a fast small craft)" in table
 
 
 @pytest.mark.parametrize("bad, text", BAD)
