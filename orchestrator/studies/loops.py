@@ -21,7 +21,7 @@ from wavecat.analysis import RmsResult
 from wavecat.params import Scenario
 from wavecat.sampled import stationary_pair
 from wavecat.vessel_analysis import eq3_rms, group_rms, mimo_lqr
-from wavecat.vessels import Layout, VesselModel
+from wavecat.vessels import Layout, Point, VesselModel
 from wavecat.waves import WaveModel
 
 from ..build import SYSTEMS_DIR
@@ -118,11 +118,14 @@ class LoopPair(NamedTuple):
         return stationary_pair(scenario, self.base_step, self.decimation, schedule)
 
     def vessel_model(self, scenario: Scenario) -> VesselModel:
-        """The pair's vessel: Table 1 of `scenario`, the layout its vessel component has (bound, or the FMU's)."""
+        """The pair's vessel: Table 1 of `scenario`, the layout and the named points its vessel component has (bound,
+        or the FMU's)."""
         roles = self.roles()
         bound = vessel_parameters(self.controlled, roles)
         layout = {f.name: float(bound[f.name]) for f in dataclasses.fields(Layout) if f.name in bound}
-        return VesselModel(roles.kind, scenario.vessel, Layout(**layout))
+        points = [Point(n, float(bound[f"{n}_x"]), float(bound.get(f"{n}_y", 0.0))) for n in ("bow", "seat")
+                  if f"{n}_x" in bound]  # fmt: skip
+        return VesselModel(roles.kind, scenario.vessel, Layout(**layout), tuple(points))
 
     def continuous(self, scenario: Scenario) -> tuple[RmsResult, RmsResult]:
         """The stationary RMS (passive, controlled) of the continuous loop under eq (3) met by every end with its

@@ -2,7 +2,8 @@
 
 A crew slows down until the motions are bearable. `held_speeds` finds, for each suspension of a
 sea-state study, the highest speed of a grid (`speed_grid`: 5 kn steps from the study's speed down to
-5 kn) at which the co-simulated RMS cabin acceleration meets the criterion (default
+5 kn) at which the co-simulated RMS cabin acceleration (the half and whole vessel's: at the crew seat,
+`judged`) meets the criterion (default
 `CRITERION` = 0.2 g, NORDFORSK 1987's limit for light manual work; 0.15 g heavy manual work,
 0.10 g intellectual work, 0.05 g transit passengers). The linear model's RMS in the same wave
 record (`wavecat.analysis.record_rms`, exact and instant) picks the first speed to co-simulate;
@@ -24,6 +25,8 @@ from wavecat.lqr import lqr_gain
 from wavecat.params import G, LqrWeights
 from wavecat.plant import state_space
 from wavecat.spectra import KNOT
+from wavecat.vessel_analysis import mimo_lqr
+from wavecat.vessel_analysis import record_rms as vessel_record_rms
 
 __all__ = ["CRITERION", "speed_grid", "HeldSpeed", "held_speeds", "operability_markdown", "plot_operability"]
 
@@ -45,9 +48,9 @@ class HeldSpeed(NamedTuple):
 
     label: str  #: the suspension (a row of the study)
     speed_kn: float | None  #: the highest speed of the grid meeting the criterion; None: not even the lowest
-    acc: float  #: RMS zs'' at that speed (at the lowest speed tried when None) [m/s²]
-    tried: dict[float, float]  #: speed [kn] -> co-simulated RMS zs'' [m/s²]
-    linear: dict[float, float]  #: speed [kn] -> the linear model's RMS zs'' in the same record [m/s²]
+    acc: float  #: RMS of the `judged` acceleration at that speed (at the lowest speed tried when None) [m/s²]
+    tried: dict[float, float]  #: speed [kn] -> its co-simulated RMS [m/s²]
+    linear: dict[float, float]  #: speed [kn] -> the linear model's RMS in the same record [m/s²]
     row: Any = None  #: the `SeaStateRow` at that speed (comfort, time in the air, validity)
 
     def as_dict(self) -> dict[str, Any]:
@@ -72,28 +75,51 @@ def held_speeds(study, *, criterion: float = CRITERION, loops=None) -> list[Held
     loops = loops if loops is not None else LoopPair.read(names=SYSTEMS)
     grid = speed_grid(study.sea.speed / KNOT)
     seas = {kn: dataclasses.replace(study.sea, speed=kn * KNOT) for kn in grid}
-    plant = state_space(study.scenario.vessel, study.scenario.wave)
+    linear_rms = _linear(study, loops)
     out = []
     for row in study.rows:
-        K = None
-        if row.e is not None:
-            K = lqr_gain(plant, LqrWeights(e1=row.e[0], e2=row.e[1], e3=row.e[2], R=study.scenario.weights.R))
-        linear = {}
-        for kn, sea in seas.items():
-            _, w_e, amplitude, _ = sea.components_of(study.seed)
-            linear[kn] = record_rms(plant, w_e, amplitude, K).acc
-
+        linear = {kn: linear_rms(sea, row.e) for kn, sea in seas.items()}
         rows = {grid[0]: row}
 
         def run(kn: float, row=row, rows=rows) -> float:
             rows[kn], _ = run_row(seas[kn], study.scenario, row.label, row.e, loops=loops,
                                   stop_time=study.stop_time, transient=study.transient, seed=study.seed,
                                   water=study.water)  # fmt: skip
-            return rows[kn].rms.acc
+            return judged(rows[kn])
 
-        held = _search(row.label, grid, linear, {grid[0]: row.rms.acc}, run, criterion)
+        held = _search(row.label, grid, linear, {grid[0]: judged(row)}, run, criterion)
         out.append(held._replace(row=rows[held.speed_kn if held.speed_kn is not None else grid[-1]]))
     return out
+
+
+def judged(row) -> float:
+    """The acceleration a row is judged by [m/s²]: the quarter vessel's cabin, the half and whole vessel's crew
+    seat (where the crew is, and where NORDFORSK's criteria apply)."""
+    return row.motions["acc_seat"] if row.motions else row.rms.acc
+
+
+def _linear(study, loops):
+    """sea, e -> the linear model's RMS of the judged acceleration in the study's record (`judged`)."""
+    if loops.kind == "quarter":
+        plant = state_space(study.scenario.vessel, study.scenario.wave)
+
+        def quarter(sea, e):
+            K = None if e is None else lqr_gain(plant, _weights(study, e))
+            _, w_e, amplitude, _ = sea.components_of(study.seed)
+            return record_rms(plant, w_e, amplitude, K).acc
+
+        return quarter
+    model = loops.vessel_model(study.scenario)
+
+    def vessel(sea, e):
+        K = None if e is None else mimo_lqr(model, _weights(study, e), study.scenario.wave).K
+        return vessel_record_rms(model, sea, study.seed, K)["acc_seat"]
+
+    return vessel
+
+
+def _weights(study, e) -> LqrWeights:
+    return LqrWeights(e1=e[0], e2=e[1], e3=e[2], R=study.scenario.weights.R)
 
 
 def _search(label: str, grid, linear: dict, tried: dict, run, criterion: float) -> HeldSpeed:
@@ -122,9 +148,11 @@ def operability_markdown(studies, criterion: float = CRITERION) -> str:
     """The table of the speeds held: per sea state and suspension."""
     from .seastate import valid_cell
 
+    quarter = studies[0].roles is None or studies[0].roles.kind == "quarter"
+    acc, where = ("RMS zs''", "cabin") if quarter else ("RMS seat acc", "crew seat")
     lines = [
-        f"| sea state (Hs, Tp) | suspension | speed held [kn] | RMS zs'' there [m/s²] | MSI 2 h there [%] "
-        f"| in the air there [%] | valid there | RMS zs'' at {studies[0].sea.speed / KNOT:g} kn [m/s²] "
+        f"| sea state (Hs, Tp) | suspension | speed held [kn] | {acc} there [m/s²] | MSI 2 h there [%] "
+        f"| in the air there [%] | valid there | {acc} at {studies[0].sea.speed / KNOT:g} kn [m/s²] "
         "| speeds co-simulated [kn] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
@@ -140,7 +168,8 @@ def operability_markdown(studies, criterion: float = CRITERION) -> str:
             )
     grid = ", ".join(f"{k:g}" for k in speed_grid(studies[0].sea.speed / KNOT))
     lines += ["", f"Speed held: the highest of {grid} kn (there: at that speed, or at the lowest when none holds) "
-              f"at which the co-simulated RMS cabin acceleration is at most {criterion:.3g} m/s² "
+              f"at which the co-simulated RMS {where} "
+              f"acceleration is at most {criterion:.3g} m/s² "
               f"({criterion_words(criterion)}), same sea record, heading and "
               "water; `wavecat.orchestrator.studies.operability`."]  # fmt: skip
     return "\n".join(lines)

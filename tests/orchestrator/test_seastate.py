@@ -350,3 +350,25 @@ def test_the_whole_vessel_in_a_bow_quartering_sea_by_hand(systems_dir):
             assert r.validity.force_ratio == pytest.approx(u / weight, rel=1e-12)
     assert min(r.motions["roll"] for r in study.rows) > 1e-4  # the quartering sea rolls the cabin
     assert "| suspension | RMS heave [mm] | RMS pitch [deg] | RMS roll [deg] |" in seastate_markdown(study)
+
+
+def test_the_whole_vessel_holds_its_speed_by_the_acceleration_at_the_crew_seat(systems_dir):
+    """Operability of the whole vessel judges the crew seat: its co-simulated RMS at the top speed is the row's seat
+    figure, and the linear guess is the exact RMS at the seat in the same record (`vessel_analysis.record_rms`)."""
+    from wavecat.orchestrator.studies.operability import held_speeds
+    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.orchestrator.studies.shipped_systems import vessel_model
+    from wavecat.vessel_analysis import mimo_lqr, record_rms
+
+    sc = PRESETS["paper-as-printed"]
+    loops = study_loops(systems_dir, sc.name, "whole")
+    study = seastate_study(4, speed_kn=10.0, heading=135.0, loops=loops, stop_time=3.0, transient=1.0,
+                           weights={"LQR, paper's e": sc.weights.e})  # fmt: skip
+    held = held_speeds(study, loops=loops, criterion=100.0)  # every speed holds: the top one is the answer
+    model = vessel_model("whole", sc)
+    for h, row in zip(held, study.rows, strict=True):
+        assert h.speed_kn == 10.0 and h.acc == row.motions["acc_seat"] and h.tried == {10.0: h.acc}
+        K = None if row.e is None else mimo_lqr(model, sc.weights, sc.wave).K
+        for kn, value in h.linear.items():
+            sea = SpectralSea.from_sea_state(4, speed=kn * 1852.0 / 3600.0, heading=135.0)  # a knot
+            assert value == pytest.approx(record_rms(model, sea, study.seed, K)["acc_seat"], rel=1e-9), kn
