@@ -238,6 +238,7 @@ def _fmu_results(fmu_dir: Path, quick: bool, reps: int) -> dict:
         systems = work / "systems"
         write_systems(systems, fmu_prefix=str(fmu_dir.resolve()))
         results["cosim"] = cosim_speed(systems / "semi_active.ssd", 2.0 if quick else 20.0)
+        results["cosim_whole"] = cosim_speed(systems / "whole_semi_active.ssd", 2.0 if quick else 20.0)
         packed = fmu_dir / "SemiActiveCatamaran.fmu"
         if packed.is_file():
             results["packed"] = packed_speed(packed, systems / "semi_active.ssd", 2.0 if quick else 20.0, reps)
@@ -249,6 +250,23 @@ def _fmu_results(fmu_dir: Path, quick: bool, reps: int) -> dict:
         results["process"] = process_speed(fmu_dir, [n for n in names if (fmu_dir / f"{n}.fmu").is_file()],
                                            reps=2 if quick else 5, n=500 if quick else 3000, tmp=systems)  # fmt: skip
     return results
+
+
+def whole_vs_quarter_lines(q: dict, wh: dict) -> list[str]:
+    """The whole vessel's stepping cost beside the quarter's (two `cosim_speed` results), Markdown lines."""
+    qw, ww = q["wall_seconds_per_simulated_second"], wh["wall_seconds_per_simulated_second"]
+    return [
+        f"The whole vessel (`{wh['system']}`, {wh['fmus']} FMUs) beside the quarter (`{q['system']}`, {q['fmus']} "
+        "FMUs), the same base step, measured one after the other in this run:",
+        "",
+        "| runner | quarter [µs / base step] | whole [µs / base step] | whole / quarter |",
+        "|---|---|---|---|",
+        *(f"| {k} | {1e6 * qw[k] / 1000:.1f} | {1e6 * ww[k] / 1000:.1f} | {ww[k] / qw[k]:.2f}× |" for k in qw),
+        "",
+        f"FMUs: {wh['fmus'] / q['fmus']:.2f}× as many. The master's overhead over its bare FMU calls: quarter "
+        f"{100 * q['orchestrator_overhead_over_raw_calls']:+.0f} %, whole "
+        f"{100 * wh['orchestrator_overhead_over_raw_calls']:+.0f} % (it must not grow with the number of FMUs).",
+    ]
 
 
 def to_markdown(report: dict) -> str:
@@ -285,6 +303,8 @@ def to_markdown(report: dict) -> str:
             "same calls without ctypes); the Python loop alone: "
             f"{c['python_loop_vs_libcosim']:.2f}× libcosim.",
         ]
+    if "cosim" in r and "cosim_whole" in r:
+        fmu_lines += ["", *whole_vs_quarter_lines(r["cosim"], r["cosim_whole"])]
     if "packed" in r:
         pk = r["packed"]
         fmu_lines += [

@@ -111,15 +111,17 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     import ctypes
 
     from ..cosim import FmuInstance, make_kernel, plan, read_system, run_in_subprocess, simulate_system
+    from .roles import roles_of
 
     system = read_system(system_file)
+    record = [next(iter(roles_of(system).columns.values()))["travel"]]  # one column: the stepping is measured
     n = int(round(stop_time / system.base_step))
     out: dict[str, float] = {}
     for schedule in ("zero-delay", "jacobi", "libcosim", "ecos"):
         r = simulate_system(system, stop_time=stop_time, schedule=schedule, output_interval=stop_time,
-                            record=["vessel.zs"])  # fmt: skip
+                            record=record)  # fmt: skip
         out[f"orchestrator_{schedule}"] = r.wall_seconds / stop_time
-    r = simulate_system(system, stop_time=stop_time, output_interval=stop_time, record=["vessel.zs"], kernel="python")
+    r = simulate_system(system, stop_time=stop_time, output_interval=stop_time, record=record, kernel="python")
     out["orchestrator_zero-delay_python_loop"] = r.wall_seconds / stop_time
     schedule_plan = plan(system, "zero-delay")
     insts = [FmuInstance(c, system.components[c].source, system.components[c].model_description)
@@ -154,10 +156,11 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
         for inst in insts:
             inst.close()
     for engine in ("libcosim", "ecos"):
-        r = run_in_subprocess(engine, system_file, stop_time, ["vessel.zs"])
+        r = run_in_subprocess(engine, system_file, stop_time, record)
         out[engine] = float(r["wall_seconds"]) / stop_time
     return {
         "system": system.name,
+        "fmus": len(system.components),
         "simulated_seconds": stop_time,
         "base_steps": n,
         "wall_seconds_per_simulated_second": out,
