@@ -2,6 +2,7 @@
 timeouts, workers and update. The project's own folder is tests/regression (test_project_cases.py)."""
 
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -156,11 +157,14 @@ def test_a_case_that_outlives_its_timeout_is_stopped_and_fails(tmp_path, fmu_dir
          ref='"time","w","w_dot"\n0,0,0\n1e6,0,0\n')  # fmt: skip
     case(root, "short", WAVE)
     assert cli("regress", "update", root, "--fmus", fmu_dir, "--only", "short").code == 0
-    junit = tmp_path / "j.xml"
-    r = cli("regress", "check", root, "--fmus", fmu_dir, "--workers", 2, "--junit", junit)
+    junit, scratch = tmp_path / "j.xml", tmp_path / "tmp"
+    scratch.mkdir()
+    r = cli("regress", "check", root, "--fmus", fmu_dir, "--workers", 2, "--junit", junit,
+            env={**os.environ, "TMPDIR": str(scratch)})  # fmt: skip
     assert r.code == 1
     assert "FAIL long: timed out: stopped after its timeout of 3 s" in r.out and "PASS short" in r.out
     assert 'type="run"' in junit.read_text() and "timed out" in junit.read_text()
+    assert not list(scratch.iterdir())  # the killed worker's FMU extraction went with the runner's folder
 
 
 def test_a_system_file_and_an_ssp_archive_beside_the_case_are_targets(tmp_path, fmu_dir, systems_dir, cli):

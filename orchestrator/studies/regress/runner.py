@@ -96,8 +96,11 @@ def run_cases(cases: Sequence[Case], workers: int = 1, done: Callable[[CaseRun],
                     spec, out = Path(tmp) / f"{i}.json", Path(tmp) / f"{i}.npy"
                     spec.write_text(json.dumps(case.spec()))
                     err = open(Path(tmp) / f"{i}.err", "w+")  # noqa: SIM115 - closed when the worker ends
+                    scratch = Path(tmp) / f"{i}.tmp"  # its FMU extractions: removed with this folder, even when the
+                    scratch.mkdir()  # worker is killed at its timeout before it can remove them itself
                     proc = subprocess.Popen([sys.executable, "-m", __name__, str(spec), str(out)],
-                                            stdout=subprocess.DEVNULL, stderr=err, start_new_session=True)  # fmt: skip
+                                            stdout=subprocess.DEVNULL, stderr=err, start_new_session=True,
+                                            env={**os.environ, "TMPDIR": str(scratch)})  # fmt: skip
                     proc.err = err  # type: ignore[attr-defined]
                     start = time.perf_counter()
                     running[i] = (proc, start, start + case.timeout, out)
