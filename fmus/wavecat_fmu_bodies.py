@@ -15,12 +15,11 @@ from wavecat.lqr import control_force
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
 from wavecat.vessel_analysis import mimo_lqr
 from wavecat.vessel_body import VesselBodyIntegrator
-from wavecat.vessels import MODEL_LENGTH, Layout, Point, VesselModel, craft_points
+from wavecat.vessels import LAYOUT_FIELDS, MODEL_LENGTH, Layout, Point, VesselModel, craft_points
 
 from wavecat_fmu_support import TableSlave, Var, field_param, param
 
 _LAYOUT = {f.name: f for f in dataclasses.fields(Layout)}
-_FIELDS = {"half": ("strut_x", "pitch_gyradius"), "whole": ("strut_x", "strut_y", "pitch_gyradius", "roll_gyradius")}
 _POINTS = {p.name: p for p in craft_points(MODEL_LENGTH)}
 _DESCRIBE = {
     "heave": "cabin heave at its centre of mass (up)",
@@ -32,7 +31,7 @@ _DESCRIBE = {
 def _model(slave, kind: str, table: tuple[str, ...], points: bool) -> VesselModel:
     """The slave's model from its parameters (Table 1's `table` fields, the layout, the named points if `points`)."""
     vessel = VesselParams(**{n: float(getattr(slave, n)) for n in table})
-    layout = Layout(**{n: float(getattr(slave, n)) for n in _FIELDS[kind]})
+    layout = Layout(**{n: float(getattr(slave, n)) for n in LAYOUT_FIELDS[kind]})
     if not points:
         return VesselModel(kind, vessel, layout)
     seat = Point("seat", float(slave.seat_x), float(getattr(slave, "seat_y", 0.0)))
@@ -44,7 +43,7 @@ def _template(kind: str) -> VesselModel:
 
 
 def _layout_rows(kind: str) -> tuple[Var, ...]:
-    return tuple(field_param(_LAYOUT[n]) for n in _FIELDS[kind])
+    return tuple(field_param(_LAYOUT[n]) for n in LAYOUT_FIELDS[kind])
 
 
 def _point_rows(kind: str) -> tuple[Var, ...]:
@@ -61,7 +60,7 @@ def _point_rows(kind: str) -> tuple[Var, ...]:
     return tuple(rows)
 
 
-def _describe_output(name: str, unit: str, model: VesselModel) -> str:
+def _describe_output(name: str, model: VesselModel) -> str:
     ends = [e.name for e in model.ends]
     for prefix, text in (("acc_", "vertical acceleration of the cabin at "), ("travel_", "strut travel (cabin minus "
                          "pontoon mass) at "), ("zu_dot_", "pontoon mass velocity at "), ("zu_", "pontoon mass "
@@ -98,7 +97,7 @@ def plant_variables(kind: str) -> tuple[Var, ...]:
             Var(f"added_mass_{e}", "input", unit="kg", start=0.0, valid=Interval(0.0, lo_closed=True),
                 description=f"the water's added mass on the {where} pontoon mass (floating mode), implicit"),
         ]  # fmt: skip
-    outputs = tuple(Var(n, "output", unit=u, description=_describe_output(n, u, model))
+    outputs = tuple(Var(n, "output", unit=u, description=_describe_output(n, model))
                     for n, u in zip(integ.names, integ.units, strict=True))  # fmt: skip
     return (*(param(n) for n in ("ms", "mu", "ks", "bs")), *_layout_rows(kind), *_point_rows(kind), *starts,
             *inputs, *outputs)  # fmt: skip
@@ -123,7 +122,8 @@ class VesselBodySlave(_Outputs, TableSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._ends = [e.name for e in _template(self.KIND).ends]
+        ends = [e.name for e in _template(self.KIND).ends]
+        self._forces = tuple(tuple(f"{k}_{e}" for e in ends) for k in ("F", "stiffness", "added_mass"))
         self._integ = VesselBodyIntegrator(_template(self.KIND))
         self._y = None
 
@@ -140,10 +140,8 @@ class VesselBodySlave(_Outputs, TableSlave):
         return None
 
     def step(self, t, h):
-        e = self._ends
-        self._integ.step([float(getattr(self, f"F_{n}")) for n in e], h,
-                         [float(getattr(self, f"stiffness_{n}")) for n in e],
-                         [float(getattr(self, f"added_mass_{n}")) for n in e])  # fmt: skip
+        F, k, m = ([float(getattr(self, n)) for n in names] for names in self._forces)
+        self._integ.step(F, h, k, m)
         self._y = None
 
     def _output_values(self):
@@ -170,7 +168,7 @@ def lqr_variables(kind: str) -> tuple[Var, ...]:
     measured = [*model.states, *(f"w_{e}" for e in ends)]
     inputs = tuple(Var(n, "input", unit=units.get(n, "m"), start=0.0,
                        description="measured " + (f"wave elevation at the {n[2:].replace('_', ' ')} end"
-                                                  if n.startswith("w_") else _describe_output(n, "", model)))
+                                                  if n.startswith("w_") else _describe_output(n, model)))
                    for n in measured)  # fmt: skip
     outputs = tuple(Var(f"U_cmd_{e}", "output", unit="N", depends_on=tuple(measured),
                         description=f"force demand at the {e.replace('_', ' ')} end, -K x from the inputs of the "
@@ -190,11 +188,17 @@ class VesselLqrSlave(_Outputs, TableSlave):
         model = _template(self.KIND)
         self._measured = [*model.states, *(f"w_{e.name}" for e in model.ends)]
         self._K = [[0.0] * len(self._measured) for _ in model.ends]
+        self._u = None  # the demands of the current inputs, computed on the first read
+
+    def set_real(self, vrs, values):
+        super().set_real(vrs, values)
+        self._u = None
 
     def initialize(self):
         model = _model(self, self.KIND, ("ms", "mu", "ks", "bs", "kp"), points=False)  # the design weighs the ends
         weights = LqrWeights(e1=self.e1, e2=self.e2, e3=self.e3, R=self.R)
         self._K = [[float(k) for k in row] for row in mimo_lqr(model, weights, WaveParams(f0=self.f0)).K]
+        self._u = None
         self.log(
             f"{self.instance_name}: K ({len(self._K)} x {len(self._measured)}) for x = [{', '.join(self._measured)}]"
         )
@@ -204,13 +208,14 @@ class VesselLqrSlave(_Outputs, TableSlave):
         pass  # the outputs are functions of the sampled inputs; nothing to integrate
 
     def _output_values(self):
-        if not self.enable:
-            return [0.0] * len(self._K)
-        x = [float(getattr(self, n)) for n in self._measured]
-        return [control_force(row, x) for row in self._K]
+        if self._u is None:
+            x = [float(getattr(self, n)) for n in self._measured]
+            self._u = [control_force(row, x) if self.enable else 0.0 for row in self._K]
+        return self._u
 
     def internal_state(self):
         return {"K": [list(r) for r in self._K]}
 
     def restore_internal_state(self, state):
         self._K = [[float(k) for k in r] for r in state["K"]]
+        self._u = None

@@ -25,7 +25,7 @@ from wavecat.craft import get_craft
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
-from wavecat.vessels import KINDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
+from wavecat.vessels import KINDS, LAYOUT_FIELDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
 from wavecat.waves import END_FIELDS, FilteredWhiteNoise, SpectralSea, WaveModel
 
 from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
@@ -112,10 +112,6 @@ def vessel_model(kind: str, scenario: Scenario) -> VesselModel:
     return VesselModel(kind, scenario.vessel, layout, craft_points(length))
 
 
-_LAYOUT_FIELDS = {"half": ("strut_x", "pitch_gyradius"), "whole": ("strut_x", "strut_y", "pitch_gyradius",
-                                                                    "roll_gyradius")}  # fmt: skip
-
-
 def _end_components(model: VesselModel, scenario: Scenario, controller_step: float | None, fmu_prefix: str,
                     sea: WaveModel | None, comfort: bool, pontoon: dict) -> list[tuple]:  # fmt: skip
     """The half or whole vessel: a wave and a pontoon per end (``wave_<end>``, ``pontoon_<end>``), the vessel,
@@ -123,7 +119,7 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
     leading end's record its distance aft over v later (`delay`), in a spectral sea at its position (`x`, `y`,
     full scale)."""
     v, w, e, kind = scenario.vessel, scenario.wave, scenario.weights, model.kind
-    layout = {n: getattr(model.layout, n) for n in _LAYOUT_FIELDS[kind]}
+    layout = {n: getattr(model.layout, n) for n in LAYOUT_FIELDS[kind]}
     bow, seat = (p for p in model.points if p.name != "centre")
     points = {"bow_x": bow.x, "seat_x": seat.x, **({"seat_y": seat.y} if kind == "whole" else {})}
     base = {**_wave_parameters(scenario, sea), "seed": WAVE_SEED}

@@ -59,6 +59,7 @@ class VesselBodyIntegrator:
         self.x = np.zeros(n) if x0 is None else np.array(x0, dtype=float).reshape(n)
         self._zu = slice(2 * self.nq + self.ne, n)
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._last: tuple = (None, None)  # (the last step's h, k and m as given, its cache key)
         self.names, self.units, self.C = self._outputs()
 
     def _outputs(self) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray]:
@@ -100,7 +101,10 @@ class VesselBodyIntegrator:
         F = np.asarray(F, dtype=float).reshape(ne)
         k = np.zeros(ne) if stiffness is None else np.asarray(stiffness, dtype=float).reshape(ne)
         m = np.zeros(ne) if added_mass is None else np.asarray(added_mass, dtype=float).reshape(ne)
-        key = (h, _round4(k), _round4(m))
+        raw = (h, k.tobytes(), m.tobytes())
+        if raw != self._last[0]:  # the rounding of the cache key, once per change of the pontoons' values
+            self._last = (raw, (h, _round4(k), _round4(m)))
+        key = self._last[1]
         mats = self._cache.get(key)
         if mats is None:
             if not (math.isfinite(h) and h > 0.0):

@@ -64,8 +64,8 @@ from .params import InvalidValue, Validated, VesselParams, WaveParams, param
 from .plant import PlantModel
 from .waves import wave_diffusion, wave_rate
 
-__all__ = ["KINDS", "GROUPS", "Layout", "Point", "HULL_SPACING", "MODEL_LENGTH", "MODEL_RADIUS", "craft_points",
-           "VesselModel", "Outputs", "eq3_delays"]  # fmt: skip
+__all__ = ["KINDS", "GROUPS", "LAYOUT_FIELDS", "Layout", "Point", "HULL_SPACING", "MODEL_LENGTH", "MODEL_RADIUS",
+           "craft_points", "VesselModel", "Outputs", "eq3_delays"]  # fmt: skip
 
 KINDS = ("quarter", "half", "whole")
 """The three vessel models of section 2.1, by their number of struts: 1, 2 and 4."""
@@ -79,6 +79,10 @@ _ENDS = {
     "whole": (("fore_port", 1, 1), ("fore_starboard", 1, -1), ("aft_port", -1, 1), ("aft_starboard", -1, -1)),
 }
 _DOFS = {"quarter": ("heave",), "half": ("heave", "pitch"), "whole": ("heave", "pitch", "roll")}
+
+LAYOUT_FIELDS = {"quarter": (), "half": ("strut_x", "pitch_gyradius"),
+                 "whole": ("strut_x", "strut_y", "pitch_gyradius", "roll_gyradius")}  # fmt: skip
+"""The fields of `Layout` each kind depends on (the half vessel has no port and starboard, and no roll)."""
 
 
 HULL_SPACING = 2.06 / 4.9
