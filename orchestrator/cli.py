@@ -161,7 +161,7 @@ def _commands() -> list[Command]:
                 groups={
                     "method": {"method": "ga", "fitness": "cosim", "preset": "paper-as-printed", "space": "linear",
                                "bounds": E_BOUNDS, "ga_seed": 0, "objective": "eq19", "sea_state": None,
-                               "speed_kn": 30.0, "heading": 180.0},
+                               "speed_kn": 30.0, "heading": 180.0, "vessel": "quarter"},
                     "GA options (Table 2)": {k: getattr(ga, k) for k in ("population_size", "elite_count",
                                              "crossover_fraction", "crossover_ratio", "max_generations",
                                              "max_stall_generations", "function_tolerance")},
@@ -193,7 +193,8 @@ def _commands() -> list[Command]:
                 "(Figure 13)", "Co-simulate passive and LQR with the ideal actuator and the pneumatic actuator at "
                 "several valve conductances, on one wave; table, CSV, JSON and a plot.",
                 {"preset": "paper-as-printed", "mode": "gas", "conductances": None, "weights": None, "deadband": 0.0,
-                 "stop_time": 120.0, "seed": 1, "systems": None, "out": out, "json": False, "force": False}),
+                 "stop_time": 120.0, "seed": 1, "vessel": "quarter", "systems": None, "out": out, "json": False,
+                 "force": False}),
         Command("seastate", "seastate:run_seastate", "passive vs LQR in an irregular sea: plain RMS, ISO 2631-1 "
                 "comfort, motion sickness, time in the air", "Co-simulate the comfort systems (wave, pontoon, vessel, "
                 "controller, ComfortMeter FMUs) in a sea state met at a speed and heading (full scale, Froude-scaled "

@@ -84,30 +84,30 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
     from wavecat.presets import get_preset
 
     from ..cosim import RunFailed, Simulation
-    from .compare import indicator_rms
-    from .cosim_fitness import RECORD
+    from .roles import loop_rms
 
     sc = get_preset(preset)
     cands = [tuple(float(x) for x in e)] + ([tuple(float(x) for x in reference)] if reference is not None else [])
     red, fit = [], []
     loops = settings.loops()
+    roles = {k: loops.roles(k) for k in (False, True)}
     with (
-        Simulation(loops.passive, schedule=settings.schedule, record=RECORD) as ps,
-        Simulation(loops.controlled, schedule=settings.schedule, record=RECORD) as cs,
+        Simulation(loops.passive, schedule=settings.schedule, record=settings.record(False)) as ps,
+        Simulation(loops.controlled, schedule=settings.schedule, record=settings.record(True)) as cs,
     ):
         for seed in seeds:
             s = dataclasses.replace(settings, wave_seed=int(seed))
             r = ps.run(stop_time=s.stop_time, start_values=s.start_values(sc, False), timeout=s.timeout)
             if r.error:
                 raise RunFailed(f"seed {seed}, passive", r.error)
-            passive = indicator_rms(r.data, s.transient)
+            passive = loop_rms(r.data, roles[False], s.transient)
             row_f = []
             for c in cands:
                 values = s.start_values(sc.replace(e1=c[0], e2=c[1], e3=c[2]), True)
                 r = cs.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout)
                 if r.error:
                     raise RunFailed(f"seed {seed}, e = {c}", r.error)
-                rms = indicator_rms(r.data, s.transient)
+                rms = loop_rms(r.data, roles[True], s.transient)
                 row_f.append(fitness(passive, rms, c).value)
                 if c is cands[0]:
                     red.append([reduction_pct(passive, rms)[k] for k in EQ19])

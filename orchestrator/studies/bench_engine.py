@@ -245,15 +245,16 @@ def recorder_speed(systems: Path, quick: bool, reps: int) -> dict:
     kernel's fetched values or fetching every column itself, alternating, medians of `reps`: wall seconds
     per evaluation and microseconds per base step, C kernel and Python loop."""
     from ..cosim import Simulation
-    from .cosim_fitness import RECORD, CosimSettings
+    from .cosim_fitness import CosimSettings
 
     settings = CosimSettings(systems_dir=str(systems), stop_time=10.0 if quick else 50.0)
     system = settings.loops().controlled
     values = settings.start_values(PRESETS["paper-as-printed"], True)
     n = round(settings.stop_time / settings.base_step)
+    record = settings.record(True)
     out: dict[str, dict] = {}
     for kernel in ("c", "python"):
-        sims = {share: Simulation(system, record=RECORD, kernel=kernel, share=share) for share in (True, False)}
+        sims = {share: Simulation(system, record=record, kernel=kernel, share=share) for share in (True, False)}
         times: dict[bool, list[float]] = {True: [], False: []}
         data = {}
         try:
@@ -270,4 +271,4 @@ def recorder_speed(systems: Path, quick: bool, reps: int) -> dict:
         out[kernel] = {"shared_seconds": shared, "fetched_seconds": fetched, "base_steps": n,
                        "shared_us_per_step": 1e6 * shared / n, "fetched_us_per_step": 1e6 * fetched / n,
                        "speedup_shared_vs_fetched": fetched / shared, "identical": same}  # fmt: skip
-    return {"record": RECORD, "simulated_seconds": settings.stop_time, "kernels": out}
+    return {"record": record, "simulated_seconds": settings.stop_time, "kernels": out}

@@ -33,7 +33,7 @@ from ..cosim import CosimResult, RunFailed, simulate_system
 from . import options
 from .loops import LoopPair
 from .result import StudyResult
-from .roles import Roles, end_signals, loop_rms
+from .roles import Roles, end_signals, loop_contact, loop_rms, pontoon_water
 from .shipped_systems import WAVE_SEED
 
 __all__ = [
@@ -109,30 +109,21 @@ class Comparison(NamedTuple):
         }
 
 
-def _roles(data: np.ndarray, roles: Roles | None) -> Roles:
-    if roles is not None:
-        return roles
-    cols = {"acc": "vessel.zs_ddot", "travel": "vessel.travel", "zu": "vessel.zu", "w": "wave.w"}
-    if "controller.U_cmd" in data.dtype.names:
-        cols["U"] = "controller.U_cmd"
-    return Roles("quarter", ("end",), "", {}, {}, None, None, {"end": cols})
-
-
-def signals(data: np.ndarray, roles: Roles | None = None) -> dict[str, np.ndarray]:
+def signals(data: np.ndarray, roles: Roles) -> dict[str, np.ndarray]:
     """The signals of a recorded co-simulation under the model's names (`wavecat.indicators`): the first end's of
-    a loop of several (its leading end; default roles: the quarter loop's shipped component names)."""
-    return next(iter(end_signals(data, _roles(data, roles)).values()))
+    a loop of several (its leading end)."""
+    return next(iter(end_signals(data, roles).values()))
 
 
-def indicator_series(data: np.ndarray, roles: Roles | None = None) -> dict[str, np.ndarray]:
+def indicator_series(data: np.ndarray, roles: Roles) -> dict[str, np.ndarray]:
     """acc = zs'', travel = zs - zu, pontoon = zu - w, U from a recorded co-simulation (`signals`' end)."""
     return indicators.series(signals(data, roles))
 
 
-def indicator_rms(data: np.ndarray, transient: float, roles: Roles | None = None) -> RmsResult:
+def indicator_rms(data: np.ndarray, transient: float, roles: Roles) -> RmsResult:
     """RMS of acc, travel, pontoon and U over the samples at t >= transient of a co-simulation, over its ends
     (`roles.loop_rms`)."""
-    return loop_rms(data, _roles(data, roles), transient)
+    return loop_rms(data, roles, transient)
 
 
 def _pack(passive: RmsResult, controlled: RmsResult) -> dict[str, Any]:
@@ -179,10 +170,12 @@ def compare_systems(
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
     loops = loops if loops is not None else LoopPair.read()
     runs: dict[str, CosimResult] = {}
+    waters: dict[str, str] = {}
     for key, controlled in (("passive", False), ("controlled", True)):
         chosen = overrides if controlled or passive_overrides is None else passive_overrides
         values = loops.start_values(sc, controlled, seed=seed, overrides=chosen, sea=sea)
         system = loops.system(controlled)
+        waters[key] = pontoon_water(system, loops.roles(controlled), values)
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
             raise RunFailed(system.name, runs[key].error)
@@ -195,18 +188,13 @@ def compare_systems(
     else:  # the half and whole vessel: the continuous loop with the ends' delays (their sampled loop is not modelled)
         continuous, exact = _pack(*loops.continuous(sc)), None
     weight = (sc.vessel.ms + sc.vessel.mu) * G
+    craft = get_craft(sc.name)
     air, valid = {}, {}
     for k, r in runs.items():
-        chosen = overrides if k == "controlled" or passive_overrides is None else passive_overrides
-        floating = str((chosen or {}).get("pontoon", {}).get("mode", "linear")) == "floating"
-        craft = get_craft(sc.name)
+        floating = waters[k] == "floating"
         threshold = indicators.contact_threshold(sc.vessel, "floating" if floating else "linear",
                                                  craft.section() if craft is not None else None)  # fmt: skip
-        s = indicator_series(r.data, roles[k])
-        keep = s["time"] >= transient
-        air[k] = indicators.air_time(s["pontoon"][keep], threshold)
-        valid[k] = indicators.validity(s["pontoon"][keep], threshold, s["U"][keep] if "U" in s else None, weight,
-                                       unilateral=floating)  # fmt: skip
+        air[k], valid[k] = loop_contact(r.data, roles[k], transient, threshold, weight, unilateral=floating)
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
                       continuous, exact, runs, sc.weights.e, sea, air,
                       {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles)  # fmt: skip
@@ -291,7 +279,7 @@ def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", sy
 
     options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule)
     loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel))
-    overrides = start_values(loops.controlled, set)
+    overrides = start_values(loops.controlled, set, loops.roles())
     seeded = {} if seed is None else {"seed": seed}
     cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,
                           schedule=schedule, overrides=overrides, **seeded)  # fmt: skip

@@ -1,8 +1,11 @@
 """The fitness of eq (19) from co-simulations of the FMUs: the ``cosim`` backend of the GA.
 
-Each evaluation is a co-simulation of ``semi_active.ssd`` (wave, pontoon, vessel and the LQR
+Each evaluation is a co-simulation of the semi-active system of the chosen vessel (``semi_active.ssd``,
+``half_semi_active.ssd`` or ``whole_semi_active.ssd``: the waves, pontoons, vessel and the LQR
 controller FMU, whose e1, e2, e3 are set as parameters), as a user of FMI tools tunes a
-controller. Every candidate sees the same wave (the wave FMU's seed is fixed: common random
+controller. The loop's components are known by their roles (`wavecat.orchestrator.studies.roles`):
+the indicators are those of `roles.loop_rms` (over the ends), the comfort objectives are measured
+at `Roles.seat`, and the divergence watch looks at every end. Every candidate sees the same wave (the wave FMU's seed is fixed: common random
 numbers), so the differences between candidates are not drowned in sampling noise; the passive
 baseline is co-simulated once, by the parent process, and handed to every worker. The systems are
 retimed (`CosimSettings`): by default the wave, pontoon and vessel FMUs step at 5 ms and the
@@ -34,21 +37,25 @@ from wavecat.tuning import (
     diverging,
     failed_evaluation,
 )
+from wavecat.vessel_analysis import VesselFitness, group_rms
 from wavecat.waves import SpectralSea
 
 from ..build import SYSTEMS_DIR
 from ..cosim import MAX_BASE_STEPS, MAX_DECIMATION, MIN_BASE_STEP, RunFailed, Simulation
 from . import options
-from .compare import indicator_rms
+from .compare import pair_names
 from .loops import LoopPair
+from .roles import Roles, loop_rms
+from .shipped_systems import vessel_model
 
 __all__ = [
     "BACKENDS",
-    "RECORD",
     "Baseline",
     "CosimFitness",
     "CosimSettings",
     "FitnessSpec",
+    "VesselAnalytic",
+    "analytic_backend",
     "close_backends",
     "cosim_baseline",
     "evaluate_chunk",
@@ -56,7 +63,6 @@ __all__ = [
 ]
 
 BACKENDS = options.OPTIONS["fitness"].valid
-RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w"]  # every base step
 log = logging.getLogger("wavecat.optimize")
 
 
@@ -68,7 +74,8 @@ _ACTUATOR_VARIABLES = ("actuator", "valve_conductance", "valve_critical_ratio", 
 class CosimSettings:
     """How one candidate is co-simulated (the `cosim` backend)."""
 
-    systems_dir: str = str(SYSTEMS_DIR)  #: folder with passive.ssd and semi_active.ssd
+    systems_dir: str = str(SYSTEMS_DIR)  #: folder with the vessel's passive and semi-active systems (`pair_names`)
+    vessel: str = "quarter"  #: the vessel of section 2.1: quarter, half or whole
     base_step: float = 0.005  #: step of the wave, pontoon and vessel FMUs [s]
     controller_step: float = 0.01  #: step of the controller FMU [s]
     stop_time: float = 50.0  #: co-simulated time per candidate [s]
@@ -76,8 +83,8 @@ class CosimSettings:
     wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
     schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.cosim.master)
     timeout: float = 120.0  #: wall-clock limit of one candidate's co-simulation [s]
-    #: start values ((component, variable, value), ...) for the systems, e.g. the pontoon's mode and
-    #: actuator; the passive baseline gets the pontoon's but not its actuator's
+    #: start values ((component or role, variable, value), ...) for the systems, e.g. the pontoon's mode and
+    #: actuator (``pontoon``: every end's); the passive baseline gets the pontoons' but not their actuator's
     overrides: tuple[tuple[str, str, Any], ...] = ()
     objective: str = "eq19"  #: what the GA minimises (`wavecat.analysis.OBJECTIVES`)
     sea_state: int | None = None  #: the candidates' sea: None, eq (3); a code, that spectral sea
@@ -91,7 +98,7 @@ class CosimSettings:
         options.check(base_step=self.base_step, controller_step=self.controller_step, stop_time=self.stop_time,
                       transient=self.transient, timeout=self.timeout, wave_seed=self.wave_seed,
                       objective=self.objective, sea_state=self.sea_state, speed_kn=self.speed_kn,
-                      heading=self.heading)  # fmt: skip
+                      heading=self.heading, vessel=self.vessel)  # fmt: skip
         if self.base_step < MIN_BASE_STEP:
             raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
         if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
@@ -104,9 +111,9 @@ class CosimSettings:
             raise bad("schedule", "zero-delay or jacobi (the GA's candidates run the shipped master's schedules)")
         object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
         for o in self.overrides:
-            if len(o) != 3 or o[0] not in ("wave", "pontoon", "vessel", "controller"):
-                raise ValueError(f"override {o!r} is invalid: must be (component, variable, value) of wave, pontoon, "
-                                 "vessel or controller")  # fmt: skip
+            if len(o) != 3 or not isinstance(o[0], str) or not isinstance(o[1], str):
+                raise ValueError(f"override {o!r} is invalid: must be (component or role, variable, value), the "
+                                 "component one of the systems' or a role (wave, pontoon, vessel, controller)")  # fmt: skip
 
     @property
     def decimation(self) -> int:
@@ -114,14 +121,16 @@ class CosimSettings:
         return round(self.controller_step / self.base_step)
 
     def loops(self) -> LoopPair:
-        """The passive and semi-active systems, retimed to these steps (read once per process)."""
-        return LoopPair.read(self.systems_dir, base_step=self.base_step, controller_step=self.controller_step)
+        """The vessel's passive and semi-active systems, retimed to these steps (read once per process)."""
+        return LoopPair.read(self.systems_dir, base_step=self.base_step, controller_step=self.controller_step,
+                             names=pair_names(self.vessel))  # fmt: skip
 
     def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
-        """The overrides by component; the passive system's pontoon keeps the ideal actuator."""
+        """The overrides by component or role; the passive system's pontoons keep the ideal actuator."""
+        pontoons = self.loops().roles(controlled).pontoon_roles
         out: dict[str, dict[str, Any]] = {}
         for comp, var, value in self.overrides:
-            if controlled or not (comp == "pontoon" and var in _ACTUATOR_VARIABLES):
+            if controlled or not (comp in pontoons and var in _ACTUATOR_VARIABLES):
                 out.setdefault(comp, {})[var] = value
         return out
 
@@ -136,19 +145,43 @@ class CosimSettings:
         return self.loops().start_values(scenario, controlled, seed=self.wave_seed, sea=self.sea(),
                                          overrides=self.overrides_for(controlled))  # fmt: skip
 
-    def measure(self, data: np.ndarray) -> float | None:
-        """The comfort measure of the objective (wrms or msdv, at full scale) of a recorded run; None for eq19."""
+    def record(self, controlled: bool) -> list[str]:
+        """The columns a run records every base step: the indicators' (`Roles.record`) and the seat's."""
+        roles = self.loops().roles(controlled)
+        return list(dict.fromkeys([*roles.record, *([roles.seat] if self.objective != "eq19" else [])]))
+
+    def measure(self, data: np.ndarray, roles: Roles) -> float | None:
+        """The comfort measure of the objective (wrms or msdv, at full scale) at the seat of a recorded run
+        (`Roles.seat`); None for eq19."""
         if self.objective == "eq19":
             return None
         sea = self.sea()
         ts = sea.time_scale if sea is not None else time_scale(DEFAULT_SCALE)
-        c = comfort(data["vessel.zs_ddot"], self.base_step, transient=self.transient, time_scale=ts)
+        c = comfort(data[roles.seat], self.base_step, transient=self.transient, time_scale=ts)
         return float(getattr(c, self.objective))
 
 
-def _diverging(rows: np.ndarray) -> str | None:
-    """The watch of a candidate's run (columns: time, then RECORD): `wavecat.tuning.diverging`."""
-    return diverging(rows[:, 2], rows[:, 3] - rows[:, 4])
+def _watch(record: list[str], roles: Roles):
+    """The watch of a candidate's run (columns: time, then `record`): `wavecat.tuning.diverging` at every end."""
+    at = {c: 1 + i for i, c in enumerate(record)}
+    ends = [(at[c["travel"]], at[c["zu"]], at[c["w"]]) for c in roles.columns.values()]
+
+    def watch(rows: np.ndarray) -> str | None:
+        for travel, zu, w in ends:
+            problem = diverging(rows[:, travel], rows[:, zu] - rows[:, w])
+            if problem is not None:
+                return problem
+        return None
+
+    return watch
+
+
+def _divergence_time(data: np.ndarray, roles: Roles) -> float | None:
+    """The first time any end left the bound (`wavecat.tuning.divergence_time`); None if none did."""
+    times = [divergence_time(data["time"], data[c["travel"]], data[c["zu"]] - data[c["w"]])
+             for c in roles.columns.values()]  # fmt: skip
+    times = [t for t in times if t is not None]
+    return min(times) if times else None
 
 
 class Baseline(NamedTuple):
@@ -175,25 +208,27 @@ class CosimFitness:
         self.baseline = passive if passive is not None else cosim_baseline(scenario, settings)
         self.passive = self.baseline.rms
         self.values = settings.start_values(self.scenario, controlled=True)
-        self.sim = Simulation(settings.loops().controlled, schedule=settings.schedule, record=RECORD)
+        self.roles = settings.loops().roles(controlled=True)
+        record = settings.record(controlled=True)
+        self.watch = _watch(record, self.roles)
+        self.sim = Simulation(settings.loops().controlled, schedule=settings.schedule, record=record)
 
     def evaluate(self, e) -> Evaluation:
         started = time.perf_counter()
         e = tuple(float(x) for x in e)
         values = {c: dict(v) for c, v in self.values.items()}
-        values["controller"].update(e1=e[0], e2=e[1], e3=e[2])
+        values[self.roles.controller].update(e1=e[0], e2=e[1], e3=e[2])
         s = self.settings
-        r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout, watch=_diverging)
+        r = self.sim.run(stop_time=s.stop_time, start_values=values, timeout=s.timeout, watch=self.watch)
         if r.error:
             log.info("candidate e = (%r, %r, %r) failed: %s", *e, r.error)
             t_out = None
             if len(r.data):  # how long the loop stayed within the bound, to the base step
-                d = r.data
-                t_out = divergence_time(d["time"], d["vessel.travel"], d["vessel.zu"] - d["wave.w"])
-                t_out = float(d["time"][-1]) if t_out is None else t_out
+                t_out = _divergence_time(r.data, self.roles)
+                t_out = float(r.data["time"][-1]) if t_out is None else t_out
             return failed_evaluation(e, r.error, time.perf_counter() - started, (t_out or 0.0) / s.stop_time)
-        rms = indicator_rms(r.data, s.transient)
-        measures = None if s.objective == "eq19" else (self.baseline.measure, s.measure(r.data))
+        rms = loop_rms(r.data, self.roles, s.transient)
+        measures = None if s.objective == "eq19" else (self.baseline.measure, s.measure(r.data, self.roles))
         f = fitness(self.passive, rms, e, objective=s.objective, measures=measures)
         return Evaluation(e, f, rms, None, time.perf_counter() - started)
 
@@ -206,12 +241,37 @@ class CosimFitness:
 
 def cosim_baseline(scenario: Scenario, settings: CosimSettings) -> Baseline:
     """The passive system co-simulated on the candidates' wave: its RMS and the objective's measure."""
-    with Simulation(settings.loops().passive, schedule=settings.schedule, record=RECORD) as sim:
+    roles = settings.loops().roles(controlled=False)
+    with Simulation(settings.loops().passive, schedule=settings.schedule, record=settings.record(False)) as sim:
         r = sim.run(stop_time=settings.stop_time, start_values=settings.start_values(scenario, controlled=False),
                     timeout=settings.timeout)  # fmt: skip
     if r.error:
         raise RunFailed("the passive baseline", r.error)
-    return Baseline(indicator_rms(r.data, settings.transient), settings.measure(r.data))
+    return Baseline(loop_rms(r.data, roles, settings.transient), settings.measure(r.data, roles))
+
+
+class VesselAnalytic:
+    """The ``analytic`` backend on the half or whole vessel: `wavecat.vessel_analysis.VesselFitness` (the
+    continuous loop under eq 3, every end meeting the wave with its delay; eq 21 on every strut and end), its
+    evaluations as the GA's (the groups' RMS over the ends, `group_rms`, as `roles.loop_rms` forms them)."""
+
+    def __init__(self, scenario: Scenario, vessel: str):
+        self.model = vessel_model(vessel, scenario)
+        self.fitness = VesselFitness(self.model, scenario.weights.R, scenario.wave)
+        self.passive = group_rms(self.model, self.fitness.passive)
+
+    def evaluate(self, e) -> Evaluation:
+        v = self.fitness.evaluate(e)
+        return Evaluation(v.e, v.fitness, None if v.rms is None else group_rms(self.model, v.rms), v.error, v.seconds)
+
+    def __call__(self, E) -> list[Evaluation]:
+        return [self.evaluate(row) for row in np.atleast_2d(E)]
+
+
+def analytic_backend(scenario: Scenario, vessel: str = "quarter") -> AnalyticFitness | VesselAnalytic:
+    """The exact fitness of eq (19) on the vessel of section 2.1: eq (4)'s Lyapunov RMS for the quarter vessel
+    (`wavecat.tuning.AnalyticFitness`), `VesselAnalytic` for the half and whole."""
+    return AnalyticFitness(scenario) if vessel == "quarter" else VesselAnalytic(scenario, vessel)
 
 
 @dataclass(frozen=True)
@@ -222,10 +282,11 @@ class FitnessSpec:
     scenario: Scenario
     cosim: CosimSettings | None = None
     passive: Baseline | None = None  #: the cosim passive baseline
+    vessel: str = "quarter"  #: the analytic backend's vessel (the cosim backend's is its settings')
 
     def build(self):
         if self.backend == "analytic":
-            return AnalyticFitness(self.scenario)
+            return analytic_backend(self.scenario, self.vessel)
         return CosimFitness(self.scenario, self.cosim, self.passive)
 
 

@@ -6,6 +6,10 @@ actuator (the paper) and through the pneumatic actuator of Figure 13 at several 
 conductances (ISO 6358 sonic conductance C: the flow capacity of the valve), all on the same
 wave. For each setting it reports the three RMS reductions against the passive suspension, the
 RMS of the demanded and the realised force, and the tracking error RMS(U_act - U_cmd) / RMS(U_cmd).
+
+It runs on any loop (`wavecat.orchestrator.studies.roles`): on the half and whole vessel every end's
+pontoon gets the actuator, the reductions are those of `roles.loop_rms`, and the forces' RMS and the
+tracking error are taken over every end's samples together.
 """
 
 from __future__ import annotations
@@ -27,16 +31,21 @@ from wavecat.presets import PRESETS, get_preset
 from ..build import SYSTEMS_DIR
 from ..cosim import RunFailed, Simulation
 from . import options
-from .compare import indicator_rms
+from .compare import pair_names
 from .loops import LoopPair
 from .result import StudyResult
+from .roles import Roles, loop_rms
 
 __all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "run_lag_study", "write_lag_study"]
 
 DEFAULT_CONDUCTANCES = (3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
 """Valve sonic conductances [m^3/(s Pa)]: 300 down to 1 dm^3/(s bar)."""
 
-RECORD = ["vessel.zs_ddot", "vessel.travel", "vessel.zu", "wave.w", "controller.U_cmd", "pontoon.U_act"]
+
+
+def _forces(roles: Roles) -> list[tuple[str, str]]:
+    """(demanded, realised) force columns of every end."""
+    return [(cols["U"], f"{roles.pontoons[end]}.U_act") for end, cols in roles.columns.items()]
 
 
 class LagRow(NamedTuple):
@@ -71,14 +80,17 @@ def actuator_lag_study(
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
     loops = loops if loops is not None else LoopPair.read()
     mode_only = {"pontoon": {"mode": mode}}
-    with Simulation(loops.passive, record=RECORD[:4]) as sim:
+    roles = loops.roles(False)
+    with Simulation(loops.passive, record=roles.record) as sim:
         r = sim.run(stop_time=stop_time, start_values=loops.start_values(sc, False, seed=seed, overrides=mode_only))
     if r.error:
         raise RunFailed("passive", r.error)
-    passive = indicator_rms(r.data, transient)
+    passive = loop_rms(r.data, roles, transient)
     rows: list[LagRow] = []
     settings = [("ideal", math.nan)] + [("pneumatic", float(c)) for c in conductances]
-    with Simulation(loops.controlled, record=RECORD) as sim:
+    roles = loops.roles(True)
+    forces = _forces(roles)
+    with Simulation(loops.controlled, record=[*roles.record, *(act for _, act in forces)]) as sim:
         for actuator, c in settings:
             pontoon = {"mode": mode, "actuator": actuator}
             if actuator == "pneumatic":
@@ -87,13 +99,13 @@ def actuator_lag_study(
             r = sim.run(stop_time=stop_time, start_values=values)
             if r.error:
                 raise RunFailed(f"{actuator} (C = {c:g})", r.error)
-            rms = indicator_rms(r.data, transient)
+            rms = loop_rms(r.data, roles, transient)
             keep = r.data["time"] >= transient
-            u_cmd, u_act = r.data["controller.U_cmd"][keep], r.data["pontoon.U_act"][keep]
+            u_cmd, u_act = (np.concatenate([r.data[f[i]][keep] for f in forces]) for i in (0, 1))
             ru = float(np.sqrt(np.mean(u_cmd**2)))
             rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),
                                float(np.sqrt(np.mean((u_act - u_cmd) ** 2))) / ru))  # fmt: skip
-    return {"preset": sc.name, "mode": mode, "stop_time": stop_time, "transient": transient, "seed": seed,
+    return {"preset": sc.name, "vessel": roles.kind, "mode": mode, "stop_time": stop_time, "transient": transient, "seed": seed,
             "weights": list(sc.weights.e), "deadband": deadband,
             "passive": passive._asdict(), "rows": rows}  # fmt: skip
 
@@ -120,7 +132,8 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
     from .plots import plot_lag_study
 
     out.mkdir(parents=True, exist_ok=True)
-    stem = f"actuator_lag_{study['preset']}_{study['mode']}"
+    vessel = study.get("vessel", "quarter")
+    stem = f"actuator_lag_{study['preset']}_{study['mode']}" + ("" if vessel == "quarter" else f"_{vessel}")
     paths = {k: out / f"{stem}.{k}" for k in ("csv", "json", "md")}
     paths["png"] = out / f"{stem}.png"
     with paths["csv"].open("w", newline="") as fh:
@@ -139,14 +152,15 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
 
 def run_lag_study(*, preset: str = "paper-as-printed", mode: str = "gas", conductances: Sequence[float] | None = None,
                   weights: Sequence[float] | None = None, deadband: float = 0.0, stop_time: float = 120.0,
-                  seed: int = 1, systems: Path | None = None, out: Path = Path("results")) -> StudyResult:  # fmt: skip
+                  seed: int = 1, vessel: str = "quarter", systems: Path | None = None,
+                  out: Path = Path("results")) -> StudyResult:  # fmt: skip
     """``wavecat pontoon lag-study``: the reductions against the valve's conductance; table, CSV, JSON, plot in `out`.
 
     The transient left out of the RMS is 5 s, or a tenth of a shorter run.
     """
     options.check(preset=preset, mode=mode, conductances=conductances, weights=weights, deadband=deadband,
-                  stop_time=stop_time, seed=seed)  # fmt: skip
-    loops = LoopPair.read(systems or SYSTEMS_DIR)
+                  stop_time=stop_time, seed=seed, vessel=vessel)  # fmt: skip
+    loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel))
     sc = get_preset(preset)
     if weights:
         sc = sc.replace(e1=weights[0], e2=weights[1], e3=weights[2])
@@ -154,7 +168,8 @@ def run_lag_study(*, preset: str = "paper-as-printed", mode: str = "gas", conduc
                                stop_time=stop_time, transient=min(5.0, 0.1 * stop_time), seed=seed,
                                deadband=deadband)  # fmt: skip
     paths = write_lag_study(study, out)
-    head = (f"Actuator lag ({study['preset']}, {study['mode']} pontoon, {study['stop_time']:g} s, wave seed "
+    which = "" if vessel == "quarter" else f"{vessel} vessel, "
+    head = (f"Actuator lag ({study['preset']}, {which}{study['mode']} pontoon, {study['stop_time']:g} s, wave seed "
             f"{study['seed']}): reductions vs passive")  # fmt: skip
     data = {"rows": [r._asdict() for r in study["rows"]]}
     return StudyResult(data, head + "\n" + lag_markdown(study), paths, None, study)

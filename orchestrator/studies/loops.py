@@ -93,10 +93,10 @@ class LoopPair(NamedTuple):
     ) -> dict[str, dict[str, Any]]:
         """The scenario's start values for one system (its wave: `sea`, default eq 3), then `overrides`.
 
-        Values and overrides of a component the system does not have (the controller, for the
-        passive one) are left out.
+        `overrides` are keyed by components or by role names (`Roles.players`: ``pontoon`` is every end's
+        pontoon). Values of a role the system does not play (the controller, for the passive one) and of a
+        component only the other system has are left out; a name neither system knows raises `InvalidValue`.
         """
-        components = self.system(controlled).components
         roles = self.roles(controlled)
         shipped = start_values(scenario, controlled=controlled, seed=seed, sea=sea, kind=roles.kind)
         values = {}
@@ -104,8 +104,10 @@ class LoopPair(NamedTuple):
             comp = roles.component(role)
             if comp is not None:
                 values[comp] = vals
-        for comp, vals in (overrides or {}).items():
-            if comp in components:
+        known = {**self.controlled.components, **self.passive.components}
+        here = self.system(controlled).components
+        for comp, vals in roles.expand(overrides or {}, known).items():
+            if comp in here:
                 values.setdefault(comp, {}).update(vals)
         return values
 

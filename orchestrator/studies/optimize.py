@@ -32,14 +32,13 @@ from wavecat.ga import GaOptions, GaState, ga
 from wavecat.params import InvalidValue
 from wavecat.presets import get_preset
 from wavecat.tuning import (
-    AnalyticFitness,
     Evaluation,
     SearchSpace,
     differential_evolution,
 )
 
 from . import options
-from .cosim_fitness import Baseline, CosimSettings, FitnessSpec, cosim_baseline, one_blas_thread
+from .cosim_fitness import Baseline, CosimSettings, FitnessSpec, analytic_backend, cosim_baseline, one_blas_thread
 from .executors import Executor, Interrupted, Sigint
 
 __all__ = ["METHODS", "OptimizeConfig", "OptimizeResult", "OptimizeRun", "generation_line", "run_optimize"]
@@ -192,7 +191,7 @@ class _RunFiles:
 
 def _baseline(config: OptimizeConfig) -> Baseline:
     if config.fitness == "analytic":
-        return Baseline(AnalyticFitness(get_preset(config.preset)).passive)
+        return Baseline(analytic_backend(get_preset(config.preset), config.cosim.vessel).passive)
     return cosim_baseline(get_preset(config.preset), config.cosim)
 
 
@@ -223,7 +222,7 @@ class OptimizeRun:
         self.space = SearchSpace(config.space, config.bounds)
         cosim = config.fitness == "cosim"
         self.spec = FitnessSpec(config.fitness, get_preset(config.preset), config.cosim if cosim else None,
-                                baseline if cosim else None)  # fmt: skip
+                                baseline if cosim else None, config.cosim.vessel)  # fmt: skip
         self.generation = 0 if state is None else state.generation + 1
         self.evs: list[Evaluation] = []  #: the running generation's candidates
         self.best: Evaluation | None = None  #: the best candidate evaluated in this session

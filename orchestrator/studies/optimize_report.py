@@ -12,24 +12,38 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
-from wavecat.analysis import E_BOUNDS, PENALTY, analyze, fitness
+from wavecat.analysis import E_BOUNDS, PENALTY, analyze, fitness, reduction_pct
 from wavecat.exceptions import InvalidValue
 from wavecat.ga import GaOptions
 from wavecat.indicators import EQ19, INDICATORS
 from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
+from wavecat.params import Scenario
 from wavecat.sampled import stationary_pair
+from wavecat.vessel_analysis import mimo_lqr
 
 from ..build import SYSTEMS_DIR
-from ..cosim import read_system
 from . import options
-from .cosim_fitness import CosimSettings
+from .compare import pair_names
+from .cosim_fitness import CosimSettings, VesselAnalytic
 from .loops import LoopPair
 from .optimize import OptimizeConfig, OptimizeResult, run_optimize
 from .result import StudyResult
 
 __all__ = ["report_markdown", "run_optimize_study", "write_report"]
+
+
+def _value(x: float) -> str:
+    return "– (not modelled: the half and whole vessel's sampled loop)" if x != x else f"{x:.5f}"
+
+
+def _k_line(report: dict[str, Any]) -> str:
+    K = report["K"]
+    if K and isinstance(K[0], list):  # the MIMO LQR: one row per end
+        return (f"K: {len(K)} × {len(K[0])} (one row per pontoon end's force, one column per state of the design "
+                "model, `wavecat.vessels.VesselModel.design_model`), in optimize.json.")  # fmt: skip
+    return "K = [" + ", ".join(f"{k:.6g}" for k in K) + "] (U = −K x, x = [zs', zu', zs, zu, w])"
 
 
 def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, figures: bool = True) -> dict[str, Path]:
@@ -39,11 +53,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     cfg, out = result.config, result.out
     sc = get_preset(cfg.preset)
     tuned = sc.replace(e1=result.e[0], e2=result.e[1], e3=result.e[2])
-    exact = analyze(tuned)
-    K = exact.lqr.K.ravel()
-    paper_here = analyze(sc)  # the paper's e in this run's scenario
-    printed = analyze(PRESETS["paper-as-printed"])
-    disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule)
+    exact, paper_here, printed, discrete, K = _predictions(cfg, sc, tuned)
     ev = result.evaluation
     table = {
         k: {
@@ -62,7 +72,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         "run": ev.value,
         "run_eq19": fitness(result.passive, ev.rms, result.e).value if ev.rms else math.nan,
         "analytic": exact.fitness.value,
-        "discrete_exact": fitness(disc_p, disc_c, result.e).value,
+        "discrete_exact": discrete,
         "paper_e_analytic": paper_here.fitness.value,
         "paper_reported": REPORTED_FITNESS,
     }
@@ -76,11 +86,12 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         "speed_kn": cfg.cosim.speed_kn,
         "heading": cfg.cosim.heading,
         "preset": cfg.preset,
+        "vessel": cfg.cosim.vessel,
         "space": cfg.space,
         "seed": cfg.seed,
         "generations": result.generations,
         "stop_reason": result.stop_reason,
-        "K": K.tolist(),
+        "K": K,
         "table": table,
         "fitness_agreement": agreement,
         "config": cfg.to_dict(),
@@ -95,7 +106,8 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems
 
-        cmp = compare_systems(tuned, loops=LoopPair.read(cfg.cosim.systems_dir), name=cfg.preset,
+        loops = LoopPair.read(cfg.cosim.systems_dir, names=pair_names(cfg.cosim.vessel))
+        cmp = compare_systems(tuned, loops=loops, name=cfg.preset,
                               stop_time=report_stop_time, transient=min(5.0, 0.1 * report_stop_time),
                               seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
                               passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea())  # fmt: skip
@@ -114,6 +126,37 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     return paths
 
 
+def _predictions(cfg: OptimizeConfig, sc: Scenario, tuned: Scenario) -> tuple:
+    """The exact predictions beside a run: at its optimum, at the paper's e in its scenario, of the paper-as-printed
+    preset (each with .reduction_pct and .fitness), the exact co-simulated loop's fitness and K (a list).
+
+    The quarter vessel: eq (4)'s Lyapunov RMS and the sampled loop at the run's steps (`wavecat.sampled`). The
+    half and whole vessel: the continuous loop with the ends' delays (`VesselAnalytic`); their sampled loop is not
+    modelled (nan), and K is one row per end over the design model's states.
+    """
+    if cfg.cosim.vessel == "quarter":
+        exact = analyze(tuned)
+        disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule)
+        return (exact, analyze(sc), analyze(PRESETS["paper-as-printed"]),
+                fitness(disc_p, disc_c, tuned.weights.e).value, exact.lqr.K.ravel().tolist())  # fmt: skip
+
+    def at(scenario: Scenario) -> _Exact:
+        backend = VesselAnalytic(scenario, cfg.cosim.vessel)
+        ev = backend.evaluate(scenario.weights.e)
+        red = reduction_pct(backend.passive, ev.rms) if ev.rms is not None else dict.fromkeys(EQ19, math.nan)
+        return _Exact(red, ev.fitness, backend)
+
+    exact = at(tuned)
+    K = mimo_lqr(exact.backend.model, tuned.weights, tuned.wave).K
+    return exact, at(sc), at(PRESETS["paper-as-printed"]), math.nan, K.tolist()
+
+
+class _Exact(NamedTuple):
+    reduction_pct: dict[str, float]
+    fitness: Any
+    backend: Any
+
+
 def report_markdown(report: dict[str, Any]) -> str:
     """The Markdown of optimize.md: best e, K, the RMS/reduction table and the fitness agreement."""
     b, t, a = report["best"], report["table"], report["fitness_agreement"]
@@ -122,14 +165,16 @@ def report_markdown(report: dict[str, Any]) -> str:
     what = {"eq19": "fitness (19)", "wrms": "objective: Wk-weighted RMS ratio", "msdv": "objective: MSDV ratio"}
     sea = (f", sea state {report['sea_state']} at {report['speed_kn']:g} kn, heading {report['heading']:g}°"
            if report.get("sea_state") is not None else ", wave of eq (3)")  # fmt: skip
+    vessel = report.get("vessel", "quarter")
+    which = "" if vessel == "quarter" else f", {vessel} vessel"
     lines = [
         f"# LQR weights tuned by {report['method'].upper()} ({report['fitness_backend']} fitness, "
-        f"preset {report['preset']}, {report['space']} space, seed {report['seed']}{sea})",
+        f"preset {report['preset']}{which}, {report['space']} space, seed {report['seed']}{sea})",
         "",
         f"Best e = ({b['e1']:.6g}, {b['e2']:.6g}, {b['e3']:.6g}), {what[objective]} = {report['fitness']:.6g} after "
         f"{report['generations']} generations, {report['evaluations']} evaluations, {report['seconds']:.1f} s.",
         "",
-        "K = [" + ", ".join(f"{k:.6g}" for k in report["K"]) + "] (U = −K x, x = [zs', zu', zs, zu, w])",
+        _k_line(report),
         "",
         "| indicator | passive RMS | optimum RMS | reduction, this run | exact (Lyapunov) at this e | paper's e, "
         "same scenario | paper-as-printed preset | paper reported |",
@@ -154,7 +199,7 @@ def report_markdown(report: dict[str, Any]) -> str:
             else [f"| this run ({report['fitness_backend']}) | {a['run']:.5f} |"]
         ),
         f"| analytic (Lyapunov) at this e | {a['analytic']:.5f} |",
-        f"| exact co-simulated loop at this e | {a['discrete_exact']:.5f} |",
+        f"| exact co-simulated loop at this e | {_value(a['discrete_exact'])} |",
         f"| paper's e, same scenario (analytic) | {a['paper_e_analytic']:.5f} |",
         f"| paper reported | {a['paper_reported']:.5f} |",
         "",
@@ -194,7 +239,8 @@ def report_markdown(report: dict[str, Any]) -> str:
 def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: str = "paper-as-printed",
                        space: str = "linear", bounds: Sequence[float] = E_BOUNDS, ga_seed: int = 0,
                        objective: str = "eq19", sea_state: int | None = None, speed_kn: float = 30.0,
-                       heading: float = 180.0, systems: Path | None = None, set: Sequence[str] = (),  # noqa: A002
+                       heading: float = 180.0, vessel: str = "quarter", systems: Path | None = None,
+                       set: Sequence[str] = (),  # noqa: A002
                        out: Path = Path("results/optimize"), force: bool = False, resume: Path | None = None,
                        workers: int = 1, scheduler: str | None = None, stop_after: int | None = None,
                        report_stop_time: float = 300.0, figures: str = "auto", progress: bool = True,
@@ -229,13 +275,15 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
         host, sep, port = scheduler.removeprefix("tcp://").rpartition(":")
         if not (scheduler.startswith("tcp://") and sep and host and port.isdigit() and 0 < int(port) < 65536):
             raise InvalidValue("scheduler", scheduler, "tcp://HOST:PORT")
+    options.check(vessel=vessel)
     folder = Path(systems or SYSTEMS_DIR)
     overrides: tuple = ()
     if set:
-        typed = start_values(read_system(folder / "semi_active.ssd"), set)
+        loops = LoopPair.read(folder, names=pair_names(vessel))
+        typed = start_values(loops.controlled, set, loops.roles())
         overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
-    cosim = CosimSettings(systems_dir=str(folder), overrides=overrides, objective=objective, sea_state=sea_state,
-                          speed_kn=speed_kn, heading=heading,
+    cosim = CosimSettings(systems_dir=str(folder), vessel=vessel, overrides=overrides, objective=objective,
+                          sea_state=sea_state, speed_kn=speed_kn, heading=heading,
                           **{k: v for k, v in settings.items() if k in cosim_fields})  # fmt: skip
     ga = GaOptions(**{k: v for k, v in settings.items() if k in ga_fields})
     config = OptimizeConfig(method=method, fitness=fitness, preset=preset, space=space, bounds=tuple(bounds),

@@ -25,14 +25,19 @@ import numpy as np
 from wavecat import indicators
 from wavecat.analysis import RmsResult
 from wavecat.indicators import AirTime, Validity
+from wavecat.params import InvalidValue
 from wavecat.vessels import VesselModel
 
 from ..cosim import System, SystemDescriptionError
 
-__all__ = ["PLANTS", "Roles", "roles_of", "end_signals", "loop_rms", "loop_contact", "vessel_parameters"]
+__all__ = ["PLANTS", "ROLE_NAMES", "Roles", "roles_of", "end_signals", "loop_rms", "loop_contact", "vessel_parameters",
+           "pontoon_water"]  # fmt: skip
 
 PLANTS = {"VesselPlant": "quarter", "HalfVesselPlant": "half", "WholeVesselPlant": "whole"}
 """The vessel FMUs by modelIdentifier, and the vessel of section 2.1 each is."""
+
+ROLE_NAMES = ("wave", "pontoon", "vessel", "controller", "comfort")
+"""What a component of a loop is for; ``wave`` and ``pontoon`` also as ``wave_<end>``, ``pontoon_<end>``."""
 
 
 class Roles(NamedTuple):
@@ -59,10 +64,53 @@ class Roles(NamedTuple):
             return None
         return table.get(end or "end")
 
+    def players(self, name: str) -> tuple[str, ...]:
+        """The components a role name stands for: `component`'s, and ``wave`` and ``pontoon`` on a loop of several
+        ends stand for every end's (a start value of ``pontoon`` is one of every pontoon); () if none plays it."""
+        one = self.component(name)
+        if one is not None:
+            return (one,)
+        table = {"wave": self.waves, "pontoon": self.pontoons}.get(name)
+        return tuple(table.values()) if table is not None else ()
+
+    @property
+    def pontoon_roles(self) -> frozenset[str]:
+        """The names that stand for a pontoon: its component's, ``pontoon`` and ``pontoon_<end>``."""
+        return frozenset((*self.pontoons.values(), "pontoon", *(f"pontoon_{e}" for e in self.ends)))
+
+    @property
+    def seat(self) -> str:
+        """The record column a crew's comfort is judged at: the comfort meter's input; without one, the half and
+        whole vessel's ``acc_seat``, the quarter vessel's cabin acceleration."""
+        if self.comfort_input is not None:
+            return self.comfort_input
+        return self.columns["end"]["acc"] if self.kind == "quarter" else f"{self.vessel}.acc_seat"
+
+    def expand(self, values: dict[str, dict[str, Any]], components, where: str = "overrides") -> dict[str, dict[str, Any]]:
+        """Start values keyed by components or role names (`players`), keyed by components.
+
+        A role no component of this loop plays (the controller of a passive loop) is left out; a name that is
+        neither a component of `components` nor a role raises `InvalidValue`, naming both.
+        """
+        out: dict[str, dict[str, Any]] = {}
+        for name, vals in values.items():
+            targets = (name,) if name in components else self.players(name)
+            if not targets and not _is_role(name, self.ends):
+                raise InvalidValue(where, name, f"a component ({', '.join(components)}) or a role "
+                                   f"({', '.join(ROLE_NAMES)}, wave_<end>, pontoon_<end>)")  # fmt: skip
+            for comp in targets:
+                out.setdefault(comp, {}).update(vals)
+        return out
+
     @property
     def record(self) -> list[str]:
         """Every column the indicators need."""
         return list(dict.fromkeys(c for cols in self.columns.values() for c in cols.values()))
+
+
+def _is_role(name: str, ends: tuple[str, ...]) -> bool:
+    kind, _, end = name.partition("_")
+    return name in ROLE_NAMES or (kind in ("wave", "pontoon") and end in ends)
 
 
 def _identifier(system: System, component: str) -> str:
@@ -182,3 +230,16 @@ def vessel_parameters(system: System, roles: Roles) -> dict[str, Any]:
     md = comp.model_description
     values = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
     return {**values, **comp.parameters}
+
+
+def pontoon_water(system: System, roles: Roles, values: dict[str, dict[str, Any]] | None = None) -> str:
+    """The water the loop's pontoons stand on (their ``mode``: the start `values`, else the system's binding,
+    else the FMU's start); ``floating`` if any end's pontoon floats (its contact is one-sided)."""
+    modes = set()
+    for comp in roles.pontoons.values():
+        c = system.components[comp]
+        mode = (values or {}).get(comp, {}).get("mode", c.parameters.get("mode"))
+        if mode is None:
+            mode = next((v.start for v in c.model_description.modelVariables if v.name == "mode"), "linear")
+        modes.add(str(mode))
+    return "floating" if "floating" in modes else next(iter(sorted(modes)), "linear")

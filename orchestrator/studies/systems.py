@@ -19,6 +19,7 @@ from ..build import IDENTIFIER, SYSTEMS_DIR, pack_system
 from ..cosim import System, export_ssp, read_system, schema_problems, simulate_system, typed_start_values
 from . import options
 from .result import StudyResult
+from .roles import Roles
 from .shipped_systems import SPECS
 
 __all__ = [
@@ -43,8 +44,11 @@ def resolve_system(system: System | str | Path) -> System:
     return read_system(SYSTEMS_DIR / f"{system}.ssd" if str(system) in SPECS else Path(system))
 
 
-def start_values(system: System, items: Sequence[str]) -> dict[str, dict[str, Any]]:
-    """``COMPONENT.VARIABLE=VALUE`` texts as typed start values of `system` (`StartValueError` for a bad one)."""
+def start_values(system: System, items: Sequence[str], roles: Roles | None = None) -> dict[str, dict[str, Any]]:
+    """``COMPONENT.VARIABLE=VALUE`` texts as typed start values of `system` (`StartValueError` for a bad one).
+
+    With `roles`, COMPONENT may also be a role name (`Roles.players`: ``pontoon`` sets every end's pontoon).
+    """
     raw: dict[str, dict[str, str]] = {}
     for item in items:
         target, sep, value = item.partition("=")
@@ -52,6 +56,8 @@ def start_values(system: System, items: Sequence[str]) -> dict[str, dict[str, An
         if not sep or not dot or not comp or not var:
             raise InvalidValue("set", item, "COMPONENT.VARIABLE=VALUE")
         raw.setdefault(comp, {})[var] = value
+    if roles is not None:
+        raw = roles.expand(raw, system.components, "set")
     return typed_start_values(system, raw)
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from wavecat.analysis import FAILED_FITNESS, fitness
 from wavecat.analysis import RmsResult as Rms
+from wavecat.exceptions import InvalidValue
 from wavecat.ga import GaOptions
 from wavecat.orchestrator.studies.cosim_fitness import CosimFitness, CosimSettings
 from wavecat.orchestrator.studies.executors import Interrupted
@@ -225,7 +226,24 @@ def test_overrides_reach_the_controlled_system_and_spare_the_passive_actuator(se
     back = OptimizeConfig.from_dict(json.loads(json.dumps(OptimizeConfig(cosim=s).to_dict())))
     assert back.cosim == s
     with pytest.raises(ValueError, match="override"):
-        CosimSettings(overrides=(("ship", "x", 1),))
+        CosimSettings(overrides=(("pontoon", "mode"),))
+    with pytest.raises(InvalidValue, match="overrides = 'ship' is invalid: must be a component .*wave, pontoon"):
+        dataclasses.replace(settings, overrides=(("ship", "x", 1),)).start_values(sc, True)
+
+
+def test_a_role_override_reaches_every_end_of_the_whole_vessel(settings):
+    """`pontoon` stands for each of the four pontoons; the passive system's keep the ideal actuator."""
+    import dataclasses
+
+    s = dataclasses.replace(settings, vessel="whole", overrides=(("pontoon", "mode", "floating"),
+                                                                 ("pontoon", "actuator", "pneumatic")))  # fmt: skip
+    sc = PRESETS["wamv-12m"]
+    ends = [f"pontoon_{e}" for e in ("fore_port", "fore_starboard", "aft_port", "aft_starboard")]
+    controlled, passive = s.start_values(sc, True), s.start_values(sc, False)
+    assert [controlled[p]["mode"] for p in ends] == ["floating"] * 4
+    assert [controlled[p]["actuator"] for p in ends] == ["pneumatic"] * 4
+    assert [passive[p]["mode"] for p in ends] == ["floating"] * 4
+    assert not any("actuator" in passive[p] for p in ends)
 
 
 @dataclasses.dataclass(frozen=True)
