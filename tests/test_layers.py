@@ -170,3 +170,46 @@ def test_every_orchestrator_module_declares_its_public_names(module, path, is_pa
     assert isinstance(getattr(mod, "__all__", None), list), f"{module} declares no __all__"
     missing = [n for n in mod.__all__ if not hasattr(mod, n)]
     assert not missing, f"{module}.__all__ names what it lacks: {missing}"
+
+
+ROLE_NAMES = ("wave", "pontoon", "vessel", "controller", "comfort")  # the shipped systems' component names
+LOOP_MAKERS = ("shipped_systems.py", "roles.py")  # the shipped systems themselves, and the map of roles to components
+
+
+def _component_names(path: Path) -> list[str]:
+    """Where a module names a shipped component: a record column ``<component>[_<end>].<variable>`` (a string or
+    the start of an f-string), or a component subscript (``values["controller"]``; ``"pontoon"`` is also an
+    indicator's name, so only the other four)."""
+    import re
+
+    column = re.compile(rf"^({'|'.join(ROLE_NAMES)})(_[a-z_{{}}]+)?\.[A-Za-z{{]")
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        text = None
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            text = node.value
+        elif isinstance(node, ast.JoinedStr):  # its constant parts, with {} for each formatted value
+            text = "".join(str(v.value) if isinstance(v, ast.Constant) else "{}" for v in node.values)
+        if text is not None and column.match(text):
+            found.append(f"{path.name}:{node.lineno}: {text[:40]!r}")
+        if (isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant)
+                and node.slice.value in ROLE_NAMES[2:] + ("wave",)):  # fmt: skip
+            found.append(f"{path.name}:{node.lineno}: [{node.slice.value!r}]")
+    return found
+
+
+def test_no_study_module_names_a_component():
+    """A study knows the loop's components by their roles (`wavecat.orchestrator.studies.roles`), so it runs on the
+    quarter, half and whole vessel and on a user's system with other names; only the shipped systems' maker and the
+    roles module write the shipped names."""
+    bad = [hit for path in sorted((REPO / "orchestrator" / "studies").rglob("*.py")) if path.name not in LOOP_MAKERS
+           for hit in _component_names(path)]  # fmt: skip
+    assert not bad, bad
+
+
+def test_the_component_name_check_finds_a_column_and_a_subscript(tmp_path):
+    f = tmp_path / "study.py"
+    f.write_text('a = data["vessel.zs_ddot"]\nb = f"wave_{end}.w"\nvalues["controller"].update(e1=1)\n'
+                 'ok = {"pontoon": 1}["pontoon"], "the vessel.", f"{vessel}.acc"\n')  # fmt: skip
+    assert sorted(h.split(": ", 1)[1] for h in _component_names(f)) == ["'vessel.zs_ddot'", "'wave_{}.w'",
+                                                                          "['controller']"]  # fmt: skip

@@ -5,16 +5,18 @@ Each evaluation is a co-simulation of the semi-active system of the chosen vesse
 controller FMU, whose e1, e2, e3 are set as parameters), as a user of FMI tools tunes a
 controller. The loop's components are known by their roles (`wavecat.orchestrator.studies.roles`):
 the indicators are those of `roles.loop_rms` (over the ends), the comfort objectives are measured
-at `Roles.seat`, and the divergence watch looks at every end. Every candidate sees the same wave (the wave FMU's seed is fixed: common random
-numbers), so the differences between candidates are not drowned in sampling noise; the passive
-baseline is co-simulated once, by the parent process, and handed to every worker. The systems are
-retimed (`CosimSettings`): by default the wave, pontoon and vessel FMUs step at 5 ms and the
-controller at 10 ms (the shipped 10 ms controller), 50 s per candidate of which the first 2 s are
-discarded. A candidate whose loop diverges is stopped when its states leave
-`wavecat.tuning.DIVERGENCE_BOUND`. docs/ga.md gives the coupling bias of these steps and the
-statistical error of the reductions over 48 s. The ``analytic`` backend is
-`wavecat.tuning.AnalyticFitness`, the exact stationary RMS of eq (4); `FitnessSpec` names either,
-and a worker builds it once (`evaluate_chunk`).
+at `Roles.seat`, and the divergence watch looks at every end.
+
+Every candidate sees the same wave (the wave FMU's seed is fixed: common random numbers), so the
+differences between candidates are not drowned in sampling noise; the passive baseline is
+co-simulated once, by the parent process, and handed to every worker. The systems are retimed
+(`CosimSettings`): by default the wave, pontoon and vessel FMUs step at 5 ms and the controller at
+10 ms (the shipped 10 ms controller), 50 s per candidate of which the first 2 s are discarded. A
+candidate whose loop diverges is stopped when its states leave `wavecat.tuning.DIVERGENCE_BOUND`.
+docs/ga.md gives the coupling bias of these steps and the statistical error of the reductions over
+48 s. The ``analytic`` backend is `analytic_backend`: `wavecat.tuning.AnalyticFitness`, the exact
+stationary RMS of eq (4), for the quarter vessel, `VesselAnalytic` for the half and whole;
+`FitnessSpec` names either, and a worker builds it once (`evaluate_chunk`).
 """
 
 from __future__ import annotations
@@ -112,8 +114,8 @@ class CosimSettings:
         object.__setattr__(self, "overrides", tuple(tuple(o) for o in self.overrides))
         for o in self.overrides:
             if len(o) != 3 or not isinstance(o[0], str) or not isinstance(o[1], str):
-                raise ValueError(f"override {o!r} is invalid: must be (component or role, variable, value), the "
-                                 "component one of the systems' or a role (wave, pontoon, vessel, controller)")  # fmt: skip
+                raise ValueError(f"override {o!r} is invalid: must be (component or role, variable, value), of "
+                                 "a component of the systems or a role (wave, pontoon, vessel, ...)")  # fmt: skip
 
     @property
     def decimation(self) -> int:

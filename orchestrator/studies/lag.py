@@ -42,7 +42,6 @@ DEFAULT_CONDUCTANCES = (3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
 """Valve sonic conductances [m^3/(s Pa)]: 300 down to 1 dm^3/(s bar)."""
 
 
-
 def _forces(roles: Roles) -> list[tuple[str, str]]:
     """(demanded, realised) force columns of every end."""
     return [(cols["U"], f"{roles.pontoons[end]}.U_act") for end, cols in roles.columns.items()]
@@ -105,8 +104,8 @@ def actuator_lag_study(
             ru = float(np.sqrt(np.mean(u_cmd**2)))
             rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),
                                float(np.sqrt(np.mean((u_act - u_cmd) ** 2))) / ru))  # fmt: skip
-    return {"preset": sc.name, "vessel": roles.kind, "mode": mode, "stop_time": stop_time, "transient": transient, "seed": seed,
-            "weights": list(sc.weights.e), "deadband": deadband,
+    return {"preset": sc.name, "vessel": roles.kind, "mode": mode, "stop_time": stop_time, "transient": transient,
+            "seed": seed, "weights": list(sc.weights.e), "deadband": deadband,
             "passive": passive._asdict(), "rows": rows}  # fmt: skip
 
 

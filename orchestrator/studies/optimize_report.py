@@ -18,8 +18,8 @@ from wavecat.analysis import E_BOUNDS, PENALTY, analyze, fitness, reduction_pct
 from wavecat.exceptions import InvalidValue
 from wavecat.ga import GaOptions
 from wavecat.indicators import EQ19, INDICATORS
-from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.params import Scenario
+from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.sampled import stationary_pair
 from wavecat.vessel_analysis import mimo_lqr
 

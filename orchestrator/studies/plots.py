@@ -250,11 +250,12 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     # (2) raw vs Wk- and Wf-weighted cabin acceleration over a window, every suspension of the table
     labels = [r.label for r in study.rows]
     fig, axes = plt.subplots(len(labels), 1, figsize=(10, 2.2 * len(labels) + 1), sharex=True)
+    raw = "raw zs''" if study.roles.kind == "quarter" else "raw, at the seat"
     for ax, label in zip(np.atleast_1d(axes), labels, strict=True):
         d = study.runs[label].data
         t = d["time"]
         keep = (t >= study.transient) & (t <= study.transient + window)
-        ax.plot(t[keep] * ts, d[study.column("acc")][keep], lw=0.8, color="0.6", label="raw zs''")
+        ax.plot(t[keep] * ts, d[study.column("acc")][keep], lw=0.8, color="0.6", label=raw)
         ax.plot(t[keep] * ts, d[study.column("a_wk")][keep], lw=1.2, color="C0", label="Wk-weighted")
         ax.plot(t[keep] * ts, d[study.column("a_wf")][keep], lw=1.2, color="C3", label="Wf-weighted")
         ax.set_ylabel(f"{label}\n[m/s²]", fontsize=9)

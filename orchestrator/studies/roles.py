@@ -86,7 +86,9 @@ class Roles(NamedTuple):
             return self.comfort_input
         return self.columns["end"]["acc"] if self.kind == "quarter" else f"{self.vessel}.acc_seat"
 
-    def expand(self, values: dict[str, dict[str, Any]], components, where: str = "overrides") -> dict[str, dict[str, Any]]:
+    def expand(
+        self, values: dict[str, dict[str, Any]], components, where: str = "overrides"
+    ) -> dict[str, dict[str, Any]]:
         """Start values keyed by components or role names (`players`), keyed by components.
 
         A role no component of this loop plays (the controller of a passive loop) is left out; a name that is

@@ -91,13 +91,13 @@ class SeaStateStudy(NamedTuple):
     runs: dict[str, CosimResult]  #: by row label
     water: str = "linear"  #: the water under the pontoon: linear (the paper's spring) or floating
     held: list | None = None  #: with operability: the speed each row's suspension holds (`operability.HeldSpeed`)
-    roles: Roles | None = None  #: the semi-active system's components (None: the quarter loop's shipped names)
+    roles: Roles | None = None  #: the semi-active system's components
 
     def column(self, what: str) -> str:
         """The record's column of the comfort meter's ``a_wk``, ``a_wf`` or of the acceleration it measures
         (``acc``)."""
-        if self.roles is None:
-            return {"acc": "vessel.zs_ddot"}.get(what, f"comfort.{what}")
+        if self.roles is None or self.roles.comfort is None:
+            raise ValueError(f"the study of sea state {self.code} has no comfort meter to read {what!r} from")
         return self.roles.comfort_input if what == "acc" else f"{self.roles.comfort}.{what}"
 
     def as_dict(self) -> dict[str, Any]:

@@ -192,6 +192,31 @@ def test_the_installed_package_runs_every_command_that_needs_the_fmus(installed,
 
 
 @pytest.mark.install
+def test_the_installed_package_runs_the_studies_on_the_whole_vessel(installed):
+    """Section 2.1's 7-DOF vessel from the installed package: simulate, compare, seastate --operability, optimize
+    (cosim) and the lag study, each on the shipped whole-vessel systems."""
+    _, wavecat, _, work = installed
+    sim = wavecat("simulate", "whole_semi_active", "--stop-time", "1", "--out", "wsim")
+    assert sim.returncode == 0 and (work / "wsim" / "whole_semi_active.csv").is_file(), sim.stderr
+    cmp = wavecat("compare", "--vessel", "whole", "--stop-time", "4", "--transient", "1", "--out", "wcmp", "--json")
+    assert cmp.returncode == 0, cmp.stderr
+    assert json.loads(cmp.stdout)["vessel"] == "whole"
+    sea = wavecat("seastate", "--vessel", "whole", "--preset", "wamv-12m", "--water", "floating", "--state", "3",
+                  "--stop-time", "30", "--transient", "5", "--operability", "--out", "wsea")  # fmt: skip
+    assert sea.returncode == 0 and "seat" in sea.stdout, sea.stderr
+    lag = wavecat("pontoon", "lag-study", "--vessel", "whole", "--stop-time", "2", "--conductances", "1e-6",
+                  "--out", "wlag")  # fmt: skip
+    assert lag.returncode == 0, lag.stderr
+    assert (work / "wlag" / "actuator_lag_paper-as-printed_gas_whole.json").is_file()
+    opt = wavecat("optimize", "--vessel", "whole", "--generations", "1", "--population", "4", "--elite", "1",
+                  "--stop-time", "1", "--transient", "0.2", "--bounds", "1", "100", "--figures", "none", "--json",
+                  "--out", "wopt")  # fmt: skip
+    assert opt.returncode == 0, opt.stderr
+    assert json.loads(opt.stdout.splitlines()[-1])["evaluations"] > 0
+    assert "whole vessel" in (work / "wopt" / "optimize.md").read_text()
+
+
+@pytest.mark.install
 def test_a_folder_without_the_fmus_is_one_line_and_exit_1(installed):
     _, wavecat, _, work = installed
     (work / "empty").mkdir(exist_ok=True)
