@@ -9,6 +9,7 @@ Usage: ``python -m wavecat.orchestrator.studies.bench [--out DIR] [--quick]``
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 import time
@@ -30,7 +31,8 @@ __all__ = ["fitness_noise", "ga_speed", "main", "run", "to_markdown"]
 
 def ga_speed(systems: Path, quick: bool) -> dict:
     """The full GA of Table 2 with analytic fitness, and with co-simulation fitness on 1 and on 2
-    worker processes, one after the other; then the noise of the co-simulation fitness."""
+    worker processes, one after the other; the same GA on the whole vessel (analytic, and co-simulated on
+    2 workers: section 2.1's 7 DOF, ten FMUs); then the noise of the co-simulation fitness."""
     import tempfile
 
     from wavecat.ga import GaOptions
@@ -41,12 +43,15 @@ def ga_speed(systems: Path, quick: bool) -> dict:
 
     ga = GaOptions(max_generations=2) if quick else GaOptions()
     settings = CosimSettings(systems_dir=str(systems))
+    whole = dataclasses.replace(settings, vessel="whole")
     out: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        runs = [("analytic", "analytic", 1), ("cosim_1_worker", "cosim", 1), ("cosim_2_workers", "cosim", 2)]
-        for key, backend, workers in runs:
+        runs = [("analytic", "analytic", 1, settings), ("cosim_1_worker", "cosim", 1, settings),
+                ("cosim_2_workers", "cosim", 2, settings), ("whole_analytic", "analytic", 1, whole),
+                ("whole_cosim_2_workers", "cosim", 2, whole)]  # fmt: skip
+        for key, backend, workers, cosim in runs:
             t0 = time.perf_counter()
-            r = run_optimize(OptimizeConfig(fitness=backend, ga=ga, cosim=settings), Path(tmp) / key,
+            r = run_optimize(OptimizeConfig(fitness=backend, ga=ga, cosim=cosim), Path(tmp) / key,
                              workers=workers, progress=False)  # fmt: skip
             wall = time.perf_counter() - t0
             out[key] = {"wall_seconds": wall, "optimisation_seconds": r.seconds, "evaluations": r.evaluations,
@@ -61,6 +66,8 @@ def ga_speed(systems: Path, quick: bool) -> dict:
     return {
         "runs": out,
         "speedup_2_vs_1_workers": out["cosim_1_worker"]["optimisation_seconds"]
+        / out["cosim_2_workers"]["optimisation_seconds"],
+        "whole_vs_quarter_cosim": out["whole_cosim_2_workers"]["optimisation_seconds"]
         / out["cosim_2_workers"]["optimisation_seconds"],
         "generations": ga.max_generations,
         "settings": {k: v for k, v in settings.__dict__.items() if k != "systems_dir"},
@@ -345,7 +352,9 @@ def to_markdown(report: dict) -> str:
         g = r["ga"]
         st = g["settings"]
         names = {"analytic": "analytic (Lyapunov)", "cosim_1_worker": "co-simulation, 1 worker",
-                 "cosim_2_workers": "co-simulation, 2 worker processes"}  # fmt: skip
+                 "cosim_2_workers": "co-simulation, 2 worker processes", "whole_analytic": "whole vessel, analytic "
+                 "(continuous loop, ends' delays)", "whole_cosim_2_workers": "whole vessel, co-simulation, 2 worker "
+                 "processes"}  # fmt: skip
         fmu_lines += [
             "",
             f"GA of Table 2 ({g['generations']} generations, paper-as-printed, linear space, seed 0); co-simulation "
@@ -357,7 +366,9 @@ def to_markdown(report: dict) -> str:
             *(f"| {names[k]} | {v['wall_seconds']:.1f} | {v['optimisation_seconds']:.1f} | {v['evaluations']} | "
               f"{1e3 * v['seconds_per_evaluation']:.2f} | {v['fitness']:.5f} |" for k, v in g["runs"].items()),
             "",
-            f"Speed-up of 2 worker processes over 1: **{g['speedup_2_vs_1_workers']:.2f}×**.",
+            f"Speed-up of 2 worker processes over 1: **{g['speedup_2_vs_1_workers']:.2f}×**."
+            + (f" The whole vessel's co-simulated GA takes **{g['whole_vs_quarter_cosim']:.2f}×** the quarter's time "
+               "(same settings, 2 workers each)." if "whole_vs_quarter_cosim" in g else ""),
         ]  # fmt: skip
         nz = g["noise"]
         if "error" not in nz:
