@@ -33,8 +33,8 @@ class PontoonGasSpring(TableSlave):
             start="linear",
             description="pontoon model: linear (equivalent stiffness kp), gas (the gas spring of section 3, "
             "eqs 5-13, around its static equilibrium under static_load), or floating (a cylinder of radius and length "
-            "floating at the draft that carries static_load: buoyancy that only pushes, radiation, water entry; "
-            "connect zu_dot, w_dot and added_mass; docs/seas.md)",
+            "floating at the draft that carries static_load: buoyancy that only pushes, radiation, water entry, "
+            "diffraction; connect zu_dot, w_dot, w_ddot and added_mass; docs/seas.md)",
         ),
         param("kp"),
         param("radius", source=GasSpringParams, field="R"),
@@ -77,6 +77,14 @@ class PontoonGasSpring(TableSlave):
             "full-scale craft's, wavecat.craft) or none (buoyancy only)",
         ),
         Var(
+            "diffraction",
+            "parameter",
+            "Boolean",
+            start=True,
+            description="floating mode: the diffraction force added_mass * w_ddot of the accelerating water "
+            "(relative-motion strip theory; false: left out, as before it was modelled)",
+        ),
+        Var(
             "water_density",
             "parameter",
             unit="kg/m3",
@@ -107,12 +115,20 @@ class PontoonGasSpring(TableSlave):
             description="floating mode: rate of the wave elevation (from WaveSource)",
         ),
         Var(
+            "w_ddot",
+            "input",
+            unit="m/s2",
+            start=0.0,
+            description="floating mode: vertical acceleration of the water surface (from WaveSource)",
+        ),
+        Var(
             "F",
             "output",
             unit="N",
-            depends_on=("w", "zu", "U_cmd", "zu_dot", "w_dot"),
+            depends_on=("w", "zu", "U_cmd", "zu_dot", "w_dot", "w_ddot"),
             description="force on the pontoon mass: -kp (zu - w) + U_act (linear), F_gas(x) - static_load + U_act "
-            "(gas), or max(0, buoyancy + entry - radiation memory + U_act) - static_load (floating)",
+            "(gas), or max(0, buoyancy + added_mass w_ddot + entry - radiation memory + U_act) - static_load "
+            "(floating)",
         ),
         Var(
             "U_act",
@@ -149,7 +165,7 @@ class PontoonGasSpring(TableSlave):
             "contact",
             "output",
             unit="1",
-            depends_on=("w", "zu", "U_cmd", "zu_dot", "w_dot"),
+            depends_on=("w", "zu", "U_cmd", "zu_dot", "w_dot", "w_ddot"),
             description="1 while the pontoon pushes on the water; 0 in the air (a flight), or in the water where it "
             "would have to pull",
         ),
@@ -189,7 +205,7 @@ class PontoonGasSpring(TableSlave):
         )
         self._pontoon = ActuatedPontoon(self.mode, float(self.kp), GasSpring(params, self.geometry),
                                         float(self.static_load), self.actuator, valve, float(self.water_density),
-                                        self.radiation)  # fmt: skip
+                                        self.radiation, bool(self.diffraction))  # fmt: skip
         if self.mode == "gas":
             eq = self._pontoon.model.equilibrium
             self.log(f"{self.instance_name}: gas spring at equilibrium x = {eq.x:.6g} m, k = {eq.stiffness:.6g} N/m")
@@ -209,7 +225,7 @@ class PontoonGasSpring(TableSlave):
     @property
     def F(self):
         return self._pontoon.force(float(self.zu), float(self.w), float(self.U_cmd), float(self.zu_dot),
-                                   float(self.w_dot))  # fmt: skip
+                                   float(self.w_dot), float(self.w_ddot))  # fmt: skip
 
     @property
     def added_mass(self):
@@ -217,7 +233,8 @@ class PontoonGasSpring(TableSlave):
 
     @property
     def contact(self):
-        args = (float(self.zu), float(self.w), float(self.U_cmd), float(self.zu_dot), float(self.w_dot))
+        args = (float(self.zu), float(self.w), float(self.U_cmd), float(self.zu_dot), float(self.w_dot),
+                float(self.w_ddot))  # fmt: skip
         return 1.0 if self._pontoon.in_contact(*args) else 0.0
 
     @property

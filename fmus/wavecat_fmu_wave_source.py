@@ -63,12 +63,20 @@ class WaveSource(TableSlave):
             unit="m/s",
             description="mean rate of change of w over the last communication step (at the start: drift -2 pi f0 w)",
         ),
+        Var(
+            "w_ddot",
+            "output",
+            unit="m/s2",
+            description="vertical acceleration of the surface now (spectral: exact; eq3: 0, for the process has no "
+            "second derivative): drives the floating pontoon's diffraction force",
+        ),
     )
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.w = 0.0
         self.w_dot = 0.0
+        self.w_ddot = 0.0
         self._gen = None
 
     def _model(self):
@@ -83,6 +91,7 @@ class WaveSource(TableSlave):
         self._gen = model.record(int(self.seed), w0=None if self.random_start else float(self.w_start))
         self.w = self._gen.w
         self.w_dot = self._gen.rate()  # eq 3: its drift; a spectral sea: the exact derivative
+        self.w_ddot = self._gen.acceleration()
         return None
 
     def step(self, t, h):
@@ -90,12 +99,14 @@ class WaveSource(TableSlave):
         w_new = float(self._gen.advance(h)[0])
         self.w_dot = (w_new - self.w) / h
         self.w = w_new
+        self.w_ddot = self._gen.acceleration()
 
     def internal_state(self):
-        return {"w": self.w, "w_dot": self.w_dot, "gen": None if self._gen is None else self._gen.get_state()}
+        gen = None if self._gen is None else self._gen.get_state()
+        return {"w": self.w, "w_dot": self.w_dot, "w_ddot": self.w_ddot, "gen": gen}
 
     def restore_internal_state(self, state):
-        self.w, self.w_dot = state["w"], state["w_dot"]
+        self.w, self.w_dot, self.w_ddot = state["w"], state["w_dot"], state["w_ddot"]
         if state["gen"] is None:
             self._gen = None
             return

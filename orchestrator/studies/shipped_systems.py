@@ -157,6 +157,7 @@ def _end_connections(model: VesselModel, controlled: bool, comfort: bool) -> lis
             (pontoon, "stiffness", "vessel", f"stiffness_{end}"),
             ("vessel", f"zu_dot_{end}", pontoon, "zu_dot"),
             (wave, "w_dot", pontoon, "w_dot"),
+            (wave, "w_ddot", pontoon, "w_ddot"),
             (pontoon, "added_mass", "vessel", f"added_mass_{end}"),
         ]
     if controlled:
@@ -200,6 +201,7 @@ def connections(controlled: bool, comfort: bool = False, kind: str = "quarter") 
         # water's added mass, which the vessel integrates implicitly; unused (0) in the linear and gas modes
         ("vessel", "zu_dot", "pontoon", "zu_dot"),
         ("wave", "w_dot", "pontoon", "w_dot"),
+        ("wave", "w_ddot", "pontoon", "w_ddot"),  # its diffraction force
         ("pontoon", "added_mass", "vessel", "added_mass"),
     ]
     if controlled:

@@ -24,7 +24,7 @@ Floating pontoon (``mode = "floating"``, beyond the paper; `wavecat.hydro`): the
 circular cylinder floating at the draft d0 where its buoyancy carries static_load, at immersion
 d = d0 + w - zu. The water's force on it only pushes::
 
-    F_water = max(0, rho g L A(d) + F_entry - s(d) mu_r + U_act)   (d > 0; 0 out of the water)
+    F_water = max(0, rho g L A(d) + m_a(d) w'' + F_entry - s(d) mu_r + U_act)   (d > 0; 0 out of the water)
     F = F_water - static_load
 
 with the radiation memory mu_r (Cummins, the fitted state space of `wavecat.hydro_coefficients`,
@@ -32,8 +32,16 @@ driven by the relative velocity zu' - w'), the water-entry force ``F_entry = dm_
 the immersion grows (d' > 0) and the added mass m_a(d) = min(rho pi k R d L / 2, A_inf) is still
 growing (Wagner, k = 4), and s(d) = m_a(d) / A_inf the wetted share. The added mass m_a(d) itself
 is an output for the vessel, which integrates the pontoon mass as mu + m_a (implicitly: the model
-pontoon's A_inf is twice mu). With ``radiation = "none"``: buoyancy only (no added mass, no memory,
-no entry force). The waves' own acceleration (the diffraction force m_a w'') is left out.
+pontoon's A_inf is twice mu). ``m_a(d) w''`` is the diffraction force of the relative-motion strip
+theory (Gerritsma and Beukelman 1967; Salvesen, Tuck and Faltinsen 1970: the section's hydrodynamic
+force is -m_a (zu'' - w'') - B (zu' - w') + buoyancy, so the added mass acts on the *relative*
+acceleration as the radiation damping acts on the relative velocity): -m_a zu'' is the vessel's
+mass, m_a w'' the force the accelerating water exerts. w'' is the surface's vertical acceleration at
+the pontoon (`wavecat.waves.WaveRecord.acceleration`); the Smith correction exp(-k T) of the
+orbital motion at the section's depth is left out (above 0.93 for the seas of docs/seas.md), and
+eq (3)'s record has no w'' (its rate is white noise), so the term acts in spectral seas.
+``diffraction = False`` leaves it out (the suite's water before it had the term). With
+``radiation = "none"``: buoyancy only (no added mass, no memory, no entry force, no diffraction).
 
 With its actuator (`ActuatedPontoon`, what the PontoonGasSpring FMU wraps): the ideal actuator
 gives U_act = U_cmd (the paper); the pneumatic one (`wavecat.actuator`, Figure 13) changes the
@@ -174,6 +182,8 @@ class WaterPontoon:
     radiation : {"bem", "none"}
         "bem": the fitted radiation of the boundary-element solver's table made for this R, L, water and
         load (`wavecat.hydro.pontoon_radiation`).
+    diffraction : bool
+        The diffraction force m_a(d) w'' of the accelerating water (see the module docstring).
 
     Raises
     ------
@@ -181,12 +191,13 @@ class WaterPontoon:
         A load the pontoon cannot carry, or a radiation table made for another pontoon.
     """
 
-    def __init__(self, section, static_load: float = default_static_load(), radiation: str = "bem"):
+    def __init__(self, section, static_load: float = default_static_load(), radiation: str = "bem",
+                 diffraction: bool = True):  # fmt: skip
         from .hydro import ENTRY_THEORIES, pontoon_radiation
 
         if radiation not in RADIATION:
             raise ValueError(f"radiation = {radiation!r} is invalid: must be one of {', '.join(RADIATION)}")
-        self.section, self.static_load = section, float(static_load)
+        self.section, self.static_load, self.diffraction = section, float(static_load), bool(diffraction)
         self.d0 = section.draft(self.static_load)
         self.radiation = pontoon_radiation(section, self.static_load) if radiation == "bem" else None
         self.A_inf = self.radiation.A_inf if self.radiation is not None else 0.0
@@ -211,7 +222,7 @@ class WaterPontoon:
     def _share(self, d: float) -> float:
         return min(self.dm * d / self.A_inf, 1.0) if d > 0.0 and self.A_inf > 0.0 else 0.0
 
-    def _free_force(self, zu: float, w: float, zu_dot: float, w_dot: float, u_act: float) -> float:
+    def _free_force(self, zu: float, w: float, zu_dot: float, w_dot: float, u_act: float, w_ddot: float) -> float:
         """What the water and the actuator would push with, before the water's limit of pushing only."""
         d = self.compression(zu, w)
         if d <= 0.0:
@@ -219,18 +230,23 @@ class WaterPontoon:
         f = float(self.section.buoyancy(d)) + u_act
         if self.radiation is not None:
             rate = w_dot - zu_dot  # d'
-            if rate > 0.0 and self.dm * d < self.A_inf:
+            m_a = min(self.dm * d, self.A_inf)
+            if rate > 0.0 and m_a < self.A_inf:
                 f += self.dm * rate * rate  # the water entry: d/dt(m_a) d'
+            if self.diffraction:
+                f += m_a * w_ddot  # the accelerating water: the relative acceleration's share of m_a
             f -= self._share(d) * self.radiation.memory_force(self.x)
         return f
 
-    def water_force(self, zu: float, w: float, zu_dot: float = 0.0, w_dot: float = 0.0, u_act: float = 0.0) -> float:
+    def water_force(self, zu: float, w: float, zu_dot: float = 0.0, w_dot: float = 0.0, u_act: float = 0.0,
+                    w_ddot: float = 0.0) -> float:  # fmt: skip
         """The force through the pontoon's skin [N]: >= 0, and 0 out of the water."""
-        return max(0.0, self._free_force(zu, w, zu_dot, w_dot, u_act))
+        return max(0.0, self._free_force(zu, w, zu_dot, w_dot, u_act, w_ddot))
 
-    def force(self, zu: float, w: float, u_act: float = 0.0, zu_dot: float = 0.0, w_dot: float = 0.0) -> float:
+    def force(self, zu: float, w: float, u_act: float = 0.0, zu_dot: float = 0.0, w_dot: float = 0.0,
+              w_ddot: float = 0.0) -> float:  # fmt: skip
         """F_water - static_load [N], the force on the pontoon mass (deviation coordinates)."""
-        return self.water_force(zu, w, zu_dot, w_dot, u_act) - self.static_load
+        return self.water_force(zu, w, zu_dot, w_dot, u_act, w_ddot) - self.static_load
 
     def stiffness(self, zu: float, w: float) -> float:
         """Tangent stiffness -dF/dzu [N/m]: the waterline's rho g L 2c(d) (0 out of the water)."""
@@ -278,6 +294,8 @@ class ActuatedPontoon:
         Floating mode: the water's density [kg/m^3].
     radiation : {"bem", "none"}
         Floating mode: `WaterPontoon`'s.
+    diffraction : bool
+        Floating mode: `WaterPontoon`'s (the force m_a w'' of the accelerating water).
 
     Raises
     ------
@@ -296,6 +314,7 @@ class ActuatedPontoon:
         valve: ValveParams | None = None,
         rho: float | None = None,
         radiation: str = "bem",
+        diffraction: bool = True,
     ):
         if mode not in MODES:
             raise ValueError(f"mode = {mode!r} is invalid: must be one of {', '.join(MODES)}")
@@ -314,7 +333,7 @@ class ActuatedPontoon:
             from .hydro import RHO_SEA, Section
 
             section = Section(self.spring.params.R, self.spring.params.L, RHO_SEA if rho is None else rho)
-            self.model = WaterPontoon(section, load, radiation)
+            self.model = WaterPontoon(section, load, radiation, diffraction)
         self.actuator = None
         if actuator == "pneumatic":
             sp = self.spring
@@ -342,21 +361,23 @@ class ActuatedPontoon:
         """The semi-active force realised [N]."""
         return u_cmd if self.actuator is None else self.actuator.force(self._x(zu, w))
 
-    def force(self, zu: float, w: float, u_cmd: float, zu_dot: float = 0.0, w_dot: float = 0.0) -> float:
-        """The force on the pontoon mass [N] (the velocities serve the floating pontoon only)."""
+    def force(self, zu: float, w: float, u_cmd: float, zu_dot: float = 0.0, w_dot: float = 0.0,
+              w_ddot: float = 0.0) -> float:  # fmt: skip
+        """The force on the pontoon mass [N] (the velocities and w'' serve the floating pontoon only)."""
         if isinstance(self.model, WaterPontoon):
-            return self.model.force(zu, w, self.u_act(zu, w, u_cmd), zu_dot, w_dot)
+            return self.model.force(zu, w, self.u_act(zu, w, u_cmd), zu_dot, w_dot, w_ddot)
         return self.model.force(zu, w, self.u_act(zu, w, u_cmd))
 
     def added_mass(self, zu: float, w: float) -> float:
         """The water's added mass on the pontoon mass [kg]: the floating pontoon's m_a(d); 0 otherwise."""
         return self.model.added_mass(zu, w) if isinstance(self.model, WaterPontoon) else 0.0
 
-    def in_contact(self, zu: float, w: float, u_cmd: float, zu_dot: float = 0.0, w_dot: float = 0.0) -> bool:
+    def in_contact(self, zu: float, w: float, u_cmd: float, zu_dot: float = 0.0, w_dot: float = 0.0,
+                   w_ddot: float = 0.0) -> bool:  # fmt: skip
         """Whether the pontoon pushes on the water (its compression or immersion > 0, and for the floating
         pontoon a force > 0): False is a flight."""
         if isinstance(self.model, WaterPontoon):
-            return self.model.water_force(zu, w, zu_dot, w_dot, self.u_act(zu, w, u_cmd)) > 0.0
+            return self.model.water_force(zu, w, zu_dot, w_dot, self.u_act(zu, w, u_cmd), w_ddot) > 0.0
         return self.model.compression(zu, w) > 0.0
 
     def stiffness(self, zu: float, w: float) -> float:

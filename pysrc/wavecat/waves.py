@@ -69,6 +69,12 @@ class WaveRecord(ABC):
     def rate(self, t: float | None = None) -> float:
         """dw/dt [m/s] at time t (default: now)."""
 
+    def acceleration(self, t: float | None = None) -> float:
+        """d²w/dt² [m/s²] at time t (default: now): the surface's vertical acceleration, which drives the floating
+        pontoon's diffraction force (`wavecat.pontoon.WaterPontoon`). 0 for a record without one: eq (3)'s
+        process is not differentiable (its rate is white noise), so that force exists only in a spectral sea."""
+        return 0.0
+
     @abstractmethod
     def get_state(self) -> dict[str, Any]:
         """The whole state as a JSON-safe dict."""
@@ -468,6 +474,11 @@ class SpectralRecord(WaveRecord):
         """The exact dw/dt [m/s] at time t (default: now)."""
         t = self.t if t is None else float(t)
         return float(-np.sin(self.we * t + self.phase) @ (self.amplitude * self.we))
+
+    def acceleration(self, t: float | None = None) -> float:
+        """The exact d²w/dt² [m/s²] at time t (default: now), met at the encounter frequencies."""
+        t = self.t if t is None else float(t)
+        return float(-np.cos(self.we * t + self.phase) @ (self.amplitude * self.we * self.we))
 
     def advance(self, h: float, n: int = 1) -> np.ndarray:
         if not (math.isfinite(h) and h > 0.0):

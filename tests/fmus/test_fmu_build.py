@@ -141,12 +141,13 @@ def test_direct_feedthrough_declarations(fmus):
         return {o.variable.name: sorted(d.name for d in (o.dependencies or [])) for o in md.outputs}
 
     assert deps("PontoonGasSpring") == {
-        "F": ["U_cmd", "w", "w_dot", "zu", "zu_dot"],  # the velocities: the floating pontoon's radiation and entry
+        # the velocities: the floating pontoon's radiation and entry; w_ddot: its diffraction force
+        "F": ["U_cmd", "w", "w_ddot", "w_dot", "zu", "zu_dot"],
         "U_act": ["U_cmd", "w", "zu"],
         "stiffness": ["w", "zu"],
         "compression": ["w", "zu"],
         "added_mass": ["w", "zu"],
-        "contact": ["U_cmd", "w", "w_dot", "zu", "zu_dot"],
+        "contact": ["U_cmd", "w", "w_ddot", "w_dot", "zu", "zu_dot"],
         "pressure": ["U_cmd", "w", "zu"],
         "valve_position": [],
     }

@@ -10,8 +10,8 @@ from wavecat.params import VesselParams
 from wavecat.plant import VesselIntegrator
 from wavecat.pontoon import ActuatedPontoon
 
-REC = ["wave.w", "wave.w_dot", "vessel.zs", "vessel.zu", "vessel.zu_dot", "pontoon.F", "pontoon.added_mass",
-       "pontoon.contact", "pontoon.compression"]  # fmt: skip
+REC = ["wave.w", "wave.w_dot", "wave.w_ddot", "vessel.zs", "vessel.zu", "vessel.zu_dot", "pontoon.F",
+       "pontoon.added_mass", "pontoon.contact", "pontoon.compression"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +31,10 @@ def test_the_cosimulated_floating_pontoon_is_the_librarys_loop(sea_run):
     h = system.base_step
     pontoon, vessel = ActuatedPontoon("floating"), VesselIntegrator(VesselParams())
     states = []
-    for w, w_dot in zip(d["wave.w"][:-1], d["wave.w_dot"][:-1], strict=True):
+    for w, w_dot, w_ddot in zip(d["wave.w"][:-1], d["wave.w_dot"][:-1], d["wave.w_ddot"][:-1], strict=True):
         z, z_dot = vessel.x[3], vessel.x[1]
         states.append(vessel.x.copy())
-        f = pontoon.force(z, w, 0.0, z_dot, w_dot)
+        f = pontoon.force(z, w, 0.0, z_dot, w_dot, w_ddot)  # with the diffraction force m_a w_ddot
         m_a, k = pontoon.added_mass(z, w), pontoon.stiffness(z, w)
         pontoon.step(z, w, 0.0, h, z_dot, w_dot)
         vessel.step(f, h, k, m_a)

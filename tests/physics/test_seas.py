@@ -153,6 +153,10 @@ def test_a_spectral_record_is_exact_at_any_step_restartable_and_does_not_repeat(
     h = 1e-5
     assert fresh.rate(1.234) == pytest.approx((fresh.at([1.234 + h])[0] - fresh.at([1.234 - h])[0]) / (2 * h),
                                               rel=1e-6)  # fmt: skip
+    # and its exact second derivative (the floating pontoon's diffraction force): a central difference of the rate
+    assert fresh.acceleration(1.234) == pytest.approx((fresh.rate(1.234 + h) - fresh.rate(1.234 - h)) / (2 * h),
+                                                      rel=1e-6)  # fmt: skip
+    assert FilteredWhiteNoise(WaveParams()).record(1).acceleration() == 0.0  # eq (3) has none: its rate is noise
 
 
 def test_wave_models_rebuild_from_their_parameters_and_eq3_is_the_paper_filter():

@@ -74,6 +74,48 @@ def test_forced_heave_gives_back_the_solvers_added_mass_and_damping(index):
     assert damping == pytest.approx(r.damping[index], abs=tol_b)
 
 
+@pytest.mark.parametrize("index", [8, 14, 18, 22])
+def test_a_held_pontoon_in_a_regular_wave_feels_the_strip_theory_exciting_force(index):
+    """The pontoon held (zu = 0) in w = a cos(omega t): relative-motion strip theory's exciting force
+    F = (C - omega^2 A(omega)) w + B(omega) w', C = rho g L 2 c(d0), with A and B of the solver's table (within the
+    fit's stated errors). The added mass A_inf of it comes from the diffraction force m_a w''; left out
+    (diffraction = False), the force in phase with w is short by omega^2 A_inf a."""
+    a, h = 1e-4, 1e-3
+    for diffraction in (True, False):
+        pontoon = WaterPontoon(SECTION, LOAD, diffraction=diffraction)
+        r = pontoon.radiation
+        omega = float(r.omega[index])
+        period = 2 * math.pi / omega
+        n_skip, n = int(round(8 * period / h)), int(round(6 * period / h))
+        t = np.arange(n_skip + n) * h
+        w, w_dot, w_ddot = a * np.cos(omega * t), -a * omega * np.sin(omega * t), -a * omega**2 * np.cos(omega * t)
+        F = np.empty_like(t)
+        for k in range(len(t)):
+            F[k] = pontoon.force(0.0, w[k], 0.0, 0.0, w_dot[k], w_ddot[k])
+            pontoon.step(0.0, w[k], 0.0, -a * omega * math.sin(omega * (t[k] + h / 2)), h)  # mid-step rate
+        tt, f = t[n_skip:], F[n_skip:]
+        in_phase = 2 / len(tt) * np.sum(f * np.cos(omega * tt)) / a  # C - omega^2 A
+        quadrature = -2 / len(tt) * np.sum(f * np.sin(omega * tt)) / (a * omega)  # B
+        C = float(SECTION.stiffness(pontoon.d0))
+        tol_a = (r.added_mass_error + 0.01) * np.max(r.added_mass) * omega**2
+        tol_b = (r.damping_error + 0.01) * np.max(r.damping)
+        assert quadrature == pytest.approx(r.damping[index], abs=tol_b)
+        expected = C - omega**2 * (r.added_mass[index] if diffraction else r.added_mass[index] - r.A_inf)
+        assert in_phase == pytest.approx(expected, abs=tol_a)
+        assert omega**2 * r.A_inf > 3 * tol_a  # the two readings differ by more than the tolerance
+
+
+def test_the_diffraction_force_is_the_added_mass_times_the_surface_acceleration_and_only_in_the_water():
+    p, q = WaterPontoon(SECTION, LOAD), WaterPontoon(SECTION, LOAD, diffraction=False)
+    for zu, w_ddot in ((0.0, 2.0), (0.01, -3.0), (-0.02, 0.7)):
+        extra = p.force(zu, 0.0, 0.0, 0.0, 0.0, w_ddot) - q.force(zu, 0.0, 0.0, 0.0, 0.0, w_ddot)
+        assert extra == pytest.approx(p.added_mass(zu, 0.0) * w_ddot, rel=1e-12)
+    assert p.force(p.d0 + 0.01, 0.0, 0.0, 0.0, 0.0, 50.0) == -LOAD  # in the air the water exerts nothing
+    assert WaterPontoon(SECTION, LOAD, radiation="none").force(0.0, 0.0, 0.0, 0.0, 0.0, 5.0) == pytest.approx(
+        0.0, abs=1e-9
+    )
+
+
 def test_re_entry_at_constant_speed_feels_wagners_force_until_the_added_mass_is_grown():
     """The keel reaching the surface with a relative speed V: F_entry = dm_a/dd V^2, dm_a/dd = 2 pi rho R L
     (Wagner), while m_a(d) = dm d < A_inf; then the added mass is the solver's A_inf and the entry force stops."""
