@@ -200,10 +200,10 @@ def _commands() -> list[Command]:
                 "controller, ComfortMeter FMUs) in a sea state met at a speed and heading (full scale, Froude-scaled "
                 "to the model): passive, the paper's LQR and the GA optimum, on one wave record; table, CSV, JSON and "
                 "plots. --preset wamv-12m: a 12 m WAM-V-class craft at full scale (docs/seas.md).",
-                {"preset": "paper-as-printed", "state": [4], "speed_kn": 30.0, "heading": 180.0, "scale": None,
+                {"preset": "paper-as-printed", "state": [4], "speed_kn": 30.0, "headings": [180.0], "scale": None,
                  "stop_time": 200.0, "transient": 10.0, "seed": 1, "systems": None, "out": out, "water": "linear",
-                 "operability": False, "criterion": 0.2 * G, "vessel": "quarter", "json": False, "readme": None,
-                 "force": False},
+                 "operability": False, "criterion": 0.2 * G, "vessel": "quarter", "workers": 1, "json": False,
+                 "readme": None, "force": False},
                 helps={"stop_time": "time co-simulated (model scale; full scale for a craft)",
                        "transient": "start left out (model scale; full scale for a craft)",
                        "systems": "folder with passive_comfort.ssd, semi_active_comfort.ssd (half and whole: "

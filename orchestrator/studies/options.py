@@ -196,6 +196,16 @@ OPTIONS: dict[str, Option] = {
             _closed(0.0, 180.0),
             "deg",
         ),  # fmt: skip
+        Option(
+            "headings",
+            "heading(s): degrees (180 head, 135 bow, 90 beam, 45 quartering, 0 following seas) or names; several: "
+            "every state in every heading (the half and whole vessel with the quarter beside)",
+            "heading",
+            _closed(0.0, 180.0),
+            "deg",
+            flag="--heading",
+            nargs="+",
+        ),  # fmt: skip
         # fmt: off
         Option(
             "scale",

@@ -63,7 +63,7 @@ def comfort_pair(vessel: str = "quarter") -> tuple[str, str]:
 CRAFT_BASE_STEP = 0.002
 """The base step of a full-scale craft's runs [s] (the controller keeps its 10 ms): its modes are sqrt(5)
 slower than the model's, and on the 12 m craft in sea state 4 at 30 kn 2 ms gives the RMS cabin
-acceleration, the MSDV and the time in the air of 1 ms within 0.2 % (docs/seas.md)."""
+acceleration and the MSDV of 1 ms within 0.2 % and the time in the air within 0.1 points (docs/seas.md)."""
 
 
 class SeaStateRow(NamedTuple):
@@ -430,11 +430,11 @@ def replace_block(text: str, block: str, begin: str = README_BEGIN, end: str = R
     return text[: i + len(begin)] + "\n" + block.strip("\n") + "\n" + text[j:]
 
 
-def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading: float = 180.0,
+def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, headings: Sequence[float] = (180.0,),
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
                  water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
-                 criterion: float = CRITERION, vessel: str = "quarter") -> StudyResult:  # fmt: skip
+                 criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1) -> StudyResult:  # fmt: skip
     """``wavecat seastate``: each sea state of `state` met at `speed_kn` and `heading`, passive vs LQR (plain RMS,
     ISO 2631-1, time in the air): per state a table, CSV, JSON and plots in `out`, and the table of all states
     (``seastates.md``; with `readme`, also between the seastate markers of that file).
@@ -444,12 +444,21 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     each state under `criterion` (RMS zs'' [m/s²]; `operability.held_speeds`), a table and a plot.
 
     The JSON (`StudyResult.data`) is the study's `as_dict` for one state; for several, ``{"states": [...]}``,
-    each with its own files.
+    each with its own files. With several `headings`, `headings.run_headings` (every state in every heading,
+    the half and whole vessel with the quarter beside it; `workers` processes).
     """
-    options.check(state=list(state), speed_kn=speed_kn, heading=heading, scale=scale, stop_time=stop_time,
+    options.check(state=list(state), speed_kn=speed_kn, headings=list(headings), scale=scale, stop_time=stop_time,
                   transient=transient, seed=seed, water=water, preset=preset, criterion=criterion,
-                  vessel=vessel)  # fmt: skip
+                  vessel=vessel, workers=workers)  # fmt: skip
     sea_scale(preset, scale)  # a scale that does not fit the preset: say so before anything runs
+    if len(headings) > 1:
+        from .headings import run_headings
+
+        return run_headings(state=state, speed_kn=speed_kn, headings=headings, scale=scale, stop_time=stop_time,
+                            transient=transient, seed=seed, systems=systems, out=out, readme=readme, water=water,
+                            preset=preset, operability=operability, criterion=criterion, vessel=vessel,
+                            workers=workers)  # fmt: skip
+    heading = float(headings[0])
     text = None
     if readme is not None:
         try:

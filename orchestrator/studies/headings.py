@@ -1,0 +1,247 @@
+"""A craft in head, bow-quartering and beam seas: the half or whole vessel of section 2.1, the quarter vessel beside it.
+
+`heading_studies` runs `seastate.seastate_study` for every sea state and heading of the study (with
+`operability`, also the speed each suspension holds, `operability.held_speeds`), for the vessel asked
+for and, when that is the half or whole vessel, for the quarter vessel in the same seas (the figures the
+suite gave before it had the others). The studies are independent: `workers` processes run them side
+by side, each writing its own files (``<out>/<vessel>_<heading>deg/``), and the result does not depend
+on how many ran at once (each run is deterministic). `headings_markdown` is the table a naval architect
+reads (the README's: `make readme`): per sea state, heading and suspension the RMS heave, pitch and
+roll, the vertical acceleration at the centre, the bow and the crew seat, the strut travel, MSI at the
+seat, the speed held and the validity, and the quarter vessel's cabin acceleration, MSI and speed held
+beside them. `plot_headings` draws the seat's acceleration against the heading.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from wavecat.params import InvalidValue
+from wavecat.presets import PRESETS
+from wavecat.spectra import KNOT
+
+from ..build import SYSTEMS_DIR
+from .operability import CRITERION, judged
+from .result import StudyResult
+
+__all__ = ["HEADING_BEGIN", "HEADING_END", "HeadingStudies", "heading_studies", "headings_markdown",
+           "plot_headings", "run_headings", "write_headings"]  # fmt: skip
+
+HEADING_BEGIN = "<!-- wavecat seastate headings: begin (make run writes this table) -->"
+HEADING_END = "<!-- wavecat seastate headings: end -->"
+
+
+class HeadingStudies(NamedTuple):
+    """The studies of every (sea state, heading): the vessel's and, for the half and whole vessel, the quarter's."""
+
+    vessel: str  #: quarter, half or whole
+    studies: dict[tuple[int, float], Any]  #: (state, heading) -> `SeaStateStudy` of the vessel (its runs dropped)
+    quarter: dict[tuple[int, float], Any]  #: the same for the quarter vessel ({} when the vessel is the quarter)
+    criterion: float | None  #: the operability criterion [m/s²] (None: no speeds held)
+
+
+def _one(task: tuple) -> Any:
+    """One study in a worker: run it, write its files, return it without its records (they stay in the files)."""
+    from .seastate import seastate_study, study_loops, write_seastate
+
+    vessel, code, heading, kw, operability, criterion, systems, out = task
+    from .operability import held_speeds
+
+    loops = study_loops(Path(systems), kw["scenario"].name, vessel)
+    study = seastate_study(code, heading=heading, loops=loops, **kw)
+    if operability:
+        study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
+    write_seastate(study, Path(out) / f"{vessel}_{heading:g}deg")
+    return study._replace(runs={})
+
+
+def heading_studies(states: Sequence[int], headings: Sequence[float], *, vessel: str = "whole",
+                    preset: str = "wamv-12m", water: str = "floating", speed_kn: float = 30.0,
+                    stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, scale: float | None = None,
+                    operability: bool = True, criterion: float = CRITERION, systems: Path | None = None,
+                    out: Path = Path("results"), workers: int = 1) -> HeadingStudies:  # fmt: skip
+    """Every (sea state, heading) of `vessel` and, for the half and whole vessel, of the quarter vessel.
+
+    Parameters as `seastate.run_seastate`'s; `workers` processes run the studies side by side.
+    """
+    kw = {"speed_kn": speed_kn, "scale": scale, "scenario": PRESETS[preset], "stop_time": stop_time,
+          "transient": transient, "seed": seed, "water": water}  # fmt: skip
+    kinds = [vessel] if vessel == "quarter" else [vessel, "quarter"]
+    keys = [(k, int(c), float(h)) for k in kinds for c in states for h in headings]
+    tasks = [(k, c, h, kw, operability, criterion, str(systems or SYSTEMS_DIR), str(out)) for k, c, h in keys]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            done = list(pool.map(_one, tasks))
+    else:
+        done = [_one(t) for t in tasks]
+    found: dict[str, dict] = {k: {} for k in ("quarter", vessel)}
+    for (k, c, h), study in zip(keys, done, strict=True):
+        found[k][(c, h)] = study
+    return HeadingStudies(vessel, found[vessel], found["quarter"] if vessel != "quarter" else {},
+                          criterion if operability else None)  # fmt: skip
+
+
+HEADING_NAMES = {180.0: "head", 135.0: "bow", 90.0: "beam", 45.0: "quartering", 0.0: "following"}
+
+
+def _heading(h: float) -> str:
+    name = HEADING_NAMES.get(float(h))
+    return f"{h:g}° ({name})" if name else f"{h:g}°"
+
+
+def _held(h) -> str:
+    if h is None:
+        return "–"
+    return f"{h.speed_kn:g}" if h.speed_kn is not None else "< " + f"{min(h.tried):g}"
+
+
+def _rows(hs: HeadingStudies):
+    """(state, heading, suspension label, the vessel's row, its held speed, the quarter's row, its held speed)."""
+    for (code, heading), st in hs.studies.items():
+        q = hs.quarter.get((code, heading))
+        for i, r in enumerate(st.rows):
+            held = st.held[i] if st.held is not None else None
+            qr = q.rows[i] if q is not None else None
+            qheld = q.held[i] if q is not None and q.held is not None else None
+            yield code, heading, st, r, held, qr, qheld
+
+
+def headings_markdown(hs: HeadingStudies) -> str:
+    """The table of every sea state, heading and suspension (see the module docstring)."""
+    from .seastate import _scale_words, valid_cell
+
+    whole = hs.vessel != "quarter"
+    head = ["sea state (Hs, Tp)", "heading", "suspension"]
+    if whole:
+        head += ["heave [mm]", "pitch [deg]", "roll [deg]", "centre [m/s²]", "bow [m/s²]", "seat [m/s²]"]
+    else:
+        head += ["cabin zs'' [m/s²]"]
+    head += ["strut travel [mm]", "MSI 2 h [%]"]
+    if hs.criterion is not None:
+        head.append("speed held [kn]")
+    head.append("valid")
+    if whole:
+        head += ["quarter: cabin [m/s²]", "quarter: MSI [%]"] + (["quarter: held [kn]"] if hs.criterion else [])
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    deg = 180.0 / math.pi
+    for code, heading, st, r, held, qr, qheld in _rows(hs):
+        cells = [f"{code} ({st.sea.Hs:g} m, {st.sea.Tp:g} s)", _heading(heading), r.label]
+        if whole:
+            m = r.motions
+            cells += [f"{1e3 * m['heave']:.3g}", f"{deg * m['pitch']:.3g}", f"{deg * m['roll']:.3g}",
+                      f"{m['acc_centre']:.3g}", f"{m['acc_bow']:.3g}", f"**{m['acc_seat']:.3g}**"]  # fmt: skip
+        else:
+            cells.append(f"**{r.rms.acc:.3g}**")
+        cells += [f"{1e3 * r.rms.travel:.3g}", f"{r.comfort.msi:.3g}"]
+        if hs.criterion is not None:
+            cells.append(_held(held))
+        cells.append(valid_cell(r.validity))
+        if whole:
+            cells += [f"{qr.rms.acc:.3g}", f"{qr.comfort.msi:.3g}"] + ([_held(qheld)] if hs.criterion else [])
+        lines.append("| " + " | ".join(cells) + " |")
+    first = next(iter(hs.studies.values()))
+    s = first.sea
+    motions = ("heave, pitch and roll of the cabin at its centre of mass and the vertical acceleration at the centre, "
+               "the bow and the crew seat (RMS); the strut travel RMS over the struts; " if whole else "")
+    note = (f"At {s.speed / KNOT:g} kn ({_scale_words(first)}), {first.stop_time - first.transient:g} s after a "
+            f"{first.transient:g} s transient, wave seed {first.seed}, the {first.water} water. The {hs.vessel} "
+            f"vessel: {motions}MSI for 2 h at the {'seat' if whole else 'cabin'}'s Wf-weighted RMS.")  # fmt: skip
+    if hs.criterion is not None:
+        note += (f" Speed held: the highest of the grid at which the RMS acceleration at the "
+                 f"{'crew seat' if whole else 'cabin'} stays within {hs.criterion:.3g} m/s² "
+                 f"({hs.criterion / 9.80665:.3g} g; `wavecat seastate --operability`).")  # fmt: skip
+    if whole:
+        note += (" The quarter vessel (eq 2, the cabin over one pontoon end) in the same seas is beside it: its "
+                 "cabin acceleration, MSI and speed held, the figures the suite gave before it had the whole vessel.")
+    return "\n".join(lines) + "\n\n" + note
+
+
+def plot_headings(hs: HeadingStudies, out: Path) -> Path:
+    """RMS acceleration at the crew seat (the quarter vessel's cabin dashed) against the heading, a panel per sea
+    state, a line per suspension. Returns the PNG's path."""
+    from .plots import plt
+
+    codes = sorted({c for c, _ in hs.studies})
+    fig, axes = plt.subplots(1, len(codes), figsize=(4.2 * len(codes), 3.8), sharey=True, squeeze=False)
+    for ax, code in zip(axes[0], codes, strict=True):
+        keys = sorted((k for k in hs.studies if k[0] == code), key=lambda k: -k[1])
+        labels = [r.label for r in hs.studies[keys[0]].rows]
+        for i, label in enumerate(labels):
+            hd = [k[1] for k in keys]
+            ax.plot(hd, [judged(hs.studies[k].rows[i]) for k in keys], "o-", color=f"C{i}",
+                    label=f"{hs.vessel}: {label}")  # fmt: skip
+            if hs.quarter:
+                ax.plot(hd, [hs.quarter[k].rows[i].rms.acc for k in keys], "s--", color=f"C{i}", alpha=0.6,
+                        label=f"quarter: {label}")  # fmt: skip
+        if hs.criterion is not None:
+            ax.axhline(hs.criterion, color="k", lw=0.8, ls=":", label="criterion")
+        ax.set_xlabel("heading [deg] (180 head, 90 beam)")
+        ax.set_title(f"sea state {code}")
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("RMS vertical acceleration [m/s²]\n(seat; quarter vessel: cabin)")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "headings.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_headings(hs: HeadingStudies, out: Path) -> dict[str, Path]:
+    """The table (Markdown), its rows (CSV, JSON) and the plot into `out`."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"table": out / "headings.md", "csv": out / "headings.csv", "json": out / "headings.json"}
+    paths["table"].write_text(headings_markdown(hs) + "\n")
+    records = []
+    for code, heading, _st, r, held, qr, qheld in _rows(hs):
+        records.append({"sea_state": code, "heading_deg": heading, "suspension": r.label, "vessel": hs.vessel,
+                        **{f"rms_{k}": v for k, v in (r.motions or {}).items()}, "rms_acc": r.rms.acc,
+                        "rms_travel": r.rms.travel, "rms_pontoon": r.rms.pontoon, "msi": r.comfort.msi,
+                        "wrms": r.comfort.wrms, "held_kn": None if held is None else held.speed_kn,
+                        "valid": r.validity.ok, "problems": "; ".join(r.validity.problems),
+                        "quarter_rms_acc": None if qr is None else qr.rms.acc,
+                        "quarter_msi": None if qr is None else qr.comfort.msi,
+                        "quarter_held_kn": None if qheld is None else qheld.speed_kn})  # fmt: skip
+    with paths["csv"].open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+        w.writeheader()
+        w.writerows(records)
+    paths["json"].write_text(json.dumps({"vessel": hs.vessel, "criterion": hs.criterion, "rows": records}, indent=1,
+                                        default=lambda v: None if v != v else v))  # fmt: skip
+    paths["png"] = plot_headings(hs, out)
+    return paths
+
+
+def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: float = 30.0,
+                 scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
+                 systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
+                 water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
+                 criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1) -> StudyResult:  # fmt: skip
+    """``wavecat seastate --heading H1 H2 ...``: `heading_studies`, their table, CSV, JSON and plot in `out` (with
+    `readme`, the table also between that file's heading markers, `HEADING_BEGIN`)."""
+    from .seastate import replace_block
+
+    text = None
+    if readme is not None:
+        try:
+            text = Path(readme).read_text()
+            replace_block(text, "", HEADING_BEGIN, HEADING_END)
+        except (OSError, ValueError) as exc:
+            raise InvalidValue("readme", readme, f"a Markdown file with the seastate heading markers ({exc})") from None
+    hs = heading_studies(state, headings, vessel=vessel, preset=preset, water=water, speed_kn=speed_kn,
+                         stop_time=stop_time, transient=transient, seed=seed, scale=scale, operability=operability,
+                         criterion=criterion, systems=systems, out=out, workers=workers)  # fmt: skip
+    paths = write_headings(hs, out)
+    table = paths["table"].read_text()
+    if text is not None:
+        Path(readme).write_text(replace_block(text, table, HEADING_BEGIN, HEADING_END))
+        paths["readme"] = Path(readme)
+    data = json.loads(paths["json"].read_text())
+    return StudyResult(data, table + "\nwrote " + ", ".join(str(p) for p in paths.values()), paths, None, hs)
