@@ -87,6 +87,16 @@ def heading_studies(states: Sequence[int], headings: Sequence[float], *, vessel:
                           criterion if operability else None)  # fmt: skip
 
 
+MOTION_CELLS = {
+    "heave": ("heave [mm]", "{:.0f}", 1e3),
+    "pitch": ("pitch [deg]", "{:.2f}", 180.0 / math.pi),
+    "roll": ("roll [deg]", "{:.2f}", 180.0 / math.pi),
+    "acc_centre": ("centre [m/s²]", "{:.2f}", 1.0),
+    "acc_bow": ("bow [m/s²]", "{:.2f}", 1.0),
+    "acc_seat": ("seat [m/s²]", "**{:.2f}**", 1.0),
+}
+"""The motions a row of the half or whole vessel shows: column, format, scale (`seastate.MOTIONS`)."""
+
 HEADING_NAMES = {180.0: "head", 135.0: "bow", 90.0: "beam", 45.0: "quartering", 0.0: "following"}
 
 
@@ -118,8 +128,10 @@ def headings_markdown(hs: HeadingStudies) -> str:
 
     whole = hs.vessel != "quarter"
     head = ["sea state (Hs, Tp)", "heading", "suspension"]
+    first = next(iter(hs.studies.values()))
+    motions = [m for m in MOTION_CELLS if whole and m in first.rows[0].motions]  # the half vessel does not roll
     if whole:
-        head += ["heave [mm]", "pitch [deg]", "roll [deg]", "centre [m/s²]", "bow [m/s²]", "seat [m/s²]"]
+        head += [MOTION_CELLS[m][0] for m in motions]
     else:
         head += ["cabin zs'' [m/s²]"]
     head += ["strut travel [mm]", "MSI 2 h [%]"]
@@ -129,26 +141,26 @@ def headings_markdown(hs: HeadingStudies) -> str:
     if whole:
         head += ["quarter: cabin [m/s²]", "quarter: MSI [%]"] + (["quarter: held [kn]"] if hs.criterion else [])
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
-    deg = 180.0 / math.pi
     for code, heading, st, r, held, qr, qheld in _rows(hs):
         cells = [f"{code} ({st.sea.Hs:g} m, {st.sea.Tp:g} s)", _heading(heading), r.label]
         if whole:
-            m = r.motions
-            cells += [f"{1e3 * m['heave']:.3g}", f"{deg * m['pitch']:.3g}", f"{deg * m['roll']:.3g}",
-                      f"{m['acc_centre']:.3g}", f"{m['acc_bow']:.3g}", f"**{m['acc_seat']:.3g}**"]  # fmt: skip
+            cells += [MOTION_CELLS[m][1].format(r.motions[m] * MOTION_CELLS[m][2]) for m in motions]
         else:
-            cells.append(f"**{r.rms.acc:.3g}**")
+            cells.append(f"**{r.rms.acc:.2f}**")
         cells += [f"{1e3 * r.rms.travel:.3g}", f"{r.comfort.msi:.3g}"]
         if hs.criterion is not None:
             cells.append(_held(held))
         cells.append(valid_cell(r.validity))
         if whole:
-            cells += [f"{qr.rms.acc:.3g}", f"{qr.comfort.msi:.3g}"] + ([_held(qheld)] if hs.criterion else [])
+            cells += [f"{qr.rms.acc:.2f}", f"{qr.comfort.msi:.3g}"] + ([_held(qheld)] if hs.criterion else [])
         lines.append("| " + " | ".join(cells) + " |")
-    first = next(iter(hs.studies.values()))
     s = first.sea
-    motions = ("heave, pitch and roll of the cabin at its centre of mass and the vertical acceleration at the centre, "
-               "the bow and the crew seat (RMS); the strut travel RMS over the struts; " if whole else "")
+    motions = (
+        "heave, pitch and roll of the cabin at its centre of mass and the vertical acceleration at the centre, "
+        "the bow and the crew seat (RMS); the strut travel RMS over the struts; "
+        if whole
+        else ""
+    )
     note = (f"At {s.speed / KNOT:g} kn ({_scale_words(first)}), {first.stop_time - first.transient:g} s after a "
             f"{first.transient:g} s transient, wave seed {first.seed}, the {first.water} water. The {hs.vessel} "
             f"vessel: {motions}MSI for 2 h at the {'seat' if whole else 'cabin'}'s Wf-weighted RMS.")  # fmt: skip
@@ -157,8 +169,10 @@ def headings_markdown(hs: HeadingStudies) -> str:
                  f"{'crew seat' if whole else 'cabin'} stays within {hs.criterion:.3g} m/s² "
                  f"({hs.criterion / 9.80665:.3g} g; `wavecat seastate --operability`).")  # fmt: skip
     if whole:
-        note += (" The quarter vessel (eq 2, the cabin over one pontoon end) in the same seas is beside it: its "
-                 "cabin acceleration, MSI and speed held, the figures the suite gave before it had the whole vessel.")
+        note += (
+            " The quarter vessel (eq 2, the cabin over one pontoon end) in the same seas is beside it: its "
+            "cabin acceleration, MSI and speed held, the figures the suite gave before it had the whole vessel."
+        )
     return "\n".join(lines) + "\n\n" + note
 
 

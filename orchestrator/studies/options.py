@@ -244,7 +244,7 @@ OPTIONS: dict[str, Option] = {
         Option(
             "water",
             "the pontoon on the water: linear (the paper's spring, which pulls when the pontoon rises past its "
-            "deflection) or floating (buoyancy that only pushes, radiation, water entry: docs/seas.md)",
+            "deflection) or floating (buoyancy that only pushes, radiation, diffraction, water entry: docs/seas.md)",
             "text",
             ("linear", "floating"),
         ),

@@ -11,7 +11,7 @@ often and how long the pontoon is past its contact with the water (zu - w above 
 deflection), and the result's validity (`wavecat.indicators.validity`: where the run leaves the
 model that made it). ``water`` chooses the water under the pontoon: ``linear``, the paper's
 spring (bilateral: past the contact it pulls), or ``floating`` (`wavecat.pontoon.WaterPontoon`:
-buoyancy that only pushes, radiation, water entry; past the contact the pontoon flies).
+buoyancy that only pushes, radiation, diffraction, water entry; past the contact the pontoon flies).
 `write_seastate` writes JSON, CSV, Markdown and three plots: the spectrum at encounter frequency,
 the weighted vs the raw acceleration, and the MSDV over time.
 """
@@ -306,7 +306,8 @@ def seastate_markdown(study: SeaStateStudy) -> str:
 
 WATER_WORDS = {
     "linear": "the paper's pontoon, a linear spring on the water (it pulls when the pontoon rises past its deflection)",
-    "floating": "the floating pontoon: buoyancy that only pushes, radiation, water entry (it flies past its draft)",
+    "floating": "the floating pontoon: buoyancy that only pushes, radiation, diffraction, water entry (it flies past "
+    "its draft)",
 }
 
 

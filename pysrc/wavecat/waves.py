@@ -458,6 +458,8 @@ class SpectralRecord(WaveRecord):
 
     def __init__(self, we: np.ndarray, amplitude: np.ndarray, phase: np.ndarray):
         self.we, self.amplitude, self.phase = (np.asarray(a, dtype=float) for a in (we, amplitude, phase))
+        self._curvature = -self.amplitude * self.we * self.we  # w'' = cos(...) @ this
+        self._last: tuple[float, np.ndarray] | None = None  # (t, cos(we t + phase)) of the last single time
         self.t = 0.0
         self.w = float(self.at(np.array([0.0]))[0])
 
@@ -467,7 +469,10 @@ class SpectralRecord(WaveRecord):
         out = np.empty(t.shape)
         for i in range(0, t.size, self.CHUNK):
             tt = t[i : i + self.CHUNK]
-            out[i : i + self.CHUNK] = np.cos(np.outer(tt, self.we) + self.phase) @ self.amplitude
+            c = np.cos(np.outer(tt, self.we) + self.phase)
+            out[i : i + self.CHUNK] = c @ self.amplitude
+        if t.size == 1:  # a step's own time: `acceleration` reuses its cosines
+            self._last = (float(t[0]), c[0])
         return out
 
     def rate(self, t: float | None = None) -> float:
@@ -478,12 +483,20 @@ class SpectralRecord(WaveRecord):
     def acceleration(self, t: float | None = None) -> float:
         """The exact d²w/dt² [m/s²] at time t (default: now), met at the encounter frequencies."""
         t = self.t if t is None else float(t)
-        return float(-np.cos(self.we * t + self.phase) @ (self.amplitude * self.we * self.we))
+        if self._last is not None and self._last[0] == t:
+            return float(self._last[1] @ self._curvature)
+        return float(np.cos(np.outer([t], self.we) + self.phase)[0] @ self._curvature)
 
     def advance(self, h: float, n: int = 1) -> np.ndarray:
         if not (math.isfinite(h) and h > 0.0):
             raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
-        out = self.at(self.t + h * np.arange(1, n + 1))
+        if n == 1:  # a co-simulation's step: one time, its cosines kept for `acceleration`
+            t = self.t + h
+            c = np.cos(self.we * t + self.phase)
+            self._last = (t, c)
+            out = np.array([c @ self.amplitude])
+        else:
+            out = self.at(self.t + h * np.arange(1, n + 1))
         self.t += n * h
         self.w = float(out[-1])
         return out

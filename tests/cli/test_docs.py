@@ -14,6 +14,10 @@ MAKE_README_SEASTATE = ["seastate", "--preset", "wamv-12m", "--state", "3", "4",
                         "head", "--water", "floating", "--operability"]  # fmt: skip
 """What `make readme` runs for the README's sea-state table (and `make run` into results/wamv-12m): the 12 m craft
 at full scale on the floating water, with the speed each suspension holds."""
+MAKE_README_HEADINGS = ["seastate", "--preset", "wamv-12m", "--vessel", "whole", "--state", "3", "4", "5", "--speed-kn",
+                        "30", "--heading", "head", "bow", "beam", "--water", "floating", "--operability"]  # fmt: skip
+"""What `make readme` runs for the README's whole-vessel table (and `make run` into results/wamv-12m-whole): the same
+craft as the whole vessel of section 2.1 in head, bow-quartering and beam seas, the quarter vessel beside it."""
 
 
 def test_readme_results_table_is_current(repo):
@@ -81,12 +85,32 @@ def test_readme_sea_state_table_is_what_make_readme_writes(repo, fmu_dir, tmp_pa
     assert replace_block(readme, table) == readme, "README's sea-state table is stale: run make readme"
 
 
+@pytest.mark.readme
+def test_readme_whole_vessel_table_is_what_make_readme_writes(repo, fmu_dir, tmp_path):
+    """The table between the README's heading markers is the one `make readme` computes now (CI: make test-readme;
+    three sea states in three headings, two suspensions, the whole and the quarter vessel, the speeds held)."""
+    from wavecat.orchestrator.studies.headings import HEADING_BEGIN, HEADING_END
+    from wavecat.orchestrator.studies.seastate import replace_block
+
+    cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_HEADINGS, "--workers", "2", "--out",
+           str(tmp_path)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)})
+    assert proc.returncode == 0, proc.stderr
+    readme = (repo / "README.md").read_text()
+    table = (tmp_path / "headings.md").read_text()
+    assert replace_block(readme, table, HEADING_BEGIN, HEADING_END) == readme, "README's whole-vessel table is " \
+        "stale: run make readme"
+
+
 def test_make_readme_runs_the_command_of_this_test(repo):
     makefile = (repo / "Makefile").read_text()
     # its own folder: the manifest of make run's seastate (no --readme) stays the run's
     assert f"wavecat {' '.join(MAKE_README_SEASTATE)} --out $(OUT)/readme --readme README.md" in makefile
+    assert (f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/readme-whole --readme "
+            "README.md") in makefile  # fmt: skip
     run = makefile.split("\nrun:", 1)[1].split("\n\n", 1)[0]
     assert "--readme" not in run  # make run writes into results/ only
+    assert f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-whole" in run
 
 
 def test_the_analytic_ga_figures_of_docs_ga_md_are_the_codes(repo):
