@@ -98,8 +98,9 @@ def test_readme_whole_vessel_table_is_what_make_readme_writes(repo, fmu_dir, tmp
     assert proc.returncode == 0, proc.stderr
     readme = (repo / "README.md").read_text()
     table = (tmp_path / "headings.md").read_text()
-    assert replace_block(readme, table, HEADING_BEGIN, HEADING_END) == readme, "README's whole-vessel table is " \
-        "stale: run make readme"
+    assert replace_block(readme, table, HEADING_BEGIN, HEADING_END) == readme, (
+        "README's whole-vessel table is stale: run make readme"
+    )
 
 
 def test_make_readme_runs_the_command_of_this_test(repo):
