@@ -47,17 +47,22 @@ class HeadingStudies(NamedTuple):
 
 
 def _one(task: tuple) -> Any:
-    """One study in a worker: run it, write its files, return it without its records (they stay in the files)."""
+    """One study in a worker: run it, write its files, return it without its records (they stay in the files).
+
+    numpy's BLAS gets one thread (`cosim_fitness.one_blas_thread`): the FMUs call it on small matrices every
+    step, and an idle OpenBLAS pool per process spins on the cores the other workers need.
+    """
+    from .cosim_fitness import one_blas_thread
+    from .operability import held_speeds
     from .seastate import seastate_study, study_loops, write_seastate
 
     vessel, code, heading, kw, operability, criterion, systems, out = task
-    from .operability import held_speeds
-
-    loops = study_loops(Path(systems), kw["scenario"].name, vessel)
-    study = seastate_study(code, heading=heading, loops=loops, **kw)
-    if operability:
-        study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
-    write_seastate(study, Path(out) / f"{vessel}_{heading:g}deg")
+    with one_blas_thread():
+        loops = study_loops(Path(systems), kw["scenario"].name, vessel)
+        study = seastate_study(code, heading=heading, loops=loops, **kw)
+        if operability:
+            study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
+        write_seastate(study, Path(out) / f"{vessel}_{heading:g}deg")
     return study._replace(runs={})
 
 
