@@ -129,7 +129,7 @@ def _rows(hs: HeadingStudies):
 
 def headings_markdown(hs: HeadingStudies) -> str:
     """The table of every sea state, heading and suspension (see the module docstring)."""
-    from .seastate import _scale_words, valid_cell
+    from .seastate import scale_words, valid_cell
 
     whole = hs.vessel != "quarter"
     head = ["sea state (Hs, Tp)", "heading", "suspension"]
@@ -166,7 +166,7 @@ def headings_markdown(hs: HeadingStudies) -> str:
         if whole
         else ""
     )
-    note = (f"At {s.speed / KNOT:g} kn ({_scale_words(first)}), {first.stop_time - first.transient:g} s after a "
+    note = (f"At {s.speed / KNOT:g} kn ({scale_words(first)}), {first.stop_time - first.transient:g} s after a "
             f"{first.transient:g} s transient, wave seed {first.seed}, the {first.water} water. The {hs.vessel} "
             f"vessel: {motions}MSI for 2 h at the {'seat' if whole else 'cabin'}'s Wf-weighted RMS.")  # fmt: skip
     if hs.criterion is not None:

@@ -44,7 +44,8 @@ from .result import StudyResult
 from .roles import Roles, loop_contact, loop_rms
 
 __all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
-           "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate"]  # fmt: skip
+           "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate", "scale_words",
+           "valid_cell"]  # fmt: skip
 
 README_BEGIN = "<!-- wavecat seastate: begin (make run writes this table) -->"
 README_END = "<!-- wavecat seastate: end -->"
@@ -271,7 +272,7 @@ def seastate_markdown(study: SeaStateStudy) -> str:
     """The study's table (Markdown)."""
     s = study.sea
     head = (f"Sea state {study.code} (Hs {s.Hs:g} m, Tp {s.Tp:g} s) at {s.speed / KNOT:g} kn, heading "
-            f"{s.heading:g}°, {_scale_words(study)}; {WATER_WORDS[study.water]}")  # fmt: skip
+            f"{s.heading:g}°, {scale_words(study)}; {WATER_WORDS[study.water]}")  # fmt: skip
     past = "in the air" if study.water == "floating" else "spring pulls"
     lines = [
         head,
@@ -321,7 +322,7 @@ LIMIT_WORDS = {
 }
 
 
-def _scale_words(study: SeaStateStudy) -> str:
+def scale_words(study: SeaStateStudy) -> str:
     """How the vessel meets the sea: the paper's model at Froude scale, or a craft at full scale."""
     craft = get_craft(study.scenario.name)
     if craft is not None:
@@ -410,7 +411,7 @@ def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
         window += (f"; the LQR: its e with R = {first.scenario.weights.R:.3g} 1/N², for RMS U = "
                    f"{craft.force_budget:.2g} W in sea state {craft.design_state:g} at {craft.design_speed_kn:g} kn "
                    "(`wavecat.craft`)")  # fmt: skip
-    lines += ["", f"At {s.speed / KNOT:g} kn, heading {s.heading:g}° ({_scale_words(first)}), {window}, "
+    lines += ["", f"At {s.speed / KNOT:g} kn, heading {s.heading:g}° ({scale_words(first)}), {window}, "
               f"wave seed {first.seed}; MSDV over that "
               f"time, MSI for 2 h at its weighted RMS. Water: {WATER_WORDS[first.water]}. {LIMIT_WORDS[first.water]}"
               ]  # fmt: skip

@@ -111,7 +111,8 @@ def test_a_stochastic_case_passes_the_statistic_rule_across_seeds_where_the_exac
     assert doc["start_values"]["seed"] == 2
     base = toml.read_text()
     toml.write_text(base + '\n[rules.w]\nkind = "statistic"\nstatistics = ["rms", "mean"]\nrel_tol = 0.05\n'
-                    '\n[rules.w_dot]\nkind = "statistic"\nstatistics = ["rms"]\nrel_tol = 0.05\n')  # fmt: skip
+                    '\n[rules.w_dot]\nkind = "statistic"\nstatistics = ["rms"]\nrel_tol = 0.05\n'
+                    '\n[rules.w_ddot]\nkind = "statistic"\nstatistics = ["rms"]\nrel_tol = 0.05\n')  # fmt: skip
     stat = toml.read_text()
     assert cli("regress", "update", root, "--fmus", fmu_dir).code == 0
     for seed in (3, 4):
@@ -126,7 +127,8 @@ def test_a_stochastic_case_passes_the_statistic_rule_across_seeds_where_the_exac
     ref = root / "sea" / "sea_ref.csv"
     data = np.genfromtxt(ref, delimiter=",", names=True)
     lines = ref.read_text().splitlines()
-    ref.write_text("\n".join([lines[0]] + [f"{t!r},{1.1 * w!r},{wd!r}" for t, w, wd in data.tolist()]) + "\n")
+    ref.write_text("\n".join([lines[0]] + [f"{t!r},{1.1 * w!r},{wd!r},{wdd!r}" for t, w, wd, wdd in data.tolist()])
+                   + "\n")  # fmt: skip
     r = cli("regress", "check", root, "--fmus", fmu_dir)
     assert r.code == 1 and "FAIL sea: w: rms" in r.out
 
