@@ -76,7 +76,6 @@ class WaveSource(TableSlave):
         super().__init__(**kwargs)
         self.w = 0.0
         self.w_dot = 0.0
-        self.w_ddot = 0.0
         self._gen = None
 
     def _model(self):
@@ -91,7 +90,6 @@ class WaveSource(TableSlave):
         self._gen = model.record(int(self.seed), w0=None if self.random_start else float(self.w_start))
         self.w = self._gen.w
         self.w_dot = self._gen.rate()  # eq 3: its drift; a spectral sea: the exact derivative
-        self.w_ddot = self._gen.acceleration()
         return None
 
     def step(self, t, h):
@@ -99,14 +97,18 @@ class WaveSource(TableSlave):
         w_new = float(self._gen.advance(h)[0])
         self.w_dot = (w_new - self.w) / h
         self.w = w_new
-        self.w_ddot = self._gen.acceleration()
+
+    @property
+    def w_ddot(self):
+        """The record's acceleration now: derived from its time, computed only when read."""
+        return 0.0 if self._gen is None else self._gen.acceleration()
 
     def internal_state(self):
         gen = None if self._gen is None else self._gen.get_state()
-        return {"w": self.w, "w_dot": self.w_dot, "w_ddot": self.w_ddot, "gen": gen}
+        return {"w": self.w, "w_dot": self.w_dot, "gen": gen}
 
     def restore_internal_state(self, state):
-        self.w, self.w_dot, self.w_ddot = state["w"], state["w_dot"], state["w_ddot"]
+        self.w, self.w_dot = state["w"], state["w_dot"]
         if state["gen"] is None:
             self._gen = None
             return

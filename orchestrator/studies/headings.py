@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 
 from wavecat.params import InvalidValue
 from wavecat.presets import PRESETS
-from wavecat.spectra import KNOT
+from wavecat.spectra import HEADINGS, KNOT
 
 from ..build import SYSTEMS_DIR
 from .operability import CRITERION, judged
@@ -102,11 +102,9 @@ MOTION_CELLS = {
 }
 """The motions a row of the half or whole vessel shows: column, format, scale (`seastate.MOTIONS`)."""
 
-HEADING_NAMES = {180.0: "head", 135.0: "bow", 90.0: "beam", 45.0: "quartering", 0.0: "following"}
-
 
 def _heading(h: float) -> str:
-    name = HEADING_NAMES.get(float(h))
+    name = next((n for n, deg in HEADINGS.items() if deg == float(h)), None)
     return f"{h:g}° ({name})" if name else f"{h:g}°"
 
 
