@@ -17,6 +17,7 @@ from wavecat.vessel_analysis import mimo_lqr
 from wavecat.vessel_body import VesselBodyIntegrator
 from wavecat.vessels import LAYOUT_FIELDS, MODEL_LENGTH, Layout, Point, VesselModel, craft_points
 
+from wavecat_fmu_stops import end_stops, stop_rows
 from wavecat_fmu_support import TableSlave, Var, field_param, param
 
 _LAYOUT = {f.name: f for f in dataclasses.fields(Layout)}
@@ -64,7 +65,8 @@ def _describe_output(name: str, model: VesselModel) -> str:
     ends = [e.name for e in model.ends]
     for prefix, text in (("acc_", "vertical acceleration of the cabin at "), ("travel_", "strut travel (cabin minus "
                          "pontoon mass) at "), ("zu_dot_", "pontoon mass velocity at "), ("zu_", "pontoon mass "
-                         "displacement at ")):  # fmt: skip
+                         "displacement at "), ("stop_force_", "force of the end stop on the cabin (0 off the stops) "
+                         "at ")):  # fmt: skip
         if name.startswith(prefix):
             where = name.removeprefix(prefix)
             return text + (f"the {where.replace('_', ' ')} end" if where in ends else f"the {where}")
@@ -99,8 +101,8 @@ def plant_variables(kind: str) -> tuple[Var, ...]:
         ]  # fmt: skip
     outputs = tuple(Var(n, "output", unit=u, description=_describe_output(n, model))
                     for n, u in zip(integ.names, integ.units, strict=True))  # fmt: skip
-    return (*(param(n) for n in ("ms", "mu", "ks", "bs")), *_layout_rows(kind), *_point_rows(kind), *starts,
-            *inputs, *outputs)  # fmt: skip
+    return (*(param(n) for n in ("ms", "mu", "ks", "bs")), *stop_rows(), *_layout_rows(kind), *_point_rows(kind),
+            *starts, *inputs, *outputs)  # fmt: skip
 
 
 class _Outputs:
@@ -135,7 +137,7 @@ class VesselBodySlave(_Outputs, TableSlave):
 
     def initialize(self):
         model = _model(self, self.KIND, ("ms", "mu", "ks", "bs"), points=True)  # no kp: the pontoons give F
-        self._integ = VesselBodyIntegrator(model, self._x0(model))
+        self._integ = VesselBodyIntegrator(model, self._x0(model), end_stops(self))
         self._y = None
         return None
 

@@ -5,13 +5,17 @@ from pythonfmu import DefaultExperiment
 from wavecat.params import Interval, VesselParams
 from wavecat.plant import VesselIntegrator
 
+from wavecat_fmu_stops import end_stops, stop_rows
 from wavecat_fmu_support import TableSlave, Var, param
 
 _STATE = ("zs_dot", "zu_dot", "zs", "zu")
 
 
 class VesselPlant(TableSlave):
-    """ms zs'' = -ks (zs - zu) - bs (zs' - zu');  mu zu'' = ks (zs - zu) + bs (zs' - zu') + F(t)."""
+    """ms zs'' = -ks (zs - zu) - bs (zs' - zu') + f;  mu zu'' = ks (zs - zu) + bs (zs' - zu') - f + F(t).
+
+    f: the end stop's force (`wavecat.stops`), 0 without stops (eq 2).
+    """
 
     description = "Quarter-vessel 2-DOF model (eq 2) driven by the pontoon force; exact ZOH steps of any size"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=0.001)
@@ -20,6 +24,7 @@ class VesselPlant(TableSlave):
         param("mu"),
         param("ks"),
         param("bs"),
+        *stop_rows(),
         Var(
             "zs_start",
             "parameter",
@@ -82,6 +87,7 @@ class VesselPlant(TableSlave):
         Var("zu_dot", "output", unit="m/s", description="pontoon mass velocity"),
         Var("zs_ddot", "output", unit="m/s2", description="cabin acceleration (depends on the state only)"),
         Var("travel", "output", unit="m", description="suspension travel zs - zu"),
+        Var("stop_force", "output", unit="N", description="force of the end stop on the cabin (0 off the stops)"),
     )
 
     def __init__(self, **kwargs):
@@ -98,7 +104,7 @@ class VesselPlant(TableSlave):
 
     def initialize(self):
         vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs)
-        self._integ = VesselIntegrator(vessel, self._x0())
+        self._integ = VesselIntegrator(vessel, self._x0(), end_stops(self))
         return None
 
     def step(self, t, h):
@@ -110,6 +116,7 @@ class VesselPlant(TableSlave):
     zu = property(lambda self: float(self._integ.x[3]))
     zs_ddot = property(lambda self: self._integ.acceleration())
     travel = property(lambda self: float(self._integ.x[2] - self._integ.x[3]))
+    stop_force = property(lambda self: self._integ.stop_force())
 
     def internal_state(self):
         return {"x": [float(v) for v in self._integ.x]}

@@ -32,16 +32,18 @@ class PackedEntry(NamedTuple):
     system: str  #: the shipped system (orchestrator/systems/<system>.ssd)
 
 
+_BODY = ("wavecat_fmu_bodies.py", "wavecat_fmu_stops.py")  #: the half and whole vessel's shared modules
+
 FMUS: dict[str, FmuEntry] = {e.name: e for e in (
     FmuEntry("WaveSource", "wavecat_fmu_wave_source.py", "wave"),
     FmuEntry("PontoonGasSpring", "wavecat_fmu_pontoon.py", "pontoon"),
-    FmuEntry("VesselPlant", "wavecat_fmu_vessel.py", "vessel"),
+    FmuEntry("VesselPlant", "wavecat_fmu_vessel.py", "vessel", ("wavecat_fmu_stops.py",)),
     FmuEntry("LqrController", "wavecat_fmu_lqr.py", "controller"),
     FmuEntry("ComfortMeter", "wavecat_fmu_comfort.py", "comfort"),
-    FmuEntry("HalfVesselPlant", "wavecat_fmu_half_vessel.py", "half_vessel", ("wavecat_fmu_bodies.py",)),
-    FmuEntry("WholeVesselPlant", "wavecat_fmu_whole_vessel.py", "whole_vessel", ("wavecat_fmu_bodies.py",)),
-    FmuEntry("HalfVesselLqr", "wavecat_fmu_half_lqr.py", "half_controller", ("wavecat_fmu_bodies.py",)),
-    FmuEntry("WholeVesselLqr", "wavecat_fmu_whole_lqr.py", "whole_controller", ("wavecat_fmu_bodies.py",)),
+    FmuEntry("HalfVesselPlant", "wavecat_fmu_half_vessel.py", "half_vessel", _BODY),
+    FmuEntry("WholeVesselPlant", "wavecat_fmu_whole_vessel.py", "whole_vessel", _BODY),
+    FmuEntry("HalfVesselLqr", "wavecat_fmu_half_lqr.py", "half_controller", _BODY),
+    FmuEntry("WholeVesselLqr", "wavecat_fmu_whole_lqr.py", "whole_controller", _BODY),
 )}  # fmt: skip
 
 PACKED: dict[str, PackedEntry] = {e.name: e for e in (

@@ -70,13 +70,13 @@ def heading_studies(states: Sequence[int], headings: Sequence[float], *, vessel:
                     preset: str = "wamv-12m", water: str = "floating", speed_kn: float = 30.0,
                     stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, scale: float | None = None,
                     operability: bool = True, criterion: float = CRITERION, systems: Path | None = None,
-                    out: Path = Path("results"), workers: int = 1) -> HeadingStudies:  # fmt: skip
+                    out: Path = Path("results"), workers: int = 1, stops: str = "craft") -> HeadingStudies:  # fmt: skip
     """Every (sea state, heading) of `vessel` and, for the half and whole vessel, of the quarter vessel.
 
     Parameters as `seastate.run_seastate`'s; `workers` processes run the studies side by side.
     """
     kw = {"speed_kn": speed_kn, "scale": scale, "scenario": PRESETS[preset], "stop_time": stop_time,
-          "transient": transient, "seed": seed, "water": water}  # fmt: skip
+          "transient": transient, "seed": seed, "water": water, "stops": stops}  # fmt: skip
     kinds = [vessel] if vessel == "quarter" else [vessel, "quarter"]
     keys = [(k, int(c), float(h)) for k in kinds for c in states for h in headings]
     tasks = [(k, c, h, kw, operability, criterion, str(systems or SYSTEMS_DIR), str(out)) for k, c, h in keys]
@@ -127,7 +127,7 @@ def _rows(hs: HeadingStudies):
 
 def headings_markdown(hs: HeadingStudies) -> str:
     """The table of every sea state, heading and suspension (see the module docstring)."""
-    from .seastate import scale_words, valid_cell
+    from .seastate import scale_words, stroke_words, valid_cell
 
     whole = hs.vessel != "quarter"
     head = ["sea state (Hs, Tp)", "heading", "suspension"]
@@ -137,7 +137,7 @@ def headings_markdown(hs: HeadingStudies) -> str:
         head += [MOTION_CELLS[m][0] for m in motions]
     else:
         head += ["cabin zs'' [m/s²]"]
-    head += ["strut travel [mm]", "MSI 2 h [%]"]
+    head += ["strut travel [mm]", "on stops [%]", "MSI 2 h [%]"]
     if hs.criterion is not None:
         head.append("speed held [kn]")
     head.append("valid")
@@ -150,7 +150,7 @@ def headings_markdown(hs: HeadingStudies) -> str:
             cells += [MOTION_CELLS[m][1].format(r.motions[m] * MOTION_CELLS[m][2]) for m in motions]
         else:
             cells.append(f"**{r.rms.acc:.2f}**")
-        cells += [f"{1e3 * r.rms.travel:.3g}", f"{r.comfort.msi:.3g}"]
+        cells += [f"{1e3 * r.rms.travel:.3g}", f"{100 * r.validity.on_stops:.1f}", f"{r.comfort.msi:.3g}"]
         if hs.criterion is not None:
             cells.append(_held(held))
         cells.append(valid_cell(r.validity))
@@ -166,7 +166,8 @@ def headings_markdown(hs: HeadingStudies) -> str:
     )
     note = (f"At {s.speed / KNOT:g} kn ({scale_words(first)}), {first.stop_time - first.transient:g} s after a "
             f"{first.transient:g} s transient, wave seed {first.seed}, the {first.water} water. The {hs.vessel} "
-            f"vessel: {motions}MSI for 2 h at the {'seat' if whole else 'cabin'}'s Wf-weighted RMS.")  # fmt: skip
+            f"vessel: {motions}MSI for 2 h at the {'seat' if whole else 'cabin'}'s Wf-weighted RMS. "
+            f"{stroke_words(first)}")  # fmt: skip
     if hs.criterion is not None:
         note += (f" Speed held: the highest of the grid at which the RMS acceleration at the "
                  f"{'crew seat' if whole else 'cabin'} stays within {hs.criterion:.3g} m/s² "
@@ -220,7 +221,8 @@ def write_headings(hs: HeadingStudies, out: Path) -> dict[str, Path]:
     for code, heading, _st, r, held, qr, qheld in _rows(hs):
         records.append({"sea_state": code, "heading_deg": heading, "suspension": r.label, "vessel": hs.vessel,
                         **{f"rms_{k}": v for k, v in (r.motions or {}).items()}, "rms_acc": r.rms.acc,
-                        "rms_travel": r.rms.travel, "rms_pontoon": r.rms.pontoon, "msi": r.comfort.msi,
+                        "rms_travel": r.rms.travel, "on_stops": r.validity.on_stops, "rms_pontoon": r.rms.pontoon,
+                        "msi": r.comfort.msi,
                         "wrms": r.comfort.wrms, "held_kn": None if held is None else held.speed_kn,
                         "valid": r.validity.ok, "problems": "; ".join(r.validity.problems),
                         "quarter_rms_acc": None if qr is None else qr.rms.acc,
@@ -240,7 +242,8 @@ def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: f
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
                  water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
-                 criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1) -> StudyResult:  # fmt: skip
+                 criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1,
+                 stops: str = "craft") -> StudyResult:  # fmt: skip
     """``wavecat seastate --heading H1 H2 ...``: `heading_studies`, their table, CSV, JSON and plot in `out` (with
     `readme`, the table also between that file's heading markers, `HEADING_BEGIN`)."""
     from .seastate import replace_block
@@ -254,7 +257,7 @@ def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: f
             raise InvalidValue("readme", readme, f"a Markdown file with the seastate heading markers ({exc})") from None
     hs = heading_studies(state, headings, vessel=vessel, preset=preset, water=water, speed_kn=speed_kn,
                          stop_time=stop_time, transient=transient, seed=seed, scale=scale, operability=operability,
-                         criterion=criterion, systems=systems, out=out, workers=workers)  # fmt: skip
+                         criterion=criterion, systems=systems, out=out, workers=workers, stops=stops)  # fmt: skip
     paths = write_headings(hs, out)
     table = paths["table"].read_text()
     if text is not None:

@@ -249,6 +249,13 @@ OPTIONS: dict[str, Option] = {
             ("linear", "floating"),
         ),
         Option(
+            "stops",
+            "the struts' end stops: craft (a full-scale craft's stroke and stops, wavecat.craft; the paper's model "
+            "has none) or none (eq 2's suspension without end, as the linear model has it)",
+            "text",
+            ("craft", "none"),
+        ),
+        Option(
             "conductances",
             "valve sonic conductances (default 3e-6 1e-6 3e-7 1e-7 3e-8 1e-8)",
             valid=Interval(0.0, math.inf),

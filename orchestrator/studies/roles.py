@@ -50,7 +50,7 @@ class Roles(NamedTuple):
     waves: dict[str, str]  #: end -> component
     controller: str | None  #: None: passive
     comfort: str | None
-    columns: dict[str, dict[str, str]]  #: end -> {"acc", "travel", "zu", "w"[, "U"]} -> record column
+    columns: dict[str, dict[str, str]]  #: end -> {"acc", "travel", "zu", "w"[, "stop"][, "U"]} -> record column
     comfort_input: str | None = None  #: the record column the comfort meter measures (its ``acc``)
 
     def component(self, role: str) -> str | None:
@@ -136,6 +136,8 @@ def roles_of(system: System) -> Roles:
     kind = PLANTS[_identifier(system, vessel)]
     ends = ("end",) if kind == "quarter" else tuple(e.name for e in VesselModel(kind).ends)
     driver = {(c.end, c.input): (c.start, c.output) for c in system.connections}
+    md = system.components[vessel].model_description
+    outputs = {v.name for v in md.modelVariables if v.causality == "output"}
 
     def suffix(name: str, end: str) -> str:
         return name if kind == "quarter" else f"{name}_{end}"
@@ -153,6 +155,8 @@ def roles_of(system: System) -> Roles:
         cols = {"acc": f"{vessel}.{'zs_ddot' if kind == 'quarter' else f'acc_{end}'}",
                 "travel": f"{vessel}.{suffix('travel', end)}", "zu": f"{vessel}.{suffix('zu', end)}",
                 "w": f"{found[0]}.{found[1]}"}  # fmt: skip
+        if suffix("stop_force", end) in outputs:  # a vessel FMU with a stroke (wavecat.stops)
+            cols["stop"] = f"{vessel}.{suffix('stop_force', end)}"
         control = driver.get((pontoon, "U_cmd"))
         if control is not None:
             controllers.add(control[0])
@@ -166,13 +170,15 @@ def roles_of(system: System) -> Roles:
 
 
 def end_signals(data: np.ndarray, roles: Roles) -> dict[str, dict[str, np.ndarray]]:
-    """Per end, the signals of `wavecat.indicators` (``time``, ``zs_ddot``, ``travel``, ``zu``, ``w``, ``U``)."""
+    """Per end, the signals of `wavecat.indicators` (``time``, ``zs_ddot``, ``travel``, ``zu``, ``w``, ``stop``, ``U``;
+    the last two where the loop has them)."""
     out = {}
     for end, cols in roles.columns.items():
         s = {"time": data["time"], "zs_ddot": data[cols["acc"]], "travel": data[cols["travel"]],
              "zu": data[cols["zu"]], "w": data[cols["w"]]}  # fmt: skip
-        if "U" in cols:
-            s["U"] = data[cols["U"]]
+        for key in ("stop", "U"):
+            if key in cols:
+                s[key] = data[cols[key]]
         out[end] = s
     return out
 
@@ -199,7 +205,8 @@ def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: fl
         keep = s["time"] >= transient
         gap = (s["zu"] - s["w"])[keep]
         airs.append(indicators.air_time(gap, threshold))
-        valids[end] = indicators.validity(gap, threshold, s["U"][keep] if "U" in s else None, weight, msi, unilateral)
+        valids[end] = indicators.validity(gap, threshold, s["U"][keep] if "U" in s else None, weight, msi, unilateral,
+                                          s["stop"][keep] if "stop" in s else None)  # fmt: skip
     if len(airs) == 1:
         return airs[0], valids["end"]
     air = AirTime(float(np.mean([a.fraction for a in airs])), sum(a.events for a in airs), airs[0].static_deflection)
@@ -212,7 +219,7 @@ def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: fl
                 problems[kind] = (size, f"{p} (at {end.replace('_', ' ')}, the worst of {len(valids)} ends)")
     worst = next(iter(valids.values()))._replace(
         **{k: max(getattr(v, k) for v in valids.values()) for k in ("contact_ratio", "beyond_contact", "force_ratio",
-                                                                     "peak_force_ratio")},
+                                                                     "peak_force_ratio", "on_stops")},
         problems=tuple(text for _, text in problems.values()))  # fmt: skip
     return air, worst
 

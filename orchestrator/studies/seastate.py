@@ -42,10 +42,11 @@ from .loops import LoopPair
 from .operability import CRITERION, held_speeds, operability_markdown, plot_operability
 from .result import StudyResult
 from .roles import Roles, loop_contact, loop_rms
+from .seastate_tables import MOTIONS, scale_words, sea_states_markdown, seastate_markdown, stroke_words, valid_cell
 
 __all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
            "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate", "scale_words",
-           "valid_cell"]  # fmt: skip
+           "valid_cell", "stroke_words"]  # fmt: skip
 
 README_BEGIN = "<!-- wavecat seastate: begin (make run writes this table) -->"
 README_END = "<!-- wavecat seastate: end -->"
@@ -93,6 +94,7 @@ class SeaStateStudy(NamedTuple):
     water: str = "linear"  #: the water under the pontoon: linear (the paper's spring) or floating
     held: list | None = None  #: with operability: the speed each row's suspension holds (`operability.HeldSpeed`)
     roles: Roles | None = None  #: the semi-active system's components
+    stops: str = "craft"  #: the struts' end stops: the craft's (`wavecat.craft.Craft.end_stops`) or none
 
     def column(self, what: str) -> str:
         """The record's column of the comfort meter's ``a_wk``, ``a_wf`` or of the acceleration it measures
@@ -118,6 +120,7 @@ class SeaStateStudy(NamedTuple):
             "transient": self.transient,
             "seed": self.seed,
             "water": self.water,
+            "stops": self.stops,
             "rows": [
                 {
                     "label": r.label,
@@ -147,6 +150,7 @@ def seastate_study(
     seed: int = 1,
     weights: dict[str, tuple[float, float, float]] | None = None,
     water: str = "linear",
+    stops: str = "craft",
 ) -> SeaStateStudy:
     """Passive vs LQR in sea state `code` met at `speed_kn` (full scale) and `heading` [deg].
 
@@ -167,9 +171,12 @@ def seastate_study(
         The LQR rows: label -> (e1, e2, e3) (default: the paper's and the GA optimum).
     water : {"linear", "floating"}
         The pontoon on the water: the paper's linear spring, or floating (`wavecat.pontoon.WaterPontoon`).
+    stops : {"craft", "none"}
+        The struts' end stops: a full-scale craft's (`wavecat.craft.Craft.end_stops`; the paper's model has
+        none), or none (eq 2's suspension, without end: as the linear model has it).
     """
     options.check(stop_time=stop_time, transient=transient, speed_kn=speed_kn, heading=heading, scale=scale,
-                  seed=seed, water=water)  # fmt: skip
+                  seed=seed, water=water, stops=stops)  # fmt: skip
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
     craft = get_craft(sc.name)
     sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading),
@@ -183,9 +190,10 @@ def seastate_study(
     rows, runs = [], {}
     for label, e in cases:
         row, runs[label] = run_row(sea, sc, label, e, loops=loops, stop_time=stop_time, transient=transient,
-                                   seed=seed, water=water)  # fmt: skip
+                                   seed=seed, water=water, stops=stops)  # fmt: skip
         rows.append(row)
-    return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water, roles=loops.roles())
+    return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water, roles=loops.roles(),
+                         stops=stops)  # fmt: skip
 
 
 def study_loops(folder: Path, preset: str, vessel: str = "quarter") -> LoopPair:
@@ -196,7 +204,8 @@ def study_loops(folder: Path, preset: str, vessel: str = "quarter") -> LoopPair:
 
 
 def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, float, float] | None, *, loops: LoopPair,
-            stop_time: float, transient: float, seed: int, water: str) -> tuple[SeaStateRow, CosimResult]:  # fmt: skip
+            stop_time: float, transient: float, seed: int, water: str,
+            stops: str = "craft") -> tuple[SeaStateRow, CosimResult]:  # fmt: skip
     """One suspension (passive: `e` None; else the LQR of weights `e`) of `scenario` in `sea`: its row and run.
 
     A full-scale craft (`wavecat.craft.CRAFTS`) stands on its own pontoon (radius, half length, weight,
@@ -209,9 +218,11 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     pontoon = {"mode": water} if water != "linear" else {}  # a craft's own pontoon: `shipped_systems.components`
     controlled = e is not None
     tuned = scenario.replace(e1=e[0], e2=e[1], e3=e[2]) if controlled else scenario
-    values = loops.start_values(tuned, controlled, seed=seed, sea=sea,
-                                overrides={"pontoon": pontoon} if pontoon else None)  # fmt: skip
     system, roles = loops.system(controlled), loops.roles(controlled)
+    overrides = {"pontoon": pontoon} if pontoon else {}
+    if stops == "none" and craft is not None:  # the craft's struts without their end stops
+        overrides[roles.vessel] = {"end_stops": False}
+    values = loops.start_values(tuned, controlled, seed=seed, sea=sea, overrides=overrides or None)
     r = simulate_system(system, stop_time=stop_time, start_values=values)
     if r.error:
         raise RunFailed(f"{system.name} ({label})", r.error)
@@ -228,27 +239,6 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     row = SeaStateRow(label, tuple(e) if controlled else None, loop_rms(d, roles, transient), comfort, air, valid,
                       motions)  # fmt: skip
     return row, r
-
-
-MOTIONS = ("heave", "pitch", "roll", "acc_centre", "acc_bow", "acc_seat")
-"""The half and whole vessel's motions a row reports (the vessel FMU's outputs): heave [m], pitch and roll [rad],
-the vertical acceleration at the centre, the bow and the crew seat [m/s²]."""
-
-
-def motions_markdown(study: SeaStateStudy) -> str:
-    """The half or whole vessel's motions per row (Markdown): RMS heave, pitch, roll and the vertical acceleration
-    at the centre, the bow and the crew seat; '' for the quarter vessel."""
-    rows = [r for r in study.rows if r.motions]
-    if not rows:
-        return ""
-    names = [m for m in MOTIONS if m in rows[0].motions]
-    head = {"heave": "heave [mm]", "pitch": "pitch [deg]", "roll": "roll [deg]", "acc_centre": "centre [m/s²]",
-            "acc_bow": "bow [m/s²]", "acc_seat": "seat [m/s²]"}  # fmt: skip
-    scale = {"heave": 1e3, "pitch": 180 / np.pi, "roll": 180 / np.pi}
-    lines = ["| suspension | " + " | ".join(f"RMS {head[m]}" for m in names) + " |", "|---" * (len(names) + 1) + "|"]
-    for r in rows:
-        lines.append(f"| {r.label} | " + " | ".join(f"{r.motions[m] * scale.get(m, 1.0):.3g}" for m in names) + " |")
-    return "\n".join(lines)
 
 
 def sea_scale(preset: str, scale: float | None) -> dict[str, float]:
@@ -268,80 +258,6 @@ def sea_scale(preset: str, scale: float | None) -> dict[str, float]:
     return {"scale": 1.0, "length": craft.half_length}
 
 
-def seastate_markdown(study: SeaStateStudy) -> str:
-    """The study's table (Markdown)."""
-    s = study.sea
-    head = (f"Sea state {study.code} (Hs {s.Hs:g} m, Tp {s.Tp:g} s) at {s.speed / KNOT:g} kn, heading "
-            f"{s.heading:g}°, {scale_words(study)}; {WATER_WORDS[study.water]}")  # fmt: skip
-    past = "in the air" if study.water == "floating" else "spring pulls"
-    lines = [
-        head,
-        "",
-        "| suspension | RMS zs'' [m/s²] | RMS zs−zu [mm] | RMS zu−w [mm] | a_w (Wk) [m/s²] | crest | VDV [m/s^1.75] "
-        f"| MSDV [m/s^1.5] | MSI 2 h [%] | {past} [%] | take-offs | RMS(zu−w) / x_s | RMS U / W | valid |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for r in study.rows:
-        c, a, v = r.comfort, r.air, r.validity
-        lines.append(f"| {r.label} | {r.rms.acc:.3g} | {1e3 * r.rms.travel:.3g} | {1e3 * r.rms.pontoon:.3g} "
-                     f"| {c.wrms:.3g} | {c.crest:.3g} | {c.vdv:.3g} | {c.msdv:.3g} | {c.msi:.3g} "
-                     f"| {100 * a.fraction:.2f} | {a.events} | {v.contact_ratio:.2f} | {v.force_ratio:.2f} "
-                     f"| {valid_cell(v)} |")  # fmt: skip
-    p = study.rows[0]
-    kept = study.stop_time - study.transient
-    what = "the draft" if study.water == "floating" else "the static deflection"
-    model = f" ({kept:g} s at model scale)" if s.scale != 1.0 else ""
-    lines += ["", f"Full-scale exposure of the doses: {p.comfort.duration:.0f} s{model}; MSI for "
-              f"{p.comfort.exposure / 3600:g} h at the weighted RMS; {past}: zu − w above x_s = "
-              f"{1e3 * p.air.static_deflection:.1f} mm ({what}); W the weight on the pontoon, U the force the LQR "
-              "asks for."]  # fmt: skip
-    motions = motions_markdown(study)
-    if motions:
-        lines += ["", f"The {study.roles.kind} vessel: RMS zs'', zs−zu and zu−w over its {len(study.roles.ends)} ends "
-                  "(above each strut), a_w and the doses at the crew seat; its motions:", "", motions]  # fmt: skip
-    problems = [f"- {r.label}: " + "; ".join(r.validity.problems) for r in study.rows if r.validity.problems]
-    if problems:
-        lines += ["", "Outside the model (`wavecat.indicators.validity`):", *problems]
-    return "\n".join(lines)
-
-
-WATER_WORDS = {
-    "linear": "the paper's pontoon, a linear spring on the water (it pulls when the pontoon rises past its deflection)",
-    "floating": "the floating pontoon: buoyancy that only pushes, radiation, diffraction, water entry (it flies past "
-    "its draft)",
-}
-
-
-LIMIT_WORDS = {
-    "linear": "x_s: the static deflection; W: the weight on the pontoon; U: the force the LQR asks for. valid: "
-    "inside the model's limits (RMS(zu−w) < x_s / 3, the spring pulling < 1 % of the time, RMS U < W / 3, MSI < "
-    "100 %; `wavecat.indicators.validity`).",
-    "floating": "x_s: the draft (past it the pontoon is in the air: modelled, no fault); W: the weight on the "
-    "pontoon; U: the force the LQR asks for. valid: inside the model's limits (RMS U < W / 3, MSI < 100 %; "
-    "`wavecat.indicators.validity`).",
-}
-
-
-def scale_words(study: SeaStateStudy) -> str:
-    """How the vessel meets the sea: the paper's model at Froude scale, or a craft at full scale."""
-    craft = get_craft(study.scenario.name)
-    if craft is not None:
-        return (f"the {craft.length:g} m craft {study.scenario.name} at full scale: {craft.mass / 1000:.2f} t, "
-                f"suspension mode {craft.suspension_hz:g} Hz")  # fmt: skip
-    return f"{study.scenario.name}, full scale met at Froude scale 1:{study.sea.scale:g}"
-
-
-def valid_cell(v: Validity) -> str:
-    """The table's validity cell: yes, or no and what fails, in a few words."""
-    if v.ok:
-        return "yes"
-    short = []
-    for p in v.problems:
-        short.append("contact" if p.startswith("RMS(zu") else "pulls" if "pulls" in p else "U > W/3"
-                     if p.startswith("RMS U") else "MSI" if p.startswith("MSI") else p)  # fmt: skip
-    return "**no**: " + ", ".join(short)
-
-
 def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dict[str, Path]:
     """JSON, CSV (per row), Markdown and the three plots into `out`."""
     from .plots import plot_seastate
@@ -356,14 +272,14 @@ def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dic
         # the units of the Markdown table (mm for the displacements, % for the time in the air)
         w.writerow(["suspension", *(f"rms_{k} [{u}]" for k, u in zip((*EQ19, "U"), CSV_RMS_UNITS, strict=True)),
                     *(f"{f} [{COMFORT_UNITS[f]}]" for f in Comfort._fields), "air [%]", "air_events [1]",
-                    "contact_ratio [1]", "force_ratio [1]", "peak_force_ratio [1]", "valid [1]",
+                    "on_stops [%]", "contact_ratio [1]", "force_ratio [1]", "peak_force_ratio [1]", "valid [1]",
                     "problems"])  # fmt: skip
         for r in study.rows:
             v = r.validity
             w.writerow([r.label, *(f"{v * s:.6g}" for v, s in zip(r.rms, CSV_RMS_SCALE, strict=True)),
                         *(f"{v:.6g}" for v in r.comfort), f"{100 * r.air.fraction:.6g}", r.air.events,
-                        f"{v.contact_ratio:.6g}", f"{v.force_ratio:.6g}", f"{v.peak_force_ratio:.6g}", int(v.ok),
-                        "; ".join(v.problems)])  # fmt: skip
+                        f"{100 * v.on_stops:.6g}", f"{v.contact_ratio:.6g}", f"{v.force_ratio:.6g}",
+                        f"{v.peak_force_ratio:.6g}", int(v.ok), "; ".join(v.problems)])  # fmt: skip
     paths.update(plot_seastate(study, out, stem, window=window))
     return paths
 
@@ -384,40 +300,6 @@ COMFORT_UNITS = {"wrms": "m/s2", "crest": "1", "vdv": "m/s1.75", "wrms_f": "m/s2
                  "duration": "s", "exposure": "s"}  # fmt: skip
 
 
-def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
-    """One table of several sea states (the README's): per state and suspension the plain and ISO 2631-1 figures."""
-    first = studies[0]
-    lines = [
-        "| sea state (Hs, Tp) | suspension | RMS zs'' [m/s²] | a_w (Wk) [m/s²] | VDV [m/s^1.75] | MSDV [m/s^1.5] "
-        f"| MSI 2 h [%] | {'in the air' if first.water == 'floating' else 'spring pulls'} [%] | take-offs "
-        "| RMS(zu−w) / x_s | RMS U / W | valid |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for st in studies:
-        for r in st.rows:
-            c, v = r.comfort, r.validity
-            lines.append(f"| {st.code} ({st.sea.Hs:g} m, {st.sea.Tp:g} s) | {r.label} | {r.rms.acc:.3g} | {c.wrms:.3g} "
-                         f"| {c.vdv:.3g} | {c.msdv:.3g} | {c.msi:.3g} | {100 * r.air.fraction:.1f} "
-                         f"| {r.air.events} | {v.contact_ratio:.2f} | {v.force_ratio:.2f} "
-                         f"| {valid_cell(v)} |")  # fmt: skip
-    s = first.sea
-    if s.scale != 1.0:
-        window = (f"{first.stop_time - first.transient:g} s of model time after a {first.transient:g} s transient "
-                  f"({first.rows[0].comfort.duration:.0f} s at full scale)")  # fmt: skip
-    else:
-        window = f"{first.stop_time - first.transient:g} s after a {first.transient:g} s transient"
-    craft = get_craft(first.scenario.name)
-    if craft is not None:
-        window += (f"; the LQR: its e with R = {first.scenario.weights.R:.3g} 1/N², for RMS U = "
-                   f"{craft.force_budget:.2g} W in sea state {craft.design_state:g} at {craft.design_speed_kn:g} kn "
-                   "(`wavecat.craft`)")  # fmt: skip
-    lines += ["", f"At {s.speed / KNOT:g} kn, heading {s.heading:g}° ({scale_words(first)}), {window}, "
-              f"wave seed {first.seed}; MSDV over that "
-              f"time, MSI for 2 h at its weighted RMS. Water: {WATER_WORDS[first.water]}. {LIMIT_WORDS[first.water]}"
-              ]  # fmt: skip
-    return "\n".join(lines)
-
-
 def replace_block(text: str, block: str, begin: str = README_BEGIN, end: str = README_END) -> str:
     """`text` with what lies between the lines `begin` and `end` replaced by `block`.
 
@@ -436,7 +318,8 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
                  water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
-                 criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1) -> StudyResult:  # fmt: skip
+                 criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1,
+                 stops: str = "craft") -> StudyResult:  # fmt: skip
     """``wavecat seastate``: each sea state of `state` met at `speed_kn` and `heading`, passive vs LQR (plain RMS,
     ISO 2631-1, time in the air): per state a table, CSV, JSON and plots in `out`, and the table of all states
     (``seastates.md``; with `readme`, also between the seastate markers of that file).
@@ -451,7 +334,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     """
     options.check(state=list(state), speed_kn=speed_kn, headings=list(headings), scale=scale, stop_time=stop_time,
                   transient=transient, seed=seed, water=water, preset=preset, criterion=criterion,
-                  vessel=vessel, workers=workers)  # fmt: skip
+                  vessel=vessel, workers=workers, stops=stops)  # fmt: skip
     sea_scale(preset, scale)  # a scale that does not fit the preset: say so before anything runs
     if len(headings) > 1:
         from .headings import run_headings
@@ -459,7 +342,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
         return run_headings(state=state, speed_kn=speed_kn, headings=headings, scale=scale, stop_time=stop_time,
                             transient=transient, seed=seed, systems=systems, out=out, readme=readme, water=water,
                             preset=preset, operability=operability, criterion=criterion, vessel=vessel,
-                            workers=workers)  # fmt: skip
+                            workers=workers, stops=stops)  # fmt: skip
     heading = float(headings[0])
     text = None
     if readme is not None:
@@ -474,7 +357,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     for code in state:
         study = seastate_study(code, speed_kn=speed_kn, heading=heading, scale=scale, scenario=scenario,
                                loops=loops, stop_time=stop_time, transient=transient, seed=seed,
-                               water=water)  # fmt: skip
+                               water=water, stops=stops)  # fmt: skip
         if operability:
             study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
         studies.append(study)

@@ -78,9 +78,10 @@ def components(
     if craft is not None:  # a full-scale craft stands on its own pontoon (its radiation table is made for it)
         pontoon.update(radius=craft.radius, length=craft.half_length, static_load=craft.weight,
                        water_density=craft.rho)  # fmt: skip
+    strut = {} if craft is None else _strut(craft)
     if kind != "quarter":
         return _end_components(vessel_model(kind, scenario), scenario, controller_step, fmu_prefix, sea, comfort,
-                               pontoon)  # fmt: skip
+                               pontoon, strut)  # fmt: skip
     comps = [
         ("wave", _source(fmu_prefix, "wave"), BASE_STEP, {**_wave_parameters(scenario, sea), "seed": WAVE_SEED}),
         ("pontoon", _source(fmu_prefix, "pontoon"), BASE_STEP, pontoon),
@@ -88,7 +89,7 @@ def components(
             "vessel",
             _source(fmu_prefix, "vessel"),
             BASE_STEP,
-            {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, "zs_start": 0.0},
+            {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **strut, "zs_start": 0.0},
         ),  # fmt: skip
     ]
     if controller_step is not None:
@@ -99,6 +100,13 @@ def components(
         scale = getattr(sea, "scale", DEFAULT_SCALE if craft is None else 1.0)
         comps.append(("comfort", _source(fmu_prefix, "comfort"), BASE_STEP, {"scale": scale}))
     return comps
+
+
+def _strut(craft) -> dict[str, Any]:
+    """The vessel FMU's stroke and end stops of a full-scale craft (`wavecat.craft.Craft.end_stops`)."""
+    stops = craft.end_stops()
+    return {"end_stops": True, "stroke": stops.stroke, "stop_stiffness": stops.stiffness,
+            "stop_damping": stops.damping}  # fmt: skip
 
 
 def vessel_model(kind: str, scenario: Scenario) -> VesselModel:
@@ -113,7 +121,7 @@ def vessel_model(kind: str, scenario: Scenario) -> VesselModel:
 
 
 def _end_components(model: VesselModel, scenario: Scenario, controller_step: float | None, fmu_prefix: str,
-                    sea: WaveModel | None, comfort: bool, pontoon: dict) -> list[tuple]:  # fmt: skip
+                    sea: WaveModel | None, comfort: bool, pontoon: dict, strut: dict) -> list[tuple]:  # fmt: skip
     """The half or whole vessel: a wave and a pontoon per end (``wave_<end>``, ``pontoon_<end>``), the vessel,
     the MIMO controller. Every end's wave has the seed of the system (one sea): under eq (3) the end meets the
     leading end's record its distance aft over v later (`delay`), in a spectral sea at its position (`x`, `y`,
@@ -133,7 +141,7 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
         comps.append((f"wave_{end.name}", _source(fmu_prefix, "wave"), BASE_STEP, {**base, **at}))
     for end in model.ends:
         comps.append((f"pontoon_{end.name}", _source(fmu_prefix, "pontoon"), BASE_STEP, dict(pontoon)))
-    body = {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **layout, **points, "heave_start": 0.0}
+    body = {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **strut, **layout, **points, "heave_start": 0.0}
     comps.append(("vessel", _source(fmu_prefix, f"{kind}_vessel"), BASE_STEP, body))
     if controller_step is not None:
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,

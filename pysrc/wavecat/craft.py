@@ -23,7 +23,10 @@ The derivation (`Craft.vessel`, every step a stated rule; docs/seas.md "A real c
    `suspension_zeta` (of the suspension alone, 2 zeta sqrt(ks ms)). The static load of the
    suspension is carried by its preload (a gas strut or a levelling spring), not by ks: a 0.4 Hz
    linear spring would sag g / (2 pi f)^2 = 1.55 m.
-6. **Control.** The LQR keeps the paper's weights e (on its design sea, eq 3) and gets the control
+6. **Stroke.** Each strut travels `stroke` either way from its static position (the pontoon's
+   radius: a stroke of the pontoon's diameter in all) before it meets an end stop of `stop_ratio`
+   times ks with the damping ratio `stop_zeta` on ms (`end_stops`, `wavecat.stops`).
+7. **Control.** The LQR keeps the paper's weights e (on its design sea, eq 3) and gets the control
    weight R for a force budget: the R at which it asks for RMS U = `force_budget` W (a third of the
    weight, the validity limit of `wavecat.indicators.validity`: a pontoon that cannot pull on the
    water cannot give more for long) in the design sea, sea state `design_state` met head on at
@@ -37,8 +40,9 @@ model of the Virtual RobotX simulator, osrf/vrx ``wamv_gazebo``) and the draft f
 both as ratios to the length, at 12 m. No 12 m WAM-V publishes its masses or its suspension's
 stiffness and damping: the mass split is Table 1's (ms / (ms + mu) = 0.273), and the suspension
 is chosen for its mode (0.4 Hz, the middle of the 0.3-0.5 Hz of wave-adaptive craft) and damping
-ratio (0.3, the least passive acceleration at 0.4 Hz in the design sea). Those, and the force
-budget of the LQR, are choices, and docs/seas.md says so.
+ratio (0.3, the least passive acceleration at 0.4 Hz in the design sea). Those, the stroke and its
+stops (no wave-adaptive craft publishes its struts' stroke either), and the force budget of the LQR
+are choices, and docs/seas.md says so.
 """
 
 from __future__ import annotations
@@ -71,6 +75,11 @@ class Craft(Validated):
     force_budget: float = param(1.0 / 3.0, "1", "RMS U / W the LQR asks for in the design sea (sets R)", _UNIT)
     design_state: float = param(4.0, "1", "sea state code of the design sea (sets R)", Interval(2.0, 6.0, True, True))
     design_speed_kn: float = param(30.0, "kn", "speed of the design sea, head on (sets R)")
+    stroke: float = param(0.213 * 12.0 / 4.9, "m", "each strut's travel from its static position to either end "
+                          "stop (the pontoon's radius: a stroke of the pontoon's diameter in all)")  # fmt: skip
+    stop_ratio: float = param(10.0, "1", "an end stop's stiffness over the strut's ks")
+    stop_zeta: float = param(0.5, "1", "an end stop's damping ratio on the cabin's share ms, b / (2 sqrt(k ms))",
+                             Interval(0.0, 1.0, True, False))  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -117,6 +126,14 @@ class Craft(Validated):
                                    rtol=1e-14)  # fmt: skip
         bs = 2.0 * self.suspension_zeta * math.sqrt(ks * ms)
         return VesselParams(ms=ms, mu=mu, ks=ks, bs=bs, kp=kp)
+
+    def end_stops(self):
+        """The struts' stroke and end stops (`wavecat.stops.EndStops.for_strut`: `stroke`, `stop_ratio` ks,
+        `stop_zeta` on ms)."""
+        from .stops import EndStops
+
+        v = self.vessel()
+        return EndStops.for_strut(self.stroke, v.ks, v.ms, self.stop_ratio, self.stop_zeta)
 
     def design_sea(self):
         """The sea that sets R: sea state `design_state` head on at `design_speed_kn`, full scale, on the half

@@ -267,7 +267,8 @@ def air_time(pontoon, threshold: float) -> AirTime:
     return AirTime(float(np.mean(up)), events, threshold)
 
 
-VALIDITY_LIMITS = {"contact_ratio": 1.0 / 3.0, "beyond_contact": 0.01, "force_ratio": 1.0 / 3.0, "msi": 100.0}
+VALIDITY_LIMITS = {"contact_ratio": 1.0 / 3.0, "beyond_contact": 0.01, "force_ratio": 1.0 / 3.0, "msi": 100.0,
+                   "on_stops": 0.01}  # fmt: skip
 """Where a sea-state result leaves the model it comes from (see `validity`)."""
 
 
@@ -281,6 +282,7 @@ class Validity(NamedTuple):
     msi: float  #: the MSI of the row [%] (Annex D: K_m MSDV, a linear extrapolation: below 100 % by definition)
     unilateral: bool  #: the water model only pushes (flights are modelled, not a fault)
     problems: tuple[str, ...]  #: what is outside `VALIDITY_LIMITS`, in words; () when the row is valid
+    on_stops: float = 0.0  #: share of the time the strut is on an end stop (`wavecat.stops`; 0 without stops)
 
     @property
     def ok(self) -> bool:
@@ -288,7 +290,7 @@ class Validity(NamedTuple):
 
 
 def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi: float = math.nan,
-             unilateral: bool = False) -> Validity:  # fmt: skip
+             unilateral: bool = False, stop=None) -> Validity:  # fmt: skip
     """The validity figures of one sea-state run: its pontoon record zu - w [m], the semi-active force U [N].
 
     - ``contact_ratio`` RMS(zu - w) / static deflection. The paper's pontoon is a linear spring on the
@@ -302,6 +304,11 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
       downward force larger than its load for long; above 1/3 (3 sigma past the weight) the ideal
       actuator of the paper is outside what a pontoon can do.
     - ``msi``: ISO 2631-1 Annex D's K_m MSDV extrapolates linearly; 100 % or more is outside its range.
+    - ``on_stops``: the share of the time the strut is on an end stop (its record `stop` of the stop's
+      force, nonzero on a stop; `wavecat.stops`). The suspension of eq (2) is a linear spring and
+      damper: where the stops shape the ride it is another suspension, and each contact is a shock in
+      the structure. Above 1 % of the time (a choice: a Gaussian travel passes 3 sigma 0.27 % of the
+      time, 2.6 sigma 1 %) the row is outside the suspension's model; the stops' forces are modelled.
     """
     x = np.asarray(pontoon, dtype=float)
     if not (math.isfinite(static_deflection) and static_deflection > 0):
@@ -324,7 +331,10 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
         problems.append(f"RMS U is {f_rms:.3g} of the weight (a pontoon that cannot pull gives < 1/3)")
     if math.isfinite(msi) and msi >= lim["msi"]:
         problems.append(f"MSI {msi:.0f} % is beyond the Annex D formula's range")
-    return Validity(ratio, beyond, f_rms, f_peak, float(msi), bool(unilateral), tuple(problems))
+    on = 0.0 if stop is None else (float(np.mean(np.asarray(stop, dtype=float) != 0.0)) if len(stop) else math.nan)
+    if on > lim["on_stops"]:
+        problems.append(f"the strut is on its end stops {100 * on:.1f} % of the time (a linear suspension: < 1 %)")
+    return Validity(ratio, beyond, f_rms, f_peak, float(msi), bool(unilateral), tuple(problems), on)
 
 
 class RunningComfort:

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg
 
 from .params import VesselParams, WaveParams
+from .stops import EndStops
 
 __all__ = [
     "STATES",
@@ -170,13 +171,18 @@ class VesselIntegrator:
     makes the pontoon mass mu + m_a over the step: the water's inertia acts implicitly, as it must
     (an added mass fed back as a lagged force is unstable when it exceeds the body's mass, and the
     model pontoon's is twice mu). It is rounded as the stiffness is; 0 is eq (2).
+
+    `stops` (`wavecat.stops.EndStops`) gives the strut a stroke: on a stop (decided at each step's
+    start) the stop's spring and damper act in parallel with the strut over the step. None: eq (2),
+    no stops.
     """
 
-    def __init__(self, vessel: VesselParams, x0=None):
+    def __init__(self, vessel: VesselParams, x0=None, stops: EndStops | None = None):
         self.vessel = vessel
+        self.stops = stops
         self.A, self.B = vessel_state_space(vessel)
         self.x = np.zeros(4) if x0 is None else np.array(x0, dtype=float).reshape(4)
-        self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def step(self, F: float, h: float, stiffness: float = 0.0, added_mass: float = 0.0) -> np.ndarray:
         """Advance by h [s] under F(t) = F - stiffness (zu(t) - zu(t_k)); return the new state.
@@ -196,8 +202,24 @@ class VesselIntegrator:
             stiffness = float(f"{stiffness:.4g}")  # see Notes
         if added_mass != 0.0:
             added_mass = float(f"{added_mass:.4g}")
-        key = (h, stiffness, added_mass)
-        mats = self._cache.get(key)
+        u = F + stiffness * self.x[3]  # the input held over the step: F(t) = u - stiffness zu(t)
+        if self.stops is None:
+            Phi, Gam = self._matrices(h, stiffness, added_mass, 0)
+            self.x = Phi @ self.x + Gam * u
+            return self.x
+        self.x = self.stops.step(self.x, h, lambda x, t, r, c: self._advance(x, t, stiffness, added_mass, r[0], u, c),
+                                 lambda x: [x[2] - x[3]])  # fmt: skip
+        return self.x
+
+    def _advance(self, x, h, stiffness, added_mass, stop, u, cache=True) -> np.ndarray:
+        Phi, Gam = self._matrices(h, stiffness, added_mass, stop, cache)
+        if stop:
+            return Phi @ x + Gam @ [u, self.stops.stiffness * stop * self.stops.stroke]
+        return Phi @ x + Gam * u
+
+    def _matrices(self, h, stiffness, added_mass, stop, cache=True) -> tuple[np.ndarray, np.ndarray]:
+        key = (h, stiffness, added_mass, stop)
+        mats = self._cache.get(key) if cache else None
         if mats is None:
             if not (np.isfinite(h) and h > 0.0):
                 raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
@@ -205,14 +227,27 @@ class VesselIntegrator:
                 self._cache.clear()
             if not (np.isfinite(added_mass) and added_mass >= 0.0):
                 raise ValueError(f"added_mass = {added_mass!r} kg is invalid: must be a finite number in [0, inf)")
-            A0, B0 = (self.A, self.B) if not added_mass else vessel_state_space(
-                dataclasses.replace(self.vessel, mu=self.vessel.mu + added_mass))  # fmt: skip
+            v = self.vessel
+            if stop:  # on a stop: one more spring and damper in parallel with the strut (wavecat.stops)
+                v = dataclasses.replace(v, ks=v.ks + self.stops.stiffness, bs=v.bs + self.stops.damping)
+            if added_mass:
+                v = dataclasses.replace(v, mu=v.mu + added_mass)
+            A0, B0 = (self.A, self.B) if v is self.vessel else vessel_state_space(v)
             A = A0 - np.outer(B0, [0.0, 0.0, 0.0, stiffness]) if stiffness else A0
-            mats = self._cache[key] = zoh_discretize(A, B0, h)
-        Phi, Gam = mats
-        self.x = Phi @ self.x + Gam * (F + stiffness * self.x[3])
-        return self.x
+            if stop:  # and its constant force k sigma stroke on the cabin, its reaction on the pontoon mass
+                mats = zoh_discretize(A, np.column_stack([B0, [1.0 / v.ms, -1.0 / v.mu, 0.0, 0.0]]), h)
+            else:
+                mats = zoh_discretize(A, B0, h)
+            if cache:
+                self._cache[key] = mats
+        return mats
+
+    def stop_force(self) -> float:
+        """The end stop's force on the cabin now [N] (0 off the stops, and without stops)."""
+        if self.stops is None:
+            return 0.0
+        return float(self.stops.forces(self.x[2] - self.x[3], self.x[0] - self.x[1])[0])
 
     def acceleration(self) -> float:
-        """zs'' [m/s^2]: depends on the state only (the force acts on the pontoon mass)."""
-        return float(self.A[0] @ self.x)
+        """zs'' [m/s^2]: the state's (the pontoon force acts on the pontoon mass) and the end stop's force."""
+        return float(self.A[0] @ self.x) + self.stop_force() / self.vessel.ms

@@ -20,11 +20,12 @@ import math
 import numpy as np
 
 from .plant import zoh_discretize
+from .stops import EndStops
 from .vessels import VesselModel
 
 __all__ = ["VesselBodyIntegrator", "PLANT_OUTPUTS"]
 
-PLANT_OUTPUTS = ("dof", "dof_dot", "dof_acc", "acc_point", "acc_end", "travel", "zu", "zu_dot")
+PLANT_OUTPUTS = ("dof", "dof_dot", "dof_acc", "acc_point", "acc_end", "travel", "zu", "zu_dot", "stop_force")
 """The kinds of output of the vessel body, in `VesselBodyIntegrator.names`' order (see there)."""
 
 
@@ -40,6 +41,8 @@ class VesselBodyIntegrator:
     model : VesselModel
     x0 : array_like, optional
         Initial state [q', zu', q, zu] (default: rest at equilibrium).
+    stops : EndStops, optional
+        The struts' stroke and end stops (`wavecat.stops`; default None: no stops, eq 2).
 
     Attributes
     ----------
@@ -47,12 +50,14 @@ class VesselBodyIntegrator:
         The outputs, from `outputs`: ``heave``, ``pitch``, ``roll`` [m, rad] (as the kind has them),
         their ``_dot`` and ``_acc``; ``acc_<point>`` for every named point; per end ``acc_<end>``
         (the cabin above the strut), ``travel_<end>`` (strut travel, cabin minus pontoon mass),
-        ``zu_<end>`` and ``zu_dot_<end>`` (the pontoon mass).
+        ``zu_<end>`` and ``zu_dot_<end>`` (the pontoon mass), ``stop_force_<end>`` (the end stop's force on
+        the cabin, 0 off the stops).
     units : tuple of str
     """
 
-    def __init__(self, model: VesselModel, x0=None):
+    def __init__(self, model: VesselModel, x0=None, stops: EndStops | None = None):
         self.model = model
+        self.stops = stops
         self.A, self.B = model.force_mechanics()
         n, self.ne = self.A.shape[0], len(model.ends)
         self.nq = len(model.dofs)
@@ -60,9 +65,10 @@ class VesselBodyIntegrator:
         self._zu = slice(2 * self.nq + self.ne, n)
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._last: tuple = (None, None)  # (the last step's h, k and m as given, its cache key)
-        self.names, self.units, self.C = self._outputs()
+        self.names, self.units, self.C, self.S = self._outputs()
+        self._T = np.hstack([model.T, -np.eye(self.ne)])  # the struts' travel from [q, zu] (and rate from [q', zu'])
 
-    def _outputs(self) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray]:
+    def _outputs(self) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray, np.ndarray]:
         out = self.model.outputs()  # its accelerations are the cabin's rows of A: the state's alone
         eye = np.eye(self.A.shape[0])
         dofs, ends = self.model.dofs, [e.name for e in self.model.ends]
@@ -81,7 +87,17 @@ class VesselBodyIntegrator:
             names.append(f"zu_{e}"), units.append("m"), rows.append(eye[self._zu][i])
         for i, e in enumerate(ends):
             names.append(f"zu_dot_{e}"), units.append("m/s"), rows.append(eye[self.nq + i])
-        return tuple(names), tuple(units), np.array(rows)
+        # the stops' forces act on the cabin: the accelerations' share of them (the strut input's q'' rows, seen
+        # through each acceleration's kinematics), zero for the other outputs
+        q_acc = self.model.strut_input()[: self.nq]
+        kin = {f"{d}_acc": np.eye(self.nq)[i] for i, d in enumerate(dofs)}
+        kin.update({f"acc_{p.name}": self.model.kinematics([p])[0] for p in self.model.points})
+        kin.update({f"acc_{e.name}": self.model.T[i] for i, e in enumerate(self.model.ends)})
+        S = np.array([kin[n] @ q_acc if n in kin else np.zeros(self.ne) for n in names])
+        for e in ends:
+            names.append(f"stop_force_{e}"), units.append("N"), rows.append(np.zeros_like(eye[0]))
+        S = np.vstack([S, np.eye(self.ne)])
+        return tuple(names), tuple(units), np.array(rows), S
 
     def step(self, F, h: float, stiffness=None, added_mass=None) -> np.ndarray:
         """Advance by h [s] under F_i(t) = F_i - stiffness_i (zu_i(t) - zu_i(t_k)); return the new state.
@@ -104,27 +120,62 @@ class VesselBodyIntegrator:
         raw = (h, k.tobytes(), m.tobytes())
         if raw != self._last[0]:  # the rounding of the cache key, once per change of the pontoons' values
             self._last = (raw, (h, _round4(k), _round4(m)))
-        key = self._last[1]
-        mats = self._cache.get(key)
+        base = self._last[1]
+        u = F + np.array(base[1]) * self.x[self._zu]  # the inputs held over the step: F_i(t) = u_i - k_i zu_i(t)
+        if self.stops is None:
+            self.x = self._advance(self.x, h, base, (), u)
+            return self.x
+        n = self.nq + self.ne
+        self.x = self.stops.step(self.x, h, lambda x, t, r, c: self._advance(x, t, base, r, u, c),
+                                 lambda x: self._T @ x[n:])  # fmt: skip
+        return self.x
+
+    def _advance(self, x, h, base, stops, u, cache=True) -> np.ndarray:
+        """x after h under the held inputs u, the struts on `stops` (one regime per strut, or () for none)."""
+        Phi, Gam = self._matrices(h, base, stops, cache)
+        if any(stops):
+            u = np.concatenate([u, self.stops.stiffness * self.stops.stroke * np.array(stops, dtype=float)])
+        return Phi @ x + Gam @ u
+
+    def _matrices(self, h, base, stops, cache=True) -> tuple[np.ndarray, np.ndarray]:
+        """The ZOH matrices of a step of h with the rounded (k, m) of `base` and the struts on `stops`."""
+        key = (h, *base[1:], stops) if any(stops) else (h, *base[1:])
+        mats = self._cache.get(key) if cache else None
         if mats is None:
             if not (math.isfinite(h) and h > 0.0):
                 raise ValueError(f"step h = {h!r} s is invalid: must be a finite number in (0, inf)")
-            bad = [f"added_mass[{i}] = {v!r} kg" for i, v in enumerate(key[2]) if not (math.isfinite(v) and v >= 0)]
-            bad += [f"stiffness[{i}] = {v!r} N/m" for i, v in enumerate(key[1]) if not math.isfinite(v)]
+            k, m = base[1], base[2]
+            bad = [f"added_mass[{i}] = {v!r} kg" for i, v in enumerate(m) if not (math.isfinite(v) and v >= 0)]
+            bad += [f"stiffness[{i}] = {v!r} N/m" for i, v in enumerate(k) if not math.isfinite(v)]
             if bad:
                 raise ValueError(f"{bad[0]} is invalid: must be a finite number (added mass in [0, inf))")
             if len(self._cache) > 4096:  # varying pontoons must not grow the cache forever
                 self._cache.clear()
-            A, B = self.model.force_mechanics(np.array(key[2])) if any(key[2]) else (self.A, self.B)
-            kr = np.array(key[1])
+            on = np.abs(np.array(stops, dtype=float)) if any(stops) else None
+            if any(m) or on is not None:  # an added mass, or a strut on its stop (wavecat.stops)
+                sk, sb = (None, None) if on is None else (self.stops.stiffness * on, self.stops.damping * on)
+                A, B = self.model.force_mechanics(np.array(m) if any(m) else None, sk, sb)
+            else:
+                A, B = self.A, self.B
+            kr = np.array(k)
             if kr.any():
                 A = A.copy()
                 A[:, self._zu] -= B * kr  # F_i - k_i zu_i: the contact's part within the step
-            mats = self._cache[key] = zoh_discretize(A, B, h)
-        Phi, Gam = mats
-        self.x = Phi @ self.x + Gam @ (F + np.array(key[1]) * self.x[self._zu])
-        return self.x
+            if on is not None:  # the stops' constant forces k sigma_i stroke, one input per strut
+                B = np.hstack([B, self.model.strut_input(np.array(m))])
+            mats = zoh_discretize(A, B, h)
+            if cache:
+                self._cache[key] = mats
+        return mats
+
+    def stop_forces(self) -> np.ndarray:
+        """The end stops' forces on the cabin now [N], one per strut (0 off the stops, and without stops)."""
+        if self.stops is None:
+            return np.zeros(self.ne)
+        n = self.nq + self.ne
+        return self.stops.forces(self._T @ self.x[n:], self._T @ self.x[:n])
 
     def outputs(self) -> np.ndarray:
-        """The values of `names` now (the accelerations depend on the state only: the forces act on the pontoons)."""
-        return self.C @ self.x
+        """The values of `names` now: the state's (the pontoons' forces act on the pontoon masses) and the stops'."""
+        y = self.C @ self.x
+        return y if self.stops is None else y + self.S @ self.stop_forces()

@@ -230,19 +230,24 @@ class VesselModel:
         return np.diag([m, m * lay.pitch_gyradius**2, m * lay.roll_gyradius**2][: len(self.dofs)])
 
     # ---- the equations of motion
-    def force_mechanics(self, added_mass=None) -> tuple[np.ndarray, np.ndarray]:
+    def force_mechanics(self, added_mass=None, stop_stiffness=None, stop_damping=None) -> tuple[np.ndarray, np.ndarray]:
         """x' = A x + B F over x = [q', zu', q, zu] under the pontoons' forces F (one per end, on the pontoon masses).
 
         The vessel without its water: what the vessel FMU integrates, the pontoon FMUs giving F (the
         quarter vessel's `wavecat.plant.vessel_state_space`). `added_mass` [kg] (one per end, or None
-        for none) adds the water's inertia to each pontoon mass.
+        for none) adds the water's inertia to each pontoon mass; `stop_stiffness` [N/m] and
+        `stop_damping` [N s/m] (one per strut, or None) a spring and damper in parallel with each strut
+        (an end stop it is on, `wavecat.stops`).
         """
         p, T = self.vessel, self.T
         nq, ne = T.shape[1], T.shape[0]
         mu = np.full(ne, p.mu) if added_mass is None else p.mu + np.asarray(added_mass, dtype=float).reshape(ne)
+        ks = p.ks + (0.0 if stop_stiffness is None else np.asarray(stop_stiffness, dtype=float).reshape(ne))
+        bs = p.bs + (0.0 if stop_damping is None else np.asarray(stop_damping, dtype=float).reshape(ne))
         Minv = np.linalg.inv(self.mass_matrix)
         # f = -ks (T q - zu) - bs (T q' - zu'): the struts' forces on the cabin, per state
-        f = np.hstack([-p.bs * T, p.bs * np.eye(ne), -p.ks * T, p.ks * np.eye(ne)])
+        Ks, Bs = np.diag(np.broadcast_to(ks, (ne,))), np.diag(np.broadcast_to(bs, (ne,)))
+        f = np.hstack([-Bs @ T, Bs, -Ks @ T, Ks])
         n = 2 * (nq + ne)
         A = np.zeros((n, n))
         A[:nq, :] = Minv @ T.T @ f
@@ -251,6 +256,16 @@ class VesselModel:
         B = np.zeros((n, ne))
         B[nq : nq + ne, :] = np.diag(1.0 / mu)
         return A, B
+
+    def strut_input(self, added_mass=None) -> np.ndarray:
+        """(n_x, n_ends): x' from a force f_i at each strut, on the cabin at the strut and -f_i on its pontoon mass."""
+        T, mu = self.T, self.vessel.mu
+        nq, ne = T.shape[1], T.shape[0]
+        m = np.full(ne, mu) if added_mass is None else mu + np.asarray(added_mass, dtype=float).reshape(ne)
+        S = np.zeros((2 * (nq + ne), ne))
+        S[:nq] = np.linalg.solve(self.mass_matrix, T.T)
+        S[nq : nq + ne] = -np.diag(1.0 / m)
+        return S
 
     def mechanics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x' = A x + Bu U + Bw w over x = [q', zu', q, zu] (U, w: one per end): the linear pontoon

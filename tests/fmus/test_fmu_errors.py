@@ -24,6 +24,8 @@ def _init_error(inst, **params):
     [
         ("VesselPlant", {"ms": -1.0}, ["ms", "-1.0", "(0, inf)", "kg"]),
         ("VesselPlant", {"bs": math.nan}, ["bs", "nan", "(0, inf)"]),
+        ("VesselPlant", {"end_stops": True, "stroke": 0.0}, ["stroke", "0.0", "(0, inf)", "m"]),
+        ("WholeVesselPlant", {"end_stops": True, "stop_damping": -1.0}, ["stop_damping", "-1.0", "[0, inf)"]),
         ("WaveSource", {"f0": 0.0}, ["f0", "0.0", "(0, inf)", "Hz"]),
         ("WaveSource", {"seed": -5}, ["seed", "-5", "[0, 2147483647]"]),
         ("PontoonGasSpring", {"mode": "foo"}, ["mode", "'foo'", "linear"]),

@@ -214,8 +214,9 @@ def test_validity_of_a_gaussian_record_against_its_closed_form(sigma):
 
 def test_the_craft_at_full_scale_meets_its_linear_model_and_its_force_budget(systems_dir):
     """The 12 m craft on the paper's (linear) water in its design sea (sea state 4 head on at 30 kn, full
-    scale, its 2 ms steps): the co-simulated RMS of every indicator and of the LQR's force within 5 % of the
-    linear model's in the same record (`record_rms`), RMS U at the force budget W / 3 that set R."""
+    scale, its 2 ms steps), its struts without end stops as in the linear model: the co-simulated RMS of
+    every indicator and of the LQR's force within 5 % of the linear model's in the same record
+    (`record_rms`), RMS U at the force budget W / 3 that set R."""
     from wavecat.analysis import record_rms
     from wavecat.craft import WAMV_12M
     from wavecat.lqr import lqr_gain
@@ -225,7 +226,7 @@ def test_the_craft_at_full_scale_meets_its_linear_model_and_its_force_budget(sys
     sc = PRESETS["wamv-12m"]
     loops = study_loops(systems_dir, "wamv-12m")
     assert loops.base_step == CRAFT_BASE_STEP
-    st = seastate_study(4, scenario=sc, loops=loops, stop_time=150.0, transient=10.0)
+    st = seastate_study(4, scenario=sc, loops=loops, stop_time=150.0, transient=10.0, stops="none")
     assert st.sea.scale == 1.0 and st.sea.length == WAMV_12M.half_length and [r.label for r in st.rows] == [
         "passive", "LQR, paper's e"]  # fmt: skip
     plant = state_space(sc.vessel, sc.wave)
