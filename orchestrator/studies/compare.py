@@ -69,6 +69,10 @@ class Comparison(NamedTuple):
     validity: dict[str, Validity] | None = None  #: where each run leaves its model, "passive", "controlled"
     roles: dict[str, Roles] | None = None  #: each run's components, "passive", "controlled" (None: the quarter
     #: loop's shipped names)
+    seed: int = WAVE_SEED  #: the wave seed of both runs
+    points: dict[str, dict[str, float]] | None = None  #: the half and whole vessel: per named point (centre, bow,
+    #: seat) its RMS vertical acceleration, "passive", "controlled", "reduction_pct" and the continuous loop's
+    #: "lyapunov_passive", "lyapunov_controlled", "lyapunov_reduction_pct"; None for the quarter vessel
 
     @property
     def kind(self) -> str:
@@ -106,6 +110,8 @@ class Comparison(NamedTuple):
             else {k: {**v._asdict(), "problems": list(v.problems), "ok": v.ok} for k, v in self.validity.items()},
             "overrides": {c: dict(vs) for c, vs in (self.overrides or {}).items()},
             "vessel": self.kind,
+            "points": self.points,
+            "seed": self.seed,
         }
 
 
@@ -182,11 +188,13 @@ def compare_systems(
     roles = {"passive": loops.roles(False), "controlled": loops.roles(True)}
     passive, controlled = (indicator_rms(runs[k].data, transient, roles[k]) for k in ("passive", "controlled"))
     reductions = reduction_pct(passive, controlled)
+    points = None
     if loops.kind == "quarter":
         a = analyze(sc)
         continuous, exact = _pack(a.passive, a.controlled), _pack(*loops.exact(sc, schedule))
     else:  # the half and whole vessel: the continuous loop with the ends' delays (their sampled loop is not modelled)
         continuous, exact = _pack(*loops.continuous(sc)), None
+        points = _points(loops, sc, runs, roles, transient)
     weight = (sc.vessel.ms + sc.vessel.mu) * G
     craft = get_craft(sc.name)
     air, valid = {}, {}
@@ -197,7 +205,29 @@ def compare_systems(
         air[k], valid[k] = loop_contact(r.data, roles[k], transient, threshold, weight, unilateral=floating)
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
                       continuous, exact, runs, sc.weights.e, sea, air,
-                      {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles)  # fmt: skip
+                      {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles, int(seed),
+                      points)  # fmt: skip
+
+
+def _points(loops: LoopPair, sc: Scenario, runs: dict[str, CosimResult], roles: dict[str, Roles],
+            transient: float) -> dict[str, dict[str, float]]:  # fmt: skip
+    """The half or whole vessel's named points (`LoopPair.vessel_model`): co-simulated RMS vertical acceleration,
+    passive and controlled, its reduction, and the continuous loop's (`LoopPair.continuous_outputs`)."""
+    model = loops.vessel_model(sc)
+    exact = loops.continuous_outputs(sc)
+    out = {}
+    for p in model.points:
+        rms = {}
+        for k, r in runs.items():
+            d = r.data
+            column = f"{roles[k].vessel}.acc_{p.name}"
+            rms[k] = float(np.sqrt(np.mean(d[column][d["time"] >= transient] ** 2)))
+        lp, lc = exact[0][f"acc_{p.name}"], exact[1][f"acc_{p.name}"]
+        out[p.name] = {"passive": rms["passive"], "controlled": rms["controlled"],
+                       "reduction_pct": 100.0 * (1.0 - rms["controlled"] / rms["passive"]),
+                       "lyapunov_passive": lp, "lyapunov_controlled": lc,
+                       "lyapunov_reduction_pct": 100.0 * (1.0 - lc / lp)}  # fmt: skip
+    return out
 
 
 def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[str, Path]:
@@ -244,6 +274,13 @@ def comparison_text(cmp: Comparison) -> str:
         lines.append(f"the {cmp.kind} vessel: each indicator is the root mean square over its "
                      f"{len(cmp.roles['controlled'].ends)} ends; Lyapunov: the continuous loop under eq (3) with the "
                      "ends' delays and the MIMO LQR")  # fmt: skip
+    if cmp.points:
+        lines += ["", f"{'vertical acceleration [m/s2] at':34s} {'passive':>10s} {'LQR':>10s} {'reduction':>10s} "
+                  f"{'Lyapunov':>22s}"]  # fmt: skip
+        for name, p in cmp.points.items():
+            lines.append(f"{name:34s} {p['passive']:10.4g} {p['controlled']:10.4g} {p['reduction_pct']:9.2f}% "
+                         f"{p['lyapunov_passive']:6.4g} -> {p['lyapunov_controlled']:6.4g} "
+                         f"{p['lyapunov_reduction_pct']:6.2f}%")  # fmt: skip
     return "\n".join(lines)
 
 

@@ -134,8 +134,14 @@ class LoopPair(NamedTuple):
         delay (`wavecat.vessel_analysis.eq3_rms`; the quarter vessel: eq 4's Lyapunov RMS), the groups' as
         `roles.loop_rms` forms them."""
         model = self.vessel_model(scenario)
+        return tuple(group_rms(model, rms) for rms in self.continuous_outputs(scenario))
+
+    def continuous_outputs(self, scenario: Scenario) -> tuple[dict[str, float], dict[str, float]]:
+        """`continuous`'s RMS of every output of the vessel (`wavecat.vessels.VesselModel.outputs`: the named
+        points' ``acc_<point>`` among them), passive and controlled."""
+        model = self.vessel_model(scenario)
         K = mimo_lqr(model, scenario.weights, scenario.wave).K
-        return tuple(group_rms(model, eq3_rms(model, scenario.wave, k)) for k in (None, K))
+        return tuple(eq3_rms(model, scenario.wave, k) for k in (None, K))
 
 
 def _stamp(path: Path) -> tuple[int, int] | None:

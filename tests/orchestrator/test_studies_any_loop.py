@@ -107,3 +107,35 @@ def test_the_lag_study_on_the_half_vessel_is_the_comparison_with_its_ideal_actua
     assert study["vessel"] == "half"
     # both ends' valves are slow: neither end's force follows its demand
     assert slow.tracking > 0.5 and slow.reduction_pct["acc"] < 0.5 * ideal.reduction_pct["acc"]
+
+
+def test_compare_on_the_half_vessel_gives_the_points_reductions_of_the_exact_loop(systems_dir):
+    """Section 4's second point, co-simulated: the paper's vessel as a half vessel on eq (3) and the paper's water,
+    the MIMO LQR's reduction of the vertical acceleration at the centre, the bow and the seat. Each point's RMS is
+    its FMU variable's by hand, and lands on the continuous loop's (eq 3 met by both ends with the aft end's delay,
+    `wavecat.vessel_analysis.eq3_rms`, built here from Table 1 and the default layout) within the 200 s record's
+    scatter."""
+    from wavecat.orchestrator.studies.compare import compare_systems, pair_names
+    from wavecat.orchestrator.studies.loops import LoopPair
+    from wavecat.vessel_analysis import eq3_rms, mimo_lqr
+    from wavecat.vessels import MODEL_LENGTH, Layout, VesselModel, craft_points
+
+    sc = PRESETS["paper-as-printed"]
+    cmp = compare_systems(sc, loops=LoopPair.read(systems_dir, names=pair_names("half")), stop_time=200.0,
+                          transient=5.0, seed=1)  # fmt: skip
+    model = VesselModel("half", sc.vessel, Layout(), craft_points(MODEL_LENGTH))
+    exact = [eq3_rms(model, sc.wave, K) for K in (None, mimo_lqr(model, sc.weights, sc.wave).K)]
+    assert set(cmp.points) == {"centre", "bow", "seat"}
+    for name, p in cmp.points.items():
+        for key, run in (("passive", "passive"), ("controlled", "controlled")):
+            d = cmp.runs[run].data
+            keep = d["time"] >= 5.0
+            assert p[key] == pytest.approx(math.sqrt(float(np.mean(d[f"vessel.acc_{name}"][keep] ** 2))), rel=1e-12)
+        assert p["passive"] == pytest.approx(exact[0][f"acc_{name}"], rel=0.06), name
+        assert p["controlled"] == pytest.approx(exact[1][f"acc_{name}"], rel=0.06), name
+        cut = 100 * (1 - exact[1][f"acc_{name}"] / exact[0][f"acc_{name}"])
+        assert p["lyapunov_reduction_pct"] == pytest.approx(cut, rel=1e-9)
+        assert p["reduction_pct"] == pytest.approx(cut, abs=2.5), name
+    # the bow pitches: it sees half as much again as the centre, and the points are not one signal
+    assert cmp.points["bow"]["passive"] > 1.5 * cmp.points["centre"]["passive"]
+    assert cmp.as_dict()["seed"] == 1 and cmp.as_dict()["points"] == cmp.points

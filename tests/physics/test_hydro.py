@@ -147,6 +147,46 @@ def test_each_shipped_radiation_fit_agrees_with_its_solvers_table(name):
     assert np.array_equal(again.a, model.a) and again.fit_error == model.fit_error
 
 
+@pytest.mark.parametrize("name", ["model", "wamv-12m"])
+def test_each_radiation_table_is_mesh_converged_to_one_percent(name):
+    """The refinement study written beside each table (`wavecat.hydro_bem.refinement`), read back and judged here:
+    the meshes get finer, A_inf is the first-order extrapolate of the two lid-free meshes it names and the study's
+    own finest pair extrapolates to it within 0.5 %, and at every frequency of the study the table's mesh is within
+    1 % of the extrapolate from it and the finest, and its values are the table's (same mesh, same solver)."""
+    table = radiation_tables()[name]
+    study, mesh = table["refinement"], table["mesh"]
+    rows = {r["n_arc"]: r for r in study["rows"]}
+    ns = sorted(rows)
+    assert [rows[n]["panels"] for n in ns] == sorted(rows[n]["panels"] for n in ns) and len(ns) >= 3
+
+    def extrapolate(n1, v1, n2, v2):  # error ~ c / n
+        return (n2 * v2 - n1 * v1) / (n2 - n1)
+
+    (n1, a1), (n2, a2) = ((int(n), a) for n, a in mesh["A_inf_from"].items())
+    A_inf = table["radiation"]["A_inf"]
+    assert A_inf == pytest.approx(extrapolate(n1, a1, n2, a2), rel=1e-12)
+    assert rows[n1]["A_inf"] == a1 and rows[n2]["A_inf"] == a2
+    finest, second = ns[-1], ns[-2]
+    assert extrapolate(second, rows[second]["A_inf"], finest, rows[finest]["A_inf"]) == pytest.approx(A_inf, rel=5e-3)
+    # the lid-free A_inf converges monotonically, first order: each refinement moves it less
+    steps = np.diff([rows[n]["A_inf"] for n in ns])
+    assert np.all(steps < 0) or np.all(steps > 0)
+    n, top = mesh["n_arc"], rows[mesh["n_arc"]]
+    omega = np.asarray(table["radiation"]["omega"])
+    for key, solver in (("A", "added_mass"), ("B", "damping")):
+        values = np.asarray(table["radiation"][solver])
+        for i, w in enumerate(study["omega"]):
+            j = int(np.argmin(abs(omega - w)))
+            assert omega[j] == pytest.approx(w, rel=1e-12) and top[key][i] == pytest.approx(values[j], rel=1e-9)
+            series = [rows[m][key][i] for m in ns]
+            if sorted(series) in (series, series[::-1]):  # a trend: its first-order limit
+                limits = [extrapolate(n, top[key][i], finest, rows[finest][key][i])]
+            else:  # scattered about a limit: every finer mesh's value
+                limits = [rows[m][key][i] for m in ns if m > n]
+            for limit in limits:
+                assert top[key][i] == pytest.approx(limit, rel=0.01), (key, w, series)
+
+
 def test_a_pontoon_without_a_table_is_refused_naming_the_tables():
     with pytest.raises(ValueError, match=r"R = 0\.3 m.*the tables are for model: R = 0\.25 m.*wamv-12m"):
         pontoon_radiation(Section(0.3, 1.2), 400.0)
@@ -154,11 +194,11 @@ def test_a_pontoon_without_a_table_is_refused_naming_the_tables():
 
 @pytest.mark.slow
 def test_the_solver_table_is_what_the_build_computes(tmp_path):
-    """make radiation again for the model's pontoon (Capytaine, about 15-35 s): the same table to 1e-9 and the
-    same fit."""
+    """make radiation again for the model's pontoon without the refinement study (Capytaine, about 20-40 s): the
+    same table to 1e-9 and the same fit."""
     out = tmp_path / "coefficients.py"
-    subprocess.run([sys.executable, "-m", "wavecat.hydro_bem", "--only", "model", "--out", str(out)], check=True,
-                   capture_output=True)  # fmt: skip
+    cmd = [sys.executable, "-m", "wavecat.hydro_bem", "--only", "model", "--no-study", "--out", str(out)]
+    subprocess.run(cmd, check=True, capture_output=True)
     scope: dict = {}
     exec(out.read_text(), scope)
     new = RadiationModel.from_dict(scope["TABLES"]["model"]["radiation"])
