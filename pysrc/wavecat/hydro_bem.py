@@ -37,8 +37,8 @@ CRAFT_OMEGA = np.geomspace(0.2, 10.0, 28)
 """The frequencies solved for a full-scale craft's pontoon [rad/s]: from OMEGA sqrt(0.25 / R) at the
 bottom (0.21 rad/s for the 12 m craft's R = 0.52 m) to 10 rad/s, which holds the encounter band of sea
 states 3-5 at 30 kn and the floating pontoon's mode (about 6 rad/s). Above it the table of the 12 m
-craft's long pontoon (L / R = 11.5) turns irregular at 12-14 rad/s, on this mesh and on one of 2040
-panels alike (which agrees with this one within 2 % below 10 rad/s)."""
+craft's long pontoon (L / R = 11.5) turned irregular at 12-14 rad/s on the clipped cylinder meshes the
+tables used before (1052 and 2040 panels alike)."""
 N_ARC = 32
 """Panels across the wetted arc of the table's mesh (`wetted_mesh`); the refinement study (`REFINE`) shows
 its A(omega) and B(omega) within 1 % of the converged values (docs/seas.md, "The radiation tables")."""
@@ -60,8 +60,8 @@ frequency, its middle, and near its top, where the damping peaks about the float
 ORDER = 3
 """Order of the fitted radiation state space: for the model's pontoon the lowest whose added mass and
 damping are both within 5 % of the solver's over OMEGA, with well-damped poles (order 4 puts a pole
-pair at 15 rad/s, damped 0.7 %, on a wiggle of the solver's table). The 12 m craft's: 3.5 % (A) and
-6.8 % (B) at order 3; orders 4 and 5 are no better (3.0-3.8 % and 6.7 %)."""
+pair at 15 rad/s, damped 0.7 %, on a wiggle of the solver's table; on the converged table order 3 gives
+4.3 % and 3.3 %). The 12 m craft's: 1.5 % (A) and 3.5 % (B) at order 3."""
 TARGET = Path(__file__).resolve().parent / "hydro_coefficients.py"
 
 
