@@ -172,9 +172,9 @@ class VesselIntegrator:
     (an added mass fed back as a lagged force is unstable when it exceeds the body's mass, and the
     model pontoon's is twice mu). It is rounded as the stiffness is; 0 is eq (2).
 
-    `stops` (`wavecat.stops.EndStops`) gives the strut a stroke: on a stop (decided at each step's
-    start) the stop's spring and damper act in parallel with the strut over the step. None: eq (2),
-    no stops.
+    `stops` (`wavecat.stops.EndStops`) gives the strut a stroke: on a stop the stop's spring and
+    damper act in parallel with the strut, and a step in which the strut meets or leaves its stop is
+    split there (`EndStops.step`). None: eq (2), no stops.
     """
 
     def __init__(self, vessel: VesselParams, x0=None, stops: EndStops | None = None):
