@@ -9,7 +9,7 @@ from pythonfmu import DefaultExperiment
 from wavecat.estimator import LqgController, kalman_design, saturate
 from wavecat.lqr import control_force, lqr_design
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
-from wavecat.plant import STATES, state_space
+from wavecat.plant import FORCE_AT, STATES, state_space
 from wavecat.sensors import SENSORS, SensorParams, measurement
 
 from wavecat_fmu_support import TableSlave, Var, field_param, param
@@ -98,6 +98,15 @@ class LqrController(TableSlave):
             "(wavecat.estimator, docs/control.md)",
         ),
         Var(
+            "force_at",
+            "parameter",
+            "String",
+            start="pontoon",
+            description="where U_cmd acts, which the LQR (and the Kalman filter) is designed for: pontoon, in the "
+            "pontoon's air (the paper's; connect it to PontoonGasSpring.U_cmd); strut, in the suspension strut "
+            "(connect it to VesselPlant.U_strut)",
+        ),
+        Var(
             "sample_period",
             "parameter",
             unit="s",
@@ -150,19 +159,21 @@ class LqrController(TableSlave):
     def initialize(self):
         if self.feedback not in FEEDBACK:
             return f"feedback = {self.feedback!r} is invalid: must be one of {', '.join(FEEDBACK)}"
-        wave = WaveParams(f0=self.f0, G0=self.G0, v=self.v)
-        vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs, kp=self.kp)
+        if self.force_at not in FORCE_AT:
+            return f"force_at = {self.force_at!r} is invalid: must be one of {', '.join(FORCE_AT)}"
+        plant = state_space(vessel := VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs, kp=self.kp),
+                            wave := WaveParams(f0=self.f0, G0=self.G0, v=self.v), self.force_at)  # fmt: skip
         if self.use_K:
             self._K = [float(getattr(self, f"K_{s}")) for s in STATES]
         else:
             weights = LqrWeights(e1=self.e1, e2=self.e2, e3=self.e3, R=self.R)
-            self._K = [float(k) for k in lqr_design(state_space(vessel, wave), weights).K.ravel()]
+            self._K = [float(k) for k in lqr_design(plant, weights).K.ravel()]
         self._lqg = self._held = None
         if self.feedback == "output":
             sensors = SensorParams(**{f: float(getattr(self, f)) for f in _DESIGN}, latency=int(self.latency))
-            meas = measurement(vessel, sensors, float(self.sample_period))
-            kalman = kalman_design(state_space(vessel, wave), meas, float(self.sample_period))
-            self._lqg = LqgController(self._K, kalman, sensors.latency, self._limit())
+            meas = measurement(vessel, sensors, float(self.sample_period), self.force_at)
+            kalman = kalman_design(plant, meas, float(self.sample_period))
+            self._lqg = LqgController(self._K, kalman, sensors.latency, self._limit(), meas.D)
             self.log(f"{self.instance_name}: Kalman filter for T = {self.sample_period:g} s, error poles |z| <= "
                      f"{max(abs(kalman.poles)):.6g}, for sensor noise RMS {[float(s) for s in meas.std]}")  # fmt: skip
         self.log(f"{self.instance_name}: K = {self._K} for x = [zs', zu', zs, zu, w]")

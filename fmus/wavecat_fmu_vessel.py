@@ -12,9 +12,10 @@ _STATE = ("zs_dot", "zu_dot", "zs", "zu")
 
 
 class VesselPlant(TableSlave):
-    """ms zs'' = -ks (zs - zu) - bs (zs' - zu') + f;  mu zu'' = ks (zs - zu) + bs (zs' - zu') - f + F(t).
+    """ms zs'' = -ks (zs - zu) - bs (zs' - zu') + f + U;  mu zu'' = ks (zs - zu) + bs (zs' - zu') - f - U + F(t).
 
-    f: the end stop's force (`wavecat.stops`), 0 without stops (eq 2).
+    f: the end stop's force (`wavecat.stops`), 0 without stops (eq 2); U: an actuator's force in the strut
+    (U_strut), 0 with the force on the pontoon (the paper's).
     """
 
     description = "Quarter-vessel 2-DOF model (eq 2) driven by the pontoon force; exact ZOH steps of any size"
@@ -81,11 +82,25 @@ class VesselPlant(TableSlave):
             description="the water's added mass on the pontoon mass, integrated implicitly (mu + added_mass over the "
             "step; from PontoonGasSpring.added_mass in floating mode); 0 is eq (2)",
         ),
+        Var(
+            "U_strut",
+            "input",
+            unit="N",
+            start=0.0,
+            description="force of an actuator in the strut, up on the cabin and down on the pontoon mass, held over "
+            "the step (from LqrController.U_cmd when the force acts in the strut); 0 with the force on the pontoon",
+        ),
         Var("zs", "output", unit="m", description="cabin displacement"),
         Var("zu", "output", unit="m", description="pontoon mass displacement"),
         Var("zs_dot", "output", unit="m/s", description="cabin velocity"),
         Var("zu_dot", "output", unit="m/s", description="pontoon mass velocity"),
-        Var("zs_ddot", "output", unit="m/s2", description="cabin acceleration (depends on the state only)"),
+        Var(
+            "zs_ddot",
+            "output",
+            unit="m/s2",
+            description="cabin acceleration: the state's, the end stop's and the strut force's over the last step "
+            "(no feed-through of U_strut)",
+        ),
         Var("travel", "output", unit="m", description="suspension travel zs - zu"),
         Var("stop_force", "output", unit="N", description="force of the end stop on the cabin (0 off the stops)"),
     )
@@ -108,7 +123,7 @@ class VesselPlant(TableSlave):
         return None
 
     def step(self, t, h):
-        self._integ.step(float(self.F), h, float(self.stiffness), float(self.added_mass))
+        self._integ.step(float(self.F), h, float(self.stiffness), float(self.added_mass), float(self.U_strut))
 
     zs_dot = property(lambda self: float(self._integ.x[0]))
     zu_dot = property(lambda self: float(self._integ.x[1]))
@@ -119,8 +134,9 @@ class VesselPlant(TableSlave):
     stop_force = property(lambda self: self._integ.stop_force())
 
     def internal_state(self):
-        return {"x": [float(v) for v in self._integ.x]}
+        return {"x": [float(v) for v in self._integ.x], "strut": self._integ.strut}
 
     def restore_internal_state(self, state):
         self.initialize()
         self._integ.x[:] = state["x"]
+        self._integ.strut = float(state["strut"])

@@ -144,7 +144,7 @@ def _commands() -> list[Command]:
                 "16-17)", "Co-simulate passive.ssd and semi_active.ssd with a preset's parameters and the same wave "
                 "seed; print the RMS table and reductions beside the exact predictions; write JSON, CSV and Figures "
                 "16-17 (PNG).", {"preset": "paper-as-printed", "vessel": "quarter", "feedback": "state",
-                                 "systems": None, "stop_time": 300.0,
+                                 "force_at": "pontoon", "systems": None, "stop_time": 300.0,
                                  "transient": 5.0, "seed": None, **cosim_run, "force": False},
                 helps={"seed": "wave seed (default: the systems')", "systems": "folder with passive.ssd, "
                        "semi_active.ssd (half and whole: <vessel>_passive.ssd, <vessel>_semi_active.ssd; default: "
@@ -163,7 +163,7 @@ def _commands() -> list[Command]:
                     "method": {"method": "ga", "fitness": "cosim", "preset": "paper-as-printed", "space": "linear",
                                "bounds": E_BOUNDS, "ga_seed": 0, "objective": "eq19", "sea_state": None,
                                "speed_kn": 30.0, "heading": 180.0, "vessel": "quarter",
-                               "feedback": "state"},
+                               "feedback": "state", "force_at": "pontoon"},
                     "GA options (Table 2)": {k: getattr(ga, k) for k in ("population_size", "elite_count",
                                              "crossover_fraction", "crossover_ratio", "max_generations",
                                              "max_stall_generations", "function_tolerance")},

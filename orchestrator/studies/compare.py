@@ -34,7 +34,7 @@ from . import options
 from .loops import LoopPair
 from .result import StudyResult
 from .roles import Roles, end_signals, loop_contact, loop_rms, pontoon_water
-from .shipped_systems import WAVE_SEED, check_feedback
+from .shipped_systems import WAVE_SEED, system_name
 
 __all__ = [
     "Comparison",
@@ -74,6 +74,7 @@ class Comparison(NamedTuple):
     #: seat) its RMS vertical acceleration, "passive", "controlled", "reduction_pct" and the continuous loop's
     #: "lyapunov_passive", "lyapunov_controlled", "lyapunov_reduction_pct"; None for the quarter vessel
     feedback: str = "state"  #: the controller's: "state" (the paper's LQR) or "output" (the sensors' LQG)
+    force_at: str = "pontoon"  #: where the controller's force acts: "pontoon" (the paper's) or "strut"
 
     @property
     def kind(self) -> str:
@@ -114,6 +115,7 @@ class Comparison(NamedTuple):
             "points": self.points,
             "seed": self.seed,
             "feedback": self.feedback,
+            "force_at": self.force_at,
         }
 
 
@@ -192,7 +194,7 @@ def compare_systems(
     reductions = reduction_pct(passive, controlled)
     points = None
     if loops.kind == "quarter":
-        a = analyze(sc)
+        a = analyze(sc, loops.force_at)
         pair = loops.exact(sc, schedule)
         continuous, exact = _pack(a.passive, a.controlled), None if pair is None else _pack(*pair)
     else:  # the half and whole vessel: the continuous loop with the ends' delays (their sampled loop is not modelled)
@@ -209,7 +211,7 @@ def compare_systems(
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
                       continuous, exact, runs, sc.weights.e, sea, air,
                       {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles, int(seed),
-                      points, loops.feedback)  # fmt: skip
+                      points, loops.feedback, loops.force_at)  # fmt: skip
 
 
 def _points(loops: LoopPair, sc: Scenario, runs: dict[str, CosimResult], roles: dict[str, Roles],
@@ -264,6 +266,7 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
 def comparison_text(cmp: Comparison) -> str:
     """The RMS table of a comparison beside the exact loop, Lyapunov and the paper (fixed width)."""
     fed = ", output feedback: the LQG on the craft's sensors" if cmp.feedback == "output" else ""
+    fed += ", the force in the strut" if cmp.force_at == "strut" else ""
     lines = [f"Co-simulation {cmp.preset} ({cmp.schedule}{fed}, {cmp.stop_time:g} s, RMS after {cmp.transient:g} s):",
              f"{'indicator':34s} {'passive':>10s} {'LQR' if cmp.feedback == 'state' else 'LQG':>10s} "
              f"{'reduction':>10s} {'exact loop':>11s} "
@@ -289,18 +292,15 @@ def comparison_text(cmp: Comparison) -> str:
     return "\n".join(lines)
 
 
-def pair_names(vessel: str, feedback: str = "state") -> tuple[str, str]:
-    """The passive and the semi-active shipped system of a vessel (`wavecat.vessels.KINDS`); with output feedback
-    the quarter vessel's ``semi_active_output`` (the half and whole vessel's controllers feed back the state)."""
-    options.check(vessel=vessel, feedback=feedback)
-    check_feedback(feedback, vessel)
-    if feedback == "output":
-        return ("passive", "semi_active_output")
-    return ("passive", "semi_active") if vessel == "quarter" else (f"{vessel}_passive", f"{vessel}_semi_active")
+def pair_names(vessel: str, feedback: str = "state", force_at: str = "pontoon") -> tuple[str, str]:
+    """The passive and the semi-active shipped system of a vessel (`wavecat.vessels.KINDS`) whose controller feeds
+    back `feedback` and puts its force at `force_at` (`shipped_systems.system_name`; both quarter-vessel options)."""
+    options.check(vessel=vessel, feedback=feedback, force_at=force_at)
+    return (system_name(vessel, False), system_name(vessel, feedback=feedback, force_at=force_at))
 
 
 def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", feedback: str = "state",
-                systems: Path | None = None, stop_time: float = 300.0,
+                force_at: str = "pontoon", systems: Path | None = None, stop_time: float = 300.0,
                 transient: float = 5.0, seed: int | None = None, set: Sequence[str] = (),  # noqa: A002
                 schedule: str = "zero-delay", out: Path = Path("results")) -> StudyResult:  # fmt: skip
     """``wavecat compare``: passive vs semi-active co-simulated with a preset on one wave; JSON, CSV, Figures 16-17.
@@ -312,6 +312,8 @@ def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", fe
         The vessel of section 2.1: which pair of systems of the folder (`pair_names`).
     feedback : {"state", "output"}
         The controller's: the whole state (the paper's) or the craft's sensors (``semi_active_output``).
+    force_at : {"pontoon", "strut"}
+        Where the controller's force acts: the pontoon's air (the paper's) or the strut (``semi_active_strut``).
     systems : path, optional
         Folder with the pair (default: the shipped ones).
     stop_time, transient : float
@@ -326,7 +328,7 @@ def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", fe
     from .systems import start_values
 
     options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule)
-    loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel, feedback))
+    loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel, feedback, force_at))
     overrides = start_values(loops.controlled, set, loops.roles())
     seeded = {} if seed is None else {"seed": seed}
     cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,

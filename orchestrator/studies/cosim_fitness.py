@@ -93,6 +93,7 @@ class CosimSettings:
     speed_kn: float = 30.0  #: full-scale speed in the sea state [kn]
     heading: float = 180.0  #: heading in the sea state [deg] (180: head seas)
     feedback: str = "state"  #: the controller's: the state (the paper's) or the craft's sensors (LQG; quarter)
+    force_at: str = "pontoon"  #: where the controller's force acts: the pontoon (the paper's) or the strut (quarter)
 
     def __post_init__(self) -> None:
         def bad(name: str, rule: str) -> InvalidValue:
@@ -101,7 +102,8 @@ class CosimSettings:
         options.check(base_step=self.base_step, controller_step=self.controller_step, stop_time=self.stop_time,
                       transient=self.transient, timeout=self.timeout, wave_seed=self.wave_seed,
                       objective=self.objective, sea_state=self.sea_state, speed_kn=self.speed_kn,
-                      heading=self.heading, vessel=self.vessel, feedback=self.feedback)  # fmt: skip
+                      heading=self.heading, vessel=self.vessel, feedback=self.feedback,
+                      force_at=self.force_at)  # fmt: skip
         if self.base_step < MIN_BASE_STEP:
             raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
         if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
@@ -126,7 +128,7 @@ class CosimSettings:
     def loops(self) -> LoopPair:
         """The vessel's passive and semi-active systems, retimed to these steps (read once per process)."""
         return LoopPair.read(self.systems_dir, base_step=self.base_step, controller_step=self.controller_step,
-                             names=pair_names(self.vessel, self.feedback))  # fmt: skip
+                             names=pair_names(self.vessel, self.feedback, self.force_at))  # fmt: skip
 
     def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
         """The overrides by component or role; the passive system's pontoons keep the ideal actuator."""
@@ -271,10 +273,11 @@ class VesselAnalytic:
         return [self.evaluate(row) for row in np.atleast_2d(E)]
 
 
-def analytic_backend(scenario: Scenario, vessel: str = "quarter") -> AnalyticFitness | VesselAnalytic:
+def analytic_backend(scenario: Scenario, vessel: str = "quarter",
+                     force_at: str = "pontoon") -> AnalyticFitness | VesselAnalytic:  # fmt: skip
     """The exact fitness of eq (19) on the vessel of section 2.1: eq (4)'s Lyapunov RMS for the quarter vessel
     (`wavecat.tuning.AnalyticFitness`), `VesselAnalytic` for the half and whole."""
-    return AnalyticFitness(scenario) if vessel == "quarter" else VesselAnalytic(scenario, vessel)
+    return AnalyticFitness(scenario, force_at) if vessel == "quarter" else VesselAnalytic(scenario, vessel)
 
 
 @dataclass(frozen=True)
@@ -286,10 +289,11 @@ class FitnessSpec:
     cosim: CosimSettings | None = None
     passive: Baseline | None = None  #: the cosim passive baseline
     vessel: str = "quarter"  #: the analytic backend's vessel (the cosim backend's is its settings')
+    force_at: str = "pontoon"  #: the analytic backend's force location (`wavecat.plant.FORCE_AT`)
 
     def build(self):
         if self.backend == "analytic":
-            return analytic_backend(self.scenario, self.vessel)
+            return analytic_backend(self.scenario, self.vessel, self.force_at)
         return CosimFitness(self.scenario, self.cosim, self.passive)
 
 

@@ -84,6 +84,11 @@ class LoopPair(NamedTuple):
         return str(self.controlled.components[self.roles().controller].parameters.get("feedback", "state"))
 
     @property
+    def force_at(self) -> str:
+        """Where the controller's force acts: ``pontoon`` or ``strut`` (`Roles.force_at`: what its U_cmd drives)."""
+        return self.roles().force_at
+
+    @property
     def decimation(self) -> int:
         """The controller's step in base steps."""
         return self.controlled.components[self.roles().controller].decimation
@@ -105,7 +110,8 @@ class LoopPair(NamedTuple):
         """
         roles = self.roles(controlled)
         shipped = start_values(scenario, controlled=controlled, seed=seed, sea=sea, kind=roles.kind,
-                               feedback=self.feedback if controlled else "state")  # fmt: skip
+                               feedback=self.feedback if controlled else "state",
+                               force_at=self.force_at if controlled else "pontoon")  # fmt: skip
         values = {}
         for role, vals in shipped.items():  # the shipped systems' names are roles: this pair's components play them
             comp = roles.component(role)
@@ -132,8 +138,11 @@ class LoopPair(NamedTuple):
             if schedule != "zero-delay":
                 return None
             passive = CoupledLoop(scenario, self.base_step, 1, schedule, controlled=False).stationary_rms()
-            return passive, EstimatedLoop(scenario, self.base_step, self.decimation, schedule).stationary_rms()
-        return stationary_pair(scenario, self.base_step, self.decimation, schedule)
+            return passive, EstimatedLoop(scenario, self.base_step, self.decimation, schedule,
+                                          force_at=self.force_at).stationary_rms()  # fmt: skip
+        if self.force_at == "strut" and schedule != "zero-delay":
+            return None  # the strut's loop is modelled under zero-delay (wavecat.sampled)
+        return stationary_pair(scenario, self.base_step, self.decimation, schedule, self.force_at)
 
     def vessel_model(self, scenario: Scenario) -> VesselModel:
         """The pair's vessel: Table 1 of `scenario`, the layout and the named points its vessel component has (bound,

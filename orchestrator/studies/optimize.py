@@ -191,7 +191,7 @@ class _RunFiles:
 
 def _baseline(config: OptimizeConfig) -> Baseline:
     if config.fitness == "analytic":
-        return Baseline(analytic_backend(get_preset(config.preset), config.cosim.vessel).passive)
+        return Baseline(analytic_backend(get_preset(config.preset), config.cosim.vessel, config.cosim.force_at).passive)
     return cosim_baseline(get_preset(config.preset), config.cosim)
 
 
@@ -222,7 +222,7 @@ class OptimizeRun:
         self.space = SearchSpace(config.space, config.bounds)
         cosim = config.fitness == "cosim"
         self.spec = FitnessSpec(config.fitness, get_preset(config.preset), config.cosim if cosim else None,
-                                baseline if cosim else None, config.cosim.vessel)  # fmt: skip
+                                baseline if cosim else None, config.cosim.vessel, config.cosim.force_at)  # fmt: skip
         self.generation = 0 if state is None else state.generation + 1
         self.evs: list[Evaluation] = []  #: the running generation's candidates
         self.best: Evaluation | None = None  #: the best candidate evaluated in this session

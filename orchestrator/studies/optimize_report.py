@@ -107,7 +107,8 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
     if figures and ev.rms is not None:  # no figures of a candidate that failed
         from .compare import compare_systems
 
-        loops = LoopPair.read(cfg.cosim.systems_dir, names=pair_names(cfg.cosim.vessel, cfg.cosim.feedback))
+        loops = LoopPair.read(cfg.cosim.systems_dir, names=pair_names(cfg.cosim.vessel, cfg.cosim.feedback,
+                                                                      cfg.cosim.force_at))  # fmt: skip
         cmp = compare_systems(tuned, loops=loops, name=cfg.preset,
                               stop_time=report_stop_time, transient=min(5.0, 0.1 * report_stop_time),
                               seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
@@ -133,7 +134,8 @@ def _lqg_rms(tuned: Scenario, cfg: OptimizeConfig) -> RmsResult:
     if cfg.cosim.schedule != "zero-delay":
         return RmsResult(math.nan, math.nan, math.nan, math.nan)
     try:
-        return EstimatedLoop(tuned, cfg.cosim.base_step, cfg.cosim.decimation).stationary_rms()
+        return EstimatedLoop(tuned, cfg.cosim.base_step, cfg.cosim.decimation,
+                             force_at=cfg.cosim.force_at).stationary_rms()  # fmt: skip
     except ValueError as exc:
         if "not stable" not in str(exc):
             raise
@@ -149,11 +151,15 @@ def _predictions(cfg: OptimizeConfig, sc: Scenario, tuned: Scenario) -> tuple:
     modelled (nan), and K is one row per end over the design model's states.
     """
     if cfg.cosim.vessel == "quarter":
-        exact = analyze(tuned)
-        disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule)
+        f = cfg.cosim.force_at
+        exact = analyze(tuned, f)
+        if f == "strut" and cfg.cosim.schedule != "zero-delay":  # the strut's loop is modelled under zero-delay
+            disc_p = disc_c = RmsResult(math.nan, math.nan, math.nan, math.nan)
+        else:
+            disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule, f)
         if cfg.cosim.feedback == "output":  # the LQG loop the run co-simulated (zero-delay: wavecat.lqg_loop)
             disc_c = _lqg_rms(tuned, cfg)
-        return (exact, analyze(sc), analyze(PRESETS["paper-as-printed"]),
+        return (exact, analyze(sc, f), analyze(PRESETS["paper-as-printed"], f),
                 fitness(disc_p, disc_c, tuned.weights.e).value, exact.lqr.K.ravel().tolist())  # fmt: skip
 
     def at(scenario: Scenario) -> _Exact:
@@ -185,6 +191,7 @@ def report_markdown(report: dict[str, Any]) -> str:
     which = "" if vessel == "quarter" else f", {vessel} vessel"
     lqg = report["config"]["cosim"].get("feedback", "state") == "output"
     which += ", the LQG on the craft's sensors (output feedback)" if lqg else ""
+    which += ", the force in the strut" if report["config"]["cosim"].get("force_at", "pontoon") == "strut" else ""
     lines = [
         f"# LQR weights tuned by {report['method'].upper()} ({report['fitness_backend']} fitness, "
         f"preset {report['preset']}{which}, {report['space']} space, seed {report['seed']}{sea})",
@@ -258,7 +265,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
                        space: str = "linear", bounds: Sequence[float] = E_BOUNDS, ga_seed: int = 0,
                        objective: str = "eq19", sea_state: int | None = None, speed_kn: float = 30.0,
                        heading: float = 180.0, vessel: str = "quarter", feedback: str = "state",
-                       systems: Path | None = None,
+                       force_at: str = "pontoon", systems: Path | None = None,
                        set: Sequence[str] = (),  # noqa: A002
                        out: Path = Path("results/optimize"), force: bool = False, resume: Path | None = None,
                        workers: int = 1, scheduler: str | None = None, stop_after: int | None = None,
@@ -294,8 +301,8 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
         host, sep, port = scheduler.removeprefix("tcp://").rpartition(":")
         if not (scheduler.startswith("tcp://") and sep and host and port.isdigit() and 0 < int(port) < 65536):
             raise InvalidValue("scheduler", scheduler, "tcp://HOST:PORT")
-    options.check(vessel=vessel, feedback=feedback)
-    pair = pair_names(vessel, feedback)
+    options.check(vessel=vessel, feedback=feedback, force_at=force_at)
+    pair = pair_names(vessel, feedback, force_at)
     if feedback == "output" and fitness != "cosim":
         raise InvalidValue("fitness", fitness, "cosim with --feedback output (the analytic fitness is the "
                            "full-state LQR's)")  # fmt: skip
@@ -305,7 +312,8 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
         loops = LoopPair.read(folder, names=pair)
         typed = start_values(loops.controlled, set, loops.roles())
         overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
-    cosim = CosimSettings(systems_dir=str(folder), vessel=vessel, feedback=feedback, overrides=overrides,
+    cosim = CosimSettings(systems_dir=str(folder), vessel=vessel, feedback=feedback, force_at=force_at,
+                          overrides=overrides,
                           objective=objective,
                           sea_state=sea_state, speed_kn=speed_kn, heading=heading,
                           **{k: v for k, v in settings.items() if k in cosim_fields})  # fmt: skip

@@ -26,6 +26,7 @@ from wavecat.analysis import OBJECTIVES
 from wavecat.exceptions import InvalidValue
 from wavecat.indicators import CRITERIA
 from wavecat.params import G, Interval, field_info
+from wavecat.plant import FORCE_AT
 from wavecat.presets import PRESETS
 from wavecat.spectra import SEA_STATES, sea_state
 from wavecat.tuning import SPACES
@@ -159,13 +160,11 @@ OPTIONS: dict[str, Option] = {
             valid=Interval(0.0, 10.0, hi_closed=True),
             unit="W",
         ),
-        Option(
-            "feedback",
-            "what the controller feeds back: state (the paper's: the whole state, the wave included) or output (the "
-            "craft's accelerometer, strut travel and pontoon pressure through a Kalman filter: docs/control.md)",
-            "text",
-            ("state", "output"),
-        ),
+        Option("feedback", "what the controller feeds back: state (the paper's: the whole state, the wave included) or "
+               "output (the craft's accelerometer, strut travel and pontoon pressure through a Kalman filter: "
+               "docs/control.md)", "text", ("state", "output")),  # fmt: skip
+        Option("force_at", "where the controller's force acts: pontoon (the paper's, in the pontoon's air) or strut "
+               "(an actuator in the suspension strut; quarter vessel)", "text", FORCE_AT),  # fmt: skip
         Option("systems", "folder with the systems (default: the shipped ones)", "path", metavar="DIR"),
         Option(
             "system",

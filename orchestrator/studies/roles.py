@@ -5,7 +5,8 @@ ends, which component controls them, and which columns of a record hold the pape
 end. `roles_of` reads that from the system itself: the vessel is the component whose FMU is one of the
 vessel FMUs (`PLANTS`: the quarter, half or whole vessel of section 2.1), the pontoon of an end is the
 component that drives the vessel's ``F`` (``F_<end>``), the wave of an end is the one that drives that
-pontoon's ``w``, the controller is the one that drives the pontoons' ``U_cmd``, and a comfort meter is a
+pontoon's ``w``, the controller is the one that drives the pontoons' ``U_cmd`` (or, with its force in the
+strut, the vessel's ``U_strut``), and a comfort meter is a
 component whose ``acc`` the vessel drives. A user's own system, with any component names, has its roles
 as long as it is wired as the shipped ones are (docs/architecture.md, "Adding a system").
 
@@ -53,6 +54,7 @@ class Roles(NamedTuple):
     columns: dict[str, dict[str, str]]  #: end -> {"acc", "travel", "zu", "w"[, "stop"][, "U"]} -> record column
     comfort_input: str | None = None  #: the record column the comfort meter measures (its ``acc``)
     sensors: str | None = None  #: output feedback: the component whose readings the controller takes (its ``acc``)
+    force_at: str = "pontoon"  #: where the controller's force acts: the pontoons' U_cmd, or the vessel's U_strut
 
     def component(self, role: str) -> str | None:
         """The component of a shipped system's role name (``vessel``, ``controller``, ``comfort``, ``wave``,
@@ -143,7 +145,7 @@ def roles_of(system: System) -> Roles:
     def suffix(name: str, end: str) -> str:
         return name if kind == "quarter" else f"{name}_{end}"
 
-    pontoons, waves, columns, controllers = {}, {}, {}, set()
+    pontoons, waves, columns, controllers, force_at = {}, {}, {}, set(), "pontoon"
     for end in ends:
         found = driver.get((vessel, suffix("F", end)))
         if found is None:
@@ -159,18 +161,24 @@ def roles_of(system: System) -> Roles:
         if suffix("stop_force", end) in outputs:  # a vessel FMU with a stroke (wavecat.stops)
             cols["stop"] = f"{vessel}.{suffix('stop_force', end)}"
         control = driver.get((pontoon, "U_cmd"))
+        strut = driver.get((vessel, suffix("U_strut", end)))
+        if strut is not None:  # an actuator in the strut (wavecat.plant.FORCE_AT)
+            if control is not None:
+                raise SystemDescriptionError(system.file, "Connections", f"both {pontoon}.U_cmd and "
+                                             f"{vessel}.{suffix('U_strut', end)} are driven: one force, one place")
+            control, force_at = strut, "strut"
         if control is not None:
             controllers.add(control[0])
             cols["U"] = f"{control[0]}.{control[1]}"
         columns[end] = cols
     if len(controllers) > 1:
-        raise SystemDescriptionError(system.file, "Connections", f"the pontoons' U_cmd come from {sorted(controllers)}")
+        raise SystemDescriptionError(system.file, "Connections", f"the control forces come from {sorted(controllers)}")
     meter = next((c for c in system.connections if c.start == vessel and c.input == "acc"), None)
     comfort, measured = (None, None) if meter is None else (meter.end, f"{vessel}.{meter.output}")
     controller = next(iter(controllers), None)
     sensed = driver.get((controller, "acc")) if controller is not None else None
     sensors = sensed[0] if sensed is not None and sensed[0] != vessel else None
-    return Roles(kind, ends, vessel, pontoons, waves, controller, comfort, columns, measured, sensors)
+    return Roles(kind, ends, vessel, pontoons, waves, controller, comfort, columns, measured, sensors, force_at)
 
 
 def end_signals(data: np.ndarray, roles: Roles) -> dict[str, dict[str, np.ndarray]]:

@@ -43,7 +43,7 @@ from .operability import CRITERION, held_speeds, operability_markdown, plot_oper
 from .result import StudyResult
 from .roles import Roles, loop_contact, loop_rms
 from .seastate_tables import MOTIONS, scale_words, sea_states_markdown, seastate_markdown, stroke_words, valid_cell
-from .shipped_systems import check_feedback
+from .shipped_systems import system_name
 
 __all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
            "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate", "scale_words",
@@ -56,14 +56,12 @@ SYSTEMS = ("passive_comfort", "semi_active_comfort")
 """The pair of shipped systems the study runs for the quarter vessel (`comfort_pair`)."""
 
 
-def comfort_pair(vessel: str = "quarter", feedback: str = "state") -> tuple[str, str]:
+def comfort_pair(vessel: str = "quarter", feedback: str = "state", force_at: str = "pontoon") -> tuple[str, str]:
     """The shipped comfort systems of a vessel (`wavecat.vessels.KINDS`; the half and whole vessel's meter on the
-    crew seat); with output feedback the quarter vessel's ``semi_active_output_comfort``."""
-    options.check(vessel=vessel, feedback=feedback)
-    check_feedback(feedback, vessel)
-    if feedback == "output":
-        return (SYSTEMS[0], "semi_active_output_comfort")
-    return SYSTEMS if vessel == "quarter" else (f"{vessel}_passive_comfort", f"{vessel}_semi_active_comfort")
+    crew seat) whose controller feeds back `feedback` and puts its force at `force_at` (`system_name`)."""
+    options.check(vessel=vessel, feedback=feedback, force_at=force_at)
+    return (system_name(vessel, False, comfort=True),
+            system_name(vessel, feedback=feedback, force_at=force_at, comfort=True))  # fmt: skip
 
 
 CRAFT_BASE_STEP = 0.002

@@ -9,6 +9,9 @@
 - ``semi_active_output.ssd``: semi-active with output feedback: the controller reads the cabin's accelerometer,
   the strut's travel and the pontoon's pressure (as its deflection) and estimates the state with a Kalman filter
   (LQG); nothing connects the wave to it.
+- ``semi_active_strut.ssd``, ``semi_active_strut_output.ssd``: the controller's force in the suspension strut
+  (the vessel's ``U_strut``) instead of the pontoon's air, the LQR (and the filter) designed for it
+  (`wavecat.plant.FORCE_AT`); with state and with output feedback.
 - ``passive_comfort.ssd``, ``semi_active_comfort.ssd``: passive and semi-active with a ComfortMeter
   on the cabin acceleration, in sea state 4 met head on at 30 kn (a spectral sea at full scale,
   Froude-scaled to the model; `wavecat seastate` sets other seas).
@@ -27,6 +30,8 @@ from typing import Any, NamedTuple
 from wavecat.craft import get_craft
 from wavecat.estimator import design_wave
 from wavecat.params import InvalidValue, Scenario
+from wavecat.plant import FORCE_AT
+from wavecat.plant import check_force_at as plant_force_at
 from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
 from wavecat.vessels import KINDS, LAYOUT_FIELDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
@@ -36,8 +41,8 @@ from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
 from ..build.registry import by_component
 from ..cosim import write_ssd
 
-__all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "components", "start_values", "connections",
-           "vessel_model", "write_systems"]  # fmt: skip
+__all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "FORCE_AT", "components", "start_values",
+           "connections", "system_name", "vessel_model", "write_systems"]  # fmt: skip
 
 FMU_PREFIX = str(SHIPPED_PREFIX)
 BASE_STEP = 0.001
@@ -61,6 +66,29 @@ def _wave_parameters(scenario: Scenario, sea: WaveModel | None) -> dict[str, Any
     return {k: v for k, v in params.items() if k not in END_FIELDS}
 
 
+def check_force_at(force_at: str, kind: str) -> None:
+    """`force_at` is one of `FORCE_AT` and, for the half and whole vessel (whose pontoons take the force),
+    ``pontoon``; `InvalidValue` naming it otherwise."""
+    plant_force_at(force_at)
+    if force_at != "pontoon" and kind != "quarter":
+        raise InvalidValue("force_at", force_at, f"pontoon for the {kind} vessel (the force in the strut: the "
+                           "quarter vessel's)")  # fmt: skip
+
+
+def system_name(kind: str = "quarter", controlled: bool = True, *, feedback: str = "state",
+                force_at: str = "pontoon", comfort: bool = False) -> str:  # fmt: skip
+    """The shipped system of a vessel (`wavecat.vessels.KINDS`), controlled or passive, its controller's feedback
+    and force, with a ComfortMeter or not: ``[half_|whole_]passive|semi_active[_strut][_output][_comfort]``."""
+    check_feedback(feedback, kind)
+    check_force_at(force_at, kind)
+    name = "" if kind == "quarter" else f"{kind}_"
+    if not controlled:
+        name += "passive"
+    else:
+        name += "semi_active" + ("_strut" if force_at == "strut" else "") + ("_output" if feedback == "output" else "")
+    return name + ("_comfort" if comfort else "")
+
+
 def check_feedback(feedback: str, kind: str) -> None:
     """`feedback` is one of `FEEDBACK` and, for the half and whole vessel (whose controllers feed back the state),
     ``state``; `InvalidValue` naming it otherwise."""
@@ -79,6 +107,7 @@ def components(
     comfort: bool = False,
     kind: str = "quarter",
     feedback: str = "state",
+    force_at: str = "pontoon",
 ) -> list[tuple[str, str, float, dict]]:
     """(name, source, step, parameters) of the system; no controller when controller_step is None.
 
@@ -88,9 +117,11 @@ def components(
     half length, weight, water) in. `kind`: the vessel of section 2.1 (`wavecat.vessels.KINDS`); the half
     and whole vessel have one wave and one pontoon per end (`_end_components`). `feedback`: the controller's,
     ``state`` (the paper's full state) or ``output`` (the craft's sensors through a Kalman filter designed for
-    the controller's step; quarter vessel only).
+    the controller's step; quarter vessel only). `force_at`: where the controller's force acts (`FORCE_AT`: in the
+    pontoon's air, or in the strut; quarter vessel only).
     """
     check_feedback(feedback, kind)
+    check_force_at(force_at, kind)
     v, w, e = scenario.vessel, scenario.wave, scenario.weights
     pontoon = {"kp": v.kp}
     craft = get_craft(scenario.name)
@@ -114,6 +145,8 @@ def components(
     if controller_step is not None:
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
                   "kp": v.kp, "f0": w.f0}  # fmt: skip
+        if force_at != "pontoon":
+            design["force_at"] = force_at
         if feedback == "output":  # the Kalman filter's period and the wave's intensity (its process noise)
             filt = w if sea is None else design_wave(w, sea.variance())
             design.update(feedback="output", sample_period=controller_step, G0=filt.G0, v=filt.v)
@@ -211,6 +244,7 @@ def start_values(
     sea: WaveModel | None = None,
     kind: str = "quarter",
     feedback: str = "state",
+    force_at: str = "pontoon",
 ) -> dict[str, dict[str, Any]]:
     """{component: {variable: value}} of `scenario` for the shipped systems, the wave FMU seeded with `seed`.
 
@@ -220,7 +254,8 @@ def start_values(
     components its system does not have).
     """
     comps = components(scenario, CONTROLLER_STEP if controlled else None, sea=sea, comfort=True, kind=kind,
-                       feedback=feedback if controlled else "state")  # fmt: skip
+                       feedback=feedback if controlled else "state",
+                       force_at=force_at if controlled else "pontoon")  # fmt: skip
     values = {c: dict(p) for c, _, _, p in comps}
     for name in (c for c in values if c == "wave" or c.startswith("wave_")):
         values[name]["seed"] = int(seed)
@@ -229,11 +264,12 @@ def start_values(
 
 
 def connections(
-    controlled: bool, comfort: bool = False, kind: str = "quarter", feedback: str = "state"
+    controlled: bool, comfort: bool = False, kind: str = "quarter", feedback: str = "state", force_at: str = "pontoon"
 ) -> list[tuple[str, str, str, str]]:
     """(start, output, end, input) of the system. With output feedback the controller reads the cabin's
     accelerometer, the strut's travel and the pontoon's deflection (its pressure) from the sensors, which read the
-    vessel and the pontoon's compression zu - w; nothing connects the wave to the controller."""
+    vessel and the pontoon's compression zu - w; nothing connects the wave to the controller. With the force in
+    the strut the controller's U_cmd drives the vessel's U_strut, not the pontoon's U_cmd."""
     if kind != "quarter":
         return _end_connections(VesselModel(kind), controlled, comfort)
     cons = [
@@ -252,10 +288,11 @@ def connections(
         cons += [("vessel", "zs_ddot", "sensors", "acc_true"), ("vessel", "travel", "sensors", "travel_true"),
                  ("vessel", "zu", "sensors", "zu"), ("wave", "w", "sensors", "w")]  # fmt: skip
         cons += [("sensors", s, "controller", s) for s in ("acc", "travel", "deflection")]
-        cons.append(("controller", "U_cmd", "pontoon", "U_cmd"))
     elif controlled:
         cons += [("vessel", s, "controller", s) for s in ("zs_dot", "zu_dot", "zs", "zu")]
-        cons += [("wave", "w", "controller", "w"), ("controller", "U_cmd", "pontoon", "U_cmd")]
+        cons.append(("wave", "w", "controller", "w"))
+    if controlled:
+        cons.append(("controller", "U_cmd", *(("vessel", "U_strut") if force_at == "strut" else ("pontoon", "U_cmd"))))
     if comfort:
         cons.append(("vessel", "zs_ddot", "comfort", "acc"))
     return cons
@@ -269,6 +306,7 @@ class Spec(NamedTuple):
     sea: str = "eq3"  #: the wave model: eq3 (the scenario's) or a sea state code "ss4"
     kind: str = "quarter"  #: the vessel of section 2.1 (`wavecat.vessels.KINDS`)
     feedback: str = "state"  #: the controller's: the state, or the craft's sensors (`FEEDBACK`)
+    force_at: str = "pontoon"  #: where the controller's force acts (`wavecat.plant.FORCE_AT`)
 
     @property
     def controlled(self) -> bool:
@@ -280,9 +318,14 @@ SPECS = {
     "semi_active": Spec(CONTROLLER_STEP),
     "semi_active_single_rate": Spec(BASE_STEP),
     "semi_active_output": Spec(CONTROLLER_STEP, feedback="output"),
+    "semi_active_strut": Spec(CONTROLLER_STEP, force_at="strut"),
+    "semi_active_strut_output": Spec(CONTROLLER_STEP, feedback="output", force_at="strut"),
     "passive_comfort": Spec(None, comfort=True, sea="ss4"),
     "semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4"),
     "semi_active_output_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", feedback="output"),
+    "semi_active_strut_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", force_at="strut"),
+    "semi_active_strut_output_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", feedback="output",
+                                             force_at="strut"),  # fmt: skip
     "half_passive": Spec(None, kind="half"),
     "half_semi_active": Spec(CONTROLLER_STEP, kind="half"),
     "whole_passive": Spec(None, kind="whole"),
@@ -318,8 +361,9 @@ def write_systems(
                 comfort=spec.comfort,
                 kind=spec.kind,
                 feedback=spec.feedback,
+                force_at=spec.force_at,
             ),  # fmt: skip
-            connections(spec.controlled, spec.comfort, spec.kind, spec.feedback),
+            connections(spec.controlled, spec.comfort, spec.kind, spec.feedback, spec.force_at),
             BASE_STEP,
             STOP_TIME,
         )  # fmt: skip

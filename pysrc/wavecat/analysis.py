@@ -164,9 +164,10 @@ def stationary_covariance(plant: PlantModel, K: np.ndarray | None = None) -> np.
 
 
 def stationary_rms(plant: PlantModel, K: np.ndarray | None = None) -> RmsResult:
-    """Exact stationary RMS of y = [zs'', zs - zu, zu - w] and of U = -K x."""
+    """Exact stationary RMS of y = [zs'', zs - zu, zu - w] = (C - D K) x and of U = -K x."""
     S = stationary_covariance(plant, K)
-    y = np.sqrt(np.diag(plant.C @ S @ plant.C.T))
+    C = plant.C if K is None else plant.C - plant.D @ np.asarray(K, dtype=float).reshape(1, -1)  # y = (C - D K) x
+    y = np.sqrt(np.diag(C @ S @ C.T))
     if K is None:
         u = 0.0
     else:
@@ -193,8 +194,8 @@ def record_rms(plant: PlantModel, omega, amplitude, K: np.ndarray | None = None)
     bcl = plant.A[:4, 4] - b_u * k[4]
     x = np.linalg.solve(1j * w_e[:, None, None] * np.eye(4) - acl, np.broadcast_to(bcl, (w_e.size, 4))[..., None])
     x = x[..., 0]  # (n, 4): the vessel's states per unit elevation
-    y = x @ plant.C[:, :4].T + plant.C[:, 4]  # (n, 3)
     u = -(x @ k[:4]) - k[4]
+    y = x @ plant.C[:, :4].T + plant.C[:, 4] + u[:, None] * plant.D[:, 0]  # (n, 3): y = C x + D U
     ms = (a[:, None] ** 2 / 2.0 * np.abs(np.column_stack([y, u])) ** 2).sum(axis=0)
     r = np.sqrt(ms)
     return RmsResult(float(r[0]), float(r[1]), float(r[2]), float(r[3]))
@@ -276,13 +277,15 @@ def fitness_band(value: float) -> str:
     return "infeasible" if value < INFEASIBLE_MAX else "failed"
 
 
-def analyze(scenario: Scenario | None = None) -> Analysis:
+def analyze(scenario: Scenario | None = None, force_at: str = "pontoon") -> Analysis:
     """Passive vs LQR-controlled stationary performance for a scenario (section 5).
 
     Parameters
     ----------
     scenario : Scenario, optional
         Default: the `paper-as-printed` preset values (`Scenario()`).
+    force_at : {"pontoon", "strut"}
+        Where the control force acts (`wavecat.plant.FORCE_AT`; the paper's: the pontoon).
 
     Returns
     -------
@@ -291,7 +294,7 @@ def analyze(scenario: Scenario | None = None) -> Analysis:
         and the fitness of eq (19).
     """
     sc = scenario if scenario is not None else Scenario()
-    plant = state_space(sc.vessel, sc.wave)
+    plant = state_space(sc.vessel, sc.wave, force_at)
     design = lqr_design(plant, sc.weights)
     passive = stationary_rms(plant)
     controlled = stationary_rms(plant, design.K)

@@ -9,7 +9,9 @@ the white noise by Van Loan's method::
     xa[k+1] = Phi xa[k] + Gam U[k] + wd[k],   E[wd wd^T] = Qd = int_0^T e^(A s) G G^T e^(A^T s) ds
     y[k]    = Ca xa[k] + v[k],                 E[v v^T]  = Rd = diag(std²)
 
-(no sensor of the craft reads U directly: the accelerometer is on the cabin and U acts on the pontoon).
+(with the force on the pontoon no sensor of the craft reads U; with the force in the strut the
+accelerometer reads the force that acted up to the sample, `Measurement.D`, the U of the period before:
+the controller knows it and takes it out of y before the update).
 
 The steady-state gain L = P Ca^T (Ca P Ca^T + Rd)^-1, with P the prior covariance, the stabilising solution
 of the discrete algebraic Riccati equation (`scipy.linalg.solve_discrete_are`; ``method="iterate"``
@@ -162,12 +164,15 @@ class LqgController:
     limit : float
         The actuator's force limit [N]: U = clip(-K x_est, -limit, limit) (default: none). The estimate is
         propagated under the force applied, so a saturated actuator does not mislead the filter.
+    D : array_like, shape (p,), optional
+        What each sensor reads per newton of the force applied over the period before (`Measurement.D`;
+        default none): taken out of y before the update.
 
     `output(y)` gives U at a sample without changing anything (an FMU's output may be read many times);
     `update(y)` then takes the sample in and propagates the estimate to the next one.
     """
 
-    def __init__(self, K, kalman: KalmanResult, latency: int = 0, limit: float = math.inf):
+    def __init__(self, K, kalman: KalmanResult, latency: int = 0, limit: float = math.inf, D=None):
         if latency not in (0, 1):
             raise InvalidValue("latency", latency, "0 or 1 (samples)")
         if not limit > 0.0:
@@ -180,10 +185,13 @@ class LqgController:
         self.kalman, self.latency = kalman, int(latency)
         self.xp = np.zeros(n)  #: prior estimate at the next sample
         self.estimate = self.xp  #: after `update`: the estimate its U came from
+        self.applied = 0.0  #: the force applied over the period before the next sample [N]
+        self.D = np.zeros(kalman.Ca.shape[0]) if D is None else np.ravel(np.asarray(D, dtype=float))
 
     def filtered(self, y) -> np.ndarray:
         """The estimate of this sample's state given its measurement y (nothing changes)."""
-        return self.xp + self.kalman.L @ (np.asarray(y, dtype=float) - self.kalman.Ca @ self.xp)
+        y = np.asarray(y, dtype=float) - self.D * self.applied
+        return self.xp + self.kalman.L @ (y - self.kalman.Ca @ self.xp)
 
     def output(self, y) -> float:
         """U [N] at this sample for the measurement y (plain float; a diverging loop gives inf or nan)."""
@@ -196,11 +204,14 @@ class LqgController:
         xf = self.filtered(y)
         self.estimate = self.xp if self.latency == 1 else xf  #: the estimate this sample's U came from
         u = saturate(-float(self.K @ self.estimate), self.limit)
-        self.xp = self.kalman.Phi @ xf + self.kalman.Gam * (u if applied is None else float(applied))
+        self.applied = u if applied is None else float(applied)
+        self.xp = self.kalman.Phi @ xf + self.kalman.Gam * self.applied
         return u
 
     def get_state(self) -> list[float]:
-        return [float(v) for v in self.xp]
+        """The prior estimate and the force applied since the last sample (what the next sample needs)."""
+        return [*(float(v) for v in self.xp), float(self.applied)]
 
     def set_state(self, state) -> None:
-        self.xp = np.asarray(state, dtype=float).copy()
+        state = np.asarray(state, dtype=float)
+        self.xp, self.applied = state[:-1].copy(), float(state[-1])

@@ -51,6 +51,8 @@ class EstimatedLoop:
     schedule : {"zero-delay", "jacobi"}
     sensors : SensorParams or Measurement, optional
         What the controller measures (default: the craft's sensors, `SensorParams()`).
+    force_at : {"pontoon", "strut"}
+        Where the force acts (`wavecat.plant.FORCE_AT`): LQR, filter and the accelerometer's reading follow it.
     """
 
     def __init__(
@@ -60,14 +62,16 @@ class EstimatedLoop:
         controller_decimation: int = 1,
         schedule: str = "zero-delay",
         sensors: SensorParams | Measurement | None = None,
+        force_at: str = "pontoon",
     ):
-        self.base = CoupledLoop(scenario, h, controller_decimation, schedule, controlled=True)
+        self.base = CoupledLoop(scenario, h, controller_decimation, schedule, controlled=True, force_at=force_at)
         self.h, self.d, self.schedule = self.base.h, self.base.d, schedule
         period = self.d * self.h
         sensors = SensorParams() if sensors is None else sensors
-        self.meas = sensors if isinstance(sensors, Measurement) else measurement(scenario.vessel, sensors, period)
-        self.kalman = kalman_design(state_space(scenario.vessel, scenario.wave), self.meas, period)
-        self.controller = LqgController(self.base.K, self.kalman, self.meas.latency)
+        self.meas = (sensors if isinstance(sensors, Measurement)
+                     else measurement(scenario.vessel, sensors, period, force_at))  # fmt: skip
+        self.kalman = kalman_design(state_space(scenario.vessel, scenario.wave, force_at), self.meas, period)
+        self.controller = LqgController(self.base.K, self.kalman, self.meas.latency, D=self.meas.D)
         self.ne = self.kalman.Phi.shape[0]
         self.n = _S + self.ne
         p = self.meas.C.shape[0]
@@ -81,31 +85,37 @@ class EstimatedLoop:
         self.wave_noise = np.zeros(self.n)
         self.wave_noise[W] = self.base.sigma
 
-    def _sample(self, z: np.ndarray, v: np.ndarray, bias: float) -> tuple[float, np.ndarray]:
-        """The controller at a sample: (U, next prior estimate) from the loop state z and the noise v."""
-        y = self.meas.C @ z[:5] + bias * self.meas.bias + v
+    def _sample(self, z: np.ndarray, v: np.ndarray, bias: float, held: float) -> tuple[float, np.ndarray]:
+        """The controller at a sample: (U, next prior estimate) from the loop state z and the noise v; `held` the
+        force that acted up to the sample (the accelerometer reads it with the force in the strut)."""
+        y = self.meas.C @ z[:5] + self.meas.D * held + bias * self.meas.bias + v
         ctrl = self.controller
-        ctrl.set_state(z[_S:])
+        ctrl.set_state([*z[_S:], held])
         u = ctrl.update(y)
         return u, ctrl.xp.copy()
 
-    def _step(self, z: np.ndarray, w_next: float, v: np.ndarray, bias: float, phase: int) -> np.ndarray:
-        """One base step (linear in z, w_next, v and bias)."""
+    def _step(self, z: np.ndarray, w_next: float, v: np.ndarray, bias: float, phase: int,
+              held: float | None = None) -> np.ndarray:  # fmt: skip
+        """One base step (linear in z, w_next, v and bias); `held`: the force that acted up to now (default the
+        loop's held U; 0 at t_0)."""
         b = self.base
         out = np.zeros(self.n)
         xm, w = z[:4], z[W]
         out[_S:] = z[_S:]
         u_new = z[UC]
         if phase == 0:
-            u_new, out[_S:] = self._sample(z, v, bias)
+            u_new, out[_S:] = self._sample(z, v, bias, z[UC] if held is None else held)
+        on_pontoon = 0.0 if b.Gam_strut is not None else 1.0
         if self.schedule == "zero-delay":
-            f = -b.kp * (xm[3] - w) + u_new
+            f = -b.kp * (xm[3] - w) + on_pontoon * u_new
             out[FP], out[UC] = f, u_new
         else:  # jacobi: the vessel gets the pontoon's previous F, the pontoon the controller's previous U
             f = z[FP]
             out[FP] = -b.kp * (xm[3] - w) + z[UC]
             out[UC] = u_new
         out[:4] = b.Phi @ xm + b.Gam * (f + b.k * xm[3])
+        if b.Gam_strut is not None:  # the force in the strut (zero-delay)
+            out[:4] += b.Gam_strut * u_new
         out[W] = w_next
         return out
 
@@ -115,10 +125,10 @@ class EstimatedLoop:
         z = np.zeros(self.n)
         z[:4] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
         z[W] = w0
-        y = self.meas.C @ z[:5] + self.meas.bias + np.asarray(v0, dtype=float)
-        self.controller.set_state(z[_S:])
+        y = self.meas.C @ z[:5] + self.meas.bias + np.asarray(v0, dtype=float)  # no force has acted yet
+        self.controller.set_state([*z[_S:], 0.0])
         z[UC] = self.controller.output(y)
-        z[FP] = -self.base.kp * (z[ZU] - w0) + z[UC]
+        z[FP] = -self.base.kp * (z[ZU] - w0) + (z[UC] if self.base.Gam_strut is None else 0.0)
         return z
 
     def run(self, w: np.ndarray, v: np.ndarray, x0=None) -> dict[str, np.ndarray]:
@@ -129,8 +139,9 @@ class EstimatedLoop:
         for k in range(n):
             ph = k % self.d
             vk = v[k // self.d] if ph == 0 else np.zeros(len(self.meas.std))
-            Z[k + 1] = self._step(Z[k], float(w[k + 1]), vk, 1.0, ph)
+            Z[k + 1] = self._step(Z[k], float(w[k + 1]), vk, 1.0, ph, 0.0 if k == 0 else None)
         out = self.base.outputs(Z[:, :_S])
+        out["acc"][0] -= self.base.acc_u * Z[0, UC]  # at t_0 no force has acted in the strut yet
         out["estimate"] = Z[:, _S:]
         out["time"] = np.arange(n + 1) * self.h
         return out

@@ -4,10 +4,15 @@ Eq (14), the output-weighted cost, and its state form eq (15)::
 
     J = int_0^inf [ e1 (zs - zu)^2 + e2 (zu - w)^2 + e3 zs''^2 ] dt          (14)
       = int_0^inf [ x^T Q x + U^T R U + 2 x^T N U ] dt                       (15)
-    Q = C^T E C,   E = diag(e3, e1, e2),   N = C^T E D  (= 0, since D = 0)
+    Q = C^T E C,   E = diag(e3, e1, e2),   N = C^T E D
 
-Eqs (16)-(18): U = -K x with K = R^-1 B^T P and P the stabilising solution of the algebraic
-Riccati equation P A + A^T P - P B R^-1 B^T P + Q = 0. The Riccati equation is solved by
+With the force on the pontoon (the paper's) D = 0 and N = 0. With the force in the strut the cabin's
+acceleration reads U (D = [1/ms, 0, 0]^T): the weight on zs'' then weighs U too, R + D^T E D in all,
+and N = C^T E D couples them.
+
+Eqs (16)-(18): U = -K x with K = R^-1 (B^T P + N^T) and P the stabilising solution of the algebraic
+Riccati equation P A + A^T P - (P B + N) R^-1 (B^T P + N^T) + Q = 0 (with N = 0, eq 18 as printed).
+The weight on U is R + D^T E D (the R of eq 15 plus the acceleration's share). The Riccati equation is solved by
 `control.lqr` (python-control). The wave state w is not controllable but is stable
 (eigenvalue -2 pi f0), so (A, B) is stabilisable and the solution exists; K contains a gain on w
 (the controller measures the wave elevation, as the paper's full-state feedback U = -K x implies).
@@ -46,14 +51,15 @@ def lqr_weights(plant: PlantModel, weights: LqrWeights) -> tuple[np.ndarray, np.
     Q : (5, 5) ndarray
         C^T E C with E = diag(e3, e1, e2).
     R : (1, 1) ndarray
+        The weight on U: eq (15)'s R plus D^T E D (zero with the force on the pontoon).
     N : (5, 1) ndarray
-        C^T E D; exactly zero because D = 0.
+        C^T E D; exactly zero with the force on the pontoon (D = 0).
     """
     E = np.diag([weights.e3, weights.e1, weights.e2])
     Q = plant.C.T @ E @ plant.C
     Q = 0.5 * (Q + Q.T)
     N = plant.C.T @ E @ plant.D
-    return Q, np.array([[weights.R]]), N
+    return Q, np.array([[weights.R]]) + plant.D.T @ E @ plant.D, N
 
 
 def lqr_design(plant: PlantModel, weights: LqrWeights) -> LqrResult:
@@ -88,11 +94,14 @@ def lqr_gain(plant: PlantModel, weights: LqrWeights) -> np.ndarray:
     """K of eqs (17)-(18) alone, from `scipy.linalg.solve_continuous_are` (the GA's fast path).
 
     The same gain as `lqr_design` (a test checks it) at about 70 % of its cost: no closed-loop
-    poles, no python-control system objects. N = 0 (eq 15), so K = R^-1 B^T P.
+    poles, no python-control system objects. K = R^-1 (B^T P + N^T), N = 0 with the force on the pontoon.
     """
-    Q, R, _ = lqr_weights(plant, weights)
-    P = scipy.linalg.solve_continuous_are(plant.A, plant.B, Q, R)
-    return np.linalg.solve(R, plant.B.T @ P).reshape(1, -1)
+    Q, R, N = lqr_weights(plant, weights)
+    if not N.any():
+        P = scipy.linalg.solve_continuous_are(plant.A, plant.B, Q, R)
+        return np.linalg.solve(R, plant.B.T @ P).reshape(1, -1)
+    P = scipy.linalg.solve_continuous_are(plant.A, plant.B, Q, R, s=N)
+    return np.linalg.solve(R, plant.B.T @ P + N.T).reshape(1, -1)
 
 
 def control_force(K, x) -> float:

@@ -6,6 +6,12 @@ on the pontoon stiffness kp against the wave elevation w; control force U on the
     ms zs'' = -ks (zs - zu) - bs (zs' - zu')
     mu zu'' =  ks (zs - zu) + bs (zs' - zu') - kp (zu - w) + U
 
+Where the force acts (`FORCE_AT`): ``pontoon``, the paper's, in the pontoon's air between the water and
+the pontoon mass (U above); or ``strut``, an actuator in the suspension strut in parallel with ks and bs
+(where the active suspensions of wave-adaptive craft put it), U pushing the cabin up and the pontoon
+mass down: ``ms zs'' = ... + U``, ``mu zu'' = ... - U``. Then the cabin's acceleration reads U directly,
+D = [1/ms, 0, 0]^T, and eq (15)'s cross weight N = C^T E D is not zero (docs/control.md).
+
 Eq (3), the wave (see `wavecat.waves`)::
 
     w' = -2 pi f0 w + 2 pi sqrt(G0 v) omega(t)
@@ -15,7 +21,7 @@ Eq (4), with the paper's state and output order x = [zs', zu', zs, zu, w], y = [
     x' = A x + B U + G omega
     y  = C x + D U
 
-The acceleration zs'' does not depend on U directly (U acts on the pontoon), so D = 0 and the
+With the force on the pontoon, the acceleration zs'' does not depend on U directly, so D = 0 and the
 LQR cross term N = C^T E D of eq (15) is exactly zero.
 """
 
@@ -28,16 +34,18 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from .params import VesselParams, WaveParams
+from .params import InvalidValue, VesselParams, WaveParams
 from .stops import EndStops
 
 __all__ = [
     "STATES",
     "OUTPUTS",
+    "FORCE_AT",
     "VESSEL_STATES",
     "PlantModel",
     "state_space",
     "vessel_state_space",
+    "strut_column",
     "zoh_discretize",
     "VesselIntegrator",
 ]
@@ -49,17 +57,30 @@ OUTPUTS = ("acc", "travel", "pontoon")
 """Output names: y = [zs'' (cabin acceleration), zs - zu (suspension travel), zu - w (pontoon)]."""
 
 
+FORCE_AT = ("pontoon", "strut")
+"""Where the control force acts: in the pontoon's air (the paper's eq 2) or in the suspension strut."""
+
+
+def check_force_at(force_at: str) -> str:
+    """`force_at` if it is one of `FORCE_AT`; `InvalidValue` naming it otherwise."""
+    if force_at not in FORCE_AT:
+        raise InvalidValue("force_at", force_at, f"one of {', '.join(FORCE_AT)}")
+    return force_at
+
+
 class PlantModel(NamedTuple):
     """Eq (4) matrices: x' = A x + B U + G omega, y = C x + D U (omega: unit-intensity white noise)."""
 
     A: np.ndarray  #: (5, 5) state matrix
-    B: np.ndarray  #: (5, 1) control input matrix (U on the pontoon mass)
+    B: np.ndarray  #: (5, 1) control input matrix (U on the pontoon mass, or in the strut)
     G: np.ndarray  #: (5, 1) white-noise input matrix (eq 3)
     C: np.ndarray  #: (3, 5) output matrix
-    D: np.ndarray  #: (3, 1) feed-through of U to y; zero
+    D: np.ndarray  #: (3, 1) feed-through of U to y; zero for the force on the pontoon
 
 
-def state_space(vessel: VesselParams | None = None, wave: WaveParams | None = None) -> PlantModel:
+def state_space(
+    vessel: VesselParams | None = None, wave: WaveParams | None = None, force_at: str = "pontoon"
+) -> PlantModel:
     """Build the eq (4) state-space model from eq (2) and eq (3).
 
     Parameters
@@ -68,6 +89,8 @@ def state_space(vessel: VesselParams | None = None, wave: WaveParams | None = No
         Table 1 parameters (default: Table 1).
     wave : WaveParams, optional
         Eq (3) parameters (default: `WaveParams()`).
+    force_at : {"pontoon", "strut"}
+        Where U acts (`FORCE_AT`): on the pontoon mass (eq 2), or in the strut between cabin and pontoon mass.
 
     Returns
     -------
@@ -93,10 +116,14 @@ def state_space(vessel: VesselParams | None = None, wave: WaveParams | None = No
             [0.0, 0.0, 0.0, 0.0, -a_w],  # w'  (eq 3)
         ]
     )
-    B = np.array([[0.0], [1.0 / mu], [0.0], [0.0], [0.0]])
+    if check_force_at(force_at) == "pontoon":
+        B = np.array([[0.0], [1.0 / mu], [0.0], [0.0], [0.0]])
+    else:  # in the strut: up on the cabin, down on the pontoon mass
+        B = np.array([[1.0 / ms], [-1.0 / mu], [0.0], [0.0], [0.0]])
     G = np.array([[0.0], [0.0], [0.0], [0.0], [2.0 * math.pi * math.sqrt(wv.G0 * wv.v)]])
     C = np.vstack([A[0], [0.0, 0.0, 1.0, -1.0, 0.0], [0.0, 0.0, 0.0, 1.0, -1.0]])
     D = np.zeros((3, 1))
+    D[0, 0] = B[0, 0]  # zs'' = A[0] x + U / ms with the force in the strut
     for m in (A, B, G, C, D):
         m.setflags(write=False)
     return PlantModel(A, B, G, C, D)
@@ -125,6 +152,12 @@ def vessel_state_space(vessel: VesselParams | None = None) -> tuple[np.ndarray, 
     )
     B = np.array([0.0, 1.0 / mu, 0.0, 0.0])
     return A, B
+
+
+def strut_column(vessel: VesselParams) -> np.ndarray:
+    """The input column of a force in the strut on xm = [zs', zu', zs, zu]: up on the cabin, down on the
+    pontoon mass (an actuator's U with the force in the strut, an end stop's force)."""
+    return np.array([1.0 / vessel.ms, -1.0 / vessel.mu, 0.0, 0.0])
 
 
 def zoh_discretize(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -182,9 +215,12 @@ class VesselIntegrator:
         self.stops = stops
         self.A, self.B = vessel_state_space(vessel)
         self.x = np.zeros(4) if x0 is None else np.array(x0, dtype=float).reshape(4)
+        self.strut = 0.0  #: the strut actuator's force over the last step [N] (0 before the first)
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
-    def step(self, F: float, h: float, stiffness: float = 0.0, added_mass: float = 0.0) -> np.ndarray:
+    def step(
+        self, F: float, h: float, stiffness: float = 0.0, added_mass: float = 0.0, strut: float = 0.0
+    ) -> np.ndarray:
         """Advance by h [s] under F(t) = F - stiffness (zu(t) - zu(t_k)); return the new state.
 
         Parameters
@@ -197,28 +233,42 @@ class VesselIntegrator:
             Tangent stiffness -dF/dzu of the pontoon [N/m]; 0 holds F over the step.
         added_mass : float
             Added mass of the water on the pontoon mass over the step [kg] (>= 0).
+        strut : float
+            Force of an actuator in the strut over the step [N], up on the cabin and down on the pontoon
+            mass (`FORCE_AT`); 0 without one.
         """
+        if not math.isfinite(strut):
+            raise ValueError(f"strut = {strut!r} N is invalid: must be a finite number")
+        self.strut = float(strut)
         if stiffness != 0.0:
             stiffness = float(f"{stiffness:.4g}")  # see Notes
         if added_mass != 0.0:
             added_mass = float(f"{added_mass:.4g}")
         u = F + stiffness * self.x[3]  # the input held over the step: F(t) = u - stiffness zu(t)
         if self.stops is None:
-            Phi, Gam = self._matrices(h, stiffness, added_mass, 0)
-            self.x = Phi @ self.x + Gam * u
+            if strut:  # the strut's column beside the pontoon's (the stop's matrices, off the stop)
+                Phi, Gam = self._matrices(h, stiffness, added_mass, 0, True, 2)
+                self.x = Phi @ self.x + Gam @ [u, strut]
+            else:
+                Phi, Gam = self._matrices(h, stiffness, added_mass, 0)
+                self.x = Phi @ self.x + Gam * u
             return self.x
         self.x = self.stops.step(self.x, h, lambda x, t, r, c: self._advance(x, t, stiffness, added_mass, r[0], u, c),
                                  lambda x: [x[2] - x[3]])  # fmt: skip
         return self.x
 
     def _advance(self, x, h, stiffness, added_mass, stop, u, cache=True) -> np.ndarray:
+        if stop or self.strut:
+            Phi, Gam = self._matrices(h, stiffness, added_mass, stop, cache, 2)
+            return Phi @ x + Gam @ [u, self.stops.stiffness * stop * self.stops.stroke + self.strut]
         Phi, Gam = self._matrices(h, stiffness, added_mass, stop, cache)
-        if stop:
-            return Phi @ x + Gam @ [u, self.stops.stiffness * stop * self.stops.stroke]
         return Phi @ x + Gam * u
 
-    def _matrices(self, h, stiffness, added_mass, stop, cache=True) -> tuple[np.ndarray, np.ndarray]:
-        key = (h, stiffness, added_mass, stop)
+    def _matrices(self, h, stiffness, added_mass, stop, cache=True, columns=1) -> tuple[np.ndarray, np.ndarray]:
+        """Phi and Gam over h: Gam's columns the pontoon force's and, with `columns` = 2 (always on a stop), a
+        force in the strut's (the stop's constant force, an actuator's)."""
+        columns = 2 if stop else columns
+        key = (h, stiffness, added_mass, stop, columns)
         mats = self._cache.get(key) if cache else None
         if mats is None:
             if not (np.isfinite(h) and h > 0.0):
@@ -234,8 +284,8 @@ class VesselIntegrator:
                 v = dataclasses.replace(v, mu=v.mu + added_mass)
             A0, B0 = (self.A, self.B) if v is self.vessel else vessel_state_space(v)
             A = A0 - np.outer(B0, [0.0, 0.0, 0.0, stiffness]) if stiffness else A0
-            if stop:  # and its constant force k sigma stroke on the cabin, its reaction on the pontoon mass
-                mats = zoh_discretize(A, np.column_stack([B0, [1.0 / v.ms, -1.0 / v.mu, 0.0, 0.0]]), h)
+            if columns == 2:  # a stop's constant force k sigma stroke, an actuator's: on the cabin and reacted
+                mats = zoh_discretize(A, np.column_stack([B0, strut_column(v)]), h)
             else:
                 mats = zoh_discretize(A, B0, h)
             if cache:
@@ -249,5 +299,6 @@ class VesselIntegrator:
         return float(self.stops.forces(self.x[2] - self.x[3], self.x[0] - self.x[1])[0])
 
     def acceleration(self) -> float:
-        """zs'' [m/s^2]: the state's (the pontoon force acts on the pontoon mass) and the end stop's force."""
-        return float(self.A[0] @ self.x) + self.stop_force() / self.vessel.ms
+        """zs'' [m/s^2]: the state's (the pontoon force acts on the pontoon mass), the end stop's force and the
+        strut actuator's over the last step (the force that acted up to now: no feed-through of a new input)."""
+        return float(self.A[0] @ self.x) + (self.stop_force() + self.strut) / self.vessel.ms

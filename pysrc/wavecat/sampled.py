@@ -26,6 +26,11 @@ Schedules (same names as the orchestrator's):
 
 State s = [zs', zu', zs, zu, w, F_pontoon, U_controller]. The recorded outputs at t_(k+1) are
 the vessel's indicators from s[k+1] and the controller's held U.
+
+With the force in the strut (``force_at="strut"``, `wavecat.plant.FORCE_AT`) the pontoon gives
+F = -kp (zu - w) and the vessel steps under F and the controller's held U in its strut; the cabin's
+acceleration recorded at t_(k+1) includes the U that acted over the step (the vessel FMU's output, which
+does not feed a new input through), and at t_0, before any step, none. Exact under zero-delay.
 """
 
 from __future__ import annotations
@@ -38,7 +43,7 @@ import numpy as np
 from .analysis import RmsResult
 from .lqr import lqr_design
 from .params import InvalidValue, Scenario
-from .plant import state_space, vessel_state_space, zoh_discretize
+from .plant import check_force_at, state_space, strut_column, vessel_state_space, zoh_discretize
 from .waves import step_coefficients
 
 __all__ = ["SCHEDULES", "CoupledLoop", "stationary_pair", "discrete_lyapunov"]
@@ -64,6 +69,8 @@ class CoupledLoop:
     stiffness : bool
         True: the vessel receives the pontoon's tangent stiffness (implicit contact coupling);
         False: F is held over the step.
+    force_at : {"pontoon", "strut"}
+        Where the controller's force acts (`wavecat.plant.FORCE_AT`); the LQR is designed for it.
     """
 
     def __init__(
@@ -74,21 +81,32 @@ class CoupledLoop:
         schedule: str = "zero-delay",
         controlled: bool = True,
         stiffness: bool = True,
+        force_at: str = "pontoon",
     ):
         if schedule not in SCHEDULES:
             raise InvalidValue("schedule", schedule, f"one of {', '.join(SCHEDULES)}")
+        if check_force_at(force_at) == "strut" and schedule != "zero-delay":
+            raise InvalidValue("schedule", schedule, "zero-delay with the force in the strut")
         if int(controller_decimation) != controller_decimation or controller_decimation < 1:
             raise ValueError(f"controller_decimation = {controller_decimation!r} must be an integer >= 1")
         self.scenario, self.h, self.d = scenario, float(h), int(controller_decimation)
         self.schedule, self.controlled, self.stiffness = schedule, controlled, stiffness
+        self.force_at = force_at
         A, B = vessel_state_space(scenario.vessel)
         self.kp = scenario.vessel.kp
         self.k = self.kp if stiffness else 0.0
-        self.Phi, self.Gam = zoh_discretize(A - np.outer(B, [0.0, 0.0, 0.0, self.k]), B, self.h)
+        Ak = A - np.outer(B, [0.0, 0.0, 0.0, self.k])
+        if force_at == "strut":
+            self.Phi, G2 = zoh_discretize(Ak, np.column_stack([B, strut_column(scenario.vessel)]), self.h)
+            self.Gam, self.Gam_strut = G2[:, 0], G2[:, 1]
+        else:
+            self.Phi, self.Gam = zoh_discretize(Ak, B, self.h)
+            self.Gam_strut = None
         self.acc_row = A[0]
+        self.acc_u = 1.0 / scenario.vessel.ms if force_at == "strut" else 0.0  #: zs'' per U held over the step
         self.phi, self.sigma = step_coefficients(scenario.wave, self.h)
         self.K = (
-            lqr_design(state_space(scenario.vessel, scenario.wave), scenario.weights).K.ravel()
+            lqr_design(state_space(scenario.vessel, scenario.wave, force_at), scenario.weights).K.ravel()
             if controlled
             else np.zeros(5)
         )
@@ -106,13 +124,15 @@ class CoupledLoop:
             s[UC] = 0.0
         if self.schedule == "zero-delay":
             u = -float(self.K @ s[:5]) if sampling else s[UC]
-            f = -self.kp * (xm[3] - w) + u
+            f = -self.kp * (xm[3] - w) + (u if self.Gam_strut is None else 0.0)
             out[FP], out[UC] = f, u
         else:  # jacobi: the vessel gets the pontoon's previous F; the pontoon the controller's previous U
             f = s[FP]
             out[FP] = -self.kp * (xm[3] - w) + s[UC]
             out[UC] = -float(self.K @ s[:5]) if sampling else s[UC]
         out[:4] = self.Phi @ xm + self.Gam * (f + self.k * xm[3])
+        if self.Gam_strut is not None:  # the force in the strut (zero-delay)
+            out[:4] += self.Gam_strut * out[UC]
         out[W] = w_next
         return out
 
@@ -128,7 +148,7 @@ class CoupledLoop:
         s[:4] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
         s[W] = w0
         s[UC] = -float(self.K @ s[:5]) if self.controlled else 0.0
-        s[FP] = -self.kp * (s[ZU] - w0) + s[UC]
+        s[FP] = -self.kp * (s[ZU] - w0) + (s[UC] if self.Gam_strut is None else 0.0)
         return s
 
     def run(self, w: np.ndarray, x0: Sequence[float] | None = None) -> dict[str, np.ndarray]:
@@ -145,6 +165,7 @@ class CoupledLoop:
         for k in range(n):
             S[k + 1] = self._step(S[k], float(w[k + 1]), k % self.d)
         out = self.outputs(S)
+        out["acc"][0] -= self.acc_u * S[0, UC]  # at t_0 no force has acted in the strut yet
         out["time"] = np.arange(n + 1) * self.h
         return out
 
@@ -156,7 +177,7 @@ class CoupledLoop:
             "zs": S[:, ZS],
             "zu": S[:, ZU],
             "w": S[:, W],
-            "acc": S[:, :4] @ self.acc_row,
+            "acc": S[:, :4] @ self.acc_row + self.acc_u * S[:, UC],
             "travel": S[:, ZS] - S[:, ZU],
             "pontoon": S[:, ZU] - S[:, W],
             "U": S[:, UC],
@@ -167,7 +188,7 @@ class CoupledLoop:
         """(4, n): the recorded acc, travel, pontoon and U as rows over a state whose first 7 entries are this
         loop's (a longer state: `wavecat.lqg_loop.EstimatedLoop`'s)."""
         rows = np.zeros((4, n))
-        rows[0, :4] = self.acc_row
+        rows[0, :4], rows[0, UC] = self.acc_row, self.acc_u
         rows[1, ZS], rows[1, ZU] = 1.0, -1.0
         rows[2, ZU], rows[2, W] = 1.0, -1.0
         rows[3, UC] = 1.0
@@ -200,22 +221,25 @@ class CoupledLoop:
     def __repr__(self) -> str:
         return (
             f"CoupledLoop(h={self.h:g} s, controller every {self.d} steps, {self.schedule}, "
-            f"{'LQR' if self.controlled else 'passive'}, {'stiffness-coupled' if self.stiffness else 'held F'})"
+            f"{'LQR' if self.controlled else 'passive'}, {'stiffness-coupled' if self.stiffness else 'held F'}"
+            f"{', force in the strut' if self.Gam_strut is not None else ''})"
         )
 
 
 def stationary_pair(
-    scenario: Scenario, h: float, controller_decimation: int = 1, schedule: str = "zero-delay"
+    scenario: Scenario, h: float, controller_decimation: int = 1, schedule: str = "zero-delay",
+    force_at: str = "pontoon",
 ) -> tuple[RmsResult, RmsResult]:
     """Exact stationary RMS of the passive and the LQR co-simulated loop (`CoupledLoop`, stiffness-coupled).
 
     What a long co-simulation of the passive and the semi-active system (base step h, controller
-    every `controller_decimation` steps) converges to. A controlled loop that is not stable gets
+    every `controller_decimation` steps, its force at `force_at`) converges to. A controlled loop that is not stable gets
     infinite RMS (the passive loop of a valid scenario always is stable).
     """
     passive = CoupledLoop(scenario, h, 1, schedule, controlled=False).stationary_rms()
     try:
-        controlled = CoupledLoop(scenario, h, controller_decimation, schedule, controlled=True).stationary_rms()
+        controlled = CoupledLoop(scenario, h, controller_decimation, schedule, controlled=True,
+                                 force_at=force_at).stationary_rms()  # fmt: skip
     except ValueError as exc:
         if "not stable" not in str(exc):
             raise

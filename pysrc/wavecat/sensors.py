@@ -42,6 +42,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .params import NONNEGATIVE, G, Interval, InvalidValue, Validated, VesselParams, param
+from .plant import check_force_at
 
 __all__ = ["SENSORS", "SensorParams", "Measurement", "measurement", "full_state_measurement", "SensorNoise",
            "PAPER_DP_DX"]  # fmt: skip
@@ -109,11 +110,17 @@ class Measurement(NamedTuple):
     bias: np.ndarray  #: (p,) true constant bias
     walk: np.ndarray  #: (p,) bias random-walk intensity the estimator assumes (0: no bias state)
     latency: int  #: 0 or 1 sample of computing delay
+    D: np.ndarray  #: (p,) reading per unit of the force that acted up to the sample (the strut's on zs'')
 
 
-def measurement(vessel: VesselParams, sensors: SensorParams, period: float) -> Measurement:
-    """The craft's sensors (`SENSORS`) on the vessel of eq (2), sampled every `period` seconds."""
+def measurement(vessel: VesselParams, sensors: SensorParams, period: float, force_at: str = "pontoon") -> Measurement:
+    """The craft's sensors (`SENSORS`) on the vessel of eq (2), sampled every `period` seconds.
+
+    With the force in the strut (`wavecat.plant.FORCE_AT`) the accelerometer reads the force that acted up to
+    the sample, 1/ms per newton (`Measurement.D`): the force of the period before, which the controller knows.
+    """
     ms, ks, bs = vessel.ms, vessel.ks, vessel.bs
+    D = np.array([1.0 / ms if check_force_at(force_at) == "strut" else 0.0, 0.0, 0.0])
     C = np.array(
         [
             [-bs / ms, bs / ms, -ks / ms, ks / ms, 0.0],  # zs'' (eq 2's first line)
@@ -123,7 +130,7 @@ def measurement(vessel: VesselParams, sensors: SensorParams, period: float) -> M
     )
     return Measurement(
         SENSORS, C, sensors.noise_std(period),
-        np.array([sensors.acc_bias, 0.0, 0.0]), np.array([sensors.acc_bias_walk, 0.0, 0.0]), sensors.latency,
+        np.array([sensors.acc_bias, 0.0, 0.0]), np.array([sensors.acc_bias_walk, 0.0, 0.0]), sensors.latency, D,
     )  # fmt: skip
 
 
@@ -131,7 +138,7 @@ def full_state_measurement(std: float, latency: int = 0) -> Measurement:
     """Every state measured with the same noise RMS: where LQG meets LQR as the noise goes to zero."""
     n = 5
     return Measurement(tuple(f"x{i}" for i in range(n)), np.eye(n), np.full(n, float(std)),
-                       np.zeros(n), np.zeros(n), int(latency))  # fmt: skip
+                       np.zeros(n), np.zeros(n), int(latency), np.zeros(n))  # fmt: skip
 
 
 class SensorNoise:

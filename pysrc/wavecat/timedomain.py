@@ -121,8 +121,8 @@ def simulate(
     xm[0] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
     xm[1:] = propagate(Phi, Gam, w[:-1], xm[0])
     X = np.column_stack([xm, w])
-    y = X @ np.asarray(plant.C).T
     U = np.zeros(n + 1) if K is None else -(X @ np.asarray(K, dtype=float).reshape(-1))
+    y = X @ np.asarray(plant.C).T + np.outer(U, np.asarray(plant.D)[:, 0])  # y = C x + D U
     time = np.arange(n + 1) * step
     return SimulationResult(time=time, x=X, y=y, U=U)
 

@@ -153,6 +153,8 @@ class AnalyticFitness:
     ----------
     scenario : Scenario
         Vessel, wave and R; its e1..e3 are replaced by each candidate's.
+    force_at : {"pontoon", "strut"}
+        Where the control force acts (`wavecat.plant.FORCE_AT`).
 
     Examples
     --------
@@ -162,9 +164,9 @@ class AnalyticFitness:
     1.0472
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, force_at: str = "pontoon"):
         self.scenario = scenario
-        self.plant = state_space(scenario.vessel, scenario.wave)
+        self.plant = state_space(scenario.vessel, scenario.wave, force_at)
         self.passive = stationary_rms(self.plant)
 
     def evaluate(self, e: Sequence[float]) -> Evaluation:

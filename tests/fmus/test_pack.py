@@ -65,10 +65,11 @@ def test_packed_variables_are_the_members_with_their_units_starts_and_structure(
                 by[f"{comp.name}.{pname}"].start) == float(value)  # fmt: skip
     assert by["wave.seed"].type == "Integer" and by["schedule"].type == "String"
     assert by["schedule"].start == "zero-delay"
-    # every input of semi_active is driven by a connection but the controller's sensor inputs, which its state
-    # feedback does not read: the packed FMU exposes those alone
+    # every input of semi_active is driven by a connection but the vessel's strut force (its controller acts in the
+    # pontoon) and the controller's sensor inputs, which its state feedback does not read: the packed FMU exposes
+    # those alone
     assert [v.name for v in md.modelVariables if v.causality == "input"] == [
-        "controller.acc", "controller.travel", "controller.deflection"]  # fmt: skip
+        "vessel.U_strut", "controller.acc", "controller.travel", "controller.deflection"]  # fmt: skip
     # the default experiment: the system's, with the slowest member's step (the 10 ms controller)
     ex = md.defaultExperiment
     assert tuple(map(float, (ex.startTime, ex.stopTime, ex.stepSize))) == (system.start_time, system.stop_time, 0.01)
@@ -84,7 +85,7 @@ def test_passive_packed_fmu_exposes_its_undriven_input(packed_dir, systems_dir):
     undriven = [f"{c.name}.{v.name}" for c in system.components.values() for v in c.model_description.modelVariables
                 if v.causality == "input" and (c.name, v.name) not in driven]  # fmt: skip
     md = read_model_description(str(packed_dir / "PassiveCatamaran.fmu"))
-    assert undriven == ["pontoon.U_cmd"]
+    assert undriven == ["pontoon.U_cmd", "vessel.U_strut"]  # the two places a control force can act
     assert [v.name for v in md.modelVariables if v.causality == "input"] == undriven
 
 
