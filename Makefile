@@ -95,6 +95,7 @@ run: venv fmus
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating \
 		--operability --out $(OUT)/wamv-12m
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
+	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
 	$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp
 	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
 	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
@@ -113,6 +114,7 @@ test-long: venv fmus
 readme: venv fmus
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --out $(OUT)/readme --readme README.md
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/readme-whole --readme README.md
+	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --workers $(WORKERS) --out $(OUT)/readme-actuators --readme README.md
 
 test-readme: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m readme tests/cli/test_docs.py

@@ -6,6 +6,7 @@ import math
 
 from pythonfmu import DefaultExperiment
 
+from wavecat.damper import damper_force
 from wavecat.estimator import LqgController, kalman_design, saturate
 from wavecat.lqr import control_force, lqr_design
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
@@ -107,6 +108,14 @@ class LqrController(TableSlave):
             "(connect it to VesselPlant.U_strut)",
         ),
         Var(
+            "dissipative",
+            "parameter",
+            "Boolean",
+            start=False,
+            description="true: the force is a controllable damper's in the strut (force_at = strut): U_cmd only where "
+            "it opposes the relative velocity zs_dot - zu_dot (its input, or its estimate), else 0 (wavecat.damper)",
+        ),
+        Var(
             "sample_period",
             "parameter",
             unit="s",
@@ -161,6 +170,8 @@ class LqrController(TableSlave):
             return f"feedback = {self.feedback!r} is invalid: must be one of {', '.join(FEEDBACK)}"
         if self.force_at not in FORCE_AT:
             return f"force_at = {self.force_at!r} is invalid: must be one of {', '.join(FORCE_AT)}"
+        if self.dissipative and self.force_at != "strut":
+            return "dissipative = true needs force_at = 'strut' (a damper acts between cabin and pontoon mass)"
         plant = state_space(vessel := VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs, kp=self.kp),
                             wave := WaveParams(f0=self.f0, G0=self.G0, v=self.v), self.force_at)  # fmt: skip
         if self.use_K:
@@ -173,7 +184,7 @@ class LqrController(TableSlave):
             sensors = SensorParams(**{f: float(getattr(self, f)) for f in _DESIGN}, latency=int(self.latency))
             meas = measurement(vessel, sensors, float(self.sample_period), self.force_at)
             kalman = kalman_design(plant, meas, float(self.sample_period))
-            self._lqg = LqgController(self._K, kalman, sensors.latency, self._limit(), meas.D)
+            self._lqg = LqgController(self._K, kalman, sensors.latency, self._limit(), meas.D, bool(self.dissipative))
             self.log(f"{self.instance_name}: Kalman filter for T = {self.sample_period:g} s, error poles |z| <= "
                      f"{max(abs(kalman.poles)):.6g}, for sensor noise RMS {[float(s) for s in meas.std]}")  # fmt: skip
         self.log(f"{self.instance_name}: K = {self._K} for x = [zs', zu', zs, zu, w]")
@@ -207,7 +218,9 @@ class LqrController(TableSlave):
         if not self.enable:
             return 0.0
         if self._lqg is None:
-            return saturate(control_force(self._K, [float(getattr(self, s)) for s in STATES]), self._limit())
+            x = [float(getattr(self, s)) for s in STATES]
+            u = saturate(control_force(self._K, x), self._limit())
+            return damper_force(u, x[0] - x[1]) if self.dissipative else u
         if self._held is not None:
             return self._held[0]
         return self._lqg.output(self._measured())

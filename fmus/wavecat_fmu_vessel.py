@@ -2,6 +2,7 @@
 
 from pythonfmu import DefaultExperiment
 
+from wavecat.damper import STRUT_ACTUATORS, damper_force
 from wavecat.params import Interval, VesselParams
 from wavecat.plant import VesselIntegrator
 
@@ -26,6 +27,15 @@ class VesselPlant(TableSlave):
         param("ks"),
         param("bs"),
         *stop_rows(),
+        Var(
+            "strut_actuator",
+            "parameter",
+            "String",
+            start="active",
+            description="what the actuator in the strut can do with U_strut: active, any force; dissipative, a "
+            "controllable damper, U_strut only where it opposes the strut's relative velocity at the step's start, "
+            "else 0 (wavecat.damper)",
+        ),
         Var(
             "zs_start",
             "parameter",
@@ -103,6 +113,13 @@ class VesselPlant(TableSlave):
         ),
         Var("travel", "output", unit="m", description="suspension travel zs - zu"),
         Var("stop_force", "output", unit="N", description="force of the end stop on the cabin (0 off the stops)"),
+        Var(
+            "strut_force",
+            "output",
+            unit="N",
+            description="the strut actuator's force over the last step: U_strut as the actuator gave it (a damper's "
+            "0 where U_strut would have put energy in)",
+        ),
     )
 
     def __init__(self, **kwargs):
@@ -118,12 +135,17 @@ class VesselPlant(TableSlave):
         ]
 
     def initialize(self):
+        if self.strut_actuator not in STRUT_ACTUATORS:
+            return f"strut_actuator = {self.strut_actuator!r} is invalid: must be one of {', '.join(STRUT_ACTUATORS)}"
         vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs)
         self._integ = VesselIntegrator(vessel, self._x0(), end_stops(self))
         return None
 
     def step(self, t, h):
-        self._integ.step(float(self.F), h, float(self.stiffness), float(self.added_mass), float(self.U_strut))
+        u, x = float(self.U_strut), self._integ.x
+        if self.strut_actuator == "dissipative":
+            u = damper_force(u, float(x[0] - x[1]))
+        self._integ.step(float(self.F), h, float(self.stiffness), float(self.added_mass), u)
 
     zs_dot = property(lambda self: float(self._integ.x[0]))
     zu_dot = property(lambda self: float(self._integ.x[1]))
@@ -132,6 +154,7 @@ class VesselPlant(TableSlave):
     zs_ddot = property(lambda self: self._integ.acceleration())
     travel = property(lambda self: float(self._integ.x[2] - self._integ.x[3]))
     stop_force = property(lambda self: self._integ.stop_force())
+    strut_force = property(lambda self: self._integ.strut)
 
     def internal_state(self):
         return {"x": [float(v) for v in self._integ.x], "strut": self._integ.strut}

@@ -144,7 +144,7 @@ def _commands() -> list[Command]:
                 "16-17)", "Co-simulate passive.ssd and semi_active.ssd with a preset's parameters and the same wave "
                 "seed; print the RMS table and reductions beside the exact predictions; write JSON, CSV and Figures "
                 "16-17 (PNG).", {"preset": "paper-as-printed", "vessel": "quarter", "feedback": "state",
-                                 "force_at": "pontoon", "systems": None, "stop_time": 300.0,
+                                 "force_at": "pontoon", "strut_actuator": "active", "systems": None, "stop_time": 300.0,
                                  "transient": 5.0, "seed": None, **cosim_run, "force": False},
                 helps={"seed": "wave seed (default: the systems')", "systems": "folder with passive.ssd, "
                        "semi_active.ssd (half and whole: <vessel>_passive.ssd, <vessel>_semi_active.ssd; default: "
@@ -163,7 +163,7 @@ def _commands() -> list[Command]:
                     "method": {"method": "ga", "fitness": "cosim", "preset": "paper-as-printed", "space": "linear",
                                "bounds": E_BOUNDS, "ga_seed": 0, "objective": "eq19", "sea_state": None,
                                "speed_kn": 30.0, "heading": 180.0, "vessel": "quarter",
-                               "feedback": "state", "force_at": "pontoon"},
+                               "feedback": "state", "force_at": "pontoon", "strut_actuator": "active"},
                     "GA options (Table 2)": {k: getattr(ga, k) for k in ("population_size", "elite_count",
                                              "crossover_fraction", "crossover_ratio", "max_generations",
                                              "max_stall_generations", "function_tolerance")},
@@ -205,12 +205,24 @@ def _commands() -> list[Command]:
                 {"preset": "paper-as-printed", "state": [4], "speed_kn": 30.0, "headings": [180.0], "scale": None,
                  "stop_time": 200.0, "transient": 10.0, "seed": 1, "systems": None, "out": out, "water": "linear",
                  "operability": False, "criterion": 0.2 * G, "vessel": "quarter", "workers": 1, "stops": "craft",
-                 "feedback": "state", "force_limit": None,
+                 "feedback": "state", "force_at": "pontoon", "strut_actuator": "active", "force_limit": None,
                  "json": False, "readme": None, "force": False},
                 helps={"stop_time": "time co-simulated (model scale; full scale for a craft)",
                        "transient": "start left out (model scale; full scale for a craft)",
                        "systems": "folder with passive_comfort.ssd, semi_active_comfort.ssd (half and whole: "
                        "<vessel>_passive_comfort.ssd, <vessel>_semi_active_comfort.ssd)"}),
+        Command("actuators", "actuators:run_actuators", "where the controller's force acts and what its actuator can "
+                "do: passive, pontoon and strut, LQR and LQG, active and a damper, in sea states",
+                "Co-simulate the passive suspension and six controllers (the force in the pontoon's air or in the "
+                "strut; fed back from the state or from the craft's sensors; an active actuator or a controllable "
+                "damper in the strut) within one force budget, in each sea state on one wave record; table, CSV, "
+                "JSON and a plot (docs/control.md).",
+                {"preset": "wamv-12m", "state": [4], "speed_kn": 30.0, "heading": 180.0, "water": "floating",
+                 "force_limit": 1.0 / 3.0, "stop_time": 200.0, "transient": 10.0, "seed": 1, "systems": None,
+                 "workers": 1, "out": out, "readme": None, "json": False, "force": False},
+                helps={"readme": "write the table between the actuator markers of this file",
+                       "force_limit": "the actuator clips the controller's force at this share of the weight on the "
+                       "pontoon"}),
         Command("regress check", "regress:run_check", "compare every case of a folder with its reference: exact, "
                 "funnel or statistic rules; JUnit XML and a report with plots", "Run each case of CASES (a folder "
                 "of <Name>/ in the FMI Cross-Check layout with a <Name>_case.toml: docs/regression.md) in its own "

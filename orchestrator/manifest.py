@@ -28,6 +28,7 @@ NAMING: dict[str, tuple[str, ...]] = {
     "simulate": ("system",),
     "compare": ("preset",),
     "seastate": ("state", "speed_kn", "heading"),
+    "actuators": ("preset",),
     "pontoon curves": (),
     "pontoon compare": ("measured",),
     "pontoon lag-study": ("preset", "mode"),

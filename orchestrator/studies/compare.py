@@ -34,7 +34,7 @@ from . import options
 from .loops import LoopPair
 from .result import StudyResult
 from .roles import Roles, end_signals, loop_contact, loop_rms, pontoon_water
-from .shipped_systems import WAVE_SEED, system_name
+from .shipped_systems import WAVE_SEED, merge_values, strut_actuator_values, system_name
 
 __all__ = [
     "Comparison",
@@ -75,6 +75,7 @@ class Comparison(NamedTuple):
     #: "lyapunov_passive", "lyapunov_controlled", "lyapunov_reduction_pct"; None for the quarter vessel
     feedback: str = "state"  #: the controller's: "state" (the paper's LQR) or "output" (the sensors' LQG)
     force_at: str = "pontoon"  #: where the controller's force acts: "pontoon" (the paper's) or "strut"
+    strut_actuator: str = "active"  #: the strut's actuator: "active" or "dissipative" (a controllable damper)
 
     @property
     def kind(self) -> str:
@@ -116,6 +117,7 @@ class Comparison(NamedTuple):
             "seed": self.seed,
             "feedback": self.feedback,
             "force_at": self.force_at,
+            "strut_actuator": self.strut_actuator,
         }
 
 
@@ -181,21 +183,23 @@ def compare_systems(
     loops = loops if loops is not None else LoopPair.read()
     runs: dict[str, CosimResult] = {}
     waters: dict[str, str] = {}
+    started: dict[str, dict[str, dict[str, Any]]] = {}
     for key, controlled in (("passive", False), ("controlled", True)):
         chosen = overrides if controlled or passive_overrides is None else passive_overrides
-        values = loops.start_values(sc, controlled, seed=seed, overrides=chosen, sea=sea)
+        values = started[key] = loops.start_values(sc, controlled, seed=seed, overrides=chosen, sea=sea)
         system = loops.system(controlled)
         waters[key] = pontoon_water(system, loops.roles(controlled), values)
         runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
         if runs[key].error:
             raise RunFailed(system.name, runs[key].error)
     roles = {"passive": loops.roles(False), "controlled": loops.roles(True)}
+    damper = bool(started["controlled"].get(roles["controlled"].controller, {}).get("dissipative", False))
     passive, controlled = (indicator_rms(runs[k].data, transient, roles[k]) for k in ("passive", "controlled"))
     reductions = reduction_pct(passive, controlled)
     points = None
     if loops.kind == "quarter":
         a = analyze(sc, loops.force_at)
-        pair = loops.exact(sc, schedule)
+        pair = None if damper else loops.exact(sc, schedule)  # a damper's loop is not linear: no exact loop
         continuous, exact = _pack(a.passive, a.controlled), None if pair is None else _pack(*pair)
     else:  # the half and whole vessel: the continuous loop with the ends' delays (their sampled loop is not modelled)
         continuous, exact = _pack(*loops.continuous(sc)), None
@@ -211,7 +215,7 @@ def compare_systems(
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
                       continuous, exact, runs, sc.weights.e, sea, air,
                       {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles, int(seed),
-                      points, loops.feedback, loops.force_at)  # fmt: skip
+                      points, loops.feedback, loops.force_at, "dissipative" if damper else "active")  # fmt: skip
 
 
 def _points(loops: LoopPair, sc: Scenario, runs: dict[str, CosimResult], roles: dict[str, Roles],
@@ -267,6 +271,7 @@ def comparison_text(cmp: Comparison) -> str:
     """The RMS table of a comparison beside the exact loop, Lyapunov and the paper (fixed width)."""
     fed = ", output feedback: the LQG on the craft's sensors" if cmp.feedback == "output" else ""
     fed += ", the force in the strut" if cmp.force_at == "strut" else ""
+    fed += " (a controllable damper: only energy out)" if cmp.strut_actuator == "dissipative" else ""
     lines = [f"Co-simulation {cmp.preset} ({cmp.schedule}{fed}, {cmp.stop_time:g} s, RMS after {cmp.transient:g} s):",
              f"{'indicator':34s} {'passive':>10s} {'LQR' if cmp.feedback == 'state' else 'LQG':>10s} "
              f"{'reduction':>10s} {'exact loop':>11s} "
@@ -300,7 +305,8 @@ def pair_names(vessel: str, feedback: str = "state", force_at: str = "pontoon") 
 
 
 def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", feedback: str = "state",
-                force_at: str = "pontoon", systems: Path | None = None, stop_time: float = 300.0,
+                force_at: str = "pontoon", strut_actuator: str = "active", systems: Path | None = None,
+                stop_time: float = 300.0,
                 transient: float = 5.0, seed: int | None = None, set: Sequence[str] = (),  # noqa: A002
                 schedule: str = "zero-delay", out: Path = Path("results")) -> StudyResult:  # fmt: skip
     """``wavecat compare``: passive vs semi-active co-simulated with a preset on one wave; JSON, CSV, Figures 16-17.
@@ -314,6 +320,8 @@ def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", fe
         The controller's: the whole state (the paper's) or the craft's sensors (``semi_active_output``).
     force_at : {"pontoon", "strut"}
         Where the controller's force acts: the pontoon's air (the paper's) or the strut (``semi_active_strut``).
+    strut_actuator : {"active", "dissipative"}
+        With the force in the strut: any force, or a controllable damper's (`shipped_systems.strut_actuator_values`).
     systems : path, optional
         Folder with the pair (default: the shipped ones).
     stop_time, transient : float
@@ -327,9 +335,11 @@ def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", fe
     """
     from .systems import start_values
 
-    options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule)
+    options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule,
+                  strut_actuator=strut_actuator)  # fmt: skip
+    damper = strut_actuator_values(strut_actuator, force_at)
     loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel, feedback, force_at))
-    overrides = start_values(loops.controlled, set, loops.roles())
+    overrides = merge_values(damper, start_values(loops.controlled, set, loops.roles()))
     seeded = {} if seed is None else {"seed": seed}
     cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,
                           schedule=schedule, overrides=overrides, **seeded)  # fmt: skip

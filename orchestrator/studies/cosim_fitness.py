@@ -48,7 +48,7 @@ from . import options
 from .compare import pair_names
 from .loops import LoopPair
 from .roles import Roles, loop_rms
-from .shipped_systems import vessel_model
+from .shipped_systems import strut_actuator_values, vessel_model
 
 __all__ = [
     "BACKENDS",
@@ -94,6 +94,7 @@ class CosimSettings:
     heading: float = 180.0  #: heading in the sea state [deg] (180: head seas)
     feedback: str = "state"  #: the controller's: the state (the paper's) or the craft's sensors (LQG; quarter)
     force_at: str = "pontoon"  #: where the controller's force acts: the pontoon (the paper's) or the strut (quarter)
+    strut_actuator: str = "active"  #: with the force in the strut: active, or dissipative (a controllable damper)
 
     def __post_init__(self) -> None:
         def bad(name: str, rule: str) -> InvalidValue:
@@ -103,7 +104,8 @@ class CosimSettings:
                       transient=self.transient, timeout=self.timeout, wave_seed=self.wave_seed,
                       objective=self.objective, sea_state=self.sea_state, speed_kn=self.speed_kn,
                       heading=self.heading, vessel=self.vessel, feedback=self.feedback,
-                      force_at=self.force_at)  # fmt: skip
+                      force_at=self.force_at, strut_actuator=self.strut_actuator)  # fmt: skip
+        strut_actuator_values(self.strut_actuator, self.force_at)  # a damper needs the force in the strut
         if self.base_step < MIN_BASE_STEP:
             raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
         if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
@@ -131,9 +133,10 @@ class CosimSettings:
                              names=pair_names(self.vessel, self.feedback, self.force_at))  # fmt: skip
 
     def overrides_for(self, controlled: bool) -> dict[str, dict[str, Any]]:
-        """The overrides by component or role; the passive system's pontoons keep the ideal actuator."""
+        """The overrides by component or role (the strut's damper's first: `strut_actuator_values`); the passive
+        system's pontoons keep the ideal actuator."""
         pontoons = self.loops().roles(controlled).pontoon_roles
-        out: dict[str, dict[str, Any]] = {}
+        out = strut_actuator_values(self.strut_actuator, self.force_at) if controlled else {}
         for comp, var, value in self.overrides:
             if controlled or not (comp in pontoons and var in _ACTUATOR_VARIABLES):
                 out.setdefault(comp, {})[var] = value

@@ -85,7 +85,8 @@ def held_speeds(study, *, criterion: float = CRITERION, loops=None) -> list[Held
             rows[kn], _ = run_row(seas[kn], study.scenario, row.label, row.e, loops=loops,
                                   stop_time=study.stop_time, transient=study.transient, seed=study.seed,
                                   water=study.water, stops=study.stops,
-                                  force_limit=study.force_limit)  # fmt: skip
+                                  force_limit=study.force_limit,
+                                  strut_actuator=study.strut_actuator)  # fmt: skip
             return judged(rows[kn])
 
         held = _search(row.label, grid, linear, {grid[0]: judged(row)}, run, criterion)
@@ -102,7 +103,7 @@ def judged(row) -> float:
 def _linear(study, loops):
     """sea, e -> the linear model's RMS of the judged acceleration in the study's record (`judged`)."""
     if loops.kind == "quarter":
-        plant = state_space(study.scenario.vessel, study.scenario.wave)
+        plant = state_space(study.scenario.vessel, study.scenario.wave, loops.force_at)
 
         def quarter(sea, e):
             K = None if e is None else lqr_gain(plant, _weights(study, e))

@@ -153,7 +153,8 @@ def _predictions(cfg: OptimizeConfig, sc: Scenario, tuned: Scenario) -> tuple:
     if cfg.cosim.vessel == "quarter":
         f = cfg.cosim.force_at
         exact = analyze(tuned, f)
-        if f == "strut" and cfg.cosim.schedule != "zero-delay":  # the strut's loop is modelled under zero-delay
+        if f == "strut" and (cfg.cosim.schedule != "zero-delay" or cfg.cosim.strut_actuator != "active"):
+            # the strut's loop is modelled under zero-delay, and a damper's is not linear
             disc_p = disc_c = RmsResult(math.nan, math.nan, math.nan, math.nan)
         else:
             disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule, f)
@@ -192,6 +193,7 @@ def report_markdown(report: dict[str, Any]) -> str:
     lqg = report["config"]["cosim"].get("feedback", "state") == "output"
     which += ", the LQG on the craft's sensors (output feedback)" if lqg else ""
     which += ", the force in the strut" if report["config"]["cosim"].get("force_at", "pontoon") == "strut" else ""
+    which += " (a controllable damper)" if report["config"]["cosim"].get("strut_actuator") == "dissipative" else ""
     lines = [
         f"# LQR weights tuned by {report['method'].upper()} ({report['fitness_backend']} fitness, "
         f"preset {report['preset']}{which}, {report['space']} space, seed {report['seed']}{sea})",
@@ -265,7 +267,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
                        space: str = "linear", bounds: Sequence[float] = E_BOUNDS, ga_seed: int = 0,
                        objective: str = "eq19", sea_state: int | None = None, speed_kn: float = 30.0,
                        heading: float = 180.0, vessel: str = "quarter", feedback: str = "state",
-                       force_at: str = "pontoon", systems: Path | None = None,
+                       force_at: str = "pontoon", strut_actuator: str = "active", systems: Path | None = None,
                        set: Sequence[str] = (),  # noqa: A002
                        out: Path = Path("results/optimize"), force: bool = False, resume: Path | None = None,
                        workers: int = 1, scheduler: str | None = None, stop_after: int | None = None,
@@ -303,6 +305,9 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
             raise InvalidValue("scheduler", scheduler, "tcp://HOST:PORT")
     options.check(vessel=vessel, feedback=feedback, force_at=force_at)
     pair = pair_names(vessel, feedback, force_at)
+    if strut_actuator != "active" and fitness != "cosim":
+        raise InvalidValue("fitness", fitness, "cosim with --strut-actuator dissipative (a damper's loop is not "
+                           "linear: no analytic fitness)")  # fmt: skip
     if feedback == "output" and fitness != "cosim":
         raise InvalidValue("fitness", fitness, "cosim with --feedback output (the analytic fitness is the "
                            "full-state LQR's)")  # fmt: skip
@@ -313,7 +318,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
         typed = start_values(loops.controlled, set, loops.roles())
         overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
     cosim = CosimSettings(systems_dir=str(folder), vessel=vessel, feedback=feedback, force_at=force_at,
-                          overrides=overrides,
+                          strut_actuator=strut_actuator, overrides=overrides,
                           objective=objective,
                           sea_state=sea_state, speed_kn=speed_kn, heading=heading,
                           **{k: v for k, v in settings.items() if k in cosim_fields})  # fmt: skip

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from wavecat.analysis import OBJECTIVES
+from wavecat.damper import STRUT_ACTUATORS
 from wavecat.exceptions import InvalidValue
 from wavecat.indicators import CRITERIA
 from wavecat.params import G, Interval, field_info
@@ -37,22 +38,8 @@ from ..cosim import SCHEDULES, StartValueError
 from .option_types import PARSE as _PARSE
 from .option_types import finite
 
-__all__ = [
-    "MAX_SWEEP_POINTS",
-    "MAX_TIME",
-    "MODEL",
-    "OPTIONS",
-    "SPRING",
-    "Option",
-    "Unsolvable",
-    "add",
-    "check",
-    "check_bounds",
-    "check_folder",
-    "check_window",
-    "describe",
-    "finite",
-]
+__all__ = ["MAX_SWEEP_POINTS", "MAX_TIME", "MODEL", "OPTIONS", "SPRING", "Option", "Unsolvable", "add", "check",
+           "check_bounds", "check_folder", "check_window", "describe", "finite"]  # fmt: skip
 
 MAX_TIME = 1e6
 """The longest co-simulated time of a study [s] (about 11.6 days; the master's limit is in base steps)."""
@@ -161,10 +148,11 @@ OPTIONS: dict[str, Option] = {
             unit="W",
         ),
         Option("feedback", "what the controller feeds back: state (the paper's: the whole state, the wave included) or "
-               "output (the craft's accelerometer, strut travel and pontoon pressure through a Kalman filter: "
-               "docs/control.md)", "text", ("state", "output")),  # fmt: skip
+               "output (the craft's sensors through a Kalman filter: docs/control.md)", "text", ("state", "output")),
         Option("force_at", "where the controller's force acts: pontoon (the paper's, in the pontoon's air) or strut "
                "(an actuator in the suspension strut; quarter vessel)", "text", FORCE_AT),  # fmt: skip
+        Option("strut_actuator", "with --force-at strut: active, any force; dissipative, a controllable damper that "
+               "only takes energy out (docs/control.md)", "text", STRUT_ACTUATORS),  # fmt: skip
         Option("systems", "folder with the systems (default: the shipped ones)", "path", metavar="DIR"),
         Option(
             "system",

@@ -218,7 +218,7 @@ def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: fl
         gap = (s["zu"] - s["w"])[keep]
         airs.append(indicators.air_time(gap, threshold))
         valids[end] = indicators.validity(gap, threshold, s["U"][keep] if "U" in s else None, weight, msi, unilateral,
-                                          s["stop"][keep] if "stop" in s else None)  # fmt: skip
+                                          s["stop"][keep] if "stop" in s else None, roles.force_at)  # fmt: skip
     if len(airs) == 1:
         return airs[0], valids["end"]
     air = AirTime(float(np.mean([a.fraction for a in airs])), sum(a.events for a in airs), airs[0].static_deflection)

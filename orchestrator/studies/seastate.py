@@ -43,7 +43,7 @@ from .operability import CRITERION, held_speeds, operability_markdown, plot_oper
 from .result import StudyResult
 from .roles import Roles, loop_contact, loop_rms
 from .seastate_tables import MOTIONS, scale_words, sea_states_markdown, seastate_markdown, stroke_words, valid_cell
-from .shipped_systems import system_name
+from .shipped_systems import merge_values, strut_actuator_values, system_name
 
 __all__ = ["SYSTEMS", "SeaStateRow", "SeaStateStudy", "seastate_study", "seastate_markdown", "write_seastate",
            "sea_states_markdown", "replace_block", "README_BEGIN", "README_END", "run_seastate", "scale_words",
@@ -99,6 +99,8 @@ class SeaStateStudy(NamedTuple):
     stops: str = "craft"  #: the struts' end stops: the craft's (`wavecat.craft.Craft.end_stops`) or none
     force_limit: float | None = None  #: the actuator's force limit [W, the weight on the pontoon]; None: none
     feedback: str = "state"  #: the controller's: the state (LQR) or the craft's sensors (LQG)
+    force_at: str = "pontoon"  #: where the controller's force acts: the pontoon (the paper's) or the strut
+    strut_actuator: str = "active"  #: the strut's actuator: active, or dissipative (a controllable damper)
 
     def column(self, what: str) -> str:
         """The record's column of the comfort meter's ``a_wk``, ``a_wf`` or of the acceleration it measures
@@ -127,6 +129,8 @@ class SeaStateStudy(NamedTuple):
             "stops": self.stops,
             "force_limit": self.force_limit,
             "feedback": self.feedback,
+            "force_at": self.force_at,
+            "strut_actuator": self.strut_actuator,
             "rows": [
                 {
                     "label": r.label,
@@ -158,6 +162,7 @@ def seastate_study(
     water: str = "linear",
     stops: str = "craft",
     force_limit: float | None = None,
+    strut_actuator: str = "active",
 ) -> SeaStateStudy:
     """Passive vs LQR in sea state `code` met at `speed_kn` (full scale) and `heading` [deg].
 
@@ -184,9 +189,12 @@ def seastate_study(
     force_limit : float, optional
         The actuator clips the controller's force at this fraction of the weight on the pontoon (default: no
         limit, the paper's force as the LQR asks for it).
+    strut_actuator : {"active", "dissipative"}
+        With the force in the strut: any force, or a controllable damper's (`shipped_systems.strut_actuator_values`).
     """
     options.check(stop_time=stop_time, transient=transient, speed_kn=speed_kn, heading=heading, scale=scale,
-                  seed=seed, water=water, stops=stops, force_limit=force_limit)  # fmt: skip
+                  seed=seed, water=water, stops=stops, force_limit=force_limit,
+                  strut_actuator=strut_actuator)  # fmt: skip
     sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
     craft = get_craft(sc.name)
     sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading),
@@ -201,22 +209,27 @@ def seastate_study(
     rows, runs = [], {}
     for label, e in cases:
         row, runs[label] = run_row(sea, sc, label, e, loops=loops, stop_time=stop_time, transient=transient,
-                                   seed=seed, water=water, stops=stops, force_limit=force_limit)  # fmt: skip
+                                   seed=seed, water=water, stops=stops, force_limit=force_limit,
+                                   strut_actuator=strut_actuator)  # fmt: skip
         rows.append(row)
     return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water, roles=loops.roles(),
-                         stops=stops, force_limit=force_limit, feedback=loops.feedback)  # fmt: skip
+                         stops=stops, force_limit=force_limit, feedback=loops.feedback,
+                         force_at=loops.force_at, strut_actuator=strut_actuator)  # fmt: skip
 
 
-def study_loops(folder: Path, preset: str, vessel: str = "quarter", feedback: str = "state") -> LoopPair:
-    """The comfort systems of `folder` for `preset`, `vessel` and the controller's `feedback`: as they are, or
-    retimed to `CRAFT_BASE_STEP` for a craft."""
+def study_loops(folder: Path, preset: str, vessel: str = "quarter", feedback: str = "state",
+                force_at: str = "pontoon") -> LoopPair:  # fmt: skip
+    """The comfort systems of `folder` for `preset`, `vessel`, the controller's `feedback` and `force_at`: as they
+    are, or retimed to `CRAFT_BASE_STEP` for a craft."""
     craft = get_craft(preset) is not None
-    return LoopPair.read(folder, names=comfort_pair(vessel, feedback), base_step=CRAFT_BASE_STEP if craft else None)
+    return LoopPair.read(folder, names=comfort_pair(vessel, feedback, force_at),
+                         base_step=CRAFT_BASE_STEP if craft else None)  # fmt: skip
 
 
 def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, float, float] | None, *, loops: LoopPair,
             stop_time: float, transient: float, seed: int, water: str,
-            stops: str = "craft", force_limit: float | None = None) -> tuple[SeaStateRow, CosimResult]:  # fmt: skip
+            stops: str = "craft", force_limit: float | None = None,
+            strut_actuator: str = "active") -> tuple[SeaStateRow, CosimResult]:  # fmt: skip
     """One suspension (passive: `e` None; else the LQR of weights `e`) of `scenario` in `sea`: its row and run.
 
     A full-scale craft (`wavecat.craft.CRAFTS`) stands on its own pontoon (radius, half length, weight,
@@ -235,6 +248,8 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
         overrides[roles.vessel] = {"end_stops": False}
     if controlled and force_limit is not None:  # the actuator clips at a share of the weight on the pontoon
         overrides[roles.controller] = {"saturate": True, "force_limit": force_limit * weight}
+    if controlled:
+        overrides = merge_values(overrides, strut_actuator_values(strut_actuator, loops.force_at))
     values = loops.start_values(tuned, controlled, seed=seed, sea=sea, overrides=overrides or None)
     r = simulate_system(system, stop_time=stop_time, start_values=values)
     if r.error:
@@ -332,8 +347,8 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
                  water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
                  criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1,
-                 stops: str = "craft", feedback: str = "state",
-                 force_limit: float | None = None) -> StudyResult:  # fmt: skip
+                 stops: str = "craft", feedback: str = "state", force_at: str = "pontoon",
+                 strut_actuator: str = "active", force_limit: float | None = None) -> StudyResult:  # fmt: skip
     """``wavecat seastate``: each sea state of `state` met at `speed_kn` and `heading`, passive vs LQR (plain RMS,
     ISO 2631-1, time in the air): per state a table, CSV, JSON and plots in `out`, and the table of all states
     (``seastates.md``; with `readme`, also between the seastate markers of that file).
@@ -346,18 +361,23 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     each with its own files. With several `headings`, `headings.run_headings` (every state in every heading,
     the half and whole vessel with the quarter beside it; `workers` processes). `feedback`: the controller's,
     state (the paper's) or output (the quarter vessel's LQG on the craft's sensors, its filter designed for each
-    sea's variance: `wavecat.estimator.design_wave`; one heading).
+    sea's variance: `wavecat.estimator.design_wave`; one heading). `force_at`: where the controller's force acts,
+    the pontoon (the paper's) or the strut (the quarter vessel; one heading).
     """
     options.check(state=list(state), speed_kn=speed_kn, headings=list(headings), scale=scale, stop_time=stop_time,
                   transient=transient, seed=seed, water=water, preset=preset, criterion=criterion,
-                  vessel=vessel, workers=workers, stops=stops, feedback=feedback,
-                  force_limit=force_limit)  # fmt: skip
+                  vessel=vessel, workers=workers, stops=stops, feedback=feedback, force_at=force_at,
+                  strut_actuator=strut_actuator, force_limit=force_limit)  # fmt: skip
+    strut_actuator_values(strut_actuator, force_at)  # a damper needs the force in the strut: say so first
     if force_limit is not None and len(headings) > 1:
         raise InvalidValue("force_limit", force_limit, "unset with several headings (one heading: a limit on the "
                            "quarter vessel's actuator)")  # fmt: skip
     if feedback == "output" and len(headings) > 1:
         raise InvalidValue("feedback", feedback, "state with several headings (they run the half and whole vessel, "
                            "whose controllers feed back the state)")  # fmt: skip
+    if force_at != "pontoon" and len(headings) > 1:
+        raise InvalidValue("force_at", force_at, "pontoon with several headings (they run the half and whole vessel, "
+                           "whose controllers act in the pontoons)")  # fmt: skip
     sea_scale(preset, scale)  # a scale that does not fit the preset: say so before anything runs
     if len(headings) > 1:
         from .headings import run_headings
@@ -374,13 +394,14 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
             replace_block(text, "")
         except (OSError, ValueError) as exc:
             raise InvalidValue("readme", readme, f"a Markdown file with the seastate markers ({exc})") from None
-    loops = study_loops(systems or SYSTEMS_DIR, preset, vessel, feedback)
+    loops = study_loops(systems or SYSTEMS_DIR, preset, vessel, feedback, force_at)
     scenario = PRESETS[preset]
     studies, files, parts, each = [], {}, [], []
     for code in state:
         study = seastate_study(code, speed_kn=speed_kn, heading=heading, scale=scale, scenario=scenario,
                                loops=loops, stop_time=stop_time, transient=transient, seed=seed,
-                               water=water, stops=stops, force_limit=force_limit)  # fmt: skip
+                               water=water, stops=stops, force_limit=force_limit,
+                               strut_actuator=strut_actuator)  # fmt: skip
         if operability:
             study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
         studies.append(study)

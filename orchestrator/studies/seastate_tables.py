@@ -111,6 +111,10 @@ def stroke_words(study: SeaStateStudy) -> str:
     if study.feedback == "output":
         actuator += (" LQG: the LQR on the Kalman estimate from the craft's accelerometer, strut travel and pontoon "
                      "pressure (docs/control.md).")  # fmt: skip
+    if study.force_at == "strut":
+        actuator += " The controller's force acts in the strut, between cabin and pontoon (docs/control.md)"
+        actuator += (", a controllable damper's: only where it takes energy out." if study.strut_actuator ==
+                     "dissipative" else ".")  # fmt: skip
     if craft is None or study.stops == "none":
         return "The struts have no stroke (eq 2: no end stops)." + actuator
     stops = craft.end_stops()

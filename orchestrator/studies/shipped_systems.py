@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from wavecat.craft import get_craft
+from wavecat.damper import check_strut_actuator
 from wavecat.estimator import design_wave
 from wavecat.params import InvalidValue, Scenario
 from wavecat.plant import FORCE_AT
@@ -73,6 +74,30 @@ def check_force_at(force_at: str, kind: str) -> None:
     if force_at != "pontoon" and kind != "quarter":
         raise InvalidValue("force_at", force_at, f"pontoon for the {kind} vessel (the force in the strut: the "
                            "quarter vessel's)")  # fmt: skip
+
+
+def strut_actuator_values(strut_actuator: str, force_at: str) -> dict[str, dict[str, Any]]:
+    """The start values, by role, that make the strut's actuator `strut_actuator` (`wavecat.damper.STRUT_ACTUATORS`):
+    none for the active one; a controllable damper's on the vessel (which gives only the force that takes energy
+    out) and on the controller (whose command and filter follow the damper's law). A damper needs the force in the
+    strut (`force_at`); `InvalidValue` naming it otherwise. The actuator is a parameter, not a system of its own:
+    the systems' connections are the same."""
+    check_strut_actuator(strut_actuator)
+    if strut_actuator == "active":
+        return {}
+    if force_at != "strut":
+        raise InvalidValue("strut_actuator", strut_actuator, "active with the force on the pontoon (a damper acts "
+                           "in the strut: force_at strut)")  # fmt: skip
+    return {"vessel": {"strut_actuator": strut_actuator}, "controller": {"dissipative": True}}
+
+
+def merge_values(*parts: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Start values {component or role: {variable: value}} merged variable by variable, the later parts winning."""
+    out: dict[str, dict[str, Any]] = {}
+    for part in parts:
+        for comp, vals in part.items():
+            out.setdefault(comp, {}).update(vals)
+    return out
 
 
 def system_name(kind: str = "quarter", controlled: bool = True, *, feedback: str = "state",

@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from .damper import damper_force
 from .params import InvalidValue, WaveParams
 from .plant import PlantModel
 from .sensors import Measurement
@@ -167,12 +168,16 @@ class LqgController:
     D : array_like, shape (p,), optional
         What each sensor reads per newton of the force applied over the period before (`Measurement.D`;
         default none): taken out of y before the update.
+    dissipative : bool
+        The force is a controllable damper's in the strut (`wavecat.damper`): U only where it opposes the
+        estimated relative velocity zs' - zu', else 0; the estimate propagates under that force.
 
     `output(y)` gives U at a sample without changing anything (an FMU's output may be read many times);
     `update(y)` then takes the sample in and propagates the estimate to the next one.
     """
 
-    def __init__(self, K, kalman: KalmanResult, latency: int = 0, limit: float = math.inf, D=None):
+    def __init__(self, K, kalman: KalmanResult, latency: int = 0, limit: float = math.inf, D=None,
+                 dissipative: bool = False):  # fmt: skip
         if latency not in (0, 1):
             raise InvalidValue("latency", latency, "0 or 1 (samples)")
         if not limit > 0.0:
@@ -187,6 +192,7 @@ class LqgController:
         self.estimate = self.xp  #: after `update`: the estimate its U came from
         self.applied = 0.0  #: the force applied over the period before the next sample [N]
         self.D = np.zeros(kalman.Ca.shape[0]) if D is None else np.ravel(np.asarray(D, dtype=float))
+        self.dissipative = bool(dissipative)
 
     def filtered(self, y) -> np.ndarray:
         """The estimate of this sample's state given its measurement y (nothing changes)."""
@@ -196,14 +202,19 @@ class LqgController:
     def output(self, y) -> float:
         """U [N] at this sample for the measurement y (plain float; a diverging loop gives inf or nan)."""
         x = self.xp if self.latency == 1 else self.filtered(y)
-        return saturate(-float(self.K @ x), self.limit)
+        return self._law(x)
+
+    def _law(self, x) -> float:
+        """The force from the estimate x: -K x within the limit, and a damper's only where it takes energy out."""
+        u = saturate(-float(self.K @ x), self.limit)
+        return damper_force(u, float(x[0] - x[1])) if self.dissipative else u
 
     def update(self, y, applied: float | None = None) -> float:
         """Take the sample y in and propagate the estimate under the force applied over the coming period
         (`applied`, default the controller's own U); return the controller's U."""
         xf = self.filtered(y)
         self.estimate = self.xp if self.latency == 1 else xf  #: the estimate this sample's U came from
-        u = saturate(-float(self.K @ self.estimate), self.limit)
+        u = self._law(self.estimate)
         self.applied = u if applied is None else float(applied)
         self.xp = self.kalman.Phi @ xf + self.kalman.Gam * self.applied
         return u

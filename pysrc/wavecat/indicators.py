@@ -290,7 +290,7 @@ class Validity(NamedTuple):
 
 
 def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi: float = math.nan,
-             unilateral: bool = False, stop=None) -> Validity:  # fmt: skip
+             unilateral: bool = False, stop=None, force_at: str = "pontoon") -> Validity:  # fmt: skip
     """The validity figures of one sea-state run: its pontoon record zu - w [m], the semi-active force U [N].
 
     - ``contact_ratio`` RMS(zu - w) / static deflection. The paper's pontoon is a linear spring on the
@@ -302,7 +302,9 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
       that only pushes (`unilateral`), the pontoon is in the air (modelled: reported, not a fault).
     - ``force_ratio``: RMS(U) / the weight. A pontoon that cannot pull on the water cannot give a
       downward force larger than its load for long; above 1/3 (3 sigma past the weight) the ideal
-      actuator of the paper is outside what a pontoon can do.
+      actuator of the paper is outside what a pontoon can do. A force in the strut (``force_at="strut"``)
+      pushes and pulls between cabin and pontoon: its ratio is reported, and not a limit (the pontoon's
+      contact, which it loads, is the two rules above).
     - ``msi``: ISO 2631-1 Annex D's K_m MSDV extrapolates linearly; 100 % or more is outside its range.
     - ``on_stops``: the share of the time the strut is on an end stop (its record `stop` of the stop's
       force, nonzero on a stop; `wavecat.stops`). The suspension of eq (2) is a linear spring and
@@ -327,7 +329,7 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
         problems.append(f"RMS(zu - w) is {ratio:.3g} of the static deflection (a linear contact needs < 1/3)")
     if not unilateral and beyond > lim["beyond_contact"]:
         problems.append(f"the spring pulls the pontoon down {100 * beyond:.1f} % of the time")
-    if f_rms > lim["force_ratio"]:
+    if f_rms > lim["force_ratio"] and force_at == "pontoon":
         problems.append(f"RMS U is {f_rms:.3g} of the weight (a pontoon that cannot pull gives < 1/3)")
     if math.isfinite(msi) and msi >= lim["msi"]:
         problems.append(f"MSI {msi:.0f} % is beyond the Annex D formula's range")

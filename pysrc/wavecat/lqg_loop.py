@@ -28,11 +28,12 @@ import numpy as np
 from .analysis import RmsResult
 from .estimator import LqgController, kalman_design
 from .params import Scenario
-from .plant import state_space
+from .plant import FORCE_AT, state_space
 from .sampled import FP, UC, ZU, CoupledLoop, W, discrete_lyapunov
 from .sensors import Measurement, SensorParams, measurement
 
-__all__ = ["EstimatedLoop", "FeedbackCost", "FEEDBACK_CASES", "feedback_costs", "feedback_markdown"]
+__all__ = ["EstimatedLoop", "FeedbackCost", "FEEDBACK_CASES", "feedback_costs", "feedback_markdown", "force_costs",
+           "force_markdown"]  # fmt: skip
 
 _S = 7  # the loop's own states (sampled.CoupledLoop)
 
@@ -230,6 +231,36 @@ def feedback_markdown(rows: list[FeedbackCost]) -> str:
            "|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in rows:
         change = f"{100 * (r.rms.acc / lqr.acc - 1):+.2f} %"
+        out.append(f"| {r.case} | {r.description} | {r.rms.acc:.4f} | {1e3 * r.rms.travel:.3f} | "
+                   f"{1e3 * r.rms.pontoon:.3f} | {r.rms.U:.2f} | {change} |")  # fmt: skip
+    return "\n".join(out) + "\n"
+
+
+def force_costs(scenario: Scenario, h: float = 0.001, controller_decimation: int = 10) -> list[FeedbackCost]:
+    """Passive, and the scenario's LQR and LQG with the force in the pontoon and in the strut (`FORCE_AT`), exactly.
+
+    Each controller is designed for where its force acts, with the scenario's weights (tuned, if at all, for the
+    pontoon); every row samples every `controller_decimation` base steps h.
+    """
+    d = controller_decimation
+    rows = [FeedbackCost("passive", "no control force", CoupledLoop(scenario, h, 1, controlled=False).stationary_rms())]
+    for f in FORCE_AT:
+        where = "the pontoon's air (the paper's)" if f == "pontoon" else "the strut"
+        rows.append(FeedbackCost(f"{f}, lqr", f"in {where}, the whole state",
+                                 CoupledLoop(scenario, h, d, force_at=f).stationary_rms()))  # fmt: skip
+        rows.append(FeedbackCost(f"{f}, lqg", f"in {where}, the craft's sensors",
+                                 EstimatedLoop(scenario, h, d, force_at=f).stationary_rms()))  # fmt: skip
+    return rows
+
+
+def force_markdown(rows: list[FeedbackCost]) -> str:
+    """`force_costs`' rows as a Markdown table: RMS and the change of each against the passive suspension."""
+    p = rows[0].rms
+    out = ["| controller | force | RMS zs'' [m/s²] | RMS zs - zu [mm] | RMS zu - w [mm] | RMS U [N] | zs'', zs - zu, "
+           "zu - w vs passive |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        change = ", ".join(f"{100 * (a / b - 1):+.1f} %" for a, b in zip(r.rms.indicators(), p.indicators(),
+                                                                         strict=True))  # fmt: skip
         out.append(f"| {r.case} | {r.description} | {r.rms.acc:.4f} | {1e3 * r.rms.travel:.3f} | "
                    f"{1e3 * r.rms.pontoon:.3f} | {r.rms.U:.2f} | {change} |")  # fmt: skip
     return "\n".join(out) + "\n"

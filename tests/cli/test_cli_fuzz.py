@@ -46,6 +46,7 @@ BASE = {
     ("pontoon", "compare"): ["--measured", str(REPO / "docs" / "data" / "compression_test_synthetic.csv")],
     ("pontoon", "lag-study"): ["--stop-time", "0.3", "--conductances", "1e-6"],
     ("seastate",): ["--stop-time", "0.3", "--transient", "0.1"],
+    ("actuators",): ["--stop-time", "0.3", "--transient", "0.1"],
     ("regress", "check"): [str(REPO / "tests" / "regression"), "--only", "WaveSource"],
     ("regress", "update"): [str(REPO / "tests" / "regression"), "--only", "WaveSource", "--dry-run"],
 }

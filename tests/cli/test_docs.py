@@ -18,6 +18,8 @@ MAKE_README_HEADINGS = ["seastate", "--preset", "wamv-12m", "--vessel", "whole",
                         "30", "--heading", "head", "bow", "beam", "--water", "floating", "--operability"]  # fmt: skip
 """What `make readme` runs for the README's whole-vessel table (and `make run` into results/wamv-12m-whole): the same
 craft as the whole vessel of section 2.1 in head, bow-quartering and beam seas, the quarter vessel beside it."""
+MAKE_README_ACTUATORS = ["actuators", "--preset", "wamv-12m", "--state", "3", "4", "5"]
+"""What `make readme` runs for the README's actuator table (and `make run` into results/wamv-12m-actuators)."""
 
 
 def test_readme_results_table_is_current(repo):
@@ -103,6 +105,24 @@ def test_readme_whole_vessel_table_is_what_make_readme_writes(repo, fmu_dir, tmp
     )
 
 
+@pytest.mark.readme
+def test_readme_actuator_table_is_what_make_readme_writes(repo, fmu_dir, tmp_path):
+    """The table between the README's actuator markers is the one `make readme` computes now (CI: make test-readme;
+    three sea states, the passive suspension and six controllers, 200 s each)."""
+    from wavecat.orchestrator.studies.actuators import ACTUATORS_BEGIN, ACTUATORS_END
+    from wavecat.orchestrator.studies.seastate import replace_block
+
+    cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_ACTUATORS, "--workers", "2", "--out",
+           str(tmp_path)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)})
+    assert proc.returncode == 0, proc.stderr
+    readme = (repo / "README.md").read_text()
+    table = (tmp_path / "actuators.md").read_text()
+    assert replace_block(readme, table, ACTUATORS_BEGIN, ACTUATORS_END) == readme, (
+        "README's actuator table is stale: run make readme"
+    )
+
+
 def test_make_readme_runs_the_command_of_this_test(repo):
     makefile = (repo / "Makefile").read_text()
     # its own folder: the manifest of make run's seastate (no --readme) stays the run's
@@ -112,6 +132,9 @@ def test_make_readme_runs_the_command_of_this_test(repo):
     run = makefile.split("\nrun:", 1)[1].split("\n\n", 1)[0]
     assert "--readme" not in run  # make run writes into results/ only
     assert f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-whole" in run
+    assert (f"wavecat {' '.join(MAKE_README_ACTUATORS)} --workers $(WORKERS) --out $(OUT)/readme-actuators --readme "
+            "README.md") in makefile  # fmt: skip
+    assert f"wavecat {' '.join(MAKE_README_ACTUATORS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators" in run
 
 
 def test_the_analytic_ga_figures_of_docs_ga_md_are_the_codes(repo):
@@ -136,3 +159,13 @@ def test_the_feedback_cost_tables_are_current(repo, preset):
     text = (repo / "docs" / "control.md").read_text()
     block = text.split(f"<!-- feedback:{preset}:begin -->\n", 1)[1].split(f"<!-- feedback:{preset}:end -->", 1)[0]
     assert block == feedback_markdown(feedback_costs(PRESETS[preset])), "docs/control.md's tables are stale"
+
+
+@pytest.mark.parametrize("preset", ["paper-as-printed", "wamv-12m"])
+def test_the_force_location_tables_are_current(repo, preset):
+    from wavecat.lqg_loop import force_costs, force_markdown
+    from wavecat.presets import PRESETS
+
+    text = (repo / "docs" / "control.md").read_text()
+    block = text.split(f"<!-- force:{preset}:begin -->\n", 1)[1].split(f"<!-- force:{preset}:end -->", 1)[0]
+    assert block == force_markdown(force_costs(PRESETS[preset])), "docs/control.md's force tables are stale"

@@ -71,3 +71,43 @@ def test_a_bad_force_location_is_an_fmi2error_naming_it(fmus):
     message = [m[2] for m in inst.messages if m[0] == FMI2_ERROR][0]
     assert "force_at" in message and "'hull'" in message and "pontoon, strut" in message
     inst.slave.freeInstance()
+
+
+def test_the_vessels_damper_gives_u_strut_only_where_it_takes_energy_out(fmus):
+    v = VesselParams()
+    inst = Instance(fmus["VesselPlant"])
+    inst.init(zs_start=0.01, strut_actuator="dissipative")
+    lib = VesselIntegrator(v, [0.0, 0.0, 0.01, 0.0])
+    rng = np.random.default_rng(8)
+    t, h, given, zero = 0.0, 0.002, 0, 0
+    for _ in range(400):
+        F, U = 300 * rng.normal(), 80 * rng.normal()
+        inst.set(F=F, stiffness=v.kp, U_strut=U)
+        v_rel = lib.x[0] - lib.x[1]
+        applied = U if U * v_rel < 0.0 else 0.0
+        given, zero = given + (applied != 0.0), zero + (applied == 0.0)
+        inst.step(t, h)
+        lib.step(F, h, v.kp, 0.0, applied)
+        t += h
+        np.testing.assert_allclose(inst.get("zs_dot", "zu_dot", "zs", "zu"), lib.x, rtol=1e-13, atol=1e-16)
+        assert inst.get("strut_force") == [applied]
+    assert given > 50 and zero > 50
+    inst.free()
+
+
+@pytest.mark.parametrize(
+    ("name", "params", "needles"),
+    [
+        ("VesselPlant", {"strut_actuator": "ram"}, ["strut_actuator", "'ram'", "active, dissipative"]),
+        ("LqrController", {"dissipative": True}, ["dissipative", "force_at = 'strut'"]),
+    ],
+)
+def test_a_bad_strut_actuator_is_an_fmi2error_naming_it(fmus, name, params, needles):
+    inst = Instance(fmus[name])
+    with pytest.raises(FMICallException) as info:
+        inst.init(**params)
+    assert info.value.status == FMI2_ERROR
+    message = [m[2] for m in inst.messages if m[0] == FMI2_ERROR][0]
+    for needle in needles:
+        assert needle in message, (needle, message)
+    inst.slave.freeInstance()

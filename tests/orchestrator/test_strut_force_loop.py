@@ -85,3 +85,22 @@ def test_the_force_in_the_strut_is_the_quarter_vessels(vessel):
 
     with pytest.raises(ValueError, match="force_at.*pontoon for the"):
         pair_names(vessel, "state", "strut")
+
+
+def test_a_damper_in_the_strut_never_gives_energy_and_has_no_exact_loop(systems_dir):
+    from wavecat.orchestrator.studies.compare import compare_systems, pair_names
+    from wavecat.orchestrator.studies.loops import LoopPair
+    from wavecat.orchestrator.studies.shipped_systems import strut_actuator_values
+
+    loops = LoopPair.read(systems_dir, names=pair_names("quarter", "state", "strut"))
+    damper = strut_actuator_values("dissipative", "strut")
+    cmp = compare_systems(SCENARIO, loops=loops, stop_time=20.0, transient=2.0, overrides=damper)
+    assert cmp.strut_actuator == "dissipative" and cmp.discrete is None
+    d = cmp.runs["controlled"].data
+    force, v_rel = d["vessel.strut_force"][1:], (d["vessel.zs_dot"] - d["vessel.zu_dot"])[:-1]
+    assert np.all(force * v_rel <= 0.0)  # over each step, against the relative velocity at its start
+    assert np.mean(force != 0.0) > 0.2
+    active = compare_systems(SCENARIO, loops=loops, stop_time=20.0, transient=2.0)
+    assert cmp.passive.acc == active.passive.acc  # the same passive run on the same wave
+    with pytest.raises(ValueError, match="strut_actuator.*force on the pontoon"):
+        strut_actuator_values("dissipative", "pontoon")

@@ -1,0 +1,224 @@
+"""Where the controller's force acts and what its actuator can do, side by side: one table per craft and sea.
+
+A designer's question (issue 32): what does a controller that I can build buy on my craft, and where should its
+force act? `actuator_study` answers it for the controllers `CASES` names, in every sea state asked for, on one
+wave record per state (common random numbers: every row meets the same sea):
+
+- the force in the pontoon's air (the paper's) or in the suspension strut (`wavecat.plant.FORCE_AT`);
+- fed back from the state (the paper's LQR) or from the craft's sensors through the Kalman filter (LQG);
+- an active actuator or, in the strut, a controllable damper that only takes energy out (`wavecat.damper`);
+
+each within the same force budget (`force_limit`, a share of the weight on the pontoon), with the preset's
+weights e1, e2, e3 (not tuned per controller: issue 32 §3). Every row is one co-simulation of the shipped
+comfort systems (`seastate.run_row`); `workers` processes run them side by side, and the result does not
+depend on how many did. `actuators_markdown` is the README's table (`make readme`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from wavecat.params import InvalidValue
+from wavecat.presets import PRESETS
+from wavecat.spectra import KNOT
+
+from ..build import SYSTEMS_DIR
+from . import options
+from .result import StudyResult
+
+__all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
+           "actuators_markdown", "run_actuators", "write_actuators"]  # fmt: skip
+
+ACTUATORS_BEGIN = "<!-- wavecat actuators: begin (make readme writes this table) -->"
+ACTUATORS_END = "<!-- wavecat actuators: end -->"
+
+
+class Case(NamedTuple):
+    """One controller of the table."""
+
+    label: str
+    feedback: str  #: state or output (`shipped_systems.FEEDBACK`)
+    force_at: str  #: pontoon or strut (`wavecat.plant.FORCE_AT`)
+    strut_actuator: str = "active"  #: active or dissipative (`wavecat.damper.STRUT_ACTUATORS`)
+
+
+CASES = (
+    Case("LQR, force in the pontoon", "state", "pontoon"),
+    Case("LQG, force in the pontoon", "output", "pontoon"),
+    Case("LQR, force in the strut", "state", "strut"),
+    Case("LQR, a damper in the strut", "state", "strut", "dissipative"),
+    Case("LQG, force in the strut", "output", "strut"),
+    Case("LQG, a damper in the strut", "output", "strut", "dissipative"),
+)
+"""The controllers of the table, after the passive suspension."""
+
+PASSIVE = Case("passive", "state", "pontoon")
+
+
+class ActuatorStudy(NamedTuple):
+    """The rows of every sea state: (state, label) -> `seastate.SeaStateRow`, and how they were run."""
+
+    rows: dict[tuple[int, str], Any]
+    settings: dict[str, Any]  #: preset, water, speed_kn, heading, force_limit, stop_time, transient, seed
+
+
+def _one(task: tuple) -> Any:
+    """One row in a worker (numpy's BLAS on one thread, `cosim_fitness.one_blas_thread`)."""
+    from wavecat.waves import SpectralSea
+
+    from .cosim_fitness import one_blas_thread
+    from .seastate import run_row, sea_scale, study_loops
+
+    case, code, s, systems = task
+    scenario = PRESETS[s["preset"]]
+    sea = SpectralSea.from_sea_state(code, speed=s["speed_kn"] * KNOT, heading=s["heading"],
+                                     **sea_scale(s["preset"], None))  # fmt: skip
+    controlled = case.label != PASSIVE.label
+    with one_blas_thread():
+        loops = study_loops(Path(systems), s["preset"], "quarter", case.feedback, case.force_at)
+        row, _ = run_row(sea, scenario, case.label, scenario.weights.e if controlled else None, loops=loops,
+                         stop_time=s["stop_time"], transient=s["transient"], seed=s["seed"], water=s["water"],
+                         force_limit=s["force_limit"] if controlled else None,
+                         strut_actuator=case.strut_actuator)  # fmt: skip
+    return row
+
+
+def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: str = "floating",
+                   speed_kn: float = 30.0, heading: float = 180.0, force_limit: float | None = 1.0 / 3.0,
+                   stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
+                   workers: int = 1, cases: Sequence[Case] = CASES) -> ActuatorStudy:  # fmt: skip
+    """The passive suspension and every controller of `cases` in each sea state of `states` (see the module)."""
+    options.check(state=list(states), preset=preset, water=water, speed_kn=speed_kn, heading=heading,
+                  force_limit=force_limit, stop_time=stop_time, transient=transient, seed=seed, workers=workers)
+    options.check_window(transient, stop_time)
+    settings = {"preset": preset, "water": water, "speed_kn": float(speed_kn), "heading": float(heading),
+                "force_limit": force_limit, "stop_time": float(stop_time), "transient": float(transient),
+                "seed": int(seed)}  # fmt: skip
+    keys = [(int(c), case) for c in states for case in (PASSIVE, *cases)]
+    tasks = [(case, c, settings, str(systems or SYSTEMS_DIR)) for c, case in keys]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            done = list(pool.map(_one, tasks))
+    else:
+        done = [_one(t) for t in tasks]
+    return ActuatorStudy({(c, case.label): row for (c, case), row in zip(keys, done, strict=True)}, settings)
+
+
+def _cell(x: float, fmt: str) -> str:
+    return "—" if not math.isfinite(x) else fmt.format(x)
+
+
+def actuators_markdown(study: ActuatorStudy) -> str:
+    """The table: per sea state and controller, the cabin's RMS acceleration, ISO 2631's weighted RMS and MSI, the
+    travel, the time on the stops and in the air, the force, each against passive where it is a cut, and validity."""
+    from .seastate_tables import valid_cell
+
+    s = study.settings
+    limit = "no force limit" if s["force_limit"] is None else f"the force clipped at {s['force_limit']:.3g} W"
+    lines = [f"{s['preset']}, {s['water']} water, {s['speed_kn']:g} kn, heading {s['heading']:g}°, {limit}, "
+             f"the preset's weights e1, e2, e3 for every controller; {s['stop_time']:g} s per row, one wave record "
+             "per sea state (`wavecat actuators`):", "",
+             "| sea state | suspension | RMS zs'' [m/s²] | vs passive | a_w (Wk) [m/s²] | MSI 2 h [%] | "
+             "RMS zs − zu [mm] | on stops [%] | in the air [%] | RMS U / W | valid |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    states = sorted({c for c, _ in study.rows})
+    for code in states:
+        passive = study.rows[(code, PASSIVE.label)]
+        for (c, label), r in study.rows.items():
+            if c != code:
+                continue
+            cut = "" if label == PASSIVE.label else f"{100 * (r.rms.acc / passive.rms.acc - 1):+.0f} %"
+            lines.append(f"| {code} | {label} | {_cell(r.rms.acc, '{:.2f}')} | {cut} | "
+                         f"{_cell(r.comfort.wrms, '{:.2f}')} | {_cell(r.comfort.msi, '{:.1f}')} | "
+                         f"{_cell(1e3 * r.rms.travel, '{:.0f}')} | {_cell(100 * r.validity.on_stops, '{:.1f}')} | "
+                         f"{_cell(100 * r.air.fraction, '{:.1f}')} | {_cell(r.validity.force_ratio, '{:.2f}')} | "
+                         f"{valid_cell(r.validity)} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def _records(study: ActuatorStudy) -> list[dict[str, Any]]:
+    out = []
+    for (code, label), r in study.rows.items():
+        case = next((c for c in CASES if c.label == label), PASSIVE)
+        out.append({"sea_state": code, "suspension": label, "feedback": case.feedback if label != "passive" else None,
+                    "force_at": case.force_at if label != "passive" else None,
+                    "strut_actuator": case.strut_actuator if label != "passive" else None, "rms_acc": r.rms.acc,
+                    "rms_travel": r.rms.travel, "rms_pontoon": r.rms.pontoon, "rms_U": r.rms.U,
+                    "wrms": r.comfort.wrms, "msi": r.comfort.msi, "on_stops": r.validity.on_stops,
+                    "air": r.air.fraction, "force_ratio": r.validity.force_ratio, "valid": r.validity.ok,
+                    "problems": "; ".join(r.validity.problems)})  # fmt: skip
+    return out
+
+
+def write_actuators(study: ActuatorStudy, out: Path) -> dict[str, Path]:
+    """The table (Markdown), its rows (CSV, JSON) and a bar plot of the cabin's acceleration into `out`."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"table": out / "actuators.md", "csv": out / "actuators.csv", "json": out / "actuators.json",
+             "png": out / "actuators.png"}  # fmt: skip
+    paths["table"].write_text(actuators_markdown(study) + "\n")
+    records = _records(study)
+    with paths["csv"].open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+        w.writeheader()
+        w.writerows(records)
+    paths["json"].write_text(json.dumps({"settings": study.settings, "rows": records}, indent=1,
+                                        default=lambda v: None if v != v else v))  # fmt: skip
+    _plot(study, paths["png"])
+    return paths
+
+
+def _plot(study: ActuatorStudy, path: Path) -> None:
+    from .plots import plt
+
+    states = sorted({c for c, _ in study.rows})
+    labels = [PASSIVE.label, *(c.label for c in CASES)]
+    fig, ax = plt.subplots(figsize=(11, 4.5))
+    width = 0.8 / len(labels)
+    for i, label in enumerate(labels):
+        rows = [study.rows.get((c, label)) for c in states]
+        heights = [r.rms.acc if r is not None else math.nan for r in rows]
+        bars = ax.bar([k + (i - (len(labels) - 1) / 2) * width for k in range(len(states))], heights, width,
+                      label=label)  # fmt: skip
+        for bar, r in zip(bars, rows, strict=True):
+            if r is not None and not r.validity.ok:  # outside the model: hatched
+                bar.set_hatch("//")
+    ax.set_xticks(range(len(states)), [f"sea state {c}" for c in states])
+    ax.set_ylabel("RMS cabin acceleration zs'' [m/s²]")
+    ax.set_title(f"{study.settings['preset']}: where the force acts, what the actuator can do (hatched: not valid)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), speed_kn: float = 30.0,
+                  heading: float = 180.0, water: str = "floating", force_limit: float | None = 1.0 / 3.0,
+                  stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
+                  workers: int = 1, out: Path = Path("results"), readme: Path | None = None) -> StudyResult:  # fmt: skip
+    """``wavecat actuators``: `actuator_study`, its table, CSV, JSON and plot in `out` (with `readme`, the table also
+    between that file's actuator markers, `ACTUATORS_BEGIN`)."""
+    from .seastate import replace_block
+
+    text = None
+    if readme is not None:
+        try:
+            text = Path(readme).read_text()
+            replace_block(text, "", ACTUATORS_BEGIN, ACTUATORS_END)
+        except (OSError, ValueError) as exc:
+            raise InvalidValue("readme", readme, f"a Markdown file with the actuator markers ({exc})") from None
+    study = actuator_study(state, preset=preset, water=water, speed_kn=speed_kn, heading=heading,
+                           force_limit=force_limit, stop_time=stop_time, transient=transient, seed=seed,
+                           systems=systems, workers=workers)  # fmt: skip
+    paths = write_actuators(study, out)
+    table = paths["table"].read_text()
+    if text is not None:
+        Path(readme).write_text(replace_block(text, table, ACTUATORS_BEGIN, ACTUATORS_END))
+        paths["readme"] = Path(readme)
+    data = json.loads(paths["json"].read_text())
+    return StudyResult(data, table + "\nwrote " + ", ".join(str(p) for p in paths.values()), paths, None, study)
