@@ -172,8 +172,8 @@ class LqrController(TableSlave):
             return f"force_at = {self.force_at!r} is invalid: must be one of {', '.join(FORCE_AT)}"
         if self.dissipative and self.force_at != "strut":
             return "dissipative = true needs force_at = 'strut' (a damper acts between cabin and pontoon mass)"
-        plant = state_space(vessel := VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs, kp=self.kp),
-                            wave := WaveParams(f0=self.f0, G0=self.G0, v=self.v), self.force_at)  # fmt: skip
+        vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs, kp=self.kp)
+        plant = state_space(vessel, WaveParams(f0=self.f0, G0=self.G0, v=self.v), self.force_at)
         if self.use_K:
             self._K = [float(getattr(self, f"K_{s}")) for s in STATES]
         else:

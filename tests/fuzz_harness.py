@@ -56,12 +56,15 @@ STRING_VALUES = ("", b"nonsense".hex(), "ff", "c0af", "eda080", "41" * 3000)  # 
 # (0xff; the overlong c0 af; the surrogate ed a0 80), 3000 x 'A'
 STRING_OPTIONS = {"mode": MODES, "radiation": RADIATION, "geometry": ("closed", "paper"),
                   "actuator": ("ideal", "pneumatic"), "schedule": ("zero-delay", "jacobi", "libcosim", "ecos"),
-                  "wave_model": ("eq3", "spectral"), "feedback": ("state", "output")}  # fmt: skip
+                  "wave_model": ("eq3", "spectral"), "feedback": ("state", "output"), "force_at": ("pontoon", "strut"),
+                  "strut_actuator": ("active", "dissipative")}  # fmt: skip
 """The valid values of the String parameters (a packed FMU's "pontoon.mode" is its member's "mode")."""
-CONFIGURING = ("mode", "feedback")
+CONFIGURING = ("mode", "feedback", "force_at", "strut_actuator")
 """The String parameters that choose the model (the pontoon's linear spring, gas spring or floating water; the
-controller's state or output feedback): the value grid runs once in each of their options (`configurations`). A
-packed FMU's members run in their system's model (the controller's feedback as its system binds it)."""
+controller's state or output feedback and where its force acts; the strut's actuator): the value grid runs once in
+each of their options (`configurations`). A packed FMU's members run in their system's model (the controller's
+feedback and force as its system binds them)."""
+BOUND_BY_SYSTEM = ("feedback", "force_at")
 
 
 @dataclass
@@ -159,7 +162,7 @@ def configurations(fmu: FmuUnderTest) -> list[tuple[str, list[str]]]:
     out: list[tuple[str, list[str]]] = [("", [])]
     for v in fmu.variables:
         short = v.name.rsplit(".", 1)[-1]
-        packed_feedback = short == "feedback" and "." in v.name
+        packed_feedback = short in BOUND_BY_SYSTEM and "." in v.name
         if v.type == "String" and v.causality == "parameter" and short in CONFIGURING and not packed_feedback:
             out += [
                 (f"{v.name}={o}", [set_command(v, o.encode().hex())]) for o in STRING_OPTIONS[short] if o != v.start

@@ -24,7 +24,6 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from wavecat.params import InvalidValue
 from wavecat.presets import PRESETS
 from wavecat.spectra import KNOT
 
@@ -94,8 +93,18 @@ def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: st
                    stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
                    workers: int = 1, cases: Sequence[Case] = CASES) -> ActuatorStudy:  # fmt: skip
     """The passive suspension and every controller of `cases` in each sea state of `states` (see the module)."""
-    options.check(state=list(states), preset=preset, water=water, speed_kn=speed_kn, heading=heading,
-                  force_limit=force_limit, stop_time=stop_time, transient=transient, seed=seed, workers=workers)
+    options.check(
+        state=list(states),
+        preset=preset,
+        water=water,
+        speed_kn=speed_kn,
+        heading=heading,
+        force_limit=force_limit,
+        stop_time=stop_time,
+        transient=transient,
+        seed=seed,
+        workers=workers,
+    )
     options.check_window(transient, stop_time)
     settings = {"preset": preset, "water": water, "speed_kn": float(speed_kn), "heading": float(heading),
                 "force_limit": force_limit, "stop_time": float(stop_time), "transient": float(transient),
@@ -200,18 +209,13 @@ def _plot(study: ActuatorStudy, path: Path) -> None:
 def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), speed_kn: float = 30.0,
                   heading: float = 180.0, water: str = "floating", force_limit: float | None = 1.0 / 3.0,
                   stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
-                  workers: int = 1, out: Path = Path("results"), readme: Path | None = None) -> StudyResult:  # fmt: skip
+                  workers: int = 1, out: Path = Path("results"),
+                  readme: Path | None = None) -> StudyResult:  # fmt: skip
     """``wavecat actuators``: `actuator_study`, its table, CSV, JSON and plot in `out` (with `readme`, the table also
     between that file's actuator markers, `ACTUATORS_BEGIN`)."""
-    from .seastate import replace_block
+    from .seastate import read_readme, replace_block
 
-    text = None
-    if readme is not None:
-        try:
-            text = Path(readme).read_text()
-            replace_block(text, "", ACTUATORS_BEGIN, ACTUATORS_END)
-        except (OSError, ValueError) as exc:
-            raise InvalidValue("readme", readme, f"a Markdown file with the actuator markers ({exc})") from None
+    text = read_readme(readme, ACTUATORS_BEGIN, ACTUATORS_END, "actuator")
     study = actuator_study(state, preset=preset, water=water, speed_kn=speed_kn, heading=heading,
                            force_limit=force_limit, stop_time=stop_time, transient=transient, seed=seed,
                            systems=systems, workers=workers)  # fmt: skip

@@ -76,6 +76,7 @@ class Comparison(NamedTuple):
     feedback: str = "state"  #: the controller's: "state" (the paper's LQR) or "output" (the sensors' LQG)
     force_at: str = "pontoon"  #: where the controller's force acts: "pontoon" (the paper's) or "strut"
     strut_actuator: str = "active"  #: the strut's actuator: "active" or "dissipative" (a controllable damper)
+    controller: str = ""  #: a user's controller FMU's modelIdentifier ("" for wavecat's LQR)
 
     @property
     def kind(self) -> str:
@@ -118,6 +119,7 @@ class Comparison(NamedTuple):
             "feedback": self.feedback,
             "force_at": self.force_at,
             "strut_actuator": self.strut_actuator,
+            "controller": self.controller or None,
         }
 
 
@@ -200,7 +202,9 @@ def compare_systems(
     if loops.kind == "quarter":
         a = analyze(sc, loops.force_at)
         pair = None if damper else loops.exact(sc, schedule)  # a damper's loop is not linear: no exact loop
-        continuous, exact = _pack(a.passive, a.controlled), None if pair is None else _pack(*pair)
+        unknown = RmsResult(math.nan, math.nan, math.nan, math.nan)  # a user's controller: no LQR to predict
+        continuous = _pack(a.passive, a.controlled if loops.own_controller else unknown)
+        exact = None if pair is None else _pack(*pair)
     else:  # the half and whole vessel: the continuous loop with the ends' delays (their sampled loop is not modelled)
         continuous, exact = _pack(*loops.continuous(sc)), None
         points = _points(loops, sc, runs, roles, transient)
@@ -215,7 +219,8 @@ def compare_systems(
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
                       continuous, exact, runs, sc.weights.e, sea, air,
                       {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles, int(seed),
-                      points, loops.feedback, loops.force_at, "dissipative" if damper else "active")  # fmt: skip
+                      points, loops.feedback, loops.force_at, "dissipative" if damper else "active",
+                      "" if loops.own_controller else loops.controller_name)  # fmt: skip
 
 
 def _points(loops: LoopPair, sc: Scenario, runs: dict[str, CosimResult], roles: dict[str, Roles],
@@ -267,21 +272,27 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
     return paths
 
 
+def _law(cmp: Comparison) -> str:
+    return cmp.controller[:10] if cmp.controller else "LQR" if cmp.feedback == "state" else "LQG"
+
+
 def comparison_text(cmp: Comparison) -> str:
     """The RMS table of a comparison beside the exact loop, Lyapunov and the paper (fixed width)."""
     fed = ", output feedback: the LQG on the craft's sensors" if cmp.feedback == "output" else ""
+    fed = f", a user's controller {cmp.controller}" if cmp.controller else fed
     fed += ", the force in the strut" if cmp.force_at == "strut" else ""
     fed += " (a controllable damper: only energy out)" if cmp.strut_actuator == "dissipative" else ""
     lines = [f"Co-simulation {cmp.preset} ({cmp.schedule}{fed}, {cmp.stop_time:g} s, RMS after {cmp.transient:g} s):",
-             f"{'indicator':34s} {'passive':>10s} {'LQR' if cmp.feedback == 'state' else 'LQG':>10s} "
+             f"{'indicator':34s} {'passive':>10s} {_law(cmp):>10s} "
              f"{'reduction':>10s} {'exact loop':>11s} "
              f"{'Lyapunov':>9s} {'paper':>7s}"]  # fmt: skip
     for key in EQ19:
         label = f"{INDICATORS[key].plain_label} [{INDICATORS[key].unit}]"
         loop = f"{cmp.discrete['reduction_pct'][key]:10.2f}%" if cmp.discrete is not None else f"{'n/a':>11s}"
+        lyap = cmp.lyapunov["reduction_pct"][key]
+        lyap = f"{lyap:8.2f}%" if math.isfinite(lyap) else f"{'n/a':>9s}"
         lines.append(f"{label:34s} {getattr(cmp.passive, key):10.4g} {getattr(cmp.controlled, key):10.4g}"
-                     f" {cmp.reduction_pct[key]:9.2f}% {loop}"
-                     f" {cmp.lyapunov['reduction_pct'][key]:8.2f}% {REPORTED_REDUCTION_PCT[key]:6.2f}%")  # fmt: skip
+                     f" {cmp.reduction_pct[key]:9.2f}% {loop} {lyap} {REPORTED_REDUCTION_PCT[key]:6.2f}%")  # fmt: skip
     lines.append(f"{'control force U [N]':34s} {cmp.passive.U:10.4g} {cmp.controlled.U:10.4g}")
     if cmp.kind != "quarter":
         lines.append(f"the {cmp.kind} vessel: each indicator is the root mean square over its "

@@ -22,7 +22,6 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from wavecat.params import InvalidValue
 from wavecat.presets import PRESETS
 from wavecat.spectra import HEADINGS, KNOT
 
@@ -246,15 +245,9 @@ def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: f
                  stops: str = "craft") -> StudyResult:  # fmt: skip
     """``wavecat seastate --heading H1 H2 ...``: `heading_studies`, their table, CSV, JSON and plot in `out` (with
     `readme`, the table also between that file's heading markers, `HEADING_BEGIN`)."""
-    from .seastate import replace_block
+    from .seastate import read_readme, replace_block
 
-    text = None
-    if readme is not None:
-        try:
-            text = Path(readme).read_text()
-            replace_block(text, "", HEADING_BEGIN, HEADING_END)
-        except (OSError, ValueError) as exc:
-            raise InvalidValue("readme", readme, f"a Markdown file with the seastate heading markers ({exc})") from None
+    text = read_readme(readme, HEADING_BEGIN, HEADING_END, "seastate heading")
     hs = heading_studies(state, headings, vessel=vessel, preset=preset, water=water, speed_kn=speed_kn,
                          stop_time=stop_time, transient=transient, seed=seed, scale=scale, operability=operability,
                          criterion=criterion, systems=systems, out=out, workers=workers, stops=stops)  # fmt: skip

@@ -26,6 +26,7 @@ from wavecat.vessels import Layout, Point, VesselModel
 from wavecat.waves import WaveModel
 
 from ..build import SYSTEMS_DIR
+from ..build.registry import FMUS
 from ..cosim import System, SystemDescriptionError, read_system, retime
 from .roles import Roles, roles_of, vessel_parameters
 from .shipped_systems import WAVE_SEED, start_values
@@ -84,6 +85,19 @@ class LoopPair(NamedTuple):
         return str(self.controlled.components[self.roles().controller].parameters.get("feedback", "state"))
 
     @property
+    def own_controller(self) -> bool:
+        """Whether the controller is one of wavecat's (LqrController, the half and whole vessel's LQR): its LQR is the
+        one the exact loops model. A user's controller FMU (`shipped_systems.with_controller`) is not."""
+        md = self.controlled.components[self.roles().controller].model_description
+        return md is not None and md.coSimulation is not None and md.coSimulation.modelIdentifier in FMUS
+
+    @property
+    def controller_name(self) -> str:
+        """The controller FMU's modelIdentifier (LqrController for wavecat's quarter vessel)."""
+        md = self.controlled.components[self.roles().controller].model_description
+        return md.coSimulation.modelIdentifier if md is not None and md.coSimulation is not None else "?"
+
+    @property
     def force_at(self) -> str:
         """Where the controller's force acts: ``pontoon`` or ``strut`` (`Roles.force_at`: what its U_cmd drives)."""
         return self.roles().force_at
@@ -117,6 +131,10 @@ class LoopPair(NamedTuple):
             comp = roles.component(role)
             if comp is not None:
                 values[comp] = vals
+        if controlled and not self.own_controller:  # a user's controller: the scenario's values it declares, only
+            md = self.controlled.components[roles.controller].model_description
+            declared = {v.name for v in md.modelVariables}
+            values[roles.controller] = {k: v for k, v in values.get(roles.controller, {}).items() if k in declared}
         if controlled and self.feedback == "output":  # the filter and the sensors at this pair's controller step
             for comp in (roles.controller, roles.sensors):
                 if comp is not None:
@@ -132,7 +150,7 @@ class LoopPair(NamedTuple):
         """Exact stationary RMS (passive, controlled) of the two co-simulated loops at the pair's steps: the quarter
         vessel's (`wavecat.sampled`); None for the half and whole vessel (their sampled loops are not modelled:
         `continuous` is their prediction)."""
-        if self.kind != "quarter":
+        if self.kind != "quarter" or not self.own_controller:  # a user's controller's loop is not modelled
             return None
         if self.feedback == "output":  # the LQG loop (wavecat.lqg_loop) models no sensor stage under jacobi
             if schedule != "zero-delay":

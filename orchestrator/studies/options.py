@@ -132,6 +132,19 @@ _SEA_CODES = ", ".join(f"{c} {s.name} (Hs {s.Hs:g} m, Tp {s.Tp:g} s)" for c, s i
 _TIME = Interval(0.0, MAX_TIME, hi_closed=True)
 _STEP = Interval(0.0, 1.0, hi_closed=True)
 
+_FEEDBACK = (
+    "what the controller feeds back: state (the paper's: the whole state, the wave included) or output (the "
+    "craft's sensors through a Kalman filter: docs/control.md)"
+)
+_FORCE_AT = (
+    "where the controller's force acts: pontoon (the paper's, in the pontoon's air) or strut (an actuator in "
+    "the suspension strut; quarter vessel)"
+)
+_STRUT_ACTUATOR = (
+    "with --force-at strut: active, any force; dissipative, a controllable damper that only takes "
+    "energy out (docs/control.md)"
+)
+
 OPTIONS: dict[str, Option] = {
     o.name: o
     for o in (
@@ -147,12 +160,9 @@ OPTIONS: dict[str, Option] = {
             valid=Interval(0.0, 10.0, hi_closed=True),
             unit="W",
         ),
-        Option("feedback", "what the controller feeds back: state (the paper's: the whole state, the wave included) or "
-               "output (the craft's sensors through a Kalman filter: docs/control.md)", "text", ("state", "output")),
-        Option("force_at", "where the controller's force acts: pontoon (the paper's, in the pontoon's air) or strut "
-               "(an actuator in the suspension strut; quarter vessel)", "text", FORCE_AT),  # fmt: skip
-        Option("strut_actuator", "with --force-at strut: active, any force; dissipative, a controllable damper that "
-               "only takes energy out (docs/control.md)", "text", STRUT_ACTUATORS),  # fmt: skip
+        Option("feedback", _FEEDBACK, "text", ("state", "output")),
+        Option("force_at", _FORCE_AT, "text", FORCE_AT),
+        Option("strut_actuator", _STRUT_ACTUATOR, "text", STRUT_ACTUATORS),
         Option("systems", "folder with the systems (default: the shipped ones)", "path", metavar="DIR"),
         Option(
             "system",

@@ -164,8 +164,11 @@ def roles_of(system: System) -> Roles:
         strut = driver.get((vessel, suffix("U_strut", end)))
         if strut is not None:  # an actuator in the strut (wavecat.plant.FORCE_AT)
             if control is not None:
-                raise SystemDescriptionError(system.file, "Connections", f"both {pontoon}.U_cmd and "
-                                             f"{vessel}.{suffix('U_strut', end)} are driven: one force, one place")
+                raise SystemDescriptionError(
+                    system.file,
+                    "Connections",
+                    f"both {pontoon}.U_cmd and {vessel}.{suffix('U_strut', end)} are driven: one force, one place",
+                )
             control, force_at = strut, "strut"
         if control is not None:
             controllers.add(control[0])

@@ -200,6 +200,8 @@ def seastate_study(
     sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading),
                                      **sea_scale(sc.name, scale))  # fmt: skip
     loops = loops if loops is not None else study_loops(SYSTEMS_DIR, sc.name)
+    if weights is None and not loops.own_controller:  # a user's controller: one row, its own gains
+        weights = {f"{loops.controller_name} (a user's controller)": sc.weights.e}
     if weights is None:
         law = "LQG" if loops.feedback == "output" else "LQR"  # output feedback: the LQR on the Kalman estimate
         weights = {f"{law}, paper's e": sc.weights.e}
@@ -342,6 +344,21 @@ def replace_block(text: str, block: str, begin: str = README_BEGIN, end: str = R
     return text[: i + len(begin)] + "\n" + block.strip("\n") + "\n" + text[j:]
 
 
+def read_readme(
+    readme: Path | None, begin: str = README_BEGIN, end: str = README_END, what: str = "seastate"
+) -> str | None:
+    """The text of `readme` (None: no readme), checked to hold the markers `begin` and `end` before a study runs;
+    `InvalidValue` naming it otherwise."""
+    if readme is None:
+        return None
+    try:
+        text = Path(readme).read_text()
+        replace_block(text, "", begin, end)
+    except (OSError, ValueError) as exc:
+        raise InvalidValue("readme", readme, f"a Markdown file with the {what} markers ({exc})") from None
+    return text
+
+
 def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, headings: Sequence[float] = (180.0,),
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
@@ -387,13 +404,7 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
                             preset=preset, operability=operability, criterion=criterion, vessel=vessel,
                             workers=workers, stops=stops)  # fmt: skip
     heading = float(headings[0])
-    text = None
-    if readme is not None:
-        try:
-            text = Path(readme).read_text()
-            replace_block(text, "")
-        except (OSError, ValueError) as exc:
-            raise InvalidValue("readme", readme, f"a Markdown file with the seastate markers ({exc})") from None
+    text = read_readme(readme)
     loops = study_loops(systems or SYSTEMS_DIR, preset, vessel, feedback, force_at)
     scenario = PRESETS[preset]
     studies, files, parts, each = [], {}, [], []

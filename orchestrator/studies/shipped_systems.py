@@ -38,7 +38,7 @@ from wavecat.spectra import DEFAULT_SCALE
 from wavecat.vessels import KINDS, LAYOUT_FIELDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
 from wavecat.waves import END_FIELDS, FilteredWhiteNoise, SpectralSea, WaveModel
 
-from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR
+from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR, fmu_dir
 from ..build.registry import by_component
 from ..cosim import write_ssd
 
@@ -349,8 +349,9 @@ SPECS = {
     "semi_active_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4"),
     "semi_active_output_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", feedback="output"),
     "semi_active_strut_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", force_at="strut"),
-    "semi_active_strut_output_comfort": Spec(CONTROLLER_STEP, comfort=True, sea="ss4", feedback="output",
-                                             force_at="strut"),  # fmt: skip
+    "semi_active_strut_output_comfort": Spec(
+        CONTROLLER_STEP, comfort=True, sea="ss4", feedback="output", force_at="strut"
+    ),  # fmt: skip
     "half_passive": Spec(None, kind="half"),
     "half_semi_active": Spec(CONTROLLER_STEP, kind="half"),
     "whole_passive": Spec(None, kind="whole"),
@@ -362,6 +363,37 @@ SPECS = {
 }
 """System name -> how it is made. The comfort systems meet sea state 4 head on at 30 kn (full scale); the whole
 vessel's ComfortMeter sits on the crew seat."""
+
+
+def with_controller(name: str, controller: Path, folder: Path, preset: str = "paper-as-printed") -> list[Path]:
+    """Write the shipped system `name` with a user's controller FMU in place of wavecat's, and its passive partner,
+    into `folder` (absolute sources: this installation's FMUs, and `controller`). Returns the two files.
+
+    The controller keeps its own start values; its connections are the shipped system's (with output feedback, the
+    sensors' ``acc``, ``travel``, ``deflection`` in, ``U_cmd`` out to the pontoon's U_cmd or the vessel's U_strut),
+    so the FMU must have those variables (the reader says which it lacks). ``wavecat compare --systems FOLDER`` and
+    ``wavecat seastate --systems FOLDER``, with the feedback and force of `name`, then run it (docs/control.md).
+    """
+    spec = SPECS.get(name)
+    if spec is None or not spec.controlled or spec.kind != "quarter":
+        controlled = [n for n, s in SPECS.items() if s.controlled and s.kind == "quarter"]
+        raise InvalidValue("system", name, f"a controlled quarter-vessel system: one of {', '.join(controlled)}")
+    controller = Path(controller).resolve()
+    if controller.suffix != ".fmu" or not controller.is_file():
+        raise InvalidValue("controller", str(controller), "an .fmu file")
+    sc, prefix = PRESETS[preset], str(fmu_dir())
+    folder.mkdir(parents=True, exist_ok=True)
+    partner = system_name(spec.kind, False, comfort=spec.comfort)
+    written = []
+    for n, s in ((partner, SPECS[partner]), (name, spec)):
+        comps = components(sc, s.controller_step, prefix, sea=_sea(s), comfort=s.comfort, kind=s.kind,
+                           feedback=s.feedback, force_at=s.force_at)  # fmt: skip
+        comps = [(c, str(controller), step, {}) if c == "controller" else (c, src, step, p)
+                 for c, src, step, p in comps]  # fmt: skip
+        written.append(write_ssd(folder / f"{n}.ssd", n, comps,
+                                 connections(s.controlled, s.comfort, s.kind, s.feedback, s.force_at), BASE_STEP,
+                                 STOP_TIME))  # fmt: skip
+    return written
 
 
 def _sea(spec: Spec) -> WaveModel | None:

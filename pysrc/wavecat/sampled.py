@@ -227,14 +227,17 @@ class CoupledLoop:
 
 
 def stationary_pair(
-    scenario: Scenario, h: float, controller_decimation: int = 1, schedule: str = "zero-delay",
+    scenario: Scenario,
+    h: float,
+    controller_decimation: int = 1,
+    schedule: str = "zero-delay",
     force_at: str = "pontoon",
 ) -> tuple[RmsResult, RmsResult]:
     """Exact stationary RMS of the passive and the LQR co-simulated loop (`CoupledLoop`, stiffness-coupled).
 
     What a long co-simulation of the passive and the semi-active system (base step h, controller
-    every `controller_decimation` steps, its force at `force_at`) converges to. A controlled loop that is not stable gets
-    infinite RMS (the passive loop of a valid scenario always is stable).
+    every `controller_decimation` steps, its force at `force_at`) converges to. A controlled loop that is not
+    stable gets infinite RMS (the passive loop of a valid scenario always is stable).
     """
     passive = CoupledLoop(scenario, h, 1, schedule, controlled=False).stationary_rms()
     try:

@@ -111,11 +111,12 @@ def test_any_call_sequence_is_legal_or_a_clean_error(servers, fuzz_fmus, name, s
     _both(servers, name, sequence_trial(fuzz_fmus[name], random.Random(seed)))
 
 
-def test_the_grid_runs_the_pontoon_in_every_model_it_can_be(fuzz_fmus):
+def test_the_grid_runs_each_fmu_in_every_model_it_can_be(fuzz_fmus):
     assert [w for w, _ in configurations(fuzz_fmus["PontoonGasSpring"])] == ["", "mode=gas", "mode=floating"]
-    assert [w for w, _ in configurations(fuzz_fmus[PACKED])] == ["", "pontoon.mode=gas", "pontoon.mode=floating"]
-    assert [w for w, _ in configurations(fuzz_fmus["VesselPlant"])] == [""]
-    assert [w for w, _ in configurations(fuzz_fmus["LqrController"])] == ["", "feedback=output"]
+    assert [w for w, _ in configurations(fuzz_fmus[PACKED])] == ["", "pontoon.mode=gas", "pontoon.mode=floating",
+                                                                 "vessel.strut_actuator=dissipative"]  # fmt: skip
+    assert [w for w, _ in configurations(fuzz_fmus["VesselPlant"])] == ["", "strut_actuator=dissipative"]
+    assert [w for w, _ in configurations(fuzz_fmus["LqrController"])] == ["", "feedback=output", "force_at=strut"]
 
 
 @pytest.mark.parametrize("name", ["zu", "w", "zu_dot", "w_dot", "U_cmd"])

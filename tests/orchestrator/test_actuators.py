@@ -54,13 +54,20 @@ def test_the_table_files_and_readme_block(cli, systems_dir, tmp_path):
     data = json.loads(r.out)
     assert len(data["rows"]) == 7 and data["settings"]["force_limit"] == pytest.approx(1 / 3)
     text = readme.read_text()
-    assert "old" not in text and "| 4 | LQR, a damper in the strut |" in text and text.endswith(f"{ACTUATORS_END}\ntail\n")
+    assert "old" not in text and "| 4 | LQR, a damper in the strut |" in text
+    assert text.endswith(f"{ACTUATORS_END}\ntail\n")
     for key in ("table", "csv", "json", "png"):
-        assert (tmp_path / "o" / f"actuators.{ {'table': 'md'}.get(key, key)}").stat().st_size > 0
+        assert (tmp_path / "o" / f"actuators.{ {'table': 'md'}.get(key, key) }").stat().st_size > 0
 
 
-@pytest.mark.parametrize(("bad", "text"), [(["--force-limit", "-1"], "--force-limit -1"),
-                                           (["--state", "9"], "--state: 9"), (["--preset", "x"], "--preset x")])
+@pytest.mark.parametrize(
+    ("bad", "text"),
+    [
+        (["--force-limit", "-1"], "--force-limit -1"),
+        (["--state", "9"], "--state: 9"),
+        (["--preset", "x"], "--preset x"),
+    ],
+)
 def test_bad_options_exit_2_with_one_line(cli, tmp_path, bad, text):
     r = cli("actuators", *bad, "--out", tmp_path)
     assert r.code == 2 and text in r.err and len(r.err.strip().splitlines()) == 1, r.err

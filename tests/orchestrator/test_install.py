@@ -269,3 +269,25 @@ def test_the_ci_examples_regress_a_users_case_folder_outside_the_checkout(instal
     failed = wavecat(*shlex.split(command)[1:])
     assert failed.returncode == 1 and "FAIL my_vessel: " in failed.stdout
     assert (work / "regress-results" / "report" / "my_vessel__zs.png").stat().st_size > 0
+
+
+@pytest.mark.install
+def test_a_users_controller_fmu_runs_in_the_loop_from_the_installed_package(installed, repo: Path):
+    """docs/control.md "Your own controller": the example built with the installed pythonfmu, put into the shipped
+    LQG-strut loop by `with_controller`, run by compare and seastate with --systems."""
+    venv, wavecat, _, work = installed
+    build = wavecat("build", "-f", str(repo / "fmus" / "examples" / "travel_damper.py"), "-d", str(work / "mine"),
+                    tool="pythonfmu")  # fmt: skip
+    assert build.returncode == 0, build.stdout + build.stderr
+    script = ("from pathlib import Path; from wavecat.orchestrator.studies.shipped_systems import with_controller\n"
+              "for n in ('semi_active_strut_output', 'semi_active_strut_output_comfort'):\n"
+              "    with_controller(n, Path('mine/TravelDamper.fmu'), Path('mine'))\n")  # fmt: skip
+    made = wavecat("-c", script, tool="python")
+    assert made.returncode == 0, made.stderr
+    cmp = wavecat("compare", "--feedback", "output", "--force-at", "strut", "--systems", "mine", "--stop-time", "4",
+                  "--transient", "1", "--out", "ucmp", "--json")  # fmt: skip
+    assert cmp.returncode == 0, cmp.stderr
+    assert json.loads(cmp.stdout)["controller"] == "TravelDamper"
+    sea = wavecat("seastate", "--feedback", "output", "--force-at", "strut", "--systems", "mine", "--stop-time", "6",
+                  "--transient", "1", "--out", "usea")  # fmt: skip
+    assert sea.returncode == 0 and "TravelDamper (a user's controller)" in sea.stdout, sea.stderr

@@ -8,7 +8,7 @@ import scipy.linalg
 from wavecat.analysis import stationary_covariance, stationary_rms
 from wavecat.estimator import LqgController, kalman_design
 from wavecat.lqr import lqr_design, lqr_gain, lqr_weights
-from wavecat.params import LqrWeights, VesselParams, WaveParams
+from wavecat.params import LqrWeights, VesselParams
 from wavecat.plant import VesselIntegrator, state_space, strut_column, vessel_state_space, zoh_discretize
 from wavecat.presets import PRESETS
 from wavecat.sensors import SensorParams, measurement
@@ -36,7 +36,8 @@ def test_the_strut_force_enters_eq2_up_on_the_cabin_and_down_on_the_pontoon(seed
 @pytest.mark.parametrize("weights", [LqrWeights(), SC.weights, LqrWeights(e1=3e4, e2=1e3, e3=0.5, R=1e-3)])
 def test_the_strut_lqr_with_its_cross_weight_is_the_transformed_problem(weights):
     """With N = C^T E D != 0, the LQR is the plain one of A - B R^-1 N^T, Q - N R^-1 N^T (a second route), and the
-    stationary cost e3 acc² + e1 travel² + e2 pontoon² + R U² (Lyapunov, y = (C - D K) x) is its minimum trace(G^T P G)."""
+    stationary cost e3 acc² + e1 travel² + e2 pontoon² + R U² (Lyapunov, y = (C - D K) x) is its minimum,
+    trace(G^T P G)."""
     plant = state_space(SC.vessel, SC.wave, "strut")
     Q, R, N = lqr_weights(plant, weights)
     assert N.any() and R[0, 0] == pytest.approx(weights.R + weights.e3 / SC.vessel.ms**2, rel=1e-14)
