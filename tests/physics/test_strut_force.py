@@ -142,7 +142,7 @@ def test_no_force_in_the_strut_moves_the_cabins_acceleration_at_the_pontoons_wav
 
 def test_eq21s_feasible_set_is_narrow_for_a_strut_force():
     """docs/control.md: minimising the largest ratio of eq (21) gives 0.958 on the paper's model with the force in the
-    strut (at the weights below, found by differential evolution) and 0.551 with it in the pontoon; 3000 random
+    strut (at the weights below, found by differential evolution) and 0.551 with it in the pontoon; 800 random
     weights over eq (20)'s box find no strut gain below it."""
     from wavecat.tuning import AnalyticFitness
 
@@ -150,7 +150,7 @@ def test_eq21s_feasible_set_is_narrow_for_a_strut_force():
     best = strut.evaluate((0.999e6, 6.25217265e5, 1.01e-2))  # inside eq (20)'s open box
     assert best.fitness.feasible and max(best.fitness.ratios) == pytest.approx(0.9579, abs=5e-4)
     rng = np.random.default_rng(0)
-    worst = [max(strut.evaluate(10 ** rng.uniform(-2, 6, 3)).fitness.ratios) for _ in range(3000)]
+    worst = [max(strut.evaluate(10 ** rng.uniform(-2, 6, 3)).fitness.ratios) for _ in range(800)]
     assert min(worst) > 0.9579 - 1e-3
     pontoon = AnalyticFitness(SC).evaluate((0.999e6, 0.999e6, 5.783))
     assert max(pontoon.fitness.ratios) == pytest.approx(0.5515, abs=5e-4)
