@@ -93,6 +93,21 @@ class Instance:
         self.set(**params)
         self.slave.exitInitializationMode()
 
+    def init_error(self, **params) -> str:
+        """Initialise with `params`, which must end in fmi2Error (3); return the first error message it logged and
+        free the instance."""
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            self.init(**params)
+        except FMICallException as exc:
+            assert exc.status == 3, exc.status
+        else:
+            raise AssertionError(f"{params} initialised without fmi2Error")
+        message = next(m[2] for m in self.messages if m[0] == 3)
+        self.slave.freeInstance()
+        return message
+
     def step(self, t: float, h: float) -> None:
         self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 

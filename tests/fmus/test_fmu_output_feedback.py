@@ -123,14 +123,9 @@ def test_a_step_other_than_the_filters_period_is_an_fmi2error_naming_both(fmus):
     ],
 )
 def test_bad_sensor_and_feedback_values_are_fmi2errors_naming_them(fmus, name, params, needles):
-    inst = Instance(fmus[name])
-    with pytest.raises(FMICallException) as info:
-        inst.init(**params)
-    assert info.value.status == FMI2_ERROR
-    message = [m[2] for m in inst.messages if m[0] == FMI2_ERROR][0]
+    message = Instance(fmus[name]).init_error(**params)
     for needle in needles:
         assert needle in message, (needle, message)
-    inst.slave.freeInstance()
 
 
 @pytest.mark.parametrize("feedback", ["state", "output"])

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from fmpy.fmi1 import FMICallException
 
 from wavecat.estimator import LqgController, kalman_design
 from wavecat.lqr import control_force, lqr_design
@@ -64,13 +63,8 @@ def test_the_strut_controller_is_the_librarys_lqr_designed_for_the_strut(fmus, f
 
 
 def test_a_bad_force_location_is_an_fmi2error_naming_it(fmus):
-    inst = Instance(fmus["LqrController"])
-    with pytest.raises(FMICallException) as info:
-        inst.init(force_at="hull")
-    assert info.value.status == FMI2_ERROR
-    message = [m[2] for m in inst.messages if m[0] == FMI2_ERROR][0]
+    message = Instance(fmus["LqrController"]).init_error(force_at="hull")
     assert "force_at" in message and "'hull'" in message and "pontoon, strut" in message
-    inst.slave.freeInstance()
 
 
 def test_the_vessels_damper_gives_u_strut_only_where_it_takes_energy_out(fmus):
@@ -103,11 +97,6 @@ def test_the_vessels_damper_gives_u_strut_only_where_it_takes_energy_out(fmus):
     ],
 )
 def test_a_bad_strut_actuator_is_an_fmi2error_naming_it(fmus, name, params, needles):
-    inst = Instance(fmus[name])
-    with pytest.raises(FMICallException) as info:
-        inst.init(**params)
-    assert info.value.status == FMI2_ERROR
-    message = [m[2] for m in inst.messages if m[0] == FMI2_ERROR][0]
+    message = Instance(fmus[name]).init_error(**params)
     for needle in needles:
         assert needle in message, (needle, message)
-    inst.slave.freeInstance()
