@@ -88,8 +88,7 @@ class LoopPair(NamedTuple):
     def own_controller(self) -> bool:
         """Whether the controller is one of wavecat's (LqrController, the half and whole vessel's LQR): its LQR is the
         one the exact loops model. A user's controller FMU (`shipped_systems.with_controller`) is not."""
-        md = self.controlled.components[self.roles().controller].model_description
-        return md is not None and md.coSimulation is not None and md.coSimulation.modelIdentifier in FMUS
+        return self.controller_name in FMUS
 
     @property
     def controller_name(self) -> str:
