@@ -69,6 +69,7 @@ def test_compare_json_files_and_plots(cli, systems_dir, tmp_path):
     assert open(d["files"]["figure16"], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_compare_runs_on_the_whole_vessel_with_the_indicators_over_its_ends(cli, systems_dir, tmp_path):
     """whole_passive and whole_semi_active: each indicator is the root mean square over the four ends of that end's
     RMS (recomputed here from the runs' own columns), and the reductions are near the continuous loop's."""

@@ -12,6 +12,7 @@ KW = {"vessel": "half", "preset": "paper-as-printed", "water": "linear", "stop_t
       "operability": False}  # fmt: skip
 
 
+@pytest.mark.slow
 def test_two_workers_give_the_one_workers_studies_and_the_table_is_their_rows(systems_dir, tmp_path):
     from wavecat.orchestrator.studies.headings import heading_studies, headings_markdown, write_headings
     from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
