@@ -161,7 +161,8 @@ def _commands() -> list[Command]:
                 "a checkpoint per generation to --out.", {},
                 groups={
                     "method": {"method": "ga", "fitness": "cosim", "preset": "paper-as-printed", "space": "linear",
-                               "bounds": E_BOUNDS, "ga_seed": 0, "objective": "eq19", "sea_state": None,
+                               "bounds": E_BOUNDS, "ga_seed": 0, "objective": "eq19", "constraints": "eq21",
+                               "sea_state": None,
                                "speed_kn": 30.0, "heading": 180.0, "vessel": "quarter",
                                "feedback": "state", "force_at": "pontoon", "strut_actuator": "active"},
                     "GA options (Table 2)": {k: getattr(ga, k) for k in ("population_size", "elite_count",

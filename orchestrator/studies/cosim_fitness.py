@@ -29,6 +29,8 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat.analysis import RmsResult, fitness
+from wavecat.craft import CRAFTS, get_craft
+from wavecat.design import DesignLimits, craft_limits
 from wavecat.indicators import comfort
 from wavecat.params import InvalidValue, Scenario
 from wavecat.spectra import DEFAULT_SCALE, KNOT, time_scale
@@ -47,7 +49,7 @@ from ..cosim import MAX_BASE_STEPS, MAX_DECIMATION, MIN_BASE_STEP, RunFailed, Si
 from . import options
 from .compare import pair_names
 from .loops import LoopPair
-from .roles import Roles, loop_rms
+from .roles import Roles, end_signals, loop_rms
 from .shipped_systems import strut_actuator_values, vessel_model
 
 __all__ = [
@@ -58,6 +60,8 @@ __all__ = [
     "FitnessSpec",
     "VesselAnalytic",
     "analytic_backend",
+    "design_limits",
+    "on_stops",
     "close_backends",
     "cosim_baseline",
     "evaluate_chunk",
@@ -89,6 +93,7 @@ class CosimSettings:
     #: actuator (``pontoon``: every end's); the passive baseline gets the pontoons' but not their actuator's
     overrides: tuple[tuple[str, str, Any], ...] = ()
     objective: str = "eq19"  #: what the GA minimises (`wavecat.analysis.OBJECTIVES`)
+    constraints: str = "eq21"  #: eq (21) (the paper's) or the craft's force budget and stroke (`wavecat.design`)
     sea_state: int | None = None  #: the candidates' sea: None, eq (3); a code, that spectral sea
     speed_kn: float = 30.0  #: full-scale speed in the sea state [kn]
     heading: float = 180.0  #: heading in the sea state [deg] (180: head seas)
@@ -104,7 +109,8 @@ class CosimSettings:
                       transient=self.transient, timeout=self.timeout, wave_seed=self.wave_seed,
                       objective=self.objective, sea_state=self.sea_state, speed_kn=self.speed_kn,
                       heading=self.heading, vessel=self.vessel, feedback=self.feedback,
-                      force_at=self.force_at, strut_actuator=self.strut_actuator)  # fmt: skip
+                      force_at=self.force_at, strut_actuator=self.strut_actuator,
+                      constraints=self.constraints)  # fmt: skip
         strut_actuator_values(self.strut_actuator, self.force_at)  # a damper needs the force in the strut
         if self.base_step < MIN_BASE_STEP:
             raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
@@ -142,15 +148,19 @@ class CosimSettings:
                 out.setdefault(comp, {})[var] = value
         return out
 
-    def sea(self) -> SpectralSea | None:
-        """The candidates' sea: the spectral sea of `sea_state`, or None for eq (3) of the scenario."""
+    def sea(self, scenario: Scenario) -> SpectralSea | None:
+        """The candidates' sea: the spectral sea of `sea_state` (at the scale of the scenario's vessel: a
+        full-scale craft meets it at 1:1 on its half pontoon, `seastate.sea_scale`), or None for eq (3)."""
+        from .seastate import sea_scale
+
         if self.sea_state is None:
             return None
-        return SpectralSea.from_sea_state(self.sea_state, speed=self.speed_kn * KNOT, heading=self.heading)
+        return SpectralSea.from_sea_state(self.sea_state, speed=self.speed_kn * KNOT, heading=self.heading,
+                                          **sea_scale(scenario.name, None))  # fmt: skip
 
     def start_values(self, scenario: Scenario, controlled: bool) -> dict[str, dict[str, Any]]:
         """The scenario's start values for one system, on the candidates' wave, with the overrides."""
-        return self.loops().start_values(scenario, controlled, seed=self.wave_seed, sea=self.sea(),
+        return self.loops().start_values(scenario, controlled, seed=self.wave_seed, sea=self.sea(scenario),
                                          overrides=self.overrides_for(controlled))  # fmt: skip
 
     def record(self, controlled: bool) -> list[str]:
@@ -158,15 +168,35 @@ class CosimSettings:
         roles = self.loops().roles(controlled)
         return list(dict.fromkeys([*roles.record, *([roles.seat] if self.objective != "eq19" else [])]))
 
-    def measure(self, data: np.ndarray, roles: Roles) -> float | None:
+    def measure(self, data: np.ndarray, roles: Roles, scenario: Scenario) -> float | None:
         """The comfort measure of the objective (wrms or msdv, at full scale) at the seat of a recorded run
         (`Roles.seat`); None for eq19."""
         if self.objective == "eq19":
             return None
-        sea = self.sea()
+        sea = self.sea(scenario)
         ts = sea.time_scale if sea is not None else time_scale(DEFAULT_SCALE)
         c = comfort(data[roles.seat], self.base_step, transient=self.transient, time_scale=ts)
         return float(getattr(c, self.objective))
+
+
+def design_limits(scenario: Scenario, constraints: str) -> DesignLimits | None:
+    """The design limits of ``constraints = "craft"``: those of the scenario's full-scale craft
+    (`wavecat.design.craft_limits`); None for eq (21). A scenario without a craft has no stroke or budget."""
+    if constraints == "eq21":
+        return None
+    craft = get_craft(scenario.name)
+    if craft is None:
+        raise InvalidValue("constraints", constraints, f"eq21 with the preset {scenario.name!r} (the craft's limits "
+                           "need a full-scale craft: " + ", ".join(CRAFTS) + ")")  # fmt: skip
+    return craft_limits(craft)
+
+
+def on_stops(data: np.ndarray, roles: Roles, transient: float) -> float:
+    """The largest share of the time, over the ends, a strut is on its end stops after `transient` (0 without
+    stops: `wavecat.indicators.validity`'s ``on_stops``)."""
+    shares = [float(np.mean(s["stop"][s["time"] >= transient] != 0.0)) if "stop" in s else 0.0
+              for s in end_signals(data, roles).values()]  # fmt: skip
+    return max(shares)
 
 
 def _watch(record: list[str], roles: Roles):
@@ -220,6 +250,7 @@ class CosimFitness:
         record = settings.record(controlled=True)
         self.watch = _watch(record, self.roles)
         self.sim = Simulation(settings.loops().controlled, schedule=settings.schedule, record=record)
+        self.limits = design_limits(scenario, settings.constraints)
 
     def evaluate(self, e) -> Evaluation:
         started = time.perf_counter()
@@ -236,8 +267,13 @@ class CosimFitness:
                 t_out = float(r.data["time"][-1]) if t_out is None else t_out
             return failed_evaluation(e, r.error, time.perf_counter() - started, (t_out or 0.0) / s.stop_time)
         rms = loop_rms(r.data, self.roles, s.transient)
-        measures = None if s.objective == "eq19" else (self.baseline.measure, s.measure(r.data, self.roles))
-        f = fitness(self.passive, rms, e, objective=s.objective, measures=measures)
+        measures = (
+            None if s.objective == "eq19" else (self.baseline.measure, s.measure(r.data, self.roles, self.scenario))
+        )
+        limits = (
+            None if self.limits is None else self.limits.constraints(rms, on_stops(r.data, self.roles, s.transient))
+        )
+        f = fitness(self.passive, rms, e, objective=s.objective, measures=measures, constraints=limits)
         return Evaluation(e, f, rms, None, time.perf_counter() - started)
 
     def __call__(self, E) -> list[Evaluation]:
@@ -255,7 +291,7 @@ def cosim_baseline(scenario: Scenario, settings: CosimSettings) -> Baseline:
                     timeout=settings.timeout)  # fmt: skip
     if r.error:
         raise RunFailed("the passive baseline", r.error)
-    return Baseline(loop_rms(r.data, roles, settings.transient), settings.measure(r.data, roles))
+    return Baseline(loop_rms(r.data, roles, settings.transient), settings.measure(r.data, roles, scenario))
 
 
 class VesselAnalytic:
@@ -276,11 +312,20 @@ class VesselAnalytic:
         return [self.evaluate(row) for row in np.atleast_2d(E)]
 
 
-def analytic_backend(scenario: Scenario, vessel: str = "quarter",
-                     force_at: str = "pontoon") -> AnalyticFitness | VesselAnalytic:  # fmt: skip
-    """The exact fitness of eq (19) on the vessel of section 2.1: eq (4)'s Lyapunov RMS for the quarter vessel
-    (`wavecat.tuning.AnalyticFitness`), `VesselAnalytic` for the half and whole."""
-    return AnalyticFitness(scenario, force_at) if vessel == "quarter" else VesselAnalytic(scenario, vessel)
+def analytic_backend(scenario: Scenario, settings: CosimSettings | None = None) -> AnalyticFitness | VesselAnalytic:
+    """The exact fitness of the linear model on the vessel of section 2.1 for the run's settings (its vessel, force
+    location, sea state, wave seed, objective and constraints): `wavecat.tuning.AnalyticFitness` for the quarter
+    vessel (eq (4)'s Lyapunov RMS under eq (3), or the exact RMS of the sea state's record), `VesselAnalytic`
+    (eq 3) for the half and whole."""
+    s = CosimSettings() if settings is None else settings
+    if s.vessel != "quarter":
+        for name, quarter in (("sea_state", None), ("objective", "eq19"), ("constraints", "eq21")):
+            if getattr(s, name) != quarter:
+                raise InvalidValue(name, getattr(s, name), f"{quarter} with the analytic fitness of the {s.vessel} "
+                                   "vessel (eq 3 and eq 21: co-simulate it with fitness cosim)")  # fmt: skip
+        return VesselAnalytic(scenario, s.vessel)
+    return AnalyticFitness(scenario, s.force_at, sea=s.sea(scenario), seed=s.wave_seed, objective=s.objective,
+                           limits=design_limits(scenario, s.constraints))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -289,14 +334,12 @@ class FitnessSpec:
 
     backend: str
     scenario: Scenario
-    cosim: CosimSettings | None = None
+    cosim: CosimSettings | None = None  #: the run's settings (the analytic backend reads its sea and objective)
     passive: Baseline | None = None  #: the cosim passive baseline
-    vessel: str = "quarter"  #: the analytic backend's vessel (the cosim backend's is its settings')
-    force_at: str = "pontoon"  #: the analytic backend's force location (`wavecat.plant.FORCE_AT`)
 
     def build(self):
         if self.backend == "analytic":
-            return analytic_backend(self.scenario, self.vessel, self.force_at)
+            return analytic_backend(self.scenario, self.cosim)
         return CosimFitness(self.scenario, self.cosim, self.passive)
 
 

@@ -38,7 +38,15 @@ from wavecat.tuning import (
 )
 
 from . import options
-from .cosim_fitness import Baseline, CosimSettings, FitnessSpec, analytic_backend, cosim_baseline, one_blas_thread
+from .cosim_fitness import (
+    Baseline,
+    CosimSettings,
+    FitnessSpec,
+    analytic_backend,
+    cosim_baseline,
+    design_limits,
+    one_blas_thread,
+)
 from .executors import Executor, Interrupted, Sigint
 
 __all__ = ["METHODS", "OptimizeConfig", "OptimizeResult", "OptimizeRun", "generation_line", "run_optimize"]
@@ -65,12 +73,13 @@ class OptimizeConfig:
         options.check(method=self.method, fitness=self.fitness, space=self.space, preset=self.preset,
                       ga_seed=self.seed)  # fmt: skip
         SearchSpace(self.space, self.bounds)
-        if self.fitness == "analytic" and self.cosim.objective != "eq19":
-            raise InvalidValue("objective", self.cosim.objective, "eq19 with the analytic fitness (the comfort "
-                               "measures come from co-simulations: fitness cosim)")  # fmt: skip
-        if self.fitness == "analytic" and self.cosim.sea_state is not None:
-            raise InvalidValue("sea_state", self.cosim.sea_state, "None with the analytic fitness (eq 3 only; a "
-                               "sea state is co-simulated: fitness cosim)")  # fmt: skip
+        if self.fitness == "analytic" and self.cosim.objective != "eq19" and self.cosim.sea_state is None:
+            raise InvalidValue("objective", self.cosim.objective, "eq19 with the analytic fitness without a sea "
+                               "state (the comfort measures are of a sea record: give --sea-state)")  # fmt: skip
+        if self.fitness == "analytic" and self.cosim.strut_actuator != "active":
+            raise InvalidValue("fitness", self.fitness, "cosim with --strut-actuator dissipative (a damper's loop is "
+                               "not linear: no analytic fitness)")  # fmt: skip
+        design_limits(get_preset(self.preset), self.cosim.constraints)  # the craft's limits need a craft
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -191,7 +200,8 @@ class _RunFiles:
 
 def _baseline(config: OptimizeConfig) -> Baseline:
     if config.fitness == "analytic":
-        return Baseline(analytic_backend(get_preset(config.preset), config.cosim.vessel, config.cosim.force_at).passive)
+        backend = analytic_backend(get_preset(config.preset), config.cosim)
+        return Baseline(backend.passive, getattr(backend, "passive_measure", None))
     return cosim_baseline(get_preset(config.preset), config.cosim)
 
 
@@ -221,8 +231,7 @@ class OptimizeRun:
         self.rows, self.seconds_before = rows if rows is not None else [], seconds_before
         self.space = SearchSpace(config.space, config.bounds)
         cosim = config.fitness == "cosim"
-        self.spec = FitnessSpec(config.fitness, get_preset(config.preset), config.cosim if cosim else None,
-                                baseline if cosim else None, config.cosim.vessel, config.cosim.force_at)  # fmt: skip
+        self.spec = FitnessSpec(config.fitness, get_preset(config.preset), config.cosim, baseline if cosim else None)
         self.generation = 0 if state is None else state.generation + 1
         self.evs: list[Evaluation] = []  #: the running generation's candidates
         self.best: Evaluation | None = None  #: the best candidate evaluated in this session

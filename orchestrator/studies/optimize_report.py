@@ -14,7 +14,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, analyze, fitness, reduction_pct
+from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, analyze, fitness, fitness_band, reduction_pct
+from wavecat.design import gaussian_on_stops
 from wavecat.exceptions import InvalidValue
 from wavecat.ga import GaOptions
 from wavecat.indicators import EQ19, INDICATORS
@@ -27,7 +28,7 @@ from wavecat.vessel_analysis import mimo_lqr
 from ..build import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
-from .cosim_fitness import CosimSettings, VesselAnalytic
+from .cosim_fitness import CosimSettings, VesselAnalytic, design_limits
 from .loops import LoopPair
 from .optimize import OptimizeConfig, OptimizeResult, run_optimize
 from .result import StudyResult
@@ -68,7 +69,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         }
         for k in EQ19
     }
-    objective = cfg.cosim.objective if cfg.fitness == "cosim" else "eq19"
+    objective = cfg.cosim.objective
     agreement = {
         "run": ev.value,
         "run_eq19": fitness(result.passive, ev.rms, result.e).value if ev.rms else math.nan,
@@ -83,7 +84,8 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         "method": cfg.method,
         "fitness_backend": cfg.fitness,
         "objective": objective,
-        "sea_state": cfg.cosim.sea_state if cfg.fitness == "cosim" else None,
+        "sea_state": cfg.cosim.sea_state,
+        "constraints": _constraints(cfg, sc, ev),
         "speed_kn": cfg.cosim.speed_kn,
         "heading": cfg.cosim.heading,
         "preset": cfg.preset,
@@ -112,7 +114,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
         cmp = compare_systems(tuned, loops=loops, name=cfg.preset,
                               stop_time=report_stop_time, transient=min(5.0, 0.1 * report_stop_time),
                               seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
-                              passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea())  # fmt: skip
+                              passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea(sc))  # fmt: skip
         report["figures_air"] = {"stop_time": report_stop_time, **{k: a._asdict() for k, a in cmp.air.items()}}
         report["figures_validity"] = {k: {**v._asdict(), "problems": list(v.problems), "ok": v.ok}
                                       for k, v in cmp.validity.items()}  # fmt: skip
@@ -180,6 +182,36 @@ class _Exact(NamedTuple):
     backend: Any
 
 
+def _constraints(cfg: OptimizeConfig, sc, ev) -> dict[str, Any]:
+    """What the candidates were held to: eq (21), or the craft's limits and the optimum's values of them."""
+    limits = design_limits(sc, cfg.cosim.constraints)
+    if limits is None:
+        return {"kind": "eq21"}
+    out = {
+        "kind": "craft",
+        "force_rms_limit": limits.force_rms,
+        "stroke": limits.stroke,
+        "on_stops_limit": limits.on_stops,
+    }
+    if ev.rms is not None:
+        out["force_rms"] = ev.rms.U
+        if cfg.fitness == "analytic":  # the linear model's Gaussian share; a co-simulated run measured its own
+            out["on_stops"] = gaussian_on_stops(ev.rms.travel, limits.stroke)
+    return out
+
+
+def _constraints_lines(report: dict[str, Any]) -> list[str]:
+    c = report.get("constraints", {"kind": "eq21"})
+    if c["kind"] == "eq21":
+        return ["Constraints: eq (21), every RMS ratio below 1 (the paper's).", ""]
+    got = "" if "force_rms" not in c else f"; the optimum's {c['force_rms']:.4g} N"
+    on = "" if "on_stops" not in c else f"; the optimum's {100 * c['on_stops']:.3g} % (Gaussian, the linear model)"
+    return ["Constraints: the craft's (`--constraints craft`, docs/control.md), in place of eq (21):",
+            f"- the force budget RMS U <= {c['force_rms_limit']:.4g} N{got};",
+            f"- the struts on their end stops (stroke +-{c['stroke']:.4g} m) at most "
+            f"{100 * c['on_stops_limit']:.3g} % of the time{on}.", ""]  # fmt: skip
+
+
 def report_markdown(report: dict[str, Any]) -> str:
     """The Markdown of optimize.md: best e, K, the RMS/reduction table and the fitness agreement."""
     b, t, a = report["best"], report["table"], report["fitness_agreement"]
@@ -215,6 +247,7 @@ def report_markdown(report: dict[str, Any]) -> str:
         )
     lines += [
         "",
+        *_constraints_lines(report),
         "| fitness | value |",
         "|---|---|",
         *(
@@ -265,7 +298,8 @@ def report_markdown(report: dict[str, Any]) -> str:
 
 def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: str = "paper-as-printed",
                        space: str = "linear", bounds: Sequence[float] = E_BOUNDS, ga_seed: int = 0,
-                       objective: str = "eq19", sea_state: int | None = None, speed_kn: float = 30.0,
+                       objective: str = "eq19", constraints: str = "eq21", sea_state: int | None = None,
+                       speed_kn: float = 30.0,
                        heading: float = 180.0, vessel: str = "quarter", feedback: str = "state",
                        force_at: str = "pontoon", strut_actuator: str = "active", systems: Path | None = None,
                        set: Sequence[str] = (),  # noqa: A002
@@ -305,9 +339,6 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
             raise InvalidValue("scheduler", scheduler, "tcp://HOST:PORT")
     options.check(vessel=vessel, feedback=feedback, force_at=force_at)
     pair = pair_names(vessel, feedback, force_at)
-    if strut_actuator != "active" and fitness != "cosim":
-        raise InvalidValue("fitness", fitness, "cosim with --strut-actuator dissipative (a damper's loop is not "
-                           "linear: no analytic fitness)")  # fmt: skip
     if feedback == "output" and fitness != "cosim":
         raise InvalidValue("fitness", fitness, "cosim with --feedback output (the analytic fitness is the "
                            "full-state LQR's)")  # fmt: skip
@@ -319,7 +350,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
         overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
     cosim = CosimSettings(systems_dir=str(folder), vessel=vessel, feedback=feedback, force_at=force_at,
                           strut_actuator=strut_actuator, overrides=overrides,
-                          objective=objective,
+                          objective=objective, constraints=constraints,
                           sea_state=sea_state, speed_kn=speed_kn, heading=heading,
                           **{k: v for k, v in settings.items() if k in cosim_fields})  # fmt: skip
     ga = GaOptions(**{k: v for k, v in settings.items() if k in ga_fields})
@@ -339,8 +370,10 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
     finally:
         RUN_PROGRESS.reset(token)  # the report's Figures 16-17 show theirs
     if not result.evaluation.fitness.feasible:
-        error = (f"no feasible candidate in {result.evaluations} evaluations (every loop diverged or failed; the best "
-                 f"fitness is the penalty {result.evaluation.value:.4g}); the run is kept in {result.out}")  # fmt: skip
+        why = ("every loop diverged or failed" if fitness_band(result.evaluation.value) == "failed" else
+               f"none meets the constraints {config.cosim.constraints}")  # fmt: skip
+        error = (f"no feasible candidate in {result.evaluations} evaluations ({why}; the best fitness is the penalty "
+                 f"{result.evaluation.value:.4g}); the run is kept in {result.out}")  # fmt: skip
         return StudyResult(result.summary(), "", {}, error, result)
     cosim_figures = figures == "cosim" or (figures == "auto" and config.fitness == "cosim")
     paths = write_report(result, report_stop_time=report_stop_time, figures=cosim_figures)

@@ -24,6 +24,7 @@ from typing import Any
 
 from wavecat.analysis import OBJECTIVES
 from wavecat.damper import STRUT_ACTUATORS
+from wavecat.design import CONSTRAINTS
 from wavecat.exceptions import InvalidValue
 from wavecat.indicators import CRITERIA
 from wavecat.params import G, Interval, field_info
@@ -35,6 +36,7 @@ from wavecat.vessels import KINDS
 from wavecat.waves import SEEDS
 
 from ..cosim import SCHEDULES, StartValueError
+from . import option_helps as helps
 from .option_types import PARSE as _PARSE
 from .option_types import finite
 
@@ -132,19 +134,6 @@ _SEA_CODES = ", ".join(f"{c} {s.name} (Hs {s.Hs:g} m, Tp {s.Tp:g} s)" for c, s i
 _TIME = Interval(0.0, MAX_TIME, hi_closed=True)
 _STEP = Interval(0.0, 1.0, hi_closed=True)
 
-_FEEDBACK = (
-    "what the controller feeds back: state (the paper's: the whole state, the wave included) or output (the "
-    "craft's sensors through a Kalman filter: docs/control.md)"
-)
-_FORCE_AT = (
-    "where the controller's force acts: pontoon (the paper's, in the pontoon's air) or strut (an actuator in "
-    "the suspension strut; quarter vessel)"
-)
-_STRUT_ACTUATOR = (
-    "with --force-at strut: active, any force; dissipative, a controllable damper that only takes "
-    "energy out (docs/control.md)"
-)
-
 OPTIONS: dict[str, Option] = {
     o.name: o
     for o in (
@@ -160,9 +149,9 @@ OPTIONS: dict[str, Option] = {
             valid=Interval(0.0, 10.0, hi_closed=True),
             unit="W",
         ),
-        Option("feedback", _FEEDBACK, "text", ("state", "output")),
-        Option("force_at", _FORCE_AT, "text", FORCE_AT),
-        Option("strut_actuator", _STRUT_ACTUATOR, "text", STRUT_ACTUATORS),
+        Option("feedback", helps.FEEDBACK, "text", ("state", "output")),
+        Option("force_at", helps.FORCE_AT, "text", FORCE_AT),
+        Option("strut_actuator", helps.STRUT_ACTUATOR, "text", STRUT_ACTUATORS),
         Option("systems", "folder with the systems (default: the shipped ones)", "path", metavar="DIR"),
         Option(
             "system",
@@ -288,21 +277,15 @@ OPTIONS: dict[str, Option] = {
             "search method: the GA of Table 2, or differential evolution (the cross-check)",
             "text",
             ("ga", "de"),
-        ),  # fmt: skip
+        ),
         Option(
             "fitness", "fitness backend: FMU co-simulations, or the exact analytic model", "text", ("cosim", "analytic")
-        ),  # fmt: skip
+        ),
         Option("space", "search space of the weights: linear (the paper) or log10", "text", tuple(SPACES)),
         Option("bounds", "bounds of each e_i, eq (20)", nargs=2, metavar=("LO", "HI")),
         Option("ga_seed", "seed of the GA", "int", SEEDS, flag="--seed"),
-        Option(
-            "objective",
-            "what the GA minimises: eq19 (the sum of the three RMS ratios, the paper), wrms (ISO "
-            "2631-1 Wk-weighted RMS cabin acceleration ratio) or msdv (motion sickness dose value ratio); the "
-            "constraints of eq (21) hold in every case",
-            "text",
-            tuple(OBJECTIVES),
-        ),  # fmt: skip
+        Option("objective", helps.OBJECTIVE, "text", tuple(OBJECTIVES)),
+        Option("constraints", helps.CONSTRAINTS, "text", tuple(CONSTRAINTS)),
         Option("population_size", "individuals per generation", "int", flag="--population"),
         Option("elite_count", "elite count", "int", flag="--elite"),
         Option("crossover_fraction", "share of the children made by crossover"),

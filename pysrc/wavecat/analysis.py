@@ -60,6 +60,7 @@ __all__ = [
     "stationary_rms",
     "record_rms",
     "reduction_pct",
+    "Constraint",
     "fitness",
     "fitness_band",
     "analyze",
@@ -209,6 +210,14 @@ def reduction_pct(passive: RmsResult, controlled: RmsResult) -> dict[str, float]
     }
 
 
+class Constraint(NamedTuple):
+    """One design constraint of a candidate: ``value <= limit`` (`fitness` with ``constraints``)."""
+
+    name: str  #: what is limited, for the reader
+    value: float  #: the candidate's
+    limit: float  #: the largest value allowed (> 0)
+
+
 OBJECTIVES = ("eq19", "wrms", "msdv")
 """What the GA minimises: eq (19), the sum of the three RMS ratios (the paper); ``wrms``, the ratio of
 the ISO 2631-1 Wk-weighted RMS cabin acceleration (comfort); ``msdv``, the ratio of the motion
@@ -222,6 +231,7 @@ def fitness(
     *,
     objective: str = "eq19",
     measures: tuple[float, float] | None = None,
+    constraints: tuple[Constraint, ...] | None = None,
 ) -> Fitness:
     """GA fitness of eq (19) (or another `OBJECTIVES` entry) with constraints (20)-(21) and the documented penalty.
 
@@ -236,6 +246,10 @@ def fitness(
     measures : (passive, controlled), optional
         The comfort measure of the two suspensions (`wavecat.indicators.Comfort` ``wrms`` or
         ``msdv``); needed unless the objective is eq19.
+    constraints : tuple of Constraint, optional
+        Design limits in place of eq (21) (`wavecat.design`: a craft's force budget and stroke): feasible
+        when every ``value <= limit``, the violation ``sum(max(value / limit - 1, 0))``. None: eq (21),
+        every RMS ratio below 1 (the paper). Eq (20) holds in both cases.
 
     Returns
     -------
@@ -253,8 +267,17 @@ def fitness(
         return Fitness(FAILED_FITNESS, math.nan, nan, False)
     ratios = c / p
     objective = float(ratios.sum()) if objective == "eq19" else float(measures[1] / measures[0])
-    violation = float(np.maximum(ratios - 1.0, 0.0).sum())
-    feasible = bool(np.all(ratios < 1.0))
+    if constraints is None:  # eq (21)
+        violation = float(np.maximum(ratios - 1.0, 0.0).sum())
+        feasible = bool(np.all(ratios < 1.0))
+    else:
+        for k in constraints:
+            if not (k.limit > 0 and math.isfinite(k.limit)):
+                raise InvalidValue(f"the limit of {k.name}", k.limit, "a finite number > 0")
+        if not all(math.isfinite(k.value) for k in constraints):
+            return Fitness(FAILED_FITNESS, math.nan, (math.nan, math.nan, math.nan), False)
+        violation = float(sum(max(k.value / k.limit - 1.0, 0.0) for k in constraints))
+        feasible = all(k.value <= k.limit for k in constraints)
     if e is not None:
         lo, hi = E_BOUNDS
         for ei in e:

@@ -33,7 +33,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import scipy.optimize
 
-from .analysis import E_BOUNDS, FAILED_FITNESS, Fitness, RmsResult, fitness, stationary_rms
+from .analysis import E_BOUNDS, FAILED_FITNESS, Fitness, RmsResult, fitness, record_rms, stationary_rms
+from .design import record_comfort
 from .ga import validate_bounds
 from .lqr import lqr_gain
 from .params import InvalidValue, LqrWeights, Scenario
@@ -147,7 +148,7 @@ def failed_evaluation(e: Sequence[float], error: str, seconds: float = 0.0, comp
 
 
 class AnalyticFitness:
-    """Fitness of eq (19) from the exact stationary RMS of eq (4) (`wavecat.analysis`).
+    """Fitness of eq (19) (or a comfort objective) from the exact RMS of the linear model (`wavecat.analysis`).
 
     Parameters
     ----------
@@ -155,6 +156,17 @@ class AnalyticFitness:
         Vessel, wave and R; its e1..e3 are replaced by each candidate's.
     force_at : {"pontoon", "strut"}
         Where the control force acts (`wavecat.plant.FORCE_AT`).
+    sea : SpectralSea, optional
+        The candidates' sea: its record of `seed` through the linear model (`wavecat.analysis.record_rms`,
+        exact), the LQR designed on the scenario's eq (3) as in the FMU. None (default): the stationary RMS
+        under eq (3) (Lyapunov), the paper's.
+    seed : int
+        The record's seed (with `sea`).
+    objective : {"eq19", "wrms", "msdv"}
+        What is minimised (`wavecat.analysis.OBJECTIVES`); ``wrms`` and ``msdv`` (the Wk- and Wf-weighted
+        RMS ratios, `wavecat.design.record_comfort`) need `sea`.
+    limits : DesignLimits, optional
+        The craft's design limits in place of eq (21) (`wavecat.design`); None: eq (21).
 
     Examples
     --------
@@ -164,10 +176,30 @@ class AnalyticFitness:
     1.0472
     """
 
-    def __init__(self, scenario: Scenario, force_at: str = "pontoon"):
-        self.scenario = scenario
+    def __init__(self, scenario: Scenario, force_at: str = "pontoon", *, sea=None, seed: int = 1,
+                 objective: str = "eq19", limits=None):  # fmt: skip
+        from .analysis import OBJECTIVES
+
+        if objective not in OBJECTIVES:
+            raise InvalidValue("objective", objective, f"one of {', '.join(OBJECTIVES)}")
+        if objective != "eq19" and sea is None:
+            raise InvalidValue("objective", objective, "eq19 without a sea state (the comfort measures are of a "
+                               "sea record: give a sea state)")  # fmt: skip
+        self.scenario, self.objective, self.limits = scenario, objective, limits
         self.plant = state_space(scenario.vessel, scenario.wave, force_at)
-        self.passive = stationary_rms(self.plant)
+        self.record = None if sea is None else sea.components_of(seed)[1:3]
+        self.time_scale = 1.0 if sea is None else sea.time_scale
+        self.passive = self._rms(None)
+        self.passive_measure = self._measure(None)
+
+    def _rms(self, K) -> RmsResult:
+        return stationary_rms(self.plant, K) if self.record is None else record_rms(self.plant, *self.record, K)
+
+    def _measure(self, K) -> float | None:
+        if self.objective == "eq19":
+            return None
+        wk, wf = record_comfort(self.plant, *self.record, K, self.time_scale)
+        return wk if self.objective == "wrms" else wf
 
     def evaluate(self, e: Sequence[float]) -> Evaluation:
         started = time.perf_counter()
@@ -175,10 +207,14 @@ class AnalyticFitness:
         try:
             w = LqrWeights(e1=e[0], e2=e[1], e3=e[2], R=self.scenario.weights.R)
             K = lqr_gain(self.plant, w)
-            rms = stationary_rms(self.plant, K)
+            rms = self._rms(K)
+            measure = self._measure(K)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             return failed_evaluation(e, f"{type(exc).__name__}: {exc}", time.perf_counter() - started)
-        return Evaluation(e, fitness(self.passive, rms, e), rms, None, time.perf_counter() - started)
+        measures = None if measure is None else (self.passive_measure, measure)
+        constraints = None if self.limits is None or not math.isfinite(rms.travel) else self.limits.constraints(rms)
+        f = fitness(self.passive, rms, e, objective=self.objective, measures=measures, constraints=constraints)
+        return Evaluation(e, f, rms, None, time.perf_counter() - started)
 
     def __call__(self, E) -> list[Evaluation]:
         """Evaluations of the rows of E, an (m, 3) array of weights."""

@@ -78,6 +78,9 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(cli, 
         (["--seed", "-2"], "--seed -2: must be an integer in [0, 2147483647]"),
         (["--scheduler", "nowhere"], "--scheduler nowhere: must be tcp://HOST:PORT"),
         (["--stop-after", "-1"], "--stop-after -1: must be an integer in [0, 1000000000]"),
+        (["--constraints", "tight"], "--constraints tight: must be one of eq21, craft"),
+        (["--constraints", "craft"], "--constraints craft: must be eq21 with the preset 'paper-as-printed'"),
+        (["--objective", "wrms"], "--objective wrms: must be eq19 with the analytic fitness without a sea state"),
     ],
 )
 def test_cli_bad_options_exit_2_with_one_line(cli, tmp_path, args, text):
@@ -128,3 +131,28 @@ def test_workers_end_when_their_parent_is_killed(systems_dir, tmp_path):
     proc.communicate(timeout=30)  # returns only when no process holds the pipes any more
     assert time.monotonic() - started < 30
     assert all_gone(children, within=10), "workers outlived their parent"
+
+
+def test_cli_analytic_tuning_of_the_craft_in_its_sea_within_its_limits(cli, tmp_path):
+    """One command tunes the strut's LQR of the 12 m craft for comfort at the seat in sea state 4, within its
+    force budget and stroke; its best candidate, evaluated again by the library, is what the run reports."""
+    from wavecat.craft import WAMV_12M
+    from wavecat.design import craft_limits, gaussian_on_stops
+    from wavecat.presets import PRESETS
+    from wavecat.tuning import AnalyticFitness
+
+    r = cli("optimize", "--fitness", "analytic", "--preset", "wamv-12m", "--sea-state", "4", "--objective", "wrms",
+            "--constraints", "craft", "--force-at", "strut", "--space", "log10", "--generations", "4", "--out",
+            tmp_path, "--json", "--no-figures")  # fmt: skip
+    assert r.code == 0, r.err
+    best = json.loads(r.out)
+    e = (best["best"]["e1"], best["best"]["e2"], best["best"]["e3"])
+    lim = craft_limits(WAMV_12M)
+    again = AnalyticFitness(PRESETS["wamv-12m"], "strut", sea=WAMV_12M.design_sea(), objective="wrms", limits=lim)
+    ev = again.evaluate(e)
+    assert ev.fitness.feasible and best["fitness"] == pytest.approx(ev.value, rel=1e-12)
+    report = json.loads((tmp_path / "optimize.json").read_text())
+    c = report["constraints"]
+    assert c["kind"] == "craft" and c["force_rms"] <= c["force_rms_limit"] == pytest.approx(lim.force_rms)
+    assert c["on_stops"] == pytest.approx(gaussian_on_stops(ev.rms.travel, lim.stroke)) and c["on_stops"] <= 0.01
+    assert "the force budget RMS U <=" in (tmp_path / "optimize.md").read_text()

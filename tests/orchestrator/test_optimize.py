@@ -332,3 +332,41 @@ def test_cosim_fitness_with_output_feedback_is_the_exact_lqg_loop_on_the_common_
         ref = _rms(loop.run(w, np.array([noise.draw() for _ in range(n // d + 2)])), keep)
         assert ev.error is None
         np.testing.assert_allclose(np.array(ev.rms)[:3], np.array(ref)[:3], rtol=1e-9)
+
+
+def test_the_craft_constraints_hold_a_candidate_to_its_budget_and_its_measured_time_on_the_stops(settings):
+    """`--constraints craft` on the co-simulated 12 m craft in sea state 4 (its sea at full scale, as `wavecat
+    seastate` meets it): a candidate's fitness is eq (19)'s penalty rule over its RMS U against the budget and its
+    share of the time on the end stops as `indicators.validity` measures it on the same run (`roles.loop_contact`)."""
+    from wavecat.craft import WAMV_12M
+    from wavecat.design import craft_limits
+    from wavecat.orchestrator.cosim import Simulation
+    from wavecat.orchestrator.studies.roles import loop_contact, loop_rms
+    from wavecat.spectra import KNOT
+    from wavecat.waves import SpectralSea
+
+    sc = PRESETS["wamv-12m"]
+    craft = dataclasses.replace(settings, stop_time=12.0, transient=2.0, sea_state=4, constraints="craft",
+                                force_at="strut", overrides=(("pontoon", "mode", "floating"),))  # fmt: skip
+    full = SpectralSea.from_sea_state(4, speed=30.0 * KNOT, heading=180.0, scale=1.0, length=WAMV_12M.half_length)
+    assert craft.sea(sc) == full
+    fit = CosimFitness(sc, craft)
+    limits = craft_limits(WAMV_12M)
+    verdicts = []
+    try:
+        for e in ((1.8e5, 2e2, 1.2), (1.0, 1.0, 1.0)):
+            ev = fit.evaluate(e)
+            values = {c: dict(v) for c, v in fit.values.items()}
+            values[fit.roles.controller].update(e1=e[0], e2=e[1], e3=e[2])
+            with Simulation(craft.loops().controlled, record=craft.record(True)) as sim:
+                r = sim.run(stop_time=craft.stop_time, start_values=values)
+            rms = loop_rms(r.data, fit.roles, craft.transient)
+            _, validity = loop_contact(r.data, fit.roles, craft.transient, 0.1, 1.0)
+            expected = fitness(fit.passive, rms, e, constraints=limits.constraints(rms, validity.on_stops))
+            assert ev.rms == rms and ev.value == pytest.approx(expected.value, rel=1e-12)
+            verdicts.append(expected.feasible)
+    finally:
+        fit.close()
+    assert verdicts == [True, False]  # the stiff strut keeps off the stops within the budget; the soft one does not
+    with pytest.raises(InvalidValue, match="constraints"):  # the paper's model has no stroke or budget
+        CosimFitness(PRESETS["paper-reported"], craft)
