@@ -15,7 +15,7 @@ PACKED_NAMES := $(shell $(PYTHON) orchestrator/build/registry.py packed)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/build/fmu_build.py orchestrator/build/fmu_home.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable list-fmus test test-hosts test-install test-readme test-long readme run bench lint clean regression regression-update modelica fuzz radiation
+.PHONY: venv fmus fmus-portable list-fmus tune test test-hosts test-install test-readme test-long readme run bench lint clean regression regression-update modelica fuzz radiation
 
 venv: $(STAMP)
 
@@ -95,11 +95,17 @@ run: venv fmus
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating \
 		--operability --out $(OUT)/wamv-12m
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
-	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
+	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
 	$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp
 	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
 	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
 	$(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp
+
+# The weights of the actuator table's controllers, tuned by the GA over co-simulations of the 12 m craft
+# (orchestrator/studies/actuator_tuning.py; about 25 min on two cores): writes orchestrator/studies/tuned.py.
+tune: venv fmus
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m wavecat.orchestrator.studies.actuator_tuning --out results/wamv-12m-tuning
+	$(VENV)/bin/ruff format -q orchestrator/studies/tuned.py
 
 # The long studies of the suite (markers long and slow): the 2000 s single-rate co-simulations against the
 # Lyapunov RMS (both systems, one per core), the GA's log10-vs-linear reliability over ten seeds, the 2005 s
@@ -114,7 +120,7 @@ test-long: venv fmus
 readme: venv fmus
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --out $(OUT)/readme --readme README.md
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/readme-whole --readme README.md
-	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --workers $(WORKERS) --out $(OUT)/readme-actuators --readme README.md
+	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/readme-actuators --readme README.md
 
 test-readme: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m readme tests/cli/test_docs.py

@@ -8,8 +8,9 @@ wave record per state (common random numbers: every row meets the same sea):
 - fed back from the state (the paper's LQR) or from the craft's sensors through the Kalman filter (LQG);
 - an active actuator or, in the strut, a controllable damper that only takes energy out (`wavecat.damper`);
 
-each within the same force budget (`force_limit`, a share of the weight on the pontoon), with the preset's
-weights e1, e2, e3 (not tuned per controller: issue 32 §3). Every row is one co-simulation of the shipped
+each within the same force budget (`force_limit`, a share of the weight on the pontoon), with the weights e1, e2,
+e3 tuned for it (`tuned_weights`: `make tune`, `actuator_tuning`, on another wave record) or, ``tuned=False``, the
+preset's for every controller. Every row is one co-simulation of the shipped
 comfort systems (`seastate.run_row`); `workers` processes run them side by side, and the result does not
 depend on how many did. `actuators_markdown` is the README's table (`make readme`).
 """
@@ -24,6 +25,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from wavecat.indicators import criterion_words
+from wavecat.params import G, InvalidValue
 from wavecat.presets import PRESETS
 from wavecat.spectra import KNOT
 
@@ -32,7 +35,7 @@ from . import options
 from .result import StudyResult
 
 __all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
-           "actuators_markdown", "run_actuators", "write_actuators"]  # fmt: skip
+           "actuators_markdown", "run_actuators", "tuned_weights", "write_actuators"]  # fmt: skip
 
 ACTUATORS_BEGIN = "<!-- wavecat actuators: begin (make readme writes this table) -->"
 ACTUATORS_END = "<!-- wavecat actuators: end -->"
@@ -64,34 +67,44 @@ class ActuatorStudy(NamedTuple):
     """The rows of every sea state: (state, label) -> `seastate.SeaStateRow`, and how they were run."""
 
     rows: dict[tuple[int, str], Any]
-    settings: dict[str, Any]  #: preset, water, speed_kn, heading, force_limit, stop_time, transient, seed
+    settings: dict[str, Any]  #: preset, water, speed_kn, heading, force_limit, stop_time, transient, seed, ...
+    held: dict[tuple[int, str], Any] | None = None  #: with operability: (state, label) -> `operability.HeldSpeed`
 
 
 def _one(task: tuple) -> Any:
-    """One row in a worker (numpy's BLAS on one thread, `cosim_fitness.one_blas_thread`)."""
+    """One row in a worker (numpy's BLAS on one thread, `cosim_fitness.one_blas_thread`), and with operability
+    the speed its suspension holds (`operability.held_speeds`, the row's study of one row)."""
     from wavecat.waves import SpectralSea
 
     from .cosim_fitness import one_blas_thread
-    from .seastate import run_row, sea_scale, study_loops
+    from .operability import held_speeds
+    from .seastate import SeaStateStudy, run_row, sea_scale, study_loops
 
-    case, code, s, systems = task
+    case, code, s, systems, e = task
     scenario = PRESETS[s["preset"]]
     sea = SpectralSea.from_sea_state(code, speed=s["speed_kn"] * KNOT, heading=s["heading"],
                                      **sea_scale(s["preset"], None))  # fmt: skip
     controlled = case.label != PASSIVE.label
     with one_blas_thread():
         loops = study_loops(Path(systems), s["preset"], "quarter", case.feedback, case.force_at)
-        row, _ = run_row(sea, scenario, case.label, scenario.weights.e if controlled else None, loops=loops,
+        row, _ = run_row(sea, scenario, case.label, e if controlled else None, loops=loops,
                          stop_time=s["stop_time"], transient=s["transient"], seed=s["seed"], water=s["water"],
                          force_limit=s["force_limit"] if controlled else None,
                          strut_actuator=case.strut_actuator)  # fmt: skip
-    return row
+        if not s["operability"]:
+            return row, None
+        study = SeaStateStudy(code, sea, scenario, s["stop_time"], s["transient"], s["seed"], [row], {},
+                              water=s["water"], force_limit=s["force_limit"] if controlled else None,
+                              feedback=case.feedback, force_at=case.force_at,
+                              strut_actuator=case.strut_actuator)  # fmt: skip
+        return row, held_speeds(study, loops=loops)[0]
 
 
 def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: str = "floating",
                    speed_kn: float = 30.0, heading: float = 180.0, force_limit: float | None = 1.0 / 3.0,
                    stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
-                   workers: int = 1, cases: Sequence[Case] = CASES) -> ActuatorStudy:  # fmt: skip
+                   workers: int = 1, cases: Sequence[Case] = CASES, tuned: bool = True,
+                   operability: bool = False) -> ActuatorStudy:  # fmt: skip
     """The passive suspension and every controller of `cases` in each sea state of `states` (see the module)."""
     options.check(
         state=list(states),
@@ -108,15 +121,31 @@ def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: st
     options.check_window(transient, stop_time)
     settings = {"preset": preset, "water": water, "speed_kn": float(speed_kn), "heading": float(heading),
                 "force_limit": force_limit, "stop_time": float(stop_time), "transient": float(transient),
-                "seed": int(seed)}  # fmt: skip
+                "seed": int(seed), "tuned": bool(tuned), "operability": bool(operability)}  # fmt: skip
+    weights = {c.label: tuned_weights(preset, c) if tuned else PRESETS[preset].weights.e for c in cases}
+    settings["weights"] = {label: list(e) for label, e in weights.items()}
     keys = [(int(c), case) for c in states for case in (PASSIVE, *cases)]
-    tasks = [(case, c, settings, str(systems or SYSTEMS_DIR)) for c, case in keys]
+    tasks = [(case, c, settings, str(systems or SYSTEMS_DIR), weights.get(case.label)) for c, case in keys]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             done = list(pool.map(_one, tasks))
     else:
         done = [_one(t) for t in tasks]
-    return ActuatorStudy({(c, case.label): row for (c, case), row in zip(keys, done, strict=True)}, settings)
+    rows = {(c, case.label): row for (c, case), (row, _) in zip(keys, done, strict=True)}
+    held = {(c, case.label): h for (c, case), (_, h) in zip(keys, done, strict=True)} if operability else None
+    return ActuatorStudy(rows, settings, held)
+
+
+def tuned_weights(preset: str, case: Case) -> tuple[float, float, float]:
+    """The weights `make tune` stored for `case` on `preset` (`tuned.py`, `actuator_tuning`)."""
+    from .actuator_tuning import case_key
+    from .tuned import TUNED
+
+    entry = TUNED.get(preset, {}).get(case_key(case))
+    if entry is None:
+        raise InvalidValue("preset", preset, "a preset with weights tuned for every controller (" +
+                           ", ".join(TUNED) + "; make tune), or untuned")  # fmt: skip
+    return tuple(float(x) for x in entry["e"])
 
 
 def _cell(x: float, fmt: str) -> str:
@@ -126,16 +155,18 @@ def _cell(x: float, fmt: str) -> str:
 def actuators_markdown(study: ActuatorStudy) -> str:
     """The table: per sea state and controller, the cabin's RMS acceleration, ISO 2631's weighted RMS and MSI, the
     travel, the time on the stops and in the air, the force, each against passive where it is a cut, and validity."""
+    from .operability import CRITERION
     from .seastate_tables import valid_cell
 
     s = study.settings
+    held_head = f" speed held at {CRITERION / G:.2g} g [kn] |" if study.held else ""
     limit = "no force limit" if s["force_limit"] is None else f"the force clipped at {s['force_limit']:.3g} W"
     lines = [f"{s['preset']}, {s['water']} water, {s['speed_kn']:g} kn, heading {s['heading']:g}°, {limit}, "
-             f"the preset's weights e1, e2, e3 for every controller; {s['stop_time']:g} s per row, one wave record "
-             "per sea state (`wavecat actuators`):", "",
+             f"{_weights_words(s)}; {s['stop_time']:g} s per row, one wave record per sea state "
+             "(`wavecat actuators`):", "",
              "| sea state | suspension | RMS zs'' [m/s²] | vs passive | a_w (Wk) [m/s²] | MSI 2 h [%] | "
-             "RMS zs − zu [mm] | on stops [%] | in the air [%] | RMS U / W | valid |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "RMS zs − zu [mm] | on stops [%] | in the air [%] | RMS U / W | valid |" + held_head,
+             "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * bool(held_head)]  # fmt: skip
     states = sorted({c for c, _ in study.rows})
     for code in states:
         passive = study.rows[(code, PASSIVE.label)]
@@ -147,8 +178,27 @@ def actuators_markdown(study: ActuatorStudy) -> str:
                          f"{_cell(r.comfort.wrms, '{:.2f}')} | {_cell(r.comfort.msi, '{:.1f}')} | "
                          f"{_cell(1e3 * r.rms.travel, '{:.0f}')} | {_cell(100 * r.validity.on_stops, '{:.1f}')} | "
                          f"{_cell(100 * r.air.fraction, '{:.1f}')} | {_cell(r.validity.force_ratio, '{:.2f}')} | "
-                         f"{valid_cell(r.validity)} |")  # fmt: skip
+                         f"{valid_cell(r.validity)} |"
+                         + (f" {_held(study.held[(c, label)])} |" if held_head else ""))  # fmt: skip
+    if held_head:
+        lines += ["", f"Speed held: the highest of {s['speed_kn']:g} kn and below in 5 kn steps at which the "
+                  f"co-simulated RMS zs'' is at most {CRITERION:.3g} m/s² ({criterion_words(CRITERION)}), on the same "
+                  "record (`wavecat.orchestrator.studies.operability`)."]  # fmt: skip
     return "\n".join(lines)
+
+
+def _held(h) -> str:
+    return f"{h.speed_kn:g}" if h.speed_kn is not None else f"< {min(h.tried):g}"
+
+
+def _weights_words(s: dict[str, Any]) -> str:
+    if not s.get("tuned", False):
+        return "the preset's weights e1, e2, e3 for every controller"
+    from .actuator_tuning import TUNING, TUNING_SEED
+
+    return (f"each controller's weights tuned for it (`make tune`: the GA over co-simulations in sea state "
+            f"{TUNING['state']} at {TUNING['speed_kn']:g} kn on wave record {TUNING_SEED}, for {TUNING['objective']} "
+            f"at the seat, within the craft's force budget and stroke: docs/control.md)")  # fmt: skip
 
 
 def _records(study: ActuatorStudy) -> list[dict[str, Any]]:
@@ -157,11 +207,14 @@ def _records(study: ActuatorStudy) -> list[dict[str, Any]]:
         case = next((c for c in CASES if c.label == label), PASSIVE)
         out.append({"sea_state": code, "suspension": label, "feedback": case.feedback if label != "passive" else None,
                     "force_at": case.force_at if label != "passive" else None,
-                    "strut_actuator": case.strut_actuator if label != "passive" else None, "rms_acc": r.rms.acc,
+                    "strut_actuator": case.strut_actuator if label != "passive" else None,
+                    "weights": study.settings.get("weights", {}).get(label), "rms_acc": r.rms.acc,
                     "rms_travel": r.rms.travel, "rms_pontoon": r.rms.pontoon, "rms_U": r.rms.U,
                     "wrms": r.comfort.wrms, "msi": r.comfort.msi, "on_stops": r.validity.on_stops,
                     "air": r.air.fraction, "force_ratio": r.validity.force_ratio, "valid": r.validity.ok,
-                    "problems": "; ".join(r.validity.problems)})  # fmt: skip
+                    "problems": "; ".join(r.validity.problems),
+                    **({} if study.held is None else
+                       {"speed_held_kn": study.held[(code, label)].speed_kn})})  # fmt: skip
     return out
 
 
@@ -209,7 +262,7 @@ def _plot(study: ActuatorStudy, path: Path) -> None:
 def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), speed_kn: float = 30.0,
                   heading: float = 180.0, water: str = "floating", force_limit: float | None = 1.0 / 3.0,
                   stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
-                  workers: int = 1, out: Path = Path("results"),
+                  untuned: bool = False, operability: bool = False, workers: int = 1, out: Path = Path("results"),
                   readme: Path | None = None) -> StudyResult:  # fmt: skip
     """``wavecat actuators``: `actuator_study`, its table, CSV, JSON and plot in `out` (with `readme`, the table also
     between that file's actuator markers, `ACTUATORS_BEGIN`)."""
@@ -218,7 +271,7 @@ def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), spee
     text = read_readme(readme, ACTUATORS_BEGIN, ACTUATORS_END, "actuator")
     study = actuator_study(state, preset=preset, water=water, speed_kn=speed_kn, heading=heading,
                            force_limit=force_limit, stop_time=stop_time, transient=transient, seed=seed,
-                           systems=systems, workers=workers)  # fmt: skip
+                           systems=systems, workers=workers, tuned=not untuned, operability=operability)  # fmt: skip
     paths = write_actuators(study, out)
     table = paths["table"].read_text()
     if text is not None:

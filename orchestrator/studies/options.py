@@ -311,6 +311,12 @@ OPTIONS: dict[str, Option] = {
             ("auto", "cosim", "none"),
         ),  # fmt: skip
         Option("no_figures", "the same as --figures none", "flag"),
+        Option(
+            "untuned",
+            "every controller with the preset's weights e1, e2, e3, not those `make tune` tuned for it "
+            "(orchestrator/studies/tuned.py)",
+            "flag",
+        ),  # fmt: skip
         Option("no_progress", "no progress bar and generation lines", "flag"),
         # files
         Option("out", "output folder", "path"),

@@ -18,7 +18,7 @@ MAKE_README_HEADINGS = ["seastate", "--preset", "wamv-12m", "--vessel", "whole",
                         "30", "--heading", "head", "bow", "beam", "--water", "floating", "--operability"]  # fmt: skip
 """What `make readme` runs for the README's whole-vessel table (and `make run` into results/wamv-12m-whole): the same
 craft as the whole vessel of section 2.1 in head, bow-quartering and beam seas, the quarter vessel beside it."""
-MAKE_README_ACTUATORS = ["actuators", "--preset", "wamv-12m", "--state", "3", "4", "5"]
+MAKE_README_ACTUATORS = ["actuators", "--preset", "wamv-12m", "--state", "3", "4", "5", "--operability"]
 """What `make readme` runs for the README's actuator table (and `make run` into results/wamv-12m-actuators)."""
 
 

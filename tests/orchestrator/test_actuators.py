@@ -19,7 +19,7 @@ def study(systems_dir):
 
 
 def test_every_row_is_the_seastate_row_of_its_controller_on_the_same_record(study, systems_dir):
-    from wavecat.orchestrator.studies.actuators import CASES
+    from wavecat.orchestrator.studies.actuators import CASES, tuned_weights
     from wavecat.orchestrator.studies.seastate import run_row, study_loops
 
     assert [label for _, label in study.rows] == ["passive", *(c.label for c in CASES)]
@@ -27,7 +27,8 @@ def test_every_row_is_the_seastate_row_of_its_controller_on_the_same_record(stud
     sea = SpectralSea.from_sea_state(4, speed=30 * KNOT, heading=180.0, scale=1.0)
     for case in (CASES[0], CASES[3]):  # the pontoon's LQR and the strut's damper, rerun through seastate's path
         loops = study_loops(systems_dir, "wamv-12m", "quarter", case.feedback, case.force_at)
-        row, _ = run_row(sea, sc, case.label, sc.weights.e, loops=loops, seed=1, water="floating",
+        assert study.settings["weights"][case.label] == list(tuned_weights("wamv-12m", case))
+        row, _ = run_row(sea, sc, case.label, tuned_weights("wamv-12m", case), loops=loops, seed=1, water="floating",
                          force_limit=1 / 3, strut_actuator=case.strut_actuator, **SHORT)  # fmt: skip
         assert row.rms == study.rows[(4, case.label)].rms, case.label
     for (_, label), r in study.rows.items():  # within the budget
@@ -72,3 +73,26 @@ def test_the_table_files_and_readme_block(cli, systems_dir, tmp_path):
 def test_bad_options_exit_2_with_one_line(cli, tmp_path, bad, text):
     r = cli("actuators", *bad, "--out", tmp_path)
     assert r.code == 2 and text in r.err and len(r.err.strip().splitlines()) == 1, r.err
+
+
+def test_untuned_rows_use_the_presets_weights_and_operability_finds_each_rows_speed(systems_dir):
+    """``tuned=False``: every controller with the preset's e. With operability each row's speed held is the
+    fastest of the grid whose co-simulated RMS zs'' meets 0.2 g, the next faster one (if tried) failing it."""
+    from wavecat.orchestrator.studies.actuators import CASES, actuator_study, actuators_markdown
+    from wavecat.orchestrator.studies.operability import CRITERION
+
+    cases = (CASES[2],)
+    st = actuator_study([3], systems=systems_dir, cases=cases, tuned=False, operability=True, stop_time=8.0,
+                        transient=2.0)  # fmt: skip
+    assert st.settings["weights"] == {CASES[2].label: list(PRESETS["wamv-12m"].weights.e)}
+    assert set(st.held) == set(st.rows)
+    for key, h in st.held.items():
+        assert h.tried[30.0] == st.rows[key].rms.acc  # the study's own row is the top speed's run
+        if h.speed_kn is not None:
+            assert h.tried[h.speed_kn] <= CRITERION
+            faster = h.speed_kn + 5.0
+            assert faster > 30.0 or faster not in h.tried or h.tried[faster] > CRITERION
+        else:
+            assert all(v > CRITERION for v in h.tried.values())
+    table = actuators_markdown(st)
+    assert "speed held at 0.2 g [kn] |" in table and "the preset's weights e1, e2, e3" in table

@@ -1,0 +1,129 @@
+"""Each controller of `wavecat actuators` tuned for the craft it rides on (issue 32 §3, `make tune`).
+
+The table's controllers are the paper's LQR (and its LQG) with the preset's weights. A designer tunes each for
+the craft in its design sea, for what the crew feels, within what the craft can give. `tune_case` runs the GA of
+`wavecat optimize` over co-simulations of the 12 m craft (`TUNING`):
+
+- **the water and the actuator of the table**: the floating pontoon, the force clipped at the table's budget,
+  the force where the case puts it (pontoon or strut), active or a damper, state or output feedback;
+- **the objective**: ISO 2631-1's Wk-weighted RMS at the seat (``wrms``), against the passive suspension;
+- **the constraints**: the craft's (`wavecat.design`, ``--constraints craft``): RMS U within the force budget,
+  the struts on their end stops at most 1 % of the time;
+- **another wave record** than the table's (`TUNING_SEED` against the table's seed 1): the table judges each
+  controller on a sea it was not tuned on.
+
+`make tune` writes the weights into `tuned.py` (`write_tuned`), which the table reads; CI checks that each stored
+candidate has, in its own fitness, the value its run found and beats the preset's weights
+(`tests/orchestrator/test_actuator_tuning.py`). Every GA run keeps its folder (logs, checkpoint, Figure 15).
+"""
+
+from __future__ import annotations
+
+import pprint
+from pathlib import Path
+from typing import Any
+
+from wavecat.ga import GaOptions
+from wavecat.params import G
+from wavecat.presets import PRESETS
+
+from ..build import SYSTEMS_DIR
+from .cosim_fitness import CosimSettings
+from .seastate import CRAFT_BASE_STEP
+
+__all__ = ["TUNING", "TUNING_SEED", "case_key", "tuning_config", "tune_case", "tune_cases", "write_tuned"]
+
+TUNING_SEED = 2
+"""The wave record the weights are tuned on (the table's rows are on record 1)."""
+
+TUNING: dict[str, Any] = {"state": 4, "speed_kn": 30.0, "heading": 180.0, "water": "floating", "force_limit": 1 / 3,
+                          "stop_time": 55.0, "transient": 5.0, "population": 16, "generations": 6, "ga_seed": 0,
+                          "objective": "wrms", "constraints": "craft", "space": "log10"}  # fmt: skip
+"""How every case is tuned: its design sea (sea state 4 head on at 30 kn), the table's water and budget, a 50 s
+window per candidate (55 s less 5 s of transient), 16 candidates over 6 generations (100 co-simulations, about
+4 min per case on two cores) in the log10 space."""
+
+TUNED_PY = Path(__file__).with_name("tuned.py")
+
+
+def case_key(case) -> str:
+    """The name of a case's weights in `tuned.py`: ``<feedback>-<force_at>-<strut_actuator>``."""
+    return f"{case.feedback}-{case.force_at}-{case.strut_actuator}"
+
+
+def tuning_config(case, preset: str = "wamv-12m", systems: Path | None = None, **tuning: Any):
+    """The `OptimizeConfig` of one case (`TUNING`, with `tuning` in its place where given)."""
+    from .optimize import OptimizeConfig
+
+    t = {**TUNING, **tuning}
+    unknown = set(tuning) - set(TUNING)
+    if unknown:
+        raise TypeError(f"tuning_config() got unexpected keyword arguments: {', '.join(sorted(unknown))}")
+    sc = PRESETS[preset]
+    weight = (sc.vessel.ms + sc.vessel.mu) * G
+    overrides = (("pontoon", "mode", t["water"]), ("controller", "saturate", True),
+                 ("controller", "force_limit", t["force_limit"] * weight))  # fmt: skip
+    cosim = CosimSettings(systems_dir=str(systems or SYSTEMS_DIR), base_step=CRAFT_BASE_STEP, controller_step=0.01,
+                          stop_time=t["stop_time"], transient=t["transient"], wave_seed=TUNING_SEED,
+                          overrides=overrides, objective=t["objective"], constraints=t["constraints"],
+                          sea_state=t["state"], speed_kn=t["speed_kn"], heading=t["heading"], feedback=case.feedback,
+                          force_at=case.force_at, strut_actuator=case.strut_actuator, timeout=600.0)  # fmt: skip
+    ga = GaOptions(population_size=t["population"], elite_count=max(1, t["population"] // 10),
+                   max_generations=t["generations"], max_stall_generations=t["generations"])  # fmt: skip
+    return OptimizeConfig(method="ga", fitness="cosim", preset=preset, space=t["space"], seed=t["ga_seed"], ga=ga,
+                          cosim=cosim)  # fmt: skip
+
+
+def tune_case(case, out: Path, *, preset: str = "wamv-12m", systems: Path | None = None, workers: int = 1,
+              progress: bool = False, **tuning: Any) -> dict[str, Any]:  # fmt: skip
+    """Tune one case (`tuning_config`) in `out` (resumed if a run is there); its entry of `tuned.py`."""
+    from .optimize import run_optimize
+
+    config = tuning_config(case, preset, systems, **tuning)
+    resume = (Path(out) / "checkpoint.json").is_file()
+    r = run_optimize(config, out, resume=resume, workers=workers, progress=progress)
+    f = r.evaluation.fitness
+    return {"e": tuple(float(x) for x in r.e), "fitness": float(f.value), "feasible": bool(f.feasible),
+            "evaluations": int(r.evaluations), "tuning": {**TUNING, **tuning}, "wave_seed": TUNING_SEED}  # fmt: skip
+
+
+def tune_cases(cases, out: Path, **kw: Any) -> dict[str, dict[str, Any]]:
+    """`tune_case` for every case, each in ``out/<case_key>``."""
+    return {case_key(c): tune_case(c, Path(out) / case_key(c), **kw) for c in cases}
+
+
+def write_tuned(tuned: dict[str, dict[str, Any]], preset: str = "wamv-12m", path: Path = TUNED_PY) -> Path:
+    """Write `tuned.py`: the weights of every case for `preset` (the module the table reads)."""
+    text = ('"""The weights of `wavecat actuators`\' controllers tuned for the craft: written by `make tune`\n'
+            '(`actuator_tuning.write_tuned`); do not edit by hand."""\n\n__all__ = ["TUNED"]\n\n'
+            f"TUNED = {pprint.pformat({preset: tuned}, width=110, sort_dicts=True)}\n")  # fmt: skip
+    path.write_text(text)
+    return path
+
+
+def main(argv=None) -> int:
+    """``make tune``: tune every case of `wavecat actuators` and write `tuned.py`."""
+    import argparse
+    import os
+
+    from .actuators import CASES
+
+    ap = argparse.ArgumentParser(
+        prog="python -m wavecat.orchestrator.studies.actuator_tuning", description=main.__doc__
+    )
+    ap.add_argument("--out", type=Path, default=Path("results/wamv-12m-tuning"), help="the GA runs' folders")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: every core)")
+    args = ap.parse_args(argv)
+    tuned = {}
+    for case in CASES:
+        print(f"tuning {case.label} ...", flush=True)
+        tuned[case_key(case)] = t = tune_case(case, args.out / case_key(case), workers=args.workers)
+        print(
+            f"  e = {t['e']}, fitness {t['fitness']:.4f} ({'feasible' if t['feasible'] else 'infeasible'})", flush=True
+        )
+    print(f"wrote {write_tuned(tuned)}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
