@@ -108,8 +108,8 @@ def test_cosim_fitness_with_a_comfort_objective_in_a_sea_state(systems_dir):
     finally:
         fit.close()
     sea = SpectralSea.from_sea_state(3, speed=25.0 * 1852 / 3600, heading=135.0)  # the knot: 1852 m per hour
-    assert settings.sea().speed == pytest.approx(sea.speed, rel=1e-15) and settings.sea().Hs == sea.Hs
-    sea = settings.sea()
+    assert settings.sea(sc).speed == pytest.approx(sea.speed, rel=1e-15) and settings.sea(sc).Hs == sea.Hs
+    sea = settings.sea(sc)
     loops = settings.loops()
     msdv = []
     for controlled in (False, True):
