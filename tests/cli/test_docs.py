@@ -108,7 +108,7 @@ def test_readme_whole_vessel_table_is_what_make_readme_writes(repo, fmu_dir, tmp
 @pytest.mark.readme
 def test_readme_actuator_table_is_what_make_readme_writes(repo, fmu_dir, tmp_path):
     """The table between the README's actuator markers is the one `make readme` computes now (CI: make test-readme;
-    three sea states, the passive suspension and six controllers, 200 s each)."""
+    three sea states, the passive suspension and six controllers, 200 s each, and the speeds held)."""
     from wavecat.orchestrator.studies.actuators import ACTUATORS_BEGIN, ACTUATORS_END
     from wavecat.orchestrator.studies.seastate import replace_block
 
