@@ -250,9 +250,14 @@ def _plot(study: ActuatorStudy, path: Path) -> None:
         for bar, r in zip(bars, rows, strict=True):
             if r is not None and not r.validity.ok:  # outside the model: hatched
                 bar.set_hatch("//")
+    from .operability import CRITERION
+
+    ax.axhline(CRITERION, color="k", lw=1, ls="--", label=f"{criterion_words(CRITERION)}")
     ax.set_xticks(range(len(states)), [f"sea state {c}" for c in states])
     ax.set_ylabel("RMS cabin acceleration zs'' [m/s²]")
-    ax.set_title(f"{study.settings['preset']}: where the force acts, what the actuator can do (hatched: not valid)")
+    weights = "weights tuned per controller" if study.settings.get("tuned") else "the preset's weights"
+    ax.set_title(f"{study.settings['preset']}: where the force acts, what the actuator can do ({weights}; hatched: "
+                 "not valid)", fontsize=10)  # fmt: skip
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
