@@ -108,6 +108,7 @@ def test_fmpy_simulate_of_the_packed_fmu_equals_the_co_simulation(packed_dir, sy
     assert np.ptp(ref[moving]) > 1e-4  # the loop moves
 
 
+@pytest.mark.slow
 def test_fmpy_simulate_runs_the_packed_whole_vessel_from_the_command_line(packed_dir, systems_dir, tmp_path):
     """``fmpy simulate WholeVesselCatamaran.fmu``: its default experiment (60 s), the four ends' signals as the
     co-simulation of whole_semi_active has them."""
