@@ -7,6 +7,7 @@ model descriptions (`start_values`).
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,15 @@ import numpy as np
 from wavecat.exceptions import InvalidValue
 
 from ..build import IDENTIFIER, SYSTEMS_DIR, pack_system
-from ..cosim import System, export_ssp, read_system, schema_problems, simulate_system, typed_start_values
+from ..cosim import (
+    System,
+    SystemDescriptionError,
+    export_ssp,
+    read_system,
+    schema_problems,
+    simulate_system,
+    typed_start_values,
+)
 from . import options
 from .result import StudyResult
 from .roles import Roles
@@ -41,7 +50,15 @@ def resolve_system(system: System | str | Path) -> System:
     """A shipped system's name or a system file, read (`SystemDescriptionError` for a bad one)."""
     if isinstance(system, System):
         return system
-    return read_system(SYSTEMS_DIR / f"{system}.ssd" if str(system) in SPECS else Path(system))
+    name = str(system)
+    if name in SPECS:
+        return read_system(SYSTEMS_DIR / f"{name}.ssd")
+    if not Path(name).exists() and not name.endswith((".ssd", ".ssp")) and "/" not in name:
+        near = difflib.get_close_matches(name.replace("-", "_"), SPECS, n=3, cutoff=0.6)
+        hint = f"did you mean {' or '.join(near)}? " if near else ""
+        raise SystemDescriptionError(name, "system", f"does not exist: not a file, and not a shipped system ({hint}the "
+                                     f"shipped ones: {', '.join(SPECS)})")  # fmt: skip
+    return read_system(Path(name))
 
 
 def start_values(system: System, items: Sequence[str], roles: Roles | None = None) -> dict[str, dict[str, Any]]:

@@ -18,7 +18,9 @@ def test_cli_export_of_a_shipped_name_and_its_errors(cli, tmp_path, fmu_dir):
     r = cli("export", "semi_active", "-o", target, cwd=tmp_path)
     assert r.code == 0 and "SSP 1.0 schema: valid" in r.out, r.err
     assert schema_problems(target) == [] and read_system(target).name == "semi_active"
-    bad = [(["nowhere.ssd"], "does not exist"), (["semi_active", "-o", "x.zip"], "--output x.zip: must be a file name")]
+    bad = [(["nowhere.ssd"], "does not exist"), (["semi_active", "-o", "x.zip"], "--output x.zip: must be a file name"),
+           (["semi-active"], "not a shipped system (did you mean semi_active or "),
+           (["qqq"], "(the shipped ones: passive, semi_active, ")]  # fmt: skip
     for argv, needle in bad:
         r = cli("export", *argv, cwd=tmp_path)
         assert r.code == 2 and needle in r.err and r.err.count("\n") == 1, r.err
