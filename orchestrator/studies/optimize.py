@@ -68,10 +68,12 @@ class OptimizeConfig:
     seed: int = 0
     ga: GaOptions = field(default_factory=GaOptions)
     cosim: CosimSettings = field(default_factory=CosimSettings)
+    figures: str = "auto"  #: the report's Figures 16-17 (`--figures`): kept here so that a resumed run keeps them
+    report_stop_time: float = 300.0  #: co-simulated time of Figures 16-17 [s]
 
     def __post_init__(self) -> None:
         options.check(method=self.method, fitness=self.fitness, space=self.space, preset=self.preset,
-                      ga_seed=self.seed)  # fmt: skip
+                      ga_seed=self.seed, figures=self.figures, report_stop_time=self.report_stop_time)  # fmt: skip
         SearchSpace(self.space, self.bounds)
         if self.fitness == "analytic" and self.cosim.objective != "eq19" and self.cosim.sea_state is None:
             raise InvalidValue("objective", self.cosim.objective, "eq19 with the analytic fitness without a sea "

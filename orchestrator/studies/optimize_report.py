@@ -355,7 +355,8 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
                           **{k: v for k, v in settings.items() if k in cosim_fields})  # fmt: skip
     ga = GaOptions(**{k: v for k, v in settings.items() if k in ga_fields})
     config = OptimizeConfig(method=method, fitness=fitness, preset=preset, space=space, bounds=tuple(bounds),
-                            seed=ga_seed, ga=ga, cosim=cosim)  # fmt: skip
+                            seed=ga_seed, ga=ga, cosim=cosim, figures=figures,
+                            report_stop_time=report_stop_time)  # fmt: skip
     where = resume if resume is not None else out
     if force and resume is None and where.exists():
         shutil.rmtree(where)
@@ -369,13 +370,18 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
         raise Stuck(exc.what, f"{exc.error}; resume it: wavecat optimize --resume {where}") from None
     finally:
         RUN_PROGRESS.reset(token)  # the report's Figures 16-17 show theirs
+    out_dir = Path(result.out)
+    names = {"config": "config.json", "checkpoint": "checkpoint.json", "generations": "generations.csv",
+             "evaluations": "evaluations.csv"}  # fmt: skip
+    logs = {"folder": out_dir, **{k: out_dir / f for k, f in names.items() if (out_dir / f).is_file()}}
     if not result.evaluation.fitness.feasible:
         why = ("every loop diverged or failed" if fitness_band(result.evaluation.value) == "failed" else
                f"none meets the constraints {config.cosim.constraints}")  # fmt: skip
         error = (f"no feasible candidate in {result.evaluations} evaluations ({why}; the best fitness is the penalty "
                  f"{result.evaluation.value:.4g}); the run is kept in {result.out}")  # fmt: skip
-        return StudyResult(result.summary(), "", {}, error, result)
-    cosim_figures = figures == "cosim" or (figures == "auto" and config.fitness == "cosim")
-    paths = write_report(result, report_stop_time=report_stop_time, figures=cosim_figures)
+        return StudyResult(result.summary(), "", logs, error, result)
+    run = result.config  # a resumed run's own: its figures as its first command asked for them
+    cosim_figures = run.figures == "cosim" or (run.figures == "auto" and run.fitness == "cosim")
+    paths = write_report(result, report_stop_time=run.report_stop_time, figures=cosim_figures)
     text = paths["markdown"].read_text() + "\nwrote " + ", ".join(str(p) for p in paths.values())
-    return StudyResult(result.summary(), text, {}, None, result)
+    return StudyResult(result.summary(), text, {**logs, **paths}, None, result)

@@ -297,7 +297,7 @@ OPTIONS: dict[str, Option] = {
         Option("scheduler", "run the evaluations on a Dask cluster", "text", metavar="tcp://HOST:PORT"),
         Option(
             "resume",
-            "continue the run in DIR (its config.json defines the run; run options given here are ignored)",
+            "continue the run in DIR (its config.json defines the run and its figures; options given here are ignored)",
             "path",
             metavar="DIR",
         ),  # fmt: skip

@@ -58,7 +58,8 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(cli, 
     assert resumed.code == 0, resumed.err
     a, b = json.loads(full.out), json.loads(resumed.out)
     assert a["best"] == b["best"] and a["fitness"] == b["fitness"] and a["evaluations"] == b["evaluations"] == 8 + 3 * 7
-    assert set(a) == {"best", "fitness", "reduction_pct", "evaluations", "seconds"}
+    assert set(a) == {"best", "fitness", "reduction_pct", "evaluations", "seconds", "files"}
+    assert b["files"]["folder"] == str(out) and b["files"]["checkpoint"] == str(out / "checkpoint.json")
     assert set(a["reduction_pct"]) == {"acc", "travel", "pontoon"} and set(a["best"]) == {"e1", "e2", "e3"}
 
 
@@ -156,3 +157,18 @@ def test_cli_analytic_tuning_of_the_craft_in_its_sea_within_its_limits(cli, tmp_
     assert c["kind"] == "craft" and c["force_rms"] <= c["force_rms_limit"] == pytest.approx(lim.force_rms)
     assert c["on_stops"] == pytest.approx(gaussian_on_stops(ev.rms.travel, lim.stroke)) and c["on_stops"] <= 0.01
     assert "the force budget RMS U <=" in (tmp_path / "optimize.md").read_text()
+
+
+def test_a_resumed_run_keeps_the_figures_its_first_command_chose(cli, systems_dir, tmp_path):
+    """`--no-figures` (or `--report-stop-time`) is the run's: stored in config.json, a resume keeps it."""
+    out = tmp_path / "run"
+    args = ["--population", "8", "--elite", "1", "--generations", "1", "--space", "log10", "--seed", "2",
+            "--stop-time", "2", "--transient", "0.5", "--systems", str(systems_dir), "--no-figures",
+            "--report-stop-time", "7", "--out", str(out)]  # fmt: skip
+    first = cli("optimize", *args, "--stop-after", "0", "--no-progress")
+    assert first.code == 130 and "--resume" in first.err, first.err
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert (config["figures"], config["report_stop_time"]) == ("none", 7.0)
+    resumed = cli("optimize", "--resume", out, "--json", "--no-progress")  # no --no-figures here
+    assert resumed.code == 0, resumed.err
+    assert not (out / "figure16.png").exists() and (out / "figure15.png").is_file()
