@@ -84,7 +84,7 @@ def tune_case(case, out: Path, *, preset: str = "wamv-12m", systems: Path | None
     r = run_optimize(config, out, resume=resume, workers=workers, progress=progress)
     f = r.evaluation.fitness
     return {"e": tuple(float(x) for x in r.e), "fitness": float(f.value), "feasible": bool(f.feasible),
-            "evaluations": int(r.evaluations), "tuning": {**TUNING, **tuning}, "wave_seed": TUNING_SEED}  # fmt: skip
+            "evaluations": int(r.evaluations)}  # fmt: skip
 
 
 def tune_cases(cases, out: Path, **kw: Any) -> dict[str, dict[str, Any]]:
@@ -92,11 +92,14 @@ def tune_cases(cases, out: Path, **kw: Any) -> dict[str, dict[str, Any]]:
     return {case_key(c): tune_case(c, Path(out) / case_key(c), **kw) for c in cases}
 
 
-def write_tuned(tuned: dict[str, dict[str, Any]], preset: str = "wamv-12m", path: Path = TUNED_PY) -> Path:
-    """Write `tuned.py`: the weights of every case for `preset` (the module the table reads)."""
+def write_tuned(tuned: dict[str, dict[str, Any]], preset: str = "wamv-12m", path: Path = TUNED_PY,
+                tuning: dict[str, Any] | None = None) -> Path:  # fmt: skip
+    """Write `tuned.py`: for `preset`, the rules the cases were tuned by (`TUNING`, `TUNING_SEED`) and each case's
+    weights (the module the table reads)."""
+    entry = {"tuning": dict(TUNING if tuning is None else tuning), "wave_seed": TUNING_SEED, "cases": tuned}
     text = ('"""The weights of `wavecat actuators`\' controllers tuned for the craft: written by `make tune`\n'
             '(`actuator_tuning.write_tuned`); do not edit by hand."""\n\n__all__ = ["TUNED"]\n\n'
-            f"TUNED = {pprint.pformat({preset: tuned}, width=110, sort_dicts=True)}\n")  # fmt: skip
+            f"TUNED = {pprint.pformat({preset: entry}, width=110, sort_dicts=True)}\n")  # fmt: skip
     path.write_text(text)
     return path
 

@@ -141,7 +141,7 @@ def tuned_weights(preset: str, case: Case) -> tuple[float, float, float]:
     from .actuator_tuning import case_key
     from .tuned import TUNED
 
-    entry = TUNED.get(preset, {}).get(case_key(case))
+    entry = TUNED.get(preset, {}).get("cases", {}).get(case_key(case))
     if entry is None:
         raise InvalidValue("preset", preset, "a preset with weights tuned for every controller (" +
                            ", ".join(TUNED) + "; make tune), or untuned")  # fmt: skip

@@ -16,11 +16,10 @@ def test_every_case_has_weights_tuned_with_todays_tuning_rules():
     """A change of `TUNING` (or a new case) without `make tune` fails here: the stored weights would not be the
     ones the rules make."""
     stored = TUNED["wamv-12m"]
-    assert set(stored) == {case_key(c) for c in CASES}
+    assert stored["tuning"] == TUNING and stored["wave_seed"] == TUNING_SEED
+    assert set(stored["cases"]) == {case_key(c) for c in CASES}
     for case in CASES:
-        entry = stored[case_key(case)]
-        assert entry["tuning"] == TUNING and entry["wave_seed"] == TUNING_SEED
-        assert tuned_weights("wamv-12m", case) == entry["e"]
+        assert tuned_weights("wamv-12m", case) == stored["cases"][case_key(case)]["e"]
     with pytest.raises(InvalidValue, match="preset"):
         tuned_weights("paper-reported", CASES[0])
 
@@ -41,7 +40,7 @@ def test_the_tuning_config_is_the_tables_craft_in_its_design_sea_on_another_reco
 def test_each_stored_candidate_has_its_runs_fitness_and_beats_the_presets_weights(case, systems_dir):
     """The stored e, co-simulated again in its run's own fitness (`tuning_config`), has the value the run found;
     the preset's weights, in the same fitness, do worse (a penalised candidate worse still)."""
-    entry = TUNED["wamv-12m"][case_key(case)]
+    entry = TUNED["wamv-12m"]["cases"][case_key(case)]
     cfg = tuning_config(case, systems=systems_dir)
     fit = CosimFitness(PRESETS["wamv-12m"], dataclasses.replace(cfg.cosim))
     try:
