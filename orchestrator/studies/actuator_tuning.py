@@ -24,14 +24,13 @@ from pathlib import Path
 from typing import Any
 
 from wavecat.ga import GaOptions
-from wavecat.params import G
 from wavecat.presets import PRESETS
 
 from ..build import SYSTEMS_DIR
 from .cosim_fitness import CosimSettings
-from .seastate import CRAFT_BASE_STEP
+from .seastate import CRAFT_BASE_STEP, clip_values
 
-__all__ = ["TUNING", "TUNING_SEED", "case_key", "tuning_config", "tune_case", "tune_cases", "write_tuned"]
+__all__ = ["TUNING", "TUNING_SEED", "case_key", "tuning_config", "tune_case", "write_tuned"]
 
 TUNING_SEED = 2
 """The wave record the weights are tuned on (the table's rows are on record 1)."""
@@ -40,7 +39,7 @@ TUNING: dict[str, Any] = {"state": 4, "speed_kn": 30.0, "heading": 180.0, "water
                           "stop_time": 55.0, "transient": 5.0, "population": 16, "generations": 6, "ga_seed": 0,
                           "objective": "wrms", "constraints": "craft", "space": "log10"}  # fmt: skip
 """How every case is tuned: its design sea (sea state 4 head on at 30 kn), the table's water and budget, a 50 s
-window per candidate (55 s less 5 s of transient), 16 candidates over 6 generations (100 co-simulations, about
+window per candidate (55 s less 5 s of transient), 16 candidates over 6 generations (106 co-simulations, about
 4 min per case on two cores) in the log10 space."""
 
 TUNED_PY = Path(__file__).with_name("tuned.py")
@@ -59,10 +58,8 @@ def tuning_config(case, preset: str = "wamv-12m", systems: Path | None = None, *
     unknown = set(tuning) - set(TUNING)
     if unknown:
         raise TypeError(f"tuning_config() got unexpected keyword arguments: {', '.join(sorted(unknown))}")
-    sc = PRESETS[preset]
-    weight = (sc.vessel.ms + sc.vessel.mu) * G
-    overrides = (("pontoon", "mode", t["water"]), ("controller", "saturate", True),
-                 ("controller", "force_limit", t["force_limit"] * weight))  # fmt: skip
+    clip = clip_values(PRESETS[preset], t["force_limit"])
+    overrides = (("pontoon", "mode", t["water"]), *(("controller", k, v) for k, v in clip.items()))
     cosim = CosimSettings(systems_dir=str(systems or SYSTEMS_DIR), base_step=CRAFT_BASE_STEP, controller_step=0.01,
                           stop_time=t["stop_time"], transient=t["transient"], wave_seed=TUNING_SEED,
                           overrides=overrides, objective=t["objective"], constraints=t["constraints"],
@@ -85,11 +82,6 @@ def tune_case(case, out: Path, *, preset: str = "wamv-12m", systems: Path | None
     f = r.evaluation.fitness
     return {"e": tuple(float(x) for x in r.e), "fitness": float(f.value), "feasible": bool(f.feasible),
             "evaluations": int(r.evaluations)}  # fmt: skip
-
-
-def tune_cases(cases, out: Path, **kw: Any) -> dict[str, dict[str, Any]]:
-    """`tune_case` for every case, each in ``out/<case_key>``."""
-    return {case_key(c): tune_case(c, Path(out) / case_key(c), **kw) for c in cases}
 
 
 def write_tuned(tuned: dict[str, dict[str, Any]], preset: str = "wamv-12m", path: Path = TUNED_PY,

@@ -31,7 +31,7 @@ import numpy as np
 from wavecat.analysis import RmsResult, fitness
 from wavecat.craft import CRAFTS, get_craft
 from wavecat.design import DesignLimits, craft_limits
-from wavecat.indicators import comfort
+from wavecat.indicators import comfort, on_stops_share
 from wavecat.params import InvalidValue, Scenario
 from wavecat.spectra import DEFAULT_SCALE, KNOT, time_scale
 from wavecat.tuning import (
@@ -194,7 +194,7 @@ def design_limits(scenario: Scenario, constraints: str) -> DesignLimits | None:
 def on_stops(data: np.ndarray, roles: Roles, transient: float) -> float:
     """The largest share of the time, over the ends, a strut is on its end stops after `transient` (0 without
     stops: `wavecat.indicators.validity`'s ``on_stops``)."""
-    shares = [float(np.mean(s["stop"][s["time"] >= transient] != 0.0)) if "stop" in s else 0.0
+    shares = [on_stops_share(s["stop"][s["time"] >= transient]) if "stop" in s else 0.0
               for s in end_signals(data, roles).values()]  # fmt: skip
     return max(shares)
 

@@ -228,6 +228,12 @@ def study_loops(folder: Path, preset: str, vessel: str = "quarter", feedback: st
                          base_step=CRAFT_BASE_STEP if craft else None)  # fmt: skip
 
 
+def clip_values(scenario: Scenario, force_limit: float) -> dict[str, Any]:
+    """The controller's start values of a force clipped at `force_limit` times the weight on the pontoon."""
+    weight = (scenario.vessel.ms + scenario.vessel.mu) * G
+    return {"saturate": True, "force_limit": force_limit * weight}
+
+
 def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, float, float] | None, *, loops: LoopPair,
             stop_time: float, transient: float, seed: int, water: str,
             stops: str = "craft", force_limit: float | None = None,
@@ -248,8 +254,8 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     overrides = {"pontoon": pontoon} if pontoon else {}
     if stops == "none" and craft is not None:  # the craft's struts without their end stops
         overrides[roles.vessel] = {"end_stops": False}
-    if controlled and force_limit is not None:  # the actuator clips at a share of the weight on the pontoon
-        overrides[roles.controller] = {"saturate": True, "force_limit": force_limit * weight}
+    if controlled and force_limit is not None:
+        overrides[roles.controller] = clip_values(scenario, force_limit)
     if controlled:
         overrides = merge_values(overrides, strut_actuator_values(strut_actuator, loops.force_at))
     values = loops.start_values(tuned, controlled, seed=seed, sea=sea, overrides=overrides or None)

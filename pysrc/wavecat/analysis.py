@@ -59,6 +59,8 @@ __all__ = [
     "stationary_covariance",
     "stationary_rms",
     "record_rms",
+    "record_response",
+    "response_rms",
     "reduction_pct",
     "Constraint",
     "fitness",
@@ -177,18 +179,10 @@ def stationary_rms(plant: PlantModel, K: np.ndarray | None = None) -> RmsResult:
     return RmsResult(float(y[0]), float(y[1]), float(y[2]), u)
 
 
-def record_rms(plant: PlantModel, omega, amplitude, K: np.ndarray | None = None) -> RmsResult:
-    """RMS of y and U of the linear model (eq 2) driven by an elevation w(t) = sum a_i cos(omega_i t + phi_i).
-
-    The elevation is an input here, not the state of eq (3): the vessel's four states follow
-    x_v' = (A_v - B_v K_v) x_v + (a_w - B_v K_w) w, with A_v, a_w, B_v the rows and columns of `plant`
-    for the vessel and U = -K x = -K_v x_v - K_w w. Each component contributes a_i² |H(j omega_i)|² / 2
-    (the mean square of a cosine through the frequency response H), the RMS over the record's
-    components with incommensurate frequencies (`wavecat.waves.SpectralSea`: its encounter
-    frequencies and amplitudes). Exact for the linear model; no time-domain simulation.
-    """
+def record_response(plant: PlantModel, omega, K: np.ndarray | None = None) -> np.ndarray:
+    """H (n, 4), complex: y = (acc, travel, pontoon) and U of the linear model per unit elevation cos(omega_i t)
+    at each encounter frequency |omega_i| (see `record_rms`, which sums them over a record)."""
     w_e = np.abs(np.asarray(omega, dtype=float)).reshape(-1)
-    a = np.asarray(amplitude, dtype=float).reshape(-1)
     k = np.zeros(5) if K is None else np.asarray(K, dtype=float).reshape(-1)
     A, b_u = plant.A[:4, :4], plant.B[:4, 0]
     acl = A - np.outer(b_u, k[:4])
@@ -197,9 +191,27 @@ def record_rms(plant: PlantModel, omega, amplitude, K: np.ndarray | None = None)
     x = x[..., 0]  # (n, 4): the vessel's states per unit elevation
     u = -(x @ k[:4]) - k[4]
     y = x @ plant.C[:, :4].T + plant.C[:, 4] + u[:, None] * plant.D[:, 0]  # (n, 3): y = C x + D U
-    ms = (a[:, None] ** 2 / 2.0 * np.abs(np.column_stack([y, u])) ** 2).sum(axis=0)
-    r = np.sqrt(ms)
+    return np.column_stack([y, u])
+
+
+def response_rms(H: np.ndarray, amplitude) -> RmsResult:
+    """The RMS of y and U over a record of components `amplitude` whose responses are H (`record_response`)."""
+    a = np.asarray(amplitude, dtype=float).reshape(-1)
+    r = np.sqrt((a[:, None] ** 2 / 2.0 * np.abs(H) ** 2).sum(axis=0))
     return RmsResult(float(r[0]), float(r[1]), float(r[2]), float(r[3]))
+
+
+def record_rms(plant: PlantModel, omega, amplitude, K: np.ndarray | None = None) -> RmsResult:
+    """RMS of y and U of the linear model (eq 2) driven by an elevation w(t) = sum a_i cos(omega_i t + phi_i).
+
+    The elevation is an input here, not the state of eq (3): the vessel's four states follow
+    x_v' = (A_v - B_v K_v) x_v + (a_w - B_v K_w) w, with A_v, a_w, B_v the rows and columns of `plant`
+    for the vessel and U = -K x = -K_v x_v - K_w w. Each component contributes a_i² |H(j omega_i)|² / 2
+    (the mean square of a cosine through the frequency response H, `record_response`), the RMS over the
+    record's components with incommensurate frequencies (`wavecat.waves.SpectralSea`: its encounter
+    frequencies and amplitudes). Exact for the linear model; no time-domain simulation.
+    """
+    return response_rms(record_response(plant, omega, K), amplitude)
 
 
 def reduction_pct(passive: RmsResult, controlled: RmsResult) -> dict[str, float]:

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.stats import norm
 
 from . import iso2631
-from .analysis import Constraint, RmsResult, record_rms
+from .analysis import Constraint, RmsResult, record_response
 from .indicators import VALIDITY_LIMITS
 from .params import InvalidValue
 from .plant import PlantModel
@@ -78,20 +78,22 @@ def craft_limits(craft, force_budget: float | None = None) -> DesignLimits:
     return DesignLimits(budget * craft.weight, float(craft.stroke))
 
 
-def record_comfort(plant: PlantModel, omega, amplitude, K: np.ndarray | None = None,
-                   time_scale: float = 1.0) -> tuple[float, float]:  # fmt: skip
+def record_comfort(plant: PlantModel, omega, amplitude, K: np.ndarray | None = None, time_scale: float = 1.0,
+                   response: np.ndarray | None = None) -> tuple[float, float]:  # fmt: skip
     """(Wk-, Wf-weighted RMS) of the cabin acceleration [m/s²] of the linear model in the record of
     `wavecat.analysis.record_rms` (encounter frequencies `omega` at model scale, `amplitude`).
 
     Each component's acceleration is weighted by the filter's gain at its full-scale frequency
     omega / (2 pi time_scale) (Froude: accelerations are the same at both scales); the weighted mean
     squares add as the unweighted ones do. Exact for the linear model, as `record_rms`; the ratios of
-    two suspensions on one record are those of ISO 2631-1's a_w and (over one duration) MSDV.
+    two suspensions on one record are those of ISO 2631-1's a_w and (over one duration) MSDV. `response`:
+    the loop's `record_response` at `omega`, when the caller has it already.
     """
     if not (math.isfinite(time_scale) and time_scale > 0):
         raise InvalidValue("time_scale", time_scale, "a finite number > 0")
     w = np.abs(np.asarray(omega, dtype=float)).reshape(-1)
     a = np.asarray(amplitude, dtype=float).reshape(-1)
+    acc = np.abs((record_response(plant, w, K) if response is None else response)[:, 0])
     f_full = w / (2.0 * math.pi * time_scale)
-    return tuple(float(record_rms(plant, w, a * iso2631.weighting(name).response(f_full), K).acc)
+    return tuple(float(np.sqrt((a**2 / 2.0 * (iso2631.weighting(name).response(f_full) * acc) ** 2).sum()))
                  for name in ("Wk", "Wf"))  # fmt: skip

@@ -289,6 +289,13 @@ class Validity(NamedTuple):
         return not self.problems
 
 
+def on_stops_share(stop) -> float:
+    """The share of the time a strut is on an end stop: its record `stop` of the stop's force is nonzero there
+    (`wavecat.stops`); NaN for an empty record."""
+    x = np.asarray(stop, dtype=float)
+    return float(np.mean(x != 0.0)) if x.size else math.nan
+
+
 def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi: float = math.nan,
              unilateral: bool = False, stop=None, force_at: str = "pontoon") -> Validity:  # fmt: skip
     """The validity figures of one sea-state run: its pontoon record zu - w [m], the semi-active force U [N].
@@ -333,7 +340,7 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
         problems.append(f"RMS U is {f_rms:.3g} of the weight (a pontoon that cannot pull gives < 1/3)")
     if math.isfinite(msi) and msi >= lim["msi"]:
         problems.append(f"MSI {msi:.0f} % is beyond the Annex D formula's range")
-    on = 0.0 if stop is None else (float(np.mean(np.asarray(stop, dtype=float) != 0.0)) if len(stop) else math.nan)
+    on = 0.0 if stop is None else on_stops_share(stop)
     if on > lim["on_stops"]:
         problems.append(f"the strut is on its end stops {100 * on:.1f} % of the time (a linear suspension: < 1 %)")
     return Validity(ratio, beyond, f_rms, f_peak, float(msi), bool(unilateral), tuple(problems), on)

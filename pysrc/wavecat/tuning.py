@@ -33,7 +33,17 @@ from typing import Any, NamedTuple
 import numpy as np
 import scipy.optimize
 
-from .analysis import E_BOUNDS, FAILED_FITNESS, Fitness, RmsResult, fitness, record_rms, stationary_rms
+from .analysis import (
+    E_BOUNDS,
+    FAILED_FITNESS,
+    OBJECTIVES,
+    Fitness,
+    RmsResult,
+    fitness,
+    record_response,
+    response_rms,
+    stationary_rms,
+)
 from .design import record_comfort
 from .ga import validate_bounds
 from .lqr import lqr_gain
@@ -178,8 +188,6 @@ class AnalyticFitness:
 
     def __init__(self, scenario: Scenario, force_at: str = "pontoon", *, sea=None, seed: int = 1,
                  objective: str = "eq19", limits=None):  # fmt: skip
-        from .analysis import OBJECTIVES
-
         if objective not in OBJECTIVES:
             raise InvalidValue("objective", objective, f"one of {', '.join(OBJECTIVES)}")
         if objective != "eq19" and sea is None:
@@ -189,17 +197,18 @@ class AnalyticFitness:
         self.plant = state_space(scenario.vessel, scenario.wave, force_at)
         self.record = None if sea is None else sea.components_of(seed)[1:3]
         self.time_scale = 1.0 if sea is None else sea.time_scale
-        self.passive = self._rms(None)
-        self.passive_measure = self._measure(None)
+        self.passive, self.passive_measure = self._rms_and_measure(None)
 
-    def _rms(self, K) -> RmsResult:
-        return stationary_rms(self.plant, K) if self.record is None else record_rms(self.plant, *self.record, K)
-
-    def _measure(self, K) -> float | None:
+    def _rms_and_measure(self, K) -> tuple[RmsResult, float | None]:
+        """The RMS of the loop of gain K (None: passive) and its comfort measure (None for eq19): in a sea record
+        from one frequency response (`record_response`), else the Lyapunov RMS under eq (3)."""
+        if self.record is None:
+            return stationary_rms(self.plant, K), None
+        H = record_response(self.plant, self.record[0], K)
         if self.objective == "eq19":
-            return None
-        wk, wf = record_comfort(self.plant, *self.record, K, self.time_scale)
-        return wk if self.objective == "wrms" else wf
+            return response_rms(H, self.record[1]), None
+        wk, wf = record_comfort(self.plant, *self.record, K, self.time_scale, response=H)
+        return response_rms(H, self.record[1]), wk if self.objective == "wrms" else wf
 
     def evaluate(self, e: Sequence[float]) -> Evaluation:
         started = time.perf_counter()
@@ -207,8 +216,7 @@ class AnalyticFitness:
         try:
             w = LqrWeights(e1=e[0], e2=e[1], e3=e[2], R=self.scenario.weights.R)
             K = lqr_gain(self.plant, w)
-            rms = self._rms(K)
-            measure = self._measure(K)
+            rms, measure = self._rms_and_measure(K)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             return failed_evaluation(e, f"{type(exc).__name__}: {exc}", time.perf_counter() - started)
         measures = None if measure is None else (self.passive_measure, measure)
