@@ -1,7 +1,8 @@
-"""The half and whole vessel's FMUs, one table per kind: the vessel body and its MIMO LQR (wavecat.vessels).
+"""The half and whole vessel's FMUs, one table per kind: the vessel body (wavecat.vessels) and what its MIMO
+controller (wavecat_fmu_vessel_lqr) shares with it.
 
 Shared by the slave scripts of HalfVesselPlant, WholeVesselPlant, HalfVesselLqr and WholeVesselLqr,
-each a few lines naming its kind; bundled into every wavecat FMU beside wavecat_fmu_support. The
+each a few lines naming its kind; bundled into their FMUs beside wavecat_fmu_support. The
 cut is the quarter loop's (docs/fmus.md): the vessel FMU holds the cabin, the struts and the pontoon
 masses (the linear mechanics, stepped exactly), and one PontoonGasSpring and one WaveSource
 instance per pontoon end give its forces, as VesselPlant's one pontoon does.
@@ -11,9 +12,10 @@ from __future__ import annotations
 
 import dataclasses
 
-from wavecat.lqr import control_force
-from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
-from wavecat.vessel_analysis import mimo_lqr
+import numpy as np
+
+from wavecat.damper import STRUT_ACTUATORS, damper_force
+from wavecat.params import Interval, VesselParams
 from wavecat.vessel_body import VesselBodyIntegrator
 from wavecat.vessels import LAYOUT_FIELDS, MODEL_LENGTH, Layout, Point, VesselModel, craft_points
 
@@ -29,7 +31,7 @@ _DESCRIBE = {
 }
 
 
-def _model(slave, kind: str, table: tuple[str, ...], points: bool) -> VesselModel:
+def slave_model(slave, kind: str, table: tuple[str, ...], points: bool) -> VesselModel:
     """The slave's model from its parameters (Table 1's `table` fields, the layout, the named points if `points`)."""
     vessel = VesselParams(**{n: float(getattr(slave, n)) for n in table})
     layout = Layout(**{n: float(getattr(slave, n)) for n in LAYOUT_FIELDS[kind]})
@@ -39,11 +41,11 @@ def _model(slave, kind: str, table: tuple[str, ...], points: bool) -> VesselMode
     return VesselModel(kind, vessel, layout, (Point("bow", float(slave.bow_x)), seat))
 
 
-def _template(kind: str) -> VesselModel:
+def template_model(kind: str) -> VesselModel:
     return VesselModel(kind, points=tuple(_POINTS.values()))
 
 
-def _layout_rows(kind: str) -> tuple[Var, ...]:
+def layout_rows(kind: str) -> tuple[Var, ...]:
     return tuple(field_param(_LAYOUT[n]) for n in LAYOUT_FIELDS[kind])
 
 
@@ -61,12 +63,13 @@ def _point_rows(kind: str) -> tuple[Var, ...]:
     return tuple(rows)
 
 
-def _describe_output(name: str, model: VesselModel) -> str:
+def describe_output(name: str, model: VesselModel) -> str:
     ends = [e.name for e in model.ends]
     for prefix, text in (("acc_", "vertical acceleration of the cabin at "), ("travel_", "strut travel (cabin minus "
                          "pontoon mass) at "), ("zu_dot_", "pontoon mass velocity at "), ("zu_", "pontoon mass "
                          "displacement at "), ("stop_force_", "force of the end stop on the cabin (0 off the stops) "
-                         "at ")):  # fmt: skip
+                         "at "), ("strut_force_", "the strut actuator's force over the last step (U_strut as the "
+                         "actuator gave it: a damper's 0 where it would have put energy in) at ")):  # fmt: skip
         if name.startswith(prefix):
             where = name.removeprefix(prefix)
             return text + (f"the {where.replace('_', ' ')} end" if where in ends else f"the {where}")
@@ -81,7 +84,7 @@ def _describe_output(name: str, model: VesselModel) -> str:
 def plant_variables(kind: str) -> tuple[Var, ...]:
     """The vessel FMU's table: Table 1, the layout, the named points, the initial attitude; per end F, stiffness,
     added_mass in and the body's outputs (`wavecat.vessel_body.VesselBodyIntegrator.names`) out."""
-    model = _template(kind)
+    model = template_model(kind)
     integ = VesselBodyIntegrator(model)
     ends = [e.name for e in model.ends]
     starts = tuple(Var(f"{d}_start", "parameter", unit=integ.units[i], start=0.01 if d == "heave" else 0.0,
@@ -98,14 +101,22 @@ def plant_variables(kind: str) -> tuple[Var, ...]:
                 description=f"tangent stiffness -dF/dzu of the {where} pontoon (implicit contact; 0 holds F)"),
             Var(f"added_mass_{e}", "input", unit="kg", start=0.0, valid=Interval(0.0, lo_closed=True),
                 description=f"the water's added mass on the {where} pontoon mass (floating mode), implicit"),
+            Var(f"U_strut_{e}", "input", unit="N", start=0.0,
+                description=f"force of an actuator in the {where} strut, up on the cabin and down on the pontoon "
+                "mass, held over the step (from the controller's U_cmd when its force acts in the strut); 0 with the "
+                "force on the pontoon"),
         ]  # fmt: skip
-    outputs = tuple(Var(n, "output", unit=u, description=_describe_output(n, model))
+    outputs = tuple(Var(n, "output", unit=u, description=describe_output(n, model))
                     for n, u in zip(integ.names, integ.units, strict=True))  # fmt: skip
-    return (*(param(n) for n in ("ms", "mu", "ks", "bs")), *stop_rows(), *_layout_rows(kind), *_point_rows(kind),
-            *starts, *inputs, *outputs)  # fmt: skip
+    actuator = Var("strut_actuator", "parameter", "String", start="active",
+                   description="what the actuators in the struts can do with U_strut_*: active, any force; "
+                   "dissipative, controllable dampers, each U_strut only where it opposes its strut's relative "
+                   "velocity at the step's start, else 0 (wavecat.damper)")  # fmt: skip
+    return (*(param(n) for n in ("ms", "mu", "ks", "bs")), *stop_rows(), actuator, *layout_rows(kind),
+            *_point_rows(kind), *starts, *inputs, *outputs)  # fmt: skip
 
 
-class _Outputs:
+class TableOutputs:
     """Output properties made from the table: each reads its row of the current output vector."""
 
     def __init_subclass__(cls, **kwargs):
@@ -117,16 +128,16 @@ class _Outputs:
             setattr(cls, name, property(lambda self, i=i: float(self._output_values()[i])))
 
 
-class VesselBodySlave(_Outputs, TableSlave):
+class VesselBodySlave(TableOutputs, TableSlave):
     """The half or whole vessel (`KIND`): M q'' = T^T f over the struts, mu zu_i'' = -f_i + F_i (wavecat.vessels)."""
 
     KIND = ""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        ends = [e.name for e in _template(self.KIND).ends]
-        self._forces = tuple(tuple(f"{k}_{e}" for e in ends) for k in ("F", "stiffness", "added_mass"))
-        self._integ = VesselBodyIntegrator(_template(self.KIND))
+        ends = [e.name for e in template_model(self.KIND).ends]
+        self._forces = tuple(tuple(f"{k}_{e}" for e in ends) for k in ("F", "stiffness", "added_mass", "U_strut"))
+        self._integ = VesselBodyIntegrator(template_model(self.KIND))
         self._y = None
 
     def _x0(self, model: VesselModel):
@@ -136,14 +147,19 @@ class VesselBodySlave(_Outputs, TableSlave):
         return x
 
     def initialize(self):
-        model = _model(self, self.KIND, ("ms", "mu", "ks", "bs"), points=True)  # no kp: the pontoons give F
+        if self.strut_actuator not in STRUT_ACTUATORS:
+            return f"strut_actuator = {self.strut_actuator!r} is invalid: must be one of {', '.join(STRUT_ACTUATORS)}"
+        model = slave_model(self, self.KIND, ("ms", "mu", "ks", "bs"), points=True)  # no kp: the pontoons give F
         self._integ = VesselBodyIntegrator(model, self._x0(model), end_stops(self))
+        self._rates = model.strut_rates()
         self._y = None
         return None
 
     def step(self, t, h):
-        F, k, m = ([float(getattr(self, n)) for n in names] for names in self._forces)
-        self._integ.step(F, h, k, m)
+        F, k, m, u = ([float(getattr(self, n)) for n in names] for names in self._forces)
+        if self.strut_actuator == "dissipative":  # each damper: only the force that opposes its strut's velocity
+            u = [damper_force(ui, float(r @ self._integ.x)) for ui, r in zip(u, self._rates, strict=True)]
+        self._integ.step(F, h, k, m, u if any(u) else None)
         self._y = None
 
     def _output_values(self):
@@ -152,72 +168,10 @@ class VesselBodySlave(_Outputs, TableSlave):
         return self._y
 
     def internal_state(self):
-        return {"x": [float(v) for v in self._integ.x]}
+        return {"x": [float(v) for v in self._integ.x], "strut": [float(v) for v in self._integ.strut]}
 
     def restore_internal_state(self, state):
         self.initialize()
         self._integ.x[:] = state["x"]
+        self._integ.strut = np.array(state.get("strut", self._integ.strut), dtype=float)
         self._y = None
-
-
-def lqr_variables(kind: str) -> tuple[Var, ...]:
-    """The MIMO LQR's table: the weights, Table 1 and the layout of its design model, enable; the body's state and
-    each end's elevation in, one force demand per end out."""
-    model = _template(kind)
-    ends = [e.name for e in model.ends]
-    integ = VesselBodyIntegrator(model)
-    units = dict(zip(integ.names, integ.units, strict=True))
-    measured = [*model.states, *(f"w_{e}" for e in ends)]
-    inputs = tuple(Var(n, "input", unit=units.get(n, "m"), start=0.0,
-                       description="measured " + (f"wave elevation at the {n[2:].replace('_', ' ')} end"
-                                                  if n.startswith("w_") else _describe_output(n, model)))
-                   for n in measured)  # fmt: skip
-    outputs = tuple(Var(f"U_cmd_{e}", "output", unit="N", depends_on=tuple(measured),
-                        description=f"force demand at the {e.replace('_', ' ')} end, -K x from the inputs of the "
-                        "current communication point, held over the step") for e in ends)  # fmt: skip
-    return (*(param(n) for n in ("e1", "e2", "e3", "R", "ms", "mu", "ks", "bs", "kp", "f0")), *_layout_rows(kind),
-            Var("enable", "parameter", "Boolean", start=True, description="false: every U_cmd = 0 (passive)"),
-            *inputs, *outputs)  # fmt: skip
-
-
-class VesselLqrSlave(_Outputs, TableSlave):
-    """U_cmd = -K [x, w] with K the MIMO LQR of the half or whole vessel (`KIND`; wavecat.vessel_analysis.mimo_lqr)."""
-
-    KIND = ""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        model = _template(self.KIND)
-        self._measured = [*model.states, *(f"w_{e.name}" for e in model.ends)]
-        self._K = [[0.0] * len(self._measured) for _ in model.ends]
-        self._u = None  # the demands of the current inputs, computed on the first read
-
-    def set_real(self, vrs, values):
-        super().set_real(vrs, values)
-        self._u = None
-
-    def initialize(self):
-        model = _model(self, self.KIND, ("ms", "mu", "ks", "bs", "kp"), points=False)  # the design weighs the ends
-        weights = LqrWeights(e1=self.e1, e2=self.e2, e3=self.e3, R=self.R)
-        self._K = [[float(k) for k in row] for row in mimo_lqr(model, weights, WaveParams(f0=self.f0)).K]
-        self._u = None
-        self.log(
-            f"{self.instance_name}: K ({len(self._K)} x {len(self._measured)}) for x = [{', '.join(self._measured)}]"
-        )
-        return None
-
-    def step(self, t, h):
-        pass  # the outputs are functions of the sampled inputs; nothing to integrate
-
-    def _output_values(self):
-        if self._u is None:
-            x = [float(getattr(self, n)) for n in self._measured]
-            self._u = [control_force(row, x) if self.enable else 0.0 for row in self._K]
-        return self._u
-
-    def internal_state(self):
-        return {"K": [list(r) for r in self._K]}
-
-    def restore_internal_state(self, state):
-        self._K = [[float(k) for k in r] for r in state["K"]]
-        self._u = None

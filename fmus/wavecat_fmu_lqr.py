@@ -1,7 +1,6 @@
 """LqrController FMU: U = -K x with K from the LQR design of eqs (14)-(18) (wavecat.lqr), fed back from the
 state (the paper's) or from the craft's sensors through the Kalman filter (wavecat.estimator: LQG)."""
 
-import dataclasses
 import math
 
 from pythonfmu import DefaultExperiment
@@ -11,9 +10,9 @@ from wavecat.estimator import LqgController, kalman_design, saturate
 from wavecat.lqr import control_force, lqr_design
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
 from wavecat.plant import FORCE_AT, STATES, state_space
-from wavecat.sensors import SENSORS, SensorParams, measurement
+from wavecat.sensors import FILTER_DESIGN, SENSORS, SensorParams, measurement
 
-from wavecat_fmu_support import TableSlave, Var, field_param, param
+from wavecat_fmu_support import TableSlave, Var, filter_param, param
 
 FEEDBACK = ("state", "output")
 _GAIN_UNITS = {"zs_dot": "N.s/m", "zu_dot": "N.s/m", "zs": "N/m", "zu": "N/m", "w": "N/m"}
@@ -30,15 +29,6 @@ _SENSED = {
     "travel": ("m", "the strut travel sensor's reading (CraftSensors.travel)"),
     "deflection": ("m", "the pontoon pressure sensor's reading as deflection zu - w (CraftSensors.deflection)"),
 }
-_DESIGN = ("acc_noise", "acc_bias_walk", "travel_noise", "pressure_noise", "dp_dx")
-"""The sensors' noise the Kalman filter is designed for (CraftSensors has the sensors' own)."""
-
-
-def _design_param(name: str) -> Var:
-    var = field_param(SensorParams.__dataclass_fields__[name])
-    return dataclasses.replace(var, description=f"output feedback, what the Kalman filter assumes: {var.description}")
-
-
 class LqrController(TableSlave):
     """Sampled-data LQR U_cmd = -K x (eqs 16-17): x the state (feedback = state) or its Kalman estimate from the
     accelerometer, strut travel and pontoon pressure (feedback = output)."""
@@ -126,7 +116,7 @@ class LqrController(TableSlave):
         ),
         param("G0"),
         param("v"),
-        *(_design_param(f) for f in _DESIGN),
+        *(filter_param(f) for f in FILTER_DESIGN),
         Var(
             "latency",
             "parameter",
@@ -181,7 +171,7 @@ class LqrController(TableSlave):
             self._K = [float(k) for k in lqr_design(plant, weights).K.ravel()]
         self._lqg = self._held = None
         if self.feedback == "output":
-            sensors = SensorParams(**{f: float(getattr(self, f)) for f in _DESIGN}, latency=int(self.latency))
+            sensors = SensorParams(**{f: float(getattr(self, f)) for f in FILTER_DESIGN}, latency=int(self.latency))
             meas = measurement(vessel, sensors, float(self.sample_period), self.force_at)
             kalman = kalman_design(plant, meas, float(self.sample_period))
             self._lqg = LqgController(self._K, kalman, sensors.latency, self._limit(), meas.D, bool(self.dissipative))

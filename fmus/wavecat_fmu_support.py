@@ -38,6 +38,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 import wavecat
 from wavecat.params import Interval, field_info
+from wavecat.sensors import SensorParams
 
 SUPPORT_VERSION = "0.1.0"
 if wavecat.__version__ != SUPPORT_VERSION:  # pragma: no cover - guards mixed installations
@@ -156,6 +157,13 @@ def field_param(f: dataclasses.Field, name: str | None = None, start: Any = None
     m = f.metadata
     return Var(name or f.name, "parameter", unit=m["unit"], description=m["doc"],
                start=f.default if start is None else start, valid=m["valid"])  # fmt: skip
+
+
+def filter_param(name: str) -> Var:
+    """A controller's row for one of the sensors' fields its Kalman filter is designed from
+    (`wavecat.sensors.FILTER_DESIGN`)."""
+    var = field_param(SensorParams.__dataclass_fields__[name])
+    return dataclasses.replace(var, description=f"output feedback, what the Kalman filter assumes: {var.description}")
 
 
 class TableSlave(Fmi2Slave):

@@ -2,7 +2,7 @@
 
 from pythonfmu import DefaultExperiment
 
-from wavecat_fmu_bodies import VesselLqrSlave, lqr_variables
+from wavecat_fmu_vessel_lqr import VesselLqrSlave, lqr_variables
 
 
 class WholeVesselLqr(VesselLqrSlave):

@@ -33,6 +33,7 @@ class PackedEntry(NamedTuple):
 
 
 _BODY = ("wavecat_fmu_bodies.py", "wavecat_fmu_stops.py")  #: the half and whole vessel's shared modules
+_CONTROL = (*_BODY, "wavecat_fmu_vessel_lqr.py")  #: and their controllers'
 
 FMUS: dict[str, FmuEntry] = {e.name: e for e in (
     FmuEntry("WaveSource", "wavecat_fmu_wave_source.py", "wave"),
@@ -43,8 +44,8 @@ FMUS: dict[str, FmuEntry] = {e.name: e for e in (
     FmuEntry("CraftSensors", "wavecat_fmu_sensors.py", "sensors"),
     FmuEntry("HalfVesselPlant", "wavecat_fmu_half_vessel.py", "half_vessel", _BODY),
     FmuEntry("WholeVesselPlant", "wavecat_fmu_whole_vessel.py", "whole_vessel", _BODY),
-    FmuEntry("HalfVesselLqr", "wavecat_fmu_half_lqr.py", "half_controller", _BODY),
-    FmuEntry("WholeVesselLqr", "wavecat_fmu_whole_lqr.py", "whole_controller", _BODY),
+    FmuEntry("HalfVesselLqr", "wavecat_fmu_half_lqr.py", "half_controller", _CONTROL),
+    FmuEntry("WholeVesselLqr", "wavecat_fmu_whole_lqr.py", "whole_controller", _CONTROL),
 )}  # fmt: skip
 
 PACKED: dict[str, PackedEntry] = {e.name: e for e in (

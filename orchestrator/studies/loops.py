@@ -135,7 +135,7 @@ class LoopPair(NamedTuple):
             declared = {v.name for v in md.modelVariables}
             values[roles.controller] = {k: v for k, v in values.get(roles.controller, {}).items() if k in declared}
         if controlled and self.feedback == "output":  # the filter and the sensors at this pair's controller step
-            for comp in (roles.controller, roles.sensors):
+            for comp in (roles.controller, *(roles.sensors or {}).values()):
                 if comp is not None:
                     values.setdefault(comp, {})["sample_period"] = self.base_step * self.decimation
         known = {**self.controlled.components, **self.passive.components}
@@ -208,7 +208,7 @@ def _read(folder: str, names: tuple[str, str], stamps: tuple, base_step: float |
     if base_step is not None:
         if controller_step is None:
             controller_step = controlled.components[controller].step
-        sampled = (controller, roles.sensors)  # the sensors sample at the controller's rate
+        sampled = (controller, *(roles.sensors or {}).values())  # the sensors sample at the controller's rate
         steps = {c: (controller_step if c in sampled else base_step) for c in controlled.components}
         passive = retime(passive, base_step, {c: base_step for c in passive.components})
         controlled = retime(controlled, base_step, steps)

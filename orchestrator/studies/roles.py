@@ -38,7 +38,8 @@ PLANTS = {"VesselPlant": "quarter", "HalfVesselPlant": "half", "WholeVesselPlant
 """The vessel FMUs by modelIdentifier, and the vessel of section 2.1 each is."""
 
 ROLE_NAMES = ("wave", "pontoon", "vessel", "controller", "comfort", "sensors")
-"""What a component of a loop is for; ``wave`` and ``pontoon`` also as ``wave_<end>``, ``pontoon_<end>``."""
+"""What a component of a loop is for; ``wave``, ``pontoon`` and ``sensors`` also as ``wave_<end>``, ``pontoon_<end>``,
+``sensors_<end>``."""
 
 
 class Roles(NamedTuple):
@@ -53,16 +54,16 @@ class Roles(NamedTuple):
     comfort: str | None
     columns: dict[str, dict[str, str]]  #: end -> {"acc", "travel", "zu", "w"[, "stop"][, "U"]} -> record column
     comfort_input: str | None = None  #: the record column the comfort meter measures (its ``acc``)
-    sensors: str | None = None  #: output feedback: the component whose readings the controller takes (its ``acc``)
+    sensors: dict[str, str] | None = None  #: output feedback: end -> the component whose readings the controller takes
     force_at: str = "pontoon"  #: where the controller's force acts: the pontoons' U_cmd, or the vessel's U_strut
 
     def component(self, role: str) -> str | None:
         """The component of a shipped system's role name (``vessel``, ``controller``, ``comfort``, ``wave``,
-        ``pontoon``, ``wave_<end>``, ``pontoon_<end>``), None if the loop has none."""
-        if role in ("vessel", "controller", "comfort", "sensors"):
+        ``pontoon``, ``sensors``, ``wave_<end>``, ``pontoon_<end>``, ``sensors_<end>``), None if the loop has none."""
+        if role in ("vessel", "controller", "comfort"):
             return getattr(self, role)
         kind, _, end = role.partition("_")
-        table = {"wave": self.waves, "pontoon": self.pontoons}.get(kind)
+        table = {"wave": self.waves, "pontoon": self.pontoons, "sensors": self.sensors or {}}.get(kind)
         if table is None:
             return None
         return table.get(end or "end")
@@ -73,7 +74,7 @@ class Roles(NamedTuple):
         one = self.component(name)
         if one is not None:
             return (one,)
-        table = {"wave": self.waves, "pontoon": self.pontoons}.get(name)
+        table = {"wave": self.waves, "pontoon": self.pontoons, "sensors": self.sensors or {}}.get(name)
         return tuple(table.values()) if table is not None else ()
 
     @property
@@ -115,7 +116,7 @@ class Roles(NamedTuple):
 
 def _is_role(name: str, ends: tuple[str, ...]) -> bool:
     kind, _, end = name.partition("_")
-    return name in ROLE_NAMES or (kind in ("wave", "pontoon") and end in ends)
+    return name in ROLE_NAMES or (kind in ("wave", "pontoon", "sensors") and end in ends)
 
 
 def _identifier(system: System, component: str) -> str:
@@ -179,9 +180,13 @@ def roles_of(system: System) -> Roles:
     meter = next((c for c in system.connections if c.start == vessel and c.input == "acc"), None)
     comfort, measured = (None, None) if meter is None else (meter.end, f"{vessel}.{meter.output}")
     controller = next(iter(controllers), None)
-    sensed = driver.get((controller, "acc")) if controller is not None else None
-    sensors = sensed[0] if sensed is not None and sensed[0] != vessel else None
-    return Roles(kind, ends, vessel, pontoons, waves, controller, comfort, columns, measured, sensors, force_at)
+    sensors = {}
+    for end in ends if controller is not None else ():  # output feedback: what drives the controller's acc(_<end>)
+        sensed = driver.get((controller, suffix("acc", end)))
+        if sensed is not None and sensed[0] != vessel:
+            sensors[end] = sensed[0]
+    return Roles(kind, ends, vessel, pontoons, waves, controller, comfort, columns, measured, sensors or None,
+                 force_at)
 
 
 def end_signals(data: np.ndarray, roles: Roles) -> dict[str, dict[str, np.ndarray]]:

@@ -50,6 +50,9 @@ BASE_STEP = 0.001
 CONTROLLER_STEP = 0.01
 STOP_TIME = 60.0
 WAVE_SEED = 1
+SENSOR_SEED = 2
+"""The noise seed of the quarter vessel's sensors (CraftSensors' default); the half and whole vessel's ends take
+SENSOR_SEED, SENSOR_SEED + 1, ... in the order of their ends."""
 FEEDBACK = ("state", "output")
 """What the controller feeds back: the state (the paper's) or the craft's sensors (LqrController.feedback)."""
 
@@ -67,13 +70,10 @@ def _wave_parameters(scenario: Scenario, sea: WaveModel | None) -> dict[str, Any
     return {k: v for k, v in params.items() if k not in END_FIELDS}
 
 
-def check_force_at(force_at: str, kind: str) -> None:
-    """`force_at` is one of `FORCE_AT` and, for the half and whole vessel (whose pontoons take the force),
-    ``pontoon``; `InvalidValue` naming it otherwise."""
+def check_force_at(force_at: str, kind: str = "quarter") -> None:
+    """`force_at` is one of `FORCE_AT` (every vessel of section 2.1 has it: one force per end); `InvalidValue` naming
+    it otherwise."""
     plant_force_at(force_at)
-    if force_at != "pontoon" and kind != "quarter":
-        raise InvalidValue("force_at", force_at, f"pontoon for the {kind} vessel (the force in the strut: the "
-                           "quarter vessel's)")  # fmt: skip
 
 
 def strut_actuator_values(strut_actuator: str, force_at: str) -> dict[str, dict[str, Any]]:
@@ -114,13 +114,11 @@ def system_name(kind: str = "quarter", controlled: bool = True, *, feedback: str
     return name + ("_comfort" if comfort else "")
 
 
-def check_feedback(feedback: str, kind: str) -> None:
-    """`feedback` is one of `FEEDBACK` and, for the half and whole vessel (whose controllers feed back the state),
-    ``state``; `InvalidValue` naming it otherwise."""
+def check_feedback(feedback: str, kind: str = "quarter") -> None:
+    """`feedback` is one of `FEEDBACK` (every vessel of section 2.1 has both: the sensors at every end); `InvalidValue`
+    naming it otherwise."""
     if feedback not in FEEDBACK:
         raise InvalidValue("feedback", feedback, f"one of {', '.join(FEEDBACK)}")
-    if feedback != "state" and kind != "quarter":
-        raise InvalidValue("feedback", feedback, f"state for the {kind} vessel (output feedback: the quarter vessel's)")
 
 
 def components(
@@ -142,8 +140,8 @@ def components(
     half length, weight, water) in. `kind`: the vessel of section 2.1 (`wavecat.vessels.KINDS`); the half
     and whole vessel have one wave and one pontoon per end (`_end_components`). `feedback`: the controller's,
     ``state`` (the paper's full state) or ``output`` (the craft's sensors through a Kalman filter designed for
-    the controller's step; quarter vessel only). `force_at`: where the controller's force acts (`FORCE_AT`: in the
-    pontoon's air, or in the strut; quarter vessel only).
+    the controller's step; the half and whole vessel: one CraftSensors per end, ``sensors_<end>``). `force_at`:
+    where the controller's force acts (`FORCE_AT`: in the pontoon's air, or in the strut; one per end).
     """
     check_feedback(feedback, kind)
     check_force_at(force_at, kind)
@@ -156,7 +154,7 @@ def components(
     strut = {} if craft is None else _strut(craft)
     if kind != "quarter":
         return _end_components(vessel_model(kind, scenario), scenario, controller_step, fmu_prefix, sea, comfort,
-                               pontoon, strut)  # fmt: skip
+                               pontoon, strut, feedback, force_at)  # fmt: skip
     comps = [
         ("wave", _source(fmu_prefix, "wave"), BASE_STEP, {**_wave_parameters(scenario, sea), "seed": WAVE_SEED}),
         ("pontoon", _source(fmu_prefix, "pontoon"), BASE_STEP, pontoon),
@@ -169,12 +167,8 @@ def components(
     ]
     if controller_step is not None:
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
-                  "kp": v.kp, "f0": w.f0}  # fmt: skip
-        if force_at != "pontoon":
-            design["force_at"] = force_at
-        if feedback == "output":  # the Kalman filter's period and the wave's intensity (its process noise)
-            filt = w if sea is None else design_wave(w, sea.variance())
-            design.update(feedback="output", sample_period=controller_step, G0=filt.G0, v=filt.v)
+                  "kp": v.kp, "f0": w.f0, **_control(scenario, controller_step, sea, feedback, force_at)}  # fmt: skip
+        if feedback == "output":
             comps.append(
                 ("sensors", _source(fmu_prefix, "sensors"), controller_step, {"sample_period": controller_step})
             )
@@ -183,6 +177,18 @@ def components(
         scale = getattr(sea, "scale", DEFAULT_SCALE if craft is None else 1.0)
         comps.append(("comfort", _source(fmu_prefix, "comfort"), BASE_STEP, {"scale": scale}))
     return comps
+
+
+def _control(scenario: Scenario, controller_step: float, sea: WaveModel | None, feedback: str,
+             force_at: str) -> dict[str, Any]:  # fmt: skip
+    """The controller's start values beside its design model's: where its force acts (when not the paper's) and,
+    with output feedback, the Kalman filter's period and the wave's intensity (its process noise)."""
+    out: dict[str, Any] = {} if force_at == "pontoon" else {"force_at": force_at}
+    if feedback == "output":
+        w = scenario.wave
+        filt = w if sea is None else design_wave(w, sea.variance())
+        out.update(feedback="output", sample_period=controller_step, G0=filt.G0, v=filt.v)
+    return out
 
 
 def _strut(craft) -> dict[str, Any]:
@@ -204,9 +210,11 @@ def vessel_model(kind: str, scenario: Scenario) -> VesselModel:
 
 
 def _end_components(model: VesselModel, scenario: Scenario, controller_step: float | None, fmu_prefix: str,
-                    sea: WaveModel | None, comfort: bool, pontoon: dict, strut: dict) -> list[tuple]:  # fmt: skip
+                    sea: WaveModel | None, comfort: bool, pontoon: dict, strut: dict, feedback: str = "state",
+                    force_at: str = "pontoon") -> list[tuple]:  # fmt: skip
     """The half or whole vessel: a wave and a pontoon per end (``wave_<end>``, ``pontoon_<end>``), the vessel,
-    the MIMO controller. Every end's wave has the seed of the system (one sea): under eq (3) the end meets the
+    the MIMO controller (with output feedback, one CraftSensors per end, ``sensors_<end>``, each its own noise
+    seed). Every end's wave has the seed of the system (one sea): under eq (3) the end meets the
     leading end's record its distance aft over v later (`delay`), in a spectral sea at its position (`x`, `y`,
     full scale)."""
     v, w, e, kind = scenario.vessel, scenario.wave, scenario.weights, model.kind
@@ -228,7 +236,11 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
     comps.append(("vessel", _source(fmu_prefix, f"{kind}_vessel"), BASE_STEP, body))
     if controller_step is not None:
         design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
-                  "kp": v.kp, "f0": w.f0, **layout}  # fmt: skip
+                  "kp": v.kp, "f0": w.f0, **layout, **_control(scenario, controller_step, sea, feedback, force_at)}
+        if feedback == "output":  # the quarter's sensors at every end, each with its own noise
+            for i, end in enumerate(model.ends):
+                comps.append((f"sensors_{end.name}", _source(fmu_prefix, "sensors"), controller_step,
+                              {"sample_period": controller_step, "noise_seed": SENSOR_SEED + i}))  # fmt: skip
         comps.append(("controller", _source(fmu_prefix, f"{kind}_controller"), controller_step, design))
     if comfort:
         scale = getattr(sea, "scale", DEFAULT_SCALE if get_craft(scenario.name) is None else 1.0)
@@ -236,7 +248,8 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
     return comps
 
 
-def _end_connections(model: VesselModel, controlled: bool, comfort: bool) -> list[tuple[str, str, str, str]]:
+def _end_connections(model: VesselModel, controlled: bool, comfort: bool, feedback: str = "state",
+                     force_at: str = "pontoon") -> list[tuple[str, str, str, str]]:  # fmt: skip
     """The quarter loop's connections once per end (``<signal>_<end>`` on the vessel and the controller)."""
     cons = []
     for end in (e.name for e in model.ends):
@@ -251,11 +264,19 @@ def _end_connections(model: VesselModel, controlled: bool, comfort: bool) -> lis
             (wave, "w_ddot", pontoon, "w_ddot"),
             (pontoon, "added_mass", "vessel", f"added_mass_{end}"),
         ]
-    if controlled:
-        cons += [("vessel", s, "controller", s) for s in model.states]
+    if controlled and feedback == "output":  # every end's sensors read the vessel above it and its pontoon's gap
         for end in (e.name for e in model.ends):
-            cons += [(f"wave_{end}", "w", "controller", f"w_{end}"), ("controller", f"U_cmd_{end}", f"pontoon_{end}",
-                                                                      "U_cmd")]  # fmt: skip
+            sensors = f"sensors_{end}"
+            cons += [("vessel", f"acc_{end}", sensors, "acc_true"), ("vessel", f"travel_{end}", sensors, "travel_true"),
+                     ("vessel", f"zu_{end}", sensors, "zu"), (f"wave_{end}", "w", sensors, "w")]  # fmt: skip
+            cons += [(sensors, s, "controller", f"{s}_{end}") for s in ("acc", "travel", "deflection")]
+    elif controlled:
+        cons += [("vessel", s, "controller", s) for s in model.states]
+    for end in (e.name for e in model.ends) if controlled else ():
+        if feedback == "state":
+            cons.append((f"wave_{end}", "w", "controller", f"w_{end}"))
+        target = ("vessel", f"U_strut_{end}") if force_at == "strut" else (f"pontoon_{end}", "U_cmd")
+        cons.append(("controller", f"U_cmd_{end}", *target))
     if comfort:
         cons.append(("vessel", "acc_seat", "comfort", "acc"))
     return cons
@@ -296,7 +317,7 @@ def connections(
     vessel and the pontoon's compression zu - w; nothing connects the wave to the controller. With the force in
     the strut the controller's U_cmd drives the vessel's U_strut, not the pontoon's U_cmd."""
     if kind != "quarter":
-        return _end_connections(VesselModel(kind), controlled, comfort)
+        return _end_connections(VesselModel(kind), controlled, comfort, feedback, force_at)
     cons = [
         ("wave", "w", "pontoon", "w"),
         ("vessel", "zu", "pontoon", "zu"),
@@ -363,6 +384,19 @@ SPECS = {
 }
 """System name -> how it is made. The comfort systems meet sea state 4 head on at 30 kn (full scale); the whole
 vessel's ComfortMeter sits on the crew seat."""
+
+
+def _end_controllers() -> dict[str, Spec]:
+    """The half and whole vessel with the quarter's other controllers once per end: the LQG on the sensors, the force
+    in the struts, both (each also with a ComfortMeter)."""
+    return {system_name(kind, feedback=fb, force_at=fa, comfort=c): Spec(CONTROLLER_STEP, comfort=c, sea="ss4" if c
+                                                                         else "eq3", kind=kind, feedback=fb,
+                                                                         force_at=fa)
+            for kind in ("half", "whole") for fb, fa in (("output", "pontoon"), ("state", "strut"), ("output", "strut"))
+            for c in (False, True)}  # fmt: skip
+
+
+SPECS.update(_end_controllers())
 
 
 def with_controller(name: str, controller: Path, folder: Path, preset: str = "paper-as-printed") -> list[Path]:

@@ -70,7 +70,7 @@ class KalmanResult(NamedTuple):
     P: np.ndarray  #: (n, n) prior (one-step-ahead) error covariance
     Pf: np.ndarray  #: (n, n) filtered error covariance (I - L Ca) P
     Phi: np.ndarray  #: (n, n) state transition over T
-    Gam: np.ndarray  #: (n,) input column over T (U held)
+    Gam: np.ndarray  #: (n,) input column over T (U held); (n, m) with m forces (a vessel's, one per end)
     Qd: np.ndarray  #: (n, n) discrete process-noise covariance
     Ca: np.ndarray  #: (p, n) measurement matrix on the augmented state
     Rd: np.ndarray  #: (p, p) measurement-noise covariance
@@ -79,21 +79,23 @@ class KalmanResult(NamedTuple):
 
 
 def design_model(plant: PlantModel, meas: Measurement) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, G, Ca) of the augmented design model: eq (4) plus one random-walk state per biased channel."""
+    """(A, B, G, Ca) of the augmented design model: eq (4) (or a vessel's, `wavecat.vessels.VesselModel.design_model`,
+    with one force and one wave per end) plus one random-walk state per biased channel."""
     channels = np.flatnonzero(meas.walk > 0.0)
     n, nb, p = plant.A.shape[0], channels.size, meas.C.shape[0]
+    Bp, Gp = plant.B.reshape(n, -1), plant.G.reshape(n, -1)
     A = np.zeros((n + nb, n + nb))
     A[:n, :n] = plant.A
-    B = np.zeros(n + nb)
-    B[:n] = plant.B.ravel()
-    G = np.zeros((n + nb, 1 + nb))
-    G[:n, 0] = plant.G.ravel()
+    B = np.zeros((n + nb, Bp.shape[1]))
+    B[:n] = Bp
+    G = np.zeros((n + nb, Gp.shape[1] + nb))
+    G[:n, : Gp.shape[1]] = Gp
     Ca = np.zeros((p, n + nb))
     Ca[:, :n] = meas.C
     for j, c in enumerate(channels):
-        G[n + j, 1 + j] = meas.walk[c]
+        G[n + j, Gp.shape[1] + j] = meas.walk[c]
         Ca[c, n + j] = 1.0
-    return A, B, G, Ca
+    return A, (B[:, 0] if B.shape[1] == 1 else B), G, Ca
 
 
 def _van_loan(A: np.ndarray, B: np.ndarray, G: np.ndarray, T: float):
@@ -101,10 +103,11 @@ def _van_loan(A: np.ndarray, B: np.ndarray, G: np.ndarray, T: float):
     E = scipy.linalg.expm(np.block([[-A, G @ G.T], [np.zeros((n, n)), A.T]]) * T)
     Phi = E[n:, n:].T
     Qd = Phi @ E[:n, n:]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n], M[:n, n] = A, B
-    Gam = scipy.linalg.expm(M * T)[:n, n]
-    return Phi, Gam, 0.5 * (Qd + Qd.T)
+    B2 = B.reshape(n, -1)
+    M = np.zeros((n + B2.shape[1], n + B2.shape[1]))
+    M[:n, :n], M[:n, n:] = A, B2
+    Gam = scipy.linalg.expm(M * T)[:n, n:]
+    return Phi, (Gam[:, 0] if B.ndim == 1 else Gam), 0.5 * (Qd + Qd.T)
 
 
 def kalman_design(plant: PlantModel, meas: Measurement, period: float, method: str = "dare") -> KalmanResult:
@@ -157,72 +160,100 @@ class LqgController:
 
     Parameters
     ----------
-    K : array_like, shape (5,)
-        LQR gain of eqs (16)-(18) on [zs', zu', zs, zu, w].
+    K : array_like, shape (5,) or (m, n)
+        LQR gain of eqs (16)-(18) on [zs', zu', zs, zu, w]; or, with m forces (the half and whole vessel's,
+        one per end), one row per force over the design model's state (`wavecat.vessel_analysis.mimo_lqr`).
     kalman : KalmanResult
     latency : {0, 1}
         0: U from the estimate that includes this sample; 1: from the prediction before it.
     limit : float
-        The actuator's force limit [N]: U = clip(-K x_est, -limit, limit) (default: none). The estimate is
-        propagated under the force applied, so a saturated actuator does not mislead the filter.
-    D : array_like, shape (p,), optional
-        What each sensor reads per newton of the force applied over the period before (`Measurement.D`;
+        The actuator's force limit [N]: U = clip(-K x_est, -limit, limit) (default: none), every force. The
+        estimate is propagated under the force applied, so a saturated actuator does not mislead the filter.
+    D : array_like, shape (p,) or (p, m), optional
+        What each sensor reads per newton of each force applied over the period before (`Measurement.D`;
         default none): taken out of y before the update.
     dissipative : bool
         The force is a controllable damper's in the strut (`wavecat.damper`): U only where it opposes the
-        estimated relative velocity zs' - zu', else 0; the estimate propagates under that force.
+        estimated relative velocity of its strut, else 0; the estimate propagates under that force.
+    rates : array_like, shape (m, n), optional
+        The struts' relative velocities from the state, one row per force (default: the quarter vessel's
+        zs' - zu'); what `dissipative` reads.
 
-    `output(y)` gives U at a sample without changing anything (an FMU's output may be read many times);
-    `update(y)` then takes the sample in and propagates the estimate to the next one.
+    With one force, `output(y)` gives U [N] at a sample without changing anything (an FMU's output may be read
+    many times) and `update(y)` then takes the sample in and propagates the estimate to the next one; with any
+    number of forces `forces(y)` and `step(y)` do the same with an array of them.
     """
 
     def __init__(self, K, kalman: KalmanResult, latency: int = 0, limit: float = math.inf, D=None,
-                 dissipative: bool = False):  # fmt: skip
+                 dissipative: bool = False, rates=None):  # fmt: skip
         if latency not in (0, 1):
             raise InvalidValue("latency", latency, "0 or 1 (samples)")
         if not limit > 0.0:
             raise InvalidValue("limit", limit, "(0, inf]", "N")
         self.limit = float(limit)
-        k = np.ravel(np.asarray(K, dtype=float))
-        n = kalman.Phi.shape[0]
-        self.K = np.zeros(n)
-        self.K[: k.size] = k
+        k = np.atleast_2d(np.asarray(K, dtype=float))
+        n, m = kalman.Phi.shape[0], k.shape[0]
+        self.m = m
+        self.K = np.zeros((m, n))
+        self.K[:, : k.shape[1]] = k
+        self._Gam = kalman.Gam.reshape(n, m)
         self.kalman, self.latency = kalman, int(latency)
         self.xp = np.zeros(n)  #: prior estimate at the next sample
         self.estimate = self.xp  #: after `update`: the estimate its U came from
-        self.applied = 0.0  #: the force applied over the period before the next sample [N]
-        self.D = np.zeros(kalman.Ca.shape[0]) if D is None else np.ravel(np.asarray(D, dtype=float))
+        self._applied = np.zeros(m)  #: the forces applied over the period before the next sample [N]
+        p = kalman.Ca.shape[0]
+        self.D = np.zeros((p, m)) if D is None else np.asarray(D, dtype=float).reshape(p, m)
         self.dissipative = bool(dissipative)
+        r = np.zeros((1, n)) if rates is None else np.atleast_2d(np.asarray(rates, dtype=float))
+        if rates is None:
+            r[0, 0], r[0, 1] = 1.0, -1.0  # zs' - zu'
+        self.rates = np.zeros((m, n))
+        self.rates[:, : r.shape[1]] = r
+
+    @property
+    def applied(self):
+        """The force applied over the period before the next sample [N] (an array of them with several forces)."""
+        return float(self._applied[0]) if self.m == 1 else self._applied.copy()
 
     def filtered(self, y) -> np.ndarray:
         """The estimate of this sample's state given its measurement y (nothing changes)."""
-        y = np.asarray(y, dtype=float) - self.D * self.applied
+        y = np.asarray(y, dtype=float) - self.D @ self._applied
         return self.xp + self.kalman.L @ (y - self.kalman.Ca @ self.xp)
 
-    def output(self, y) -> float:
-        """U [N] at this sample for the measurement y (plain float; a diverging loop gives inf or nan)."""
+    def forces(self, y) -> np.ndarray:
+        """U [N] at this sample for the measurement y, one per force (a diverging loop gives inf or nan)."""
         x = self.xp if self.latency == 1 else self.filtered(y)
         return self._law(x)
 
-    def _law(self, x) -> float:
-        """The force from the estimate x: -K x within the limit, and a damper's only where it takes energy out."""
-        u = saturate(-float(self.K @ x), self.limit)
-        return damper_force(u, float(x[0] - x[1])) if self.dissipative else u
+    def output(self, y) -> float:
+        """The one force's U [N] at this sample for the measurement y (plain float)."""
+        return float(self.forces(y)[0])
 
-    def update(self, y, applied: float | None = None) -> float:
-        """Take the sample y in and propagate the estimate under the force applied over the coming period
-        (`applied`, default the controller's own U); return the controller's U."""
+    def _law(self, x) -> np.ndarray:
+        """The forces from the estimate x: -K x within the limit, and a damper's only where it takes energy out."""
+        u = [saturate(-float(k @ x), self.limit) for k in self.K]
+        if self.dissipative:
+            u = [damper_force(ui, float(r @ x)) for ui, r in zip(u, self.rates, strict=True)]
+        return np.array(u)
+
+    def step(self, y, applied=None) -> np.ndarray:
+        """Take the sample y in and propagate the estimate under the forces applied over the coming period
+        (`applied`, default the controller's own U); return the controller's U, one per force."""
         xf = self.filtered(y)
         self.estimate = self.xp if self.latency == 1 else xf  #: the estimate this sample's U came from
         u = self._law(self.estimate)
-        self.applied = u if applied is None else float(applied)
-        self.xp = self.kalman.Phi @ xf + self.kalman.Gam * self.applied
+        self._applied = u.copy() if applied is None else np.asarray(applied, dtype=float).reshape(self.m)
+        self.xp = self.kalman.Phi @ xf + self._Gam @ self._applied
         return u
 
+    def update(self, y, applied: float | None = None) -> float:
+        """`step` for the one force: its U [N] (plain float)."""
+        return float(self.step(y, applied)[0])
+
     def get_state(self) -> list[float]:
-        """The prior estimate and the force applied since the last sample (what the next sample needs)."""
-        return [*(float(v) for v in self.xp), float(self.applied)]
+        """The prior estimate and the forces applied since the last sample (what the next sample needs)."""
+        return [*(float(v) for v in self.xp), *(float(a) for a in self._applied)]
 
     def set_state(self, state) -> None:
         state = np.asarray(state, dtype=float)
-        self.xp, self.applied = state[:-1].copy(), float(state[-1])
+        self.xp, self._applied = state[: -self.m].copy(), state[-self.m :].copy()

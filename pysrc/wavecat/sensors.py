@@ -44,8 +44,8 @@ import numpy as np
 from .params import NONNEGATIVE, G, Interval, InvalidValue, Validated, VesselParams, param
 from .plant import check_force_at
 
-__all__ = ["SENSORS", "SensorParams", "Measurement", "measurement", "full_state_measurement", "SensorNoise",
-           "PAPER_DP_DX"]  # fmt: skip
+__all__ = ["SENSORS", "FILTER_DESIGN", "SensorParams", "Measurement", "measurement", "vessel_measurement",
+           "full_state_measurement", "SensorNoise", "PAPER_DP_DX"]  # fmt: skip
 
 SENSORS = ("acc", "travel", "deflection")
 """The signals the craft's sensors give, in the order of y = C x (eq 4's outputs)."""
@@ -54,6 +54,10 @@ PAPER_DP_DX = 1.111e5
 """dp/dx [Pa/m] of the paper's pontoon (GasSpring's defaults, calibrated to kp = 16000 N/m) at the static
 equilibrium under the quarter vessel's weight: what turns the pressure sensor's noise into metres (a test
 recomputes it from `wavecat.gasspring`)."""
+
+FILTER_DESIGN = ("acc_noise", "acc_bias_walk", "travel_noise", "pressure_noise", "dp_dx")
+"""The fields of `SensorParams` a Kalman filter is designed from (the sensors' noise as the filter assumes it; the
+true bias and the latency are the craft's, not the filter's)."""
 
 _UG = 1e-6 * G  # one micro-g [m/s²]
 _ANY = Interval()
@@ -110,7 +114,8 @@ class Measurement(NamedTuple):
     bias: np.ndarray  #: (p,) true constant bias
     walk: np.ndarray  #: (p,) bias random-walk intensity the estimator assumes (0: no bias state)
     latency: int  #: 0 or 1 sample of computing delay
-    D: np.ndarray  #: (p,) reading per unit of the force that acted up to the sample (the strut's on zs'')
+    D: np.ndarray  #: (p,) reading per unit of the force that acted up to the sample (the strut's on zs''); (p, m)
+    #: with m forces (a vessel's, one per end)
 
 
 def measurement(vessel: VesselParams, sensors: SensorParams, period: float, force_at: str = "pontoon") -> Measurement:
@@ -134,9 +139,33 @@ def measurement(vessel: VesselParams, sensors: SensorParams, period: float, forc
     )  # fmt: skip
 
 
-def full_state_measurement(std: float, latency: int = 0) -> Measurement:
-    """Every state measured with the same noise RMS: where LQG meets LQR as the noise goes to zero."""
-    n = 5
+def vessel_measurement(model, sensors: SensorParams, period: float, force_at: str = "pontoon") -> Measurement:
+    """The craft's sensors at every end of a half or whole vessel (`wavecat.vessels.VesselModel`), each sampled every
+    `period` seconds: per end an accelerometer on the cabin above the strut (``acc_<end>``), the strut's travel
+    sensor (``travel_<end>``) and the pontoon's pressure sensor as its deflection zu - w (``deflection_<end>``),
+    each with the noise and bias of `sensors`; over the design model's state [x, w]
+    (`wavecat.vessels.VesselModel.design_model`).
+
+    With the forces in the struts (`force_at`) each accelerometer reads the forces that acted up to the sample
+    (`Measurement.D`, one column per force), which the controller knows. For the quarter vessel (one end) this is
+    `measurement` with the channels renamed.
+    """
+    out = model.outputs(force_at)
+    ends = [e.name for e in model.ends]
+    names = [f"{s}_{e}" for s in SENSORS for e in ends]
+    rows = [out.names.index(n.replace("deflection_", "pontoon_")) for n in names]
+    C = np.hstack([out.C[rows], out.Dw[rows]])
+    D = out.Du[rows]
+    ne = len(ends)
+    std = np.repeat(sensors.noise_std(period), ne)
+    bias = np.concatenate([np.full(ne, sensors.acc_bias), np.zeros(2 * ne)])
+    walk = np.concatenate([np.full(ne, sensors.acc_bias_walk), np.zeros(2 * ne)])
+    return Measurement(tuple(names), C, std, bias, walk, sensors.latency, D)
+
+
+def full_state_measurement(std: float, latency: int = 0, n: int = 5) -> Measurement:
+    """Every one of n states (eq 4's 5, or a vessel's design model's) measured with the same noise RMS: where LQG
+    meets LQR as the noise goes to zero."""
     return Measurement(tuple(f"x{i}" for i in range(n)), np.eye(n), np.full(n, float(std)),
                        np.zeros(n), np.zeros(n), int(latency), np.zeros(n))  # fmt: skip
 

@@ -49,9 +49,10 @@ class ClosedLoop(NamedTuple):
     D: np.ndarray  #: (n_out, n_ends)
 
 
-def closed_loop(model: VesselModel, K=None) -> ClosedLoop:
-    """The closed loop of `model` under the gain K over the design model's state [x, w] (None: passive)."""
-    A, Bu, Bw = model.mechanics()
+def closed_loop(model: VesselModel, K=None, force_at: str = "pontoon") -> ClosedLoop:
+    """The closed loop of `model` under the gain K over the design model's state [x, w] (None: passive), its forces
+    on the pontoons or in the struts (`force_at`, `wavecat.plant.FORCE_AT`)."""
+    A, Bu, Bw = model.mechanics(force_at)
     n, ne = A.shape[0], len(model.ends)
     if K is None:
         Kx, Kw = np.zeros((ne, n)), np.zeros((ne, ne))
@@ -60,9 +61,10 @@ def closed_loop(model: VesselModel, K=None) -> ClosedLoop:
         if K.shape != (ne, n + ne):
             raise InvalidValue("K", K.shape, f"of shape ({ne}, {n + ne}): one row per end over [x, w]")
         Kx, Kw = K[:, :n], K[:, n:]
-    out = model.outputs()
+    out = model.outputs(force_at)
     names = (*out.names, *(f"U_{e.name}" for e in model.ends))
-    return ClosedLoop(names, A - Bu @ Kx, Bw - Bu @ Kw, np.vstack([out.C, -Kx]), np.vstack([out.Dw, -Kw]))
+    C, D = np.vstack([out.C - out.Du @ Kx, -Kx]), np.vstack([out.Dw - out.Du @ Kw, -Kw])
+    return ClosedLoop(names, A - Bu @ Kx, Bw - Bu @ Kw, C, D)
 
 
 def _stable(A: np.ndarray) -> None:
@@ -82,13 +84,13 @@ def _frequency_response(loop: ClosedLoop, omega) -> np.ndarray:
     return np.einsum("on,kne->koe", loop.C, X) + loop.D
 
 
-def response(model: VesselModel, omega, K=None) -> tuple[tuple[str, ...], np.ndarray]:
+def response(model: VesselModel, omega, K=None, force_at: str = "pontoon") -> tuple[tuple[str, ...], np.ndarray]:
     """(names, H): H[k, o, e] is output o's complex amplitude per unit elevation cos(omega_k t) at end e.
 
     The outputs are `VesselModel.outputs` and then ``U_<end>``; passive with K None, else U = -K [x, w].
     omega [rad/s] >= 0.
     """
-    loop = closed_loop(model, K)
+    loop = closed_loop(model, K, force_at)
     return loop.names, _frequency_response(loop, omega)
 
 
@@ -105,7 +107,7 @@ def _mean_square(loop: ClosedLoop, we, weight, e) -> np.ndarray:
     return (weight[:, None] * np.abs(np.einsum("koe,ke->ko", H, e)) ** 2).sum(axis=0)
 
 
-def record_rms(model: VesselModel, sea: SpectralSea, seed: int, K=None) -> dict[str, float]:
+def record_rms(model: VesselModel, sea: SpectralSea, seed: int, K=None, force_at: str = "pontoon") -> dict[str, float]:
     """RMS of every output in the spectral record of `seed`, met at every end with its phase (exact, linear).
 
     Each component a cos(we t + phase) contributes a² |H e|² / 2, the mean square of a cosine
@@ -113,11 +115,12 @@ def record_rms(model: VesselModel, sea: SpectralSea, seed: int, K=None) -> dict[
     mean squares add. What a long co-simulation of the same record converges to.
     """
     w, we, amp, _ = sea.components_of(seed)  # the phases are uniform: the mean square does not depend on them
-    loop = closed_loop(model, K)
+    loop = closed_loop(model, K, force_at)
     return _rms(loop, _mean_square(loop, we, amp**2 / 2.0, _phases(model, sea, w)))
 
 
-def spectral_rms(model: VesselModel, sea: SpectralSea, K=None, *, epsrel: float = 1e-9) -> dict[str, float]:
+def spectral_rms(model: VesselModel, sea: SpectralSea, K=None, *, epsrel: float = 1e-9,
+                 force_at: str = "pontoon") -> dict[str, float]:  # fmt: skip
     """The stationary RMS of every output in the sea (its spectrum and the ends' phases), by quadrature.
 
     The expectation of `record_rms` over seeds: int S(w) L(w)² |H(j|we|) e(w)|² dw over the sea's
@@ -125,7 +128,7 @@ def spectral_rms(model: VesselModel, sea: SpectralSea, K=None, *, epsrel: float 
     """
     _, tp, speed = sea.model_scale
     wp = 2.0 * math.pi / tp
-    loop = closed_loop(model, K)
+    loop = closed_loop(model, K, force_at)
 
     def integrand(x: float) -> np.ndarray:
         w = np.array([x])
@@ -137,7 +140,8 @@ def spectral_rms(model: VesselModel, sea: SpectralSea, K=None, *, epsrel: float 
     return _rms(loop, ms)
 
 
-def eq3_rms(model: VesselModel, wave: WaveParams | None = None, K=None, delays=None) -> dict[str, float]:
+def eq3_rms(model: VesselModel, wave: WaveParams | None = None, K=None, delays=None,
+            force_at: str = "pontoon") -> dict[str, float]:  # fmt: skip
     """The stationary RMS of every output under eq (3) met by every end with its delay (default `eq3_delays`).
 
     Exact, by one Lyapunov equation and matrix exponentials. The ends are grouped by delay tau_g; the
@@ -155,7 +159,7 @@ def eq3_rms(model: VesselModel, wave: WaveParams | None = None, K=None, delays=N
     tau = eq3_delays(model, wv) if delays is None else np.asarray(delays, dtype=float).reshape(-1)
     if tau.shape != (len(model.ends),) or not np.all(np.isfinite(tau)) or np.any(tau < 0):
         raise InvalidValue("delays", delays, f"{len(model.ends)} finite delays >= 0, one per end", "s")
-    loop = closed_loop(model, K)
+    loop = closed_loop(model, K, force_at)
     _stable(loop.A)
     n = loop.A.shape[0]
     groups = sorted(set(tau.tolist()))
@@ -181,14 +185,15 @@ def eq3_rms(model: VesselModel, wave: WaveParams | None = None, K=None, delays=N
     return _rms(loop, var)
 
 
-def lyapunov_rms(model: VesselModel, wave: WaveParams | None = None, K=None) -> dict[str, float]:
+def lyapunov_rms(model: VesselModel, wave: WaveParams | None = None, K=None,
+                 force_at: str = "pontoon") -> dict[str, float]:  # fmt: skip
     """The stationary RMS under one eq (3) sea met by every end at once (no delay), by the Lyapunov equation.
 
     A second method beside `eq3_rms` (which it equals with zero delays): the closed loop with a single
     wave state feeding every end.
     """
     wv = wave if wave is not None else WaveParams()
-    loop = closed_loop(model, K)
+    loop = closed_loop(model, K, force_at)
     n = loop.A.shape[0]
     A = np.zeros((n + 1, n + 1))
     A[:n, :n], A[:n, n], A[n, n] = loop.A, loop.B.sum(axis=1), -wave_rate(wv)
@@ -210,17 +215,28 @@ class MimoLqr(NamedTuple):
     R: np.ndarray
 
 
-def mimo_lqr(model: VesselModel, weights: LqrWeights | None = None, wave: WaveParams | None = None) -> MimoLqr:
+def mimo_lqr(model: VesselModel, weights: LqrWeights | None = None, wave: WaveParams | None = None,
+             force_at: str = "pontoon") -> MimoLqr:  # fmt: skip
     """The LQR with one force per end: Q = C^T E C over the `GROUPS` outputs, E = e3 (acc), e1 (travel), e2
-    (pontoon) on every output of the group, R on every force (eqs 14-18 generalised; N = 0, as there)."""
+    (pontoon) on every output of the group, R on every force (eqs 14-18 generalised).
+
+    With the forces on the pontoons (the paper's) N = 0, as there. With them in the struts (`force_at`) the
+    accelerations read U (D = the design model's): R + D^T E D weighs U and N = C^T E D couples it to the state,
+    as `wavecat.lqr.lqr_weights` does for the quarter vessel.
+    """
     wt = weights if weights is not None else LqrWeights()
-    plant = model.design_model(wave)
+    plant = model.design_model(wave, force_at)
     ne = len(model.ends)
     E = np.diag(np.repeat([wt.e3, wt.e1, wt.e2], ne))
     Q = plant.C.T @ E @ plant.C
     Q = 0.5 * (Q + Q.T)
-    R = wt.R * np.eye(ne)
-    K, P, poles = control.lqr(plant.A, plant.B, Q, R)
+    R = wt.R * np.eye(ne) + plant.D.T @ E @ plant.D
+    R = 0.5 * (R + R.T)
+    N = plant.C.T @ E @ plant.D
+    if N.any():
+        K, P, poles = control.lqr(plant.A, plant.B, Q, R, N)
+    else:
+        K, P, poles = control.lqr(plant.A, plant.B, Q, R)
     return MimoLqr(np.asarray(K, dtype=float), np.asarray(P, dtype=float), np.asarray(poles), Q, R)
 
 

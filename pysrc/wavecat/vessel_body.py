@@ -25,7 +25,8 @@ from .vessels import VesselModel
 
 __all__ = ["VesselBodyIntegrator", "PLANT_OUTPUTS"]
 
-PLANT_OUTPUTS = ("dof", "dof_dot", "dof_acc", "acc_point", "acc_end", "travel", "zu", "zu_dot", "stop_force")
+PLANT_OUTPUTS = ("dof", "dof_dot", "dof_acc", "acc_point", "acc_end", "travel", "zu", "zu_dot", "stop_force",
+                 "strut_force")  # fmt: skip
 """The kinds of output of the vessel body, in `VesselBodyIntegrator.names`' order (see there)."""
 
 
@@ -51,7 +52,8 @@ class VesselBodyIntegrator:
         their ``_dot`` and ``_acc``; ``acc_<point>`` for every named point; per end ``acc_<end>``
         (the cabin above the strut), ``travel_<end>`` (strut travel, cabin minus pontoon mass),
         ``zu_<end>`` and ``zu_dot_<end>`` (the pontoon mass), ``stop_force_<end>`` (the end stop's force on
-        the cabin, 0 off the stops).
+        the cabin, 0 off the stops), ``strut_force_<end>`` (an actuator's force in the strut over the last step,
+        `step`'s ``strut``; the accelerations include it, as the quarter vessel's do).
     units : tuple of str
     """
 
@@ -67,6 +69,9 @@ class VesselBodyIntegrator:
         self._last: tuple = (None, None)  # (the last step's h, k and m as given, its cache key)
         self.names, self.units, self.C, self.S = self._outputs()
         self._T = np.hstack([model.T, -np.eye(self.ne)])  # the struts' travel from [q, zu] (and rate from [q', zu'])
+        self.strut = np.zeros(self.ne)  #: the actuators' forces in the struts over the last step [N]
+        # the accelerations' share of a force in each strut (the stops' columns of S), and the strut_force rows
+        self.Ss = np.vstack([self.S[: len(self.names) - 2 * self.ne], np.zeros((self.ne, self.ne)), np.eye(self.ne)])
 
     def _outputs(self) -> tuple[tuple[str, ...], tuple[str, ...], np.ndarray, np.ndarray]:
         out = self.model.outputs()  # its accelerations are the cabin's rows of A: the state's alone
@@ -94,12 +99,13 @@ class VesselBodyIntegrator:
         kin.update({f"acc_{p.name}": self.model.kinematics([p])[0] for p in self.model.points})
         kin.update({f"acc_{e.name}": self.model.T[i] for i, e in enumerate(self.model.ends)})
         S = np.array([kin[n] @ q_acc if n in kin else np.zeros(self.ne) for n in names])
-        for e in ends:
-            names.append(f"stop_force_{e}"), units.append("N"), rows.append(np.zeros_like(eye[0]))
-        S = np.vstack([S, np.eye(self.ne)])
+        for kind in ("stop_force", "strut_force"):
+            for e in ends:
+                names.append(f"{kind}_{e}"), units.append("N"), rows.append(np.zeros_like(eye[0]))
+        S = np.vstack([S, np.eye(self.ne), np.zeros((self.ne, self.ne))])
         return tuple(names), tuple(units), np.array(rows), S
 
-    def step(self, F, h: float, stiffness=None, added_mass=None) -> np.ndarray:
+    def step(self, F, h: float, stiffness=None, added_mass=None, strut=None) -> np.ndarray:
         """Advance by h [s] under F_i(t) = F_i - stiffness_i (zu_i(t) - zu_i(t_k)); return the new state.
 
         Parameters
@@ -112,6 +118,9 @@ class VesselBodyIntegrator:
             Tangent stiffness -dF_i/dzu_i [N/m] (default 0: F held over the step).
         added_mass : (n_ends,) array_like, optional
             The water's added mass on each pontoon mass [kg], finite and >= 0 (default 0).
+        strut : (n_ends,) array_like, optional
+            An actuator's force in each strut [N], up on the cabin and down on the pontoon mass, held over the
+            step (default 0: the paper's, the force on the pontoon).
         """
         ne = self.ne
         F = np.asarray(F, dtype=float).reshape(ne)
@@ -122,24 +131,32 @@ class VesselBodyIntegrator:
             self._last = (raw, (h, _round4(k), _round4(m)))
         base = self._last[1]
         u = F + np.array(base[1]) * self.x[self._zu]  # the inputs held over the step: F_i(t) = u_i - k_i zu_i(t)
+        s = np.zeros(ne) if strut is None else np.asarray(strut, dtype=float).reshape(ne)
+        if not np.all(np.isfinite(s)):
+            raise ValueError(f"strut = {s.tolist()!r} N is invalid: must be finite forces")
+        self.strut = s
         if self.stops is None:
-            self.x = self._advance(self.x, h, base, (), u)
+            self.x = self._advance(self.x, h, base, (), u, s)
             return self.x
         n = self.nq + self.ne
-        self.x = self.stops.step(self.x, h, lambda x, t, r, c: self._advance(x, t, base, r, u, c),
+        self.x = self.stops.step(self.x, h, lambda x, t, r, c: self._advance(x, t, base, r, u, s, c),
                                  lambda x: self._T @ x[n:])  # fmt: skip
         return self.x
 
-    def _advance(self, x, h, base, stops, u, cache=True) -> np.ndarray:
-        """x after h under the held inputs u, the struts on `stops` (one regime per strut, or () for none)."""
-        Phi, Gam = self._matrices(h, base, stops, cache)
-        if any(stops):
-            u = np.concatenate([u, self.stops.stiffness * self.stops.stroke * np.array(stops, dtype=float)])
+    def _advance(self, x, h, base, stops, u, strut, cache=True) -> np.ndarray:
+        """x after h under the held inputs u and strut forces, the struts on `stops` (one regime per strut, or ()
+        for none)."""
+        pushed = bool(strut.any())
+        Phi, Gam = self._matrices(h, base, stops, cache, pushed)
+        if any(stops) or pushed:  # the struts' constant forces: the stops' k sigma_i stroke and the actuators'
+            on = np.array(stops, dtype=float) if any(stops) else np.zeros(self.ne)
+            u = np.concatenate([u, self.stops.stiffness * self.stops.stroke * on + strut if any(stops) else strut])
         return Phi @ x + Gam @ u
 
-    def _matrices(self, h, base, stops, cache=True) -> tuple[np.ndarray, np.ndarray]:
-        """The ZOH matrices of a step of h with the rounded (k, m) of `base` and the struts on `stops`."""
-        key = (h, *base[1:], stops) if any(stops) else (h, *base[1:])
+    def _matrices(self, h, base, stops, cache=True, pushed=False) -> tuple[np.ndarray, np.ndarray]:
+        """The ZOH matrices of a step of h with the rounded (k, m) of `base`, the struts on `stops`, and (`pushed`)
+        the struts' forces as inputs."""
+        key = (h, *base[1:], stops, pushed) if any(stops) or pushed else (h, *base[1:])
         mats = self._cache.get(key) if cache else None
         if mats is None:
             if not (math.isfinite(h) and h > 0.0):
@@ -161,7 +178,7 @@ class VesselBodyIntegrator:
             if kr.any():
                 A = A.copy()
                 A[:, self._zu] -= B * kr  # F_i - k_i zu_i: the contact's part within the step
-            if on is not None:  # the stops' constant forces k sigma_i stroke, one input per strut
+            if on is not None or pushed:  # the struts' constant forces (stops, actuators), one input per strut
                 B = np.hstack([B, self.model.strut_input(np.array(m))])
             mats = zoh_discretize(A, B, h)
             if cache:
@@ -176,6 +193,9 @@ class VesselBodyIntegrator:
         return self.stops.forces(self._T @ self.x[n:], self._T @ self.x[:n])
 
     def outputs(self) -> np.ndarray:
-        """The values of `names` now: the state's (the pontoons' forces act on the pontoon masses) and the stops'."""
+        """The values of `names` now: the state's (the pontoons' forces act on the pontoon masses), the stops' and the
+        actuators' in the struts over the last step."""
         y = self.C @ self.x
+        if self.strut.any():
+            y = y + self.Ss @ self.strut
         return y if self.stops is None else y + self.S @ self.stop_forces()

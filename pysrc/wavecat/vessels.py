@@ -61,7 +61,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .params import InvalidValue, Validated, VesselParams, WaveParams, param
-from .plant import PlantModel
+from .plant import PlantModel, check_force_at
 from .waves import wave_diffusion, wave_rate
 
 __all__ = ["KINDS", "GROUPS", "LAYOUT_FIELDS", "Layout", "Point", "HULL_SPACING", "MODEL_LENGTH", "MODEL_RADIUS",
@@ -153,12 +153,13 @@ class Point(NamedTuple):
 
 
 class Outputs(NamedTuple):
-    """y = C x + Dw w over the mechanical state x and the ends' elevations w (no feed-through of U)."""
+    """y = C x + Dw w + Du U over the mechanical state x, the ends' elevations w and the control forces U."""
 
     names: tuple[str, ...]
     units: tuple[str, ...]
     C: np.ndarray  #: (n_out, n_x)
     Dw: np.ndarray  #: (n_out, n_ends)
+    Du: np.ndarray | None = None  #: (n_out, n_ends): 0 with the forces on the pontoons; the cabin's in the struts
 
 
 @dataclass(frozen=True)
@@ -267,42 +268,54 @@ class VesselModel:
         S[nq : nq + ne] = -np.diag(1.0 / m)
         return S
 
-    def mechanics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def mechanics(self, force_at: str = "pontoon") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x' = A x + Bu U + Bw w over x = [q', zu', q, zu] (U, w: one per end): the linear pontoon
-        F_i = -kp (zu_i - w_i) + U_i in `force_mechanics`."""
-        A, Bu = self.force_mechanics()
+        F_i = -kp (zu_i - w_i) (+ U_i with the force on the pontoon) in `force_mechanics`; with `force_at` ``strut``
+        (`wavecat.plant.FORCE_AT`) U_i acts in strut i instead (`strut_input`)."""
+        A, Bp = self.force_mechanics()
         nq, ne = len(self.dofs), len(self.ends)
         kp = self.vessel.kp
         A[nq : nq + ne, nq + ne + nq :] -= kp / self.vessel.mu * np.eye(ne)
-        return A, Bu, Bu * kp
+        Bu = self.strut_input() if check_force_at(force_at) == "strut" else Bp
+        return A, Bu, Bp * kp
 
-    def outputs(self) -> Outputs:
-        """Every output of the vessel, y = C x + Dw w.
+    def strut_rates(self) -> np.ndarray:
+        """(n_ends, n_x): each strut's relative velocity T q' - zu' (what a damper in it opposes)."""
+        nq, ne = len(self.dofs), len(self.ends)
+        R = np.zeros((ne, 2 * (nq + ne)))
+        R[:, :nq], R[:, nq : nq + ne] = self.T, -np.eye(ne)
+        return R
+
+    def outputs(self, force_at: str = "pontoon") -> Outputs:
+        """Every output of the vessel, y = C x + Dw w + Du U (Du: the cabin's accelerations with the forces in the
+        struts, `force_at`; zero with them on the pontoons).
 
         ``<dof>_acc`` (heave [m/s²], pitch and roll [rad/s²]), ``<dof>`` (heave [m], pitch and roll
         [rad]), ``acc_<point>`` (the vertical acceleration of the cabin at each named point [m/s²]),
         then per end ``acc_<end>`` (the cabin above the strut), ``travel_<end>`` (T q - zu) and
         ``pontoon_<end>`` (zu - w) [m].
         """
-        A, _, _ = self.mechanics()
+        A, Bu, _ = self.mechanics(force_at)
         nq, ne = len(self.dofs), len(self.ends)
         n = A.shape[0]
-        acc = A[:nq]  # q'' depends on the state only (U and w act on the pontoons)
-        names, units, rows, dw = [], [], [], []
+        acc, acc_u = A[:nq], Bu[:nq]  # q'' from the state, and from U in the struts (w acts on the pontoons)
+        names, units, rows, dw, du = [], [], [], [], []
 
-        def add(name, unit, row, drow=None):
+        def add(name, unit, row, drow=None, urow=None):
             names.append(name), units.append(unit), rows.append(row)
             dw.append(np.zeros(ne) if drow is None else drow)
+            du.append(np.zeros(ne) if urow is None else urow)
 
         for i, d in enumerate(self.dofs):
-            add(f"{d}_acc", "m/s2" if d == "heave" else "rad/s2", acc[i])
+            add(f"{d}_acc", "m/s2" if d == "heave" else "rad/s2", acc[i], None, acc_u[i])
         for i, d in enumerate(self.dofs):
             add(d, "m" if d == "heave" else "rad", np.eye(n)[nq + ne + i])
         for p in self.points:
-            add(f"acc_{p.name}", "m/s2", self.kinematics([p])[0] @ acc)
-        Tacc = self.T @ acc
+            kin = self.kinematics([p])[0]
+            add(f"acc_{p.name}", "m/s2", kin @ acc, None, kin @ acc_u)
+        Tacc, Tacc_u = self.T @ acc, self.T @ acc_u
         for i, e in enumerate(self.ends):
-            add(f"acc_{e.name}", "m/s2", Tacc[i])
+            add(f"acc_{e.name}", "m/s2", Tacc[i], None, Tacc_u[i])
         for i, e in enumerate(self.ends):
             row = np.zeros(n)
             row[nq + ne : nq + ne + nq] = self.T[i]
@@ -312,7 +325,7 @@ class VesselModel:
             row = np.zeros(n)
             row[2 * nq + ne + i] = 1.0
             add(f"pontoon_{e.name}", "m", row, -np.eye(ne)[i])
-        return Outputs(tuple(names), tuple(units), np.array(rows), np.array(dw))
+        return Outputs(tuple(names), tuple(units), np.array(rows), np.array(dw), np.array(du))
 
     def group_outputs(self, group: str) -> tuple[str, ...]:
         """The outputs of one of `GROUPS`: one per end."""
@@ -320,24 +333,25 @@ class VesselModel:
             raise InvalidValue("group", group, f"one of {', '.join(GROUPS)}")
         return tuple(f"{group}_{e.name}" for e in self.ends)
 
-    def design_model(self, wave: WaveParams | None = None) -> PlantModel:
+    def design_model(self, wave: WaveParams | None = None, force_at: str = "pontoon") -> PlantModel:
         """The LQR's design model: the mechanics with one eq (3) state per end (independent), as `PlantModel`.
 
-        x = [q', zu', q, zu, w] (for the quarter vessel: eq 4, [zs', zu', zs, zu, w]); U: one force per end;
-        G: each end's white noise; C, D: the `GROUPS` outputs (acc, travel, pontoon per end).
+        x = [q', zu', q, zu, w] (for the quarter vessel: eq 4, [zs', zu', zs, zu, w]); U: one force per end, on
+        its pontoon or in its strut (`force_at`); G: each end's white noise; C, D: the `GROUPS` outputs (acc,
+        travel, pontoon per end; D the accelerations' share of U in the struts).
         """
         wv = wave if wave is not None else WaveParams()
-        A, Bu, Bw = self.mechanics()
+        A, Bu, Bw = self.mechanics(force_at)
         n, ne = A.shape[0], len(self.ends)
         Af = np.zeros((n + ne, n + ne))
         Af[:n, :n], Af[:n, n:] = A, Bw
         Af[n:, n:] = -wave_rate(wv) * np.eye(ne)
         B = np.vstack([Bu, np.zeros((ne, ne))])
         G = np.vstack([np.zeros((n, ne)), wave_diffusion(wv) * np.eye(ne)])
-        out = self.outputs()
+        out = self.outputs(force_at)
         idx = [out.names.index(name) for g in GROUPS for name in self.group_outputs(g)]
         C = np.hstack([out.C[idx], out.Dw[idx]])
-        return PlantModel(Af, B, G, C, np.zeros((C.shape[0], ne)))
+        return PlantModel(Af, B, G, C, out.Du[idx])
 
 
 def eq3_delays(model: VesselModel, wave: WaveParams | None = None) -> np.ndarray:

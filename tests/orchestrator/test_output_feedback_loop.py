@@ -64,7 +64,7 @@ def test_compare_with_output_feedback_runs_the_lqg_system_beside_its_exact_loop(
     from wavecat.orchestrator.studies.loops import LoopPair
 
     loops = LoopPair.read(systems_dir, names=pair_names("quarter", "output"))
-    assert loops.feedback == "output" and loops.roles().sensors == "sensors"
+    assert loops.feedback == "output" and loops.roles().sensors == {"end": "sensors"}
     cmp = compare_systems(SCENARIO, loops=loops, stop_time=20.0, transient=2.0)
     exact = EstimatedLoop(SCENARIO, 0.001, 10).stationary_rms()
     assert cmp.discrete["controlled"]["acc"] == pytest.approx(exact.acc, rel=1e-12)
