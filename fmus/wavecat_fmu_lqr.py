@@ -29,6 +29,8 @@ _SENSED = {
     "travel": ("m", "the strut travel sensor's reading (CraftSensors.travel)"),
     "deflection": ("m", "the pontoon pressure sensor's reading as deflection zu - w (CraftSensors.deflection)"),
 }
+
+
 class LqrController(TableSlave):
     """Sampled-data LQR U_cmd = -K x (eqs 16-17): x the state (feedback = state) or its Kalman estimate from the
     accelerometer, strut travel and pontoon pressure (feedback = output)."""

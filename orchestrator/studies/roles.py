@@ -185,8 +185,7 @@ def roles_of(system: System) -> Roles:
         sensed = driver.get((controller, suffix("acc", end)))
         if sensed is not None and sensed[0] != vessel:
             sensors[end] = sensed[0]
-    return Roles(kind, ends, vessel, pontoons, waves, controller, comfort, columns, measured, sensors or None,
-                 force_at)
+    return Roles(kind, ends, vessel, pontoons, waves, controller, comfort, columns, measured, sensors or None, force_at)
 
 
 def end_signals(data: np.ndarray, roles: Roles) -> dict[str, dict[str, np.ndarray]]:

@@ -145,7 +145,7 @@ def components(
     """
     check_feedback(feedback, kind)
     check_force_at(force_at, kind)
-    v, w, e = scenario.vessel, scenario.wave, scenario.weights
+    v = scenario.vessel
     pontoon = {"kp": v.kp}
     craft = get_craft(scenario.name)
     if craft is not None:  # a full-scale craft stands on its own pontoon (its radiation table is made for it)
@@ -166,8 +166,7 @@ def components(
         ),  # fmt: skip
     ]
     if controller_step is not None:
-        design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
-                  "kp": v.kp, "f0": w.f0, **_control(scenario, controller_step, sea, feedback, force_at)}  # fmt: skip
+        design = {**_design(scenario), **_control(scenario, controller_step, sea, feedback, force_at)}
         if feedback == "output":
             comps.append(
                 ("sensors", _source(fmu_prefix, "sensors"), controller_step, {"sample_period": controller_step})
@@ -177,6 +176,13 @@ def components(
         scale = getattr(sea, "scale", DEFAULT_SCALE if craft is None else 1.0)
         comps.append(("comfort", _source(fmu_prefix, "comfort"), BASE_STEP, {"scale": scale}))
     return comps
+
+
+def _design(scenario: Scenario) -> dict[str, float]:
+    """The controller's design model: the weights, Table 1 and the wave's corner frequency f0."""
+    v, w, e = scenario.vessel, scenario.wave, scenario.weights
+    return {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, "kp": v.kp,
+            "f0": w.f0}  # fmt: skip
 
 
 def _control(scenario: Scenario, controller_step: float, sea: WaveModel | None, feedback: str,
@@ -217,7 +223,7 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
     seed). Every end's wave has the seed of the system (one sea): under eq (3) the end meets the
     leading end's record its distance aft over v later (`delay`), in a spectral sea at its position (`x`, `y`,
     full scale)."""
-    v, w, e, kind = scenario.vessel, scenario.wave, scenario.weights, model.kind
+    v, w, kind = scenario.vessel, scenario.wave, model.kind
     layout = {n: getattr(model.layout, n) for n in LAYOUT_FIELDS[kind]}
     bow, seat = (p for p in model.points if p.name != "centre")
     points = {"bow_x": bow.x, "seat_x": seat.x, **({"seat_y": seat.y} if kind == "whole" else {})}
@@ -235,8 +241,7 @@ def _end_components(model: VesselModel, scenario: Scenario, controller_step: flo
     body = {"ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs, **strut, **layout, **points, "heave_start": 0.0}
     comps.append(("vessel", _source(fmu_prefix, f"{kind}_vessel"), BASE_STEP, body))
     if controller_step is not None:
-        design = {"e1": e.e1, "e2": e.e2, "e3": e.e3, "R": e.R, "ms": v.ms, "mu": v.mu, "ks": v.ks, "bs": v.bs,
-                  "kp": v.kp, "f0": w.f0, **layout, **_control(scenario, controller_step, sea, feedback, force_at)}
+        design = {**_design(scenario), **layout, **_control(scenario, controller_step, sea, feedback, force_at)}
         if feedback == "output":  # the quarter's sensors at every end, each with its own noise
             for i, end in enumerate(model.ends):
                 comps.append((f"sensors_{end.name}", _source(fmu_prefix, "sensors"), controller_step,
