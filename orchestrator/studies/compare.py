@@ -297,9 +297,10 @@ def comparison_text(cmp: Comparison) -> str:
     if cmp.kind != "quarter":
         lines.append(f"the {cmp.kind} vessel: each indicator is the root mean square over its "
                      f"{len(cmp.roles['controlled'].ends)} ends; Lyapunov: the continuous loop under eq (3) with the "
-                     "ends' delays and the MIMO LQR")  # fmt: skip
+                     "ends' delays and the MIMO LQR" + (" on the state (what the LQG would give if it knew it)"
+                                                        if cmp.feedback == "output" else ""))  # fmt: skip
     if cmp.points:
-        lines += ["", f"{'vertical acceleration [m/s2] at':34s} {'passive':>10s} {'LQR':>10s} {'reduction':>10s} "
+        lines += ["", f"{'vertical acceleration [m/s2] at':34s} {'passive':>10s} {_law(cmp):>10s} {'reduction':>10s} "
                   f"{'Lyapunov':>22s}"]  # fmt: skip
         for name, p in cmp.points.items():
             lines.append(f"{name:34s} {p['passive']:10.4g} {p['controlled']:10.4g} {p['reduction_pct']:9.2f}% "
@@ -310,7 +311,7 @@ def comparison_text(cmp: Comparison) -> str:
 
 def pair_names(vessel: str, feedback: str = "state", force_at: str = "pontoon") -> tuple[str, str]:
     """The passive and the semi-active shipped system of a vessel (`wavecat.vessels.KINDS`) whose controller feeds
-    back `feedback` and puts its force at `force_at` (`shipped_systems.system_name`; both quarter-vessel options)."""
+    back `feedback` and puts its force at `force_at` (`shipped_systems.system_name`)."""
     options.check(vessel=vessel, feedback=feedback, force_at=force_at)
     return (system_name(vessel, False), system_name(vessel, feedback=feedback, force_at=force_at))
 

@@ -97,8 +97,8 @@ class CosimSettings:
     sea_state: int | None = None  #: the candidates' sea: None, eq (3); a code, that spectral sea
     speed_kn: float = 30.0  #: full-scale speed in the sea state [kn]
     heading: float = 180.0  #: heading in the sea state [deg] (180: head seas)
-    feedback: str = "state"  #: the controller's: the state (the paper's) or the craft's sensors (LQG; quarter)
-    force_at: str = "pontoon"  #: where the controller's force acts: the pontoon (the paper's) or the strut (quarter)
+    feedback: str = "state"  #: the controller's: the state (the paper's) or the craft's sensors (LQG)
+    force_at: str = "pontoon"  #: where the controller's force acts: the pontoon (the paper's) or the strut
     strut_actuator: str = "active"  #: with the force in the strut: active, or dissipative (a controllable damper)
 
     def __post_init__(self) -> None:
@@ -299,9 +299,9 @@ class VesselAnalytic:
     continuous loop under eq 3, every end meeting the wave with its delay; eq 21 on every strut and end), its
     evaluations as the GA's (the groups' RMS over the ends, `group_rms`, as `roles.loop_rms` forms them)."""
 
-    def __init__(self, scenario: Scenario, vessel: str):
+    def __init__(self, scenario: Scenario, vessel: str, force_at: str = "pontoon"):
         self.model = vessel_model(vessel, scenario)
-        self.fitness = VesselFitness(self.model, scenario.weights.R, scenario.wave)
+        self.fitness = VesselFitness(self.model, scenario.weights.R, scenario.wave, force_at=force_at)
         self.passive = group_rms(self.model, self.fitness.passive)
 
     def evaluate(self, e) -> Evaluation:
@@ -323,7 +323,7 @@ def analytic_backend(scenario: Scenario, settings: CosimSettings | None = None) 
             if getattr(s, name) != quarter:
                 raise InvalidValue(name, getattr(s, name), f"{quarter} with the analytic fitness of the {s.vessel} "
                                    "vessel (eq 3 and eq 21: co-simulate it with fitness cosim)")  # fmt: skip
-        return VesselAnalytic(scenario, s.vessel)
+        return VesselAnalytic(scenario, s.vessel, s.force_at)
     return AnalyticFitness(scenario, s.force_at, sea=s.sea(scenario), seed=s.wave_seed, objective=s.objective,
                            limits=design_limits(scenario, s.constraints))  # fmt: skip
 

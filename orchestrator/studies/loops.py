@@ -174,7 +174,8 @@ class LoopPair(NamedTuple):
     def continuous(self, scenario: Scenario) -> tuple[RmsResult, RmsResult]:
         """The stationary RMS (passive, controlled) of the continuous loop under eq (3) met by every end with its
         delay (`wavecat.vessel_analysis.eq3_rms`; the quarter vessel: eq 4's Lyapunov RMS), the groups' as
-        `roles.loop_rms` forms them."""
+        `roles.loop_rms` forms them: the MIMO LQR on the state with its forces where the pair's act (with output
+        feedback, what the LQG would give if it knew the state)."""
         model = self.vessel_model(scenario)
         return tuple(group_rms(model, rms) for rms in self.continuous_outputs(scenario))
 
@@ -182,8 +183,8 @@ class LoopPair(NamedTuple):
         """`continuous`'s RMS of every output of the vessel (`wavecat.vessels.VesselModel.outputs`: the named
         points' ``acc_<point>`` among them), passive and controlled."""
         model = self.vessel_model(scenario)
-        K = mimo_lqr(model, scenario.weights, scenario.wave).K
-        return tuple(eq3_rms(model, scenario.wave, k) for k in (None, K))
+        K = mimo_lqr(model, scenario.weights, scenario.wave, self.force_at).K
+        return tuple(eq3_rms(model, scenario.wave, k, force_at=self.force_at) for k in (None, K))
 
 
 def _stamp(path: Path) -> tuple[int, int] | None:

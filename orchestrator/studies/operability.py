@@ -114,8 +114,8 @@ def _linear(study, loops):
     model = loops.vessel_model(study.scenario)
 
     def vessel(sea, e):
-        K = None if e is None else mimo_lqr(model, _weights(study, e), study.scenario.wave).K
-        return vessel_record_rms(model, sea, study.seed, K)["acc_seat"]
+        K = None if e is None else mimo_lqr(model, _weights(study, e), study.scenario.wave, loops.force_at).K
+        return vessel_record_rms(model, sea, study.seed, K, loops.force_at)["acc_seat"]
 
     return vessel
 

@@ -166,13 +166,13 @@ def _predictions(cfg: OptimizeConfig, sc: Scenario, tuned: Scenario) -> tuple:
                 fitness(disc_p, disc_c, tuned.weights.e).value, exact.lqr.K.ravel().tolist())  # fmt: skip
 
     def at(scenario: Scenario) -> _Exact:
-        backend = VesselAnalytic(scenario, cfg.cosim.vessel)
+        backend = VesselAnalytic(scenario, cfg.cosim.vessel, cfg.cosim.force_at)
         ev = backend.evaluate(scenario.weights.e)
         red = reduction_pct(backend.passive, ev.rms) if ev.rms is not None else dict.fromkeys(EQ19, math.nan)
         return _Exact(red, ev.fitness, backend)
 
     exact = at(tuned)
-    K = mimo_lqr(exact.backend.model, tuned.weights, tuned.wave).K
+    K = mimo_lqr(exact.backend.model, tuned.weights, tuned.wave, cfg.cosim.force_at).K
     return exact, at(sc), at(PRESETS["paper-as-printed"]), math.nan, K.tolist()
 
 

@@ -4,11 +4,11 @@ __all__ = ["CONSTRAINTS", "FEEDBACK", "FORCE_AT", "OBJECTIVE", "STRUT_ACTUATOR"]
 
 FEEDBACK = (
     "what the controller feeds back: state (the paper's: the whole state, the wave included) or output (the "
-    "craft's sensors through a Kalman filter: docs/control.md)"
+    "craft's sensors through a Kalman filter; the half and whole vessel: the sensors at every end: docs/control.md)"
 )
 FORCE_AT = (
     "where the controller's force acts: pontoon (the paper's, in the pontoon's air) or strut (an actuator in "
-    "the suspension strut; quarter vessel)"
+    "the suspension strut; the half and whole vessel: one per end)"
 )
 STRUT_ACTUATOR = (
     "with --force-at strut: active, any force; dissipative, a controllable damper that only takes "

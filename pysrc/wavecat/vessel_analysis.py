@@ -276,6 +276,8 @@ class VesselFitness:
         ends' delays, `eq3_rms`).
     sea : SpectralSea, optional
         Judge in this spectral sea instead (`spectral_rms`).
+    force_at : {"pontoon", "strut"}
+        Where the forces act (`wavecat.plant.FORCE_AT`); the LQR is designed for it.
 
     Notes
     -----
@@ -286,20 +288,23 @@ class VesselFitness:
     """
 
     def __init__(self, model: VesselModel, R: float = 0.01, wave: WaveParams | None = None,
-                 sea: SpectralSea | None = None):  # fmt: skip
+                 sea: SpectralSea | None = None, force_at: str = "pontoon"):  # fmt: skip
         self.model, self.R, self.wave, self.sea = model, float(R), wave if wave is not None else WaveParams(), sea
+        self.force_at = force_at
         self.passive = self._rms(None)
         self._keys = [n for g in GROUPS for n in model.group_outputs(g)]
 
     def _rms(self, K) -> dict[str, float]:
-        return eq3_rms(self.model, self.wave, K) if self.sea is None else spectral_rms(self.model, self.sea, K)
+        f = self.force_at
+        return (eq3_rms(self.model, self.wave, K, force_at=f) if self.sea is None
+                else spectral_rms(self.model, self.sea, K, force_at=f))  # fmt: skip
 
     def evaluate(self, e: Sequence[float]) -> VesselEvaluation:
         started = time.perf_counter()
         e = tuple(float(x) for x in e)
         try:
             w = LqrWeights(e1=e[0], e2=e[1], e3=e[2], R=self.R)
-            rms = self._rms(mimo_lqr(self.model, w, self.wave).K)
+            rms = self._rms(mimo_lqr(self.model, w, self.wave, self.force_at).K)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             nan3 = (math.nan,) * 3
             failed = Fitness(2.0 * FAILED_FITNESS, math.nan, nan3, False)
