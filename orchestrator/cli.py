@@ -220,8 +220,8 @@ def _commands() -> list[Command]:
                 "JSON and a plot (docs/control.md).",
                 {"preset": "wamv-12m", "state": [4], "speed_kn": 30.0, "heading": 180.0, "water": "floating",
                  "force_limit": 1.0 / 3.0, "stop_time": 200.0, "transient": 10.0, "seed": 1, "systems": None,
-                 "untuned": False, "operability": False, "workers": 1, "out": out, "readme": None, "json": False,
-                 "force": False},
+                 "untuned": False, "operability": False, "workers": 1, "vessel": "quarter", "out": out,
+                 "readme": None, "json": False, "force": False},
                 helps={"readme": "write the table between the actuator markers of this file",
                        "force_limit": "the actuator clips the controller's force at this share of the weight on the "
                        "pontoon"}),

@@ -53,6 +53,7 @@ PACKED: dict[str, PackedEntry] = {e.name: e for e in (
     PackedEntry("PassiveCatamaran", "passive"),
     PackedEntry("WholeVesselCatamaran", "whole_semi_active"),
     PackedEntry("LqgCatamaran", "semi_active_output"),
+    PackedEntry("WholeLqgCatamaran", "whole_semi_active_strut_output"),
 )}  # fmt: skip
 
 

@@ -32,6 +32,7 @@ from wavecat.spectra import KNOT
 
 from ..build import SYSTEMS_DIR
 from . import options
+from .operability import judged
 from .result import StudyResult
 
 __all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
@@ -86,7 +87,7 @@ def _one(task: tuple) -> Any:
                                      **sea_scale(s["preset"], None))  # fmt: skip
     controlled = case.label != PASSIVE.label
     with one_blas_thread():
-        loops = study_loops(Path(systems), s["preset"], "quarter", case.feedback, case.force_at)
+        loops = study_loops(Path(systems), s["preset"], s.get("vessel", "quarter"), case.feedback, case.force_at)
         row, _ = run_row(sea, scenario, case.label, e if controlled else None, loops=loops,
                          stop_time=s["stop_time"], transient=s["transient"], seed=s["seed"], water=s["water"],
                          force_limit=s["force_limit"] if controlled else None,
@@ -104,8 +105,13 @@ def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: st
                    speed_kn: float = 30.0, heading: float = 180.0, force_limit: float | None = 1.0 / 3.0,
                    stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
                    workers: int = 1, cases: Sequence[Case] = CASES, tuned: bool = True,
-                   operability: bool = False) -> ActuatorStudy:  # fmt: skip
-    """The passive suspension and every controller of `cases` in each sea state of `states` (see the module)."""
+                   operability: bool = False, vessel: str = "quarter") -> ActuatorStudy:  # fmt: skip
+    """The passive suspension and every controller of `cases` in each sea state of `states` (see the module).
+
+    `vessel`: the quarter vessel of eq (2), or the half or whole vessel with the controller's sensors and force at
+    every end (judged at the crew seat); the whole vessel's controllers have the quarter's tuned weights (the same
+    weight on each indicator's group: `wavecat.vessel_analysis.mimo_lqr`).
+    """
     options.check(
         state=list(states),
         preset=preset,
@@ -117,11 +123,13 @@ def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: st
         transient=transient,
         seed=seed,
         workers=workers,
+        vessel=vessel,
     )
     options.check_window(transient, stop_time)
     settings = {"preset": preset, "water": water, "speed_kn": float(speed_kn), "heading": float(heading),
                 "force_limit": force_limit, "stop_time": float(stop_time), "transient": float(transient),
-                "seed": int(seed), "tuned": bool(tuned), "operability": bool(operability)}  # fmt: skip
+                "seed": int(seed), "tuned": bool(tuned), "operability": bool(operability),
+                "vessel": vessel}  # fmt: skip
     weights = {c.label: tuned_weights(preset, c) if tuned else PRESETS[preset].weights.e for c in cases}
     settings["weights"] = {label: list(e) for label, e in weights.items()}
     keys = [(int(c), case) for c in states for case in (PASSIVE, *cases)]
@@ -148,6 +156,10 @@ def tuned_weights(preset: str, case: Case) -> tuple[float, float, float]:
     return tuple(float(x) for x in entry["e"])
 
 
+def _where(study: ActuatorStudy) -> str:
+    return "zs''" if study.settings.get("vessel", "quarter") == "quarter" else "at the seat"
+
+
 def _cell(x: float, fmt: str) -> str:
     return "—" if not math.isfinite(x) else fmt.format(x)
 
@@ -161,10 +173,12 @@ def actuators_markdown(study: ActuatorStudy) -> str:
     s = study.settings
     held_head = f" speed held at {CRITERION / G:.2g} g [kn] |" if study.held else ""
     limit = "no force limit" if s["force_limit"] is None else f"the force clipped at {s['force_limit']:.3g} W"
-    lines = [f"{s['preset']}, {s['water']} water, {s['speed_kn']:g} kn, heading {s['heading']:g}°, {limit}, "
+    vessel = s.get("vessel", "quarter")
+    which = "" if vessel == "quarter" else f"the {vessel} vessel (the sensors and the force at every end), "
+    lines = [f"{s['preset']}, {which}{s['water']} water, {s['speed_kn']:g} kn, heading {s['heading']:g}°, {limit}, "
              f"{_weights_words(s)}; {s['stop_time']:g} s per row, one wave record per sea state "
              "(`wavecat actuators`):", "",
-             "| sea state | suspension | RMS zs'' [m/s²] | vs passive | a_w (Wk) [m/s²] | MSI 2 h [%] | "
+             f"| sea state | suspension | RMS {_where(study)} [m/s²] | vs passive | a_w (Wk) [m/s²] | MSI 2 h [%] | "
              "RMS zs − zu [mm] | on stops [%] | in the air [%] | RMS U / W | valid |" + held_head,
              "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * bool(held_head)]  # fmt: skip
     states = sorted({c for c, _ in study.rows})
@@ -173,8 +187,9 @@ def actuators_markdown(study: ActuatorStudy) -> str:
         for (c, label), r in study.rows.items():
             if c != code:
                 continue
-            cut = "" if label == PASSIVE.label else f"{100 * (r.rms.acc / passive.rms.acc - 1):+.0f} %"
-            lines.append(f"| {code} | {label} | {_cell(r.rms.acc, '{:.2f}')} | {cut} | "
+            acc = judged(r)
+            cut = "" if label == PASSIVE.label else f"{100 * (acc / judged(passive) - 1):+.0f} %"
+            lines.append(f"| {code} | {label} | {_cell(acc, '{:.2f}')} | {cut} | "
                          f"{_cell(r.comfort.wrms, '{:.2f}')} | {_cell(r.comfort.msi, '{:.1f}')} | "
                          f"{_cell(1e3 * r.rms.travel, '{:.0f}')} | {_cell(100 * r.validity.on_stops, '{:.1f}')} | "
                          f"{_cell(100 * r.air.fraction, '{:.1f}')} | {_cell(r.validity.force_ratio, '{:.2f}')} | "
@@ -182,7 +197,8 @@ def actuators_markdown(study: ActuatorStudy) -> str:
                          + (f" {_held(study.held[(c, label)])} |" if held_head else ""))  # fmt: skip
     if held_head:
         lines += ["", f"Speed held: the highest of {s['speed_kn']:g} kn and below in 5 kn steps at which the "
-                  f"co-simulated RMS zs'' is at most {CRITERION:.3g} m/s² ({criterion_words(CRITERION)}), on the same "
+                  f"co-simulated RMS {_where(study)} is at most {CRITERION:.3g} m/s² ({criterion_words(CRITERION)}), "
+                  "on the same "
                   "record (`wavecat.orchestrator.studies.operability`)."]  # fmt: skip
     return "\n".join(lines)
 
@@ -244,7 +260,7 @@ def _plot(study: ActuatorStudy, path: Path) -> None:
     width = 0.8 / len(labels)
     for i, label in enumerate(labels):
         rows = [study.rows.get((c, label)) for c in states]
-        heights = [r.rms.acc if r is not None else math.nan for r in rows]
+        heights = [judged(r) if r is not None else math.nan for r in rows]
         bars = ax.bar([k + (i - (len(labels) - 1) / 2) * width for k in range(len(states))], heights, width,
                       label=label)  # fmt: skip
         for bar, r in zip(bars, rows, strict=True):
@@ -254,7 +270,7 @@ def _plot(study: ActuatorStudy, path: Path) -> None:
 
     ax.axhline(CRITERION, color="k", lw=1, ls="--", label=f"{criterion_words(CRITERION)}")
     ax.set_xticks(range(len(states)), [f"sea state {c}" for c in states])
-    ax.set_ylabel("RMS cabin acceleration zs'' [m/s²]")
+    ax.set_ylabel(f"RMS cabin acceleration {_where(study)} [m/s²]")
     weights = "weights tuned per controller" if study.settings.get("tuned") else "the preset's weights"
     ax.set_title(f"{study.settings['preset']}: where the force acts, what the actuator can do ({weights}; hatched: "
                  "not valid)", fontsize=10)  # fmt: skip
@@ -268,7 +284,7 @@ def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), spee
                   heading: float = 180.0, water: str = "floating", force_limit: float | None = 1.0 / 3.0,
                   stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, systems: Path | None = None,
                   untuned: bool = False, operability: bool = False, workers: int = 1, out: Path = Path("results"),
-                  readme: Path | None = None) -> StudyResult:  # fmt: skip
+                  readme: Path | None = None, vessel: str = "quarter") -> StudyResult:  # fmt: skip
     """``wavecat actuators``: `actuator_study`, its table, CSV, JSON and plot in `out` (with `readme`, the table also
     between that file's actuator markers, `ACTUATORS_BEGIN`)."""
     from .seastate import read_readme, replace_block
@@ -276,7 +292,8 @@ def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), spee
     text = read_readme(readme, ACTUATORS_BEGIN, ACTUATORS_END, "actuator")
     study = actuator_study(state, preset=preset, water=water, speed_kn=speed_kn, heading=heading,
                            force_limit=force_limit, stop_time=stop_time, transient=transient, seed=seed,
-                           systems=systems, workers=workers, tuned=not untuned, operability=operability)  # fmt: skip
+                           systems=systems, workers=workers, tuned=not untuned, operability=operability,
+                           vessel=vessel)  # fmt: skip
     paths = write_actuators(study, out)
     table = paths["table"].read_text()
     if text is not None:

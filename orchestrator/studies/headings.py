@@ -55,9 +55,9 @@ def _one(task: tuple) -> Any:
     from .operability import held_speeds
     from .seastate import seastate_study, study_loops, write_seastate
 
-    vessel, code, heading, kw, operability, criterion, systems, out = task
+    vessel, code, heading, kw, operability, criterion, systems, out, control = task
     with one_blas_thread():
-        loops = study_loops(Path(systems), kw["scenario"].name, vessel)
+        loops = study_loops(Path(systems), kw["scenario"].name, vessel, *control)
         study = seastate_study(code, heading=heading, loops=loops, **kw)
         if operability:
             study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
@@ -69,16 +69,23 @@ def heading_studies(states: Sequence[int], headings: Sequence[float], *, vessel:
                     preset: str = "wamv-12m", water: str = "floating", speed_kn: float = 30.0,
                     stop_time: float = 200.0, transient: float = 10.0, seed: int = 1, scale: float | None = None,
                     operability: bool = True, criterion: float = CRITERION, systems: Path | None = None,
-                    out: Path = Path("results"), workers: int = 1, stops: str = "craft") -> HeadingStudies:  # fmt: skip
-    """Every (sea state, heading) of `vessel` and, for the half and whole vessel, of the quarter vessel.
+                    out: Path = Path("results"), workers: int = 1, stops: str = "craft", feedback: str = "state",
+                    force_at: str = "pontoon", strut_actuator: str = "active",
+                    force_limit: float | None = None) -> HeadingStudies:  # fmt: skip
+    """Every (sea state, heading) of `vessel` and, for the half and whole vessel, of the quarter vessel, each with
+    the controller `feedback`, `force_at`, `strut_actuator` and `force_limit` say (the half and whole vessel's at
+    every end).
 
     Parameters as `seastate.run_seastate`'s; `workers` processes run the studies side by side.
     """
     kw = {"speed_kn": speed_kn, "scale": scale, "scenario": PRESETS[preset], "stop_time": stop_time,
-          "transient": transient, "seed": seed, "water": water, "stops": stops}  # fmt: skip
+          "transient": transient, "seed": seed, "water": water, "stops": stops, "force_limit": force_limit,
+          "strut_actuator": strut_actuator}  # fmt: skip
     kinds = [vessel] if vessel == "quarter" else [vessel, "quarter"]
     keys = [(k, int(c), float(h)) for k in kinds for c in states for h in headings]
-    tasks = [(k, c, h, kw, operability, criterion, str(systems or SYSTEMS_DIR), str(out)) for k, c, h in keys]
+    control = (feedback, force_at)
+    tasks = [(k, c, h, kw, operability, criterion, str(systems or SYSTEMS_DIR), str(out), control)
+             for k, c, h in keys]  # fmt: skip
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             done = list(pool.map(_one, tasks))
@@ -242,7 +249,8 @@ def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: f
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
                  water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
                  criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1,
-                 stops: str = "craft") -> StudyResult:  # fmt: skip
+                 stops: str = "craft", feedback: str = "state", force_at: str = "pontoon",
+                 strut_actuator: str = "active", force_limit: float | None = None) -> StudyResult:  # fmt: skip
     """``wavecat seastate --heading H1 H2 ...``: `heading_studies`, their table, CSV, JSON and plot in `out` (with
     `readme`, the table also between that file's heading markers, `HEADING_BEGIN`)."""
     from .seastate import read_readme, replace_block
@@ -250,7 +258,9 @@ def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: f
     text = read_readme(readme, HEADING_BEGIN, HEADING_END, "seastate heading")
     hs = heading_studies(state, headings, vessel=vessel, preset=preset, water=water, speed_kn=speed_kn,
                          stop_time=stop_time, transient=transient, seed=seed, scale=scale, operability=operability,
-                         criterion=criterion, systems=systems, out=out, workers=workers, stops=stops)  # fmt: skip
+                         criterion=criterion, systems=systems, out=out, workers=workers, stops=stops,
+                         feedback=feedback, force_at=force_at, strut_actuator=strut_actuator,
+                         force_limit=force_limit)  # fmt: skip
     paths = write_headings(hs, out)
     table = paths["table"].read_text()
     if text is not None:

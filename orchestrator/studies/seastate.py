@@ -383,24 +383,15 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     The JSON (`StudyResult.data`) is the study's `as_dict` for one state; for several, ``{"states": [...]}``,
     each with its own files. With several `headings`, `headings.run_headings` (every state in every heading,
     the half and whole vessel with the quarter beside it; `workers` processes). `feedback`: the controller's,
-    state (the paper's) or output (the quarter vessel's LQG on the craft's sensors, its filter designed for each
-    sea's variance: `wavecat.estimator.design_wave`; one heading). `force_at`: where the controller's force acts,
-    the pontoon (the paper's) or the strut (the quarter vessel; one heading).
+    state (the paper's) or output (the LQG on the craft's sensors, at every end of the half and whole vessel, its
+    filter designed for each sea's variance: `wavecat.estimator.design_wave`). `force_at`: where the controller's
+    force acts, the pontoon (the paper's) or the strut.
     """
     options.check(state=list(state), speed_kn=speed_kn, headings=list(headings), scale=scale, stop_time=stop_time,
                   transient=transient, seed=seed, water=water, preset=preset, criterion=criterion,
                   vessel=vessel, workers=workers, stops=stops, feedback=feedback, force_at=force_at,
                   strut_actuator=strut_actuator, force_limit=force_limit)  # fmt: skip
     strut_actuator_values(strut_actuator, force_at)  # a damper needs the force in the strut: say so first
-    if force_limit is not None and len(headings) > 1:
-        raise InvalidValue("force_limit", force_limit, "unset with several headings (one heading: a limit on the "
-                           "quarter vessel's actuator)")  # fmt: skip
-    if feedback == "output" and len(headings) > 1:
-        raise InvalidValue("feedback", feedback, "state with several headings (they run the half and whole vessel, "
-                           "whose controllers feed back the state)")  # fmt: skip
-    if force_at != "pontoon" and len(headings) > 1:
-        raise InvalidValue("force_at", force_at, "pontoon with several headings (they run the half and whole vessel, "
-                           "whose controllers act in the pontoons)")  # fmt: skip
     sea_scale(preset, scale)  # a scale that does not fit the preset: say so before anything runs
     if len(headings) > 1:
         from .headings import run_headings
@@ -408,7 +399,8 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
         return run_headings(state=state, speed_kn=speed_kn, headings=headings, scale=scale, stop_time=stop_time,
                             transient=transient, seed=seed, systems=systems, out=out, readme=readme, water=water,
                             preset=preset, operability=operability, criterion=criterion, vessel=vessel,
-                            workers=workers, stops=stops)  # fmt: skip
+                            workers=workers, stops=stops, feedback=feedback, force_at=force_at,
+                            strut_actuator=strut_actuator, force_limit=force_limit)  # fmt: skip
     heading = float(headings[0])
     text = read_readme(readme)
     loops = study_loops(systems or SYSTEMS_DIR, preset, vessel, feedback, force_at)

@@ -158,7 +158,7 @@ def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(cli, 
     "extra, needle",
     [
         (["--feedback", "sensors"], "--feedback sensors: must be one of state, output"),
-        (["--feedback", "output", "--vessel", "whole"], "--feedback output: must be state for the whole vessel"),
+        (["--force-at", "hull", "--vessel", "whole"], "--force-at hull: must be one of pontoon, strut"),
     ],
 )
 def test_compare_feedback_errors_exit_2_with_one_line(cli, tmp_path, extra, needle):

@@ -32,9 +32,12 @@ BAD = [
         "'bridgee' is neither a number nor one of bridge, light-work, heavy-work, intellectual,",
     ),
     (["--vessel", "third"], "--vessel third: must be one of quarter, half, whole"),
-    (["--feedback", "output", "--vessel", "half"], "--feedback output: must be state for the half vessel"),
+    (["--feedback", "estimate", "--vessel", "half"], "--feedback estimate: must be one of state, output"),
     (["--force-limit", "0"], "--force-limit 0: must be a number in (0, 10] [W]"),
-    (["--feedback", "output", "--heading", "head", "beam"], "--feedback output: must be state with several headings"),
+    (
+        ["--strut-actuator", "dissipative", "--heading", "head", "beam"],
+        "--strut-actuator dissipative: must be active with the force on the pontoon",
+    ),
 ]
 
 

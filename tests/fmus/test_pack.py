@@ -90,17 +90,19 @@ def test_passive_packed_fmu_exposes_its_undriven_input(packed_dir, systems_dir):
 
 
 @pytest.mark.parametrize("interval", [0.001, 0.01, 0.05])
-@pytest.mark.parametrize("system", ["semi_active", "passive", "whole_semi_active", "semi_active_output"])
+@pytest.mark.parametrize(
+    "system", ["semi_active", "passive", "whole_semi_active", "semi_active_output", "whole_semi_active_strut_output"]
+)
 def test_fmpy_simulate_of_the_packed_fmu_equals_the_co_simulation(packed_dir, systems_dir, system, interval):
     stop = 2.0
     ours = simulate_fmu(str(packed_dir / f"{SYSTEM_OF[system]}.fmu"), stop_time=stop, output_interval=interval)
     ref = _reference(systems_dir, system, stop, interval)
     assert len(ours) == len(ref) == round(stop / interval) + 1
     assert np.abs(ours["time"] - ref["time"]).max() <= 1e-12
-    # the output-feedback loop's Kalman filter is designed afresh inside the packed FMU (a Riccati solve): there its
+    # the output-feedback loops' Kalman filter is designed afresh inside the packed FMU (a Riccati solve): there its
     # signals agree to ~2e-12 of their range (3.3e-10 N of pontoon.F's 150 N measured, from t = 0), held here to
     # 1e-11; every other loop to 1e-12 absolute
-    tol = {"semi_active_output": 1e-11}.get(system)
+    tol = {"semi_active_output": 1e-11, "whole_semi_active_strut_output": 1e-11}.get(system)
     for col in ref.dtype.names[1:]:
         limit = 1e-12 if tol is None else tol * max(1.0, np.abs(ref[col]).max())
         assert np.abs(ours[col] - ref[col]).max() <= limit, col

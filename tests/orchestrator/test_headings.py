@@ -4,6 +4,7 @@ quarter vessel beside it; the same figures on 1 and on 2 workers, the table made
 import json
 import math
 
+import numpy as np
 import pytest
 
 pytestmark = pytest.mark.usefixtures("fmu_dir")
@@ -59,3 +60,23 @@ def test_the_cli_takes_several_headings_and_writes_between_the_readmes_heading_m
     assert (tmp_path / "out" / "headings.md").read_text().strip() in text
     bad = cli("seastate", "--heading", "head", "sideways", "--out", str(tmp_path / "x"))
     assert bad.code == 2 and "sideways" in bad.err and len(bad.err.strip().splitlines()) == 1
+
+
+def test_the_headings_run_the_craft_controllers_at_every_end_and_the_quarters_beside(systems_dir, tmp_path):
+    """`wavecat seastate --heading H1 H2 --vessel half --feedback output --force-at strut`: every study's controller
+    is the LQG with its forces in the struts, the half vessel's at every end and the quarter's beside it (the same
+    rows as that vessel's own one-heading study)."""
+    from wavecat.orchestrator.studies.headings import heading_studies
+    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+
+    kw = {**KW, "stop_time": 3.0}  # the half vessel
+    hs = heading_studies([3], [180.0, 135.0], systems=systems_dir, out=tmp_path, feedback="output", force_at="strut",
+                         **kw)  # fmt: skip
+    for studies in (hs.studies, hs.quarter):
+        for study in studies.values():
+            assert [r.label for r in study.rows][1].startswith("LQG") and study.force_at == "strut"
+    loops = study_loops(systems_dir, "paper-as-printed", "half", "output", "strut")
+    by_hand = seastate_study(3, heading=135.0, loops=loops, stop_time=3.0, transient=1.0, water="linear")
+    for a, b in zip(hs.studies[(3, 135.0)].rows, by_hand.rows, strict=True):  # the Kalman filter's products on one
+        assert np.allclose(a.rms, b.rms, rtol=1e-12, atol=0)  # BLAS thread (a worker's) round apart from several
+        assert a.motions == pytest.approx(b.motions, rel=1e-12)

@@ -80,11 +80,13 @@ def test_compare_with_the_force_in_the_strut(systems_dir):
 
 
 @pytest.mark.parametrize("vessel", ["half", "whole"])
-def test_the_force_in_the_strut_is_the_quarter_vessels(vessel):
+def test_every_vessel_has_its_pair_with_the_force_in_the_struts(vessel):
     from wavecat.orchestrator.studies.compare import pair_names
 
-    with pytest.raises(ValueError, match="force_at.*pontoon for the"):
-        pair_names(vessel, "state", "strut")
+    assert pair_names(vessel, "state", "strut") == (f"{vessel}_passive", f"{vessel}_semi_active_strut")
+    assert pair_names(vessel, "output", "strut") == (f"{vessel}_passive", f"{vessel}_semi_active_strut_output")
+    with pytest.raises(ValueError, match="force_at.*pontoon, strut"):
+        pair_names(vessel, "state", "hull")
 
 
 def test_a_damper_in_the_strut_never_gives_energy_and_has_no_exact_loop(systems_dir):

@@ -101,3 +101,68 @@ def test_a_long_whole_vessel_lqg_cosimulation_meets_the_exact_stationary_rms(sys
         batches = np.array([np.sqrt(np.mean(b**2)) for b in np.array_split(x, 30)])
         se = batches.std(ddof=1) / math.sqrt(len(batches))
         assert abs(np.sqrt(np.mean(x**2)) - exact[key]) < 4 * se, (col, np.sqrt(np.mean(x**2)), exact[key], se)
+
+
+def test_the_cosim_fitness_of_the_whole_vessels_strut_lqg_is_the_exact_loop_on_its_wave(systems_dir):
+    """`wavecat optimize --vessel whole --feedback output --force-at strut`: a candidate's co-simulated RMS (5 ms
+    base step, the controller every 10 ms) is the exact vessel loop's on the same waves and sensor noise."""
+    from wavecat.orchestrator.cosim import Simulation
+    from wavecat.orchestrator.studies.cosim_fitness import CosimFitness, CosimSettings
+
+    s = CosimSettings(systems_dir=str(systems_dir), vessel="whole", feedback="output", force_at="strut",
+                      stop_time=3.0, transient=0.5, wave_seed=5)  # fmt: skip
+    e = (2.0e5, 3.0e5, 400.0)
+    sc = SC.replace(e1=e[0], e2=e[1], e3=e[2])
+    f = CosimFitness(SC, s)
+    try:
+        ev = f.evaluate(e)
+    finally:
+        f.close()
+    assert ev.error is None
+    model = vessel_model("whole", SC)
+    loops = s.loops()
+    with Simulation(loops.system(True), record=[f"wave_{x.name}.w" for x in model.ends]) as sim:
+        data = sim.run(stop_time=3.0, start_values=s.start_values(sc, True)).data
+    w = np.column_stack([data[f"wave_{x.name}.w"] for x in model.ends])
+    loop = VesselLoop(model, SC.wave, sc.weights, 0.005, 2, controller="lqg", force_at="strut")
+    ref = loop.run(w, _noise(model, 302, 0.01))
+    keep = ref["time"] >= 0.5
+    ends = [x.name for x in model.ends]
+
+    def group(name):
+        return math.sqrt(np.mean([np.mean(ref[f"{name}_{x}"][keep] ** 2) for x in ends]))
+
+    assert ev.rms.acc == pytest.approx(group("acc"), rel=1e-9)
+    assert ev.rms.travel == pytest.approx(group("travel"), rel=1e-9)
+    assert ev.rms.pontoon == pytest.approx(group("pontoon"), rel=1e-9)
+    assert ev.rms.U == pytest.approx(group("U"), rel=1e-9)
+
+
+def test_compare_and_seastate_run_the_whole_vessels_lqg_with_its_forces_in_the_struts(systems_dir):
+    from wavecat.estimator import design_wave
+    from wavecat.orchestrator.studies.compare import compare_systems, comparison_text, pair_names
+    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.spectra import KNOT
+    from wavecat.vessel_analysis import eq3_rms, group_rms, mimo_lqr
+    from wavecat.waves import SpectralSea
+
+    loops = LoopPair.read(systems_dir, names=pair_names("whole", "output", "strut"))
+    assert (loops.feedback, loops.force_at) == ("output", "strut")
+    assert set(loops.roles().sensors) == {"fore_port", "fore_starboard", "aft_port", "aft_starboard"}
+    cmp = compare_systems(SC, loops=loops, stop_time=8.0, transient=1.0)
+    model = vessel_model("whole", SC)
+    K = mimo_lqr(model, SC.weights, SC.wave, "strut").K  # the continuous column: the strut's LQR, not the pontoon's
+    want = group_rms(model, eq3_rms(model, SC.wave, K, force_at="strut"))
+    assert cmp.lyapunov["controlled"]["acc"] == pytest.approx(want.acc, rel=1e-12)
+    text = comparison_text(cmp)
+    assert "LQG" in text and "the force in the strut" in text and "if it knew it" in text
+    assert cmp.controlled.acc < cmp.passive.acc
+    sea = SpectralSea.from_sea_state(4, speed=30 * KNOT, heading=180.0, scale=5.0)
+    ss = study_loops(systems_dir, "paper-as-printed", "whole", "output", "strut")
+    values = ss.start_values(SC, True, sea=sea)
+    assert values["controller"]["G0"] == pytest.approx(design_wave(SC.wave, sea.variance()).G0, rel=1e-12)
+    for end in model.ends:  # every end's sensors sample at the controller's step
+        assert values[f"sensors_{end.name}"]["sample_period"] == pytest.approx(0.01)
+    study = seastate_study(4, scenario=SC, loops=ss, stop_time=8.0, transient=1.0)
+    assert [r.label for r in study.rows][:2] == ["passive", "LQG, paper's e"]
+    assert study.rows[1].motions["acc_seat"] < study.rows[0].motions["acc_seat"]
