@@ -409,14 +409,15 @@ def with_controller(name: str, controller: Path, folder: Path, preset: str = "pa
     into `folder` (absolute sources: this installation's FMUs, and `controller`). Returns the two files.
 
     The controller keeps its own start values; its connections are the shipped system's (with output feedback, the
-    sensors' ``acc``, ``travel``, ``deflection`` in, ``U_cmd`` out to the pontoon's U_cmd or the vessel's U_strut),
-    so the FMU must have those variables (the reader says which it lacks). ``wavecat compare --systems FOLDER`` and
+    sensors' ``acc``, ``travel``, ``deflection`` in, ``U_cmd`` out to the pontoon's U_cmd or the vessel's U_strut;
+    on the half and whole vessel each with ``_<end>``, one per end), so the FMU must have those variables (the
+    reader says which it lacks). ``wavecat compare --systems FOLDER`` and
     ``wavecat seastate --systems FOLDER``, with the feedback and force of `name`, then run it (docs/control.md).
     """
     spec = SPECS.get(name)
-    if spec is None or not spec.controlled or spec.kind != "quarter":
-        controlled = [n for n, s in SPECS.items() if s.controlled and s.kind == "quarter"]
-        raise InvalidValue("system", name, f"a controlled quarter-vessel system: one of {', '.join(controlled)}")
+    if spec is None or not spec.controlled:
+        controlled = [n for n, s in SPECS.items() if s.controlled]
+        raise InvalidValue("system", name, f"a controlled system: one of {', '.join(controlled)}")
     controller = Path(controller).resolve()
     if controller.suffix != ".fmu" or not controller.is_file():
         raise InvalidValue("controller", str(controller), "an .fmu file")
