@@ -5,8 +5,8 @@
  * unknown pointer is fmi2Error, never dereferenced), fmi2GetFMUstate into an existing state
  * overwrites it, fmi2FreeFMUstate sets the host's pointer to NULL, fmi2FreeInstance frees all. A
  * state holds the FMI state and time with the slave's state. Serialized bytes carry a header with
- * the format version and the FMU's GUID (wavecat_util.h), checked on deserialization: the bytes
- * of another FMU, of another format or truncated are fmi2Error. The bytes that
+ * the format version, the FMU's GUID and a CRC-32 of all the bytes (wavecat_util.h), checked on
+ * deserialization: the bytes of another FMU, of another format, truncated or changed are fmi2Error. The bytes that
  * fmi2SerializedFMUstateSize makes are kept for the fmi2SerializeFMUstate that follows it.
  */
 #include "engine.h"
@@ -173,8 +173,7 @@ static int serialize_work(Inst *c, void *ctx) {
         return -2;
     }
     WcStateHeader h = {s->fmi_state, s->time_defined, s->stop_defined, s->terminated, s->time, s->stop};
-    wc_header_write(z->out, c->guid, &h, (uint64_t)n);
-    memcpy(z->out + head, PyBytes_AS_STRING(s->bytes), n);
+    wc_header_write(z->out, c->guid, &h, PyBytes_AS_STRING(s->bytes), (uint64_t)n);
     Py_CLEAR(s->bytes); /* serialized: the state may change before the next size query */
     return 0;
 }

@@ -122,7 +122,24 @@ char *wc_escape_percent(const char *text) {
 /* ---- the serialized state's header ----------------------------------------------------------- */
 
 static const char MAGIC[8] = {'W', 'C', 'F', 'M', 'U', 'S', 'T', '\0'};
-#define FIXED_SIZE (8 + 4 + 4 + 4 * 4 + 2 * 8 + 8)
+#define FIXED_SIZE (8 + 4 + 4 + 4 * 4 + 2 * 8 + 8 + 4)
+#define CRC_FROM_END 4 /* the CRC's offset before the payload */
+
+uint32_t wc_crc32(uint32_t crc, const unsigned char *p, size_t n) {
+    static uint32_t table[256];
+    static int ready = 0;
+    if (!ready) { /* idempotent: two threads that race here write the same table */
+        for (uint32_t i = 0; i < 256; ++i) {
+            uint32_t c = i;
+            for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+            table[i] = c;
+        }
+        ready = 1;
+    }
+    crc = ~crc;
+    for (size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xFFu] ^ (crc >> 8);
+    return ~crc;
+}
 
 size_t wc_header_size(const char *guid) { return FIXED_SIZE + strlen(guid); }
 
@@ -131,8 +148,14 @@ static unsigned char *put(unsigned char *p, const void *v, size_t n) {
     return p + n;
 }
 
-void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *h, uint64_t payload) {
-    uint32_t version = WC_STATE_FORMAT, glen = (uint32_t)strlen(guid);
+/* The CRC of a state of `size` bytes whose header is `head` bytes: every byte but the CRC's own. */
+static uint32_t state_crc(const unsigned char *in, size_t head, size_t size) {
+    uint32_t crc = wc_crc32(0, in, head - CRC_FROM_END);
+    return wc_crc32(crc, in + head, size - head);
+}
+
+void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *h, const void *payload, uint64_t n) {
+    uint32_t version = WC_STATE_FORMAT, glen = (uint32_t)strlen(guid), zero = 0;
     int32_t ints[4] = {h->fmi_state, h->time_defined, h->stop_defined, h->terminated};
     double reals[2] = {h->time, h->stop};
     unsigned char *p = put(out, MAGIC, sizeof MAGIC);
@@ -141,7 +164,13 @@ void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *
     p = put(p, guid, glen);
     p = put(p, ints, sizeof ints);
     p = put(p, reals, sizeof reals);
-    put(p, &payload, 8);
+    p = put(p, &n, 8);
+    unsigned char *crc_at = p;
+    p = put(p, &zero, 4);
+    if (n) memcpy(p, payload, (size_t)n);
+    size_t head = (size_t)(p - out);
+    uint32_t crc = state_crc(out, head, head + (size_t)n);
+    memcpy(crc_at, &crc, 4);
 }
 
 const char *wc_header_read(const unsigned char *in, size_t size, const char *guid, WcStateHeader *h, size_t *offset,
@@ -164,8 +193,17 @@ const char *wc_header_read(const unsigned char *in, size_t size, const char *gui
     }
     size_t mine = strlen(guid);
     if (glen != mine || memcmp(in + 16, guid, mine) != 0) {
-        snprintf(why, why_size, "a state of another FMU (GUID '%.*s', this FMU's is '%s')", (int)(glen < 200 ? glen : 200),
-                 (const char *)in + 16, guid);
+        char shown[4 * 200 + 1]; /* its GUID as printable ASCII (a damaged one's other bytes as \xNN) */
+        size_t k = 0;
+        for (uint32_t i = 0; i < glen && i < 200; ++i) {
+            unsigned char b = in[16 + i];
+            if (b >= 0x20 && b < 0x7F && b != '%')
+                shown[k++] = (char)b;
+            else
+                k += (size_t)snprintf(shown + k, sizeof shown - k, "\\x%02x", b);
+        }
+        shown[k] = '\0';
+        snprintf(why, why_size, "a state of another FMU (GUID '%s', this FMU's is '%s')", shown, guid);
         return why;
     }
     const unsigned char *p = in + 16 + glen;
@@ -179,6 +217,14 @@ const char *wc_header_read(const unsigned char *in, size_t size, const char *gui
     if (payload != size - head) {
         snprintf(why, why_size, "%zu bytes, but its header announces %llu bytes of state after %zu bytes of header",
                  size, (unsigned long long)payload, head);
+        return why;
+    }
+    uint32_t crc;
+    memcpy(&crc, in + head - CRC_FROM_END, 4);
+    uint32_t want = state_crc(in, head, size);
+    if (crc != want) {
+        snprintf(why, why_size, "a state whose CRC-32 0x%08x is not its bytes' 0x%08x: not the bytes that were "
+                 "serialized (changed or damaged since)", crc, want);
         return why;
     }
     if (!(isfinite(reals[0]) && isfinite(reals[1])) || (ints[1] != 0 && ints[1] != 1) ||

@@ -22,10 +22,13 @@ char *wc_escape_percent(const char *text);
 /* The FMI part of a serialized FMU state: the header before the slave's own bytes.
  *
  *   "WCFMUST\0" | uint32 version | uint32 guid length | GUID bytes | int32 fmi_state,
- *   time_defined, stop_defined, terminated | double time, stop | uint64 payload length | payload
+ *   time_defined, stop_defined, terminated | double time, stop | uint64 payload length |
+ *   uint32 CRC-32 | payload
  *
- * (native byte order: a state is read back by the same FMU on the same platform). */
-#define WC_STATE_FORMAT 2u
+ * (native byte order: a state is read back by the same FMU on the same platform). The CRC-32
+ * (ISO-HDLC, zlib's) covers every byte but its own four: a state that is not the bytes that were
+ * serialized is refused before anything of it is read (a single-byte change always is). */
+#define WC_STATE_FORMAT 3u
 
 typedef struct {
     int32_t fmi_state;
@@ -36,13 +39,18 @@ typedef struct {
     double stop;
 } WcStateHeader;
 
+/* CRC-32 (ISO-HDLC: reflected 0xEDB88320, init and final xor 0xFFFFFFFF) of `n` bytes, continuing `crc`
+   (0 to start): wc_crc32(0, "123456789", 9) == 0xCBF43926. */
+uint32_t wc_crc32(uint32_t crc, const unsigned char *p, size_t n);
+
 /* Bytes of the header for this GUID. */
 size_t wc_header_size(const char *guid);
 
-/* Write the header (wc_header_size(guid) bytes) to `out`. */
-void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *h, uint64_t payload);
+/* Write the header and the `payload` of `n` bytes (wc_header_size(guid) + n bytes in all) to `out`, with the
+   CRC-32 of both. */
+void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *h, const void *payload, uint64_t n);
 
-/* Read and check a header of `size` bytes in all: NULL on success (the header in `h`, the payload
+/* Read and check a state of `size` bytes in all: NULL on success (the header in `h`, the payload
    at `in + *offset`, `size - *offset` bytes), else what is wrong, written to `why`. */
 const char *wc_header_read(const unsigned char *in, size_t size, const char *guid, WcStateHeader *h, size_t *offset,
                            char *why, size_t why_size);

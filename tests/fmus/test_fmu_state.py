@@ -154,3 +154,48 @@ def test_thousand_instantiate_free_cycles(fmus):
         values.add(inst.get("zs")[0])
         inst.free()
     assert len(values) == 1  # every cycle computed the same step
+
+
+@pytest.mark.parametrize("process", ["in", "out"])
+@pytest.mark.parametrize("name", ["WaveSource", "SemiActiveCatamaran"])
+def test_every_single_byte_change_of_a_serialized_state_is_refused(fmus, packed_dir, name, process, monkeypatch):
+    """A state is the bytes that were serialized or nothing: each byte in turn changed (every bit of it inverted) is
+    fmi2Error naming what is wrong, in process and with the instance in a worker process, and the instance goes on:
+    the unchanged bytes restore after all of them to the same future."""
+    from fmpy.fmi1 import FMICallException
+
+    from fmu_util import Fmu
+
+    monkeypatch.setenv("WAVECAT_PROCESS", process)
+    fmu = fmus[name] if name in fmus else Fmu.load(packed_dir / f"{name}.fmu")
+    try:
+        inst = Instance(fmu)
+        inst.init()
+        for k in range(20):
+            inst.step(k * 0.01, 0.01)
+        state = inst.slave.getFMUstate()
+        blob = bytes(inst.slave.serializeFMUstate(state))
+        inst.slave.freeFMUstate(state)
+        refused, logged, why = 0, 0, set()
+        for i in range(len(blob)):
+            bad = bytearray(blob)
+            bad[i] ^= 0xFF
+            try:
+                inst.slave.deSerializeFMUstate(bytes(bad))
+            except FMICallException as exc:
+                assert exc.status == 3
+                refused += 1
+            last = [m for m in inst.messages if m[0] == 3]
+            inst.messages.clear()
+            logged += len(last)  # a message the logger cannot decode as text is lost (and counted missing here)
+            why.update(m[2].split(": fmi2DeSerializeFMUstate: ")[-1][:24] for m in last)
+        assert refused == logged == len(blob) and len(blob) > 100, (refused, logged, len(blob))
+        assert any("CRC-32" in w or w.startswith("a state whose") for w in why), why
+        restored = inst.slave.deSerializeFMUstate(blob)  # the instance goes on: its own bytes restore
+        inst.slave.setFMUstate(restored)
+        inst.slave.freeFMUstate(restored)
+        inst.step(0.2, 0.01)
+        inst.free()
+    finally:
+        if name not in fmus:
+            fmu.cleanup()

@@ -182,7 +182,7 @@ def test_another_fmus_or_another_formats_state_is_refused(hosts, extracted, kind
         deserialize 1
         getstate 2
         serialize 2
-        patch 8 03000000
+        patch 8 04000000
         deserialize 3
         getstate 2
         serialize 2
@@ -194,7 +194,7 @@ def test_another_fmus_or_another_formats_state_is_refused(hosts, extracted, kind
     assert replies == ["deserialize 3", "deserialize 3", "deserialize 0", "setstate 0"], out
     assert re.search(r"LOG 3 \S+ p: fmi2DeSerializeFMUstate: a state of another FMU \(GUID '" + re.escape(wave.guid),
                      out), out  # fmt: skip
-    assert "a state of serialization format 3 (this FMU reads format 2)" in out
+    assert "a state of serialization format 4 (this FMU reads format 3)" in out
 
 
 # -- the engine leaves a Python host's sys.path alone -------------------------------------------------------

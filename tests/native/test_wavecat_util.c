@@ -88,15 +88,23 @@ static void test_escape(void) {
     }
 }
 
+static void test_crc32(void) {
+    /* the check value of CRC-32/ISO-HDLC, and continuing over pieces is the whole's */
+    EXPECT(wc_crc32(0, (const unsigned char *)"123456789", 9) == 0xCBF43926u, "crc32 check value");
+    uint32_t part = wc_crc32(0, (const unsigned char *)"1234", 4);
+    EXPECT(wc_crc32(part, (const unsigned char *)"56789", 5) == 0xCBF43926u, "crc32 in two pieces");
+    EXPECT(wc_crc32(0, (const unsigned char *)"", 0) == 0u, "crc32 of nothing");
+}
+
 static void test_header(void) {
     const char *guid = "{0f4e7e1c-0000-4000-8000-000000000001}";
     WcStateHeader h = {4, 1, 1, 0, 12.5, 60.0}, back;
     const char payload[] = "slave bytes";
     size_t head = wc_header_size(guid), n = sizeof payload, offset = 0;
-    EXPECT(head == 8 + 4 + 4 + strlen(guid) + 16 + 16 + 8, "header size %zu", head);
+    EXPECT(head == 8 + 4 + 4 + strlen(guid) + 16 + 16 + 8 + 4, "header size %zu", head);
     unsigned char *buf = malloc(head + n);
-    wc_header_write(buf, guid, &h, n);
-    memcpy(buf + head, payload, n);
+    wc_header_write(buf, guid, &h, payload, n);
+    EXPECT(memcmp(buf + head, payload, n) == 0, "the payload follows the header");
     char why[256];
     const char *err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
     EXPECT(!err, "a state reads back (%s)", err ? err : "");
@@ -106,10 +114,38 @@ static void test_header(void) {
     EXPECT(err && strstr(err, "another FMU") && strstr(err, guid), "another GUID refused (%s)", err ? err : "accepted");
     /* another format version */
     unsigned char saved = buf[8];
-    buf[8] = 3;
+    buf[8] = 4;
     err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
-    EXPECT(err && strstr(err, "format 3"), "format 3 refused (%s)", err ? err : "accepted");
+    EXPECT(err && strstr(err, "format 4"), "format 4 refused (%s)", err ? err : "accepted");
     buf[8] = saved;
+    /* every byte changed, one at a time, in every bit: refused (the CRC-32 covers every byte but its own, and a
+       change of those is a mismatch too) */
+    size_t accepted = 0;
+    for (size_t i = 0; i < head + n; ++i) {
+        for (int bit = 0; bit < 8; ++bit) {
+            buf[i] ^= (unsigned char)(1u << bit);
+            if (!wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why)) ++accepted;
+            buf[i] ^= (unsigned char)(1u << bit);
+        }
+        unsigned char keep = buf[i];
+        buf[i] = (unsigned char)~keep;
+        if (!wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why)) ++accepted;
+        buf[i] = keep;
+    }
+    EXPECT(accepted == 0, "%zu single-byte changes accepted", accepted);
+    EXPECT(!wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why), "the state reads back again");
+    /* a damaged GUID is named in printable ASCII (a host's logger decodes the message as text) */
+    buf[16] = 0xFF;
+    err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
+    int printable = err != NULL;
+    for (const char *q = err ? err : ""; *q; ++q) printable &= (unsigned char)*q >= 0x20 && (unsigned char)*q < 0x7F;
+    EXPECT(printable && strstr(err, "\\xff"), "a damaged GUID shown as ASCII (%s)", err ? err : "accepted");
+    buf[16] = (unsigned char)guid[0];
+    /* a changed payload byte names the checksum */
+    buf[head] ^= 1;
+    err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
+    EXPECT(err && strstr(err, "CRC-32"), "a changed payload refused by its CRC (%s)", err ? err : "accepted");
+    buf[head] ^= 1;
     /* the first format's magic ("WCFMUST1") */
     buf[7] = '1';
     err = wc_header_read(buf, head + n, guid, &back, &offset, why, sizeof why);
@@ -143,6 +179,7 @@ int main(void) {
     test_uri();
     test_utf8();
     test_escape();
+    test_crc32();
     test_header();
     printf("checks %d failed %d\n", checks, failed);
     return failed ? 1 : 0;
