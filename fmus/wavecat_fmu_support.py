@@ -41,6 +41,10 @@ from wavecat.params import Interval, field_info
 from wavecat.sensors import SensorParams
 
 SUPPORT_VERSION = "0.1.0"
+TINY_STEP = 1e-9
+"""[s] A communication step this short is a host's rounding, not a step: fmi2OK with nothing computed (the state, the
+outputs and their derivatives stay as they are: a difference quotient over 1e-13 s would be noise over nothing). The
+packed FMUs take a step within 1e-9 of a base step of their grid the same way."""
 if wavecat.__version__ != SUPPORT_VERSION:  # pragma: no cover - guards mixed installations
     raise ImportError(f"wavecat_fmu_support {SUPPORT_VERSION} does not match wavecat {wavecat.__version__}")
 
@@ -411,6 +415,8 @@ class TableSlave(Fmi2Slave):
         if not (math.isfinite(step_size) and step_size > 0.0):
             self.reject(f"{self.instance_name}: communication step {step_size!r} s is invalid: must be in (0, inf)")
             return False
+        if step_size <= TINY_STEP:  # a host's rounding (OMSimulator ends a run with ~1e-13 s): nothing to compute
+            return True
         for name in self._inputs:
             value = getattr(self, name)
             if not math.isfinite(value):

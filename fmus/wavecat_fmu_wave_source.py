@@ -1,16 +1,21 @@
 """WaveSource FMU: the wave elevation at the pontoon from a wave model of wavecat.waves.
 
-``model`` chooses the sea: ``eq3`` (the paper's filtered white noise, parameters f0, G0, v) or
+``wave_model`` chooses the sea: ``eq3`` (the paper's filtered white noise, parameters f0, G0, v) or
 ``spectral`` (a JONSWAP / Pierson-Moskowitz sea state at full scale, Froude-scaled, met at the
-vessel's speed and heading). Every model's parameters are declared from its field table.
+vessel's speed and heading); ``wave_model_number`` (an Integer: 1 eq3, 2 spectral) chooses it in a host
+that passes no String parameter (OMSimulator 3.0). Every model's parameters are declared from its field
+table.
 """
 
 from pythonfmu import DefaultExperiment
 
 from wavecat.params import Interval
-from wavecat.waves import SEEDS, WAVE_MODELS, wave_model
+from wavecat.waves import SEEDS, WAVE_MODEL_NUMBERS, WAVE_MODELS, wave_model
 
 from wavecat_fmu_support import TableSlave, Var, field_param
+
+MODEL_NUMBERS = {n: kind for kind, n in WAVE_MODEL_NUMBERS.items()}
+"""wave_model_number -> the wave model (`wavecat.waves.WAVE_MODEL_NUMBERS`)."""
 
 _FIELDS = {kind: model.parameter_fields() for kind, model in WAVE_MODELS.items()}
 """Every wave model's parameters: each becomes a Real parameter of this FMU (names are unique across models)."""
@@ -29,8 +34,19 @@ class WaveSource(TableSlave):
             "wave_model",  # (not "model": a reserved-looking name that tools' path handling trips over)
             "parameter",
             "String",
-            start="eq3",
-            description=f"wave model: {' or '.join(WAVE_MODELS)} (eq3: f0, G0, v; spectral: Hs, Tp, speed, ...)",
+            start="",
+            description=f"wave model: {' or '.join(WAVE_MODELS)} (eq3: f0, G0, v; spectral: Hs, Tp, speed, ...); empty "
+            "(the default): wave_model_number chooses, eq3 when that is 0 too",
+        ),
+        Var(
+            "wave_model_number",
+            "parameter",
+            "Integer",
+            start=0,
+            valid=Interval(0, len(WAVE_MODELS), True, True),
+            description="the wave model for hosts that pass no String parameter (OMSimulator 3.0): "
+            + ", ".join(f"{i}, {k}" for k, i in WAVE_MODEL_NUMBERS.items())
+            + "; 0 (the default): wave_model chooses. Set both only to the same model",
         ),
         *(field_param(f) for fields in _FIELDS.values() for f in fields),
         Var(
@@ -78,15 +94,27 @@ class WaveSource(TableSlave):
         self.w_dot = 0.0
         self._gen = None
 
+    def _kind(self) -> str:
+        """The wave model: `wave_model`, or the one `wave_model_number` names (`MODEL_NUMBERS`); eq3 if neither."""
+        named, number = self.wave_model, int(self.wave_model_number)
+        if named and named not in WAVE_MODELS:
+            raise ValueError(f"wave_model = {named!r} is invalid: must be one of {', '.join(WAVE_MODELS)} (or empty)")
+        if number == 0:
+            return named or "eq3"
+        kind = MODEL_NUMBERS[number]
+        if named and named != kind:
+            raise ValueError(f"wave_model = {named!r} and wave_model_number = {number} ({kind}) disagree: set one, "
+                             "or both to the same model")  # fmt: skip
+        return kind
+
     def _model(self):
-        if self.wave_model not in WAVE_MODELS:
-            raise ValueError(f"wave_model = {self.wave_model!r} is invalid: must be one of {', '.join(WAVE_MODELS)}")
-        return wave_model(self.wave_model, **{f.name: getattr(self, f.name) for f in _FIELDS[self.wave_model]})
+        kind = self._kind()
+        return wave_model(kind, **{f.name: getattr(self, f.name) for f in _FIELDS[kind]})
 
     def initialize(self):
         model = self._model()
-        if not self.random_start and self.wave_model != "eq3":
-            return f"random_start = false (w(0) = w_start) is for wave_model eq3 only; wave_model = {self.wave_model!r}"
+        if not self.random_start and model.kind != "eq3":
+            return f"random_start = false (w(0) = w_start) is for wave_model eq3 only; the wave model is {model.kind!r}"
         self._gen = model.record(int(self.seed), w0=None if self.random_start else float(self.w_start))
         self.w = self._gen.w
         self.w_dot = self._gen.rate()  # eq 3: its drift; a spectral sea: the exact derivative

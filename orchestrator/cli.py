@@ -128,7 +128,9 @@ def _commands() -> list[Command]:
                 "FMUs)", "Write an SSP system as a self-contained .ssp: SystemStructure.ssd with every component's "
                 "source in resources/ and its type, the parameter bindings inline, the OSP step-size annotations and "
                 "the default experiment, and the FMUs. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's "
-                "name (passive, semi_active, semi_active_single_rate; needs make fmus).",
+                "name (any of orchestrator/systems/, e.g. semi_active or whole_semi_active_comfort; an unknown "
+                "name lists them; needs make fmus). --for omsimulator writes no String parameter (OMSimulator 3.0 "
+                "passes none) and says which it leaves out.",
                 {"system": None, "output": None, "flavour": "standard"},
                 helps={"output": "the .ssp to write (default results/<name>.ssp)"}),
         Command("pack", "systems:run_pack", "build one FMI 2.0 Co-Simulation FMU from a whole system (the closed loop "

@@ -36,6 +36,7 @@ from typing import Any
 
 from fmpy import read_model_description
 
+from .binary import BinaryError, check_binary
 from .errors import StartValueError, SystemDescriptionError
 
 __all__ = [
@@ -50,6 +51,7 @@ __all__ = [
     "export_ssp",
     "write_package",
     "schema_problems",
+    "string_bindings",
     "fmi_value",
     "typed_start_values",
     "StartValueError",
@@ -289,6 +291,10 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
             raise SystemDescriptionError(shown, where, f"cannot read {fmu.name}: {exc}") from None
         if comp.model_description.coSimulation is None:
             raise SystemDescriptionError(shown, where, f"{fmu.name} is not a Co-Simulation FMU")
+        try:  # before anything loads it: a damaged library kills the process (SIGBUS) before it could say so
+            check_binary(fmu, comp.model_description.coSimulation.modelIdentifier)
+        except BinaryError as exc:
+            raise SystemDescriptionError(shown, where, str(exc)) from None
         comp.parameters = _parameters(shown, where, el, comp)
         components[name] = comp
 
@@ -418,4 +424,4 @@ def typed_start_values(system: System, text: dict[str, dict[str, str]]) -> dict[
 
 
 # the writers live in ssp_write (this file reads); their names stay here too
-from .ssp_write import export_ssp, schema_problems, write_package, write_ssd  # noqa: E402
+from .ssp_write import export_ssp, schema_problems, string_bindings, write_package, write_ssd  # noqa: E402

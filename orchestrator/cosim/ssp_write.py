@@ -143,10 +143,14 @@ def write_package(system: System, folder: Path | str, flavour: str = "standard")
                 entry, n = f"{stem}_{n}.fmu", n + 1
             names[comp.source] = entry
     (folder / "resources").mkdir(parents=True, exist_ok=True)
+
+    def bound(c) -> dict[str, Any]:  # OMSimulator 3.0 reads no String binding (and logs an error for each)
+        return {k: v for k, v in c.parameters.items() if flavour != "omsimulator" or not isinstance(v, str)}
+
     write_ssd(
         folder / "SystemStructure.ssd",
         system.name,
-        [(c.name, f"resources/{names[c.source]}", c.step, dict(c.parameters)) for c in system.components.values()],
+        [(c.name, f"resources/{names[c.source]}", c.step, bound(c)) for c in system.components.values()],
         [(k.start, k.output, k.end, k.input) for k in system.connections],
         system.base_step,
         system.stop_time,
@@ -156,6 +160,14 @@ def write_package(system: System, folder: Path | str, flavour: str = "standard")
     for source, entry in names.items():
         shutil.copyfile(source, folder / "resources" / entry)
     return names
+
+
+def string_bindings(system: System) -> list[tuple[str, str, str, bool]]:
+    """The String parameters `system` binds: (component, parameter, value, whether the component binds the Integer
+    ``<parameter>_number`` that chooses the same without a String, e.g. WaveSource's ``wave_model_number``). The
+    ``omsimulator`` flavour writes none of them (OMSimulator 3.0 does not pass String parameters to an FMU)."""
+    return [(c.name, k, v, f"{k}_number" in c.parameters) for c in system.components.values()
+            for k, v in c.parameters.items() if isinstance(v, str)]  # fmt: skip
 
 
 def schema_problems(path: Path | str) -> list[str]:

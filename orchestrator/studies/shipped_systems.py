@@ -36,7 +36,7 @@ from wavecat.plant import check_force_at as plant_force_at
 from wavecat.presets import PRESETS
 from wavecat.spectra import DEFAULT_SCALE
 from wavecat.vessels import KINDS, LAYOUT_FIELDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
-from wavecat.waves import END_FIELDS, FilteredWhiteNoise, SpectralSea, WaveModel
+from wavecat.waves import END_FIELDS, WAVE_MODEL_NUMBERS, FilteredWhiteNoise, SpectralSea, WaveModel
 
 from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR, fmu_dir
 from ..build.registry import by_component
@@ -65,8 +65,8 @@ def _wave_parameters(scenario: Scenario, sea: WaveModel | None) -> dict[str, Any
     """The quarter vessel's one end sits at the origin: its systems bind none of `END_FIELDS`."""
     if sea is None:  # the paper's eq (3) with the scenario's f0, G0, v (the .ssd files keep wave_model at its default)
         params = FilteredWhiteNoise(scenario.wave).parameters()
-    else:
-        params = {"wave_model": sea.kind, **sea.parameters()}
+    else:  # the model by name, and by number for a host that passes no String (OMSimulator 3.0)
+        params = {"wave_model": sea.kind, "wave_model_number": WAVE_MODEL_NUMBERS[sea.kind], **sea.parameters()}
     return {k: v for k, v in params.items() if k not in END_FIELDS}
 
 
@@ -311,6 +311,7 @@ def start_values(
     for name in (c for c in values if c == "wave" or c.startswith("wave_")):
         values[name]["seed"] = int(seed)
         values[name].setdefault("wave_model", "eq3")  # explicit: a system file may choose another sea
+        values[name].setdefault("wave_model_number", WAVE_MODEL_NUMBERS[values[name]["wave_model"]])
     return values
 
 

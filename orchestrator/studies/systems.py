@@ -24,6 +24,7 @@ from ..cosim import (
     read_system,
     schema_problems,
     simulate_system,
+    string_bindings,
     typed_start_values,
 )
 from . import options
@@ -142,6 +143,15 @@ def run_export(system: System | str | Path, *, output: Path | None = None, flavo
         text += (f"\nfor OMSimulator: it runs single-rate, every component at the base step {system.base_step:g} s"
                  + (f" (this system's components step at {', '.join(f'{r:g}' for r in rates)} s in wavecat, "
                     "libcosim and Ecos)" if len(rates) > 1 or rates[0] != system.base_step else ""))  # fmt: skip
+        strings = string_bindings(system)
+        data["dropped_strings"] = [f"{c}.{k}" for c, k, _, _ in strings]
+        kept = [f"{c}.{k} = {v!r} (its {k}_number is bound)" for c, k, v, twin in strings if twin]
+        lost = [f"{c}.{k} = {v!r}" for c, k, v, twin in strings if not twin]
+        if kept:
+            text += "\nnot written, for OMSimulator 3.0 passes no String parameter: " + ", ".join(kept)
+        if lost:
+            text += ("\nwarning: OMSimulator 3.0 passes no String parameter, so the archive leaves out "
+                     + ", ".join(lost) + ": there these run at their FMUs' start values")  # fmt: skip
     return StudyResult(data, text, {}, None, target)
 
 

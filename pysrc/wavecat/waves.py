@@ -47,6 +47,7 @@ __all__ = [
     "SpectralSea",
     "SpectralRecord",
     "WAVE_MODELS",
+    "WAVE_MODEL_NUMBERS",
     "END_FIELDS",
     "wave_model",
     "SEEDS",
@@ -424,7 +425,11 @@ class SpectralSea(Validated, WaveModel):
 
 
 WAVE_MODELS: dict[str, type[WaveModel]] = {m.kind: m for m in (FilteredWhiteNoise, SpectralSea)}
-"""The wave models by name (the WaveSource FMU's ``model`` parameter)."""
+"""The wave models by name (the WaveSource FMU's ``wave_model`` parameter)."""
+
+WAVE_MODEL_NUMBERS: dict[str, int] = {kind: i for i, kind in enumerate(WAVE_MODELS, start=1)}
+"""The WaveSource FMU's ``wave_model_number`` of each model (1 eq3, 2 spectral): the choice in a host that passes no
+String parameter (OMSimulator 3.0 drops them); 0 there leaves it to ``wave_model``."""
 
 
 END_FIELDS = ("delay", "x", "y")

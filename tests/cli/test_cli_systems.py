@@ -52,6 +52,34 @@ def test_the_omsimulator_flavour(cli, systems_dir, tmp_path):
     assert all(np.array_equal(mine.data[k], single.data[k]) for k in single.data.dtype.names), "not bit for bit"
 
 
+def test_the_omsimulator_flavour_binds_no_string_and_keeps_the_comfort_systems_sea(cli, systems_dir, tmp_path):
+    """OMSimulator 3.0 passes no String parameter: its archive binds none, says which it leaves out, and the comfort
+    system's spectral sea stays chosen by WaveSource's Integer wave_model_number (read back, the archive without the
+    String runs the same sea bit for bit); a String with no Integer twin (the LQG's feedback) is a warning."""
+    target = tmp_path / "comfort.ssp"
+    r = cli("export", str(systems_dir / "semi_active_comfort.ssd"), "--for", "omsimulator", "-o", target, cwd=tmp_path)
+    assert r.code == 0, r.err
+    assert (
+        "not written, for OMSimulator 3.0 passes no String parameter: wave.wave_model = 'spectral' (its "
+        "wave_model_number is bound)" in r.out
+    ), r.out
+    with zipfile.ZipFile(target) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    assert root.find(".//ssv:String", {**NS, "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}) \
+        is None  # fmt: skip
+    system = read_system(target)
+    assert "wave_model" not in system.components["wave"].parameters
+    assert system.components["wave"].parameters["wave_model_number"] == 2
+    loose = read_system(systems_dir / "semi_active_comfort.ssd")
+    a = simulate_system(system, stop_time=1.0, schedule="zero-delay")
+    b = simulate_system(loose, stop_time=1.0)
+    assert a.error is None and np.array_equal(a.data["wave.w"], b.data["wave.w"])
+    warned = cli("export", str(systems_dir / "semi_active_output.ssd"), "--for", "omsimulator", "-o",
+                 tmp_path / "lqg.ssp", cwd=tmp_path)  # fmt: skip
+    assert warned.code == 0 and "warning: OMSimulator 3.0 passes no String parameter" in warned.out
+    assert "controller.feedback = 'output'" in warned.out, warned.out
+
+
 @pytest.mark.parametrize(
     "args, says",
     [
@@ -103,3 +131,52 @@ def test_cli_fmus_version_and_verbose_after_the_subcommand(cli, fmu_dir, tmp_pat
     empty.mkdir()
     missing = cli("fmus", cwd=tmp_path, env={**env, "WAVECAT_FMU_DIR": str(empty)})
     assert missing.code == 1 and missing.err.count("\n") == 1 and "has no WaveSource.fmu" in missing.err
+
+
+def _damaged(fmu_dir: Path, folder: Path, how: str) -> Path:
+    """The shipped systems over copies of the FMUs, VesselPlant's binary damaged `how`: cut inside its loadable
+    segments (a truncated download), or marked as built for AArch64."""
+    import struct
+
+    from wavecat.orchestrator.studies.shipped_systems import write_systems
+
+    fmus = folder / "fmus"
+    fmus.mkdir(parents=True)
+    for f in fmu_dir.glob("*.fmu"):
+        if f.name != "VesselPlant.fmu":
+            (fmus / f.name).symlink_to(f)
+    member = "binaries/linux64/VesselPlant.so"
+    with zipfile.ZipFile(fmu_dir / "VesselPlant.fmu") as src, zipfile.ZipFile(fmus / "VesselPlant.fmu", "w") as z:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == member:
+                data = data[:20000] if how == "truncated" else data[:18] + struct.pack("<H", 183) + data[20:]
+            z.writestr(info, data)
+    write_systems(folder / "systems", fmu_prefix=str(fmus))
+    return folder / "systems"
+
+
+@pytest.mark.parametrize("how, says", [("truncated", "is truncated: its loadable segment"),
+                                       ("foreign", "is built for AArch64, not this machine's x86-64")])  # fmt: skip
+def test_a_damaged_fmu_binary_is_exit_2_and_one_line_before_anything_loads_it(cli, fmu_dir, tmp_path, how, says):
+    """A truncated binary would kill the process with SIGBUS when the loader maps it (shown here in a child), a
+    foreign one fail to load: simulate, pack and regress refuse both first, naming the FMU and what is wrong."""
+    import subprocess
+    import sys
+
+    systems = _damaged(fmu_dir, tmp_path, how)
+    if how == "truncated":  # what the check prevents: the loader's SIGBUS (or its refusal), not a message of ours
+        lib = tmp_path / "cut.so"
+        with zipfile.ZipFile(tmp_path / "fmus" / "VesselPlant.fmu") as z:
+            lib.write_bytes(z.read("binaries/linux64/VesselPlant.so"))
+        child = subprocess.run([sys.executable, "-c", f"import ctypes; ctypes.CDLL({str(lib)!r})"],
+                               capture_output=True, text=True, timeout=60)  # fmt: skip
+        assert child.returncode != 0
+    cases, fmus = Path(__file__).resolve().parents[1] / "regression", str(tmp_path / "fmus")
+    for argv in (["simulate", str(systems / "passive.ssd"), "--stop-time", "0.01", "--out", str(tmp_path / "o")],
+                 ["pack", str(systems / "passive.ssd"), "-o", str(tmp_path / "P.fmu")],
+                 ["regress", "check", str(cases), "--only", "VesselPlant", "--fmus", fmus]):  # fmt: skip
+        r = cli(*argv, cwd=tmp_path)
+        assert r.code == 2 and r.err.count("\n") == 1, r.err
+        assert "VesselPlant.fmu" in r.err and says in r.err, r.err
+    assert not (tmp_path / "P.fmu").exists()

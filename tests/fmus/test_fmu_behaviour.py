@@ -8,6 +8,7 @@ import scipy.signal
 
 from wavecat.gasspring import GasSpring, GasSpringParams
 from wavecat.lqr import lqr_design
+from wavecat.orchestrator.build.registry import FMUS
 from wavecat.params import LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, VesselIntegrator, state_space, vessel_state_space
 from wavecat.pontoon import GasPontoon, LinearPontoon
@@ -194,3 +195,58 @@ def test_lqr_controller_enable_and_gain_override(fmus):
     expected = -(1.0 * 0.1 + 2.0 * -0.2 + 3.0 * 0.01 + 4.0 * 0.02 + 5.0 * -0.03)
     assert manual.get("U_cmd")[0] == pytest.approx(expected, rel=1e-14)
     manual.free()
+
+
+@pytest.mark.parametrize("name", [*FMUS, "SemiActiveCatamaran"])
+def test_a_step_of_a_hosts_rounding_is_no_step(fmus, packed_dir, name):
+    """OMSimulator ends a run with a step of ~1e-13 s: every FMU takes it as zero (fmi2OK, nothing computed), so
+    its outputs, derivatives among them, stay what they were, and the run goes on as if it had not been made."""
+    from fmu_util import Fmu
+
+    fmu = fmus[name] if name in fmus else Fmu.load(packed_dir / f"{name}.fmu")
+    outputs = [v.name for v in fmu.md.modelVariables if v.causality == "output" and v.type == "Real"]
+    runs = []
+    try:
+        for tiny in (False, True):
+            inst = Instance(fmu, name=f"tiny{int(tiny)}")
+            inst.init()
+            t = 0.0
+            for _ in range(5):
+                inst.step(t, 0.01)
+                t += 0.01
+            before = inst.get(*outputs)
+            if tiny:
+                inst.step(t, 1e-13)
+                assert inst.get(*outputs) == before  # nothing moved: no difference quotient over 1e-13 s
+                t += 1e-13
+            inst.step(t, 0.01)
+            runs.append(np.array(inst.get(*outputs)))
+            inst.free()
+    finally:
+        if name not in fmus:
+            fmu.cleanup()
+    assert np.all(np.isfinite(runs[1]))
+    np.testing.assert_allclose(runs[1], runs[0], rtol=1e-9, atol=1e-12)
+
+
+def test_the_wave_model_is_chosen_by_its_number_as_by_its_name(fmus):
+    """WaveSource's Integer wave_model_number (for hosts that pass no String) gives the record its name gives, bit
+    for bit; the two disagreeing is fmi2Error naming both; neither set is eq (3)."""
+    runs = {}
+    for key, params in (("name", {"wave_model": "spectral"}), ("number", {"wave_model_number": 2}),
+                        ("both", {"wave_model": "spectral", "wave_model_number": 2}), ("eq3", {}),
+                        ("eq3 by number", {"wave_model_number": 1})):  # fmt: skip
+        inst = Instance(fmus["WaveSource"], name=key.replace(" ", "_"))
+        inst.init(seed=4, **params)
+        out = []
+        for k in range(50):
+            inst.step(k * 0.01, 0.01)
+            out.append(inst.get("w", "w_dot", "w_ddot"))
+        runs[key] = np.array(out)
+        inst.free()
+    assert np.array_equal(runs["name"], runs["number"]) and np.array_equal(runs["name"], runs["both"])
+    assert np.array_equal(runs["eq3"], runs["eq3 by number"]) and not np.allclose(runs["eq3"], runs["name"])
+    message = Instance(fmus["WaveSource"]).init_error(wave_model="eq3", wave_model_number=2)
+    assert "wave_model = 'eq3' and wave_model_number = 2 (spectral) disagree" in message
+    message = Instance(fmus["WaveSource"]).init_error(wave_model_number=3)
+    assert "wave_model_number" in message and "3" in message

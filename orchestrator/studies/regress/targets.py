@@ -60,6 +60,8 @@ def _not_for(r: CaseFile, doc: dict, keys: Sequence[str], kind: str) -> None:
 def check_fmu(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
     from fmpy import read_model_description
 
+    from ...cosim.binary import BinaryError, check_binary
+
     _not_for(r, doc, ("schedule", "base_step", "steps"), "fmu")
     try:
         md = read_model_description(str(case.target.path))
@@ -68,6 +70,10 @@ def check_fmu(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
                "target")  # fmt: skip
     if md.coSimulation is None:
         r.fail(f"target {case.target.text!r} is no Co-Simulation FMU", "target")
+    try:  # before its run loads it: a damaged library kills the process (SIGBUS) before it could say so
+        check_binary(case.target.path, md.coSimulation.modelIdentifier)
+    except BinaryError as exc:
+        r.fail(f"target {case.target.text!r}: {exc}", "target")
     known = {v.name: v for v in md.modelVariables}
     for var in case.variables:
         if var not in known:
