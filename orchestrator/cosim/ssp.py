@@ -37,6 +37,7 @@ from typing import Any
 from fmpy import read_model_description
 
 from .binary import BinaryError, check_binary
+from .bounded import LIMITS, TooLarge, check_size, read_bounded
 from .errors import StartValueError, SystemDescriptionError
 
 __all__ = [
@@ -218,10 +219,22 @@ def read_system(path: Path | str) -> System:
             raise SystemDescriptionError(path, "folder", "has no SystemStructure.ssd")
         return _read_ssd(path / "SystemStructure.ssd", shown=path)
     if path.suffix == ".ssp":
+        try:
+            check_size(path, "system")
+        except TooLarge as exc:
+            raise SystemDescriptionError(path, "archive", str(exc)) from None
         tmp = Path(tempfile.mkdtemp(prefix="wavecat_ssp_"))
         atexit.register(shutil.rmtree, tmp, True)  # the FMUs are used from there until the process ends
         try:
             with zipfile.ZipFile(path) as z:
+                big = [i for i in z.infolist() if i.file_size > LIMITS["archive member"]]
+                if big:  # a member unpacked past its bound (a zip bomb) is refused before it is written
+                    raise SystemDescriptionError(
+                        path,
+                        "archive",
+                        f"its {big[0].filename} unpacks to "
+                        f"{big[0].file_size} bytes, more than {LIMITS['archive member']}",
+                    )
                 z.extractall(tmp)
         except zipfile.BadZipFile:
             raise SystemDescriptionError(path, "archive", "is not a zip file") from None
@@ -234,7 +247,10 @@ def read_system(path: Path | str) -> System:
 
 def _read_ssd(ssd: Path, shown: Path) -> System:
     try:
-        root = ET.parse(ssd).getroot()
+        root = ET.fromstring(read_bounded(ssd, "system"))
+    except (TooLarge, OSError) as exc:
+        raise SystemDescriptionError(shown, "file", str(exc) if isinstance(exc, TooLarge) else
+                                     f"cannot read: {exc.strerror or exc}") from None  # fmt: skip
     except ET.ParseError as exc:
         raise SystemDescriptionError(shown, "XML", str(exc)) from None
     if root.tag != _tag("ssd", "SystemStructureDescription"):

@@ -21,6 +21,7 @@ from wavecat.exceptions import InvalidValue
 from wavecat.gasspring import GasSpring, GasSpringParams, MeasuredComparison, compare_measured
 from wavecat.pontoon import default_static_load
 
+from ..cosim.bounded import TooLarge, read_bounded
 from . import options
 from .result import StudyResult
 
@@ -104,7 +105,9 @@ def read_compression_test(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
     """
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        raw = read_bounded(path, "curve")
+    except TooLarge as exc:
+        raise CompressionFileError(path, 0, str(exc).removeprefix(f"{path}: ")) from None
     except OSError as exc:
         raise CompressionFileError(path, 0, f"cannot read: {exc.strerror or exc}") from None
     try:

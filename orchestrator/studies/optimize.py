@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import json
 import logging
 import math
@@ -37,6 +38,7 @@ from wavecat.tuning import (
     differential_evolution,
 )
 
+from ..cosim.bounded import read_bounded
 from . import options
 from .cosim_fitness import (
     Baseline,
@@ -166,11 +168,11 @@ class _RunFiles:
     def load(self) -> tuple[OptimizeConfig, Baseline, dict[str, Any]]:
         if not self.checkpoint.is_file() or not self.config.is_file():
             raise ValueError(f"{self.out} holds no run to resume (no config.json and checkpoint.json)")
-        cfg = json.loads(self.config.read_text())
-        ck = json.loads(self.checkpoint.read_text())
+        cfg = json.loads(read_bounded(self.config, "text"))
+        ck = json.loads(read_bounded(self.checkpoint, "text"))
         # drop candidates logged after the checkpoint (the abandoned generation)
         keep_gen = ck["state"]["generation"]
-        with self.evaluations_csv.open(newline="") as fh:
+        with io.StringIO(read_bounded(self.evaluations_csv, "table").decode(), newline="") as fh:
             rows = [r for r in csv.reader(fh)]
         with self.evaluations_csv.open("w", newline="") as fh:
             w = csv.writer(fh)

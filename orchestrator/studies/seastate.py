@@ -37,6 +37,7 @@ from wavecat.waves import SpectralSea
 
 from ..build import SYSTEMS_DIR
 from ..cosim import CosimResult, RunFailed, simulate_system
+from ..cosim.bounded import read_bounded
 from . import options
 from .loops import LoopPair
 from .operability import CRITERION, held_speeds, operability_markdown, plot_operability
@@ -358,7 +359,7 @@ def read_readme(
     if readme is None:
         return None
     try:
-        text = Path(readme).read_text()
+        text = read_bounded(readme, "text").decode()
         replace_block(text, "", begin, end)
     except (OSError, ValueError) as exc:
         raise InvalidValue("readme", readme, f"a Markdown file with the {what} markers ({exc})") from None

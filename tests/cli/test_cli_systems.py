@@ -180,3 +180,44 @@ def test_a_damaged_fmu_binary_is_exit_2_and_one_line_before_anything_loads_it(cl
         assert r.code == 2 and r.err.count("\n") == 1, r.err
         assert "VesselPlant.fmu" in r.err and says in r.err, r.err
     assert not (tmp_path / "P.fmu").exists()
+
+
+def _inputs(tmp_path: Path, source: Path) -> dict[str, list[str]]:
+    """Every kind of file a command reads, each `source` (a device without end, or a gigabyte)."""
+    case = tmp_path / "cases" / "X"
+    case.mkdir(parents=True)
+    (case / "X_case.toml").symlink_to(source)
+    resume = tmp_path / "run"
+    resume.mkdir()
+    for name in ("config.json", "checkpoint.json"):
+        (resume / name).symlink_to(source)
+    (tmp_path / "big.ssd").symlink_to(source)
+    return {
+        "system": ["simulate", str(tmp_path / "big.ssd"), "--out", str(tmp_path / "o")],
+        "measured curve": ["pontoon", "compare", "--measured", str(source), "--out", str(tmp_path / "o")],
+        "regression case": ["regress", "check", str(tmp_path / "cases")],
+        "readme": ["seastate", "--readme", str(source), "--stop-time", "1", "--transient", "0", "--out",
+                   str(tmp_path / "o")],
+        "checkpoint": ["optimize", "--resume", str(resume), "--out", str(tmp_path / "o2")],
+    }
+
+
+@pytest.mark.parametrize("what", ["system", "measured curve", "regression case", "readme", "checkpoint"])
+@pytest.mark.parametrize("source", ["/dev/zero", "a gigabyte"])
+def test_an_endless_or_huge_input_file_is_exit_2_within_seconds(cli, tmp_path, what, source):
+    import time
+
+    if source == "a gigabyte":
+        big = tmp_path / "gigabyte"
+        with open(big, "wb") as f:  # sparse: a gigabyte in size, nothing on the disk
+            f.truncate(1 << 30)
+        path = big
+    else:
+        path = Path(source)
+    argv = _inputs(tmp_path, path)[what]
+    started = time.monotonic()
+    r = cli(*argv, cwd=tmp_path)
+    assert r.code == 2 and r.err.count("\n") == 1, (what, r.err)
+    assert time.monotonic() - started < 30.0
+    # past its bound (MiB named); a device as a run's or a case's file is not such a file at all, and said so
+    assert "MiB" in r.err or "holds no run to resume" in r.err or "no cases" in r.err, r.err

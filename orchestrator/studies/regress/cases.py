@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .files import DEFAULT_REL_TOL, CaseFile, MalformedCase, read_csv_checked, read_opt
+from .files import DEFAULT_REL_TOL, CaseFile, MalformedCase, read_csv_checked, read_opt, read_text
 from .targets import Target, check_fmu, check_system, fmus_first, resolve_target
 
 __all__ = [
@@ -235,7 +235,7 @@ def read_case(case_folder: Path, fmus: Path | None = None, need_reference: bool 
     """One case folder, read and checked (`read_cases`)."""
     name = case_folder.name
     path = case_folder / f"{name}_case.toml"
-    text = path.read_text()
+    text = read_text(path, "case")
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

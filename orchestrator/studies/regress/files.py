@@ -8,6 +8,7 @@ check every line; `CaseFile` checks the values of ``<Name>_case.toml``. Every pr
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
 from collections.abc import Sequence
@@ -15,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ...cosim.bounded import TooLarge, read_bounded
 
 __all__ = ["DEFAULT_REL_TOL", "OPT_KEYS", "CaseFile", "MalformedCase", "line_of", "read_csv_checked", "read_opt"]
 
@@ -52,7 +55,7 @@ def read_opt(path: Path) -> dict[str, float]:
         raise MalformedCase(path, None, "missing: the experiment of the case (StartTime, StopTime, StepSize, RelTol "
                                         "as 'Key, value' lines)")  # fmt: skip
     out: dict[str, float] = {}
-    for i, line in enumerate(path.read_text().splitlines(), 1):
+    for i, line in enumerate(read_text(path, "case").splitlines(), 1):
         if not line.strip():
             continue
         key, sep, value = (s.strip() for s in line.partition(","))
@@ -79,12 +82,27 @@ def read_opt(path: Path) -> dict[str, float]:
     return out
 
 
+def read_text(path: Path, kind: str) -> str:
+    """The UTF-8 text of a case's file of `kind` (`wavecat.orchestrator.cosim.bounded.LIMITS`): `MalformedCase`
+    naming it when it is past its bound, unreadable or not UTF-8."""
+    try:
+        data = read_bounded(path, kind)
+    except TooLarge as exc:
+        raise MalformedCase(path, None, str(exc).removeprefix(f"{path}: ")) from None
+    except OSError as exc:
+        raise MalformedCase(path, None, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MalformedCase(path, data[: exc.start].count(b"\n") + 1, "is not UTF-8 text") from None
+
+
 def read_csv_checked(path: Path, names: Sequence[str] | None = None) -> np.ndarray:
     """A CSV of fmpy's format (quoted header, ``time`` first) as a structured array, every cell checked:
     a number, finite, and time that never goes back. `names`: the columns after time it must have."""
     if not path.is_file():
         raise MalformedCase(path, None, "missing")
-    with open(path, newline="") as f:
+    with io.StringIO(read_text(path, "table"), newline="") as f:
         rows = csv.reader(f)
         try:
             header = [h.strip() for h in next(rows)]
