@@ -196,8 +196,17 @@ def _inputs(tmp_path: Path, source: Path) -> dict[str, list[str]]:
         "system": ["simulate", str(tmp_path / "big.ssd"), "--out", str(tmp_path / "o")],
         "measured curve": ["pontoon", "compare", "--measured", str(source), "--out", str(tmp_path / "o")],
         "regression case": ["regress", "check", str(tmp_path / "cases")],
-        "readme": ["seastate", "--readme", str(source), "--stop-time", "1", "--transient", "0", "--out",
-                   str(tmp_path / "o")],
+        "readme": [
+            "seastate",
+            "--readme",
+            str(source),
+            "--stop-time",
+            "1",
+            "--transient",
+            "0",
+            "--out",
+            str(tmp_path / "o"),
+        ],
         "checkpoint": ["optimize", "--resume", str(resume), "--out", str(tmp_path / "o2")],
     }
 
