@@ -173,6 +173,7 @@ static int get_string_work(Inst *c, void *ctx) {
         BEGIN(fn);                                                                                    \
         if (n > 0 && (!vr || !value))                                                                 \
             REJECT("%s: " #fn " with %zu values and a NULL %s array", c->name, n, !vr ? "valueReference" : "value"); \
+        if (n > WC_MAX_VALUES) REJECT(WC_TOO_MANY, c->name, #fn, n, WC_MAX_VALUES);                    \
         if (n == 0) goto end;                                                                         \
         CHECK_REFERENCES(fn, type, kind);                                                             \
         Values v = {vr, n, NULL, value, method_id};                                                   \
@@ -236,6 +237,7 @@ static int set_string_work(Inst *c, void *ctx) {
         BEGIN(fn);                                                                                    \
         if (n > 0 && (!vr || !value))                                                                 \
             REJECT("%s: " #fn " with %zu values and a NULL %s array", c->name, n, !vr ? "valueReference" : "value"); \
+        if (n > WC_MAX_VALUES) REJECT(WC_TOO_MANY, c->name, #fn, n, WC_MAX_VALUES);                    \
         if (n == 0) goto end;                                                                         \
         CHECK_REFERENCES(fn, type, kind);                                                             \
         Values v = {vr, n, value, NULL, method_id};                                                   \

@@ -13,7 +13,14 @@
  * A worker that dies (a signal, an exit) or does not answer within $WAVECAT_WORKER_TIMEOUT seconds
  * (default 600; 0: no limit; a worker past it is killed) makes that call fmi2Error with a line
  * naming the instance, the call and what happened (the signal or exit code and the worker's last
- * output); every later call on the instance is fmi2Error, and fmi2FreeInstance cleans up. Sockets
+ * output); every later call on the instance is fmi2Error, and fmi2FreeInstance cleans up. Start-up
+ * (the worker's first frame and fmi2Instantiate) has its own bound, $WAVECAT_WORKER_START_TIMEOUT
+ * (default 60 s). The worker is not trusted: a reply that does not answer its request exactly (too
+ * short, too long, a first frame over WC_MAX_HELLO bytes, more than WC_MAX_LOGS messages, a frame
+ * longer than the reply can be) is refused at once, the call fmi2Error, the worker killed, and the
+ * instance unusable; never fmi2OK with values unwritten. Arguments the engine refuses in process
+ * (a state's bytes, a count of values over WC_MAX_VALUES) are refused here, before they are sent,
+ * with the in-process message, and the instance goes on. Sockets
  * are close-on-exec, so a worker holds no other worker's socket: when the host dies, its workers
  * read the end of their socket and exit.
  */
@@ -51,7 +58,8 @@ typedef struct RState {
 
 typedef struct {
     uint32_t magic;
-    char *name;
+    char *name, *guid;
+    int starting; /* the worker's start-up: its first frame and fmi2Instantiate, under the start-up bound */
     fmi2CallbackFunctions cb;
     pid_t pid;
     int fd, out_fd; /* the socket; the worker's stdout and stderr */
@@ -124,6 +132,14 @@ static int timeout_ms(void) {
     return s > 0.0 ? (s * 1000.0 > 2e9 ? 2000000000 : (int)(s * 1000.0)) : -1;
 }
 
+static int start_timeout_ms(void) {
+    const char *t = getenv("WAVECAT_WORKER_START_TIMEOUT");
+    double s = t && *t ? strtod(t, NULL) : 60.0;
+    return s > 0.0 ? (s * 1000.0 > 2e9 ? 2000000000 : (int)(s * 1000.0)) : -1;
+}
+
+#define MAX_REPLY (1u << 30) /* the wire's own bound on a frame */
+
 /* The worker's last output (its stderr and stdout), for a message. */
 static void last_output(Remote *r, char *out, size_t size) {
     out[0] = '\0';
@@ -168,6 +184,18 @@ static void mark_dead(Remote *r, const char *fn, const char *what) {
     r->fd = -1;
 }
 
+/* A reply that does not answer its request: the worker is killed and the instance unusable. */
+static fmi2Status malformed(Remote *r, const char *fn, const char *what) {
+    if (!r->dead) {
+        kill(r->pid, SIGKILL);
+        char why[256];
+        snprintf(why, sizeof why, "sent %s and was stopped (an untrusted reply is never believed)", what);
+        mark_dead(r, fn, why);
+    }
+    say(&r->cb, r->name, fmi2Error, "%s: %s: %s", r->name, fn, r->death);
+    return fmi2Error;
+}
+
 /* One request (r->req) and its reply: the reply's reader (positioned after the status) in `rd`,
    and the status. The messages of the call are in the reply: `deliver` passes them on. */
 static fmi2Status roundtrip(Remote *r, const char *fn, WcRd *rd, const unsigned char **logs, uint32_t *n_logs) {
@@ -177,13 +205,15 @@ static fmi2Status roundtrip(Remote *r, const char *fn, WcRd *rd, const unsigned 
         return fmi2Error;
     }
     WcBuf *reply = &r->replies[r->depth < MAX_DEPTH ? r->depth : MAX_DEPTH];
+    int limit = r->starting ? start_timeout_ms() : timeout_ms();
     int rc = wc_send(r->fd, &r->req);
-    if (rc == 0) rc = wc_recv(r->fd, reply, timeout_ms());
+    if (rc == 0) rc = wc_recv_max(r->fd, reply, limit, MAX_REPLY);
+    if (rc == -3) return malformed(r, fn, "a reply longer than a reply can be");
     if (rc == -2) {
         kill(r->pid, SIGKILL);
         char what[160];
-        snprintf(what, sizeof what, "did not answer within %g s (WAVECAT_WORKER_TIMEOUT) and was stopped",
-                 timeout_ms() / 1000.0);
+        snprintf(what, sizeof what, "did not answer within %g s (%s) and was stopped", limit / 1000.0,
+                 r->starting ? "WAVECAT_WORKER_START_TIMEOUT, start-up" : "WAVECAT_WORKER_TIMEOUT");
         mark_dead(r, fn, what);
     } else if (rc != 0) {
         mark_dead(r, fn, "ended");
@@ -195,6 +225,13 @@ static fmi2Status roundtrip(Remote *r, const char *fn, WcRd *rd, const unsigned 
     *rd = (WcRd){reply->data, reply->len, 0};
     *n_logs = wc_get_u32(rd);
     *logs = rd->p;
+    if (*n_logs > WC_MAX_LOGS) {
+        uint32_t n = *n_logs;
+        *n_logs = 0;
+        char what[96];
+        snprintf(what, sizeof what, "a reply of %u messages (at most %u)", n, WC_MAX_LOGS);
+        return malformed(r, fn, what);
+    }
     for (uint32_t i = 0; i < *n_logs; ++i) {
         wc_get_i32(rd);
         wc_get_str(rd);
@@ -202,9 +239,8 @@ static fmi2Status roundtrip(Remote *r, const char *fn, WcRd *rd, const unsigned 
     }
     fmi2Status status = (fmi2Status)wc_get_i32(rd);
     if (rd->failed || status < fmi2OK || status > fmi2Pending) {
-        say(&r->cb, r->name, fmi2Error, "%s: %s: a malformed reply from the worker", r->name, fn);
         *n_logs = 0;
-        return fmi2Error;
+        return malformed(r, fn, "a malformed reply (its messages or its status)");
     }
     return status;
 }
@@ -241,6 +277,7 @@ static void destroy(Remote *r) {
     }
     wc_buf_free(&r->req);
     free(r->name);
+    free(r->guid);
     r->magic = 0;
     free(r);
 }
@@ -280,13 +317,22 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
         return 0;
     }
     WcBuf *hello = &r->replies[0];
-    rc = wc_recv(r->fd, hello, timeout_ms());
+    const char *problem_note = NULL;
+    rc = wc_recv_max(r->fd, hello, start_timeout_ms(), WC_MAX_HELLO);
+    if (rc == -3 || rc == -2) {
+        kill(r->pid, SIGKILL);
+        problem_note = rc == -3 ? "its first frame is longer than a hello can be" :
+                                  "no hello within the start-up bound (WAVECAT_WORKER_START_TIMEOUT)";
+    }
     WcRd rd = {hello->data, hello->len, 0};
     uint32_t version = rc == 0 ? wc_get_u32(&rd) : 0;
     wc_get_i32(&rd);
     const char *problem = rc == 0 ? wc_get_str(&rd) : NULL;
     int complete = rc == 0 ? wc_get_i32(&rd) : 0;
-    if (rc == 0 && !rd.failed && version == WC_WIRE_VERSION && complete) return 1;
+    if (rc == 0 && !rd.failed && rd.left == 0 && version == WC_WIRE_VERSION && complete) return 1;
+    if (rc == 0 && (rd.failed || rd.left || version != WC_WIRE_VERSION) && !problem_note)
+        problem_note = "its first frame is not a wavecat worker's hello";
+    if (problem_note) problem = problem_note;
     if (rc == 0) kill(r->pid, SIGKILL);
     char how[128], tail[601];
     reap(r, how, sizeof how);
@@ -309,10 +355,18 @@ fmi2Component remote_instantiate(const char *loader, const char *worker, fmi2Str
     }
     r->magic = REMOTE_MAGIC;
     r->fd = r->out_fd = -1;
+    r->starting = 1;
+    if (!(r->guid = strdup(guid ? guid : ""))) {
+        free(r->name);
+        free(r);
+        snprintf(error, error_size, "out of memory");
+        return NULL;
+    }
     if (functions) r->cb = *functions;
     if (!spawn(r, loader, worker, error, error_size)) {
         if (r->out_fd >= 0) close(r->out_fd);
         free(r->name);
+        free(r->guid);
         free(r);
         return NULL;
     }
@@ -327,6 +381,8 @@ fmi2Component remote_instantiate(const char *loader, const char *worker, fmi2Str
     const unsigned char *logs;
     uint32_t n_logs;
     fmi2Status s = roundtrip(r, "fmi2Instantiate", &rd, &logs, &n_logs);
+    if (s <= fmi2Warning && (rd.failed || rd.left)) s = malformed(r, "fmi2Instantiate", "a reply with bytes left over");
+    r->starting = 0;
     deliver(r, logs, n_logs);
     if (s != fmi2OK || !add_live(r)) {
         snprintf(error, error_size, "the worker could not instantiate it%s", n_logs ? " (see the messages above)" : "");
@@ -366,8 +422,20 @@ static fmi2Status end(Remote *r, fmi2Status s, const unsigned char *logs, uint32
     fmi2Status s = roundtrip(r, #fn, &rd, &logs, &n_logs);                                            \
     if (s <= fmi2Warning) {                                                                           \
         take;                                                                                         \
+        if (rd.failed || rd.left) /* short, or more than asked: not this call's reply */              \
+            s = malformed(r, #fn, rd.failed ? "a reply shorter than its call's results" :             \
+                                              "a reply longer than its call's results");              \
     }                                                                                                 \
     return end(r, s, logs, n_logs)
+
+/* Refuse, before it is sent, an argument the engine refuses in process: its message, the instance goes on. */
+#define REFUSE_HERE(...)                                                                              \
+    do {                                                                                              \
+        say(&r->cb, r->name, fmi2Error, __VA_ARGS__);                                                 \
+        return end(r, fmi2Error, NULL, 0);                                                            \
+    } while (0)
+#define COUNT_CHECK(fn) /* (with a NULL array the engine says so first, as in process) */             \
+    if (n > WC_MAX_VALUES && vr && v) REFUSE_HERE(WC_TOO_MANY, r->name, #fn, n, WC_MAX_VALUES)
 
 void remote_fmi2FreeInstance(fmi2Component c) {
     if (!remote_owns(c) || !remove_live((Remote *)c)) return;
@@ -412,6 +480,7 @@ static void put_refs(WcBuf *b, const fmi2ValueReference vr[], size_t n) {
 #define GETTER(fn, op, type)                                                                          \
     fmi2Status remote_##fn(fmi2Component c, const fmi2ValueReference vr[], size_t n, type v[]) {     \
         CALL(fn, op, {                                                                                \
+            COUNT_CHECK(fn);                                                                          \
             put_refs(&r->req, vr, n);                                                                 \
             wc_put_i32(&r->req, v == NULL);                                                           \
         }, {                                                                                          \
@@ -425,16 +494,21 @@ GETTER(fmi2GetBoolean, OP_GET_BOOLEAN, fmi2Boolean)
 
 fmi2Status remote_fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
     CALL(fmi2GetString, OP_GET_STRING, {
+        COUNT_CHECK(fmi2GetString);
         put_refs(&r->req, vr, n);
         wc_put_i32(&r->req, v == NULL);
     }, {
-        for (size_t i = 0; v && i < n; ++i) v[i] = wc_get_str(&rd); /* valid until the next call at this depth */
+        for (size_t i = 0; v && i < n; ++i) { /* valid until the next call at this depth */
+            v[i] = wc_get_str(&rd);
+            if (!v[i]) rd.failed = 1; /* a String's value is never NULL */
+        }
     });
 }
 
 #define SETTER(fn, op, type)                                                                          \
     fmi2Status remote_##fn(fmi2Component c, const fmi2ValueReference vr[], size_t n, const type v[]) { \
         CALL(fn, op, {                                                                                \
+            COUNT_CHECK(fn);                                                                          \
             put_refs(&r->req, vr, n);                                                                 \
             wc_put_blob(&r->req, v, v ? n * sizeof(type) : 0);                                        \
         }, {});                                                                                       \
@@ -445,6 +519,7 @@ SETTER(fmi2SetBoolean, OP_SET_BOOLEAN, fmi2Boolean)
 
 fmi2Status remote_fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) {
     CALL(fmi2SetString, OP_SET_STRING, {
+        COUNT_CHECK(fmi2SetString);
         put_refs(&r->req, vr, n);
         wc_put_i32(&r->req, v == NULL);
         for (size_t i = 0; v && i < n; ++i) wc_put_str(&r->req, v[i]);
@@ -516,13 +591,22 @@ fmi2Status remote_fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi
     }, {
         size_t n;
         const void *p = wc_get_blob(&rd, &n);
-        if (p && bytes && n == size) memcpy(bytes, p, n);
+        if (bytes && (!p || n != size)) rd.failed = 1; /* not the bytes asked for */
+        else if (p && bytes) memcpy(bytes, p, n);
     });
 }
 
 fmi2Status remote_fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
                                           fmi2FMUstate *state) {
     CALL(fmi2DeSerializeFMUstate, OP_DESERIALIZE, {
+        /* the engine's checks of the bytes, here: a size past the bytes would be read before it is sent */
+        if (!state || (!bytes && size > 0))
+            REFUSE_HERE("%s: fmi2DeSerializeFMUstate: a NULL pointer for the bytes or the state", r->name);
+        WcStateHeader h;
+        size_t offset;
+        char why[512];
+        if (wc_header_read((const unsigned char *)bytes, size, r->guid, &h, &offset, why, sizeof why))
+            REFUSE_HERE("%s: fmi2DeSerializeFMUstate: %s", r->name, why);
         wc_put_blob(&r->req, bytes, bytes ? size : 0);
         wc_put_u64(&r->req, size);
         wc_put_i32(&r->req, state == NULL);

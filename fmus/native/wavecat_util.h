@@ -30,6 +30,11 @@ char *wc_escape_percent(const char *text);
  * serialized is refused before anything of it is read (a single-byte change always is). */
 #define WC_STATE_FORMAT 3u
 
+/* Values one fmi2Get* or fmi2Set* call may name: more is refused, in process and (before it is sent) out of
+   process, with the same message (WC_TOO_MANY). */
+#define WC_MAX_VALUES (1u << 24)
+#define WC_TOO_MANY "%s: %s with %zu values: more than the %u one call may name"
+
 typedef struct {
     int32_t fmi_state;
     int32_t time_defined;

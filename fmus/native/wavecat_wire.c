@@ -178,12 +178,14 @@ static int read_all(int fd, unsigned char *out, size_t n, long long deadline) {
     return 0;
 }
 
-int wc_recv(int fd, WcBuf *b, int timeout_ms) {
+int wc_recv(int fd, WcBuf *b, int timeout_ms) { return wc_recv_max(fd, b, timeout_ms, MAX_FRAME); }
+
+int wc_recv_max(int fd, WcBuf *b, int timeout_ms, size_t max) {
     long long deadline = timeout_ms < 0 ? -1 : now_ms() + timeout_ms;
     uint32_t n = 0;
     int rc = read_all(fd, (unsigned char *)&n, 4, deadline);
     if (rc) return rc;
-    if (n > MAX_FRAME) return -1;
+    if (n > max || n > MAX_FRAME) return -3;
     wc_buf_reset(b);
     if (!reserve(b, n ? n : 1)) return -1;
     rc = read_all(fd, b->data, n, deadline);

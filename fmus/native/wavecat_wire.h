@@ -15,6 +15,8 @@
 
 #define WC_WIRE_VERSION 1u
 #define WC_NULL_LENGTH 0xFFFFFFFFu
+#define WC_MAX_LOGS 1000u          /* messages one reply carries at most (the worker drops the rest, and says so) */
+#define WC_MAX_HELLO 65536u        /* bytes of the worker's first frame at most */
 
 /* The operations: one per FMI 2.0 Co-Simulation function the worker serves. */
 typedef enum {
@@ -82,5 +84,8 @@ int wc_send(int fd, const WcBuf *b);
 /* Receive a frame into b within timeout_ms (< 0: no limit): 0, -1 (the peer is gone or the
    frame is malformed), -2 (timeout). */
 int wc_recv(int fd, WcBuf *b, int timeout_ms);
+/* wc_recv of a frame of at most `max` bytes: -3 (at once, nothing more read) for a longer one (wc_recv: one
+   longer than any frame may be, 1 GiB). */
+int wc_recv_max(int fd, WcBuf *b, int timeout_ms, size_t max);
 
 #endif

@@ -40,7 +40,7 @@ WORKER_FUNCTIONS(DECLARE)
 #undef DECLARE
 
 static WcBuf logs;      /* the messages of the current call */
-static uint32_t n_logs;
+static uint32_t n_logs, dropped; /* at most WC_MAX_LOGS - 1 of them, and how many more there were */
 static fmi2Component instance;
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
@@ -51,6 +51,10 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     va_start(ap, message);
     vsnprintf(text, sizeof text, message ? message : "", ap);
     va_end(ap);
+    if (n_logs >= WC_MAX_LOGS - 1) { /* a flood: the host takes WC_MAX_LOGS per reply, the last saying so */
+        ++dropped;
+        return;
+    }
     wc_put_i32(&logs, (int32_t)status);
     wc_put_str(&logs, category ? category : "");
     wc_put_str(&logs, text);
@@ -274,11 +278,20 @@ int main(int argc, char **argv) {
         if (op == OP_FREE) break;
         wc_buf_reset(&logs);
         wc_buf_reset(&out);
-        n_logs = 0;
+        n_logs = dropped = 0;
         fmi2Status s = serve(op, &r, &out);
         if (r.failed) {
             logger(NULL, "", fmi2Error, "logStatusError", "wavecat worker: a malformed request (operation %d)", (int)op);
             s = fmi2Error;
+        }
+        if (dropped) {
+            char note[160];
+            snprintf(note, sizeof note, "%u more messages of this call were dropped: a reply carries at most %u",
+                     dropped, WC_MAX_LOGS);
+            wc_put_i32(&logs, (int32_t)fmi2Warning);
+            wc_put_str(&logs, "logStatusWarning");
+            wc_put_str(&logs, note);
+            ++n_logs;
         }
         wc_buf_reset(&reply);
         wc_put_u32(&reply, n_logs);

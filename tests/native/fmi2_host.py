@@ -139,6 +139,14 @@ class Host:
             buf = C.create_string_buffer(self.buffer, len(self.buffer) or 1)
             print("deserialize", f.fmi2DeSerializeFMUstate(c, buf, C.c_size_t(len(self.buffer)),
                                                             C.byref(self.slots[k])))  # fmt: skip
+        elif cmd == "getrealmany":  # one fmi2GetReal naming N values (value reference 0 each)
+            n = int(args[0])
+            vrs, out = (C.c_uint * n)(), (C.c_double * n)()
+            print("getrealmany", f.fmi2GetReal(c, vrs, C.c_size_t(n), out))
+        elif cmd == "deserializesize":  # the buffer with another size: a host's mistake
+            k, size = int(args[0]) & 7, int(args[1])
+            buf = C.create_string_buffer(self.buffer, len(self.buffer) or 1)
+            print("deserializesize", f.fmi2DeSerializeFMUstate(c, buf, C.c_size_t(size), C.byref(self.slots[k])))
         elif cmd == "patch":
             offset, data = int(args[0]), bytes.fromhex(args[1])
             data = data[: max(0, len(self.buffer) - offset)]

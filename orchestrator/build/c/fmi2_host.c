@@ -20,6 +20,8 @@
  *   dostep T H [NOSETPRIOR]
  *   getstate SLOT | setstate SLOT | freestate SLOT      FMU states in slots 0..7
  *   serialize SLOT | deserialize SLOT                   through one byte buffer
+ *   deserializesize SLOT SIZE                         the buffer passed with another size (a host's mistake)
+ *   getrealmany N                                       one fmi2GetReal naming N values (reference 0)
  *   patch OFFSET HEX                                    overwrite bytes of that buffer (a corrupted state)
  *   status KIND                                         fmi2GetRealStatus / fmi2GetBooleanStatus
  *   run START STOP H VR,VR,... FILE            doStep from START to STOP with step H (integer step
@@ -228,6 +230,18 @@ static int command(char *line) {
         } else if (strcmp(cmd, "deserialize") == 0) {
             int k = atoi(arg(&save)) & 7;
             printf("deserialize %d\n", ((deser_t)sym("fmi2DeSerializeFMUstate"))(c, buffer, buffer_size, &slots[k]));
+        } else if (strcmp(cmd, "getrealmany") == 0) { /* one call naming N values (value reference 0 each) */
+            size_t n = (size_t)strtoull(arg(&save), NULL, 10);
+            fmi2ValueReference *vrs = calloc(n ? n : 1, sizeof *vrs);
+            fmi2Real *vals = calloc(n ? n : 1, sizeof *vals);
+            typedef fmi2Status (*get_real_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+            printf("getrealmany %d\n", vrs && vals ? (int)((get_real_t)sym("fmi2GetReal"))(c, vrs, n, vals) : -1);
+            free(vrs);
+            free(vals);
+        } else if (strcmp(cmd, "deserializesize") == 0) { /* the buffer with another size: a host's mistake */
+            int k = atoi(arg(&save)) & 7;
+            size_t size = (size_t)strtoull(arg(&save), NULL, 10);
+            printf("deserializesize %d\n", ((deser_t)sym("fmi2DeSerializeFMUstate"))(c, buffer, size, &slots[k]));
         } else if (strcmp(cmd, "patch") == 0) {
             size_t offset = strtoul(arg(&save), NULL, 10);
             char bytes[256];
