@@ -16,6 +16,8 @@ use nothing else. The modules:
 """
 
 from .algorithm import CachedPlan, DirectPlan, feedthrough_order, plan
+from .binary import BinaryError, check_binary
+from .bounded import LIMITS, TooLarge, read_bounded
 from .errors import (
     BuildUnavailable,
     CosimError,
@@ -58,6 +60,11 @@ from .stepper import cache_dir, compile_beside
 from .third_party import ENGINES, run_in_subprocess
 
 __all__ = [
+    "BinaryError",
+    "check_binary",
+    "LIMITS",
+    "TooLarge",
+    "read_bounded",
     "BuildUnavailable",
     "CachedKernel",
     "CachedPlan",

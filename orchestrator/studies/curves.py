@@ -21,7 +21,7 @@ from wavecat.exceptions import InvalidValue
 from wavecat.gasspring import GasSpring, GasSpringParams, MeasuredComparison, compare_measured
 from wavecat.pontoon import default_static_load
 
-from ..cosim.bounded import TooLarge, read_bounded
+from ..cosim import TooLarge, read_bounded
 from . import options
 from .result import StudyResult
 

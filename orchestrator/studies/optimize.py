@@ -38,7 +38,7 @@ from wavecat.tuning import (
     differential_evolution,
 )
 
-from ..cosim.bounded import read_bounded
+from ..cosim import read_bounded
 from . import options
 from .cosim_fitness import (
     Baseline,

@@ -36,8 +36,7 @@ from wavecat.spectra import KNOT
 from wavecat.waves import SpectralSea
 
 from ..build import SYSTEMS_DIR
-from ..cosim import CosimResult, RunFailed, simulate_system
-from ..cosim.bounded import read_bounded
+from ..cosim import CosimResult, RunFailed, read_bounded, simulate_system
 from . import options
 from .loops import LoopPair
 from .operability import CRITERION, held_speeds, operability_markdown, plot_operability

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ...cosim.bounded import TooLarge, read_bounded
+from ...cosim import TooLarge, read_bounded
 
 __all__ = ["DEFAULT_REL_TOL", "OPT_KEYS", "CaseFile", "MalformedCase", "line_of", "read_csv_checked", "read_opt"]
 

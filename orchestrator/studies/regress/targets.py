@@ -60,7 +60,7 @@ def _not_for(r: CaseFile, doc: dict, keys: Sequence[str], kind: str) -> None:
 def check_fmu(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
     from fmpy import read_model_description
 
-    from ...cosim.binary import BinaryError, check_binary
+    from ...cosim import BinaryError, check_binary
 
     _not_for(r, doc, ("schedule", "base_step", "steps"), "fmu")
     try:
