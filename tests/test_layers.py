@@ -10,6 +10,7 @@ only through its public API (``wavecat.orchestrator.cosim.__all__``).
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
@@ -213,3 +214,17 @@ def test_the_component_name_check_finds_a_column_and_a_subscript(tmp_path):
                  'ok = {"pontoon": 1}["pontoon"], "the vessel.", f"{vessel}.acc"\n')  # fmt: skip
     assert sorted(h.split(": ", 1)[1] for h in _component_names(f)) == ["'vessel.zs_ddot'", "'wave_{}.w'",
                                                                           "['controller']"]  # fmt: skip
+
+
+def test_importing_the_package_and_its_cli_costs_no_control_library():
+    """`import wavecat` gives its names on first use (PEP 562) and the command line imports no python-control,
+    scipy.signal or scipy.stats until a command needs them: `wavecat --version` and `--help` stay quick."""
+    import subprocess
+
+    code = ("import sys, wavecat, wavecat.orchestrator.cli; "
+            "print(sorted(m for m in ('control', 'scipy.stats') if m in sys.modules))")  # fmt: skip
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
+    import wavecat
+
+    assert set(wavecat.__all__) == set(wavecat._EXPORTS) and callable(wavecat.lqr_design)

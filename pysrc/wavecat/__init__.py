@@ -39,27 +39,56 @@ Control of Flexible Pontoon", 2023); each module's docstring lists the equations
 The co-simulation master and the command line live in `wavecat.orchestrator`.
 """
 
-from .analysis import (
-    Analysis,
-    Fitness,
-    KpSweep,
-    RmsResult,
-    analyze,
-    fitness,
-    kp_sweep,
-    reduction_pct,
-    stationary_covariance,
-    stationary_rms,
-)
-from .indicators import INDICATORS, Comfort, comfort
-from .lqr import LqrResult, lqr_design, lqr_weights
-from .params import Interval, InvalidValue, LqrWeights, ParameterError, Scenario, VesselParams, WaveParams
-from .plant import OUTPUTS, STATES, PlantModel, state_space
-from .presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, TUNED_WEIGHTS, fit_reported, get_preset
-from .spectra import SEA_STATES
-from .waves import WAVE_MODELS, FilteredWhiteNoise, SpectralSea, WaveGenerator, WaveModel
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    **dict.fromkeys(
+        (
+            "Analysis",
+            "Fitness",
+            "KpSweep",
+            "RmsResult",
+            "analyze",
+            "fitness",
+            "kp_sweep",
+            "reduction_pct",
+            "stationary_covariance",
+            "stationary_rms",
+        ),
+        "analysis",
+    ),
+    **dict.fromkeys(("INDICATORS", "Comfort", "comfort"), "indicators"),
+    **dict.fromkeys(("LqrResult", "lqr_design", "lqr_weights"), "lqr"),
+    **dict.fromkeys(
+        ("Interval", "InvalidValue", "LqrWeights", "ParameterError", "Scenario", "VesselParams", "WaveParams"), "params"
+    ),
+    **dict.fromkeys(("OUTPUTS", "STATES", "PlantModel", "state_space"), "plant"),
+    **dict.fromkeys(
+        ("PRESETS", "REPORTED_FITNESS", "REPORTED_REDUCTION_PCT", "TUNED_WEIGHTS", "fit_reported", "get_preset"),
+        "presets",
+    ),
+    **dict.fromkeys(("SEA_STATES",), "spectra"),
+    **dict.fromkeys(("WAVE_MODELS", "FilteredWhiteNoise", "SpectralSea", "WaveGenerator", "WaveModel"), "waves"),
+}
+"""The names the package gives, by the module that defines them: imported on first use (PEP 562), so that
+``import wavecat`` (and ``wavecat --version``) costs nothing of scipy and python-control until a name is used."""
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'wavecat' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # the next lookup is a plain one
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})
+
 
 __all__ = [
     "Analysis",

@@ -30,7 +30,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.stats import norm
 
 from . import iso2631
 from .analysis import Constraint, RmsResult, record_response
@@ -51,7 +50,7 @@ def gaussian_on_stops(travel_rms: float, stroke: float) -> float:
         raise InvalidValue("stroke", stroke, "a finite number > 0", "m")
     if not travel_rms >= 0:  # a NaN too
         raise InvalidValue("travel_rms", travel_rms, "a number >= 0", "m")
-    return 0.0 if travel_rms == 0 else float(2.0 * norm.sf(stroke / travel_rms))
+    return 0.0 if travel_rms == 0 else math.erfc(stroke / travel_rms / math.sqrt(2.0))  # 2 Q(x) = erfc(x / sqrt 2)
 
 
 class DesignLimits(NamedTuple):

@@ -33,7 +33,6 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from .params import InvalidValue
 
@@ -164,7 +163,9 @@ class Weighting:
         Ad, Bd = self.zoh(dt)
         f_mid = 2 * math.pi * math.sqrt(self.spec.f1 * min(self.spec.f2, 0.25 / dt)) * dt  # inside the band
         sos = _discrete_sos(Ad, Bd, self.C[0], f_mid)
-        y = scipy.signal.sosfilt(sos, a)  # y[k] = C x[k+1]
+        from scipy import signal  # on first use: 1.8 s of imports a command that filters nothing does not pay
+
+        y = signal.sosfilt(sos, a)  # y[k] = C x[k+1]
         return np.concatenate([[0.0], y[:-1]])
 
 
@@ -189,7 +190,9 @@ def _discrete_sos(Ad: np.ndarray, Bd: np.ndarray, C: np.ndarray, f_match: float)
     h_ss = Cd @ np.linalg.solve(z0 * np.eye(n) - Ad, Bd) + Dd
     h_zp = np.prod(z0 - zeros) / np.prod(z0 - poles)
     k = float(np.real(h_ss / h_zp))
-    return scipy.signal.zpk2sos(zeros, poles, k)
+    from scipy import signal  # on first use, as in `filter`
+
+    return signal.zpk2sos(zeros, poles, k)
 
 
 @functools.lru_cache(maxsize=4)

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import control
 import numpy as np
 import scipy.linalg
 
@@ -84,6 +83,8 @@ def lqr_design(plant: PlantModel, weights: LqrWeights) -> LqrResult:
     >>> res.K.shape
     (1, 5)
     """
+    import control  # python-control: imported on first use (1.4 s of scipy.signal; `wavecat --version` needs none)
+
     Q, R, N = lqr_weights(plant, weights)
     K, P, poles = control.lqr(plant.A, plant.B, Q, R, N)
     K = np.asarray(K, dtype=float).reshape(1, -1)

@@ -24,7 +24,6 @@ import time
 from collections.abc import Sequence
 from typing import NamedTuple
 
-import control
 import numpy as np
 import scipy.integrate
 import scipy.linalg
@@ -233,6 +232,8 @@ def mimo_lqr(model: VesselModel, weights: LqrWeights | None = None, wave: WavePa
     R = wt.R * np.eye(ne) + plant.D.T @ E @ plant.D
     R = 0.5 * (R + R.T)
     N = plant.C.T @ E @ plant.D
+    import control  # imported on first use, as in wavecat.lqr
+
     if N.any():
         K, P, poles = control.lqr(plant.A, plant.B, Q, R, N)
     else:
