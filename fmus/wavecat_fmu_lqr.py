@@ -6,15 +6,14 @@ import math
 from pythonfmu import DefaultExperiment
 
 from wavecat.damper import damper_force
-from wavecat.estimator import LqgController, kalman_design, saturate
+from wavecat.estimator import LqgController, controller_problem, kalman_design, saturate
 from wavecat.lqr import control_force, lqr_design
 from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
-from wavecat.plant import FORCE_AT, STATES, state_space
+from wavecat.plant import STATES, state_space
 from wavecat.sensors import FILTER_DESIGN, SENSORS, SensorParams, measurement
 
 from wavecat_fmu_support import TableSlave, Var, filter_param, param
 
-FEEDBACK = ("state", "output")
 _GAIN_UNITS = {"zs_dot": "N.s/m", "zu_dot": "N.s/m", "zs": "N/m", "zu": "N/m", "w": "N/m"}
 _STATE_UNITS = {"zs_dot": "m/s", "zu_dot": "m/s", "zs": "m", "zu": "m", "w": "m"}
 _MEASURED = {
@@ -158,12 +157,9 @@ class LqrController(TableSlave):
         self._held = None  # output feedback, after a step: [U, estimate] of the last sample until new inputs are set
 
     def initialize(self):
-        if self.feedback not in FEEDBACK:
-            return f"feedback = {self.feedback!r} is invalid: must be one of {', '.join(FEEDBACK)}"
-        if self.force_at not in FORCE_AT:
-            return f"force_at = {self.force_at!r} is invalid: must be one of {', '.join(FORCE_AT)}"
-        if self.dissipative and self.force_at != "strut":
-            return "dissipative = true needs force_at = 'strut' (a damper acts between cabin and pontoon mass)"
+        problem = controller_problem(self.feedback, self.force_at, bool(self.dissipative))
+        if problem is not None:
+            return problem
         vessel = VesselParams(ms=self.ms, mu=self.mu, ks=self.ks, bs=self.bs, kp=self.kp)
         plant = state_space(vessel, WaveParams(f0=self.f0, G0=self.G0, v=self.v), self.force_at)
         if self.use_K:

@@ -14,10 +14,9 @@ from __future__ import annotations
 import math
 
 from wavecat.damper import damper_force
-from wavecat.estimator import LqgController, kalman_design, saturate
+from wavecat.estimator import LqgController, controller_problem, kalman_design, saturate
 from wavecat.lqr import control_force
 from wavecat.params import Interval, LqrWeights, WaveParams
-from wavecat.plant import FORCE_AT
 from wavecat.sensors import FILTER_DESIGN, SENSORS, SensorParams, vessel_measurement
 from wavecat.vessel_analysis import mimo_lqr
 from wavecat.vessel_body import VesselBodyIntegrator
@@ -25,7 +24,6 @@ from wavecat.vessel_body import VesselBodyIntegrator
 from wavecat_fmu_bodies import TableOutputs, describe_output, layout_rows, slave_model, template_model
 from wavecat_fmu_support import TableSlave, Var, filter_param, param
 
-FEEDBACK = ("state", "output")
 _SENSED = {
     "acc": ("m/s2", "the cabin accelerometer's reading above the {} strut (CraftSensors.acc)"),
     "travel": ("m", "the {} strut's travel sensor's reading (CraftSensors.travel)"),
@@ -111,12 +109,9 @@ class VesselLqrSlave(TableOutputs, TableSlave):
             self._held = None  # the next sample's measurements: outputs from them
 
     def initialize(self):
-        if self.feedback not in FEEDBACK:
-            return f"feedback = {self.feedback!r} is invalid: must be one of {', '.join(FEEDBACK)}"
-        if self.force_at not in FORCE_AT:
-            return f"force_at = {self.force_at!r} is invalid: must be one of {', '.join(FORCE_AT)}"
-        if self.dissipative and self.force_at != "strut":
-            return "dissipative = true needs force_at = 'strut' (a damper acts between cabin and pontoon mass)"
+        problem = controller_problem(self.feedback, self.force_at, bool(self.dissipative))
+        if problem is not None:
+            return problem
         model = slave_model(self, self.KIND, ("ms", "mu", "ks", "bs", "kp"), points=False)  # the design weighs the ends
         weights = LqrWeights(e1=self.e1, e2=self.e2, e3=self.e3, R=self.R)
         wave = WaveParams(f0=self.f0, G0=self.G0, v=self.v)

@@ -46,7 +46,7 @@ class Case(NamedTuple):
     """One controller of the table."""
 
     label: str
-    feedback: str  #: state or output (`shipped_systems.FEEDBACK`)
+    feedback: str  #: state or output (`wavecat.estimator.FEEDBACK`)
     force_at: str  #: pontoon or strut (`wavecat.plant.FORCE_AT`)
     strut_actuator: str = "active"  #: active or dissipative (`wavecat.damper.STRUT_ACTUATORS`)
 

@@ -25,6 +25,7 @@ from typing import Any
 from wavecat.analysis import OBJECTIVES
 from wavecat.damper import STRUT_ACTUATORS
 from wavecat.design import CONSTRAINTS
+from wavecat.estimator import FEEDBACK
 from wavecat.exceptions import InvalidValue
 from wavecat.indicators import CRITERIA
 from wavecat.params import G, Interval, field_info
@@ -149,7 +150,7 @@ OPTIONS: dict[str, Option] = {
             valid=Interval(0.0, 10.0, hi_closed=True),
             unit="W",
         ),
-        Option("feedback", helps.FEEDBACK, "text", ("state", "output")),
+        Option("feedback", helps.FEEDBACK, "text", FEEDBACK),
         Option("force_at", helps.FORCE_AT, "text", FORCE_AT),
         Option("strut_actuator", helps.STRUT_ACTUATOR, "text", STRUT_ACTUATORS),
         Option("systems", "folder with the systems (default: the shipped ones)", "path", metavar="DIR"),

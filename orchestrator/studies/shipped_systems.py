@@ -29,7 +29,7 @@ from typing import Any, NamedTuple
 
 from wavecat.craft import get_craft
 from wavecat.damper import check_strut_actuator
-from wavecat.estimator import design_wave
+from wavecat.estimator import FEEDBACK, design_wave
 from wavecat.params import InvalidValue, Scenario
 from wavecat.plant import FORCE_AT
 from wavecat.plant import check_force_at as plant_force_at
@@ -53,8 +53,6 @@ WAVE_SEED = 1
 SENSOR_SEED = 2
 """The noise seed of the quarter vessel's sensors (CraftSensors' default); the half and whole vessel's ends take
 SENSOR_SEED, SENSOR_SEED + 1, ... in the order of their ends."""
-FEEDBACK = ("state", "output")
-"""What the controller feeds back: the state (the paper's) or the craft's sensors (LqrController.feedback)."""
 
 
 def _source(fmu_prefix: str, component: str) -> str:

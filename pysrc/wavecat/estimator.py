@@ -40,10 +40,26 @@ import scipy.linalg
 
 from .damper import damper_force
 from .params import InvalidValue, WaveParams
-from .plant import PlantModel
+from .plant import FORCE_AT, PlantModel
 from .sensors import Measurement
 
-__all__ = ["KalmanResult", "design_model", "kalman_design", "LqgController", "saturate", "design_wave"]
+__all__ = ["FEEDBACK", "KalmanResult", "design_model", "kalman_design", "LqgController", "saturate", "design_wave",
+           "controller_problem"]  # fmt: skip
+
+FEEDBACK = ("state", "output")
+"""What a controller feeds back: the state (the paper's full-state LQR) or the craft's sensors (the LQG here)."""
+
+
+def controller_problem(feedback: str, force_at: str, dissipative: bool) -> str | None:
+    """What is wrong with a controller's settings (None: nothing): its feedback (`FEEDBACK`), where its force acts
+    (`wavecat.plant.FORCE_AT`), and a damper only in the strut (`wavecat.damper`). The controller FMUs' rule."""
+    if feedback not in FEEDBACK:
+        return f"feedback = {feedback!r} is invalid: must be one of {', '.join(FEEDBACK)}"
+    if force_at not in FORCE_AT:
+        return f"force_at = {force_at!r} is invalid: must be one of {', '.join(FORCE_AT)}"
+    if dissipative and force_at != "strut":
+        return "dissipative = true needs force_at = 'strut' (a damper acts between cabin and pontoon mass)"
+    return None
 
 
 def design_wave(wave: WaveParams, variance: float) -> WaveParams:
