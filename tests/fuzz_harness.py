@@ -56,9 +56,10 @@ STRING_VALUES = ("", b"nonsense".hex(), "ff", "c0af", "eda080", "41" * 3000)  # 
 # (0xff; the overlong c0 af; the surrogate ed a0 80), 3000 x 'A'
 STRING_OPTIONS = {"mode": MODES, "radiation": RADIATION, "geometry": ("closed", "paper"),
                   "actuator": ("ideal", "pneumatic"), "schedule": ("zero-delay", "jacobi", "libcosim", "ecos"),
-                  "wave_model": ("eq3", "spectral"), "feedback": ("state", "output"), "force_at": ("pontoon", "strut"),
-                  "strut_actuator": ("active", "dissipative")}  # fmt: skip
-"""The valid values of the String parameters (a packed FMU's "pontoon.mode" is its member's "mode")."""
+                  "wave_model": ("eq3", "spectral", ""), "feedback": ("state", "output"),
+                  "force_at": ("pontoon", "strut"), "strut_actuator": ("active", "dissipative")}  # fmt: skip
+"""The valid values of the String parameters (a packed FMU's "pontoon.mode" is its member's "mode"; WaveSource's empty
+wave_model leaves the choice to its wave_model_number)."""
 CONFIGURING = ("mode", "feedback", "force_at", "strut_actuator")
 """The String parameters that choose the model (the pontoon's linear spring, gas spring or floating water; the
 controller's state or output feedback and where its force acts; the strut's actuator): the value grid runs once in
