@@ -62,6 +62,7 @@ def test_the_cli_takes_several_headings_and_writes_between_the_readmes_heading_m
     assert bad.code == 2 and "sideways" in bad.err and len(bad.err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_the_headings_run_the_craft_controllers_at_every_end_and_the_quarters_beside(systems_dir, tmp_path):
     """`wavecat seastate --heading H1 H2 --vessel half --feedback output --force-at strut`: every study's controller
     is the LQG with its forces in the struts, the half vessel's at every end and the quarter's beside it (the same
