@@ -70,6 +70,7 @@ class VesselBodyIntegrator:
         self.names, self.units, self.C, self.S = self._outputs()
         self._T = np.hstack([model.T, -np.eye(self.ne)])  # the struts' travel from [q, zu] (and rate from [q', zu'])
         self.strut = np.zeros(self.ne)  #: the actuators' forces in the struts over the last step [N]
+        self._no_strut = np.zeros(self.ne)  # never written: `strut` is replaced, not filled
         # the accelerations' share of a force in each strut (the stops' columns of S), and the strut_force rows
         self.Ss = np.vstack([self.S[: len(self.names) - 2 * self.ne], np.zeros((self.ne, self.ne)), np.eye(self.ne)])
 
@@ -131,9 +132,12 @@ class VesselBodyIntegrator:
             self._last = (raw, (h, _round4(k), _round4(m)))
         base = self._last[1]
         u = F + np.array(base[1]) * self.x[self._zu]  # the inputs held over the step: F_i(t) = u_i - k_i zu_i(t)
-        s = np.zeros(ne) if strut is None else np.asarray(strut, dtype=float).reshape(ne)
-        if not np.all(np.isfinite(s)):
-            raise ValueError(f"strut = {s.tolist()!r} N is invalid: must be finite forces")
+        if strut is None:  # the paper's: no force in the struts (the hot path pays no check)
+            s = self._no_strut
+        else:
+            s = np.asarray(strut, dtype=float).reshape(ne)
+            if not np.all(np.isfinite(s)):
+                raise ValueError(f"strut = {s.tolist()!r} N is invalid: must be finite forces")
         self.strut = s
         if self.stops is None:
             self.x = self._advance(self.x, h, base, (), u, s)
