@@ -42,6 +42,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "wavecat_channel.h"
 #include "wavecat_util.h"
 #include "wavecat_wire.h"
 
@@ -63,6 +64,8 @@ typedef struct {
     fmi2CallbackFunctions cb;
     pid_t pid;
     int fd, out_fd; /* the socket; the worker's stdout and stderr */
+    WcChannel channel; /* the shared-memory channel (its base NULL: frames on the socket alone) */
+    WcLink link;
     int dead;       /* the worker is gone: every call is fmi2Error */
     char death[1024];
     int depth, doomed;
@@ -182,6 +185,7 @@ static void mark_dead(Remote *r, const char *fn, const char *what) {
     r->dead = 1;
     close(r->fd);
     r->fd = -1;
+    r->link = (WcLink){-1, NULL};
 }
 
 /* A reply that does not answer its request: the worker is killed and the instance unusable. */
@@ -206,8 +210,8 @@ static fmi2Status roundtrip(Remote *r, const char *fn, WcRd *rd, const unsigned 
     }
     WcBuf *reply = &r->replies[r->depth < MAX_DEPTH ? r->depth : MAX_DEPTH];
     int limit = r->starting ? start_timeout_ms() : timeout_ms();
-    int rc = wc_send(r->fd, &r->req);
-    if (rc == 0) rc = wc_recv_max(r->fd, reply, limit, MAX_REPLY);
+    int rc = wc_link_send(&r->link, &r->req);
+    if (rc == 0) rc = wc_link_recv(&r->link, reply, limit, MAX_REPLY, r->req.len >= 4 ? r->req.data[0] : 0);
     if (rc == -3) return malformed(r, fn, "a reply longer than a reply can be");
     if (rc == -2) {
         kill(r->pid, SIGKILL);
@@ -264,12 +268,13 @@ static void destroy(Remote *r) {
     if (!r->dead) {
         wc_buf_reset(&r->req);
         wc_put_u32(&r->req, OP_FREE);
-        wc_send(r->fd, &r->req);
+        wc_link_send(&r->link, &r->req);
         char how[128];
         reap(r, how, sizeof how);
         close(r->fd);
     }
     close(r->out_fd);
+    wc_channel_close(&r->channel);
     for (RState *s = r->states, *next; s; s = next) next = s->next, free(s);
     for (int i = 0; i <= MAX_DEPTH; ++i) {
         wc_buf_free(&r->replies[i]);
@@ -291,6 +296,11 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
         return 0;
     }
     r->out_fd = memfd_create("wavecat-worker-output", MFD_CLOEXEC);
+    int channel_fd = -1; /* no channel (the frames then go on the socket alone): the reason does not matter */
+    char no_channel[256];
+    const char *want = getenv("WAVECAT_WORKER_CHANNEL");
+    if ((want && strcmp(want, "0") == 0) || wc_channel_create(&r->channel, &channel_fd, no_channel, sizeof no_channel))
+        r->channel.base = NULL;
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
@@ -299,8 +309,9 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
         posix_spawn_file_actions_adddup2(&actions, r->out_fd, 2);
     }
     posix_spawn_file_actions_adddup2(&actions, sv[1], 3);
+    if (channel_fd >= 0) posix_spawn_file_actions_adddup2(&actions, channel_fd, WC_CHANNEL_FD);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 34))
-    posix_spawn_file_actions_addclosefrom_np(&actions, 4); /* none of the host's other files (its pipes) */
+    posix_spawn_file_actions_addclosefrom_np(&actions, WC_CHANNEL_FD + 1); /* none of the host's other files */
 #endif
     int direct = access(worker, X_OK) == 0; /* an extraction that kept the run bit */
     char *argv_direct[] = {(char *)worker, (char *)loader, NULL};
@@ -309,7 +320,9 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
                          environ);
     posix_spawn_file_actions_destroy(&actions);
     close(sv[1]);
+    if (channel_fd >= 0) close(channel_fd); /* the mapping stays */
     r->fd = sv[0];
+    r->link = (WcLink){r->fd, NULL};
     if (rc != 0) {
         snprintf(error, error_size, "the worker %s cannot be started: %s", worker, strerror(rc));
         close(r->fd);
@@ -329,7 +342,11 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
     wc_get_i32(&rd);
     const char *problem = rc == 0 ? wc_get_str(&rd) : NULL;
     int complete = rc == 0 ? wc_get_i32(&rd) : 0;
-    if (rc == 0 && !rd.failed && rd.left == 0 && version == WC_WIRE_VERSION && complete) return 1;
+    int mapped = rc == 0 ? wc_get_i32(&rd) : 0; /* the worker maps the channel: frames cross there */
+    if (rc == 0 && !rd.failed && rd.left == 0 && version == WC_WIRE_VERSION && complete && (!mapped || r->channel.base)) {
+        if (mapped) r->link.channel = &r->channel;
+        return 1;
+    }
     if (rc == 0 && (rd.failed || rd.left || version != WC_WIRE_VERSION) && !problem_note)
         problem_note = "its first frame is not a wavecat worker's hello";
     if (problem_note) problem = problem_note;
@@ -365,12 +382,14 @@ fmi2Component remote_instantiate(const char *loader, const char *worker, fmi2Str
     if (functions) r->cb = *functions;
     if (!spawn(r, loader, worker, error, error_size)) {
         if (r->out_fd >= 0) close(r->out_fd);
+        wc_channel_close(&r->channel);
         free(r->name);
         free(r->guid);
         free(r);
         return NULL;
     }
-    say(&r->cb, r->name, fmi2Warning, "%s: runs out of process (worker pid %d): %s", r->name, (int)r->pid, why);
+    say(&r->cb, r->name, fmi2Warning, "%s: runs out of process (worker pid %d, %s): %s", r->name, (int)r->pid,
+        r->link.channel ? "frames in shared memory" : "frames on its socket", why);
     wc_put_u32(&r->req, OP_INSTANTIATE);
     wc_put_str(&r->req, name);
     wc_put_str(&r->req, guid);

@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define WC_WIRE_VERSION 1u
+#define WC_WIRE_VERSION 2u /* 2: the hello says whether the worker maps the channel (wavecat_channel.h) */
 #define WC_NULL_LENGTH 0xFFFFFFFFu
 #define WC_MAX_LOGS 1000u          /* messages one reply carries at most (the worker drops the rest, and says so) */
 #define WC_MAX_HELLO 65536u        /* bytes of the worker's first frame at most */

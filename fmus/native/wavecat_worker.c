@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include "fmi2Functions.h"
+#include "wavecat_channel.h"
 #include "wavecat_wire.h"
 
 #define FD 3
@@ -270,11 +271,16 @@ int main(int argc, char **argv) {
     WORKER_FUNCTIONS(RESOLVE)
 #undef RESOLVE
     wc_put_i32(&reply, complete);
+    WcChannel channel = {0};
+    WcLink link = {FD, NULL};
+    if (wc_channel_attach(&channel, WC_CHANNEL_FD) == 0) link.channel = &channel; /* else: the socket alone */
+    close(WC_CHANNEL_FD);
+    wc_put_i32(&reply, link.channel != NULL);
     if (wc_send(FD, &reply) != 0 || !complete) return 3;
-    for (;;) {
-        if (wc_recv(FD, &req, -1) != 0) break; /* the host is gone, or freed the instance */
+    for (WcOp op = OP_HELLO;;) {
+        if (wc_link_recv(&link, &req, -1, (size_t)-1, op) != 0) break; /* the host is gone, or freed the instance */
         WcRd r = {req.data, req.len, 0};
-        WcOp op = (WcOp)wc_get_u32(&r);
+        op = (WcOp)wc_get_u32(&r);
         if (op == OP_FREE) break;
         wc_buf_reset(&logs);
         wc_buf_reset(&out);
@@ -298,7 +304,7 @@ int main(int argc, char **argv) {
         wc_put(&reply, logs.data, logs.len);
         wc_put_i32(&reply, (int32_t)s);
         wc_put(&reply, out.data, out.len);
-        if (wc_send(FD, &reply) != 0) break;
+        if (wc_link_send(&link, &reply) != 0) break;
     }
     if (instance) f_fmi2FreeInstance(instance);
     _exit(0); /* the runtime is never finalized (docs/fmus.md) */

@@ -139,10 +139,18 @@ class Host:
             buf = C.create_string_buffer(self.buffer, len(self.buffer) or 1)
             print("deserialize", f.fmi2DeSerializeFMUstate(c, buf, C.c_size_t(len(self.buffer)),
                                                             C.byref(self.slots[k])))  # fmt: skip
-        elif cmd == "getrealmany":  # one fmi2GetReal naming N values (value reference 0 each)
-            n = int(args[0])
+        elif cmd == "getrealmany":  # one fmi2GetReal naming N values (the references in turn; default 0)
+            n, cycle = int(args[0]), [int(v) for v in args[1].split(",")] if len(args) > 1 else [0]
             vrs, out = (C.c_uint * n)(), (C.c_double * n)()
-            print("getrealmany", f.fmi2GetReal(c, vrs, C.c_size_t(n), out))
+            if cycle != [0]:
+                vrs[:] = [cycle[i % len(cycle)] for i in range(n)]
+            status = f.fmi2GetReal(c, vrs, C.c_size_t(n), out)
+            print("getrealmany", status)
+            if status == 0:
+                total = 0.0
+                for i, v in enumerate(out):
+                    total += (i + 1) * v
+                print(f"values {total:.17g}")
         elif cmd == "deserializesize":  # the buffer with another size: a host's mistake
             k, size = int(args[0]) & 7, int(args[1])
             buf = C.create_string_buffer(self.buffer, len(self.buffer) or 1)

@@ -3,7 +3,9 @@ floods, stalls at start-up or dies is refused at once, within the stated bounds,
 unwritten; and an argument the engine refuses in process is refused on the host's side, the instance going on.
 
 The misbehaving worker is the FMU's own behind a relay (tests/native/hostile_worker.py), in a C host (no Python in
-the process, env -i) and in a Python host, both forced out of process (WAVECAT_PROCESS=out).
+the process, env -i) and in a Python host, both forced out of process (WAVECAT_PROCESS=out), over both ways a frame
+crosses: the socket, and the shared-memory channel (fmus/native/wavecat_channel.h) where the relay, as any worker,
+can write into the host's memory file at any time and try to shrink it.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from fuzz_harness import FmuUnderTest, compile_c_host, load_fmu
 
 HERE = Path(__file__).resolve().parent
 HOSTS = ("c", "python")
+TRANSPORTS = {"socket": {}, "channel": {"WAVECAT_HOSTILE_CHANNEL": "1"}}
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +69,7 @@ def _vr(fmu: FmuUnderTest, name: str) -> int:
     return next(v.vr for v in fmu.variables if v.name == name)
 
 
+@pytest.mark.parametrize("transport", TRANSPORTS)
 @pytest.mark.parametrize("host", HOSTS)
 @pytest.mark.parametrize(
     ("mode", "call", "says"),
@@ -77,15 +81,23 @@ def _vr(fmu: FmuUnderTest, name: str) -> int:
         ("die:24", "dostep", "ended during fmi2DoStep"),
     ],
 )
-def test_a_reply_that_does_not_answer_its_call_is_fmi2error_and_the_instance_is_done(wave, c_host, host, mode, call,
-                                                                                     says):  # fmt: skip
+def test_a_reply_that_does_not_answer_its_call_is_fmi2error_and_the_instance_is_done(
+    wave, c_host, host, transport, mode, call, says, tmp_path
+):
     """The misbehaving reply's call is fmi2Error (3) with a message naming it, within seconds (not the 600 s call
     bound); fmi2GetReal never says fmi2OK with its values unwritten; every later call is fmi2Error, and freeing it
-    is clean."""
+    is clean; in the channel as on the socket."""
     w = _vr(wave, "w")
     first = "getreal" if call == "getreal" else "dostep"
     script = _begin(wave) + (f"getreal {w}\n" if call == "getreal" else "dostep 0 0.01\n") + f"getreal {w}\nfree\n"
-    out, seconds = _run(host, c_host, wave, script, {"WAVECAT_HOSTILE": mode})
+    report = tmp_path / "relay.txt"
+    env = {"WAVECAT_HOSTILE": mode, "WAVECAT_HOSTILE_REPORT": str(report), **TRANSPORTS[transport]}
+    out, seconds = _run(host, c_host, wave, script, env)
+    assert (
+        ("channel mapped" in report.read_text()) == (transport == "channel")
+        if report.exists()
+        else transport == "socket"
+    )
     replies = [ln for ln in out.splitlines() if not ln.startswith("LOG ")]
     assert any(ln.startswith(f"{first} 3") for ln in replies), out
     assert not any(ln.startswith("getreal 0") for ln in replies), out  # never fmi2OK after it
@@ -155,3 +167,44 @@ def test_a_count_of_values_past_the_bound_is_refused_alike_in_and_out_of_process
         assert "getrealmany 3" in replies and "dostep 0" in replies, text
     said = [[ln for ln in t.splitlines() if ln.startswith("LOG 3") and "16777217 values" in ln] for t in (out, inside)]
     assert said[0] and said[0] == said[1], said
+
+
+def _steps(fmu: FmuUnderTest, n: int) -> str:
+    w = _vr(fmu, "w")
+    return _begin(fmu) + "".join(f"dostep {k * 0.01:.2f} 0.01\ngetreal {w}\n" for k in range(n)) + "free\n"
+
+
+@pytest.mark.parametrize("host", HOSTS)
+def test_a_worker_that_scribbles_on_the_channel_never_crashes_or_hangs_the_host(wave, c_host, host, tmp_path):
+    """The relay overwrites the reply area and the reply's length with random bytes for a second after every
+    fmi2GetReal reply: the host copied each frame before it checked it, so every call is fmi2OK or a clean
+    fmi2Error (a malformed reply), the host never faults, and the run ends."""
+    report = tmp_path / "relay.txt"
+    env = {"WAVECAT_HOSTILE": "scribble:10", "WAVECAT_HOSTILE_REPORT": str(report), **TRANSPORTS["channel"]}
+    out, seconds = _run(host, c_host, wave, _steps(wave, 3), env)
+    assert "channel mapped" in report.read_text()
+    replies = [ln for ln in out.splitlines() if not ln.startswith("LOG ")]
+    calls = [ln for ln in replies if ln.startswith(("dostep", "getreal"))]
+    assert len(calls) == 6 and all(ln.split()[1] in ("0", "3") for ln in calls), out
+    assert "free done" in replies and seconds < 60, (out, seconds)
+
+
+@pytest.mark.parametrize("host", HOSTS)
+def test_the_channel_is_sealed_a_worker_cannot_shrink_it_under_the_host(wave, c_host, host, tmp_path):
+    """The relay truncates the channel's memory file to nothing before its hello, then relays faithfully: the file
+    is sealed (its size cannot change), so the host, which writes every request into it, goes on, with the values
+    of a faithful worker over the socket (a host that mapped a shrunk file would die of SIGBUS)."""
+    report = tmp_path / "relay.txt"
+    env = {"WAVECAT_HOSTILE": "shrink", "WAVECAT_HOSTILE_REPORT": str(report), **TRANSPORTS["channel"]}
+    out, _ = _run(host, c_host, wave, _steps(wave, 3), env)
+    assert report.read_text().splitlines() == [
+        "channel mapped, capacity 1048576",
+        "shrink refused: Operation not permitted",
+    ]
+    plain, _ = _run(host, c_host, wave, _steps(wave, 3), {"WAVECAT_WORKER_CHANNEL": "0"})
+
+    def values(text):
+        return [ln for ln in text.splitlines() if ln.startswith(("dostep", "getreal"))]
+
+    assert values(out) == values(plain) and len(values(out)) == 6, (out, plain)
+    assert all(ln.split()[1] == "0" for ln in values(out)), out

@@ -78,7 +78,7 @@ def test_a_refused_in_process_load_says_why(other_hosts, fmu_dir, tmp_path):
     """What was found, what is needed, and that the worker process is used."""
     proc = _simulate(other_hosts["3.12"], fmu_dir / "LqrController.fmu", tmp_path / "a.csv")
     expected = (
-        r"runs out of process \(worker pid \d+\): this FMU runs in process in a Python 3\.11 host "
+        r"runs out of process \(worker pid \d+, frames in shared memory\): this FMU runs in process in a Python 3\.11 host "
         r"\(with numpy, scipy and control\), but this process runs Python 3\.12\.\d+\s"
     )
     assert re.search(expected, proc.stdout), proc.stdout
@@ -207,3 +207,40 @@ def test_regression_references_out_of_process(fmu_dir, tmp_path):
                           timeout=1800,
                           env=dict(os.environ, WAVECAT_PROCESS="out", TMPDIR=str(tmp_path)))  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+
+
+TRANSPORT_ENVS = {
+    "in process": {"WAVECAT_PROCESS": "in"},
+    "shared memory": {"WAVECAT_PROCESS": "out"},
+    "socket": {"WAVECAT_PROCESS": "out", "WAVECAT_WORKER_CHANNEL": "0"},
+}
+
+
+@pytest.mark.parametrize("kind", ["c", "python"])
+def test_the_channel_and_the_socket_carry_the_same_bytes_as_in_process(extracted, tmp_path, kind):
+    """One script of calls in process, out of process over the shared-memory channel (the default) and over the
+    socket alone (WAVECAT_WORKER_CHANNEL=0): the same replies and values, line for line, and the warning names the
+    way the frames went. The script has frames longer than the channel holds both ways (fmi2GetReal naming 300000
+    values: 1.2 MB of references, 2.4 MB of values), which go on the socket, and a serialized state."""
+    f = extracted["VesselPlant"]
+    reals = [v.vr for v in f.variables if v.type == "Real" and v.causality == "output"]
+    steps = "".join(f"dostep {k * 0.001:.3f} 0.001\ngetreal {' '.join(map(str, reals))}\n" for k in range(200))
+    script = (f"instantiate v 1 {f.guid} {f.uri} 0\nsetup 0 0 0 0 0\nenter\nexit\n{steps}"
+              f"getrealmany 300000 {','.join(map(str, reals))}\ngetstate 0\nserialize 0\ndostep 0.2 0.001\n"
+              f"deserialize 1\nsetstate 1\ndostep 0.2 0.001\ngetreal {reals[0]}\nfree\n")  # fmt: skip
+    host = compile_c_host(tmp_path) if kind == "c" else None
+    cmd = [str(host), str(f.binary)] if host else [sys.executable, str(HERE / "fmi2_host.py"), str(f.binary)]
+    base = {"PATH": "/usr/bin:/bin"} if host else dict(os.environ)
+    replies, warnings = {}, {}
+    for name, env in TRANSPORT_ENVS.items():
+        proc = subprocess.run(cmd, input=script, capture_output=True, text=True, timeout=300, env={**base, **env})
+        assert proc.returncode == 0 and proc.stdout.rstrip().endswith("end"), proc.stdout[-2000:] + proc.stderr
+        lines = proc.stdout.splitlines()
+        replies[name] = [ln for ln in lines if not ln.startswith("LOG ")]
+        warnings[name] = [ln for ln in lines if "runs out of process" in ln]
+    assert replies["shared memory"] == replies["in process"] == replies["socket"], replies
+    assert sum(ln.startswith("getreal 0") for ln in replies["in process"]) == 201
+    assert any(ln.startswith("values ") for ln in replies["in process"]) and "getrealmany 0" in replies["socket"]
+    assert warnings["in process"] == []
+    assert len(warnings["shared memory"]) == 1 and "frames in shared memory" in warnings["shared memory"][0]
+    assert len(warnings["socket"]) == 1 and "frames on its socket" in warnings["socket"][0]

@@ -21,7 +21,9 @@
  *   getstate SLOT | setstate SLOT | freestate SLOT      FMU states in slots 0..7
  *   serialize SLOT | deserialize SLOT                   through one byte buffer
  *   deserializesize SLOT SIZE                         the buffer passed with another size (a host's mistake)
- *   getrealmany N                                       one fmi2GetReal naming N values (reference 0)
+ *   getrealmany N [VR,VR,...]                           one fmi2GetReal naming N values (the references in
+ *                                                       turn; default 0); fmi2OK: a line "values SUM", SUM
+ *                                                       the sum of (i + 1) v[i] (the values in their order)
  *   patch OFFSET HEX                                    overwrite bytes of that buffer (a corrupted state)
  *   status KIND                                         fmi2GetRealStatus / fmi2GetBooleanStatus
  *   run START STOP H VR,VR,... FILE            doStep from START to STOP with step H (integer step
@@ -234,8 +236,20 @@ static int command(char *line) {
             size_t n = (size_t)strtoull(arg(&save), NULL, 10);
             fmi2ValueReference *vrs = calloc(n ? n : 1, sizeof *vrs);
             fmi2Real *vals = calloc(n ? n : 1, sizeof *vals);
+            const char *list = arg(&save);
+            fmi2ValueReference cycle[64];
+            size_t k = 0;
+            for (char *end; list && *list && k < 64; list = *end == ',' ? end + 1 : end) {
+                cycle[k++] = (fmi2ValueReference)strtoul(list, &end, 10);
+                if (end == list) break;
+            }
+            for (size_t i = 0; vrs && k && i < n; ++i) vrs[i] = cycle[i % k];
             typedef fmi2Status (*get_real_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
-            printf("getrealmany %d\n", vrs && vals ? (int)((get_real_t)sym("fmi2GetReal"))(c, vrs, n, vals) : -1);
+            int st = vrs && vals ? (int)((get_real_t)sym("fmi2GetReal"))(c, vrs, n, vals) : -1;
+            printf("getrealmany %d\n", st);
+            double sum = 0.0;
+            for (size_t i = 0; st == 0 && i < n; ++i) sum += (double)(i + 1) * vals[i];
+            if (st == 0) printf("values %.17g\n", sum);
             free(vrs);
             free(vals);
         } else if (strcmp(cmd, "deserializesize") == 0) { /* the buffer with another size: a host's mistake */
