@@ -78,7 +78,8 @@ def test_a_refused_in_process_load_says_why(other_hosts, fmu_dir, tmp_path):
     """What was found, what is needed, and that the worker process is used."""
     proc = _simulate(other_hosts["3.12"], fmu_dir / "LqrController.fmu", tmp_path / "a.csv")
     expected = (
-        r"runs out of process \(worker pid \d+, frames in shared memory\): this FMU runs in process in a Python 3\.11 host "
+        r"runs out of process \(worker pid \d+, frames in shared memory\): "
+        r"this FMU runs in process in a Python 3\.11 host "
         r"\(with numpy, scipy and control\), but this process runs Python 3\.12\.\d+\s"
     )
     assert re.search(expected, proc.stdout), proc.stdout
