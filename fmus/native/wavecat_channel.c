@@ -29,9 +29,11 @@
 #define W_CAPACITY 8
 #define W_REQ_SEQ 64
 #define W_REQ_LEN 68
+#define W_HOST_CPU 72
 #define W_WORKER_SLEEPS 128
 #define W_REP_SEQ 192
 #define W_REP_LEN 196
+#define W_WORKER_CPU 200
 #define W_HOST_SLEEPS 256
 
 static uint32_t *word(const WcChannel *ch, size_t offset) { return (uint32_t *)(void *)(ch->base + offset); }
@@ -63,6 +65,11 @@ static void setup(WcChannel *ch, unsigned char *base, size_t size, int worker) {
     memset(ch->quick, QUICK_MAX, sizeof ch->quick);
 }
 
+/* Where this side runs (the peer spins only while it runs on another processor). */
+static void say_cpu(WcChannel *ch) {
+    __atomic_store_n(word(ch, ch->worker ? W_WORKER_CPU : W_HOST_CPU), (uint32_t)sched_getcpu(), __ATOMIC_RELAXED);
+}
+
 int wc_channel_create(WcChannel *ch, int *fd, char *error, size_t error_size) {
     size_t size = HEADER + 2 * (size_t)WC_CHANNEL_CAPACITY;
     *fd = memfd_create("wavecat-channel", MFD_CLOEXEC | MFD_ALLOW_SEALING);
@@ -87,6 +94,7 @@ int wc_channel_create(WcChannel *ch, int *fd, char *error, size_t error_size) {
     *word(ch, W_MAGIC) = WC_CHANNEL_MAGIC;
     *word(ch, W_VERSION) = WC_CHANNEL_VERSION;
     *word(ch, W_CAPACITY) = WC_CHANNEL_CAPACITY;
+    say_cpu(ch);
     return 0;
 }
 
@@ -105,6 +113,18 @@ int wc_channel_attach(WcChannel *ch, int fd) {
         return -1;
     }
     return 0;
+}
+
+int wc_channel_keep_apart(WcChannel *ch) {
+    const char *pin = getenv("WAVECAT_WORKER_PIN");
+    if ((pin && strcmp(pin, "0") == 0) || !ch->base) return -1;
+    cpu_set_t set;
+    uint32_t host = __atomic_load_n(word(ch, W_HOST_CPU), __ATOMIC_RELAXED);
+    if (host >= CPU_SETSIZE || sched_getaffinity(0, sizeof set, &set) != 0 || CPU_COUNT(&set) < 2 ||
+        !CPU_ISSET(host, &set))
+        return -1;
+    CPU_CLR(host, &set);
+    return sched_setaffinity(0, sizeof set, &set) == 0 ? (int)host : -1;
 }
 
 void wc_channel_close(WcChannel *ch) {
@@ -129,6 +149,7 @@ int wc_link_send(WcLink *link, const WcBuf *b) {
     WcChannel *ch = link->channel;
     if (!ch) return wc_send(link->fd, b);
     if (b->failed) return -1;
+    say_cpu(ch);
     int on_socket = b->len > ch->capacity;
     if (!on_socket) memcpy(ch->base + HEADER + (ch->worker ? ch->capacity : 0), b->data, b->len);
     __atomic_store_n(word(ch, ch->worker ? W_REP_LEN : W_REQ_LEN), on_socket ? WC_CHANNEL_ON_SOCKET : (uint32_t)b->len,
@@ -149,8 +170,12 @@ int wc_link_recv(WcLink *link, WcBuf *b, int timeout_ms, size_t max, unsigned af
     uint32_t want = ch->received + 1;
     unsigned char *quick = &ch->quick[after % sizeof ch->quick];
     long spin = *quick >= QUICK_SPIN ? ch->spin_ns : 0; /* spin only where the frame came quickly lately */
+    const uint32_t *peer_cpu = word(ch, ch->worker ? W_HOST_CPU : W_WORKER_CPU);
     for (unsigned spins = 0; __atomic_load_n(seq, __ATOMIC_ACQUIRE) != want; ++spins) {
-        if ((spins & 63u) == 0 && now_ns() - start >= spin) break;
+        /* never on the peer's processor: there this side's spinning only keeps the peer from running */
+        if ((spins & 63u) == 0 && (now_ns() - start >= spin ||
+                                   (uint32_t)sched_getcpu() == __atomic_load_n(peer_cpu, __ATOMIC_RELAXED)))
+            break;
         __builtin_ia32_pause();
     }
     while (__atomic_load_n(seq, __ATOMIC_ACQUIRE) != want) {
@@ -167,6 +192,7 @@ int wc_link_recv(WcLink *link, WcBuf *b, int timeout_ms, size_t max, unsigned af
         if (__atomic_load_n(seq, __ATOMIC_ACQUIRE) != want && peer_gone(link->fd)) return -1;
     }
     ch->received = want;
+    say_cpu(ch);
     if (now_ns() - start < ch->spin_ns) *quick += *quick < QUICK_MAX;
     else *quick -= *quick > 0;
     uint32_t n = __atomic_load_n(word(ch, ch->worker ? W_REQ_LEN : W_REP_LEN), __ATOMIC_RELAXED);

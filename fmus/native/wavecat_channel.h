@@ -7,7 +7,7 @@
  * frame of at most the channel's capacity crosses in the shared memory: the sender copies it into its
  * area, publishes its length and a sequence number, and wakes the receiver only if the receiver has
  * gone to sleep (a futex). The receiver waits by spinning a short while (the other side is usually
- * done within microseconds, where it was lately) and then sleeps on the futex in slices, looking at the socket between them
+ * done within microseconds, where it was lately; never while both run on one processor) and then sleeps on the futex in slices, looking at the socket between them
  * (a closed socket: the peer is gone). A longer frame is announced in the channel and sent on the
  * socket. The receiver copies a frame out of the shared memory before it reads it: what the peer
  * writes afterwards cannot change a frame being checked. Without a channel (a worker that does not map
@@ -15,9 +15,10 @@
  *
  * Layout of the memory file (native byte order, offsets in bytes):
  *   0    magic "WCCH" (0x48434357), 4 version, 8 capacity of each area
- *   64   request sequence, 68 request length (the host's side; WC_CHANNEL_ON_SOCKET: on the socket)
+ *   64   request sequence, 68 request length (the host's side; WC_CHANNEL_ON_SOCKET: on the socket), 72 the
+ *        processor the host last ran on
  *   128  the worker sleeps (1) on the request sequence
- *   192  reply sequence, 196 reply length (the worker's side)
+ *   192  reply sequence, 196 reply length (the worker's side), 200 the processor the worker last ran on
  *   256  the host sleeps (1) on the reply sequence
  *   4096 the request area, then the reply area (capacity bytes each)
  * Each side counts the frames it sent and received; frame k carries sequence k.
@@ -56,6 +57,11 @@ typedef struct {
 int wc_channel_create(WcChannel *ch, int *fd, char *error, size_t error_size);
 /* The worker: map the host's memory file (fd), after checking its seals, size and header: 0, or -1. */
 int wc_channel_attach(WcChannel *ch, int fd);
+/* The worker: keep off the processor the host ran on when it made the channel (of the processors this process
+   may use, when there are two or more; not with $WAVECAT_WORKER_PIN=0). The two then spin on two processors,
+   not one keeping the other from running: a round trip of a microsecond or two where it would be the twenty
+   of a wake-up (docs/fmus.md). The processor kept off, or -1 (nothing changed). */
+int wc_channel_keep_apart(WcChannel *ch);
 void wc_channel_close(WcChannel *ch);
 
 /* Send a frame: 0, or -1 (the peer is gone). */

@@ -273,7 +273,10 @@ int main(int argc, char **argv) {
     wc_put_i32(&reply, complete);
     WcChannel channel = {0};
     WcLink link = {FD, NULL};
-    if (wc_channel_attach(&channel, WC_CHANNEL_FD) == 0) link.channel = &channel; /* else: the socket alone */
+    if (wc_channel_attach(&channel, WC_CHANNEL_FD) == 0) { /* else: the socket alone */
+        link.channel = &channel;
+        wc_channel_keep_apart(&channel);
+    }
     close(WC_CHANNEL_FD);
     wc_put_i32(&reply, link.channel != NULL);
     if (wc_send(FD, &reply) != 0 || !complete) return 3;

@@ -255,7 +255,9 @@ def _fmu_results(fmu_dir: Path, quick: bool, reps: int) -> dict:
 
         names = [*fmu_io()][1:] + ["SemiActiveCatamaran"]  # (not the null FMU: plain pythonfmu)
         results["process"] = process_speed(fmu_dir, [n for n in names if (fmu_dir / f"{n}.fmu").is_file()],
-                                           reps=2 if quick else 5, n=500 if quick else 3000, tmp=systems)  # fmt: skip
+                                           reps=2 if quick else 5, n=500 if quick else 3000, tmp=work,
+                                           system=systems / "semi_active.ssd",
+                                           stops=(1.0, 3.0) if quick else (2.0, 10.0))  # fmt: skip
     return results
 
 

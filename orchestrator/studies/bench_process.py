@@ -1,10 +1,13 @@
 """Benchmark: the FMUs in process vs out of process (a worker process per instance, docs/fmus.md).
 
-Side by side in one run, alternating the two modes: microseconds per setReal(inputs) + doStep +
-getReal(outputs) of every FMU and of the packed loop through fmpy's FMU2Slave, the time to
-instantiate and initialize (out of process: the worker's start-up, its Python and imports), and
-`fmpy simulate` of the semi-active loop at its default step. Each measurement runs in a fresh
-Python process with WAVECAT_PROCESS=in or =out.
+Side by side in one run, alternating the three ways an FMU can run: in process, out of process with the frames in the
+shared-memory channel (the default), and out of process with the frames on the socket alone
+(WAVECAT_WORKER_CHANNEL=0). For every FMU, through fmpy's FMU2Slave: microseconds per step of setReal(inputs) +
+doStep + getReal(outputs), and per fmi2GetReal of one output (the fixed cost of a call), each the median of blocks of
+calls; the time to instantiate and initialize (out of process: the worker's start-up). For the closed loop: `wavecat
+simulate semi_active` (four FMUs, each in its worker out of process) as seconds per simulated second (two stop times,
+so that the start-up drops out), and `fmpy simulate` of the packed loop. Each measurement runs in a fresh Python
+process.
 """
 
 from __future__ import annotations
@@ -14,12 +17,20 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
-__all__ = ["markdown", "process_speed"]
+__all__ = ["MODES", "markdown", "process_speed"]
+
+#: The ways an FMU runs, as the environment that asks for each.
+MODES = {
+    "in": {"WAVECAT_PROCESS": "in"},
+    "channel": {"WAVECAT_PROCESS": "out"},
+    "socket": {"WAVECAT_PROCESS": "out", "WAVECAT_WORKER_CHANNEL": "0"},
+}
 
 CHILD = """
-import json, sys, time
+import json, statistics, sys, time
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 path, n, h = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
@@ -36,74 +47,113 @@ t1 = time.perf_counter()
 ins = [v.valueReference for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
 outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
 values = [0.0] * len(ins)
-for k in range(n):
-    if ins:
-        s.setReal(ins, values)
-    s.doStep(k * h, h)
-    s.getReal(outs)
-t2 = time.perf_counter()
+steps, gets, k, block = [], [], 0, max(1, n // 10)
+for _ in range(10):
+    a = time.perf_counter()
+    for _ in range(block):
+        if ins:
+            s.setReal(ins, values)
+        s.doStep(k * h, h)
+        k += 1
+        s.getReal(outs)
+    b = time.perf_counter()
+    for _ in range(block):
+        s.getReal(outs[:1])
+    steps.append((b - a) / block)
+    gets.append((time.perf_counter() - b) / block)
 s.terminate()
 s.freeInstance()
 import shutil; shutil.rmtree(unzip, ignore_errors=True)
-
-print(json.dumps({"start_s": t1 - t0, "step_us": 1e6 * (t2 - t1) / n}))
+print(json.dumps({"start_s": t1 - t0, "step_us": 1e6 * statistics.median(steps),
+                  "get_us": 1e6 * statistics.median(gets)}))
 """
 
 
-def _child(fmu: Path, mode: str, n: int, h: float) -> dict:
-    env = dict(os.environ, WAVECAT_PROCESS=mode)
+def _env(mode: str, tmp: Path) -> dict[str, str]:
+    return dict(os.environ, TMPDIR=str(tmp), **MODES[mode])
+
+
+def _child(fmu: Path, mode: str, n: int, h: float, tmp: Path) -> dict:
     proc = subprocess.run([sys.executable, "-c", CHILD, str(fmu), str(n), repr(h)], capture_output=True, text=True,
-                          env=env, timeout=1800, check=True)  # fmt: skip
+                          env=_env(mode, tmp), timeout=1800, check=True)  # fmt: skip
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def _simulate(fmu: Path, mode: str, out: Path) -> float:
-    import time
-
-    fmpy_cli = Path(sys.executable).with_name("fmpy")
+def _seconds(cmd: list[str], mode: str, tmp: Path) -> float:
     t0 = time.perf_counter()
-    subprocess.run([str(fmpy_cli), "simulate", str(fmu), "--output-file", str(out)], check=True, capture_output=True,
-                   env=dict(os.environ, WAVECAT_PROCESS=mode), timeout=1800)  # fmt: skip
+    subprocess.run(cmd, check=True, capture_output=True, env=_env(mode, tmp), timeout=3600)
     return time.perf_counter() - t0
 
 
-def process_speed(fmu_dir: Path, names: list[str], reps: int, n: int, tmp: Path) -> dict:
-    """The in/out-of-process figures (module docstring); medians of `reps` alternating runs."""
+def _loop(system: Path, mode: str, stop: float, tmp: Path) -> float:
+    cli = [sys.executable, "-m", "wavecat.orchestrator", "-q", "simulate", str(system), "--stop-time", repr(stop),
+           "--out", str(tmp / f"loop-{mode}"), "--force"]  # fmt: skip
+    return _seconds(cli, mode, tmp)
+
+
+def process_speed(fmu_dir: Path, names: list[str], reps: int, n: int, tmp: Path, system: Path | None = None,
+                  stops: tuple[float, float] = (2.0, 10.0)) -> dict:  # fmt: skip
+    """The figures of the module docstring; medians of `reps` runs, the modes alternating within each."""
     rows: dict[str, dict] = {}
     for name in names:
         fmu = fmu_dir / f"{name}.fmu"
         h = 0.01 if name.endswith("Catamaran") else 1e-3  # the packed FMUs step on whole 1 ms base steps
-        runs: dict[str, list[dict]] = {"in": [], "out": []}
+        runs: dict[str, list[dict]] = {m: [] for m in MODES}
         for _ in range(reps):
-            for mode in ("in", "out"):
-                runs[mode].append(_child(fmu, mode, n, h))
-        med = {m: {k: statistics.median(r[k] for r in runs[m]) for k in ("start_s", "step_us")} for m in runs}
-        rows[name] = {"step": h, "in": med["in"], "out": med["out"],
-                      "step_ratio": med["out"]["step_us"] / med["in"]["step_us"]}  # fmt: skip
-    loop = fmu_dir / "SemiActiveCatamaran.fmu"
-    sim = {"in": [], "out": []}
+            for mode in MODES:
+                runs[mode].append(_child(fmu, mode, n, h, tmp))
+        med = {m: {k: statistics.median(r[k] for r in runs[m]) for k in ("start_s", "step_us", "get_us")} for m in runs}
+        rows[name] = {"step": h, **med, **{f"{m}_ratio": med[m]["step_us"] / med["in"]["step_us"] for m in MODES}}
+    result: dict = {"fmus": rows, "repeats": reps, "steps": n}
+    if system is not None:
+        per: dict[str, list[float]] = {m: [] for m in MODES}
+        for _ in range(reps):
+            for mode in MODES:
+                short, long = (_loop(system, mode, s, tmp) for s in stops)
+                per[mode].append((long - short) / (stops[1] - stops[0]))
+        loop = {m: statistics.median(v) for m, v in per.items()}
+        result["loop"] = {"system": system.stem, "stops": list(stops), "s_per_s": loop,
+                          "ratio": {m: loop[m] / loop["in"] for m in MODES}}  # fmt: skip
+    packed = fmu_dir / "SemiActiveCatamaran.fmu"
+    fmpy_cli = str(Path(sys.executable).with_name("fmpy"))
+    sim: dict[str, list[float]] = {m: [] for m in MODES}
     for _ in range(reps):
-        for mode in ("in", "out"):
-            sim[mode].append(_simulate(loop, mode, tmp / f"sim-{mode}.csv"))
-    simulate = {m: statistics.median(v) for m, v in sim.items()}
-    simulate["ratio"] = simulate["out"] / simulate["in"]
-    return {"fmus": rows, "fmpy_simulate_semi_active_s": simulate, "repeats": reps, "steps": n}
+        for mode in MODES:
+            sim[mode].append(_seconds([fmpy_cli, "simulate", str(packed), "--output-file", str(tmp / "sim.csv")],
+                                      mode, tmp))  # fmt: skip
+    result["fmpy_simulate_semi_active_s"] = {m: statistics.median(v) for m, v in sim.items()}
+    return result
 
 
 def markdown(r: dict) -> list[str]:
     lines = [
         "",
         f"In process vs out of process (a worker process per instance), side by side, median of {r['repeats']}: "
-        f"setReal(inputs) + doStep + getReal(outputs) over {r['steps']} steps through fmpy's FMU2Slave, and the "
-        "time to instantiate and initialize (out of process: the worker's start-up).",
+        f"setReal(inputs) + doStep + getReal(outputs) per step over {r['steps']} steps, and one fmi2GetReal of one "
+        "output (a call's fixed cost), through fmpy's FMU2Slave; out of process with the frames in the shared-memory "
+        "channel (the default) and on the socket alone (WAVECAT_WORKER_CHANNEL=0); the ratio is the step's out of "
+        "process over in process; start: instantiate and initialize (out of process: the worker's start-up).",
         "",
-        "| FMU | step | in process [µs/step] | out of process [µs/step] | ratio | start in [s] | start out [s] |",
-        "|---|---|---|---|---|---|---|",
+        "| FMU | step | in [µs/step] | channel [µs/step] | socket [µs/step] | channel ratio | socket ratio "
+        "| get in / channel / socket [µs] | start in / out [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, v in r["fmus"].items():
-        lines.append(f"| {name} | {v['step'] * 1e3:g} ms | {v['in']['step_us']:.1f} | {v['out']['step_us']:.1f} | "
-                     f"{v['step_ratio']:.2f}× | {v['in']['start_s']:.2f} | {v['out']['start_s']:.2f} |")  # fmt: skip
+        lines.append(
+            f"| {name} | {v['step'] * 1e3:g} ms | {v['in']['step_us']:.1f} | {v['channel']['step_us']:.1f} | "
+            f"{v['socket']['step_us']:.1f} | {v['channel_ratio']:.2f}× | {v['socket_ratio']:.2f}× | "
+            f"{v['in']['get_us']:.1f} / {v['channel']['get_us']:.1f} / {v['socket']['get_us']:.1f} | "
+            f"{v['in']['start_s']:.2f} / {v['channel']['start_s']:.2f} |"
+        )
+    if "loop" in r:
+        lp = r["loop"]
+        s, q = lp["s_per_s"], lp["ratio"]
+        lines += ["", f"`wavecat simulate {lp['system']}` (its FMUs in one process, or each in its worker), wall "
+                  f"seconds per simulated second (stop times {lp['stops'][0]:g} and {lp['stops'][1]:g} s, start-up "
+                  f"dropped out): in process {s['in']:.3f}, channel {s['channel']:.3f} ({q['channel']:.2f}×), "
+                  f"socket {s['socket']:.3f} ({q['socket']:.2f}×)."]  # fmt: skip
     s = r["fmpy_simulate_semi_active_s"]
-    lines += ["", f"`fmpy simulate SemiActiveCatamaran.fmu` (its default experiment): {s['in']:.2f} s in process, "
-              f"{s['out']:.2f} s out of process ({s['ratio']:.2f}×, start-up included)."]  # fmt: skip
+    lines += ["", f"`fmpy simulate SemiActiveCatamaran.fmu` (its default experiment, start-up included): "
+              f"{s['in']:.2f} s in process, {s['channel']:.2f} s out of process over the channel, "
+              f"{s['socket']:.2f} s over the socket."]  # fmt: skip
     return lines

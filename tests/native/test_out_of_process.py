@@ -14,6 +14,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -245,3 +246,49 @@ def test_the_channel_and_the_socket_carry_the_same_bytes_as_in_process(extracted
     assert warnings["in process"] == []
     assert len(warnings["shared memory"]) == 1 and "frames in shared memory" in warnings["shared memory"][0]
     assert len(warnings["socket"]) == 1 and "frames on its socket" in warnings["socket"][0]
+
+
+PY_ORPHAN = """
+import os, sys, time
+from fmpy.fmi2 import FMU2Slave
+guid, folder, name = sys.argv[1:4]
+s = FMU2Slave(guid=guid, unzipDirectory=folder, modelIdentifier=name, instanceName="x")
+s.instantiate(loggingOn=False)
+s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializationMode()
+s.doStep(0.0, 0.01)
+kids = [int(p) for p in os.listdir("/proc") if p.isdigit() and os.path.exists(f"/proc/{p}/stat")
+        and int(open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[1]) == os.getpid()]
+print("kids", *kids, flush=True)
+time.sleep(120)
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has ended (nobody may be there to reap it)
+
+
+@pytest.mark.parametrize("transport", ["channel", "socket"])
+def test_a_worker_ends_when_its_host_dies(extracted, transport):
+    """The host killed (SIGKILL: nothing of it runs) while its worker waits for the next call: the worker sees its
+    socket closed and ends within a second or two, over the channel (where it sleeps on a futex and looks at the
+    socket between slices of 100 ms) as over the socket."""
+    f = extracted["WaveSource"]
+    env = dict(os.environ, WAVECAT_PROCESS="out", **({"WAVECAT_WORKER_CHANNEL": "0"} if transport == "socket" else {}))
+    host = subprocess.Popen([sys.executable, "-c", PY_ORPHAN, f.guid, str(f.folder), f.name], stdout=subprocess.PIPE,
+                            text=True, env=env)  # fmt: skip
+    try:
+        line = host.stdout.readline()
+        assert line.startswith("kids "), line
+        kids = [int(k) for k in line.split()[1:]]
+        assert len(kids) == 1 and _alive(kids[0]), kids
+    finally:
+        host.kill()
+        host.wait(timeout=30)
+    deadline = time.monotonic() + 5.0
+    while _alive(kids[0]) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(kids[0]), f"worker {kids[0]} outlived its host"
