@@ -349,6 +349,8 @@ static int spawn(Remote *r, const char *loader, const char *worker, char *error,
     }
     if (rc == 0 && (rd.failed || rd.left || version != WC_WIRE_VERSION) && !problem_note)
         problem_note = "its first frame is not a wavecat worker's hello";
+    if (rc == 0 && mapped && !r->channel.base && !problem_note)
+        problem_note = "its hello says it mapped a channel it was not given";
     if (problem_note) problem = problem_note;
     if (rc == 0) kill(r->pid, SIGKILL);
     char how[128], tail[601];

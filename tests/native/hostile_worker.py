@@ -15,6 +15,7 @@ where $WAVECAT_HOSTILE (``MODE`` or ``MODE:OP``) says to misbehave; OP is a wire
 ``slow:OP``        OP's reply comes after 30 s
 ``scribble:OP``    OP's reply is right, then the relay overwrites it with random bytes for a second (channel only:
                    the host must have copied it before it checked it)
+``claim``          the hello says the channel is mapped, though the relay maps none (the host gave none)
 ``shrink``         the relay tries to shrink the channel's memory file to nothing, then relays faithfully (the
                    file is sealed: a host that mapped it must never fault on it)
 
@@ -145,7 +146,7 @@ def main() -> int:
             _report("shrunk")
         except OSError as e:
             _report(f"shrink refused: {e.strerror}")
-    if channel is not None:
+    if channel is not None or mode == "claim":
         hello = hello[:-4] + struct.pack("<i", 1)  # the last word of the hello: the channel is mapped
     _send(host, hello)
     recv, send = (channel.recv, channel.send) if channel else (lambda: _recv(host), lambda b: _send(host, b))

@@ -110,11 +110,15 @@ def test_a_reply_that_does_not_answer_its_call_is_fmi2error_and_the_instance_is_
 @pytest.mark.parametrize(("mode", "bound", "says"), [
     ("hello-garbage", None, "its first frame is longer than a hello can be"),
     ("hello-silent", "3", "no hello within the start-up bound (WAVECAT_WORKER_START_TIMEOUT)"),
+    ("claim", None, "its hello says it mapped a channel it was not given"),
 ])  # fmt: skip
 def test_a_worker_that_does_not_start_is_refused_within_the_start_up_bound(wave, c_host, host, mode, bound, says):
-    """Garbage or silence instead of the worker's first frame: fmi2Instantiate gives NULL and says why, at once for
-    garbage, at the start-up bound (here 3 s; 60 s by default) for silence, not the 600 s of a call."""
+    """Garbage or silence instead of the worker's first frame, or a hello that claims a channel the host never gave:
+    fmi2Instantiate gives NULL and says why, at once for garbage and a false claim, at the start-up bound (here 3 s;
+    60 s by default) for silence, not the 600 s of a call."""
     env = {"WAVECAT_HOSTILE": mode, **({"WAVECAT_WORKER_START_TIMEOUT": bound} if bound else {})}
+    if mode == "claim":
+        env["WAVECAT_WORKER_CHANNEL"] = "0"  # the host makes no channel
     out, seconds = _run(host, c_host, wave, f"instantiate w 1 {wave.guid} {wave.uri} 0\n", env)
     assert "instantiate null" in out and says in out, out
     assert seconds < (10 if bound is None else 15), seconds

@@ -282,6 +282,8 @@ def test_a_worker_ends_when_its_host_dies(extracted, transport):
                             text=True, env=env)  # fmt: skip
     try:
         line = host.stdout.readline()
+        while line and not line.startswith("kids "):  # (fmpy prints the log first)
+            line = host.stdout.readline()
         assert line.startswith("kids "), line
         kids = [int(k) for k in line.split()[1:]]
         assert len(kids) == 1 and _alive(kids[0]), kids
