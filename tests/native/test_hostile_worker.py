@@ -69,7 +69,8 @@ def _vr(fmu: FmuUnderTest, name: str) -> int:
     return next(v.vr for v in fmu.variables if v.name == name)
 
 
-@pytest.mark.parametrize("transport", TRANSPORTS)
+# the channel is the default way; the socket's cases (as before the channel) run with the slow ones (make test-long)
+@pytest.mark.parametrize("transport", ["channel", pytest.param("socket", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("host", HOSTS)
 @pytest.mark.parametrize(
     ("mode", "call", "says"),

@@ -271,7 +271,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"  # a zombie has ended (nobody may be there to reap it)
 
 
-@pytest.mark.parametrize("transport", ["channel", "socket"])
+@pytest.mark.parametrize("transport", ["channel", pytest.param("socket", marks=pytest.mark.slow)])
 def test_a_worker_ends_when_its_host_dies(extracted, transport):
     """The host killed (SIGKILL: nothing of it runs) while its worker waits for the next call: the worker sees its
     socket closed and ends within a second or two, over the channel (where it sleeps on a futex and looks at the
