@@ -131,8 +131,8 @@ def test_a_worker_that_dies_or_hangs_is_an_error_of_that_call(stress, extracted,
     assert re.search(r"LOG 3 remote: fmi2DoStep: the worker process \(pid \d+\) " + what, out), out
 
 
-PY_KILL = """
-import os, signal, sys
+PY_STARTED = """
+import os, signal, sys, time
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 guid, folder, name = sys.argv[1:4]
@@ -142,7 +142,12 @@ s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializat
 s.doStep(0.0, 0.01)
 kids = [int(p) for p in os.listdir("/proc") if p.isdigit() and os.path.exists(f"/proc/{p}/stat")
         and int(open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[1]) == os.getpid()]
-assert len(kids) == 1, kids  # the instance's worker
+"""
+"""A Python host with one instance out of process, stepped once; `kids`: its worker's pid (the host's children)."""
+
+PY_KILL = (
+    PY_STARTED
+    + """assert len(kids) == 1, kids  # the instance's worker
 os.kill(kids[0], signal.SIGKILL)
 for _ in range(2):
     try:
@@ -153,6 +158,7 @@ for _ in range(2):
 s.freeInstance()
 print("gone", not os.path.exists(f"/proc/{kids[0]}"))
 """
+)
 
 
 def test_a_killed_worker_in_a_python_host(extracted):
@@ -248,19 +254,12 @@ def test_the_channel_and_the_socket_carry_the_same_bytes_as_in_process(extracted
     assert len(warnings["socket"]) == 1 and "frames on its socket" in warnings["socket"][0]
 
 
-PY_ORPHAN = """
-import os, sys, time
-from fmpy.fmi2 import FMU2Slave
-guid, folder, name = sys.argv[1:4]
-s = FMU2Slave(guid=guid, unzipDirectory=folder, modelIdentifier=name, instanceName="x")
-s.instantiate(loggingOn=False)
-s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializationMode()
-s.doStep(0.0, 0.01)
-kids = [int(p) for p in os.listdir("/proc") if p.isdigit() and os.path.exists(f"/proc/{p}/stat")
-        and int(open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[1]) == os.getpid()]
-print("kids", *kids, flush=True)
+PY_ORPHAN = (
+    PY_STARTED
+    + """print("kids", *kids, flush=True)
 time.sleep(120)
 """
+)
 
 
 def _alive(pid: int) -> bool:
