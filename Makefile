@@ -7,13 +7,13 @@ OUT    ?= results
 WORKERS ?= 2
 
 FMU_DIR := build/fmus
-# The FMUs and the packed systems: the rows of orchestrator/build/registry.py, as the registry itself lists them
+# The FMUs and the packed systems: the rows of orchestrator/fmubuild/registry.py, as the registry itself lists them
 # (it imports nothing, so it answers before the venv exists).
-FMU_NAMES := $(shell $(PYTHON) orchestrator/build/registry.py plain)
+FMU_NAMES := $(shell $(PYTHON) orchestrator/fmubuild/registry.py plain)
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
-PACKED_NAMES := $(shell $(PYTHON) orchestrator/build/registry.py packed)
+PACKED_NAMES := $(shell $(PYTHON) orchestrator/fmubuild/registry.py packed)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
-FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/build/fmu_build.py orchestrator/build/fmu_home.py pyproject.toml
+FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/fmubuild/fmu_build.py orchestrator/fmubuild/fmu_home.py pyproject.toml
 
 .PHONY: venv fmus fmus-portable list-fmus tune test test-hosts test-install test-readme test-long readme run bench lint clean regression regression-update modelica fuzz radiation
 
@@ -33,10 +33,10 @@ $(STAMP): pyproject.toml constraints.txt
 fmus: $(FMUS) $(PACKED)
 
 $(FMUS) &: $(FMU_SOURCES) $(STAMP)
-	$(PY) -m wavecat.orchestrator.build.fmu_build --out $(FMU_DIR)
+	$(PY) -m wavecat.orchestrator.fmubuild.fmu_build --out $(FMU_DIR)
 
 $(PACKED) &: $(FMUS) $(wildcard orchestrator/*.py orchestrator/*/*.py orchestrator/*/c/*.c orchestrator/systems/*.ssd)
-	$(PY) -m wavecat.orchestrator.build.pack --out $(FMU_DIR)
+	$(PY) -m wavecat.orchestrator.fmubuild.pack --out $(FMU_DIR)
 
 # The names of the FMUs and of the packed systems, as the Makefile reads them from the registry.
 list-fmus:
@@ -46,7 +46,7 @@ list-fmus:
 # Linux x86-64 machine without Python (glibc no older than this one's); sizes and instantiate
 # times in build/fmus-portable/report.md.
 fmus-portable: venv fmus
-	$(PY) -m wavecat.orchestrator.build.portable --fmus $(FMU_DIR) --out build/fmus-portable --report
+	$(PY) -m wavecat.orchestrator.fmubuild.portable --fmus $(FMU_DIR) --out build/fmus-portable --report
 
 # Two pytest workers, one per core of the machines it runs on; a file's tests stay in one worker (its
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.

@@ -3,7 +3,7 @@
 The packed FMU carries, in its resources folder, the system (``system/SystemStructure.ssd`` with
 its FMUs in ``system/resources/``), the member FMUs already extracted (``members/<name>/``), the
 `wavecat` package with its orchestrator, and ``wavecat_pack.json``: the variable table that
-`wavecat.orchestrator.build.pack` derived from the members when it packed them. Inside, the project's
+`wavecat.orchestrator.fmubuild.pack` derived from the members when it packed them. Inside, the project's
 multi-rate master (`wavecat.orchestrator.cosim.Simulation`) runs the members with their own step
 sizes and the schedule of the ``schedule`` parameter; its state is the members' FMU states and the
 master's step counter and coupling buffers together.

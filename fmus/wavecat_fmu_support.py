@@ -3,7 +3,7 @@
 Each FMU's slave script declares one table of `Var` rows (name, causality, type, unit, range,
 description, start, direct feedthrough). That table drives the variables pythonfmu registers, the
 checks at initialization and at each step, and the modelDescription.xml post-processing at build
-time (`wavecat.orchestrator.build.fmu_build`). No physics here: the slaves call `wavecat`.
+time (`wavecat.orchestrator.fmubuild.fmu_build`). No physics here: the slaves call `wavecat`.
 
 Status rule (see fmus/native/engine_*.c, the engine that calls these methods): a
 rejected value is logged once, with Fmi2Status.error, naming the variable, its value and the

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import pytest
 
 import wavecat  # noqa: F401  - the installed package first, before any FMU is loaded (docs/fmus.md)
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.registry import FMUS
 
 REPO = Path(__file__).resolve().parents[1]
 if os.environ.get("WAVECAT_FMU_DIR"):  # absolute, for the subprocesses that run in other folders
@@ -59,7 +59,7 @@ def cli(capsys):
     return run
 
 
-FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.build.registry: one row per FMU
+FMU_NAMES = tuple(FMUS)  # wavecat.orchestrator.fmubuild.registry: one row per FMU
 
 
 @pytest.fixture(scope="session")
@@ -74,7 +74,9 @@ def fmu_dir(tmp_path_factory) -> Path:
         path = Path(given).resolve()
     else:
         path = tmp_path_factory.mktemp("fmus")
-        subprocess.run([sys.executable, "-m", "wavecat.orchestrator.build.fmu_build", "--out", str(path)], check=True)
+        subprocess.run(
+            [sys.executable, "-m", "wavecat.orchestrator.fmubuild.fmu_build", "--out", str(path)], check=True
+        )
     missing = [n for n in FMU_NAMES if not (path / f"{n}.fmu").is_file()]
     assert not missing, f"FMUs missing in {path}: {missing}"
     return path
@@ -83,7 +85,7 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def packed_dir(fmu_dir, systems_dir, tmp_path_factory) -> Path:
     """The packed FMUs (wavecat pack): beside the others in $WAVECAT_FMU_DIR (make fmus builds them), or packed here."""
-    from wavecat.orchestrator.build.pack import PACKED
+    from wavecat.orchestrator.fmubuild.pack import PACKED
 
     if os.environ.get("WAVECAT_FMU_DIR") and all((fmu_dir / f"{n}.fmu").is_file() for n in PACKED):
         return fmu_dir
@@ -118,7 +120,7 @@ def systems_dir(fmu_dir, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def counter_fmu(tmp_path_factory) -> Path:
     """Test-only FMU (tests/data/wavecat_test_counter.py): an Integer output, and y = NaN from t = 0.5 s."""
-    from wavecat.orchestrator.build.fmu_build import build_plain
+    from wavecat.orchestrator.fmubuild.fmu_build import build_plain
 
     return build_plain(Path(__file__).parent / "data" / "wavecat_test_counter.py", tmp_path_factory.mktemp("counter"))
 

@@ -1,6 +1,6 @@
 """FMU fuzz harness: trials as a host would run them, each in its own process, in a C and a Python host.
 
-A trial is a script of FMI calls (orchestrator/build/c/fmi2_host.c's language). A host server
+A trial is a script of FMI calls (orchestrator/fmubuild/c/fmi2_host.c's language). A host server
 (`fmi2_host --serve`, or tests/native/fmi2_host.py) loads the FMU's binary once, warms the runtime
 up, and forks a child for every trial, so a crash ends that trial only and is seen as its signal.
 The C host runs under ``env -i``: no Python in the process, no LD_PRELOAD, no PYTHONPATH.
@@ -118,7 +118,7 @@ def load_fmu(fmu: Path, dest: Path) -> FmuUnderTest:
 
 
 def compile_c_host(out_dir: Path, sanitize: bool = False) -> Path:
-    from wavecat.orchestrator.build.native import build_host
+    from wavecat.orchestrator.fmubuild.native import build_host
 
     return build_host(out_dir / "fmi2_host", sanitize=sanitize)
 
@@ -350,8 +350,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="K value cases per variable (drawn with --seed) instead of all of them; with --process "
                         "out each trial starts a worker, so the whole grid takes hours")  # fmt: skip
     args = parser.parse_args(argv)
-    from wavecat.orchestrator.build.fmu_build import sanitized_fmu
-    from wavecat.orchestrator.build.native import build_native, sanitizer_env
+    from wavecat.orchestrator.fmubuild.fmu_build import sanitized_fmu
+    from wavecat.orchestrator.fmubuild.native import build_native, sanitizer_env
 
     tmp = Path(tempfile.mkdtemp(prefix="wavecat_fuzz_"))
     table: Counter = Counter()

@@ -3,8 +3,9 @@
 Every ``import`` and ``from ... import`` of every module in pysrc/, fmus/ and orchestrator/ (at any
 depth: lazy imports inside functions count) is resolved to its absolute module and checked against
 `RULES`. Two more rules: outside the engine no module imports a private name (``_x``) of another
-module, and the packed FMU's slave and the engine's users outside build/studies take the engine
-only through its public API (``wavecat.orchestrator.cosim.__all__``).
+module, and the packed FMU's slave and the engine's users outside fmubuild/studies take the engine
+only through its public API (``wavecat.orchestrator.cosim.__all__``). And the modules stand in an order:
+no circle of imports (lazy ones included), and no module changes another's globals when it is imported.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 ROOTS = {"pysrc/wavecat": "wavecat", "fmus": "wavecat.fmus", "orchestrator": "wavecat.orchestrator"}
 ENGINE = "wavecat.orchestrator.cosim"
-BUILD = "wavecat.orchestrator.build"
+BUILD = "wavecat.orchestrator.fmubuild"
 STUDIES = "wavecat.orchestrator.studies"
 LIBRARY_ERRORS = "wavecat.exceptions"
 
@@ -146,6 +147,130 @@ def test_the_engines_public_api_is_what_its_users_import():
                 if outside:
                     bad.append(f"{path.name}:{line}: {', '.join(outside)} from {target}")
     assert not bad, bad
+
+
+def _module_graph(modules) -> dict[str, set[str]]:
+    """module -> the project's modules it imports (lazy imports and TYPE_CHECKING ones included): ``from P import
+    x`` names the module ``P.x`` where there is one, else ``P`` itself."""
+    known = {m for m, _, _ in modules}
+    graph: dict[str, set[str]] = {m: set() for m in known}
+    for module, path, is_package in modules:
+        for target, names, _ in _imports(module, path, is_package):
+            subs = {f"{target}.{n}" for n in names or () if f"{target}.{n}" in known}
+            graph[module] |= subs
+            if target in known and (names is None or len(subs) < len(names)):
+                graph[module].add(target)
+        graph[module].discard(module)
+    return graph
+
+
+def _circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm, without recursion)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    found: list[list[str]] = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, edges = work[-1]
+            w = next(edges, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                part = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    part.append(w)
+                    if w == v:
+                        break
+                if len(part) > 1:
+                    found.append(sorted(part))
+    return found
+
+
+def test_no_module_imports_itself_round_a_circle():
+    """Every module's imports, lazy ones and those for type checking included, form no circle: a layer's modules
+    stand in an order too, so each can be read (and tested) on top of those it uses."""
+    circles = _circles(_module_graph(MODULES))
+    assert not circles, circles
+
+
+def test_the_circle_check_finds_a_lazy_circle(tmp_path):
+    for name, text in {"a": "from . import b\n", "b": "def f():\n    from .c import g\n", "c": "from .a import x\n",
+                       "d": "from . import a\n"}.items():  # fmt: skip
+        (tmp_path / f"{name}.py").write_text(text)
+    modules = [(f"pkg.{n}", tmp_path / f"{n}.py", False) for n in "abcd"]
+    assert _circles(_module_graph(modules)) == [["pkg.a", "pkg.b", "pkg.c"]]
+
+
+MUTATORS = {"append", "insert", "extend", "update", "setdefault", "add", "remove", "pop", "clear", "__setitem__"}
+
+
+def _import_time_mutations(path: Path) -> list[str]:
+    """What a module does at import (its top level, and the bodies of top-level if/try/with) to a name it imported:
+    a mutating method call on it or on an attribute of it, or an assignment to an attribute or item of it."""
+    tree = ast.parse(path.read_text(), str(path))
+    imported = set()
+    for node in tree.body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            imported |= {(a.asname or a.name).split(".")[0] for a in node.names}
+
+    def base(expr):
+        while isinstance(expr, (ast.Attribute, ast.Subscript)):
+            expr = expr.value
+        return expr.id if isinstance(expr, ast.Name) else None
+
+    found, todo = [], list(tree.body)
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.If, ast.Try, ast.With)):
+            todo += node.body + getattr(node, "orelse", []) + getattr(node, "finalbody", [])
+            todo += [s for h in getattr(node, "handlers", []) for s in h.body]
+        elif isinstance(node, ast.Expr) and isinstance(node.value, ast.Call):
+            f = node.value.func
+            if isinstance(f, ast.Attribute) and f.attr in MUTATORS and base(f.value) in imported:
+                found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)[:60]}")
+            if isinstance(f, ast.Name) and f.id in ("setattr", "delattr") and base(node.value.args[0]) in imported:
+                found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)[:60]}")
+        elif isinstance(node, (ast.Assign, ast.AugAssign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for t in targets:
+                if isinstance(t, (ast.Attribute, ast.Subscript)) and base(t) in imported:
+                    found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)[:60]}")
+    return found
+
+
+def test_no_module_changes_another_modules_globals_at_import():
+    """Importing a module changes nothing of another: no registration into an imported list or dict, no attribute
+    set on an imported module (a resolver, a hook, a setting is passed where it is used)."""
+    bad = [hit for _, path, _ in MODULES for hit in _import_time_mutations(path)]
+    assert not bad, bad
+
+
+def test_the_import_time_check_finds_a_hook(tmp_path):
+    f = tmp_path / "m.py"
+    f.write_text("from .cosim import HOOKS\nimport os\nfrom . import ssp\nlocal = []\nlocal.append(1)\n"
+                 "if True:\n    HOOKS.append(print)\nos.environ['X'] = '1'\nssp.READER = None\n"
+                 "def f():\n    HOOKS.clear()\n")  # fmt: skip
+    assert [h.split(": ", 1)[0] for h in _import_time_mutations(f)] == ["m.py:9", "m.py:8", "m.py:7"]
 
 
 def test_a_forbidden_import_is_caught(tmp_path):

@@ -42,20 +42,16 @@ from .ssp import (
     FLAVOURS,
     MAX_DECIMATION,
     MIN_BASE_STEP,
-    SOURCE_RESOLVERS,
     Component,
     Connection,
+    Resolver,
     System,
-    export_ssp,
     fmi_value,
     read_system,
     retime,
-    schema_problems,
-    string_bindings,
     typed_start_values,
-    write_package,
-    write_ssd,
 )
+from .ssp_write import export_ssp, schema_problems, string_bindings, write_package, write_ssd
 from .stepper import cache_dir, compile_beside
 from .third_party import ENGINES, run_in_subprocess
 
@@ -87,7 +83,7 @@ __all__ = [
     "MAX_DECIMATION",
     "MIN_BASE_STEP",
     "RUN_PROGRESS",
-    "SOURCE_RESOLVERS",
+    "Resolver",
     "RunFailed",
     "SCHEDULES",
     "Simulation",

@@ -48,11 +48,6 @@ __all__ = [
     "Connection",
     "System",
     "read_system",
-    "write_ssd",
-    "export_ssp",
-    "write_package",
-    "schema_problems",
-    "string_bindings",
     "fmi_value",
     "typed_start_values",
     "StartValueError",
@@ -86,18 +81,15 @@ MAX_DECIMATION = 10**9
 """fmi2Integer is a 32-bit int: a wider value would wrap."""
 
 
-SOURCE_RESOLVERS: list[Callable[[Path, str], Path | None]] = []
-"""Asked in turn, ``resolver(ssd_file, source)``, for the FMU of each component before its source is taken
-relative to the file; None passes to the next. `wavecat.orchestrator` installs one: the shipped systems
-take the FMUs of this installation (`wavecat.orchestrator.build.fmu_home.shipped_source`)."""
+Resolver = Callable[[Path, str], "Path | None"]
+"""``resolve(ssd_file, source)``: the FMU a component's source names, or None to take the source relative to
+the file (SSP 1.0's rule). `read_system` asks the one it is given; the FMU build layer has the one for the
+shipped systems (`wavecat.orchestrator.fmubuild.fmu_home.read_installed`)."""
 
 
-def _resolve_source(ssd: Path, source: str) -> Path:
-    for resolver in SOURCE_RESOLVERS:
-        found = resolver(ssd, source)
-        if found is not None:
-            return found
-    return (ssd.parent / source).resolve()
+def _resolve_source(ssd: Path, source: str, resolve: Resolver | None) -> Path:
+    found = resolve(ssd, source) if resolve is not None else None
+    return found if found is not None else (ssd.parent / source).resolve()
 
 
 @dataclass
@@ -199,8 +191,16 @@ def _float(file: Path, element: str, attr: str, text: str | None) -> float:
     return value
 
 
-def read_system(path: Path | str) -> System:
+def read_system(path: Path | str, *, resolve: Resolver | None = None) -> System:
     """Read and validate an SSP 1.0 system (``.ssd`` file or ``.ssp`` archive).
+
+    Parameters
+    ----------
+    path
+        An ``.ssd`` file, a folder with a ``SystemStructure.ssd``, or an ``.ssp`` archive.
+    resolve
+        Asked first for each component's FMU (`Resolver`); None, or a None answer, takes the source
+        relative to the file.
 
     Raises
     ------
@@ -217,7 +217,7 @@ def read_system(path: Path | str) -> System:
     if path.is_dir():  # the folder form: <folder>/SystemStructure.ssd (what Ecos reads)
         if not (path / "SystemStructure.ssd").is_file():
             raise SystemDescriptionError(path, "folder", "has no SystemStructure.ssd")
-        return _read_ssd(path / "SystemStructure.ssd", shown=path)
+        return _read_ssd(path / "SystemStructure.ssd", shown=path, resolve=resolve)
     if path.suffix == ".ssp":
         try:
             check_size(path, "system")
@@ -241,11 +241,11 @@ def read_system(path: Path | str) -> System:
         ssd = tmp / "SystemStructure.ssd"
         if not ssd.exists():
             raise SystemDescriptionError(path, "archive", "has no SystemStructure.ssd")
-        return _read_ssd(ssd, shown=path)
-    return _read_ssd(path, shown=path)
+        return _read_ssd(ssd, shown=path, resolve=resolve)
+    return _read_ssd(path, shown=path, resolve=resolve)
 
 
-def _read_ssd(ssd: Path, shown: Path) -> System:
+def _read_ssd(ssd: Path, shown: Path, resolve: Resolver | None) -> System:
     try:
         root = ET.fromstring(read_bounded(ssd, "system"))
     except (TooLarge, OSError) as exc:
@@ -282,7 +282,7 @@ def _read_ssd(ssd: Path, shown: Path) -> System:
         if not source:
             raise SystemDescriptionError(shown, where, "has no source")
         try:
-            fmu = _resolve_source(ssd, source)
+            fmu = _resolve_source(ssd, source, resolve)
             found = fmu.is_file()
         except OSError as exc:  # a name too long for the file system, ...
             raise SystemDescriptionError(shown, where, f"source {source[:80]!r}...: {exc.strerror}") from None
@@ -437,7 +437,3 @@ def typed_start_values(system: System, text: dict[str, dict[str, str]]) -> dict[
             except ValueError as exc:
                 raise StartValueError(f"{comp}.{var}", value, f"not a valid {kind}: {exc}") from None
     return typed
-
-
-# the writers live in ssp_write (this file reads); their names stay here too
-from .ssp_write import export_ssp, schema_problems, string_bindings, write_package, write_ssd  # noqa: E402

@@ -26,28 +26,14 @@ from typing import Any
 from wavecat.ga import GaOptions
 from wavecat.presets import PRESETS
 
-from ..build import SYSTEMS_DIR
+from ..fmubuild import SYSTEMS_DIR
+from .actuators import TUNING, TUNING_SEED, case_key
 from .cosim_fitness import CosimSettings
-from .seastate import CRAFT_BASE_STEP, clip_values
+from .sea_study import CRAFT_BASE_STEP, clip_values
 
 __all__ = ["TUNING", "TUNING_SEED", "case_key", "tuning_config", "tune_case", "write_tuned"]
 
-TUNING_SEED = 2
-"""The wave record the weights are tuned on (the table's rows are on record 1)."""
-
-TUNING: dict[str, Any] = {"state": 4, "speed_kn": 30.0, "heading": 180.0, "water": "floating", "force_limit": 1 / 3,
-                          "stop_time": 55.0, "transient": 5.0, "population": 16, "generations": 6, "ga_seed": 0,
-                          "objective": "wrms", "constraints": "craft", "space": "log10"}  # fmt: skip
-"""How every case is tuned: its design sea (sea state 4 head on at 30 kn), the table's water and budget, a 50 s
-window per candidate (55 s less 5 s of transient), 16 candidates over 6 generations (106 co-simulations, about
-4 min per case on two cores) in the log10 space."""
-
 TUNED_PY = Path(__file__).with_name("tuned.py")
-
-
-def case_key(case) -> str:
-    """The name of a case's weights in `tuned.py`: ``<feedback>-<force_at>-<strut_actuator>``."""
-    return f"{case.feedback}-{case.force_at}-{case.strut_actuator}"
 
 
 def tuning_config(case, preset: str = "wamv-12m", systems: Path | None = None, **tuning: Any):

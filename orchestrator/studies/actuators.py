@@ -11,7 +11,7 @@ wave record per state (common random numbers: every row meets the same sea):
 each within the same force budget (`force_limit`, a share of the weight on the pontoon), with the weights e1, e2,
 e3 tuned for it (`tuned_weights`: `make tune`, `actuator_tuning`, on another wave record) or, ``tuned=False``, the
 preset's for every controller. Every row is one co-simulation of the shipped
-comfort systems (`seastate.run_row`); `workers` processes run them side by side, and the result does not
+comfort systems (`sea_study.run_row`); `workers` processes run them side by side, and the result does not
 depend on how many did. `actuators_markdown` is the README's table (`make readme`).
 """
 
@@ -30,13 +30,14 @@ from wavecat.params import G, InvalidValue
 from wavecat.presets import PRESETS
 from wavecat.spectra import KNOT
 
-from ..build import SYSTEMS_DIR
+from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .operability import judged
 from .result import StudyResult
 
 __all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
-           "actuators_markdown", "run_actuators", "tuned_weights", "write_actuators"]  # fmt: skip
+           "actuators_markdown", "run_actuators", "tuned_weights", "write_actuators", "TUNING", "TUNING_SEED",
+           "case_key"]  # fmt: skip
 
 ACTUATORS_BEGIN = "<!-- wavecat actuators: begin (make readme writes this table) -->"
 ACTUATORS_END = "<!-- wavecat actuators: end -->"
@@ -63,9 +64,24 @@ CASES = (
 
 PASSIVE = Case("passive", "state", "pontoon")
 
+TUNING_SEED = 2
+"""The wave record the weights are tuned on (the table's rows are on record 1)."""
+
+TUNING: dict[str, Any] = {"state": 4, "speed_kn": 30.0, "heading": 180.0, "water": "floating", "force_limit": 1 / 3,
+                          "stop_time": 55.0, "transient": 5.0, "population": 16, "generations": 6, "ga_seed": 0,
+                          "objective": "wrms", "constraints": "craft", "space": "log10"}  # fmt: skip
+"""How every case is tuned: its design sea (sea state 4 head on at 30 kn), the table's water and budget, a 50 s
+window per candidate (55 s less 5 s of transient), 16 candidates over 6 generations (106 co-simulations, about
+4 min per case on two cores) in the log10 space."""
+
+
+def case_key(case) -> str:
+    """The name of a case's weights in `tuned.py`: ``<feedback>-<force_at>-<strut_actuator>``."""
+    return f"{case.feedback}-{case.force_at}-{case.strut_actuator}"
+
 
 class ActuatorStudy(NamedTuple):
-    """The rows of every sea state: (state, label) -> `seastate.SeaStateRow`, and how they were run."""
+    """The rows of every sea state: (state, label) -> `sea_study.SeaStateRow`, and how they were run."""
 
     rows: dict[tuple[int, str], Any]
     settings: dict[str, Any]  #: preset, water, speed_kn, heading, force_limit, stop_time, transient, seed, ...
@@ -79,7 +95,7 @@ def _one(task: tuple) -> Any:
 
     from .cosim_fitness import one_blas_thread
     from .operability import held_speeds
-    from .seastate import SeaStateStudy, run_row, sea_scale, study_loops
+    from .sea_study import SeaStateStudy, run_row, sea_scale, study_loops
 
     case, code, s, systems, e = task
     scenario = PRESETS[s["preset"]]
@@ -146,7 +162,6 @@ def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: st
 
 def tuned_weights(preset: str, case: Case) -> tuple[float, float, float]:
     """The weights `make tune` stored for `case` on `preset` (`tuned.py`, `actuator_tuning`)."""
-    from .actuator_tuning import case_key
     from .tuned import TUNED
 
     entry = TUNED.get(preset, {}).get("cases", {}).get(case_key(case))
@@ -210,8 +225,6 @@ def _held(h) -> str:
 def _weights_words(s: dict[str, Any]) -> str:
     if not s.get("tuned", False):
         return "the preset's weights e1, e2, e3 for every controller"
-    from .actuator_tuning import TUNING, TUNING_SEED
-
     return (f"each controller's weights tuned for it (`make tune`: the GA over co-simulations in sea state "
             f"{TUNING['state']} at {TUNING['speed_kn']:g} kn on wave record {TUNING_SEED}, for {TUNING['objective']} "
             f"at the seat, within the craft's force budget and stroke: docs/control.md)")  # fmt: skip
@@ -287,7 +300,7 @@ def run_actuators(*, preset: str = "wamv-12m", state: Sequence[int] = (4,), spee
                   readme: Path | None = None, vessel: str = "quarter") -> StudyResult:  # fmt: skip
     """``wavecat actuators``: `actuator_study`, its table, CSV, JSON and plot in `out` (with `readme`, the table also
     between that file's actuator markers, `ACTUATORS_BEGIN`)."""
-    from .seastate import read_readme, replace_block
+    from .readme import read_readme, replace_block
 
     text = read_readme(readme, ACTUATORS_BEGIN, ACTUATORS_END, "actuator")
     study = actuator_study(state, preset=preset, water=water, speed_kn=speed_kn, heading=heading,

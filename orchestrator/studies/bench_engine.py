@@ -31,7 +31,7 @@ def median_seconds(fn: Callable[[], object], repeats: int) -> float:
 def fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
     """Per FMU of the registry: the inputs it takes and the outputs it gives in the semi-active
     loop (what the master sets and reads each step); the do-nothing FMU's u and y."""
-    from ..build.registry import FMUS
+    from ..fmubuild.registry import FMUS
     from .shipped_systems import connections
 
     cons = connections(controlled=True)
@@ -45,7 +45,7 @@ def fmu_io() -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
 
 def _null_fmu(out_dir: Path) -> Path:
     """Build the do-nothing pythonfmu FMU (plain pythonfmu: its own binary, no wavecat) for the baseline."""
-    from ..build.fmu_build import FMU_SOURCES, build_plain
+    from ..fmubuild.fmu_build import FMU_SOURCES, build_plain
 
     return build_plain(FMU_SOURCES / "wavecat_fmu_null.py", out_dir)
 
@@ -110,10 +110,11 @@ def cosim_speed(system_file: Path, stop_time: float) -> dict:
     calls the orchestrator makes (replayed in a loop with no master logic), libcosim and Ecos."""
     import ctypes
 
-    from ..cosim import FmuInstance, make_kernel, plan, read_system, run_in_subprocess, simulate_system
+    from ..cosim import FmuInstance, make_kernel, plan, run_in_subprocess, simulate_system
+    from ..fmubuild import read_installed
     from .roles import roles_of
 
-    system = read_system(system_file)
+    system = read_installed(system_file)
     record = [next(iter(roles_of(system).columns.values()))["travel"]]  # one column: the stepping is measured
     n = int(round(stop_time / system.base_step))
     out: dict[str, float] = {}
@@ -215,7 +216,8 @@ def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats:
     ``fmpy simulate`` (fmpy.simulate_fmu, whose Python loop around the calls is fmpy's own cost)."""
     from fmpy import simulate_fmu
 
-    from ..cosim import read_system, simulate_system
+    from ..cosim import simulate_system
+    from ..fmubuild import read_installed
 
     out: dict[str, dict] = {}
     for interval in (0.01, 0.001):  # the packed FMU's default experiment step, and every base step
@@ -223,7 +225,7 @@ def packed_speed(packed_fmu: Path, system_file: Path, stop_time: float, repeats:
                                          "packed_fmu_fmpy_simulate": []}  # fmt: skip
         for _ in range(repeats):
             t0 = time.perf_counter()
-            simulate_system(read_system(system_file), stop_time=stop_time, output_interval=interval)
+            simulate_system(read_installed(system_file), stop_time=stop_time, output_interval=interval)
             walls["wavecat_simulate"].append(time.perf_counter() - t0)
             walls["packed_fmu_minimal_host"].append(_packed_host_loop(packed_fmu, stop_time, interval))
             t0 = time.perf_counter()

@@ -28,8 +28,8 @@ from wavecat.params import G, Scenario
 from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.waves import WaveModel
 
-from ..build import SYSTEMS_DIR
 from ..cosim import CosimResult, RunFailed, simulate_system
+from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .loops import LoopPair
 from .result import StudyResult

@@ -44,8 +44,8 @@ from wavecat.tuning import (
 from wavecat.vessel_analysis import VesselFitness, group_rms
 from wavecat.waves import SpectralSea
 
-from ..build import SYSTEMS_DIR
 from ..cosim import MAX_BASE_STEPS, MAX_DECIMATION, MIN_BASE_STEP, RunFailed, Simulation
+from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
 from .loops import LoopPair
@@ -150,8 +150,8 @@ class CosimSettings:
 
     def sea(self, scenario: Scenario) -> SpectralSea | None:
         """The candidates' sea: the spectral sea of `sea_state` (at the scale of the scenario's vessel: a
-        full-scale craft meets it at 1:1 on its half pontoon, `seastate.sea_scale`), or None for eq (3)."""
-        from .seastate import sea_scale
+        full-scale craft meets it at 1:1 on its half pontoon, `sea_study.sea_scale`), or None for eq (3)."""
+        from .sea_study import sea_scale
 
         if self.sea_state is None:
             return None

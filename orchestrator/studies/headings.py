@@ -1,6 +1,6 @@
 """A craft in head, bow-quartering and beam seas: the half or whole vessel of section 2.1, the quarter vessel beside it.
 
-`heading_studies` runs `seastate.seastate_study` for every sea state and heading of the study (with
+`heading_studies` runs `sea_study.seastate_study` for every sea state and heading of the study (with
 `operability`, also the speed each suspension holds, `operability.held_speeds`), for the vessel asked
 for and, when that is the half or whole vessel, for the quarter vessel in the same seas (the figures the
 suite gave before it had the others). The studies are independent: `workers` processes run them side
@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 from wavecat.presets import PRESETS
 from wavecat.spectra import HEADINGS, KNOT
 
-from ..build import SYSTEMS_DIR
+from ..fmubuild import SYSTEMS_DIR
 from .operability import CRITERION, judged
 from .result import StudyResult
 
@@ -53,7 +53,8 @@ def _one(task: tuple) -> Any:
     """
     from .cosim_fitness import one_blas_thread
     from .operability import held_speeds
-    from .seastate import seastate_study, study_loops, write_seastate
+    from .sea_study import seastate_study, study_loops
+    from .seastate_tables import write_seastate
 
     vessel, code, heading, kw, operability, criterion, systems, out, control = task
     with one_blas_thread():
@@ -106,7 +107,7 @@ MOTION_CELLS = {
     "acc_bow": ("bow [m/s²]", "{:.2f}", 1.0),
     "acc_seat": ("seat [m/s²]", "**{:.2f}**", 1.0),
 }
-"""The motions a row of the half or whole vessel shows: column, format, scale (`seastate.MOTIONS`)."""
+"""The motions a row of the half or whole vessel shows: column, format, scale (`sea_study.MOTIONS`)."""
 
 
 def _heading(h: float) -> str:
@@ -133,7 +134,7 @@ def _rows(hs: HeadingStudies):
 
 def headings_markdown(hs: HeadingStudies) -> str:
     """The table of every sea state, heading and suspension (see the module docstring)."""
-    from .seastate import scale_words, stroke_words, valid_cell
+    from .seastate_tables import scale_words, stroke_words, valid_cell
 
     whole = hs.vessel != "quarter"
     head = ["sea state (Hs, Tp)", "heading", "suspension"]
@@ -253,7 +254,7 @@ def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: f
                  strut_actuator: str = "active", force_limit: float | None = None) -> StudyResult:  # fmt: skip
     """``wavecat seastate --heading H1 H2 ...``: `heading_studies`, their table, CSV, JSON and plot in `out` (with
     `readme`, the table also between that file's heading markers, `HEADING_BEGIN`)."""
-    from .seastate import read_readme, replace_block
+    from .readme import read_readme, replace_block
 
     text = read_readme(readme, HEADING_BEGIN, HEADING_END, "seastate heading")
     hs = heading_studies(state, headings, vessel=vessel, preset=preset, water=water, speed_kn=speed_kn,

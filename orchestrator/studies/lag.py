@@ -28,8 +28,8 @@ from wavecat.indicators import EQ19
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS, get_preset
 
-from ..build import SYSTEMS_DIR
 from ..cosim import RunFailed, Simulation
+from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
 from .loops import LoopPair

@@ -25,9 +25,9 @@ from wavecat.vessel_analysis import eq3_rms, group_rms, mimo_lqr
 from wavecat.vessels import Layout, Point, VesselModel
 from wavecat.waves import WaveModel
 
-from ..build import SYSTEMS_DIR
-from ..build.registry import FMUS
-from ..cosim import System, SystemDescriptionError, read_system, retime
+from ..cosim import System, SystemDescriptionError, retime
+from ..fmubuild import SYSTEMS_DIR, read_installed
+from ..fmubuild.registry import FMUS
 from .roles import Roles, roles_of, vessel_parameters
 from .shipped_systems import WAVE_SEED, start_values
 
@@ -199,7 +199,7 @@ def _stamp(path: Path) -> tuple[int, int] | None:
 def _read(folder: str, names: tuple[str, str], stamps: tuple, base_step: float | None,
           controller_step: float | None) -> LoopPair:  # fmt: skip
     d = Path(folder)
-    passive, controlled = (read_system(d / f"{n}.ssd") for n in names)
+    passive, controlled = (read_installed(d / f"{n}.ssd") for n in names)
     roles = roles_of(controlled)
     controller = roles.controller
     if controller is None:

@@ -67,10 +67,10 @@ def held_speeds(study, *, criterion: float = CRITERION, loops=None) -> list[Held
     """For each suspension of `study` (a `SeaStateStudy`, its speed the top of the grid): the speed it holds.
 
     The study's own rows are the runs at its speed; other speeds are co-simulated with the same
-    scenario, sea state, heading, seed, water and times (`seastate.run_row`).
+    scenario, sea state, heading, seed, water and times (`sea_study.run_row`).
     """
     from .loops import LoopPair
-    from .seastate import SYSTEMS, run_row
+    from .sea_study import SYSTEMS, run_row
 
     loops = loops if loops is not None else LoopPair.read(names=SYSTEMS)
     grid = speed_grid(study.sea.speed / KNOT)
@@ -148,7 +148,7 @@ def _search(label: str, grid, linear: dict, tried: dict, run, criterion: float) 
 
 def operability_markdown(studies, criterion: float = CRITERION) -> str:
     """The table of the speeds held: per sea state and suspension."""
-    from .seastate import valid_cell
+    from .seastate_tables import valid_cell
 
     quarter = studies[0].roles is None or studies[0].roles.kind == "quarter"
     acc, where = ("RMS zs''", "cabin") if quarter else ("RMS seat acc", "crew seat")

@@ -25,7 +25,7 @@ from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, g
 from wavecat.sampled import stationary_pair
 from wavecat.vessel_analysis import mimo_lqr
 
-from ..build import SYSTEMS_DIR
+from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
 from .cosim_fitness import CosimSettings, VesselAnalytic, design_limits

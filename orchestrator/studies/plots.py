@@ -269,7 +269,7 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     # (3) the motion sickness dose over the table's window (after the transient): each curve ends at
     # the table's MSDV (the same sum as `wavecat.indicators.weighted_comfort`)
     fig, ax = plt.subplots(figsize=(8, 4))
-    from .seastate import dose_curve
+    from .sea_study import dose_curve
 
     for r in study.rows:
         t, dose = dose_curve(study, r.label)

@@ -1,25 +1,24 @@
 """The sea-state study's tables in Markdown: one study (`seastate_markdown`), several (`sea_states_markdown`, the
-README's), and the words every table's notes share (the water, the limits, the scale, the struts' stroke)."""
+README's), and the words every table's notes share (the water, the limits, the scale, the struts' stroke); and a
+study's files (`write_seastate`: JSON, CSV, Markdown and three plots: the spectrum at encounter frequency, the
+weighted vs the raw acceleration, and the MSDV over time)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import csv
+import json
+from pathlib import Path
 
 import numpy as np
 
 from wavecat.craft import get_craft
-from wavecat.indicators import Validity
+from wavecat.indicators import EQ19, Comfort, Validity
 from wavecat.spectra import KNOT
 
-if TYPE_CHECKING:
-    from .seastate import SeaStateStudy
+from .sea_study import MOTIONS, SeaStateStudy
 
-__all__ = ["MOTIONS", "motions_markdown", "seastate_markdown", "sea_states_markdown", "scale_words", "stroke_words",
-           "valid_cell", "WATER_WORDS", "LIMIT_WORDS"]  # fmt: skip
-
-MOTIONS = ("heave", "pitch", "roll", "acc_centre", "acc_bow", "acc_seat")
-"""The half and whole vessel's motions a row reports (the vessel FMU's outputs): heave [m], pitch and roll [rad],
-the vertical acceleration at the centre, the bow and the crew seat [m/s²]."""
+__all__ = ["write_seastate", "motions_markdown", "seastate_markdown", "sea_states_markdown", "scale_words",
+           "stroke_words", "valid_cell", "WATER_WORDS", "LIMIT_WORDS"]  # fmt: skip
 
 
 def motions_markdown(study: SeaStateStudy) -> str:
@@ -167,3 +166,35 @@ def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
               f"time, MSI for 2 h at its weighted RMS. Water: {WATER_WORDS[first.water]}. {LIMIT_WORDS[first.water]} "
               f"{stroke_words(first)}"]  # fmt: skip
     return "\n".join(lines)
+
+
+CSV_RMS_UNITS = ("m/s2", "mm", "mm", "N")  #: rms_acc, rms_travel, rms_pontoon, rms_U in the CSV (as the table)
+CSV_RMS_SCALE = (1.0, 1e3, 1e3, 1.0)
+COMFORT_UNITS = {"wrms": "m/s2", "crest": "1", "vdv": "m/s1.75", "wrms_f": "m/s2", "msdv": "m/s1.5", "msi": "%",
+                 "duration": "s", "exposure": "s"}  # fmt: skip
+
+
+def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dict[str, Path]:
+    """JSON, CSV (per row), Markdown and the three plots into `out`."""
+    from .plots import plot_seastate
+
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"seastate{study.code}_{study.sea.speed / KNOT:g}kn_{study.sea.heading:g}deg"
+    paths = {"json": out / f"{stem}.json", "csv": out / f"{stem}.csv", "md": out / f"{stem}.md"}
+    paths["json"].write_text(json.dumps(study.as_dict(), indent=2, default=lambda v: None if v != v else v))
+    paths["md"].write_text(seastate_markdown(study) + "\n")
+    with paths["csv"].open("w", newline="") as fh:
+        w = csv.writer(fh)
+        # the units of the Markdown table (mm for the displacements, % for the time in the air)
+        w.writerow(["suspension", *(f"rms_{k} [{u}]" for k, u in zip((*EQ19, "U"), CSV_RMS_UNITS, strict=True)),
+                    *(f"{f} [{COMFORT_UNITS[f]}]" for f in Comfort._fields), "air [%]", "air_events [1]",
+                    "on_stops [%]", "contact_ratio [1]", "force_ratio [1]", "peak_force_ratio [1]", "valid [1]",
+                    "problems"])  # fmt: skip
+        for r in study.rows:
+            v = r.validity
+            w.writerow([r.label, *(f"{v * s:.6g}" for v, s in zip(r.rms, CSV_RMS_SCALE, strict=True)),
+                        *(f"{v:.6g}" for v in r.comfort), f"{100 * r.air.fraction:.6g}", r.air.events,
+                        f"{100 * v.on_stops:.6g}", f"{v.contact_ratio:.6g}", f"{v.force_ratio:.6g}",
+                        f"{v.peak_force_ratio:.6g}", int(v.ok), "; ".join(v.problems)])  # fmt: skip
+    paths.update(plot_seastate(study, out, stem, window=window))
+    return paths

@@ -18,7 +18,7 @@
 
 Parameter values come from a preset (default `paper-as-printed`); FMU sources are relative to the
 files (``../../build/fmus/<Name>.fmu``, built by ``make fmus``), and wavecat's reader resolves them
-through `wavecat.orchestrator.build.fmu_home` (an installed package's own FMUs, $WAVECAT_FMU_DIR). ``python -m
+through `wavecat.orchestrator.fmubuild.fmu_home` (an installed package's own FMUs, $WAVECAT_FMU_DIR). ``python -m
 wavecat.orchestrator.studies.shipped_systems`` rewrites them; a test checks that the shipped files are current.
 """
 
@@ -38,9 +38,10 @@ from wavecat.spectra import DEFAULT_SCALE
 from wavecat.vessels import KINDS, LAYOUT_FIELDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
 from wavecat.waves import END_FIELDS, WAVE_MODEL_NUMBERS, FilteredWhiteNoise, SpectralSea, WaveModel
 
-from ..build.fmu_home import SHIPPED_PREFIX, SYSTEMS_DIR, fmu_dir
-from ..build.registry import by_component
 from ..cosim import write_ssd
+from ..fmubuild.fmu_home import fmu_dir
+from ..fmubuild.registry import by_component
+from ..fmubuild.sources import SHIPPED_PREFIX, SYSTEMS_DIR
 
 __all__ = ["SYSTEMS_DIR", "BASE_STEP", "CONTROLLER_STEP", "WAVE_SEED", "FORCE_AT", "components", "start_values",
            "connections", "system_name", "vessel_model", "write_systems"]  # fmt: skip

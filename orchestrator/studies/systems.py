@@ -16,17 +16,16 @@ import numpy as np
 
 from wavecat.exceptions import InvalidValue
 
-from ..build import IDENTIFIER, SYSTEMS_DIR, pack_system
 from ..cosim import (
     System,
     SystemDescriptionError,
     export_ssp,
-    read_system,
     schema_problems,
     simulate_system,
     string_bindings,
     typed_start_values,
 )
+from ..fmubuild import IDENTIFIER, SYSTEMS_DIR, pack_system, read_installed
 from . import options
 from .result import StudyResult
 from .roles import Roles
@@ -53,13 +52,13 @@ def resolve_system(system: System | str | Path) -> System:
         return system
     name = str(system)
     if name in SPECS:
-        return read_system(SYSTEMS_DIR / f"{name}.ssd")
+        return read_installed(SYSTEMS_DIR / f"{name}.ssd")
     if not Path(name).exists() and not name.endswith((".ssd", ".ssp")) and "/" not in name:
         near = difflib.get_close_matches(name.replace("-", "_"), SPECS, n=3, cutoff=0.6)
         hint = f"did you mean {' or '.join(near)}? " if near else ""
         raise SystemDescriptionError(name, "system", f"does not exist: not a file, and not a shipped system ({hint}the "
                                      f"shipped ones: {', '.join(SPECS)})")  # fmt: skip
-    return read_system(Path(name))
+    return read_installed(Path(name))
 
 
 def start_values(system: System, items: Sequence[str], roles: Roles | None = None) -> dict[str, dict[str, Any]]:
@@ -157,7 +156,7 @@ def run_export(system: System | str | Path, *, output: Path | None = None, flavo
 
 def run_pack(system: System | str | Path, *, output: Path, name: str | None = None,
              schedule: str = "zero-delay") -> StudyResult:  # fmt: skip
-    """``wavecat pack``: `system` as one FMI 2.0 Co-Simulation FMU (`wavecat.orchestrator.build.pack_system`)."""
+    """``wavecat pack``: `system` as one FMI 2.0 Co-Simulation FMU (`wavecat.orchestrator.fmubuild.pack_system`)."""
     options.check(schedule=schedule)
     if output.suffix != ".fmu":  # checked before the system is read: the cheap mistakes first
         raise InvalidValue("output", output, "a file name ending in .fmu")
@@ -174,7 +173,7 @@ def run_pack(system: System | str | Path, *, output: Path, name: str | None = No
 
 def run_fmus(*, packed: bool = False) -> StudyResult:
     """``wavecat fmus``: the folder of this installation's FMUs, built on first use (`build.fmu_dir`)."""
-    from ..build import fmu_dir
+    from ..fmubuild import fmu_dir
 
     folder = fmu_dir(packed=packed)
     return StudyResult({"folder": str(folder)}, str(folder), {}, None, folder)

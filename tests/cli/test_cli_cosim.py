@@ -98,7 +98,7 @@ def test_compare_runs_on_the_whole_vessel_with_the_indicators_over_its_ends(cli,
 def test_compare_knows_a_users_whole_vessel_by_its_wiring_not_its_names(systems_dir, tmp_path):
     """The shipped whole vessel pair written again with other component names (docs/architecture.md's example):
     compare gives the same figures to the bit; a pontoon left unconnected is refused by name."""
-    from wavecat.orchestrator.cosim.ssp import read_system, write_ssd
+    from wavecat.orchestrator.cosim import read_system, write_ssd
     from wavecat.orchestrator.studies.compare import compare_systems
     from wavecat.orchestrator.studies.loops import LoopPair
 

@@ -63,12 +63,15 @@ def test_cli_seastate_bad_options_exit_2_with_one_line(cli, bad, text, tmp_path)
 
 
 def test_make_runs_table_goes_between_the_readme_markers(cli, systems_dir, tmp_path):
-    from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END, replace_block
+    from wavecat.orchestrator.studies.readme import replace_block
+    from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END
 
     text = f"# x\n\n{README_BEGIN}\nold table\n{README_END}\n\nafter\n"
-    assert replace_block(text, "new\n") == f"# x\n\n{README_BEGIN}\nnew\n{README_END}\n\nafter\n"
+    assert (
+        replace_block(text, "new\n", README_BEGIN, README_END) == f"# x\n\n{README_BEGIN}\nnew\n{README_END}\n\nafter\n"
+    )
     with pytest.raises(ValueError, match="missing or out of order"):
-        replace_block(f"{README_END}\n{README_BEGIN}", "t")
+        replace_block(f"{README_END}\n{README_BEGIN}", "t", README_BEGIN, README_END)
     readme = tmp_path / "README.md"
     readme.write_text(text)
     r = cli("seastate", "--state", "2", "3", "--stop-time", "3", "--transient", "1", "--systems", systems_dir,

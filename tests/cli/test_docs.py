@@ -48,11 +48,11 @@ def test_paper_notes_cover_the_known_ambiguities(repo):
 
 
 def test_fmu_datasheets_are_current(repo):
-    from wavecat.orchestrator.build.fmu_build import datasheets_markdown
+    from wavecat.orchestrator.fmubuild.fmu_build import datasheets_markdown
 
     text = (repo / "docs" / "fmus.md").read_text()
     block = text.split("<!-- datasheets:begin -->\n", 1)[1].split("<!-- datasheets:end -->", 1)[0]
-    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.build.fmu_build --datasheets"
+    hint = "docs/fmus.md is stale; regenerate with: python -m wavecat.orchestrator.fmubuild.fmu_build --datasheets"
     assert block == datasheets_markdown(), hint
 
 
@@ -77,14 +77,17 @@ def test_readme_sea_state_table_is_what_make_readme_writes(repo, fmu_dir, tmp_pa
     """The table between the README's seastate markers is the one `make readme` computes now (CI:
     make test-readme, about 8 min: three sea states, two suspensions, 200 s each at full scale, and the
     speeds each holds)."""
-    from wavecat.orchestrator.studies.seastate import replace_block
+    from wavecat.orchestrator.studies.readme import replace_block
+    from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END
 
     cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_SEASTATE, "--out", str(tmp_path)]
     proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)})
     assert proc.returncode == 0, proc.stderr
     readme = (repo / "README.md").read_text()
     table = (tmp_path / "seastates.md").read_text()
-    assert replace_block(readme, table) == readme, "README's sea-state table is stale: run make readme"
+    assert replace_block(readme, table, README_BEGIN, README_END) == readme, (
+        "README's sea-state table is stale: run make readme"
+    )
 
 
 @pytest.mark.readme
@@ -92,7 +95,7 @@ def test_readme_whole_vessel_table_is_what_make_readme_writes(repo, fmu_dir, tmp
     """The table between the README's heading markers is the one `make readme` computes now (CI: make test-readme;
     three sea states in three headings, two suspensions, the whole and the quarter vessel, the speeds held)."""
     from wavecat.orchestrator.studies.headings import HEADING_BEGIN, HEADING_END
-    from wavecat.orchestrator.studies.seastate import replace_block
+    from wavecat.orchestrator.studies.readme import replace_block
 
     cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_HEADINGS, "--workers", "2", "--out",
            str(tmp_path)]  # fmt: skip
@@ -110,7 +113,7 @@ def test_readme_actuator_table_is_what_make_readme_writes(repo, fmu_dir, tmp_pat
     """The table between the README's actuator markers is the one `make readme` computes now (CI: make test-readme;
     three sea states, the passive suspension and six controllers, 200 s each, and the speeds held)."""
     from wavecat.orchestrator.studies.actuators import ACTUATORS_BEGIN, ACTUATORS_END
-    from wavecat.orchestrator.studies.seastate import replace_block
+    from wavecat.orchestrator.studies.readme import replace_block
 
     cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_ACTUATORS, "--workers", "2", "--out",
            str(tmp_path)]  # fmt: skip

@@ -8,7 +8,7 @@ import scipy.signal
 
 from wavecat.gasspring import GasSpring, GasSpringParams
 from wavecat.lqr import lqr_design
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.registry import FMUS
 from wavecat.params import LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, VesselIntegrator, state_space, vessel_state_space
 from wavecat.pontoon import GasPontoon, LinearPontoon

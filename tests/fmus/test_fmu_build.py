@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from fmpy.validation import validate_fmu
 
-from wavecat.orchestrator.build.fmu_build import FMUS, UNITS, complete_model_description
+from wavecat.orchestrator.fmubuild.fmu_build import FMUS, UNITS, complete_model_description
 
 FMU_NAMES = tuple(FMUS)  # the registry's names (fmu_build.FMUS: name -> slave script)
 
@@ -160,7 +160,7 @@ def test_direct_feedthrough_declarations(fmus):
 
 
 def test_the_makefile_reads_its_fmu_lists_from_the_registry(repo):
-    from wavecat.orchestrator.build.registry import FMUS, PACKED
+    from wavecat.orchestrator.fmubuild.registry import FMUS, PACKED
 
     out = subprocess.run(["make", "-s", "--no-print-directory", "list-fmus"], cwd=repo, capture_output=True,
                          text=True, check=True).stdout.split()  # fmt: skip

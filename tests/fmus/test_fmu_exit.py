@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from wavecat.orchestrator.build.fmu_build import build_native, build_plain, rewrite_fmu
+from wavecat.orchestrator.fmubuild.fmu_build import build_native, build_plain, rewrite_fmu
 
 REPO = Path(__file__).resolve().parents[2]
 HOST = textwrap.dedent(

@@ -33,7 +33,7 @@ from fuzz_harness import (
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.registry import FMUS
 
 FMU_NAMES = tuple(FMUS)
 
@@ -308,7 +308,7 @@ def test_get_fmu_state_into_an_existing_state_does_not_leak(servers, fuzz_fmus):
 
 def test_memory_per_instance_cycle_is_below_the_do_nothing_pythonfmu_fmu(fuzz_fmus, tmp_path):
     """Item 12: instantiate, 100 steps, free, 500 times in one Python host, beside pythonfmu's null FMU."""
-    from wavecat.orchestrator.build.fmu_build import build_plain
+    from wavecat.orchestrator.fmubuild.fmu_build import build_plain
 
     null = load_fmu(build_plain(Path(__file__).resolve().parents[2] / "fmus" / "wavecat_fmu_null.py", tmp_path),
                     tmp_path / "null")  # fmt: skip

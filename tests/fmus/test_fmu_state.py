@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.registry import FMUS
 from wavecat.vessel_body import VesselBodyIntegrator
 from wavecat.vessels import MODEL_LENGTH, VesselModel, craft_points
 

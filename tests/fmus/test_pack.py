@@ -21,9 +21,9 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from wavecat.orchestrator.build.pack import PACKED
+from wavecat.orchestrator.cosim import read_system, write_ssd
 from wavecat.orchestrator.cosim.master import simulate_system
-from wavecat.orchestrator.cosim.ssp import read_system, write_ssd
+from wavecat.orchestrator.fmubuild.pack import PACKED
 
 from fmu_util import blas_environment
 

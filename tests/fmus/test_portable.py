@@ -1,6 +1,6 @@
 """Issue 12 section 4: the packed FMU with a Python runtime inside runs where the build's Python is not.
 
-The portable packed FMU is made here (orchestrator/build/portable.py, as ``make fmus-portable`` makes
+The portable packed FMU is made here (orchestrator/fmubuild/portable.py, as ``make fmus-portable`` makes
 it) and run by the C host of tests/native under ``env -i`` in a mount namespace in which the
 build Python's prefix, the venv and any system Python are covered by empty tmpfs mounts
 (``unshare -m``, as root). Its CSV must equal the plain packed FMU's run to 1e-12.
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.build.portable import RUNTIME_FOLDER, glibc_version
+from wavecat.orchestrator.fmubuild.portable import RUNTIME_FOLDER, glibc_version
 
 from fmu_util import blas_environment
 
@@ -35,7 +35,7 @@ def _blas() -> str:
 @pytest.fixture(scope="module")
 def portable(packed_dir, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("portable")
-    subprocess.run([sys.executable, "-m", "wavecat.orchestrator.build.portable", "--fmus", str(packed_dir), "--out",
+    subprocess.run([sys.executable, "-m", "wavecat.orchestrator.fmubuild.portable", "--fmus", str(packed_dir), "--out",
                     str(out), "SemiActiveCatamaran"], check=True, capture_output=True)  # fmt: skip
     return out / "SemiActiveCatamaran.fmu"
 

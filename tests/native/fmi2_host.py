@@ -1,4 +1,4 @@
-"""The test host of orchestrator/build/c/fmi2_host.c in Python: the same command language, through ctypes.
+"""The test host of orchestrator/fmubuild/c/fmi2_host.c in Python: the same command language, through ctypes.
 
     python fmi2_host.py BINARY.so [--serve] < script
 

@@ -2,7 +2,7 @@
 foreign FMU states, and the pure C helpers (tests/native/test_wavecat_util.c).
 
 The hosts are C programs with no Python in the process (tests/native/fmi2_stress.c, the scripted
-orchestrator/build/c/fmi2_host.c) and the same script in a Python host (tests/native/fmi2_host.py).
+orchestrator/fmubuild/c/fmi2_host.c) and the same script in a Python host (tests/native/fmi2_host.py).
 Every case must end with a status and a log line, never a signal. `make fuzz` runs the same cases
 with 50 thread rounds, and again with the layer under AddressSanitizer and UndefinedBehaviorSanitizer
 (WAVECAT_SANITIZE=1, 10 rounds).
@@ -20,9 +20,9 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, compile_c_host, load_fmu
 
-from wavecat.orchestrator.build.fmu_build import sanitized_fmu
-from wavecat.orchestrator.build.native import NATIVE_SOURCES, SANITIZE, build_host, sanitizer_env
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.fmu_build import sanitized_fmu
+from wavecat.orchestrator.fmubuild.native import NATIVE_SOURCES, SANITIZE, build_host, sanitizer_env
+from wavecat.orchestrator.fmubuild.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
 SANITIZED = os.environ.get("WAVECAT_SANITIZE") == "1"
@@ -245,7 +245,7 @@ def test_a_bounded_fuzz_under_sanitizers(fmu_dir, tmp_path):
 
     from fuzz_harness import Server, classify, sequence_trial
 
-    from wavecat.orchestrator.build.native import build_native
+    from wavecat.orchestrator.fmubuild.native import build_native
 
     native = build_native(tmp_path / "native", sanitize=True)
     fmus = {n: load_fmu(sanitized_fmu(fmu_dir / f"{n}.fmu", tmp_path / "s" / f"{n}.fmu", native), tmp_path / n)

@@ -20,8 +20,8 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, Server, classify, compile_c_host, load_fmu, sequence_trial
 
-from wavecat.orchestrator.build.native import build_host
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.native import build_host
+from wavecat.orchestrator.fmubuild.registry import FMUS
 
 HERE = Path(__file__).resolve().parent
 PACKED = ("SemiActiveCatamaran", "PassiveCatamaran")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from wavecat.orchestrator.build.native import NATIVE_SOURCES, SANITIZE, build_host
+from wavecat.orchestrator.fmubuild.native import NATIVE_SOURCES, SANITIZE, build_host
 
 HERE = Path(__file__).resolve().parent
 LIB = "libpython3.11.so.1.0"

@@ -20,7 +20,7 @@ def study(systems_dir):
 
 def test_every_row_is_the_seastate_row_of_its_controller_on_the_same_record(study, systems_dir):
     from wavecat.orchestrator.studies.actuators import CASES, tuned_weights
-    from wavecat.orchestrator.studies.seastate import run_row, study_loops
+    from wavecat.orchestrator.studies.sea_study import run_row, study_loops
 
     assert [label for _, label in study.rows] == ["passive", *(c.label for c in CASES)]
     sc = PRESETS["wamv-12m"]

@@ -3,7 +3,7 @@
 import json
 import math
 
-from wavecat.orchestrator.build.registry import FMUS
+from wavecat.orchestrator.fmubuild.registry import FMUS
 from wavecat.orchestrator.studies.bench import main
 
 

@@ -1,13 +1,13 @@
-"""Where the commands find the FMUs (orchestrator/build/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
+"""Where the commands find the FMUs (orchestrator/fmubuild/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
 build/fmus, or an installed package's cache (built there on first use: tests/orchestrator/test_install.py)."""
 
 import shutil
 
 import pytest
 
-from wavecat.orchestrator.build import fmu_home
-from wavecat.orchestrator.build.registry import FMUS
 from wavecat.orchestrator.cosim.ssp import read_system
+from wavecat.orchestrator.fmubuild import fmu_home
+from wavecat.orchestrator.fmubuild.registry import FMUS
 
 
 def test_the_shipped_systems_take_their_fmus_from_wavecat_fmu_dir(fmu_dir, tmp_path, monkeypatch):
@@ -16,8 +16,12 @@ def test_the_shipped_systems_take_their_fmus_from_wavecat_fmu_dir(fmu_dir, tmp_p
     for name in FMUS:
         shutil.copy2(fmu_dir / f"{name}.fmu", mine / f"{name}.fmu")
     monkeypatch.setenv("WAVECAT_FMU_DIR", str(mine))
-    system = read_system(fmu_home.SYSTEMS_DIR / "semi_active.ssd")
+    system = fmu_home.read_installed(fmu_home.SYSTEMS_DIR / "semi_active.ssd")
     assert {c.source.parent for c in system.components.values()} == {mine}
+    plain = read_system(fmu_home.SYSTEMS_DIR / "semi_active.ssd")  # no resolver: SSP's rule, relative to the file
+    assert {c.source.parent for c in plain.components.values()} == {
+        (fmu_home.SYSTEMS_DIR / "../../build/fmus").resolve()
+    }
     assert sorted(c.source.name for c in system.components.values()) == sorted(
         f"{n}.fmu" for n in ("WaveSource", "PontoonGasSpring", "VesselPlant", "LqrController")
     )
@@ -26,7 +30,7 @@ def test_the_shipped_systems_take_their_fmus_from_wavecat_fmu_dir(fmu_dir, tmp_p
 def test_another_systems_relative_sources_are_its_own(systems_dir, fmu_dir, tmp_path, monkeypatch):
     """Only the shipped files are redirected: a user's .ssd resolves its sources relative to itself."""
     monkeypatch.setenv("WAVECAT_FMU_DIR", str(tmp_path / "elsewhere"))  # would fail if it were consulted
-    system = read_system(systems_dir / "semi_active.ssd")
+    system = fmu_home.read_installed(systems_dir / "semi_active.ssd")
     assert all(c.source.is_file() and c.source.parent != tmp_path / "elsewhere" for c in system.components.values())
 
 
@@ -35,7 +39,7 @@ def test_a_folder_without_the_fmus_names_them_and_the_fix(tmp_path, monkeypatch)
     with pytest.raises(fmu_home.FmusUnavailable, match=r"WAVECAT_FMU_DIR = .* has no WaveSource\.fmu, .*unset it"):
         fmu_home.fmu_dir()
     with pytest.raises(fmu_home.FmusUnavailable, match="has no WaveSource.fmu"):
-        read_system(fmu_home.SYSTEMS_DIR / "passive.ssd")
+        fmu_home.read_installed(fmu_home.SYSTEMS_DIR / "passive.ssd")
 
 
 def test_a_checkout_uses_its_build_and_says_make_fmus_when_it_is_missing(repo, monkeypatch, tmp_path):

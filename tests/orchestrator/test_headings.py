@@ -16,7 +16,7 @@ KW = {"vessel": "half", "preset": "paper-as-printed", "water": "linear", "stop_t
 @pytest.mark.slow
 def test_two_workers_give_the_one_workers_studies_and_the_table_is_their_rows(systems_dir, tmp_path):
     from wavecat.orchestrator.studies.headings import heading_studies, headings_markdown, write_headings
-    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops
 
     one = heading_studies([3], [180.0, 90.0], systems=systems_dir, out=tmp_path / "one", workers=1, **KW)
     two = heading_studies([3], [180.0, 90.0], systems=systems_dir, out=tmp_path / "two", workers=2, **KW)
@@ -68,7 +68,7 @@ def test_the_headings_run_the_craft_controllers_at_every_end_and_the_quarters_be
     is the LQG with its forces in the struts, the half vessel's at every end and the quarter's beside it (the same
     rows as that vessel's own one-heading study)."""
     from wavecat.orchestrator.studies.headings import heading_studies
-    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops
 
     kw = {**KW, "stop_time": 3.0}  # the half vessel
     hs = heading_studies([3], [180.0, 135.0], systems=systems_dir, out=tmp_path, feedback="output", force_at="strut",

@@ -17,7 +17,7 @@ import pytest
 import wavecat
 import wavecat.orchestrator
 from wavecat import __version__ as wavecat_version
-from wavecat.orchestrator.build.registry import FMUS, PACKED
+from wavecat.orchestrator.fmubuild.registry import FMUS, PACKED
 
 from fmu_util import blas_environment
 

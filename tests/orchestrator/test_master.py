@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from wavecat.analysis import analyze
+from wavecat.orchestrator.cosim import SystemDescriptionError, read_system, write_ssd
 from wavecat.orchestrator.cosim import fmu_instance as execution
 from wavecat.orchestrator.cosim.master import feedthrough_order, simulate_system
-from wavecat.orchestrator.cosim.ssp import SystemDescriptionError, read_system, write_ssd
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop
 

@@ -15,14 +15,14 @@ from wavecat.waves import SpectralSea
 @pytest.fixture(scope="module")
 def comfort_loops(systems_dir):
     from wavecat.orchestrator.studies.loops import LoopPair
-    from wavecat.orchestrator.studies.seastate import SYSTEMS
+    from wavecat.orchestrator.studies.sea_study import SYSTEMS
 
     return LoopPair.read(systems_dir, names=SYSTEMS)
 
 
 @pytest.fixture(scope="module")
 def study(comfort_loops):
-    from wavecat.orchestrator.studies.seastate import seastate_study
+    from wavecat.orchestrator.studies.sea_study import seastate_study
 
     return seastate_study(4, speed_kn=30.0, heading=180.0, loops=comfort_loops, stop_time=12.0, transient=2.0)
 
@@ -68,7 +68,8 @@ def test_study_rows_are_the_indicators_of_their_runs(study):
 
 
 def test_the_dose_curves_end_at_the_tables_msdv_and_the_csv_has_the_tables_units(study, tmp_path):
-    from wavecat.orchestrator.studies.seastate import dose_curve, write_seastate
+    from wavecat.orchestrator.studies.sea_study import dose_curve
+    from wavecat.orchestrator.studies.seastate_tables import write_seastate
 
     for r in study.rows:
         t, dose = dose_curve(study, r.label)
@@ -172,7 +173,8 @@ def test_every_row_carries_its_validity_computed_by_hand(study):
 
 
 def test_a_floating_pontoon_in_the_sea_only_pushes_and_its_flights_are_no_fault(comfort_loops):
-    from wavecat.orchestrator.studies.seastate import seastate_markdown, seastate_study
+    from wavecat.orchestrator.studies.sea_study import seastate_study
+    from wavecat.orchestrator.studies.seastate_tables import seastate_markdown
     from wavecat.pontoon import ActuatedPontoon
 
     st = seastate_study(4, loops=comfort_loops, stop_time=12.0, transient=2.0, water="floating",
@@ -188,7 +190,7 @@ def test_a_floating_pontoon_in_the_sea_only_pushes_and_its_flights_are_no_fault(
     assert st.rows[0].air.fraction > 0.01  # the passive pontoon flies in this sea
     text = seastate_markdown(st)
     assert "in the air [%]" in text and "the floating pontoon" in text and "spring pulls" not in text
-    from wavecat.orchestrator.studies.seastate import sea_states_markdown
+    from wavecat.orchestrator.studies.seastate_tables import sea_states_markdown
 
     table = sea_states_markdown([st])
     assert "x_s: the draft" in table and "spring pulling" not in table
@@ -220,7 +222,7 @@ def test_the_craft_at_full_scale_meets_its_linear_model_and_its_force_budget(sys
     from wavecat.analysis import record_rms
     from wavecat.craft import WAMV_12M
     from wavecat.lqr import lqr_gain
-    from wavecat.orchestrator.studies.seastate import CRAFT_BASE_STEP, seastate_study, study_loops
+    from wavecat.orchestrator.studies.sea_study import CRAFT_BASE_STEP, seastate_study, study_loops
     from wavecat.plant import state_space
 
     sc = PRESETS["wamv-12m"]
@@ -240,7 +242,7 @@ def test_the_craft_at_full_scale_meets_its_linear_model_and_its_force_budget(sys
 
 
 def test_a_craft_is_met_at_full_scale_only(systems_dir):
-    from wavecat.orchestrator.studies.seastate import sea_scale
+    from wavecat.orchestrator.studies.sea_study import sea_scale
 
     assert sea_scale("wamv-12m", None) == {"scale": 1.0, "length": 6.0} and sea_scale("paper-as-printed", 5) == {
         "scale": 5.0}  # fmt: skip
@@ -279,7 +281,7 @@ def test_the_speed_held_is_the_fastest_that_meets_the_criterion_whatever_the_lin
 
 def test_held_speeds_co_simulates_down_the_grid_and_keeps_the_row_there(comfort_loops, tmp_path):
     from wavecat.orchestrator.studies.operability import held_speeds, operability_markdown, plot_operability
-    from wavecat.orchestrator.studies.seastate import seastate_study
+    from wavecat.orchestrator.studies.sea_study import seastate_study
 
     st = seastate_study(4, speed_kn=10.0, loops=comfort_loops, stop_time=6.0, transient=1.0,
                         weights={"LQR, paper's e": PRESETS["paper-as-printed"].weights.e})  # fmt: skip
@@ -319,7 +321,8 @@ def test_the_whole_vessel_in_a_bow_quartering_sea_by_hand(systems_dir):
     """seastate --vessel whole: the meter on the crew seat, each indicator the root mean square over the four ends,
     the time in the air the mean over the ends and the take-offs their sum, every validity ratio the worst end's
     (its problem naming that end), all recomputed from the runs' own columns."""
-    from wavecat.orchestrator.studies.seastate import seastate_markdown, seastate_study, study_loops
+    from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops
+    from wavecat.orchestrator.studies.seastate_tables import seastate_markdown
 
     loops = study_loops(systems_dir, "paper-as-printed", "whole")
     study = seastate_study(4, heading=135.0, loops=loops, stop_time=12.0, transient=2.0,
@@ -357,7 +360,7 @@ def test_the_whole_vessel_holds_its_speed_by_the_acceleration_at_the_crew_seat(s
     """Operability of the whole vessel judges the crew seat: its co-simulated RMS at the top speed is the row's seat
     figure, and the linear guess is the exact RMS at the seat in the same record (`vessel_analysis.record_rms`)."""
     from wavecat.orchestrator.studies.operability import held_speeds
-    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops
     from wavecat.orchestrator.studies.shipped_systems import vessel_model
     from wavecat.vessel_analysis import mimo_lqr, record_rms
 

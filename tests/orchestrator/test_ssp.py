@@ -5,7 +5,7 @@ import zipfile
 
 import pytest
 
-from wavecat.orchestrator.cosim.ssp import SystemDescriptionError, read_system, write_ssd
+from wavecat.orchestrator.cosim import SystemDescriptionError, read_system, write_ssd
 from wavecat.orchestrator.studies.shipped_systems import SYSTEMS_DIR, write_systems
 from wavecat.presets import PRESETS
 

@@ -8,8 +8,9 @@ import zipfile
 import numpy as np
 import pytest
 
+from wavecat.orchestrator.cosim import export_ssp, read_system, schema_problems
 from wavecat.orchestrator.cosim.master import simulate_system
-from wavecat.orchestrator.cosim.ssp import FMU_TYPE, NS, export_ssp, read_system, schema_problems
+from wavecat.orchestrator.cosim.ssp import FMU_TYPE, NS
 from wavecat.orchestrator.cosim.third_party import run_in_subprocess
 
 SYSTEMS = ("passive", "semi_active", "semi_active_single_rate")

@@ -25,7 +25,7 @@ def user_fmu(tmp_path_factory) -> Path:
 def test_the_users_controller_runs_in_compare_and_seastate_on_the_sensors(user_fmu, tmp_path, fmu_dir, monkeypatch):
     from wavecat.orchestrator.studies.compare import compare_systems
     from wavecat.orchestrator.studies.loops import LoopPair
-    from wavecat.orchestrator.studies.seastate import seastate_study
+    from wavecat.orchestrator.studies.sea_study import seastate_study
     from wavecat.orchestrator.studies.shipped_systems import with_controller
 
     monkeypatch.setenv("WAVECAT_FMU_DIR", str(fmu_dir))

@@ -141,7 +141,7 @@ def test_the_cosim_fitness_of_the_whole_vessels_strut_lqg_is_the_exact_loop_on_i
 def test_compare_and_seastate_run_the_whole_vessels_lqg_with_its_forces_in_the_struts(systems_dir):
     from wavecat.estimator import design_wave
     from wavecat.orchestrator.studies.compare import compare_systems, comparison_text, pair_names
-    from wavecat.orchestrator.studies.seastate import seastate_study, study_loops
+    from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops
     from wavecat.spectra import KNOT
     from wavecat.vessel_analysis import eq3_rms, group_rms, mimo_lqr
     from wavecat.waves import SpectralSea

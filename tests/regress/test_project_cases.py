@@ -32,7 +32,7 @@ def test_the_project_cases_pass_and_their_junit_reads_back(fmu_dir, cli, tmp_pat
 
 
 def test_the_project_cases_follow_the_cross_check_layout_and_cover_every_fmu(fmu_dir):
-    from wavecat.orchestrator.build.registry import FMUS
+    from wavecat.orchestrator.fmubuild.registry import FMUS
 
     cases = read_cases(REF, fmus=fmu_dir)
     for c in cases:
@@ -140,15 +140,13 @@ def test_a_stochastic_case_passes_the_statistic_rule_across_seeds_where_the_exac
 def test_a_users_own_fmu_replaces_a_component_of_a_shipped_system(fmu_dir, cli, tmp_path, name):
     """--fmus DIR with a PontoonGasSpring.fmu of the user's: the shipped loop runs it. Here it is the same
     FMU in another folder; the run must name that file (its copy is what the worker loads)."""
-    from wavecat.orchestrator.cosim import read_system
-    from wavecat.orchestrator.studies.regress.cases import fmus_first
+    from wavecat.orchestrator.fmubuild import read_installed
 
     mine = tmp_path / "mine"
     mine.mkdir()
     shutil.copy(fmu_dir / "PontoonGasSpring.fmu", mine)
     case = read_cases(REF, only=[name], fmus=mine)[0]
-    with fmus_first(case.fmus):
-        system = read_system(case.target.path)
+    system = read_installed(case.target.path, fmus=case.fmus)
     assert system.components["pontoon"].source == (mine / "PontoonGasSpring.fmu").resolve()
     assert system.components["vessel"].source != (mine / "VesselPlant.fmu").resolve()
     shutil.copytree(REF / name, tmp_path / "cases" / name)

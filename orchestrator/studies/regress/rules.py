@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .cases import EXACT_ABS_TOL, Rule
+from .model import EXACT_ABS_TOL, Rule
 
 __all__ = ["Outcome", "evaluate", "exact", "funnel", "statistic"]
 

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .cases import Case, fmus_first
+from .model import Case
 
 __all__ = ["CaseRun", "compute", "run_cases"]
 
@@ -47,10 +47,10 @@ def compute(spec: dict[str, Any]) -> np.ndarray:
                             output_interval=spec["output_interval"], step_size=spec["step_size"], input=inputs,
                             output=spec["variables"], start_values=spec["start_values"])  # fmt: skip
         return data[["time", *spec["variables"]]]
-    from ...cosim import RunFailed, read_system, retime, simulate_system, typed_start_values
+    from ...cosim import RunFailed, retime, simulate_system, typed_start_values
+    from ...fmubuild import read_installed
 
-    with fmus_first(spec["fmus"]):
-        system = read_system(spec["path"])
+    system = read_installed(spec["path"], fmus=spec["fmus"])
     system = retime(system, spec["base_step"], spec["steps"])
     if spec["start_time"] != system.start_time:
         raise RunFailed(spec["name"], f"StartTime {spec['start_time']:g} s: a system starts at its own "

@@ -1,36 +1,22 @@
 """What a case runs, found and checked: an FMU (its variables, start values, inputs) or a system (its
-schedule, steps, variables, start values); and `fmus_first`, which puts ``--fmus`` before the
-installation's FMUs in a shipped system."""
+schedule, steps, variables, start values). A shipped system's FMUs are ``--fmus``' own where it has them
+(`wavecat.orchestrator.fmubuild.read_installed`)."""
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from .files import CaseFile, MalformedCase, read_csv_checked
+from .model import Case, Target
 
-if TYPE_CHECKING:
-    from .cases import Case
-
-__all__ = ["Target", "check_fmu", "check_system", "fmus_first", "resolve_target"]
-
-
-@dataclass(frozen=True)
-class Target:
-    """What a case runs: an FMU (fmpy) or a system (the orchestrator's master)."""
-
-    kind: str  #: "fmu" or "system"
-    path: Path  #: the .fmu, or the .ssd / .ssp / folder
-    text: str  #: as the case file names it
+__all__ = ["check_fmu", "check_system", "resolve_target"]
 
 
 def resolve_target(r: CaseFile, text: str, case_folder: Path, fmus: Path | None) -> Target:
-    from ...build.fmu_home import SYSTEMS_DIR, fmu_path
-    from ...build.registry import FMUS, PACKED
+    from ...fmubuild.fmu_home import SYSTEMS_DIR, fmu_path
+    from ...fmubuild.registry import FMUS, PACKED
     from ..shipped_systems import SPECS
 
     p = Path(text)
@@ -99,7 +85,8 @@ def check_fmu(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
 
 
 def check_system(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
-    from ...cosim import SCHEDULES, StartValueError, SystemDescriptionError, read_system, retime, typed_start_values
+    from ...cosim import SCHEDULES, StartValueError, SystemDescriptionError, retime, typed_start_values
+    from ...fmubuild import read_installed
 
     _not_for(r, doc, ("step_size",), "system")
     if case.inputs is not None:
@@ -109,8 +96,7 @@ def check_system(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
     if schedule not in SCHEDULES:
         r.fail(f"schedule {schedule!r} is not one of {', '.join(SCHEDULES)}", "schedule")
     try:
-        with fmus_first(case.fmus):
-            system = read_system(case.target.path)
+        system = read_installed(case.target.path, fmus=case.fmus)
     except SystemDescriptionError as exc:
         r.fail(f"target {case.target.text!r} does not load: {exc}", "target")
     base = r.number(doc["base_step"], "base_step", "base_step", positive=True) if "base_step" in doc else None
@@ -143,31 +129,3 @@ def check_system(r: CaseFile, case: Case, doc: dict, values: dict) -> Case:
     except StartValueError as exc:
         r.fail(f"start_values: {exc}", "start_values", str(exc.field).partition(".")[0])
     return dataclasses.replace(case, start_values=raw, schedule=schedule, base_step=base, steps=steps)
-
-
-@contextlib.contextmanager
-def fmus_first(folder: Path | str | None) -> Iterator[None]:
-    """While active, a shipped system's component ``X`` is ``X.fmu`` of `folder` where that file exists
-    (``--fmus``: a user's own pontoon FMU in the shipped loop)."""
-    from ...build.fmu_home import SYSTEMS_DIR
-    from ...cosim import SOURCE_RESOLVERS
-
-    if folder is None:
-        yield
-        return
-    folder = Path(folder)
-
-    def resolve(ssd: Path, source: str) -> Path | None:
-        try:
-            if ssd.resolve().parent != SYSTEMS_DIR:
-                return None
-        except OSError:
-            return None
-        found = folder / Path(source).name
-        return found.resolve() if found.suffix == ".fmu" and found.is_file() else None
-
-    SOURCE_RESOLVERS.insert(0, resolve)
-    try:
-        yield
-    finally:
-        SOURCE_RESOLVERS.remove(resolve)

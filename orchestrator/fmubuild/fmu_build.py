@@ -1,6 +1,6 @@
 """Build the wavecat FMUs: pythonfmu, then a complete modelDescription.xml, then the native layer.
 
-``make fmus`` runs ``python -m wavecat.orchestrator.build.fmu_build --out build/fmus`` (from a source
+``make fmus`` runs ``python -m wavecat.orchestrator.fmubuild.fmu_build --out build/fmus`` (from a source
 checkout: it reads fmus/ and pysrc/). For each FMU:
 
 1. Stage the slave script (fmus/), the shared support module, the `wavecat` package and a
@@ -42,7 +42,6 @@ import wavecat as _wavecat
 import wavecat.fmus as _fmu_sources
 
 from ..cosim import BuildUnavailable
-from .fmu_home import checkout
 from .native import (
     ENGINE_FILE,
     PROCESS_FILE,
@@ -51,6 +50,7 @@ from .native import (
     build_native,
 )
 from .registry import FMUS as REGISTRY
+from .sources import checkout
 
 __all__ = [
     "FMUS",
@@ -76,7 +76,7 @@ RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
 FMUS = {name: entry.script for name, entry in REGISTRY.items()}
-"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.build.registry`)."""
+"""modelIdentifier -> slave script in fmus/ (from `wavecat.orchestrator.fmubuild.registry`)."""
 
 UNITS = {
     "kg": {"kg": 1},
@@ -422,7 +422,7 @@ def datasheets_markdown() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.build.fmu_build", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.fmubuild.fmu_build", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
     root = checkout()

@@ -1,12 +1,12 @@
 """The wavecat FMUs in one table: everything that lists them reads it.
 
 Adding an FMU is one slave script in fmus/ plus one `FmuEntry` here. The build
-(`wavecat.orchestrator.build.fmu_build`), the Makefile (which asks this file for the names:
-``python orchestrator/build/registry.py plain``; it imports nothing of wavecat), the test fixtures,
+(`wavecat.orchestrator.fmubuild.fmu_build`), the Makefile (which asks this file for the names:
+``python orchestrator/fmubuild/registry.py plain``; it imports nothing of wavecat), the test fixtures,
 the shipped systems (`wavecat.orchestrator.studies.shipped_systems`) and the benchmark
 (`wavecat.orchestrator.studies.bench`) take their lists from `FMUS`; the regression
 cases (tests/regression, `wavecat regress`) must hold a case for each (a test checks it). The packed FMUs of
-``make fmus`` (`wavecat.orchestrator.build.pack`) are in `PACKED`.
+``make fmus`` (`wavecat.orchestrator.fmubuild.pack`) are in `PACKED`.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def by_component(component: str) -> FmuEntry:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python orchestrator/build/registry.py [plain|packed]``: the names, one line (the Makefile reads them).
+    """``python orchestrator/fmubuild/registry.py [plain|packed]``: the names, one line (the Makefile reads them).
 
     It imports nothing of wavecat, so that the Makefile can ask before the venv exists.
     """

@@ -14,8 +14,8 @@ packed), in this order:
    environment or version builds its own. Two processes building at once wait for each other (a lock file).
 
 The shipped systems (orchestrator/systems/*.ssd) name their FMUs ``../../build/fmus/<Name>.fmu``,
-which third-party tools resolve in a checkout; wavecat's own reader resolves them through
-`shipped_source`, so they work from an installed package and honour ``$WAVECAT_FMU_DIR``.
+which third-party tools resolve in a checkout; `read_installed` resolves them through `shipped_source`,
+so they work from an installed package and honour ``$WAVECAT_FMU_DIR``.
 """
 
 from __future__ import annotations
@@ -28,10 +28,11 @@ import os
 import sys
 import tempfile
 from collections.abc import Callable
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
-from ..cosim import BuildUnavailable, FmusUnavailable, cache_dir
+from ..cosim import BuildUnavailable, FmusUnavailable, System, cache_dir, read_system
 from .registry import FMUS, PACKED
+from .sources import SYSTEMS_DIR, checkout, shipped_name
 
 __all__ = [
     "BuildUnavailable",
@@ -41,20 +42,9 @@ __all__ = [
     "checkout",
     "fmu_dir",
     "fmu_path",
+    "read_installed",
     "shipped_source",
 ]
-
-_HERE = Path(__file__).resolve().parent
-SYSTEMS_DIR = _HERE.parent / "systems"
-"""The shipped systems (``wavecat.orchestrator`` package data)."""
-SHIPPED_PREFIX = PurePosixPath("../../build/fmus")
-"""The folder the shipped systems name for their FMUs (relative to orchestrator/systems)."""
-
-
-def checkout() -> Path | None:
-    """The root of the source checkout this module runs from, or None for an installed package."""
-    root = _HERE.parents[1]
-    return root if (root / "Makefile").is_file() and (root / "fmus" / "native").is_dir() else None
 
 
 def _sources_digest() -> str:
@@ -135,18 +125,25 @@ def fmu_path(name: str, progress: bool | None = None) -> Path:
     return fmu_dir(packed=name in PACKED, progress=progress) / f"{name}.fmu"
 
 
-def shipped_source(ssd: Path, source: str) -> Path | None:
-    """The FMU a shipped system's component names (``../../build/fmus/<Name>.fmu``), through
-    `fmu_path`; None for any other file or source (the reader resolves it relative to the file)."""
-    try:
-        if ssd.resolve().parent != SYSTEMS_DIR:
-            return None
-    except OSError:
+def shipped_source(ssd: Path, source: str, fmus: Path | str | None = None) -> Path | None:
+    """The FMU a shipped system's component names (``../../build/fmus/<Name>.fmu``): ``<Name>.fmu`` of
+    `fmus` where that file exists (``wavecat regress --fmus``: a user's own pontoon FMU in the shipped
+    loop), else `fmu_path`; None for any other file or source (the reader resolves it relative to the
+    file). A `wavecat.orchestrator.cosim.Resolver` once `fmus` is bound."""
+    name = shipped_name(ssd, source)
+    if name is None:
         return None
-    src = PurePosixPath(source)
-    if src.parent != SHIPPED_PREFIX or src.suffix != ".fmu" or src.stem not in FMUS:
-        return None
-    return fmu_path(src.stem)
+    if fmus is not None:
+        found = Path(fmus) / f"{name}.fmu"
+        if found.is_file():
+            return found.resolve()
+    return fmu_path(name)
+
+
+def read_installed(path: Path | str, *, fmus: Path | str | None = None) -> System:
+    """`read_system` with this installation's FMUs in the shipped systems (`shipped_source`; `fmus`
+    first); any other system's sources are relative to its file."""
+    return read_system(path, resolve=functools.partial(shipped_source, fmus=fmus))
 
 
 @contextlib.contextmanager
@@ -190,8 +187,8 @@ def _build_into(folder: Path, packed: bool, progress: bool | None) -> None:
                     if name in PACKED:
                         from .pack import pack_system
 
-                        out = pack_system(SYSTEMS_DIR / f"{PACKED[name].system}.ssd", Path(tmp) / f"{name}.fmu",
-                                          native=native)  # fmt: skip
+                        system = read_installed(SYSTEMS_DIR / f"{PACKED[name].system}.ssd")
+                        out = pack_system(system, Path(tmp) / f"{name}.fmu", native=native)
                     else:
                         out = fmu_build.build_fmu(name, Path(tmp), native)
                     os.replace(out, folder / f"{name}.fmu")

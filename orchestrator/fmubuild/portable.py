@@ -258,12 +258,12 @@ def measure(fmu: Path, host: Path, work: Path) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m wavecat.orchestrator.build.portable --fmus build/fmus --out build/fmus-portable [NAME ...]``"""
+    """``python -m wavecat.orchestrator.fmubuild.portable --fmus build/fmus --out build/fmus-portable [NAME ...]``"""
     from .fmu_build import FMUS
     from .native import build_host
     from .pack import PACKED
 
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.build.portable", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.fmubuild.portable", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("names", nargs="*", help="FMUs to make portable (default: all, packed ones too)")
     parser.add_argument("--fmus", type=Path, required=True, help="folder of the built FMUs (make fmus)")

@@ -19,7 +19,7 @@ variable                  causality  from
 
 The default experiment is the system's (start and stop time), with the step of its slowest member
 (a whole number of base steps). The packed FMU is built like the others (pythonfmu, the completed
-modelDescription, the native FMI layer; `wavecat.orchestrator.build.fmu_build`), so it needs a source
+modelDescription, the native FMI layer; `wavecat.orchestrator.fmubuild.fmu_build`), so it needs a source
 checkout of wavecat, gcc and the Python headers.
 """
 
@@ -232,19 +232,26 @@ def _default_experiment(xml_text: str, spec: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m wavecat.orchestrator.build.pack --out build/fmus``: the packed FMUs of `PACKED` (``make fmus``)."""
+    """``python -m wavecat.orchestrator.fmubuild.pack --out build/fmus``: the packed FMUs of `PACKED`
+    (``make fmus``)."""
     import argparse
 
-    from .fmu_home import SYSTEMS_DIR, checkout
+    from .sources import SYSTEMS_DIR, checkout, shipped_name
 
-    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.build.pack", description=main.__doc__)
+    parser = argparse.ArgumentParser(prog="python -m wavecat.orchestrator.fmubuild.pack", description=main.__doc__)
     root = checkout()
     parser.add_argument("--out", type=Path, default=root / "build" / "fmus" if root else None, required=root is None,
                         help="output folder (default: the checkout's build/fmus)")  # fmt: skip
     args = parser.parse_args(argv)
     native = fmu_build.build_native(args.out / "native")
+
+    def members(ssd: Path, source: str) -> Path | None:  # the shipped systems' FMUs: those of --out
+        name = shipped_name(ssd, source)
+        return None if name is None else args.out / f"{name}.fmu"
+
     for name, system in PACKED.items():
-        print(f"built {pack_system(SYSTEMS_DIR / f'{system}.ssd', args.out / f'{name}.fmu', native=native)}")
+        loop = read_system(SYSTEMS_DIR / f"{system}.ssd", resolve=members)
+        print(f"built {pack_system(loop, args.out / f'{name}.fmu', native=native)}")
     return 0
 
 
