@@ -34,7 +34,15 @@ from typing import Any
 
 from pythonfmu.enums import Fmi2Status
 
-from wavecat.orchestrator.cosim import MAX_BASE_STEPS, SCHEDULES, CosimError, Simulation, read_system
+from wavecat.orchestrator.cosim import (
+    MAX_BASE_STEPS,
+    SCHEDULES,
+    STEP_RTOL,
+    CosimError,
+    Simulation,
+    base_steps,
+    read_system,
+)
 from wavecat.params import Interval
 
 from wavecat_fmu_support import TableSlave, Var
@@ -200,15 +208,17 @@ class PackedSystem(TableSlave):
                         f"a step is at most {MAX_BASE_STEPS:.0e} base steps of {self._base!r} s "
                         f"({MAX_BASE_STEPS * self._base:g} s); nothing was computed")  # fmt: skip
             return False
-        n = round(ratio)
-        # A step within rounding of a whole number of base steps (1e-9 of a base step, or of the step count
-        # above 1) is that number, zero included: OMSimulator ends a run with a step of about 1.7e-13 s.
-        if n == 0 and abs(ratio) <= 1e-9:
+        # A step within rounding of a whole number of base steps (the engine's `base_steps`: 1e-9 of a base step,
+        # or of the step count above 1) is that number, zero included: OMSimulator ends a run with a step of
+        # about 1.7e-13 s.
+        if abs(ratio) <= STEP_RTOL:
             return True  # nothing to compute: the members stay on their integer grid
-        if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
+        n = base_steps(step_size, self._base, most=MAX_BASE_STEPS)
+        if n is None:
+            n = max(round(ratio), 1)
             self.log(f"{self.instance_name}: communication step {step_size!r} s is not a whole number of the "
                      f"system's base step {self._base!r} s (the members step on that grid; use a multiple such as "
-                     f"{max(n, 1) * self._base!r} s): nothing was computed", Fmi2Status.discard)  # fmt: skip
+                     f"{n * self._base!r} s): nothing was computed", Fmi2Status.discard)  # fmt: skip
             return False
         try:
             self._set_inputs()

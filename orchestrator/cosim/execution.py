@@ -24,7 +24,7 @@ from .errors import CosimError, InvalidValue, RunFailed
 from .fmu_instance import FmuInstance
 from .kernel import KERNELS, CachedKernel, DirectKernel, make_kernel
 from .observer import Recorder
-from .ssp import System
+from .ssp import System, base_steps
 
 __all__ = ["MAX_BASE_STEPS", "RUN_PROGRESS", "SCHEDULES", "WATCH_STEPS", "CosimResult", "RunFailed", "Simulation",
            "simulate_system"]  # fmt: skip
@@ -209,14 +209,10 @@ class Simulation(CallerDriven):
             raise InvalidValue("stop_time", stop, f"finite and after the start time {t0!r} s by 1 to "
                                f"{MAX_BASE_STEPS:.0e} base steps of {base!r} s", "s")  # fmt: skip
         n_steps = int(round(span))
-        ratio = 1.0 if output_interval is None else float(output_interval) / base
-        if not (math.isfinite(ratio) and 1 <= round(ratio) <= n_steps):
+        every = 1 if output_interval is None else base_steps(float(output_interval), base, most=n_steps)
+        if every is None:
             raise InvalidValue("output_interval", output_interval, f"a positive multiple of the base step {base!r} s "
                                "and at most the run's length", "s")  # fmt: skip
-        every = int(round(ratio))
-        if abs(every * base - (output_interval or base)) > 1e-9 * base * every:
-            raise InvalidValue("output_interval", output_interval, f"a positive multiple of the base step {base!r} s",
-                               "s")  # fmt: skip
         if n_steps // every + 1 > MAX_RECORDED_ROWS:
             raise ValueError(
                 f"output_interval = {output_interval!r} s records {n_steps // every + 1:.3g} rows over "

@@ -42,6 +42,7 @@ from .errors import StartValueError, SystemDescriptionError
 
 __all__ = [
     "retime",
+    "base_steps",
     "NS",
     "SystemDescriptionError",
     "Component",
@@ -74,11 +75,24 @@ _TYPES = ("Real", "Integer", "Boolean", "String")
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 """Every component's ``type`` (SSP 1.0's default, written out: some importers drop a component without it)."""
 FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2**31), 2**31 - 1
+"""fmi2Integer is a 32-bit int: a wider value would wrap."""
 MIN_BASE_STEP = 1e-9
 """The shortest base step [s] (libcosim's clock counts nanoseconds)."""
 MAX_DECIMATION = 10**9
 """The largest step of a component, in base steps."""
-"""fmi2Integer is a 32-bit int: a wider value would wrap."""
+STEP_RTOL = 1e-9
+"""How near a whole number n of base steps a step must be to count as n steps (relative to n, at least 1)."""
+
+
+def base_steps(step: float, base: float, most: float = MAX_DECIMATION) -> int | None:
+    """The whole number of base steps that `step` is, the one rule of every step, interval and sample period
+    (libcosim's ``calculate_decimation_factor``): n = round(step / base) where step / base is within
+    `STEP_RTOL` · max(n, 1) of n and 1 <= n <= `most`; None otherwise (NaN and infinity included)."""
+    ratio = step / base
+    if not (math.isfinite(ratio) and ratio <= most + 0.5):  # before rounding: round(1e300) is a huge int
+        return None
+    n = round(ratio)
+    return n if 1 <= n <= most and abs(ratio - n) <= STEP_RTOL * max(ratio, 1.0) else None
 
 
 Resolver = Callable[[Path, str], "Path | None"]
@@ -152,9 +166,8 @@ def retime(system: System, base_step: float | None = None, steps: dict[str, floa
     comps = {}
     for name, c in system.components.items():
         step = float(steps.get(name, c.step))
-        ratio = step / base
-        d = round(ratio)
-        if d < 1 or abs(ratio - d) > 1e-9 * ratio:
+        d = base_steps(step, base)
+        if d is None:
             raise SystemDescriptionError(
                 system.file,
                 f"Component {name!r}",
@@ -295,8 +308,8 @@ def _read_ssd(ssd: Path, shown: Path, resolve: Resolver | None) -> System:
             raise SystemDescriptionError(
                 shown, where, f"StepSizeHint {step!r} s is more than {MAX_DECIMATION:.0e} base steps of {base!r} s"
             )
-        decimation = round(ratio)
-        if decimation < 1 or abs(ratio - decimation) > 1e-9 * ratio:
+        decimation = base_steps(step, base)
+        if decimation is None:
             raise SystemDescriptionError(
                 shown, where, f"step {step!r} s is not a positive integer multiple of the base step {base!r} s"
             )

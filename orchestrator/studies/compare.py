@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat import indicators
-from wavecat.analysis import RmsResult, analyze, reduction_pct
+from wavecat.analysis import RmsResult, after_transient, analyze, reduction_pct
 from wavecat.craft import get_craft
 from wavecat.indicators import EQ19, INDICATORS, AirTime, Validity
 from wavecat.params import G, Scenario
@@ -77,6 +77,7 @@ class Comparison(NamedTuple):
     force_at: str = "pontoon"  #: where the controller's force acts: "pontoon" (the paper's) or "strut"
     strut_actuator: str = "active"  #: the strut's actuator: "active" or "dissipative" (a controllable damper)
     controller: str = ""  #: a user's controller FMU's modelIdentifier ("" for wavecat's LQR)
+    notes: tuple[str, ...] = ()  #: what the start values set leave unsaid (`systems.design_notes`)
 
     @property
     def kind(self) -> str:
@@ -120,6 +121,7 @@ class Comparison(NamedTuple):
             "force_at": self.force_at,
             "strut_actuator": self.strut_actuator,
             "controller": self.controller or None,
+            "notes": list(self.notes),
         }
 
 
@@ -235,7 +237,7 @@ def _points(loops: LoopPair, sc: Scenario, runs: dict[str, CosimResult], roles: 
         for k, r in runs.items():
             d = r.data
             column = f"{roles[k].vessel}.acc_{p.name}"
-            rms[k] = float(np.sqrt(np.mean(d[column][d["time"] >= transient] ** 2)))
+            rms[k] = float(np.sqrt(np.mean(d[column][after_transient(d["time"], transient)] ** 2)))
         lp, lc = exact[0][f"acc_{p.name}"], exact[1][f"acc_{p.name}"]
         out[p.name] = {"passive": rms["passive"], "controlled": rms["controlled"],
                        "reduction_pct": 100.0 * (1.0 - rms["controlled"] / rms["passive"]),
@@ -306,6 +308,7 @@ def comparison_text(cmp: Comparison) -> str:
             lines.append(f"{name:34s} {p['passive']:10.4g} {p['controlled']:10.4g} {p['reduction_pct']:9.2f}% "
                          f"{p['lyapunov_passive']:6.4g} -> {p['lyapunov_controlled']:6.4g} "
                          f"{p['lyapunov_reduction_pct']:6.2f}%")  # fmt: skip
+    lines += [f"note: {n}" for n in cmp.notes]
     return "\n".join(lines)
 
 
@@ -345,15 +348,17 @@ def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", fe
     schedule : str
     out : path
     """
-    from .systems import start_values
+    from .systems import design_notes, start_values
 
     options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule,
                   strut_actuator=strut_actuator)  # fmt: skip
     damper = strut_actuator_values(strut_actuator, force_at)
     loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel, feedback, force_at))
-    overrides = merge_values(damper, start_values(loops.controlled, set, loops.roles()))
+    given = start_values(loops.controlled, set, loops.roles())
+    overrides = merge_values(damper, given)
     seeded = {} if seed is None else {"seed": seed}
     cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,
                           schedule=schedule, overrides=overrides, **seeded)  # fmt: skip
+    cmp = cmp._replace(notes=tuple(design_notes(loops.controlled, given, loops.roles())))
     paths = write_comparison(cmp, out)
     return StudyResult(cmp.as_dict(), comparison_text(cmp), paths, None, cmp)

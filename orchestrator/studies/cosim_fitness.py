@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wavecat.analysis import RmsResult, fitness
+from wavecat.analysis import RmsResult, after_transient, fitness
 from wavecat.craft import CRAFTS, get_craft
 from wavecat.design import DesignLimits, craft_limits
 from wavecat.indicators import comfort, on_stops_share
@@ -44,7 +44,7 @@ from wavecat.tuning import (
 from wavecat.vessel_analysis import VesselFitness, group_rms
 from wavecat.waves import SpectralSea
 
-from ..cosim import MAX_BASE_STEPS, MAX_DECIMATION, MIN_BASE_STEP, RunFailed, Simulation
+from ..cosim import MAX_BASE_STEPS, MAX_DECIMATION, MIN_BASE_STEP, RunFailed, Simulation, base_steps
 from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
@@ -116,8 +116,7 @@ class CosimSettings:
             raise bad("base_step", f">= {MIN_BASE_STEP:g} s")
         if not self.stop_time / self.base_step <= MAX_BASE_STEPS:
             raise bad("stop_time", f"at most {MAX_BASE_STEPS:.0e} base steps of {self.base_step!r} s")
-        ratio = self.controller_step / self.base_step
-        if not ratio <= MAX_DECIMATION or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+        if base_steps(self.controller_step, self.base_step) is None:
             raise bad("controller_step", f"a positive integer multiple of base_step = {self.base_step!r} s (at most "
                       f"{MAX_DECIMATION:.0e} of them)")  # fmt: skip
         if self.schedule not in ("zero-delay", "jacobi"):
@@ -131,7 +130,7 @@ class CosimSettings:
     @property
     def decimation(self) -> int:
         """The controller's step in base steps."""
-        return round(self.controller_step / self.base_step)
+        return base_steps(self.controller_step, self.base_step)
 
     def loops(self) -> LoopPair:
         """The vessel's passive and semi-active systems, retimed to these steps (read once per process)."""
@@ -194,7 +193,7 @@ def design_limits(scenario: Scenario, constraints: str) -> DesignLimits | None:
 def on_stops(data: np.ndarray, roles: Roles, transient: float) -> float:
     """The largest share of the time, over the ends, a strut is on its end stops after `transient` (0 without
     stops: `wavecat.indicators.validity`'s ``on_stops``)."""
-    shares = [on_stops_share(s["stop"][s["time"] >= transient]) if "stop" in s else 0.0
+    shares = [on_stops_share(s["stop"][after_transient(s["time"], transient)]) if "stop" in s else 0.0
               for s in end_signals(data, roles).values()]  # fmt: skip
     return max(shares)
 

@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wavecat.analysis import reduction_pct
+from wavecat.analysis import after_transient, reduction_pct
 from wavecat.indicators import EQ19
 from wavecat.params import Scenario
 from wavecat.presets import PRESETS, get_preset
@@ -99,7 +99,7 @@ def actuator_lag_study(
             if r.error:
                 raise RunFailed(f"{actuator} (C = {c:g})", r.error)
             rms = loop_rms(r.data, roles, transient)
-            keep = r.data["time"] >= transient
+            keep = after_transient(r.data["time"], transient)
             u_cmd, u_act = (np.concatenate([r.data[f[i]][keep] for f in forces]) for i in (0, 1))
             ru = float(np.sqrt(np.mean(u_cmd**2)))
             rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),

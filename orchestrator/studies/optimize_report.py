@@ -324,7 +324,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
 
     from ..cosim import RUN_PROGRESS
     from .executors import Interrupted, Stuck
-    from .systems import start_values
+    from .systems import design_notes, start_values
 
     ga_fields = {f.name for f in dataclasses.fields(GaOptions)}
     cosim_fields = {"base_step", "controller_step", "stop_time", "transient", "wave_seed", "schedule", "timeout"}
@@ -344,9 +344,11 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
                            "full-state LQR's)")  # fmt: skip
     folder = Path(systems or SYSTEMS_DIR)
     overrides: tuple = ()
+    notes: list[str] = []
     if set:
         loops = LoopPair.read(folder, names=pair)
         typed = start_values(loops.controlled, set, loops.roles())
+        notes = design_notes(loops.controlled, typed, loops.roles())
         overrides = tuple(sorted((c, v, x) for c, vals in typed.items() for v, x in vals.items()))
     cosim = CosimSettings(systems_dir=str(folder), vessel=vessel, feedback=feedback, force_at=force_at,
                           strut_actuator=strut_actuator, overrides=overrides,
@@ -384,4 +386,5 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
     cosim_figures = run.figures == "cosim" or (run.figures == "auto" and run.fitness == "cosim")
     paths = write_report(result, report_stop_time=run.report_stop_time, figures=cosim_figures)
     text = paths["markdown"].read_text() + "\nwrote " + ", ".join(str(p) for p in paths.values())
-    return StudyResult(result.summary(), text, {**logs, **paths}, None, result)
+    text += "".join(f"\nnote: {n}" for n in notes)
+    return StudyResult({**result.summary(), "notes": notes}, text, {**logs, **paths}, None, result)

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from wavecat.analysis import KpSweep  # noqa: E402
+from wavecat.analysis import KpSweep, after_transient  # noqa: E402
 from wavecat.indicators import EQ19, INDICATORS  # noqa: E402
 from wavecat.spectra import KNOT  # noqa: E402
 
@@ -254,7 +254,7 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     for ax, label in zip(np.atleast_1d(axes), labels, strict=True):
         d = study.runs[label].data
         t = d["time"]
-        keep = (t >= study.transient) & (t <= study.transient + window)
+        keep = after_transient(t, study.transient) & (t <= study.transient + window)
         ax.plot(t[keep] * ts, d[study.column("acc")][keep], lw=0.8, color="0.6", label=raw)
         ax.plot(t[keep] * ts, d[study.column("a_wk")][keep], lw=1.2, color="C0", label="Wk-weighted")
         ax.plot(t[keep] * ts, d[study.column("a_wf")][keep], lw=1.2, color="C3", label="Wf-weighted")

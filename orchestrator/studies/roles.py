@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat import indicators
-from wavecat.analysis import RmsResult
+from wavecat.analysis import RmsResult, after_transient
 from wavecat.indicators import AirTime, Validity
 from wavecat.params import InvalidValue
 from wavecat.vessels import VesselModel
@@ -221,7 +221,7 @@ def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: fl
     """
     airs, valids = [], {}
     for end, s in end_signals(data, roles).items():
-        keep = s["time"] >= transient
+        keep = after_transient(s["time"], transient)
         gap = (s["zu"] - s["w"])[keep]
         airs.append(indicators.air_time(gap, threshold))
         valids[end] = indicators.validity(gap, threshold, s["U"][keep] if "U" in s else None, weight, msi, unilateral,

@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from wavecat import indicators
-from wavecat.analysis import RmsResult
+from wavecat.analysis import RmsResult, after_transient
 from wavecat.craft import get_craft
 from wavecat.indicators import AirTime, Comfort, Validity
 from wavecat.params import G, InvalidValue, Scenario
@@ -258,7 +258,7 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     if r.error:
         raise RunFailed(f"{system.name} ({label})", r.error)
     d = r.data
-    keep = d["time"] >= transient
+    keep = after_transient(d["time"], transient)
     h_full = system.base_step * sea.time_scale
     meter = roles.comfort
     comfort = indicators.weighted_comfort(d[f"{meter}.a_wk"][keep], d[f"{meter}.a_wf"][keep], h_full)
@@ -293,7 +293,7 @@ def dose_curve(study: SeaStateStudy, label: str) -> tuple[np.ndarray, np.ndarray
     """The motion sickness dose of one suspension over the table's window: (full-scale time after the
     transient [s], MSDV so far [m/s^1.5]); it ends at the table's MSDV (the same sum)."""
     d = study.runs[label].data
-    keep = d["time"] >= study.transient
+    keep = after_transient(d["time"], study.transient)
     h_full = float(d["time"][1] - d["time"][0]) * study.sea.time_scale
     dose = np.sqrt(np.cumsum(d[study.column("a_wf")][keep] ** 2) * h_full)
     return (d["time"][keep] - study.transient) * study.sea.time_scale, dose

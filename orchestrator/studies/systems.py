@@ -32,6 +32,7 @@ from .roles import Roles
 from .shipped_systems import SPECS
 
 __all__ = [
+    "design_notes",
     "SHIPPED",
     "check_output_file",
     "resolve_system",
@@ -76,6 +77,32 @@ def start_values(system: System, items: Sequence[str], roles: Roles | None = Non
     if roles is not None:
         raw = roles.expand(raw, system.components, "set")
     return typed_start_values(system, raw)
+
+
+def design_notes(system: System, values: dict[str, dict[str, Any]], roles: Roles) -> list[str]:
+    """Where start values set on the plant (a wave, pontoon or vessel) leave the controller's design model behind.
+
+    A preset (or a model option of ``wavecat analyze``) moves the plant and the controller's design model together;
+    a start value moves the one component it names. For each plant variable set that the controller also takes as a
+    parameter (its design model: ms, mu, ks, bs, kp of Table 1, f0 of eq 3) while the controller's is not set, one
+    note names both: the LQR is then designed for another plant than it drives (what a robustness study wants, and
+    a mistake otherwise).
+    """
+    ctrl = roles.controller
+    if ctrl is None or ctrl not in system.components:
+        return []
+    md = system.components[ctrl].model_description
+    design = {v.name for v in md.modelVariables if v.causality == "parameter"} if md is not None else set()
+    plant = {roles.vessel, *roles.pontoons.values(), *roles.waves.values()}
+    notes = []
+    for comp in sorted(set(values) & plant):
+        for var, value in values[comp].items():
+            if var in design and var not in values.get(ctrl, {}):
+                shown = f"{value:g}" if isinstance(value, float) else str(value)
+                notes.append(f"{comp}.{var} = {shown} changes the plant only: the controller's design model "
+                             f"keeps its own {var} (--set {ctrl}.{var}={shown} too designs the LQR for this "
+                             "plant)")  # fmt: skip
+    return notes
 
 
 def check_output_file(target: Path, suffix: str) -> None:

@@ -44,6 +44,7 @@ from .params import InvalidValue, Scenario
 from .plant import OUTPUTS, PlantModel, state_space
 
 __all__ = [
+    "after_transient",
     "PENALTY",
     "OBJECTIVES",
     "FAILED_FITNESS",
@@ -98,6 +99,12 @@ def feasible_value(objective: float) -> float:
 
 E_BOUNDS = (0.01, 1.0e6)
 """Eq (20): open bounds of each weighting coefficient e1, e2, e3."""
+
+
+def after_transient(time, transient: float) -> np.ndarray:
+    """The samples every statistic of a record is taken over: those at ``time >= transient`` (the sample at the
+    transient itself counts; the recorded times as they are, with no tolerance). A boolean mask over `time`."""
+    return np.asarray(time) >= transient
 
 
 class RmsResult(NamedTuple):

@@ -52,7 +52,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import iso2631
-from .analysis import RmsResult
+from .analysis import RmsResult, after_transient
 from .params import G, InvalidValue, VesselParams
 from .plant import OUTPUTS
 
@@ -132,7 +132,7 @@ def rms(signals: Mapping[str, np.ndarray], transient: float = 0.0) -> RmsResult:
     A diverging record gives inf (no warning): the caller judges it.
     """
     s = series(signals)
-    keep = s["time"] >= transient if "time" in s else slice(None)
+    keep = after_transient(s["time"], transient) if "time" in s else slice(None)
     with np.errstate(over="ignore", invalid="ignore"):
         return RmsResult(*(float(np.sqrt(np.mean(s[k][keep] ** 2))) for k in RmsResult._fields))
 

@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .analysis import RmsResult
+from .analysis import RmsResult, after_transient
 from .plant import PlantModel, zoh_discretize
 from .waves import WaveGenerator
 
@@ -53,7 +53,7 @@ class SimulationResult(NamedTuple):
 
     def rms(self, transient: float = 0.0) -> RmsResult:
         """RMS of the samples with t >= transient [s]."""
-        keep = self.time >= transient
+        keep = after_transient(self.time, transient)
         y = self.y[keep]
         r = np.sqrt(np.mean(y**2, axis=0))
         return RmsResult(float(r[0]), float(r[1]), float(r[2]), float(np.sqrt(np.mean(self.U[keep] ** 2))))

@@ -81,3 +81,76 @@ def test_console_script_is_installed():
     assert "reduction_pct" in json.loads(proc.stdout)
     proc = subprocess.run([str(exe), "analyze", "--kp", "-5"], capture_output=True, text=True, check=False)
     assert proc.returncode == 2 and proc.stderr.strip().startswith("wavecat analyze: error: --kp -5")
+
+
+def _entry_defaults(cmd) -> dict:
+    """A command's defaults found independently of `Command.defaults`: the entry point's signature, and the
+    dataclasses its **settings take, read here with inspect and dataclasses."""
+    import dataclasses
+    import importlib
+    import inspect
+
+    module, _, name = cmd.entry.partition(":")
+    f = getattr(importlib.import_module(f"wavecat.orchestrator.studies.{module}"), name)
+    found = {p.name: p.default for p in inspect.signature(f).parameters.values() if p.default is not p.empty}
+    for where in cmd.also:
+        mod, _, cls = where.partition(":")
+        found |= {k.name: k.default for k in dataclasses.fields(getattr(importlib.import_module(f"wavecat.{mod}"),
+                                                                            cls)) if k.name not in found}  # fmt: skip
+    return found
+
+
+def test_every_option_defaults_to_its_entry_points_own_value_and_the_table_restates_none():
+    """The command line holds no default of its own (issue 33): the parser's default of every option is the entry
+    point's (its signature, or the dataclass its **settings take), None for a model parameter (the preset's value),
+    off for an option of the command line alone; and no command's row writes a value for an option."""
+    import argparse
+    import ast
+
+    from wavecat.orchestrator.cli import build_parser
+    from wavecat.orchestrator.commands import CLI_ONLY, commands
+    from wavecat.orchestrator.studies.options import MODEL, SPRING
+
+    parser = build_parser()
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    for cmd in commands():
+        group, _, leaf = cmd.name.rpartition(" ")
+        p = (
+            subs[cmd.name]
+            if not group
+            else next(a for a in subs[group]._actions if isinstance(a, argparse._SubParsersAction)).choices[leaf]
+        )
+        entry = _entry_defaults(cmd)
+        for action in p._actions:
+            name = action.dest
+            if name not in cmd.names():
+                continue
+            if name in entry:
+                want = [] if name == "set" else entry[name]
+            elif name in CLI_ONLY:
+                want = False
+            else:
+                assert name in MODEL or name in SPRING or action.required or not action.option_strings, (cmd.name, name)
+                want = None
+            assert action.default == want, (cmd.name, name, action.default, want)
+    import wavecat.orchestrator.commands as table_module
+
+    table = ast.parse(Path(table_module.__file__).read_text())
+    rows = [n for n in ast.walk(table) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "Command"]
+    assert len(rows) == len(commands())
+    for row in rows:  # each option is named (a string), never given a value
+        for arg in [*row.args[4:5], *(k.value for k in row.keywords if k.arg in ("options", "groups"))]:
+            values = arg.values if isinstance(arg, ast.Dict) else [arg]
+            for v in values:
+                assert isinstance(v, ast.Tuple | ast.Call | ast.Name), ast.unparse(v)
+                for elt in getattr(v, "elts", []):
+                    assert isinstance(elt, ast.Constant | ast.Starred) and not isinstance(
+                        getattr(elt, "value", ""), (int, float)
+                    ), elt
+
+
+def test_the_command_line_module_stays_small():
+    """cli.py parses, calls, prints and maps errors (the table of commands is commands.py): under 350 lines."""
+    import wavecat.orchestrator.cli as cli
+
+    assert len(Path(cli.__file__).read_text().splitlines()) < 350

@@ -69,6 +69,35 @@ def test_compare_json_files_and_plots(cli, systems_dir, tmp_path):
     assert open(d["files"]["figure16"], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_plant_value_set_alone_is_told_and_set_with_the_design_it_is_not(cli, systems_dir, tmp_path):
+    """--set pontoon.kp moves the pontoon only (docs/control.md): compare says the LQR keeps its design kp, in its text
+    and its JSON, and names the --set that moves both; with the controller's kp set too it says nothing, and the
+    controlled run then differs (the LQR is designed for the stiffer pontoon)."""
+    from wavecat.orchestrator.studies.loops import LoopPair
+    from wavecat.orchestrator.studies.systems import design_notes, start_values
+
+    loops = LoopPair.read(systems_dir, names=("passive", "semi_active"))
+    alone = start_values(loops.controlled, ["pontoon.kp=30000", "vessel.bs=900", "wave.seed=3"], loops.roles())
+    notes = design_notes(loops.controlled, alone, loops.roles())
+    assert [n.split(" = ")[0] for n in notes] == ["pontoon.kp", "vessel.bs"]  # the seed is no design value
+    assert "--set controller.kp=30000" in notes[0]
+    both = start_values(loops.controlled, ["pontoon.kp=30000", "controller.kp=30000"], loops.roles())
+    assert design_notes(loops.controlled, both, loops.roles()) == []
+    runs = {}
+    for label, extra in (("alone", []), ("both", ["--set", "controller.kp=30000"])):
+        rc, out, err = cli("compare", "--systems", systems_dir, "--stop-time", "4", "--transient", "1",
+                           "--set", "pontoon.kp=30000", *extra, "--out", tmp_path / label, "--json")  # fmt: skip
+        assert rc == 0, err
+        runs[label] = json.loads(out)
+    assert len(runs["alone"]["notes"]) == 1 and "pontoon.kp = 30000" in runs["alone"]["notes"][0]
+    assert runs["both"]["notes"] == []
+    assert runs["alone"]["passive"] == runs["both"]["passive"]  # the plant is the same: only the design moved
+    assert runs["alone"]["controlled"]["acc"] != runs["both"]["controlled"]["acc"]
+    rc, out, _ = cli("compare", "--systems", systems_dir, "--stop-time", "4", "--transient", "1",
+                     "--set", "pontoon.kp=30000", "--out", tmp_path / "alone")  # fmt: skip
+    assert rc == 0 and "note: pontoon.kp = 30000 changes the plant only" in out
+
+
 @pytest.mark.slow
 def test_compare_runs_on_the_whole_vessel_with_the_indicators_over_its_ends(cli, systems_dir, tmp_path):
     """whole_passive and whole_semi_active: each indicator is the root mean square over the four ends of that end's
