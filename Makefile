@@ -52,14 +52,14 @@ fmus-portable: venv fmus
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= 2
 test: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not hosts and not install and not readme and not long and not slow"
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
 # (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
 # an empty HOME, the FMUs built once into the user cache and simulate, export, pack, compare, seastate,
 # optimize and fmpy simulate outside any checkout (CI runs it; about 2 min, most of it pip).
 test-install: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m install tests/orchestrator/test_install.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m install tests/fmubuild/test_install.py
 
 # The FMUs in Python hosts of other versions (venvs of pyenv's 3.12, 3.13 and a bare 3.11 with only
 # fmpy, made once per run), the portable packed FMU in a 3.12 host with the build Python hidden, and
@@ -107,12 +107,12 @@ tune: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m wavecat.orchestrator.studies.actuator_tuning --out results/wamv-12m-tuning
 	$(VENV)/bin/ruff format -q orchestrator/studies/tuned.py
 
-# The long studies of the suite (markers long and slow): the 2000 s single-rate co-simulations against the
+# The long studies of the suite (marker long): the 2000 s single-rate co-simulations against the
 # Lyapunov RMS (both systems, one per core), the GA's log10-vs-linear reliability over ten seeds, the 2005 s
 # cross-check at 1 ms, the GA tables of docs/ga.md recomputed, the portable build, valgrind on the layer's exit,
 # the bounded sanitized fuzz, the C-host exits and the out-of-process stress (CI runs it; about 5 min).
 test-long: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "long or slow"
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m long
 
 # The README's tables from the code: the sea-state table (the 12 m craft, as make run's results/wamv-12m, about 8 min)
 # and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's
@@ -127,7 +127,7 @@ test-readme: venv fmus
 
 # The Modelica package checked with rumoca alone (also part of make test).
 modelica: venv
-	$(PY) -m pytest tests/physics/test_modelica.py
+	$(PY) -m pytest -m "" tests/physics/test_modelica.py
 
 # The pontoon's heave radiation: Capytaine's added mass and damping at the model's draft, and its fitted state
 # space, into pysrc/wavecat/hydro_coefficients.py (committed; the FMUs and the library read it; about 35 s).
@@ -136,7 +136,7 @@ radiation: venv
 
 # Co-simulation regression: tests/regression is a folder of cases as any user's (docs/regression.md); JUnit
 # XML and a report with a plot per failing variable in $(OUT)/regression (also part of make test:
-# tests/regress/test_project_cases.py).
+# tests/studies/regress/test_project_cases.py).
 regression: venv fmus
 	$(VENV)/bin/wavecat regress check tests/regression --fmus $(FMU_DIR) --workers $(WORKERS) \
 		--junit $(OUT)/regression/junit.xml --report $(OUT)/regression
@@ -159,11 +159,11 @@ fuzz: venv fmus
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-sanitized --sanitize --sequences 50
 	$(PY) tests/fuzz_harness.py --fmus $(FMU_DIR) --out $(OUT)/fuzz-out-of-process --process out --sample 2 --sequences 20
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 WAVECAT_HOSTS_FULL=1 $(PY) -m pytest -s tests/native/test_out_of_process.py
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -n $(TEST_WORKERS) tests/native/test_native_hostile.py
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest tests/fmus/test_fmu_fuzz.py
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_FUZZ_EXAMPLES=40 WAVECAT_FUZZ_PROCESS=out $(PY) -m pytest -n $(TEST_WORKERS) tests/fmus/test_fmu_fuzz.py -k any_
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_MANY=100 WAVECAT_CYCLES=1000 WAVECAT_HOSTS_FULL=1 $(PY) -m pytest -m "" -s tests/native/test_out_of_process.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_THREAD_ROUNDS=50 $(PY) -m pytest -m "" -n $(TEST_WORKERS) tests/native/test_native_hostile.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_THREAD_ROUNDS=10 WAVECAT_SANITIZE=1 $(PY) -m pytest -m "" -n $(TEST_WORKERS) tests/native/test_native_hostile.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_FUZZ_EXAMPLES=400 WAVECAT_EXIT_RUNS=200 $(PY) -m pytest -m "" tests/fmus/test_fmu_fuzz.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) WAVECAT_FUZZ_EXAMPLES=40 WAVECAT_FUZZ_PROCESS=out $(PY) -m pytest -m "" -n $(TEST_WORKERS) tests/fmus/test_fmu_fuzz.py -k any_
 
 bench: venv fmus
 	$(PY) -m wavecat.orchestrator.studies.bench --out $(OUT)/bench --fmus $(FMU_DIR)

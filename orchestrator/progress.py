@@ -1,6 +1,6 @@
 """Progress bars of the long phases of a command (tqdm, on stderr).
 
-Every co-simulation a command runs (`wavecat.orchestrator.cosim.master.Simulation.run`) reports its
+Every co-simulation a command runs (`wavecat.orchestrator.cosim.Simulation.run`) reports its
 steps to `RUN_PROGRESS`; `run_progress` puts a bar there for the duration of a command: one bar per
 co-simulation, named after its system, with the rate and an estimate of the time left, gone when
 the run ends. Off when stderr is not a terminal (a log file, CI) unless forced on, and off with

@@ -94,7 +94,7 @@ MODULES = list(_modules())
 
 def test_the_tree_is_what_the_rules_describe():
     names = {m for m, _, _ in MODULES}
-    for required in ("wavecat.params", "wavecat.exceptions", ENGINE, ENGINE + ".master", BUILD + ".pack",
+    for required in ("wavecat.params", "wavecat.exceptions", ENGINE, ENGINE + ".algorithm", BUILD + ".pack",
                      STUDIES + ".options", "wavecat.orchestrator.cli", PACKED_SLAVE):  # fmt: skip
         assert required in names, required
 
@@ -277,12 +277,12 @@ def test_a_forbidden_import_is_caught(tmp_path):
     """The checker itself: an engine module importing physics, and a library module importing FMI, are found."""
     engine_file = tmp_path / "master.py"
     engine_file.write_text("from wavecat.params import Scenario\nfrom ..studies import compare\n")
-    found = [t for t, _, _ in _imports(ENGINE + ".master", engine_file, False)]
+    found = [t for t, _, _ in _imports(ENGINE + ".algorithm", engine_file, False)]
     assert found == ["wavecat.params", "wavecat.orchestrator.studies"]
     assert not _allowed(ENGINE, "wavecat.params.Scenario") and not _allowed(ENGINE, STUDIES)
     assert _allowed(ENGINE, "wavecat.exceptions") and _allowed(STUDIES, ENGINE) and not _allowed(BUILD, STUDIES)
     assert not _allowed("wavecat", "wavecat.orchestrator.cosim") and _allowed("wavecat", "wavecat.params")
-    assert not _allowed("wavecat.fmus", "wavecat.orchestrator.cosim.master")
+    assert not _allowed("wavecat.fmus", "wavecat.orchestrator.cosim.algorithm")
 
 
 @pytest.mark.parametrize("module, path, is_package", [m for m in MODULES if m[0].startswith("wavecat.orchestrator")],

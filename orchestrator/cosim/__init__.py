@@ -4,8 +4,8 @@ Its public API is `__all__` below; the studies, the builds, the benchmark and th
 use nothing else. The modules:
 
 - `ssp`: SSP 1.0 systems: read, validate, retime, write, export as .ssp; typed start values.
-- `master`: the multi-rate master's schedules, described; it gathers the names of the four below.
-- `algorithm`: the plan of each schedule, pure data from a system (no FMU loaded).
+- `algorithm`: the schedules of the multi-rate master described, and the plan of each: pure data from a
+  system (no FMU loaded).
 - `kernel`: the plan executed on FMU instances, in Python or in C (`make_kernel`).
 - `observer`: the recorder, which takes what the kernel fetched and fetches only the rest.
 - `execution`: `Simulation` (recorded runs and caller-driven ones) and `simulate_system`.

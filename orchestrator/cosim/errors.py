@@ -1,6 +1,6 @@
 """The co-simulation engine's errors, in one module (as python-control's ``control/exception.py``).
 
-Each is re-exported where it was first defined (`ssp`, `fmu_instance`, `master`, `fmu_home`), so
+Each is re-exported where it was first defined (`ssp`, `fmu_instance`, `execution`, `fmu_home`), so
 that ``from wavecat.orchestrator.cosim.ssp import SystemDescriptionError`` keeps working.
 
 - `InvalidValue` (from `wavecat.exceptions`): a value outside its valid set.

@@ -4,7 +4,7 @@ A `Simulation` holds the plan of its schedule (`algorithm`, pure data), instanti
 for each run builds the kernel (`kernel`: C or Python, chosen by the ``kernel`` argument) and the
 recorder (`observer`). Both kinds of run advance through the kernel's one ``advance``, so a recorded
 run and a caller-driven one make the same FMI calls in the same order. The schedules themselves are
-described in `wavecat.orchestrator.cosim.master`.
+described in `wavecat.orchestrator.cosim.algorithm`.
 """
 
 from __future__ import annotations

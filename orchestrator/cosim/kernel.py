@@ -250,7 +250,7 @@ class _WsRec(ctypes.Structure):
 
 
 class CachedKernel:
-    """Cached value transfer as libcosim and Ecos do it (`wavecat.orchestrator.cosim.master` describes both)."""
+    """Cached value transfer as libcosim and Ecos do it (`wavecat.orchestrator.cosim.algorithm` describes both)."""
 
     def __init__(self, plan: CachedPlan, instances: list[FmuInstance], base: float):
         self.plan, self.instances, self.base, self.ecos = plan, instances, base, plan.ecos

@@ -1,7 +1,7 @@
 """Third-party co-simulation engines on the same SSP files: libcosim (libcosimpy) and Ecos (ecospy).
 
 They serve as the interoperability proof and the speed reference. The orchestrator's ``libcosim``
-and ``ecos`` schedules reproduce their trajectories to rounding error (tests/orchestrator/test_engines.py).
+and ``ecos`` schedules reproduce their trajectories to rounding error (tests/engine/test_engines.py).
 
 - `run_libcosim`: ``CosimExecution.from_ssp_file`` on the ``.ssd``; the algorithm and the rates come
   from the file's OSP annotations (``numWorkerThreads="0"``: libcosim's fastest setting for Python

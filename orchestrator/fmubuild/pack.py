@@ -8,7 +8,7 @@ default). The variable table is derived here from the members' modelDescriptions
 ========================  =========  ===========================================================
 variable                  causality  from
 ========================  =========  ===========================================================
-``schedule``              parameter  the master's schedule (`wavecat.orchestrator.cosim.master.SCHEDULES`)
+``schedule``              parameter  the master's schedule (`wavecat.orchestrator.cosim.SCHEDULES`)
 ``<component>.<param>``   parameter  every member parameter; start: the system's binding, else the
                                      member's start; unit, range and description of the member
 ``<component>.<input>``   input      every member input that no connection drives (set on the

@@ -271,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--report",
         action="store_true",
-        help="measure sizes and instantiate times (C host of tests/native) into report.json/.md",
+        help="measure sizes and instantiate times (the C host c/fmi2_host.c) into report.json/.md",
     )
     args = parser.parse_args(argv)
     names = args.names or [*FMUS, *PACKED]

@@ -14,7 +14,7 @@ the craft in its design sea, for what the crew feels, within what the craft can 
 
 `make tune` writes the weights into `tuned.py` (`write_tuned`), which the table reads; CI checks that each stored
 candidate has, in its own fitness, the value its run found and beats the preset's weights
-(`tests/orchestrator/test_actuator_tuning.py`). Every GA run keeps its folder (logs, checkpoint, Figure 15).
+(`tests/studies/test_actuator_tuning.py`). Every GA run keeps its folder (logs, checkpoint, Figure 15).
 """
 
 from __future__ import annotations

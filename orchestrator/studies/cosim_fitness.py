@@ -87,7 +87,7 @@ class CosimSettings:
     stop_time: float = 50.0  #: co-simulated time per candidate [s]
     transient: float = 2.0  #: start discarded from the RMS [s]
     wave_seed: int = 1  #: the wave FMU's seed, the same for every candidate
-    schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.cosim.master)
+    schedule: str = "zero-delay"  #: coupling schedule (wavecat.orchestrator.cosim.algorithm)
     timeout: float = 120.0  #: wall-clock limit of one candidate's co-simulation [s]
     #: start values ((component or role, variable, value), ...) for the systems, e.g. the pontoon's mode and
     #: actuator (``pontoon``: every end's); the passive baseline gets the pontoons' but not their actuator's

@@ -281,5 +281,6 @@ def pontoon_radiation(section: Section | None = None, weight: float | None = Non
                       "kg/m3" for name, t in tables.items())  # fmt: skip
     raise ValueError(f"no radiation table (wavecat.hydro_coefficients) is made for R = {section.R:g} m, L = "
                      f"{section.L:g} m, weight = {float(weight):g} N, rho = {section.rho:g} kg/m3; the tables are "
-                     f"for {known}: add the pontoon to wavecat.hydro_bem.PONTOONS and make radiation, or use "
+                     f"for {known}: add the craft to wavecat.craft.CRAFTS (wavecat.hydro_bem.pontoons meshes each) and "
+                     "run make radiation, or use "
                      "radiation = none")  # fmt: skip

@@ -7,7 +7,8 @@ The pieces the tuning loop is made of, free of any FMI:
 - `Evaluation`: one candidate's fitness (eq 19 with the penalty of `wavecat.analysis.fitness`),
   its RMS values, and the error that made it fail, if any.
 - `AnalyticFitness`: the fast backend: the exact stationary RMS (Lyapunov equation) of the
-  continuous model of eq (4). The co-simulation backend lives in `wavecat.orchestrator.optimize`
+  continuous model of eq (4). The co-simulation backend lives in
+  `wavecat.orchestrator.studies.cosim_fitness`
   and returns the same `Evaluation`.
 - `differential_evolution`: scipy's differential evolution over the same space and fitness, a
   second method to cross-check the GA (`wavecat.ga`).

@@ -98,7 +98,7 @@ def test_a_plant_value_set_alone_is_told_and_set_with_the_design_it_is_not(cli, 
     assert rc == 0 and "note: pontoon.kp = 30000 changes the plant only" in out
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_compare_runs_on_the_whole_vessel_with_the_indicators_over_its_ends(cli, systems_dir, tmp_path):
     """whole_passive and whole_semi_active: each indicator is the root mean square over the four ends of that end's
     RMS (recomputed here from the runs' own columns), and the reductions are near the continuous loop's."""
@@ -169,7 +169,7 @@ def test_compare_usage_errors(cli, systems_dir, extra, needle):
 
 
 def test_a_failed_run_of_compare_is_a_named_error_and_exit_1_with_one_line(cli, systems_dir, tmp_path):
-    from wavecat.orchestrator.cosim.master import RunFailed
+    from wavecat.orchestrator.cosim import RunFailed
     from wavecat.orchestrator.studies.compare import compare_systems
     from wavecat.orchestrator.studies.loops import LoopPair
 

@@ -32,7 +32,7 @@ def _wait_for_generation(proc, ck, g, limit=120.0):
     raise AssertionError("no checkpoint")
 
 
-@pytest.mark.parametrize("how", ["kill", pytest.param("ctrl-c", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("how", ["kill", pytest.param("ctrl-c", marks=pytest.mark.long)])
 def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(cli, systems_dir, tmp_path, how):
     args = [*CLI_RUN, "--systems", str(systems_dir)]
     full = cli("optimize", *args, "--out", tmp_path / "full", "--json", process=True)

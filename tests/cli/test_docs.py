@@ -63,7 +63,7 @@ def test_coupling_table_is_current(repo):
     assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.studies.report"
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_ga_tables_are_current(repo):
     from wavecat.orchestrator.studies.report import ga_markdown
 
@@ -172,3 +172,21 @@ def test_the_force_location_tables_are_current(repo, preset):
     text = (repo / "docs" / "control.md").read_text()
     block = text.split(f"<!-- force:{preset}:begin -->\n", 1)[1].split(f"<!-- force:{preset}:end -->", 1)[0]
     assert block == force_markdown(force_costs(PRESETS[preset])), "docs/control.md's force tables are stale"
+
+
+def test_a_bare_pytest_selects_what_make_test_runs(repo):
+    """`pytest` with no arguments is `make test` (issue 33): pyproject's addopts leave out every declared marker, and
+    the Makefile's test recipe selects nothing of its own (the targets of the markers each ask for theirs)."""
+    import shlex
+    import tomllib
+
+    ini = tomllib.loads((repo / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    words = shlex.split(ini["addopts"])
+    expression = words[words.index("-m") + 1]
+    declared = [m.split(":", 1)[0] for m in ini["markers"]]
+    assert expression == " and ".join(f"not {m}" for m in declared), expression
+    make = (repo / "Makefile").read_text()
+    recipe = make.split("\ntest: ", 1)[1].split("\n\n", 1)[0]
+    assert "pytest" in recipe and not re.search(r" -m (?!pytest\b)", recipe), recipe
+    for marker in declared:  # each marker has the target that runs it
+        assert f"-m {marker}" in make or f'-m "{marker}' in make, marker

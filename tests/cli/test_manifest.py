@@ -37,7 +37,7 @@ def test_a_run_is_recorded_and_another_configuration_under_the_same_names_is_ref
     assert run["settings"]["points"] == 5  # the entry now describes what the folder holds
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_an_override_is_another_configuration_and_other_presets_live_side_by_side(cli, tmp_path, fmu_dir):
     args = ["compare", "--stop-time", "2", "--transient", "0.5", "--out", "r"]
     assert cli(*args, cwd=tmp_path, env=_env(fmu_dir)).code == 0

@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-from wavecat.orchestrator.cosim.master import RUN_PROGRESS, Simulation
+from wavecat.orchestrator.cosim import RUN_PROGRESS, Simulation
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.orchestrator.progress import run_progress
 

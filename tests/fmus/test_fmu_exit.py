@@ -59,7 +59,7 @@ def _valgrind_logs(fmus: list[Path], tmp: Path) -> list[str]:
     return [log.read_text() for log in logs]
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_native_layer_has_no_exit_time_double_free(null_fmus, tmp_path):
     (native,) = _valgrind_logs([null_fmus], tmp_path)
     assert re.search(r"ERROR SUMMARY: \d+ errors", native), native[-2000:]  # valgrind ran the host to its end

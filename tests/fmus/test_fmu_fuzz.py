@@ -328,7 +328,7 @@ def test_memory_per_instance_cycle_is_below_the_do_nothing_pythonfmu_fmu(fuzz_fm
 EXIT_RUNS = int(os.environ.get("WAVECAT_EXIT_RUNS", "8"))
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_clean_runs_in_a_c_host_exit_cleanly(fuzz_fmus, c_host, tmp_path):
     fmu = fuzz_fmus["LqrController"]
     script = f"instantiate x 1 {fmu.guid} {fmu.uri} 0\nsetup 0 0 0 0 0\nenter\nexit\ndostep 0 0.01\nterminate\nfree\n"

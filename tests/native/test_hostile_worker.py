@@ -69,8 +69,8 @@ def _vr(fmu: FmuUnderTest, name: str) -> int:
     return next(v.vr for v in fmu.variables if v.name == name)
 
 
-# the channel is the default way; the socket's cases (as before the channel) run with the slow ones (make test-long)
-@pytest.mark.parametrize("transport", ["channel", pytest.param("socket", marks=pytest.mark.slow)])
+# the channel is the default way; the socket's cases (as before the channel) run with the long ones (make test-long)
+@pytest.mark.parametrize("transport", ["channel", pytest.param("socket", marks=pytest.mark.long)])
 @pytest.mark.parametrize("host", HOSTS)
 @pytest.mark.parametrize(
     ("mode", "call", "says"),

@@ -235,7 +235,7 @@ def test_the_c_helpers(tmp_path):
 
 
 # -- the bounded part of make fuzz's sanitized run, in make test-long ------------------------------------
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_bounded_fuzz_under_sanitizers(fmu_dir, tmp_path):
     """The layer built under AddressSanitizer and UndefinedBehaviorSanitizer, in a sanitized C host:
     two FMUs from two threads at once, a logger re-entering 3 deep, and 20 random call sequences

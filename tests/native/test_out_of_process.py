@@ -173,7 +173,7 @@ def test_a_killed_worker_in_a_python_host(extracted):
     assert "x: fmi2DoStep: the worker process" in proc.stdout and "killed by signal 9" in proc.stdout
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_many_instances_alive_and_cycles_without_growth(stress, extracted):
     """MANY instances alive at once, each in its worker, and CYCLES instantiate/free cycles: every
     call fmi2OK and the host's resident memory after the cycles within 4 kB per cycle of before
@@ -270,7 +270,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"  # a zombie has ended (nobody may be there to reap it)
 
 
-@pytest.mark.parametrize("transport", ["channel", pytest.param("socket", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("transport", ["channel", pytest.param("socket", marks=pytest.mark.long)])
 def test_a_worker_ends_when_its_host_dies(extracted, transport):
     """The host killed (SIGKILL: nothing of it runs) while its worker waits for the next call: the worker sees its
     socket closed and ends within a second or two, over the channel (where it sleeps on a futex and looks at the

@@ -111,7 +111,7 @@ def test_the_chosen_damping_is_near_the_one_that_minimises_the_passive_cabin_acc
     assert soft.acc < 0.6 * at[0.3].acc and soft.travel > 1.25 * at[0.3].travel
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_within_the_force_budget_the_lqr_weights_hardly_matter_in_the_design_sea():
     """docs/seas.md: by the linear model the paper's e cuts the RMS cabin acceleration by 19.0 % in the design sea,
     and the best of 215 other sets (each weight 1e-2 ... 1e8 by factors of 100, each at the R of the same budget)

@@ -192,7 +192,7 @@ def test_a_pontoon_without_a_table_is_refused_naming_the_tables():
         pontoon_radiation(Section(0.3, 1.2), 400.0)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_solver_table_is_what_the_build_computes(tmp_path):
     """make radiation again for the model's pontoon without the refinement study (Capytaine, about 20-40 s): the
     same table to 1e-9 and the same fit."""

@@ -35,7 +35,7 @@ def test_the_tuning_config_is_the_tables_craft_in_its_design_sea_on_another_reco
         tuning_config(CASES[0], speed=3)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.parametrize("case", CASES, ids=case_key)
 def test_each_stored_candidate_has_its_runs_fitness_and_beats_the_presets_weights(case, systems_dir):
     """The stored e, co-simulated again in its run's own fitness (`tuning_config`), has the value the run found;

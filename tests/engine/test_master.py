@@ -9,9 +9,14 @@ import numpy as np
 import pytest
 
 from wavecat.analysis import analyze
-from wavecat.orchestrator.cosim import SystemDescriptionError, read_system, write_ssd
+from wavecat.orchestrator.cosim import (
+    SystemDescriptionError,
+    feedthrough_order,
+    read_system,
+    simulate_system,
+    write_ssd,
+)
 from wavecat.orchestrator.cosim import fmu_instance as execution
-from wavecat.orchestrator.cosim.master import feedthrough_order, simulate_system
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop
 
@@ -65,7 +70,7 @@ def test_exact_coupling_bias_of_the_cosimulated_loop():
     assert np.all(np.abs(lqr) <= np.abs(held_lqr) + 1e-4)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_long_cosimulation_matches_the_exact_discrete_statistics(systems_dir):
     sc = PRESETS["paper-as-printed"]
     r = simulate_system(read_system(systems_dir / "semi_active_single_rate.ssd"), stop_time=305.0)
@@ -226,7 +231,7 @@ def test_non_finite_output_in_the_python_loop(fmu_dir, counter_fmu, tmp_path):
 
 @pytest.mark.parametrize("kernel", ["native", "python loop"])
 def test_a_watch_stops_the_run_and_the_fmus_stay_for_the_next(systems_dir, kernel):
-    from wavecat.orchestrator.cosim.master import WATCH_STEPS, Simulation
+    from wavecat.orchestrator.cosim import WATCH_STEPS, Simulation
 
     seen: list[float] = []
 

@@ -1,5 +1,5 @@
 """Where the commands find the FMUs (orchestrator/fmubuild/fmu_home.py): $WAVECAT_FMU_DIR, the checkout's
-build/fmus, or an installed package's cache (built there on first use: tests/orchestrator/test_install.py)."""
+build/fmus, or an installed package's cache (built there on first use: tests/fmubuild/test_install.py)."""
 
 import shutil
 

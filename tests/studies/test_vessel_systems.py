@@ -4,7 +4,7 @@ against the quarter loop they must contain and against the exact linear analysis
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import simulate_system
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.orchestrator.studies.shipped_systems import vessel_model
 from wavecat.presets import PRESETS
@@ -51,7 +51,7 @@ def test_the_whole_vessel_with_one_sea_at_every_end_is_the_quarter_loop_at_every
     assert np.abs(whole["vessel.pitch"]).max() < 1e-12 and np.abs(whole["vessel.roll"]).max() < 1e-12
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_long_run_of_the_whole_vessel_in_a_bow_quartering_sea_meets_the_exact_rms_of_its_record(systems_dir):
     """Sea state 4 at 30 kn, 45 degrees off the bow, passive (the MIMO LQR FMU disabled: the exact analysis is of
     the continuous loop, the FMU's a sampled one): every end's WaveSource at its position, one seed. The run's RMS

@@ -37,7 +37,7 @@ def test_every_row_is_the_seastate_row_of_its_controller_on_the_same_record(stud
     assert damper.rms != active.rms  # the damper's law acts
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_more_workers_give_the_same_rows(study, systems_dir):
     from wavecat.orchestrator.studies.actuators import actuator_study
 

@@ -6,7 +6,7 @@ import pytest
 
 from wavecat.analysis import analyze
 from wavecat.lqg_loop import EstimatedLoop
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import simulate_system
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop

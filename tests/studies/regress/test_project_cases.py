@@ -12,10 +12,10 @@ import pytest
 
 from wavecat.orchestrator.studies.regress import read_cases
 
-REF = Path(__file__).resolve().parents[1] / "regression"
+REF = Path(__file__).resolve().parents[2] / "regression"
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_project_cases_pass_and_their_junit_reads_back(fmu_dir, cli, tmp_path):
     from junitparser import JUnitXml
 
@@ -73,7 +73,7 @@ def _loop_case(root: Path, steps: dict[str, float], extra: str = "") -> Path:
     return folder
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_funnel_passes_another_step_size_and_fails_a_one_percent_parameter_change(fmu_dir, cli, tmp_path):
     """Reference: pontoon and vessel at 0.25 ms. At 0.5 ms the exact rule fails and the funnel (2 ms, 0.2 %
     of the range) passes; a 1 % heavier cabin at 0.25 ms fails both."""
@@ -100,7 +100,7 @@ def test_a_funnel_passes_another_step_size_and_fails_a_one_percent_parameter_cha
         assert code == 1 and not any(v["ok"] for v in variables.values()), (exact, variables)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_stochastic_case_passes_the_statistic_rule_across_seeds_where_the_exact_rule_fails(fmu_dir, cli, tmp_path):
     """The wave of a spectral sea, 300 s: seed 2 is the reference; seeds 3 and 4 are other records of the same sea,
     nothing alike sample by sample, the same RMS and mean within 5 % of its RMS."""

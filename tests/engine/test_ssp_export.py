@@ -8,8 +8,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.cosim import export_ssp, read_system, schema_problems
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import export_ssp, read_system, schema_problems, simulate_system
 from wavecat.orchestrator.cosim.ssp import FMU_TYPE, NS
 from wavecat.orchestrator.cosim.third_party import run_in_subprocess
 

@@ -122,7 +122,7 @@ def test_the_penalty_ranks_loops_that_diverge_within_one_watch_period(settings):
     """With the paper-reported R every initial candidate of Table 2 leaves the bound within the first
     second (one watch period of 200 base steps): their penalties still differ, the faster divergence
     ranking last, so the GA has a direction (make run's GA found no stable loop when they were equal)."""
-    from wavecat.orchestrator.cosim.master import WATCH_STEPS
+    from wavecat.orchestrator.cosim import WATCH_STEPS
 
     fit = CosimFitness(PRESETS["paper-reported"], settings)
     try:
@@ -264,7 +264,7 @@ class _HangingSpec:
 
 @pytest.mark.parametrize("deaf", [False, True], ids=["terminated", "killed"])
 def test_a_stuck_worker_is_a_named_error_within_the_deadline_and_the_workers_stop(deaf):
-    from wavecat.orchestrator.cosim.master import RunFailed
+    from wavecat.orchestrator.cosim import RunFailed
     from wavecat.orchestrator.studies.executors import Executor, Sigint, Stuck, batch_deadline
 
     assert batch_deadline(_HangingSpec(), chunks=8, chunk_size=3, workers=2) == 4 * 3 * 10.0 + 120.0

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wavecat.lqg_loop import EstimatedLoop
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import simulate_system
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.presets import PRESETS
 from wavecat.sampled import CoupledLoop

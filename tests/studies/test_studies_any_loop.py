@@ -109,7 +109,7 @@ def test_the_lag_study_on_the_half_vessel_is_the_comparison_with_its_ideal_actua
     assert slow.tracking > 0.5 and slow.reduction_pct["acc"] < 0.5 * ideal.reduction_pct["acc"]
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_compare_on_the_half_vessel_gives_the_points_reductions_of_the_exact_loop(systems_dir):
     """Section 4's second point, co-simulated: the paper's vessel as a half vessel on eq (3) and the paper's water,
     the MIMO LQR's reduction of the vertical acceleration at the centre, the bow and the seat. Each point's RMS is

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-REF = Path(__file__).resolve().parents[1] / "regression"
+REF = Path(__file__).resolve().parents[2] / "regression"
 
 
 def case(root: Path, name: str, toml: str, opt: str = "StartTime, 0.0\nStopTime, 2.0\nStepSize, 0.01\nRelTol, 1e-6\n",

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import simulate_system
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.orchestrator.cosim.third_party import run_in_subprocess
 

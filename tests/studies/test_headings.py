@@ -13,7 +13,7 @@ KW = {"vessel": "half", "preset": "paper-as-printed", "water": "linear", "stop_t
       "operability": False}  # fmt: skip
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_two_workers_give_the_one_workers_studies_and_the_table_is_their_rows(systems_dir, tmp_path):
     from wavecat.orchestrator.studies.headings import heading_studies, headings_markdown, write_headings
     from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops
@@ -62,7 +62,7 @@ def test_the_cli_takes_several_headings_and_writes_between_the_readmes_heading_m
     assert bad.code == 2 and "sideways" in bad.err and len(bad.err.strip().splitlines()) == 1
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_headings_run_the_craft_controllers_at_every_end_and_the_quarters_beside(systems_dir, tmp_path):
     """`wavecat seastate --heading H1 H2 --vessel half --feedback output --force-at strut`: every study's controller
     is the LQG with its forces in the struts, the half vessel's at every end and the quarter's beside it (the same

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import simulate_system
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.orchestrator.studies.loops import LoopPair
 from wavecat.orchestrator.studies.shipped_systems import SENSOR_SEED, system_name, vessel_model

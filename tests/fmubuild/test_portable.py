@@ -71,7 +71,7 @@ def _run_c_host(host: Path, fmu: Path, folder: Path, csv: Path, hide: bool, stop
     return np.loadtxt(csv, delimiter=",", ndmin=2), clocks[1] - clocks[0], proc.stdout
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.skipif(os.geteuid() != 0, reason="a mount namespace needs root (CI runs as root)")
 def test_portable_packed_fmu_runs_with_the_build_python_hidden_and_equals_the_plain_one(portable, packed_dir, tmp_path):
     from fuzz_harness import compile_c_host
@@ -89,7 +89,7 @@ def test_portable_packed_fmu_runs_with_the_build_python_hidden_and_equals_the_pl
     print(f"portable instantiate: {seconds:.2f} s")
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_portable_fmu_is_under_the_size_limit_and_says_what_it_needs(portable):
     assert portable.stat().st_size / 1e6 < LIMIT_MB
     with zipfile.ZipFile(portable) as z:

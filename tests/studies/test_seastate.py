@@ -97,7 +97,7 @@ def test_encounter_spectrum_of_the_study_sea_holds_its_variance():
 
 def test_cosim_fitness_with_a_comfort_objective_in_a_sea_state(systems_dir):
     """The GA's comfort objective is the ratio of the ISO measures of the two co-simulations, computed here anew."""
-    from wavecat.orchestrator.cosim.master import simulate_system
+    from wavecat.orchestrator.cosim import simulate_system
     from wavecat.orchestrator.studies.cosim_fitness import CosimFitness, CosimSettings
 
     settings = CosimSettings(systems_dir=str(systems_dir), stop_time=6.0, transient=1.0, objective="msdv",

@@ -21,8 +21,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from wavecat.orchestrator.cosim import read_system, write_ssd
-from wavecat.orchestrator.cosim.master import simulate_system
+from wavecat.orchestrator.cosim import read_system, simulate_system, write_ssd
 from wavecat.orchestrator.fmubuild.pack import PACKED
 
 from fmu_util import blas_environment
@@ -110,7 +109,7 @@ def test_fmpy_simulate_of_the_packed_fmu_equals_the_co_simulation(packed_dir, sy
     assert np.ptp(ref[moving]) > 1e-4  # the loop moves
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_fmpy_simulate_runs_the_packed_whole_vessel_from_the_command_line(packed_dir, systems_dir, tmp_path):
     """``fmpy simulate WholeVesselCatamaran.fmu``: its default experiment (60 s), the four ends' signals as the
     co-simulation of whole_semi_active has them."""
