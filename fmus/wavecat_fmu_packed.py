@@ -47,9 +47,6 @@ from wavecat.params import Interval
 
 from wavecat_fmu_support import TableSlave, Var
 
-SPEC_FILE = "wavecat_pack.json"
-SYSTEM_FOLDER = "system"
-MEMBERS_FOLDER = "members"
 _SYSTEMS: dict[str, Any] = {}  # resources folder -> System (read once per process)
 
 
@@ -99,7 +96,7 @@ class PackedSystem(TableSlave):
     def _system(self):
         key = str(self._resources)
         if key not in _SYSTEMS:
-            _SYSTEMS[key] = read_system(self._resources / SYSTEM_FOLDER)
+            _SYSTEMS[key] = read_system(self._resources / self.SPEC["layout"]["system"])
         return _SYSTEMS[key]
 
     def _simulation(self) -> Simulation:
@@ -108,7 +105,7 @@ class PackedSystem(TableSlave):
                 self._sim.close()
                 self._sim = None
             system = self._system()
-            members = self._resources / MEMBERS_FOLDER
+            members = self._resources / self.SPEC["layout"]["members"]
             extracted = {str(c.source): str(members / c.source.stem) for c in system.components.values()}
             self._sim = Simulation(system, schedule=self.schedule, extracted=extracted, on_log=self._member_log)
         return self._sim

@@ -53,6 +53,7 @@ from .registry import FMUS as REGISTRY
 from .sources import checkout
 
 __all__ = [
+    "CAPABILITIES",
     "FMUS",
     "UNITS",
     "complete_model_description",
@@ -72,6 +73,9 @@ LIBRARY_SOURCES = Path(_wavecat.__file__).resolve().parent
 """The `wavecat` package the FMUs bundle (without its orchestrator and fmus subpackages)."""
 ORCHESTRATOR_SOURCES = Path(__file__).resolve().parents[1]
 """The `wavecat.orchestrator` package (orchestrator/ of a checkout)."""
+CAPABILITIES = {"needsExecutionTool": "false", "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+                "canHandleVariableCommunicationStepSize": "true"}  # fmt: skip
+"""What every FMU of the project (plain and packed) says it can do (pythonfmu's builder writes them)."""
 RUNTIME_FILE = "wavecat_runtime.txt"
 SUPPORT = "wavecat_fmu_support.py"
 
@@ -304,10 +308,7 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
                 script,
                 dest=stage / "out",
                 project_files=[*(stage / m for m in shared), stage / "wavecat", stage / "requirements.txt"],
-                needsExecutionTool="false",
-                canGetAndSetFMUstate="true",
-                canSerializeFMUstate="true",
-                canHandleVariableCommunicationStepSize="true",
+                **CAPABILITIES,
             )
 
         def md_fix(xml: str) -> str:

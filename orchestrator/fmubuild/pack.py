@@ -45,6 +45,11 @@ PACKED = {name: entry.system for name, entry in REGISTRY_PACKED.items()}
 """The packed FMUs that ``make fmus`` builds: modelIdentifier -> shipped system (from `.registry`)."""
 
 SLAVE = "wavecat_fmu_packed.py"
+SPEC_FILE = "wavecat_pack.json"
+"""The packed FMU's table in its resources folder (`pack_spec`), which the generated script hands the slave."""
+LAYOUT = {"system": "system", "members": "members"}
+"""The folders of the packed FMU's resources: the system (``.ssd`` and its FMUs) and the members extracted. The
+table carries them (its ``layout``): the slave reads its folders from there, so they are written here alone."""
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
@@ -115,6 +120,7 @@ def pack_spec(system: System, name: str, schedule: str = "zero-delay") -> dict[s
     return {
         "name": name,
         "system": system.name,
+        "layout": LAYOUT,
         "description": f"the SSP system {system.name} as one multi-rate FMU (wavecat pack): {members} on a base "
         f"step of {system.base_step:g} s; communication steps must be whole numbers of base steps",
         "base_step": system.base_step,
@@ -127,10 +133,10 @@ def pack_spec(system: System, name: str, schedule: str = "zero-delay") -> dict[s
 
 def _script(name: str) -> str:
     return (
-        f'"""Packed FMU {name} (wavecat pack): its table is wavecat_pack.json beside this script."""\n\n'
+        f'"""Packed FMU {name} (wavecat pack): its table is {SPEC_FILE} beside this script."""\n\n'
         "from pathlib import Path\n\n"
         "from wavecat_fmu_packed import packed_class\n\n"
-        f'{name} = packed_class(Path(__file__).with_name("wavecat_pack.json"))\n'
+        f'{name} = packed_class(Path(__file__).with_name("{SPEC_FILE}"))\n'
     )
 
 
@@ -187,13 +193,13 @@ def pack_system(
             shutil.copy2(fmu_build.FMU_SOURCES / module, stage / module)
         fmu_build.copy_library(stage / "wavecat", orchestrator=True)
         compile_beside(stage / "wavecat" / "orchestrator" / "cosim" / "c")
-        names = write_package(system, stage / "system")
+        names = write_package(system, stage / LAYOUT["system"])
         for entry in names.values():
-            with zipfile.ZipFile(stage / "system" / "resources" / entry) as z:
-                z.extractall(stage / "members" / Path(entry).stem)
-        (stage / "wavecat_pack.json").write_text(json.dumps(spec, indent=1) + "\n", encoding="utf-8")
+            with zipfile.ZipFile(stage / LAYOUT["system"] / "resources" / entry) as z:
+                z.extractall(stage / LAYOUT["members"] / Path(entry).stem)
+        (stage / SPEC_FILE).write_text(json.dumps(spec, indent=1) + "\n", encoding="utf-8")
         (stage / "requirements.txt").write_text(fmu_build.requirements(packed=True))
-        project = [stage / n for n in (fmu_build.SUPPORT, SLAVE, "wavecat", "system", "members", "wavecat_pack.json",
+        project = [stage / n for n in (fmu_build.SUPPORT, SLAVE, "wavecat", *LAYOUT.values(), SPEC_FILE,
                                        "requirements.txt")]  # fmt: skip
         with fmu_build.staged_imports(stage):
             slave = fmu_build.load_slave_class(script, name)
@@ -201,10 +207,7 @@ def pack_system(
                 script,
                 dest=stage / "out",
                 project_files=project,
-                needsExecutionTool="false",
-                canGetAndSetFMUstate="true",
-                canSerializeFMUstate="true",
-                canHandleVariableCommunicationStepSize="true",
+                **fmu_build.CAPABILITIES,
             )
 
         def md_fix(xml: str) -> str:

@@ -1,4 +1,6 @@
-"""Interoperability: libcosim and Ecos run the same SSP files; the matching schedule reproduces them."""
+"""Interoperability: libcosim and Ecos run the same SSP files; the matching schedule reproduces them.
+
+Third-party hosts, with the other Pythons' and out-of-process hosts: ``make test-hosts`` (CI runs it)."""
 
 import numpy as np
 import pytest
@@ -6,6 +8,8 @@ import pytest
 from wavecat.orchestrator.cosim import simulate_system
 from wavecat.orchestrator.cosim.ssp import read_system
 from wavecat.orchestrator.cosim.third_party import run_in_subprocess
+
+pytestmark = pytest.mark.hosts
 
 VARS = ["vessel.zs_ddot", "vessel.zu", "vessel.travel", "wave.w", "pontoon.F"]
 WHOLE = ["vessel.acc_bow", "vessel.pitch", "vessel.travel_aft_port", "wave_aft_starboard.w", "pontoon_fore_port.F",

@@ -27,6 +27,7 @@ def test_editable_install_maps_both_folders(repo: Path):
     assert Path(wavecat.orchestrator.__file__).resolve() == repo / "orchestrator" / "__init__.py"
 
 
+@pytest.mark.install
 def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
     # built from a copy: setuptools writes build/ and *.egg-info beside the sources it builds
     source = _tracked_copy(repo, tmp_path / "source")

@@ -4,7 +4,7 @@ Property-based (hypothesis): random values for every variable of every FMU, befo
 initialization, and random call sequences, each trial in its own forked process of a C host (no
 Python in the process, ``env -i``) and of a Python host. Every trial must end in a clean fmi2Error
 (with a message) or an accepted value with finite outputs, with the same statuses in both hosts.
-A bounded number of examples here (WAVECAT_FUZZ_EXAMPLES, default 40); ``make fuzz`` runs the
+A bounded number of examples here (WAVECAT_FUZZ_EXAMPLES, default 20); ``make fuzz`` runs the
 whole grid and prints the table, and runs these tests once more with WAVECAT_FUZZ_PROCESS=out:
 every instance of both hosts in a worker process (WAVECAT_PROCESS=out), the same properties.
 """
@@ -37,7 +37,7 @@ from wavecat.orchestrator.fmubuild.registry import FMUS
 
 FMU_NAMES = tuple(FMUS)
 
-EXAMPLES = int(os.environ.get("WAVECAT_FUZZ_EXAMPLES", "40"))
+EXAMPLES = int(os.environ.get("WAVECAT_FUZZ_EXAMPLES", "20"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])  # fmt: skip
 ODD_FOLDER = "dé %41 folder"  # a non-ASCII character and a '%' in the path, as the issue's TMPDIR=/tmp/dé

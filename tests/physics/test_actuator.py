@@ -89,6 +89,7 @@ def test_pneumatic_fmu_equals_the_library(fmus):
     inst.free()
 
 
+@pytest.mark.long
 def test_lag_study_ideal_row_equals_the_ideal_cosimulation_and_slow_valves_lose(systems_dir, tmp_path):
     from wavecat.orchestrator.studies.compare import compare_systems
     from wavecat.orchestrator.studies.lag import actuator_lag_study, write_lag_study

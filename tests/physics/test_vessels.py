@@ -216,7 +216,8 @@ def test_the_spectral_sea_at_every_end_is_one_sea_with_the_ends_phases():
     assert np.array_equal(dataclasses.replace(sea, x=0.0, y=0.0).record(3).at(t), sea.record(3).at(t))
 
 
-@pytest.mark.parametrize("heading", [180.0, 135.0, 90.0])
+@pytest.mark.parametrize("heading", [180.0, pytest.param(135.0, marks=pytest.mark.long),
+                                     pytest.param(90.0, marks=pytest.mark.long)])  # fmt: skip
 def test_record_rms_of_the_whole_vessel_agrees_with_a_time_domain_run(heading):
     sea = SpectralSea.from_sea_state(4, heading=heading, scale=5.0, length=6.0)
     m = VesselModel("whole", layout=dataclasses.replace(Layout(), pitch_gyradius=0.45), points=craft_points(2.4))

@@ -18,6 +18,7 @@ def study(systems_dir):
     return actuator_study([4], systems=systems_dir, workers=1, **SHORT)
 
 
+@pytest.mark.long
 def test_every_row_is_the_seastate_row_of_its_controller_on_the_same_record(study, systems_dir):
     from wavecat.orchestrator.studies.actuators import CASES, tuned_weights
     from wavecat.orchestrator.studies.sea_study import run_row, study_loops
@@ -45,6 +46,7 @@ def test_more_workers_give_the_same_rows(study, systems_dir):
     assert {k: r.rms for k, r in again.rows.items()} == {k: r.rms for k, r in study.rows.items()}
 
 
+@pytest.mark.long
 def test_the_table_files_and_readme_block(cli, systems_dir, tmp_path):
     from wavecat.orchestrator.studies.actuators import ACTUATORS_BEGIN, ACTUATORS_END
 
@@ -75,6 +77,7 @@ def test_bad_options_exit_2_with_one_line(cli, tmp_path, bad, text):
     assert r.code == 2 and text in r.err and len(r.err.strip().splitlines()) == 1, r.err
 
 
+@pytest.mark.long
 def test_untuned_rows_use_the_presets_weights_and_operability_finds_each_rows_speed(systems_dir):
     """``tuned=False``: every controller with the preset's e. With operability each row's speed held is the
     fastest of the grid whose co-simulated RMS zs'' meets 0.2 g, the next faster one (if tried) failing it."""

@@ -3,6 +3,8 @@
 import json
 import math
 
+import pytest
+
 from wavecat.orchestrator.fmubuild.registry import FMUS
 from wavecat.orchestrator.studies.bench import main
 
@@ -32,6 +34,7 @@ def test_bench_fmu_costs_against_the_null_fmu(fmu_dir, tmp_path):
     assert all(math.isfinite(x) and x > 0 for v in costs.values() for x in v.values()), costs
 
 
+@pytest.mark.long
 def test_bench_steps_the_whole_vessel_beside_the_quarter(systems_dir):
     """The whole vessel's cost per base step beside the quarter's, each against its own bare FMU calls, libcosim and
     Ecos: every runner measured, and the report's table made of those figures."""

@@ -46,6 +46,7 @@ def test_two_workers_give_the_one_workers_studies_and_the_table_is_their_rows(sy
     assert (tmp_path / "one" / "half_90deg").is_dir() and (tmp_path / "one" / "quarter_90deg").is_dir()
 
 
+@pytest.mark.long
 def test_the_cli_takes_several_headings_and_writes_between_the_readmes_heading_markers(cli, systems_dir, tmp_path):
     from wavecat.orchestrator.studies.headings import HEADING_BEGIN, HEADING_END
 

@@ -75,6 +75,7 @@ def test_compare_with_output_feedback_runs_the_lqg_system_beside_its_exact_loop(
     assert cmp.controlled.acc < 0.5 * cmp.passive.acc
 
 
+@pytest.mark.long
 def test_seastate_with_output_feedback_runs_the_lqg_designed_for_the_sea(systems_dir):
     from wavecat.estimator import design_wave
     from wavecat.orchestrator.studies.sea_study import seastate_study, study_loops

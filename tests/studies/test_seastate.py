@@ -172,6 +172,7 @@ def test_every_row_carries_its_validity_computed_by_hand(study):
     assert not any(r.validity.ok for r in study.rows)
 
 
+@pytest.mark.long
 def test_a_floating_pontoon_in_the_sea_only_pushes_and_its_flights_are_no_fault(comfort_loops):
     from wavecat.orchestrator.studies.sea_study import seastate_study
     from wavecat.orchestrator.studies.seastate_tables import seastate_markdown
@@ -214,6 +215,7 @@ def test_validity_of_a_gaussian_record_against_its_closed_form(sigma):
     assert quiet.ok and quiet.force_ratio == 0.0
 
 
+@pytest.mark.long
 def test_the_craft_at_full_scale_meets_its_linear_model_and_its_force_budget(systems_dir):
     """The 12 m craft on the paper's (linear) water in its design sea (sea state 4 head on at 30 kn, full
     scale, its 2 ms steps), its struts without end stops as in the linear model: the co-simulated RMS of

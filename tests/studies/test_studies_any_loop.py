@@ -69,6 +69,7 @@ def test_a_diverging_whole_vessel_candidate_fails_graded_and_names_its_end(syste
     assert FAILED_FITNESS <= ev.value <= 2 * FAILED_FITNESS
 
 
+@pytest.mark.long
 def test_the_analytic_ga_on_the_whole_vessel_is_the_vessel_fitness(tmp_path):
     """run_optimize's analytic backend on the whole vessel: its best candidate is VesselFitness's, by hand."""
     from wavecat.orchestrator.studies.cosim_fitness import CosimSettings

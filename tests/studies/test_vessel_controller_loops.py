@@ -138,6 +138,7 @@ def test_the_cosim_fitness_of_the_whole_vessels_strut_lqg_is_the_exact_loop_on_i
     assert ev.rms.U == pytest.approx(group("U"), rel=1e-9)
 
 
+@pytest.mark.long
 def test_compare_and_seastate_run_the_whole_vessels_lqg_with_its_forces_in_the_struts(systems_dir):
     from wavecat.estimator import design_wave
     from wavecat.orchestrator.studies.compare import compare_systems, comparison_text, pair_names
