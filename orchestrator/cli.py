@@ -129,7 +129,8 @@ def _plain(markdown: str) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     from wavecat.exceptions import InvalidValue
 
-    from .cosim import BuildUnavailable, FmusUnavailable, RunFailed, SystemDescriptionError
+    from .cosim import BuildUnavailable, RunFailed, SystemDescriptionError
+    from .fmubuild.errors import FmusUnavailable
     from .manifest import NAMING, OutputConflict, claim, record, settings_of
     from .progress import run_progress
     from .studies import options

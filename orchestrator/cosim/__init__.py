@@ -15,14 +15,12 @@ use nothing else. The modules:
 - `errors`: every error of the engine (`CosimError`, `RunFailed`, `SystemDescriptionError`, ...).
 """
 
-from .algorithm import CachedPlan, DirectPlan, feedthrough_order, plan
+from .algorithm import feedthrough_order, plan
 from .binary import BinaryError, check_binary
 from .bounded import LIMITS, TooLarge, read_bounded
 from .errors import (
     BuildUnavailable,
     CosimError,
-    FmusUnavailable,
-    InvalidValue,
     RunFailed,
     StartValueError,
     SystemDescriptionError,
@@ -37,9 +35,8 @@ from .execution import (
     simulate_system,
 )
 from .fmu_instance import FmuInstance, remove_extractions
-from .kernel import KERNELS, CachedKernel, DirectKernel, make_kernel
+from .kernel import make_kernel
 from .ssp import (
-    FLAVOURS,
     MAX_DECIMATION,
     MIN_BASE_STEP,
     STEP_RTOL,
@@ -48,14 +45,13 @@ from .ssp import (
     Resolver,
     System,
     base_steps,
-    fmi_value,
     read_system,
     retime,
     typed_start_values,
 )
 from .ssp_write import export_ssp, schema_problems, string_bindings, write_package, write_ssd
 from .stepper import cache_dir, compile_beside
-from .third_party import ENGINES, run_in_subprocess
+from .third_party import run_in_subprocess
 
 __all__ = [
     "BinaryError",
@@ -64,11 +60,6 @@ __all__ = [
     "TooLarge",
     "read_bounded",
     "BuildUnavailable",
-    "CachedKernel",
-    "CachedPlan",
-    "DirectKernel",
-    "DirectPlan",
-    "KERNELS",
     "WATCH_STEPS",
     "make_kernel",
     "plan",
@@ -76,11 +67,7 @@ __all__ = [
     "Connection",
     "CosimError",
     "CosimResult",
-    "ENGINES",
-    "FLAVOURS",
     "FmuInstance",
-    "FmusUnavailable",
-    "InvalidValue",
     "MAX_BASE_STEPS",
     "MAX_DECIMATION",
     "MIN_BASE_STEP",
@@ -98,7 +85,6 @@ __all__ = [
     "compile_beside",
     "export_ssp",
     "feedthrough_order",
-    "fmi_value",
     "read_system",
     "remove_extractions",
     "retime",

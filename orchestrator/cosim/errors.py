@@ -8,7 +8,7 @@ that ``from wavecat.orchestrator.cosim.ssp import SystemDescriptionError`` keeps
 - `StartValueError`: a start value given as text that the system cannot take.
 - `CosimError`: a failed co-simulation (instance, time, call or variable).
 - `RunFailed`: a co-simulation that a study needs whole stopped with an error.
-- `BuildUnavailable`, `FmusUnavailable`: what building or finding the FMUs needs and lacks.
+- `BuildUnavailable`: what building (the stepping kernel here, the FMUs in the build layer) needs and lacks.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from wavecat.exceptions import InvalidValue
 __all__ = [
     "BuildUnavailable",
     "CosimError",
-    "FmusUnavailable",
     "InvalidValue",
     "RunFailed",
     "StartValueError",
@@ -74,7 +73,3 @@ class RunFailed(RuntimeError):
 
 class BuildUnavailable(RuntimeError):
     """Building needs what this machine lacks (a C compiler, the Python headers); the message says what."""
-
-
-class FmusUnavailable(RuntimeError):
-    """The FMUs a command needs are not there and cannot be built here; the message says how to fix it."""

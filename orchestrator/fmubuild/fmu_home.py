@@ -30,7 +30,8 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from ..cosim import BuildUnavailable, FmusUnavailable, System, cache_dir, read_system
+from ..cosim import BuildUnavailable, System, cache_dir, read_system
+from .errors import FmusUnavailable
 from .registry import FMUS, PACKED
 from .sources import SYSTEMS_DIR, checkout, shipped_name
 
