@@ -40,7 +40,7 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from .commands import GROUPS, Command, commands
+from .commands import GROUPS, Command, commands, expand
 
 __all__ = ["COMMANDS", "Command", "build_parser", "main"]
 
@@ -81,7 +81,6 @@ def _globals(p: argparse.ArgumentParser, hidden: bool) -> None:
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The parser of every command, built from `COMMANDS` and the option rows; with `only` (a command's name), that
     command's options alone (the others' entry points are not imported: their defaults are not needed)."""
-    from .studies import options
 
     parser = _Parser(prog="wavecat", description="Wave-adaptive catamaran with inflatable gas-spring pontoons: "
                      "analysis, FMU co-simulation and GA-tuned LQR.",
@@ -103,11 +102,12 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         else:
             p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
         if only in (None, cmd.name):
+            from .studies import options
+
             defaults = cmd.defaults()
-            options.add(p, helps=cmd.helps, required=cmd.required, **{n: defaults[n] for n in cmd.options})
-            for title, names in cmd.groups.items():
-                options.add(p.add_argument_group(title), helps=cmd.helps, required=cmd.required,
-                            **{n: defaults[n] for n in names})  # fmt: skip
+            parts = [(p, cmd.options), *((p.add_argument_group(t), names) for t, names in cmd.groups.items())]
+            for where, names in parts:
+                options.add(where, helps=cmd.helps, required=cmd.required, **{n: defaults[n] for n in expand(names)})
         _globals(p, hidden=True)
         p.set_defaults(spec=cmd)
     return parser
@@ -127,6 +127,10 @@ def _plain(markdown: str) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=_command_of(argv) or "")  # no command: none of their options (--help, --version)
+    args = parser.parse_args(argv)  # (--help, --version and a bad command line exit here: nothing more imported)
+
     from wavecat.exceptions import InvalidValue
 
     from .cosim import BuildUnavailable, RunFailed, SystemDescriptionError
@@ -138,9 +142,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .studies.regress.files import MalformedCase
     from .studies.result import to_json
 
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(only=_command_of(argv) or "")  # no command: none of their options (--help, --version)
-    args = parser.parse_args(argv)
     cmd: Command = args.spec
     level = {0: logging.CRITICAL, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     if not args.verbose:  # numerical warnings of extreme values: the error line says what went wrong

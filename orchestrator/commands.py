@@ -4,11 +4,11 @@ takes (`Command`), in one table (`commands`). `wavecat.orchestrator.cli` builds 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
-__all__ = ["CLI_ONLY", "GROUPS", "Command", "commands"]
+__all__ = ["CLI_ONLY", "GROUPS", "Command", "Table", "commands", "expand"]
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,8 @@ class Command:
         return {n: named.get(n, False if n in CLI_ONLY else None) for n in self.names()}
 
     def names(self) -> list[str]:
-        return [*self.options, *(n for g in self.groups.values() for n in g)]
+        """The options, a parameter table's (`Table`) expanded into its rows."""
+        return expand((*self.options, *(n for g in self.groups.values() for n in g)))
 
     def takes(self) -> list[str]:
         """The options passed to the entry point: its parameters, and for its ``**settings`` every other option
@@ -80,9 +81,22 @@ CLI_ONLY = ("json", "force", "no_figures", "no_progress")
 """The options of the command line alone, where an entry point does not take them (all flags)."""
 
 
-def _rows(rows: dict, skip: Sequence[str] = ()) -> tuple[str, ...]:
-    """The options of a parameter table (`options.MODEL`, `options.SPRING`): unset, each is the preset's value."""
-    return tuple(n for n in rows if n not in skip)
+class Table(NamedTuple):
+    """The options of a parameter table of `studies.options` (``MODEL``, ``SPRING``), each unset the preset's
+    value: its rows are read when the command's parser is built (``wavecat --help`` reads no table)."""
+
+    table: str
+    skip: tuple[str, ...] = ()
+
+    def names(self) -> tuple[str, ...]:
+        from .studies import options
+
+        return tuple(n for n in getattr(options, self.table) if n not in self.skip)
+
+
+def expand(options) -> list[str]:
+    """Option names, each `Table` among them expanded into its rows."""
+    return [n for o in options for n in (o.names() if isinstance(o, Table) else (o,))]
 
 
 def _optimize_extra(args: argparse.Namespace) -> dict[str, Any]:
@@ -99,16 +113,15 @@ def _echo(args: argparse.Namespace) -> dict[str, Any]:
 
 def commands() -> list[Command]:
     """Every command, in the order of ``wavecat --help``."""
-    from .studies.options import MODEL, SPRING
-
+    model, spring = Table("MODEL"), Table("SPRING")
     run = ("set", "schedule", "out", "json")
     return [
         Command("analyze", "analyze:run_analyze", "exact stationary RMS, passive vs LQR (section 5)",
                 "Exact (Lyapunov) stationary RMS of the passive and the LQR-controlled suspension, the reductions "
-                "and the GA fitness (19).", ("preset", *_rows(MODEL), "json")),
+                "and the GA fitness (19).", ("preset", model, "json")),
         Command("kp-sweep", "analyze:run_kp_sweep", "Figure 3: passive RMS vs pontoon stiffness (PNG + CSV)",
                 "Passive (U = 0) RMS of zs'', zs-zu, zu-w and of the dynamic pontoon force kp (zu-w) against the "
-                "pontoon stiffness kp.", ("preset", *_rows(MODEL, ("kp",)), "kp_min", "kp_max", "points", "out",
+                "pontoon stiffness kp.", ("preset", Table("MODEL", ("kp",)), "kp_min", "kp_max", "points", "out",
                                           "json", "force")),
         Command("simulate", "systems:run_simulate", "co-simulate an SSP system of FMUs (multi-rate)",
                 "Co-simulate an SSP 1.0 system (.ssd or .ssp) with the multi-rate master; writes the recorded outputs "
@@ -169,10 +182,10 @@ def commands() -> list[Command]:
         Command("pontoon curves", "curves:run_pontoon_curves", "Figure 8 (F, k vs x) and Figure 12 (k vs p0) as PNG + "
                 "CSV", "Force and stiffness vs compression (Figure 8) and stiffness vs initial pressure (Figure 12). "
                 "--json prints F and k at 5, 10, 20, 40 and 60 mm.",
-                (*_rows(SPRING), "geometry", "load", "out", "json", "force")),
+                (spring, "geometry", "load", "out", "json", "force")),
         Command("pontoon compare", "curves:run_pontoon_compare", "model vs a measured compression test (Figure 11)",
                 "Maximum absolute and relative error of the model force against a compression test: a CSV with "
-                "columns compression [mm] and force [N].", ("measured", *_rows(SPRING), "geometry", "out", "json",
+                "columns compression [mm] and force [N].", ("measured", spring, "geometry", "out", "json",
                                                              "force"), required=("measured",)),
         Command("pontoon lag-study", "lag:run_lag_study", "RMS reductions vs the pneumatic valve's flow capacity "
                 "(Figure 13)", "Co-simulate passive and LQR with the ideal actuator and the pneumatic actuator at "

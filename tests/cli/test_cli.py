@@ -143,10 +143,10 @@ def test_every_option_defaults_to_its_entry_points_own_value_and_the_table_resta
             values = arg.values if isinstance(arg, ast.Dict) else [arg]
             for v in values:
                 assert isinstance(v, ast.Tuple | ast.Call | ast.Name), ast.unparse(v)
-                for elt in getattr(v, "elts", []):
-                    assert isinstance(elt, ast.Constant | ast.Starred) and not isinstance(
-                        getattr(elt, "value", ""), (int, float)
-                    ), elt
+                for elt in getattr(v, "elts", []):  # a name, or a parameter table (Table, or a name bound to one)
+                    assert isinstance(elt, ast.Name | ast.Call | ast.Starred) or (
+                        isinstance(elt, ast.Constant) and isinstance(elt.value, str)
+                    ), ast.unparse(elt)
 
 
 def test_the_command_line_module_stays_small():
@@ -154,3 +154,15 @@ def test_the_command_line_module_stays_small():
     import wavecat.orchestrator.cli as cli
 
     assert len(Path(cli.__file__).read_text().splitlines()) < 350
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"]])
+def test_version_and_help_import_no_study_and_no_scipy(argv):
+    """`wavecat --version` and `wavecat --help` build no command's options: no study, no scipy, no option table is
+    imported (they answer at once; `wavecat seastate --help` imports that command's entry point alone)."""
+    code = (
+        "import sys\nfrom wavecat.orchestrator.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n"
+        "    pass\nprint(sorted(m for m in sys.modules if m.startswith(('scipy', 'wavecat.orchestrator.studies.'))))"
+    )
+    r = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip().splitlines()[-1] == "[]", r.stdout + r.stderr
