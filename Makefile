@@ -57,13 +57,14 @@ test: venv fmus
 # The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
 # (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
 # an empty HOME, the FMUs built once into the user cache and simulate, export, pack, compare, seastate,
-# optimize and fmpy simulate outside any checkout (CI runs it; about 2 min, most of it pip).
+# optimize and fmpy simulate outside any checkout (CI runs it; about 8 min, most of it pip).
 test-install: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m install tests/fmubuild/test_install.py
 
 # The FMUs in Python hosts of other versions (venvs of pyenv's 3.12, 3.13 and a bare 3.11 with only
 # fmpy, made once per run), the portable packed FMU in a 3.12 host with the build Python hidden, and
-# regression references out of process (CI runs it after make test; about 2 min).
+# regression references out of process, and libcosim and Ecos on the same files (CI runs it after make test;
+# about 4 min).
 test-hosts: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m hosts
 
@@ -110,20 +111,21 @@ tune: venv fmus
 # The long studies of the suite (marker long): the 2000 s single-rate co-simulations against the
 # Lyapunov RMS (both systems, one per core), the GA's log10-vs-linear reliability over ten seeds, the 2005 s
 # cross-check at 1 ms, the GA tables of docs/ga.md recomputed, the portable build, valgrind on the layer's exit,
-# the bounded sanitized fuzz, the C-host exits and the out-of-process stress (CI runs it; about 5 min).
+# the bounded sanitized fuzz, the C-host exits, the out-of-process stress and the heaviest studies (about 15 min;
+# CI leaves it out to keep within its time).
 test-long: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m long
 
 # The README's tables from the code: the sea-state table (the 12 m craft, as make run's results/wamv-12m, about 8 min)
 # and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's
-# is checked by make test). make test-readme checks the sea-state table (CI runs it).
+# is checked by make test). make test-readme checks the three tables, two at a time (CI runs it).
 readme: venv fmus
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --out $(OUT)/readme --readme README.md
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/readme-whole --readme README.md
 	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/readme-actuators --readme README.md
 
 test-readme: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -m readme tests/cli/test_docs.py
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist load -m readme tests/cli/test_docs.py
 
 # The Modelica package checked with rumoca alone (also part of make test).
 modelica: venv
