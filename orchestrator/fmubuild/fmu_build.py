@@ -278,13 +278,16 @@ def load_slave_class(script: Path, name: str):
 
 def copy_library(target: Path, orchestrator: bool = False) -> None:
     """Copy the `wavecat` package the FMUs bundle to `target`: the library, and with `orchestrator` the
-    co-simulation master as ``wavecat.orchestrator`` (a packed FMU's); never caches or compiled files."""
+    co-simulation engine as ``wavecat.orchestrator.cosim`` (a packed FMU's: the engine imports nothing of
+    the orchestrator but itself, tests/test_layers.py); never caches or compiled files."""
     skip = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc")
     top = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc", "orchestrator", "fmus")
     shutil.copytree(LIBRARY_SOURCES, target, ignore=lambda d, names: (top if Path(d) == LIBRARY_SOURCES else skip)(
         d, names))  # fmt: skip
     if orchestrator:
-        shutil.copytree(ORCHESTRATOR_SOURCES, target / "orchestrator", ignore=skip)
+        (target / "orchestrator").mkdir()
+        shutil.copy2(ORCHESTRATOR_SOURCES / "__init__.py", target / "orchestrator" / "__init__.py")
+        shutil.copytree(ORCHESTRATOR_SOURCES / "cosim", target / "orchestrator" / "cosim", ignore=skip)
 
 
 def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:

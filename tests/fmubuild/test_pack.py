@@ -44,6 +44,10 @@ def test_packed_fmu_validates_in_fmpy_and_fmutool(packed_dir, name):
     proc = subprocess.run([str(exe), "-input", str(fmu), "-check"], capture_output=True, text=True, timeout=120)
     text = proc.stdout + proc.stderr
     assert proc.returncode == 0 and "No semantic error" in text and "ERROR" not in text, text
+    names = zipfile.ZipFile(fmu).namelist()
+    bundled = {n.split("/")[3] for n in names if n.startswith("resources/wavecat/orchestrator/") and n.count("/") > 3}
+    assert bundled == {"cosim"}, bundled  # the engine alone: no study, no build, no command line
+    assert "resources/wavecat/orchestrator/__init__.py" in names
 
 
 def test_packed_variables_are_the_members_with_their_units_starts_and_structure(packed_dir, systems_dir):
