@@ -16,6 +16,9 @@ from wavecat.orchestrator.fmubuild.registry import FMUS
 REPO = Path(__file__).resolve().parents[1]
 if os.environ.get("WAVECAT_FMU_DIR"):  # absolute, for the subprocesses that run in other folders
     os.environ["WAVECAT_FMU_DIR"] = str(Path(os.environ["WAVECAT_FMU_DIR"]).resolve())
+# a command's plain progress lines (stderr not a terminal) would reach the stderr tests read: only the tests of
+# them ask for lines (tests/cli/test_progress.py sets its own period)
+os.environ["WAVECAT_PROGRESS_EVERY"] = "1e9"
 
 
 @pytest.fixture(scope="session")

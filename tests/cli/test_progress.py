@@ -45,3 +45,40 @@ def test_cli_progress_forced_on_and_quiet(fmu_dir, tmp_path):
     assert all(r.returncode == 0 for r in runs.values()), [r.stderr for r in runs.values()]
     assert "co-simulating passive" in runs["forced"].stderr
     assert "co-simulating" not in runs["plain"].stderr and "co-simulating" not in runs["quiet"].stderr
+
+
+def test_into_a_log_a_long_run_gets_a_plain_line_every_period_and_a_short_one_none():
+    """Not a terminal (a log, CI): a line per `every` seconds of a run and one at its end; a run shorter than the
+    period says nothing (a GA's candidates stay silent)."""
+    from wavecat.orchestrator.progress import RunBars
+
+    now = [0.0]
+    log = io.StringIO()
+    bars = RunBars(None, file=log, every=30.0, clock=lambda: now[0])
+    for done, t in ((2000, 0.0), (4000, 31.0), (6000, 45.0), (8000, 62.0), (10000, 70.0)):
+        now[0] = t
+        bars("seastate", done, 10000)
+    lines = log.getvalue().splitlines()
+    assert lines == ["co-simulating seastate: 40 % (4000/10000 steps, 31 s, about 46 s left)",
+                     "co-simulating seastate: 80 % (8000/10000 steps, 62 s, about 16 s left)",
+                     "co-simulated seastate: 10000 steps in 70 s"]  # fmt: skip
+    short = io.StringIO()
+    bars = RunBars(None, file=short, every=30.0, clock=lambda: now[0])
+    for done in (2000, 4000):
+        now[0] += 1.0
+        bars("candidate", done, 4000)
+    assert short.getvalue() == ""
+    off = io.StringIO()
+    RunBars(False, file=off, every=0.0)("quiet", 10, 10)  # --quiet: nothing at all
+    assert off.getvalue() == ""
+
+
+def test_the_command_line_writes_progress_lines_into_a_log(fmu_dir, tmp_path):
+    env = {**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir), "WAVECAT_PROGRESS_EVERY": "0"}
+    base = [sys.executable, "-m", "wavecat.orchestrator.cli", "simulate", "passive", "--stop-time", "5"]
+    plain = subprocess.run([*base, "--out", "a"], capture_output=True, text=True, cwd=tmp_path, env=env)
+    quiet = subprocess.run([*base, "--out", "b", "-q"], capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert plain.returncode == 0 and quiet.returncode == 0, plain.stderr + quiet.stderr
+    assert "co-simulating passive: 40 % (2000/5000 steps" in plain.stderr
+    assert "co-simulated passive: 5000 steps in" in plain.stderr and "\r" not in plain.stderr
+    assert "co-simulat" not in quiet.stderr
