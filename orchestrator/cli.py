@@ -168,8 +168,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if result.error:
             print(f"{said} {result.error}", file=sys.stderr)
             return 1
-        if kept and out.is_dir():
-            record(out, cmd.name, settings_of(args), argv, time.perf_counter() - started)
+        folder = kwargs.get("resume") or out  # optimize --resume: the run's own folder
+        if (kept or cmd.name == "optimize") and isinstance(folder, Path) and folder.is_dir():
+            record(folder, cmd.name, settings_of(args), argv, time.perf_counter() - started)
         return 0
     except InvalidValue as exc:
         print(f"{said} {options.describe(exc)}", file=sys.stderr)

@@ -2,8 +2,11 @@
 
 A command that writes into an ``--out`` folder records one entry there: the command line, its
 settings (every option but the output ones), the versions of wavecat, Python, fmpy, numpy and scipy,
-the platform and the time. An entry is identified by the command and the options that name its
-files (`NAMING`: ``compare --preset P`` writes ``compare_P.*``); a second run of the same identity
+the source it ran from (a checkout's git commit, and whether its tree had changes), the SHA-256 of the
+FMUs of this installation (`provenance`), the platform and the time. ``wavecat optimize`` records
+its run too (its folder also holds the GA's own config and checkpoint). An entry is identified by
+the command and the options that name its files (`NAMING`: ``compare --preset P`` writes
+``compare_P.*``); a second run of the same identity
 with other settings would overwrite the first one's files under the same names, so it is refused
 unless ``--force`` (as an interrupted GA's checkpoint is). Runs of other identities live side by
 side (``make run`` writes both presets' comparisons into one folder).
@@ -20,7 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["FILE", "NAMING", "OutputConflict", "claim", "record"]
+__all__ = ["FILE", "NAMING", "OutputConflict", "claim", "provenance", "record"]
 
 FILE = "manifest.json"
 NAMING: dict[str, tuple[str, ...]] = {
@@ -82,6 +85,43 @@ def claim(folder: Path, command: str, settings: dict[str, Any], force: bool = Fa
                                  "give another --out, or --force")  # fmt: skip
 
 
+def provenance() -> dict[str, Any]:
+    """Where the results come from: ``commit`` (a source checkout's ``git rev-parse HEAD``, None for an
+    installed package), ``changed`` (its tracked files differ from that commit), and ``fmus``: the SHA-256
+    of each FMU of the installation's folder (`wavecat.orchestrator.fmubuild.fmu_dir`; {} when not built)."""
+    import hashlib
+    import subprocess
+
+    from .fmubuild import fmu_dir
+    from .fmubuild.errors import FmusUnavailable
+    from .fmubuild.sources import checkout
+
+    commit = changed = None
+    root = checkout()
+    if root is not None:
+        try:
+            git = ["git", "-C", str(root)]
+            head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=30)
+            if head.returncode == 0:
+                commit = head.stdout.strip()
+                diff = subprocess.run([*git, "diff", "--quiet", "HEAD"], capture_output=True, timeout=60)
+                changed = diff.returncode != 0
+        except (OSError, subprocess.SubprocessError):
+            pass
+    try:
+        folder = fmu_dir(progress=False)
+    except FmusUnavailable:
+        return {"commit": commit, "changed": changed, "fmus": {}}
+    fmus = {}
+    for fmu in sorted(folder.glob("*.fmu")):
+        h = hashlib.sha256()
+        with fmu.open("rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+        fmus[fmu.name] = h.hexdigest()
+    return {"commit": commit, "changed": changed, "fmus": fmus}
+
+
 def record(folder: Path, command: str, settings: dict[str, Any], argv: Sequence[str], seconds: float) -> Path:
     """Add this run's entry to ``folder/manifest.json`` (replacing an entry of the same identity)."""
     import fmpy
@@ -99,6 +139,7 @@ def record(folder: Path, command: str, settings: dict[str, Any], argv: Sequence[
         "argv": ["wavecat", *argv],
         "versions": {"wavecat": wavecat.__version__, "python": sys.version.split()[0], "fmpy": fmpy.__version__,
                      "numpy": numpy.__version__, "scipy": scipy.__version__},
+        **provenance(),
         "platform": platform.platform(),
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "seconds": round(seconds, 3),

@@ -113,6 +113,10 @@ def test_cli_analytic_run_json_and_files(cli, tmp_path):
     assert again.code == 0, again.err
     assert json.loads(again.out) == {**s, "seconds": json.loads(again.out)["seconds"]}
     assert len(list(csv.DictReader((tmp_path / "generations.csv").open()))) == 4
+    # the folder says how it was made, as every results folder does (issue 35): one entry, the same command's
+    (run,) = json.loads((tmp_path / "manifest.json").read_text())["runs"]
+    assert run["command"] == "optimize" and run["settings"]["fitness"] == "analytic" and run["fmus"]
+    assert {"numpy", "scipy"} <= set(run["versions"]) and run["commit"]
 
 
 def test_workers_end_when_their_parent_is_killed(systems_dir, tmp_path):

@@ -23,6 +23,16 @@ def test_a_run_is_recorded_and_another_configuration_under_the_same_names_is_ref
     assert run["versions"]["wavecat"] == wavecat.__version__ and {"fmpy", "numpy", "scipy", "python"} <= set(
         run["versions"]
     )
+    import hashlib
+    import subprocess
+
+    from wavecat.orchestrator.fmubuild import fmu_dir
+
+    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=wavecat.__file__.rsplit(
+        "/", 3)[0]).stdout.strip()  # fmt: skip
+    assert run["commit"] == head and isinstance(run["changed"], bool)  # this checkout's commit
+    shipped = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in fmu_dir().glob("*.fmu")}
+    assert run["fmus"] == shipped and "VesselPlant.fmu" in shipped  # the installation's FMUs, by their bytes
     csv = tmp_path / "r" / "figure3_kp_sweep.csv"
     before = csv.read_bytes()
     other = cli("kp-sweep", "--points", "5", "--out", "r", cwd=tmp_path, env=_env())
