@@ -153,6 +153,11 @@ def commands() -> list[Command]:
                 helps={"seed": "wave seed (default: the systems')", "systems": "folder with passive.ssd, "
                        "semi_active.ssd (half and whole: <vessel>_passive.ssd, <vessel>_semi_active.ssd; default: "
                        "the shipped ones)"}),
+        Command("systems", "systems:run_systems", "list the shipped systems (the names a SYSTEM may be)",
+                "The shipped systems of orchestrator/systems/, one row each: the vessel (quarter, half, whole), the "
+                "controller (passive, or the LQR's step, what it feeds back and where its force acts), the sea and "
+                "whether a ComfortMeter measures the crew's comfort. Any of them is a SYSTEM of simulate, export and "
+                "pack.", ("json",)),
         Command("fmus", "systems:run_fmus", "print the folder of this installation's FMUs (built on first use)",
                 'Print the folder that holds the FMUs the commands use, for other tools (fmpy simulate '
                 '"$(wavecat fmus)/VesselPlant.fmu"): $WAVECAT_FMU_DIR if set; in a source checkout its build/fmus '

@@ -40,6 +40,7 @@ __all__ = [
     "run_fmus",
     "run_pack",
     "run_simulate",
+    "run_systems",
     "start_values",
 ]
 
@@ -196,6 +197,26 @@ def run_pack(system: System | str | Path, *, output: Path, name: str | None = No
     text = (f"wrote {fmu} ({name}: {len(system.components)} members of {system.name} on a base step of "
             f"{system.base_step:g} s)")  # fmt: skip
     return StudyResult({"fmu": str(fmu), "name": name, "members": len(system.components)}, text, {}, None, fmu)
+
+
+def run_systems() -> StudyResult:
+    """``wavecat systems``: the shipped systems (orchestrator/systems/), one row each: the vessel, the controller
+    (its step, what it feeds back, where its force acts), the sea and the comfort meter; the names every command
+    that takes a SYSTEM accepts."""
+    from .shipped_systems import SPECS
+
+    rows = []
+    for name, spec in SPECS.items():
+        law = "LQR on the sensors (LQG)" if spec.feedback == "output" else "LQR"
+        control = "passive" if not spec.controlled else (f"{law} every {spec.controller_step * 1e3:g} ms, force in "
+                                                         f"the {spec.force_at}")  # fmt: skip
+        sea = "eq (3)" if spec.sea == "eq3" else f"sea state {spec.sea.removeprefix('ss')}"
+        rows.append({"name": name, "vessel": spec.kind, "controller": control, "sea": sea, "comfort": spec.comfort})
+    lines = ["| system | vessel | controller | sea | ComfortMeter |", "|---|---|---|---|---|"]
+    lines += [f"| {r['name']} | {r['vessel']} | {r['controller']} | {r['sea']} | {'yes' if r['comfort'] else 'no'} |"
+              for r in rows]  # fmt: skip
+    text = "\n".join(lines) + f"\n\n{len(rows)} systems in {SYSTEMS_DIR}: wavecat simulate NAME, export NAME, pack NAME"
+    return StudyResult({"systems": rows, "folder": str(SYSTEMS_DIR)}, text)
 
 
 def run_fmus(*, packed: bool = False) -> StudyResult:

@@ -1,5 +1,6 @@
 """The commands on one system and on the FMUs: `wavecat export`, `wavecat pack`, `wavecat fmus`, `--version`, `-v`."""
 
+import json
 import os
 import xml.etree.ElementTree as ET
 import zipfile
@@ -230,3 +231,19 @@ def test_an_endless_or_huge_input_file_is_exit_2_within_seconds(cli, tmp_path, w
     assert time.monotonic() - started < 30.0
     # past its bound (MiB named); a device as a run's or a case's file is not such a file at all, and said so
     assert "MiB" in r.err or "holds no run to resume" in r.err or "no cases" in r.err, r.err
+
+
+def test_wavecat_systems_lists_every_shipped_file_with_what_it_holds(cli):
+    from wavecat.orchestrator.fmubuild import SYSTEMS_DIR
+
+    r = cli("systems", "--json")
+    assert r.code == 0, r.err
+    rows = {row["name"]: row for row in json.loads(r.out)["systems"]}
+    assert set(rows) == {p.stem for p in SYSTEMS_DIR.glob("*.ssd")}
+    assert rows["passive"]["controller"] == "passive" and rows["whole_semi_active_strut_output_comfort"] == {
+        "name": "whole_semi_active_strut_output_comfort", "vessel": "whole",
+        "controller": "LQR on the sensors (LQG) every 10 ms, force in the strut", "sea": "sea state 4",
+        "comfort": True}  # fmt: skip
+    table = cli("systems")
+    assert table.code == 0 and "| semi_active | quarter | LQR every 10 ms, force in the pontoon | eq (3) | no |" in (
+        table.out)  # fmt: skip
