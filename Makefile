@@ -118,7 +118,8 @@ test-long: venv fmus
 
 # The README's tables from the code: the sea-state table (the 12 m craft, as make run's results/wamv-12m, about 8 min)
 # and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's
-# is checked by make test). make test-readme checks the three tables, two at a time (CI runs it).
+# is checked by make test). make test-readme checks the three tables, two at a time (40 min and more on 2 cores;
+# CI leaves it out to keep within its time).
 readme: venv fmus
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --out $(OUT)/readme --readme README.md
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/readme-whole --readme README.md
