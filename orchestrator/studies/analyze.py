@@ -17,7 +17,7 @@ from wavecat.analysis import Analysis, analyze, kp_sweep
 from wavecat.exceptions import InvalidValue
 from wavecat.indicators import EQ19, INDICATORS
 from wavecat.params import Scenario
-from wavecat.presets import REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
+from wavecat.presets import DEFAULT_PRESET, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 
 from . import options
 from .kp_sweep import write_kp_sweep
@@ -28,7 +28,7 @@ __all__ = ["analysis_dict", "format_table", "run_analyze", "run_kp_sweep", "scen
 _INDICATORS = tuple((k, INDICATORS[k].plain_label, INDICATORS[k].unit) for k in EQ19)
 
 
-def scenario_of(preset: str = "paper-as-printed", **model: float | None) -> Scenario:
+def scenario_of(preset: str = DEFAULT_PRESET, **model: float | None) -> Scenario:
     """The preset with the model parameters given (None: the preset's); `InvalidValue` naming a bad one."""
     options.check(preset=preset)
     unknown = set(model) - set(options.MODEL)
@@ -120,7 +120,7 @@ def format_table(a: Analysis) -> str:
     return "\n".join(lines)
 
 
-def run_analyze(*, preset: str = "paper-as-printed", **model: float | None) -> StudyResult:
+def run_analyze(*, preset: str = DEFAULT_PRESET, **model: float | None) -> StudyResult:
     """``wavecat analyze``: the exact stationary RMS of the passive and LQR suspension, the reductions, eq (19).
 
     Parameters
@@ -137,7 +137,7 @@ def run_analyze(*, preset: str = "paper-as-printed", **model: float | None) -> S
     return StudyResult(d, format_table(a), value=a)
 
 
-def run_kp_sweep(*, preset: str = "paper-as-printed", kp_min: float = 2000.0, kp_max: float = 64000.0,
+def run_kp_sweep(*, preset: str = DEFAULT_PRESET, kp_min: float = 2000.0, kp_max: float = 64000.0,
                  points: int = 63, out: Path = Path("results"), **model: float | None) -> StudyResult:  # fmt: skip
     """``wavecat kp-sweep``: Figure 3, the passive RMS against the pontoon stiffness, as CSV and PNG in `out`."""
     options.check(kp_min=kp_min, kp_max=kp_max, points=points)

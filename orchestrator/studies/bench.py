@@ -20,7 +20,7 @@ import numpy as np
 import wavecat
 from wavecat.analysis import analyze
 from wavecat.indicators import EQ19
-from wavecat.presets import PRESETS
+from wavecat.presets import DEFAULT_PRESET, PRESETS
 from wavecat.timedomain import long_run_rms, propagate, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
 
@@ -59,7 +59,7 @@ def ga_speed(systems: Path, quick: bool) -> dict:
                         "e": list(r.e), "workers": workers}  # fmt: skip
     seeds = range(1, 6 if quick else 21)
     try:
-        noise = fitness_noise("paper-as-printed", settings, out["cosim_2_workers"]["e"], seeds,
+        noise = fitness_noise(DEFAULT_PRESET, settings, out["cosim_2_workers"]["e"], seeds,
                               reference=out["analytic"]["e"])  # fmt: skip
     except RunFailed as exc:  # a candidate unstable on some wave
         noise = {"error": str(exc)}
@@ -158,7 +158,7 @@ def fitness_noise(preset: str, settings, e, seeds=range(1, 21), reference=None) 
 
 def run(quick: bool = False, fmu_dir: Path | None = None) -> dict:
     reps = 3 if quick else 7
-    sc = PRESETS["paper-as-printed"]
+    sc = PRESETS[DEFAULT_PRESET]
     a = analyze(sc)
     results: dict[str, dict] = {}
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wavecat.presets import PRESETS
+from wavecat.presets import DEFAULT_PRESET, PRESETS
 
 __all__ = ["cosim_speed", "fmu_costs", "fmu_io", "median_seconds", "packed_speed", "recorder_speed"]
 
@@ -251,7 +251,7 @@ def recorder_speed(systems: Path, quick: bool, reps: int) -> dict:
 
     settings = CosimSettings(systems_dir=str(systems), stop_time=10.0 if quick else 50.0)
     system = settings.loops().controlled
-    values = settings.start_values(PRESETS["paper-as-printed"], True)
+    values = settings.start_values(PRESETS[DEFAULT_PRESET], True)
     n = round(settings.stop_time / settings.base_step)
     record = settings.record(True)
     out: dict[str, dict] = {}

@@ -25,7 +25,7 @@ from wavecat.analysis import RmsResult, after_transient, analyze, reduction_pct
 from wavecat.craft import get_craft
 from wavecat.indicators import EQ19, INDICATORS, AirTime, Validity
 from wavecat.params import G, Scenario
-from wavecat.presets import PRESETS, REPORTED_REDUCTION_PCT, get_preset
+from wavecat.presets import DEFAULT_PRESET, PRESETS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.waves import WaveModel
 
 from ..cosim import CosimResult, RunFailed, simulate_system
@@ -183,7 +183,7 @@ def compare_systems(
         given, replaces them for the passive one.
     """
     options.check_window(transient, stop_time)
-    sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
+    sc = scenario if scenario is not None else PRESETS[DEFAULT_PRESET]
     loops = loops if loops is not None else LoopPair.read()
     runs: dict[str, CosimResult] = {}
     waters: dict[str, str] = {}
@@ -319,7 +319,7 @@ def pair_names(vessel: str, feedback: str = "state", force_at: str = "pontoon") 
     return (system_name(vessel, False), system_name(vessel, feedback=feedback, force_at=force_at))
 
 
-def run_compare(*, preset: str = "paper-as-printed", vessel: str = "quarter", feedback: str = "state",
+def run_compare(*, preset: str = DEFAULT_PRESET, vessel: str = "quarter", feedback: str = "state",
                 force_at: str = "pontoon", strut_actuator: str = "active", systems: Path | None = None,
                 stop_time: float = 300.0,
                 transient: float = 5.0, seed: int | None = None, set: Sequence[str] = (),  # noqa: A002

@@ -22,7 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from wavecat.presets import PRESETS
+from wavecat.presets import DEFAULT_PRESET, PRESETS
 from wavecat.spectra import HEADINGS, KNOT
 
 from ..fmubuild import SYSTEMS_DIR
@@ -248,7 +248,7 @@ def write_headings(hs: HeadingStudies, out: Path) -> dict[str, Path]:
 def run_headings(*, state: Sequence[int], headings: Sequence[float], speed_kn: float = 30.0,
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
-                 water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
+                 water: str = "linear", preset: str = DEFAULT_PRESET, operability: bool = False,
                  criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1,
                  stops: str = "craft", feedback: str = "state", force_at: str = "pontoon",
                  strut_actuator: str = "active", force_limit: float | None = None) -> StudyResult:  # fmt: skip

@@ -26,7 +26,7 @@ import numpy as np
 from wavecat.analysis import after_transient, reduction_pct
 from wavecat.indicators import EQ19
 from wavecat.params import Scenario
-from wavecat.presets import PRESETS, get_preset
+from wavecat.presets import DEFAULT_PRESET, PRESETS, get_preset
 
 from ..cosim import RunFailed, Simulation
 from ..fmubuild import SYSTEMS_DIR
@@ -76,7 +76,7 @@ def actuator_lag_study(
     """
     options.check(stop_time=stop_time, transient=transient, conductances=list(conductances), mode=mode,
                   deadband=deadband, seed=seed)  # fmt: skip
-    sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
+    sc = scenario if scenario is not None else PRESETS[DEFAULT_PRESET]
     loops = loops if loops is not None else LoopPair.read()
     mode_only = {"pontoon": {"mode": mode}}
     roles = loops.roles(False)
@@ -149,7 +149,7 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
     return paths
 
 
-def run_lag_study(*, preset: str = "paper-as-printed", mode: str = "gas", conductances: Sequence[float] | None = None,
+def run_lag_study(*, preset: str = DEFAULT_PRESET, mode: str = "gas", conductances: Sequence[float] | None = None,
                   weights: Sequence[float] | None = None, deadband: float = 0.0, stop_time: float = 120.0,
                   seed: int = 1, vessel: str = "quarter", systems: Path | None = None,
                   out: Path = Path("results")) -> StudyResult:  # fmt: skip

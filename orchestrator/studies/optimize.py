@@ -31,7 +31,7 @@ from tqdm import tqdm
 from wavecat.analysis import E_BOUNDS, PENALTY, RmsResult, reduction_pct
 from wavecat.ga import GaOptions, GaState, ga
 from wavecat.params import InvalidValue
-from wavecat.presets import get_preset
+from wavecat.presets import DEFAULT_PRESET, get_preset
 from wavecat.tuning import (
     Evaluation,
     SearchSpace,
@@ -64,7 +64,7 @@ class OptimizeConfig:
 
     method: str = "ga"  #: "ga" (Table 2) or "de" (scipy differential evolution, the cross-check)
     fitness: str = "cosim"  #: "cosim" or "analytic"
-    preset: str = "paper-as-printed"
+    preset: str = DEFAULT_PRESET
     space: str = "linear"  #: "linear" (the paper) or "log10"
     bounds: tuple[float, float] = E_BOUNDS  #: eq (20)
     seed: int = 0

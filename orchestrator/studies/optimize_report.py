@@ -21,7 +21,7 @@ from wavecat.ga import GaOptions
 from wavecat.indicators import EQ19, INDICATORS
 from wavecat.lqg_loop import EstimatedLoop
 from wavecat.params import Scenario
-from wavecat.presets import PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
+from wavecat.presets import DEFAULT_PRESET, PRESETS, REPORTED_FITNESS, REPORTED_REDUCTION_PCT, get_preset
 from wavecat.sampled import stationary_pair
 from wavecat.vessel_analysis import mimo_lqr
 
@@ -162,7 +162,7 @@ def _predictions(cfg: OptimizeConfig, sc: Scenario, tuned: Scenario) -> tuple:
             disc_p, disc_c = stationary_pair(tuned, cfg.cosim.base_step, cfg.cosim.decimation, cfg.cosim.schedule, f)
         if cfg.cosim.feedback == "output":  # the LQG loop the run co-simulated (zero-delay: wavecat.lqg_loop)
             disc_c = _lqg_rms(tuned, cfg)
-        return (exact, analyze(sc, f), analyze(PRESETS["paper-as-printed"], f),
+        return (exact, analyze(sc, f), analyze(PRESETS[DEFAULT_PRESET], f),
                 fitness(disc_p, disc_c, tuned.weights.e).value, exact.lqr.K.ravel().tolist())  # fmt: skip
 
     def at(scenario: Scenario) -> _Exact:
@@ -173,7 +173,7 @@ def _predictions(cfg: OptimizeConfig, sc: Scenario, tuned: Scenario) -> tuple:
 
     exact = at(tuned)
     K = mimo_lqr(exact.backend.model, tuned.weights, tuned.wave, cfg.cosim.force_at).K
-    return exact, at(sc), at(PRESETS["paper-as-printed"]), math.nan, K.tolist()
+    return exact, at(sc), at(PRESETS[DEFAULT_PRESET]), math.nan, K.tolist()
 
 
 class _Exact(NamedTuple):
@@ -296,7 +296,7 @@ def report_markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: str = "paper-as-printed",
+def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: str = DEFAULT_PRESET,
                        space: str = "linear", bounds: Sequence[float] = E_BOUNDS, ga_seed: int = 0,
                        objective: str = "eq19", constraints: str = "eq21", sea_state: int | None = None,
                        speed_kn: float = 30.0,

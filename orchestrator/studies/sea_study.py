@@ -28,7 +28,7 @@ from wavecat.analysis import RmsResult, after_transient
 from wavecat.craft import get_craft
 from wavecat.indicators import AirTime, Comfort, Validity
 from wavecat.params import G, InvalidValue, Scenario
-from wavecat.presets import PRESETS, TUNED_WEIGHTS
+from wavecat.presets import DEFAULT_PRESET, PRESETS, TUNED_WEIGHTS
 from wavecat.spectra import KNOT
 from wavecat.waves import SpectralSea
 
@@ -190,7 +190,7 @@ def seastate_study(
     options.check(stop_time=stop_time, transient=transient, speed_kn=speed_kn, heading=heading, scale=scale,
                   seed=seed, water=water, stops=stops, force_limit=force_limit,
                   strut_actuator=strut_actuator)  # fmt: skip
-    sc = scenario if scenario is not None else PRESETS["paper-as-printed"]
+    sc = scenario if scenario is not None else PRESETS[DEFAULT_PRESET]
     craft = get_craft(sc.name)
     sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading),
                                      **sea_scale(sc.name, scale))  # fmt: skip
@@ -201,7 +201,7 @@ def seastate_study(
         law = "LQG" if loops.feedback == "output" else "LQR"  # output feedback: the LQR on the Kalman estimate
         weights = {f"{law}, paper's e": sc.weights.e}
         if sc.name in TUNED_WEIGHTS or craft is None:
-            weights[f"{law}, GA optimum"] = TUNED_WEIGHTS.get(sc.name, TUNED_WEIGHTS["paper-as-printed"])
+            weights[f"{law}, GA optimum"] = TUNED_WEIGHTS.get(sc.name, TUNED_WEIGHTS[DEFAULT_PRESET])
     cases = [("passive", None)] + list(weights.items())
     rows, runs = [], {}
     for label, e in cases:

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from wavecat.presets import PRESETS
+from wavecat.presets import DEFAULT_PRESET, PRESETS
 
 from ..fmubuild import SYSTEMS_DIR
 from . import options
@@ -40,7 +40,7 @@ README_END = "<!-- wavecat seastate: end -->"
 def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, headings: Sequence[float] = (180.0,),
                  scale: float | None = None, stop_time: float = 200.0, transient: float = 10.0, seed: int = 1,
                  systems: Path | None = None, out: Path = Path("results"), readme: Path | None = None,
-                 water: str = "linear", preset: str = "paper-as-printed", operability: bool = False,
+                 water: str = "linear", preset: str = DEFAULT_PRESET, operability: bool = False,
                  criterion: float = CRITERION, vessel: str = "quarter", workers: int = 1,
                  stops: str = "craft", feedback: str = "state", force_at: str = "pontoon",
                  strut_actuator: str = "active", force_limit: float | None = None) -> StudyResult:  # fmt: skip

@@ -33,7 +33,7 @@ from wavecat.estimator import FEEDBACK, design_wave
 from wavecat.params import InvalidValue, Scenario
 from wavecat.plant import FORCE_AT
 from wavecat.plant import check_force_at as plant_force_at
-from wavecat.presets import PRESETS
+from wavecat.presets import DEFAULT_PRESET, PRESETS
 from wavecat.spectra import DEFAULT_SCALE
 from wavecat.vessels import KINDS, LAYOUT_FIELDS, MODEL_LENGTH, Layout, VesselModel, craft_points, eq3_delays
 from wavecat.waves import END_FIELDS, WAVE_MODEL_NUMBERS, FilteredWhiteNoise, SpectralSea, WaveModel
@@ -404,7 +404,7 @@ def _end_controllers() -> dict[str, Spec]:
 SPECS.update(_end_controllers())
 
 
-def with_controller(name: str, controller: Path, folder: Path, preset: str = "paper-as-printed") -> list[Path]:
+def with_controller(name: str, controller: Path, folder: Path, preset: str = DEFAULT_PRESET) -> list[Path]:
     """Write the shipped system `name` with a user's controller FMU in place of wavecat's, and its passive partner,
     into `folder` (absolute sources: this installation's FMUs, and `controller`). Returns the two files.
 
@@ -441,7 +441,7 @@ def _sea(spec: Spec) -> WaveModel | None:
 
 
 def write_systems(
-    directory: Path = SYSTEMS_DIR, preset: str = "paper-as-printed", fmu_prefix: str = FMU_PREFIX
+    directory: Path = SYSTEMS_DIR, preset: str = DEFAULT_PRESET, fmu_prefix: str = FMU_PREFIX
 ) -> list[Path]:
     """Write the shipped systems for `preset` into `directory` (FMU sources under fmu_prefix)."""
     sc = PRESETS[preset]

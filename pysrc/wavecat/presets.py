@@ -25,8 +25,11 @@ from .analysis import analyze
 from .craft import WAMV_12M
 from .params import LqrWeights, Scenario, VesselParams, WaveParams
 
-__all__ = ["REPORTED_REDUCTION_PCT", "REPORTED_FITNESS", "PRESETS", "PAPER_PRESETS", "TUNED_WEIGHTS", "get_preset",
-           "fit_reported", "FitResult"]  # fmt: skip
+__all__ = ["DEFAULT_PRESET", "REPORTED_REDUCTION_PCT", "REPORTED_FITNESS", "PRESETS", "PAPER_PRESETS", "TUNED_WEIGHTS",
+           "get_preset", "fit_reported", "FitResult"]  # fmt: skip
+
+DEFAULT_PRESET = "paper-as-printed"
+"""The scenario every command and study takes unless told otherwise: Table 1 and eq (3) as printed."""
 
 REPORTED_REDUCTION_PCT = {"acc": 85.82, "travel": 85.03, "pontoon": 24.42}
 """Section 5 / Conclusions: RMS reductions of the GA-tuned LQR vs the passive suspension [%]."""
@@ -40,7 +43,7 @@ PRESETS: dict[str, Scenario] = {
     "wamv-12m": WAMV_12M.scenario("wamv-12m"),
 }
 
-PAPER_PRESETS = ("paper-as-printed", "paper-reported")
+PAPER_PRESETS = (DEFAULT_PRESET, "paper-reported")
 """The presets of the paper's model (Table 1): what the tables that set the project beside the paper iterate."""
 
 
@@ -86,7 +89,7 @@ def fit_reported(
     start : (R, f0)
         Starting point of the search.
     """
-    sc = base if base is not None else PRESETS["paper-as-printed"]
+    sc = base if base is not None else PRESETS[DEFAULT_PRESET]
     tgt = target if target is not None else REPORTED_REDUCTION_PCT
     keys = tuple(REPORTED_REDUCTION_PCT)
     t = np.array([tgt[k] for k in keys])
