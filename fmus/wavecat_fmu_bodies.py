@@ -19,8 +19,12 @@ from wavecat.params import Interval, VesselParams
 from wavecat.vessel_body import VesselBodyIntegrator
 from wavecat.vessels import LAYOUT_FIELDS, MODEL_LENGTH, Layout, Point, VesselModel, craft_points
 
-from wavecat_fmu_stops import end_stops, stop_rows
-from wavecat_fmu_support import TableSlave, Var, field_param, param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_stops import end_stops, stop_rows
+    from .wavecat_fmu_support import TableSlave, Var, field_param, param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_stops import end_stops, stop_rows
+    from wavecat_fmu_support import TableSlave, Var, field_param, param
 
 _LAYOUT = {f.name: f for f in dataclasses.fields(Layout)}
 _POINTS = {p.name: p for p in craft_points(MODEL_LENGTH)}

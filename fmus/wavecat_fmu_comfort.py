@@ -8,7 +8,10 @@ from wavecat.indicators import EXPOSURE, VALIDITY_LIMITS, RunningComfort
 from wavecat.params import Interval
 from wavecat.spectra import DEFAULT_SCALE, time_scale
 
-from wavecat_fmu_support import TableSlave, Var
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import TableSlave, Var
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import TableSlave, Var
 
 _OUTPUTS = (
     ("a_wk", "m/s2", "Wk-weighted acceleration (ISO 2631-1, vertical, health and comfort) at full scale"),

@@ -12,7 +12,10 @@ from wavecat.params import Interval, LqrWeights, VesselParams, WaveParams
 from wavecat.plant import STATES, state_space
 from wavecat.sensors import FILTER_DESIGN, SENSORS, SensorParams, measurement
 
-from wavecat_fmu_support import TableSlave, Var, filter_param, param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import TableSlave, Var, filter_param, param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import TableSlave, Var, filter_param, param
 
 _GAIN_UNITS = {"zs_dot": "N.s/m", "zu_dot": "N.s/m", "zs": "N/m", "zu": "N/m", "w": "N/m"}
 _STATE_UNITS = {"zs_dot": "m/s", "zu_dot": "m/s", "zs": "m", "zu": "m", "w": "m"}

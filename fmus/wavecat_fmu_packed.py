@@ -45,7 +45,10 @@ from wavecat.orchestrator.cosim import (
 )
 from wavecat.params import Interval
 
-from wavecat_fmu_support import TableSlave, Var
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import TableSlave, Var
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import TableSlave, Var
 
 _SYSTEMS: dict[str, Any] = {}  # resources folder -> System (read once per process)
 

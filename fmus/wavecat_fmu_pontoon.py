@@ -11,7 +11,10 @@ from wavecat.hydro import RHO_SEA
 from wavecat.params import Interval
 from wavecat.pontoon import RADIATION, ActuatedPontoon
 
-from wavecat_fmu_support import TableSlave, Var, param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import TableSlave, Var, param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import TableSlave, Var, param
 
 _DEFAULT = ActuatedPontoon()  # linear, ideal actuator: the outputs before initialization
 

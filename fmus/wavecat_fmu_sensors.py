@@ -11,7 +11,10 @@ from pythonfmu import DefaultExperiment
 from wavecat.params import Interval
 from wavecat.sensors import SENSORS, SensorNoise, SensorParams
 
-from wavecat_fmu_support import TableSlave, Var, field_param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import TableSlave, Var, field_param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import TableSlave, Var, field_param
 
 _FIELDS = ("acc_noise", "acc_bias", "travel_noise", "pressure_noise", "dp_dx")
 _TRUE = {

@@ -6,7 +6,10 @@ import dataclasses
 
 from wavecat.stops import EndStops
 
-from wavecat_fmu_support import Var, field_param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import Var, field_param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import Var, field_param
 
 _STOPS = {f.name: f for f in dataclasses.fields(EndStops)}
 

@@ -6,8 +6,12 @@ from wavecat.damper import STRUT_ACTUATORS, damper_force
 from wavecat.params import Interval, VesselParams
 from wavecat.plant import VesselIntegrator
 
-from wavecat_fmu_stops import end_stops, stop_rows
-from wavecat_fmu_support import TableSlave, Var, param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_stops import end_stops, stop_rows
+    from .wavecat_fmu_support import TableSlave, Var, param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_stops import end_stops, stop_rows
+    from wavecat_fmu_support import TableSlave, Var, param
 
 _STATE = ("zs_dot", "zu_dot", "zs", "zu")
 

@@ -21,8 +21,12 @@ from wavecat.sensors import FILTER_DESIGN, SENSORS, SensorParams, vessel_measure
 from wavecat.vessel_analysis import mimo_lqr
 from wavecat.vessel_body import VesselBodyIntegrator
 
-from wavecat_fmu_bodies import TableOutputs, describe_output, layout_rows, slave_model, template_model
-from wavecat_fmu_support import TableSlave, Var, filter_param, param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_bodies import TableOutputs, describe_output, layout_rows, slave_model, template_model
+    from .wavecat_fmu_support import TableSlave, Var, filter_param, param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_bodies import TableOutputs, describe_output, layout_rows, slave_model, template_model
+    from wavecat_fmu_support import TableSlave, Var, filter_param, param
 
 _SENSED = {
     "acc": ("m/s2", "the cabin accelerometer's reading above the {} strut (CraftSensors.acc)"),

@@ -12,7 +12,10 @@ from pythonfmu import DefaultExperiment
 from wavecat.params import Interval
 from wavecat.waves import SEEDS, WAVE_MODEL_NUMBERS, WAVE_MODELS, wave_model
 
-from wavecat_fmu_support import TableSlave, Var, field_param
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_support import TableSlave, Var, field_param
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_support import TableSlave, Var, field_param
 
 MODEL_NUMBERS = {n: kind for kind, n in WAVE_MODEL_NUMBERS.items()}
 """wave_model_number -> the wave model (`wavecat.waves.WAVE_MODEL_NUMBERS`)."""

@@ -2,7 +2,10 @@
 
 from pythonfmu import DefaultExperiment
 
-from wavecat_fmu_vessel_lqr import VesselLqrSlave, lqr_variables
+if __package__:  # imported as wavecat.fmus.<module> (a package: an installed wavecat, the tests)
+    from .wavecat_fmu_vessel_lqr import VesselLqrSlave, lqr_variables
+else:  # inside an FMU, where the slave scripts are top-level modules side by side
+    from wavecat_fmu_vessel_lqr import VesselLqrSlave, lqr_variables
 
 
 class WholeVesselLqr(VesselLqrSlave):

@@ -9,14 +9,11 @@ from pathlib import Path
 import pytest
 from fmpy.validation import validate_fmu
 
+from wavecat.fmus.wavecat_fmu_support import Var  # by its package name (issue 33): the test needs no sys.path
 from wavecat.orchestrator.fmubuild.fmu_build import FMUS, UNITS, complete_model_description
+from wavecat.params import Interval
 
 FMU_NAMES = tuple(FMUS)  # the registry's names (fmu_build.FMUS: name -> slave script)
-
-sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[2] / "fmus"))
-from wavecat.params import Interval  # noqa: E402
-
-from wavecat_fmu_support import Var  # noqa: E402
 
 RAW = """<?xml version="1.0" encoding="utf-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
@@ -165,3 +162,20 @@ def test_the_makefile_reads_its_fmu_lists_from_the_registry(repo):
     out = subprocess.run(["make", "-s", "--no-print-directory", "list-fmus"], cwd=repo, capture_output=True,
                          text=True, check=True).stdout.split()  # fmt: skip
     assert out == [*FMUS, *PACKED]
+
+
+def test_every_slave_script_imports_by_its_package_name_and_names_its_slave():
+    """wavecat.fmus.* import as a package (an installed wavecat, a user's own tests of a slave), each the slave class
+    the registry builds, and nothing of them is loaded as a top-level module then (that form is the FMU's alone)."""
+    code = "\n".join([
+        "import importlib, pkgutil, sys",
+        "import wavecat.fmus as f",
+        "from wavecat.orchestrator.fmubuild.registry import FMUS",
+        "for m in pkgutil.iter_modules(f.__path__):",
+        "    importlib.import_module('wavecat.fmus.' + m.name)",
+        "for name, row in FMUS.items():",
+        "    assert isinstance(getattr(sys.modules['wavecat.fmus.' + row.script[:-3]], name), type), name",
+        "print(sorted(m for m in sys.modules if m.startswith('wavecat_fmu')))",
+    ])  # fmt: skip
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
