@@ -31,6 +31,7 @@
  *   is locked, Python work holds the GIL); one instance is used by one thread at a time (FMI 2.0).
  */
 #include "engine.h"
+#include "wavecat_util.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -51,49 +52,14 @@ const char *call_name(CallId id) { return CALLS[id].name; }
 
 /* ---- the live instances: a handle the host freed (or never got) is never dereferenced ------------ */
 
-static pthread_mutex_t live_lock = PTHREAD_MUTEX_INITIALIZER;
-static Inst **live;
-static size_t n_live, cap_live;
+static WcLive live = WC_LIVE_INIT;
 
-static int add_live(Inst *c) {
-    int rc = 0;
-    pthread_mutex_lock(&live_lock);
-    if (n_live == cap_live) {
-        size_t cap = cap_live ? 2 * cap_live : 16;
-        Inst **grown = (Inst **)realloc(live, cap * sizeof *grown);
-        if (grown) {
-            live = grown;
-            cap_live = cap;
-        } else {
-            rc = -1;
-        }
-    }
-    if (rc == 0) live[n_live++] = c;
-    pthread_mutex_unlock(&live_lock);
-    return rc;
-}
+static int add_live(Inst *c) { return wc_live_add(&live, c) ? 0 : -1; }
 
 /* Remove `c` from the live set; returns whether it was there. */
-static int remove_live(Inst *c) {
-    int found = 0;
-    pthread_mutex_lock(&live_lock);
-    for (size_t i = 0; i < n_live && !found; ++i)
-        if (live[i] == c) {
-            live[i] = live[--n_live];
-            found = 1;
-        }
-    pthread_mutex_unlock(&live_lock);
-    return found;
-}
+static int remove_live(Inst *c) { return wc_live_remove(&live, c); }
 
-static Inst *as_inst(fmi2Component comp) {
-    Inst *found = NULL;
-    pthread_mutex_lock(&live_lock);
-    for (size_t i = 0; i < n_live && !found; ++i)
-        if (live[i] == (Inst *)comp) found = live[i];
-    pthread_mutex_unlock(&live_lock);
-    return found;
-}
+static Inst *as_inst(fmi2Component comp) { return wc_live_has(&live, comp) ? (Inst *)comp : NULL; }
 
 static void destroy(Inst *c) {
     if (Py_IsInitialized()) {

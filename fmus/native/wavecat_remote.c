@@ -75,45 +75,13 @@ typedef struct {
     fmi2String *strings[MAX_DEPTH + 1];
 } Remote;
 
-static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
-static Remote **live;
-static size_t n_live, cap_live;
+static WcLive live = WC_LIVE_INIT;
 
-int remote_owns(fmi2Component c) {
-    if (!c || __atomic_load_n(&n_live, __ATOMIC_ACQUIRE) == 0) return 0; /* in-process hosts pay nothing more */
-    int found = 0;
-    pthread_mutex_lock(&lock);
-    for (size_t i = 0; i < n_live && !found; ++i) found = live[i] == (Remote *)c;
-    pthread_mutex_unlock(&lock);
-    return found;
-}
+int remote_owns(fmi2Component c) { return wc_live_has(&live, c); } /* in-process hosts: one load */
 
-static int add_live(Remote *r) {
-    int ok = 1;
-    pthread_mutex_lock(&lock);
-    if (n_live == cap_live) {
-        size_t cap = cap_live ? 2 * cap_live : 16;
-        Remote **grown = (Remote **)realloc(live, cap * sizeof *grown);
-        if (grown) live = grown, cap_live = cap;
-        else ok = 0;
-    }
-    if (ok) live[n_live] = r, __atomic_store_n(&n_live, n_live + 1, __ATOMIC_RELEASE);
-    pthread_mutex_unlock(&lock);
-    return ok;
-}
+static int add_live(Remote *r) { return wc_live_add(&live, r); }
 
-static int remove_live(Remote *r) {
-    int found = 0;
-    pthread_mutex_lock(&lock);
-    for (size_t i = 0; i < n_live && !found; ++i)
-        if (live[i] == r) {
-            live[i] = live[n_live - 1];
-            __atomic_store_n(&n_live, n_live - 1, __ATOMIC_RELEASE);
-            found = 1;
-        }
-    pthread_mutex_unlock(&lock);
-    return found;
-}
+static int remove_live(Remote *r) { return wc_live_remove(&live, r); }
 
 static void say(const fmi2CallbackFunctions *cb, const char *name, fmi2Status status, const char *fmt, ...) {
     if (!cb || !cb->logger) return;

@@ -241,3 +241,39 @@ const char *wc_header_read(const unsigned char *in, size_t size, const char *gui
     *offset = head;
     return NULL;
 }
+
+int wc_live_add(WcLive *set, const void *p) {
+    int ok = 1;
+    pthread_mutex_lock(&set->lock);
+    if (set->n == set->cap) {
+        size_t cap = set->cap ? 2 * set->cap : 16;
+        const void **grown = (const void **)realloc((void *)set->items, cap * sizeof *grown);
+        if (grown) set->items = grown, set->cap = cap;
+        else ok = 0;
+    }
+    if (ok) set->items[set->n] = p, __atomic_store_n(&set->n, set->n + 1, __ATOMIC_RELEASE);
+    pthread_mutex_unlock(&set->lock);
+    return ok;
+}
+
+int wc_live_remove(WcLive *set, const void *p) {
+    int found = 0;
+    pthread_mutex_lock(&set->lock);
+    for (size_t i = 0; i < set->n && !found; ++i)
+        if (set->items[i] == p) {
+            set->items[i] = set->items[set->n - 1];
+            __atomic_store_n(&set->n, set->n - 1, __ATOMIC_RELEASE);
+            found = 1;
+        }
+    pthread_mutex_unlock(&set->lock);
+    return found;
+}
+
+int wc_live_has(WcLive *set, const void *p) {
+    if (!p || __atomic_load_n(&set->n, __ATOMIC_ACQUIRE) == 0) return 0;
+    int found = 0;
+    pthread_mutex_lock(&set->lock);
+    for (size_t i = 0; i < set->n && !found; ++i) found = set->items[i] == p;
+    pthread_mutex_unlock(&set->lock);
+    return found;
+}

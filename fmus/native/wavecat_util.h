@@ -5,6 +5,7 @@
 #ifndef WAVECAT_UTIL_H
 #define WAVECAT_UTIL_H
 
+#include <pthread.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -59,5 +60,22 @@ void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *
    at `in + *offset`, `size - *offset` bytes), else what is wrong, written to `why`. */
 const char *wc_header_read(const unsigned char *in, size_t size, const char *guid, WcStateHeader *h, size_t *offset,
                            char *why, size_t why_size);
+
+/* The live handles of one kind (the engine's instances, the out-of-process ones), safe from any thread: a handle
+   the host freed, or never got, is found in no set and never dereferenced. The count is read without the lock
+   first, so a set that holds nothing costs one load (an in-process host asking the out-of-process set). */
+typedef struct {
+    pthread_mutex_t lock;
+    const void **items;
+    size_t n, cap;
+} WcLive;
+#define WC_LIVE_INIT {PTHREAD_MUTEX_INITIALIZER, NULL, 0, 0}
+
+/* Add `p`: 1, or 0 when out of memory (nothing changed). */
+int wc_live_add(WcLive *set, const void *p);
+/* Remove `p`: whether it was there. */
+int wc_live_remove(WcLive *set, const void *p);
+/* Whether `p` is in the set (NULL never is). */
+int wc_live_has(WcLive *set, const void *p);
 
 #endif

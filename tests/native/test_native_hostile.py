@@ -223,11 +223,12 @@ def test_sys_path_of_a_python_host_is_unchanged(fmu_dir, packed_dir, tmp_path):
 
 # -- the pure C helpers ------------------------------------------------------------------------------------
 def test_the_c_helpers(tmp_path):
-    """URI decoding, the UTF-8 check, '%' escaping and the state header (tests/native/test_wavecat_util.c),
+    """URI decoding, the UTF-8 check, '%' escaping, the state header and the live sets from four threads
+    (tests/native/test_wavecat_util.c),
     under AddressSanitizer and UndefinedBehaviorSanitizer."""
     exe = tmp_path / "test_wavecat_util"
     subprocess.run(["gcc", "-g", "-Wall", "-Wextra", "-Werror", *SANITIZE, f"-I{NATIVE_SOURCES}", "-o", str(exe),
-                    str(HERE / "test_wavecat_util.c"), str(NATIVE_SOURCES / "wavecat_util.c"), "-lm"],
+                    str(HERE / "test_wavecat_util.c"), str(NATIVE_SOURCES / "wavecat_util.c"), "-lm", "-pthread"],
                    check=True)  # fmt: skip
     proc = _run([str(exe)], timeout=60)
     assert proc.returncode == 0 and re.search(r"checks (\d+) failed 0", proc.stdout), proc.stdout + proc.stderr

@@ -175,7 +175,48 @@ static void test_header(void) {
            "random bytes accepted");
 }
 
+/* the live sets: from four threads at once, each adds, finds and removes its own handles, and finds none of
+   another's once removed; a handle never added, NULL and a removed one are never found */
+static WcLive shared = WC_LIVE_INIT;
+
+static void *live_worker(void *arg) {
+    char *base = (char *)arg;
+    long bad = 0;
+    for (int round = 0; round < 200; ++round) {
+        for (int i = 0; i < 50; ++i) bad += !wc_live_add(&shared, base + i);
+        for (int i = 0; i < 50; ++i) bad += !wc_live_has(&shared, base + i);
+        for (int i = 0; i < 50; ++i) bad += !wc_live_remove(&shared, base + i);
+        for (int i = 0; i < 50; ++i) bad += wc_live_has(&shared, base + i) + wc_live_remove(&shared, base + i);
+    }
+    return (void *)bad;
+}
+
+static void test_live(void) {
+    WcLive set = WC_LIVE_INIT;
+    static int a, b; /* (addresses only) */
+    EXPECT(!wc_live_has(&set, &a) && !wc_live_has(&set, NULL), "an empty set holds nothing");
+    EXPECT(wc_live_add(&set, &a) && wc_live_has(&set, &a) && !wc_live_has(&set, &b), "one handle");
+    EXPECT(wc_live_remove(&set, &a) && !wc_live_remove(&set, &a) && !wc_live_has(&set, &a), "removed once");
+    static char many[1000];
+    for (int i = 0; i < 1000; ++i) wc_live_add(&set, many + i); /* grows past its first 16 */
+    int all = 1;
+    for (int i = 0; i < 1000; ++i) all &= wc_live_has(&set, many + i);
+    EXPECT(all && set.n == 1000, "1000 handles held (%zu)", set.n);
+    free((void *)set.items);
+    static char blocks[4][64];
+    pthread_t t[4];
+    for (int k = 0; k < 4; ++k) pthread_create(&t[k], NULL, live_worker, blocks[k]);
+    long bad = 0;
+    for (int k = 0; k < 4; ++k) {
+        void *r;
+        pthread_join(t[k], &r);
+        bad += (long)r;
+    }
+    EXPECT(bad == 0 && shared.n == 0, "four threads at once: %ld wrong answers, %zu left", bad, shared.n);
+}
+
 int main(void) {
+    test_live();
     test_uri();
     test_utf8();
     test_escape();
