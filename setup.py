@@ -2,10 +2,10 @@
 
 Everything else is declared in pyproject.toml. When a wheel is built (``pip install .``, ``pip
 wheel``, ``python -m build``, also from the sdist), ``build_py`` compiles fmus/native (the loader,
-the engine against this Python's headers, the process object, the worker) into
+the bridge against this Python's headers, the process object, the worker) into
 ``wavecat/fmus/native/prebuilt/`` and the stepping kernel beside its source, so an installed
 package builds its FMUs on first use without a compiler (orchestrator/fmubuild/fmu_home.py). The wheel
-is therefore a platform wheel (cpXY-cpXY-linux_x86_64): the engine is bound to one Python minor
+is therefore a platform wheel (cpXY-cpXY-linux_x86_64): the bridge is bound to one Python minor
 version. An editable install compiles nothing here; a checkout's ``make fmus`` compiles.
 """
 

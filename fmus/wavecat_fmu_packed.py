@@ -163,7 +163,7 @@ class PackedSystem(TableSlave):
 
     @property
     def max_step_size(self) -> float:
-        """The longest communication step [s]: MAX_BASE_STEPS base steps (the native engine refuses a
+        """The longest communication step [s]: MAX_BASE_STEPS base steps (the native bridge refuses a
         longer one before it runs, and the instance stays as it was)."""
         return MAX_BASE_STEPS * self._base
 
@@ -346,7 +346,7 @@ class PackedSystem(TableSlave):
         self._start_time, self._stop_time = state["time"]
         self._stale = False
 
-    # -- engine hooks (fmus/native/engine.h: HOOK_RESET, HOOK_RELEASE, MAX_STEP) ------------------
+    # -- bridge hooks (fmus/native/bridge.h: HOOK_RESET, HOOK_RELEASE, MAX_STEP) ------------------
     def _wavecat_reset(self) -> None:
         """fmi2Reset: start values back, the members kept (reset at the next initialization)."""
         for var in self.VARIABLES:

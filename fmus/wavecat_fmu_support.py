@@ -5,18 +5,18 @@ description, start, direct feedthrough). That table drives the variables pythonf
 checks at initialization and at each step, and the modelDescription.xml post-processing at build
 time (`wavecat.orchestrator.fmubuild.fmu_build`). No physics here: the slaves call `wavecat`.
 
-Status rule (see fmus/native/engine_*.c, the engine that calls these methods): a
+Status rule (see fmus/native/bridge_*.c, the bridge that calls these methods): a
 rejected value is logged once, with Fmi2Status.error, naming the variable, its value and the
-valid range; the callback then returns without raising, and the engine makes the call fmi2Error.
+valid range; the callback then returns without raising, and the bridge makes the call fmi2Error.
 
 - Setters check every value before they assign any: a rejected fmi2Set* changes nothing and the
   instance stays in its state. Rejected: a value reference that is not a settable variable of the
   setter's type, a non-finite Real, a parameter (variability fixed) after initialization.
-- A failed computation (initialization, a step, an output) is fmi2Error and the engine puts the
+- A failed computation (initialization, a step, an output) is fmi2Error and the bridge puts the
   instance in the error state (get values, get/set FMU state, reset, free). A step is atomic: a
   rejected step leaves the state where it was. No output is ever returned non-finite with fmi2OK.
 - An unexpected exception is caught here and reported with the callback's name and the values
-  involved; the engine also catches anything that escapes, as fmi2Error. Nothing is fmi2Fatal.
+  involved; the bridge also catches anything that escapes, as fmi2Error. Nothing is fmi2Fatal.
 
 This module is bundled into every wavecat FMU under this one name, like the `wavecat` package
 itself: FMUs of one build share it in a process, so FMUs of different wavecat versions must not be
@@ -361,7 +361,7 @@ class TableSlave(Fmi2Slave):
 
     # -- errors ----------------------------------------------------------------------------------
     def reject(self, message: str) -> None:
-        """Log one error message; the native engine turns the current call's status into fmi2Error."""
+        """Log one error message; the native bridge turns the current call's status into fmi2Error."""
         self.log(message, Fmi2Status.error)
 
     def check_parameters(self) -> str | None:

@@ -1,6 +1,6 @@
 /*
  * wavecat native FMI 2.0 layer: what the loader (wavecat_fmi2_loader.c, the FMU's binary), the
- * engine (engine_*.c, the Python side) and the process object (wavecat_process.c) share. The FMI
+ * bridge (bridge_*.c, the Python side) and the process object (wavecat_process.c) share. The FMI
  * types are the standard's own headers (fmi2/, unmodified).
  */
 #ifndef WAVECAT_FMI2_H
@@ -20,7 +20,7 @@ typedef struct {
     pthread_mutex_t imports; /* recursive; held (without the GIL while waiting) while a slave module is imported */
 } WcProcess;
 
-/* What the loader found, handed to the engine. */
+/* What the loader found, handed to the bridge. */
 typedef struct {
     const char *instance_name;
     const char *guid;          /* the FMU's GUID (serialized FMU states carry it) */
@@ -28,14 +28,14 @@ typedef struct {
     const char *module;        /* slave module (resources/<module>.py) */
     const char *class_name;    /* slave class */
     const char *python_home;   /* prefix of the runtime to initialize, NULL if the process has Python running */
-    const char *python_path;   /* ':'-separated site folders to add when the engine initializes Python */
+    const char *python_path;   /* ':'-separated site folders to add when the bridge initializes Python */
     const fmi2CallbackFunctions *functions;
     WcProcess *process;        /* the process's shared object (wavecat_process.c) */
     int visible;
     int logging_on;
 } WcSetup;
 
-/* The engine's FMI functions after wc_instantiate: the FMI 2.0 Co-Simulation API (the standard's
+/* The bridge's FMI functions after wc_instantiate: the FMI 2.0 Co-Simulation API (the standard's
    function types), exported as wc_<name>. */
 #define WC_FUNCTIONS(X)                                                                               \
     X(fmi2FreeInstance)                                                                               \

@@ -18,7 +18,7 @@
  *        (`requires`), in the usual places: $VIRTUAL_ENV, $CONDA_PREFIX, pyenv, /usr/local, /usr
  *        (wavecat_search.c).
  *    $WAVECAT_PYTHON_PATH (':'-separated folders) adds site folders to any of them.
- *    libpython is loaded with global symbols (RTLD_GLOBAL), then the engine
+ *    libpython is loaded with global symbols (RTLD_GLOBAL), then the bridge
  *    (wavecat_fmi2_python.so beside this file), which runs the slave. If no runtime loads,
  *    fmi2Instantiate returns NULL and logs one line that says what was looked for and how to fix
  *    it.
@@ -26,7 +26,7 @@
  *    control missing, another `wavecat`), or $WAVECAT_PROCESS=out asks for it, the instance runs in
  *    a worker process instead (wavecat_remote.c, wavecat_worker.c), with a warning that says why;
  *    $WAVECAT_PROCESS=in forbids that.
- * 3. forwards every other call to the engine, or to the worker. Calls with a NULL instance return
+ * 3. forwards every other call to the bridge, or to the worker. Calls with a NULL instance return
  *    fmi2Error (fmi2FreeInstance(NULL) does nothing).
  */
 #define _GNU_SOURCE
@@ -55,7 +55,7 @@ WC_FUNCTIONS(DECLARE_POINTER)
 #undef DECLARE_POINTER
 static wc_start_runtime_fn wc_start_runtime;
 static wc_instantiate_fn wc_instantiate;
-static int engine_loaded; /* written under the process's start-up lock, read after it */
+static int bridge_loaded; /* written under the process's start-up lock, read after it */
 static char chosen_home[4096];
 static char chosen_path[8192];
 static int chosen_home_set;
@@ -207,28 +207,28 @@ static int beside_me(const char *file, char *out, size_t size) {
     return 1;
 }
 
-static int load_engine(char *why, size_t why_size) {
+static int load_bridge(char *why, size_t why_size) {
     char path[4200];
     if (!beside_me(ENGINE_FILE, path, sizeof path)) {
         snprintf(why, why_size, "the FMU's binary cannot locate itself");
         return 0;
     }
-    void *engine = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!engine) {
+    void *bridge = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!bridge) {
         const char *e = dlerror();
-        snprintf(why, why_size, "the engine %s cannot be loaded: %s", path, e ? e : "unknown error");
+        snprintf(why, why_size, "the bridge %s cannot be loaded: %s", path, e ? e : "unknown error");
         return 0;
     }
-    wc_start_runtime = (wc_start_runtime_fn)dlsym(engine, "wc_start_runtime");
-    wc_instantiate = (wc_instantiate_fn)dlsym(engine, "wc_instantiate");
+    wc_start_runtime = (wc_start_runtime_fn)dlsym(bridge, "wc_start_runtime");
+    wc_instantiate = (wc_instantiate_fn)dlsym(bridge, "wc_instantiate");
     int complete = wc_start_runtime != NULL && wc_instantiate != NULL;
 #define RESOLVE(name)                                                                               \
-    wc_##name = (name##TYPE *)dlsym(engine, "wc_" #name);                                           \
+    wc_##name = (name##TYPE *)dlsym(bridge, "wc_" #name);                                           \
     complete = complete && wc_##name != NULL;
     WC_FUNCTIONS(RESOLVE)
 #undef RESOLVE
     if (!complete) {
-        snprintf(why, why_size, "the engine %s lacks FMI functions", path);
+        snprintf(why, why_size, "the bridge %s lacks FMI functions", path);
         return 0;
     }
     return 1;
@@ -259,13 +259,13 @@ static void version_number(const char *text, char *out, size_t size) {
     snprintf(out, size, "%.*s", (int)(n < 40 ? n : 40), text);
 }
 
-/* Find a runtime and load the engine, once per process. */
+/* Find a runtime and load the bridge, once per process. */
 static int prepare(const Config *cfg, const char *resources, char *why, size_t why_size, int *foreign) {
     int ok = 1;
-    if (__atomic_load_n(&engine_loaded, __ATOMIC_ACQUIRE)) return 1;
+    if (__atomic_load_n(&bridge_loaded, __ATOMIC_ACQUIRE)) return 1;
     pthread_mutex_t *lock = &process_object()->startup;
     pthread_mutex_lock(lock);
-    if (engine_loaded) goto done;
+    if (bridge_loaded) goto done;
     char tried[4096] = "";
     const char *(*version)(void) = (const char *(*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
     chosen_home_set = 0;
@@ -343,12 +343,12 @@ static int prepare(const Config *cfg, const char *resources, char *why, size_t w
         snprintf(joined, sizeof joined, "%s%s%s", extra, chosen_path[0] ? ":" : "", chosen_path);
         snprintf(chosen_path, sizeof chosen_path, "%s", joined);
     }
-    ok = load_engine(why, why_size);
+    ok = load_bridge(why, why_size);
     if (ok) {
         WcSetup start = {.python_home = chosen_home_set ? chosen_home : NULL, .python_path = chosen_path};
         ok = wc_start_runtime(&start, why, why_size) == 0;
     }
-    if (ok) __atomic_store_n(&engine_loaded, 1, __ATOMIC_RELEASE);
+    if (ok) __atomic_store_n(&bridge_loaded, 1, __ATOMIC_RELEASE);
 done:
     pthread_mutex_unlock(lock);
     return ok;
@@ -461,13 +461,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 
 void fmi2FreeInstance(fmi2Component c) {
     if (remote_owns(c)) remote_fmi2FreeInstance(c);
-    else if (c && engine_loaded) wc_fmi2FreeInstance(c);
+    else if (c && bridge_loaded) wc_fmi2FreeInstance(c);
 }
 
 #define FORWARD(name, params, args)                                                                 \
     fmi2Status name params {                                                            \
         if (remote_owns(c)) return remote_##name args;                                              \
-        if (!c || !engine_loaded) return fmi2Error;                                                 \
+        if (!c || !bridge_loaded) return fmi2Error;                                                 \
         return wc_##name args;                                                                      \
     }
 

@@ -1,7 +1,7 @@
 /*
  * wavecat native FMI 2.0 layer: the one object that every copy of the layer in a process shares.
  *
- * Each FMU carries its own copy of the loader and the engine, and a host may load several FMUs (or
+ * Each FMU carries its own copy of the loader and the bridge, and a host may load several FMUs (or
  * one FMU extracted into several folders): each copy has its own static data. Starting the Python
  * runtime must happen once per process, whatever copy asks first and from whatever thread. This
  * library (binaries/linux64/wavecat_process.so, beside the loader) defines only the symbol

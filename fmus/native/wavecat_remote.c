@@ -18,7 +18,7 @@
  * (default 60 s). The worker is not trusted: a reply that does not answer its request exactly (too
  * short, too long, a first frame over WC_MAX_HELLO bytes, more than WC_MAX_LOGS messages, a frame
  * longer than the reply can be) is refused at once, the call fmi2Error, the worker killed, and the
- * instance unusable; never fmi2OK with values unwritten. Arguments the engine refuses in process
+ * instance unusable; never fmi2OK with values unwritten. Arguments the bridge refuses in process
  * (a state's bytes, a count of values over WC_MAX_VALUES) are refused here, before they are sent,
  * with the in-process message, and the instance goes on. Sockets
  * are close-on-exec, so a worker holds no other worker's socket: when the host dies, its workers
@@ -417,13 +417,13 @@ static fmi2Status end(Remote *r, fmi2Status s, const unsigned char *logs, uint32
     }                                                                                                 \
     return end(r, s, logs, n_logs)
 
-/* Refuse, before it is sent, an argument the engine refuses in process: its message, the instance goes on. */
+/* Refuse, before it is sent, an argument the bridge refuses in process: its message, the instance goes on. */
 #define REFUSE_HERE(...)                                                                              \
     do {                                                                                              \
         say(&r->cb, r->name, fmi2Error, __VA_ARGS__);                                                 \
         return end(r, fmi2Error, NULL, 0);                                                            \
     } while (0)
-#define COUNT_CHECK(fn) /* (with a NULL array the engine says so first, as in process) */             \
+#define COUNT_CHECK(fn) /* (with a NULL array the bridge says so first, as in process) */             \
     if (n > WC_MAX_VALUES && vr && v) REFUSE_HERE(WC_TOO_MANY, r->name, #fn, n, WC_MAX_VALUES)
 
 void remote_fmi2FreeInstance(fmi2Component c) {
@@ -588,7 +588,7 @@ fmi2Status remote_fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi
 fmi2Status remote_fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
                                           fmi2FMUstate *state) {
     CALL(fmi2DeSerializeFMUstate, OP_DESERIALIZE, {
-        /* the engine's checks of the bytes, here: a size past the bytes would be read before it is sent */
+        /* the bridge's checks of the bytes, here: a size past the bytes would be read before it is sent */
         if (!state || (!bytes && size > 0))
             REFUSE_HERE("%s: fmi2DeSerializeFMUstate: a NULL pointer for the bytes or the state", r->name);
         WcStateHeader h;
@@ -606,7 +606,7 @@ fmi2Status remote_fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[
     });
 }
 
-/* The derivative functions: the engine says they are not supported (the arguments do not matter). */
+/* The derivative functions: the bridge says they are not supported (the arguments do not matter). */
 fmi2Status remote_fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vu[], size_t nu,
                                                const fmi2ValueReference vk[], size_t nk, const fmi2Real dk[],
                                                fmi2Real du[]) {

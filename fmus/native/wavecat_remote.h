@@ -18,7 +18,7 @@ fmi2Component remote_instantiate(const char *loader, const char *worker, fmi2Str
                                  fmi2String uri, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                                  fmi2Boolean logging, const char *why, char *error, size_t error_size);
 
-/* Whether `c` is a live instance of remote_instantiate (else: the engine's, or none). */
+/* Whether `c` is a live instance of remote_instantiate (else: the bridge's, or none). */
 int remote_owns(fmi2Component c);
 
 #define REMOTE_FUNCTIONS(X)                                                                           \

@@ -1,5 +1,5 @@
 /*
- * wavecat native FMI 2.0 layer: pure C helpers shared by the loader and the engine (no Python, no
+ * wavecat native FMI 2.0 layer: pure C helpers shared by the loader and the bridge (no Python, no
  * FMI calls), unit-tested by tests/native/test_wavecat_util.c.
  */
 #ifndef WAVECAT_UTIL_H
@@ -61,7 +61,7 @@ void wc_header_write(unsigned char *out, const char *guid, const WcStateHeader *
 const char *wc_header_read(const unsigned char *in, size_t size, const char *guid, WcStateHeader *h, size_t *offset,
                            char *why, size_t why_size);
 
-/* The live handles of one kind (the engine's instances, the out-of-process ones), safe from any thread: a handle
+/* The live handles of one kind (the bridge's instances, the out-of-process ones), safe from any thread: a handle
    the host freed, or never got, is found in no set and never dereferenced. The count is read without the lock
    first, so a set that holds nothing costs one load (an in-process host asking the out-of-process set). */
 typedef struct {

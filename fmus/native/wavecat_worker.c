@@ -215,7 +215,7 @@ static fmi2Status serve(WcOp op, WcRd *r, WcBuf *out) {
         size_t size = (size_t)wc_get_u64(r);
         int null = wc_get_i32(r);
         fmi2FMUstate state = NULL;
-        if (bytes) size = n; /* (a NULL array keeps the host's size: the engine says what is wrong) */
+        if (bytes) size = n; /* (a NULL array keeps the host's size: the bridge says what is wrong) */
         fmi2Status s = r->failed ? fmi2Error
                                  : f_fmi2DeSerializeFMUstate(c, (const fmi2Byte *)bytes, size, null ? NULL : &state);
         wc_put_u64(out, (uint64_t)(uintptr_t)state);

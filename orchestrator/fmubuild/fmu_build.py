@@ -11,7 +11,7 @@ checkout: it reads fmus/ and pysrc/). For each FMU:
    dependencies.
 3. Install the native layer (fmus/native/) in place of pythonfmu's Linux binary:
    binaries/linux64/<id>.so is the loader (no Python symbols: it finds a Python runtime, see
-   docs/fmus.md), binaries/linux64/wavecat_fmi2_python.so the engine (the FMI 2.0 state
+   docs/fmus.md), binaries/linux64/wavecat_fmi2_python.so the bridge (the FMI 2.0 state
    machine over the slave object, compiled against this Python's headers) and
    binaries/linux64/wavecat_process.so the process object (the locks all copies share);
    resources/wavecat_runtime.txt records the GUID, the slave and the Python the FMU was built
@@ -43,7 +43,7 @@ import wavecat.fmus as _fmu_sources
 
 from ..cosim import BuildUnavailable
 from .native import (
-    ENGINE_FILE,
+    BRIDGE_FILE,
     PROCESS_FILE,
     WORKER_FILE,
     Native,
@@ -323,7 +323,7 @@ def build_fmu(name: str, out_dir: Path, native: Native | None) -> Path:
 
 def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fix=None) -> Path:
     """Copy the FMU `raw` to `target`: modelDescription through `md_fix`; with `native`, the loader
-    as binaries/linux64/<name>.so, the engine beside it and resources/wavecat_runtime.txt in place
+    as binaries/linux64/<name>.so, the bridge beside it and resources/wavecat_runtime.txt in place
     of pythonfmu's Linux binary; no __pycache__ entries."""
     linux_bin = f"binaries/linux64/{name}.so"
     tmp_target = target.with_name(f".{target.name}.tmp")
@@ -336,7 +336,7 @@ def rewrite_fmu(raw: Path, target: Path, name: str, native: Native | None, md_fi
                 dst.writestr(item, md.encode("utf-8"))
             elif item.filename == linux_bin and native is not None:
                 dst.writestr(item, native.loader.read_bytes())
-                dst.writestr(f"binaries/linux64/{ENGINE_FILE}", native.engine.read_bytes())
+                dst.writestr(f"binaries/linux64/{BRIDGE_FILE}", native.bridge.read_bytes())
                 dst.writestr(f"binaries/linux64/{PROCESS_FILE}", native.process.read_bytes())
                 worker = zipfile.ZipInfo(f"binaries/linux64/{WORKER_FILE}", item.date_time)
                 worker.external_attr = 0o100755 << 16  # a program (hosts that keep the run bit; else ld.so runs it)
@@ -365,7 +365,7 @@ def sanitized_fmu(fmu: Path, target: Path, native: Native | None = None) -> Path
     if native is None:
         native = build_native(target.parent / ".sanitized-native", sanitize=True)
     target.parent.mkdir(parents=True, exist_ok=True)
-    by_file = {ENGINE_FILE: native.engine, PROCESS_FILE: native.process, WORKER_FILE: native.worker}
+    by_file = {BRIDGE_FILE: native.bridge, PROCESS_FILE: native.process, WORKER_FILE: native.worker}
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             folder, _, file = item.filename.rpartition("/")

@@ -1,4 +1,4 @@
-"""The FMUs' native layer compiled (fmus/native: the loader, the engine, the process object, the worker),
+"""The FMUs' native layer compiled (fmus/native: the loader, the bridge, the process object, the worker),
 and the scripted C FMI host the tests, the fuzz and the portable report run (`build_host`).
 
 What is compiled from what, with which flags, is the table ``fmus/native/build.json`` (setup.py reads
@@ -19,23 +19,23 @@ import wavecat.fmus as _fmu_sources
 
 from ..cosim import BuildUnavailable
 
-__all__ = ["ENGINE_FILE", "HOST_SOURCE", "NATIVE_BUILD", "NATIVE_SOURCES", "PREBUILT", "PROCESS_FILE", "SANITIZE",
+__all__ = ["BRIDGE_FILE", "HOST_SOURCE", "NATIVE_BUILD", "NATIVE_SOURCES", "PREBUILT", "PROCESS_FILE", "SANITIZE",
            "WORKER_FILE", "Native", "build_host", "build_native", "prebuilt_native", "sanitizer_env"]  # fmt: skip
 
 NATIVE_SOURCES = Path(_fmu_sources.__file__).resolve().parent / "native"
 PREBUILT = NATIVE_SOURCES / "prebuilt"
 """The native layer compiled when the wheel was built (setup.py), with prebuilt.json naming its Python."""
-ENGINE_FILE = "wavecat_fmi2_python.so"
+BRIDGE_FILE = "wavecat_fmi2_python.so"
 PROCESS_FILE = "wavecat_process.so"
 WORKER_FILE = "wavecat_worker"
 
 
 class Native(NamedTuple):
-    """The compiled native layer: the loader (the FMU's binary), the engine and the process object
+    """The compiled native layer: the loader (the FMU's binary), the bridge and the process object
     beside it (fmus/native: the files and their jobs)."""
 
     loader: Path
-    engine: Path
+    bridge: Path
     process: Path
     worker: Path
 
@@ -48,7 +48,7 @@ SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-san
 
 
 def _native_files(folder: Path) -> Native:
-    return Native(folder / "wavecat_fmi2_loader.so", folder / ENGINE_FILE, folder / PROCESS_FILE, folder / WORKER_FILE)
+    return Native(folder / "wavecat_fmi2_loader.so", folder / BRIDGE_FILE, folder / PROCESS_FILE, folder / WORKER_FILE)
 
 
 def prebuilt_native() -> Native | None:
@@ -67,7 +67,7 @@ def prebuilt_native() -> Native | None:
 
 
 def build_native(out_dir: Path, sanitize: bool = False, prebuilt: bool = True) -> Native:
-    """Compile the loader, the engine (gcc, this Python's headers) and the process object; return
+    """Compile the loader, the bridge (gcc, this Python's headers) and the process object; return
     their paths. With `sanitize`, under AddressSanitizer and UndefinedBehaviorSanitizer (the host
     must load libasan first: `SANITIZE`, make fuzz). With `prebuilt` (and not `sanitize`), the
     layer the wheel carries for this Python is used as it is, without a compiler.

@@ -211,12 +211,12 @@ def run_systems() -> StudyResult:
         control = "passive" if not spec.controlled else (f"{law} every {spec.controller_step * 1e3:g} ms, force in "
                                                          f"the {spec.force_at}")  # fmt: skip
         sea = "eq (3)" if spec.sea == "eq3" else f"sea state {spec.sea.removeprefix('ss')}"
-        rows.append({"name": name, "vessel": spec.kind, "controller": control, "sea": sea, "comfort": spec.comfort})
+        rows.append((name, spec.kind, control, sea, spec.comfort))
     lines = ["| system | vessel | controller | sea | ComfortMeter |", "|---|---|---|---|---|"]
-    lines += [f"| {r['name']} | {r['vessel']} | {r['controller']} | {r['sea']} | {'yes' if r['comfort'] else 'no'} |"
-              for r in rows]  # fmt: skip
+    lines += [f"| {n} | {kind} | {c} | {sea} | {'yes' if meter else 'no'} |" for n, kind, c, sea, meter in rows]
     text = "\n".join(lines) + f"\n\n{len(rows)} systems in {SYSTEMS_DIR}: wavecat simulate NAME, export NAME, pack NAME"
-    return StudyResult({"systems": rows, "folder": str(SYSTEMS_DIR)}, text)
+    keys = ("name", "vessel", "controller", "sea", "comfort")
+    return StudyResult({"systems": [dict(zip(keys, r, strict=True)) for r in rows], "folder": str(SYSTEMS_DIR)}, text)
 
 
 def run_fmus(*, packed: bool = False) -> StudyResult:

@@ -119,11 +119,11 @@ def _undefined_symbols(data: bytes, tmp_path) -> set[str]:
 def test_loader_is_the_fmu_binary_and_needs_no_python(fmu_dir, tmp_path):
     with zipfile.ZipFile(fmu_dir / "VesselPlant.fmu") as z:
         loader = z.read("binaries/linux64/VesselPlant.so")
-        engine = z.read("binaries/linux64/wavecat_fmi2_python.so")
+        bridge = z.read("binaries/linux64/wavecat_fmi2_python.so")
         md = z.read("modelDescription.xml").decode()
         facts = dict(line.split("=", 1) for line in z.read("resources/wavecat_runtime.txt").decode().splitlines())
     assert not {s for s in _undefined_symbols(loader, tmp_path) if s.startswith(("Py", "_Py"))}  # any host loads it
-    assert {"PyGILState_Ensure", "Py_InitializeFromConfig"} <= _undefined_symbols(engine, tmp_path)
+    assert {"PyGILState_Ensure", "Py_InitializeFromConfig"} <= _undefined_symbols(bridge, tmp_path)
     assert (
         f'guid="{facts["guid"]}"' in md and facts["module"] == "wavecat_fmu_vessel" and facts["class"] == "VesselPlant"
     )

@@ -114,7 +114,7 @@ def installed(repo: Path, tmp_path_factory):
     run([*pip, "wheel", "--no-deps", "-w", str(tmp / "wheels"), str(sdist)], cwd=tmp)
     (wheel,) = (tmp / "wheels").glob("wavecat-*.whl")
     tag = f"cp{sys.version_info.major}{sys.version_info.minor}"
-    assert wheel.name.endswith(f"-{tag}-{tag}-linux_x86_64.whl"), wheel.name  # a platform wheel: it carries the engine
+    assert wheel.name.endswith(f"-{tag}-{tag}-linux_x86_64.whl"), wheel.name  # a platform wheel: it carries the bridge
     names = zipfile.ZipFile(wheel).namelist()
     assert "wavecat/fmus/native/prebuilt/wavecat_fmi2_python.so" in names and "wavecat/fmus/wavecat_fmu_lqr.py" in names
     assert not any(n.endswith(".fmu") for n in names)

@@ -197,7 +197,7 @@ def test_another_fmus_or_another_formats_state_is_refused(hosts, extracted, kind
     assert "a state of serialization format 4 (this FMU reads format 3)" in out
 
 
-# -- the engine leaves a Python host's sys.path alone -------------------------------------------------------
+# -- the bridge leaves a Python host's sys.path alone -------------------------------------------------------
 SYS_PATH_HOST = """
 import sys
 from fmpy import extract, read_model_description

@@ -1,15 +1,15 @@
 /*
- * wavecat FMI 2.0 engine: what its files share. The engine is the FMI 2.0 Co-Simulation API over
- * a pythonfmu slave object (see engine_calls.c for the contract it keeps). Its files, by job:
+ * wavecat FMI 2.0 bridge: what its files share. The bridge is the FMI 2.0 Co-Simulation API over
+ * a pythonfmu slave object (see bridge_calls.c for the contract it keeps). Its files, by job:
  *
- *   engine_log.c       messages: collected during a call, handed to the host's logger at its end
- *   engine_runtime.c   the Python runtime and the slave: start-up, the GIL, the slave protocol
- *   engine_calls.c     instances, the state machine (one table) and the call frame (BEGIN/END)
- *   engine_values.c    get/set of Real, Integer, Boolean, String; doStep
- *   engine_state.c     FMU states: get, set, free, serialize
+ *   bridge_log.c       messages: collected during a call, handed to the host's logger at its end
+ *   bridge_runtime.c   the Python runtime and the slave: start-up, the GIL, the slave protocol
+ *   bridge_calls.c     instances, the state machine (one table) and the call frame (BEGIN/END)
+ *   bridge_values.c    get/set of Real, Integer, Boolean, String; doStep
+ *   bridge_state.c     FMU states: get, set, free, serialize
  */
-#ifndef WAVECAT_ENGINE_H
-#define WAVECAT_ENGINE_H
+#ifndef WAVECAT_BRIDGE_H
+#define WAVECAT_BRIDGE_H
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -78,7 +78,7 @@ enum {
 typedef enum { WC_CALLS(AS_ID) N_CALLS } CallId;
 #undef AS_ID
 
-/* ---- the slave protocol: the Python methods the engine calls, named once ----------------------- */
+/* ---- the slave protocol: the Python methods the bridge calls, named once ----------------------- */
 #define WC_SLAVE_METHODS(X)                                                                           \
     X(get_real) X(set_real) X(get_integer) X(set_integer) X(get_boolean) X(set_boolean) X(get_string) \
     X(set_string) X(do_step) X(setup_experiment) X(enter_initialization_mode) X(exit_initialization_mode) \
@@ -198,7 +198,7 @@ const char *call_name(CallId id);
         if (s_ >= fmi2Error) goto end;                                                                \
     } while (0)
 
-/* engine_log.c */
+/* bridge_log.c */
 void log_text(Inst *c, fmi2Status status, const char *category, const char *text);
 __attribute__((format(printf, 3, 4))) void logf_(Inst *c, fmi2Status status, const char *fmt, ...);
 void drain_queue(Inst *c);             /* the slave's queued messages into c->log; needs the GIL */
@@ -206,7 +206,7 @@ void log_exception(Inst *c, const char *where); /* the pending Python exception 
 void flush_log(Inst *c, Messages *batch); /* hand a batch taken off c->log to the host's logger; no GIL */
 void clear_messages(Messages *m);
 
-/* engine_runtime.c */
+/* bridge_runtime.c */
 /* Work done with the GIL: returns 0, or -1 with a Python exception set, or -2 with the failure
    already logged. */
 typedef int (*PyWork)(Inst *c, void *ctx);
@@ -219,7 +219,7 @@ PyObject *vr_list(const fmi2ValueReference vr[], size_t n);
 long bad_reference(const Inst *c, const fmi2ValueReference vr[], size_t n, char kind);
 void var_name(Inst *c, fmi2ValueReference vr, char *out, size_t size); /* needs the GIL */
 
-/* engine_state.c */
+/* bridge_state.c */
 void free_states(Inst *c); /* needs the GIL */
 
 #endif

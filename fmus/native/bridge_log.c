@@ -1,5 +1,5 @@
 /*
- * wavecat FMI 2.0 engine: messages.
+ * wavecat FMI 2.0 bridge: messages.
  *
  * A call never calls the host while it works: what it logs (its own lines, the slave's queued
  * messages, a Python exception) is collected in the instance's list, and the call's END takes the
@@ -9,7 +9,7 @@
  * call is touched by it. Messages are passed as a format string with every '%' doubled, so hosts
  * that format and hosts that print see the same text.
  */
-#include "engine.h"
+#include "bridge.h"
 
 #include <stdarg.h>
 #include <stdio.h>

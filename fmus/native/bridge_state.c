@@ -1,5 +1,5 @@
 /*
- * wavecat FMI 2.0 engine: FMU states.
+ * wavecat FMI 2.0 bridge: FMU states.
  *
  * FMU states are owned by their instance: pointers are checked against the instance's list (an
  * unknown pointer is fmi2Error, never dereferenced), fmi2GetFMUstate into an existing state
@@ -9,7 +9,7 @@
  * deserialization: the bytes of another FMU, of another format, truncated or changed are fmi2Error. The bytes that
  * fmi2SerializedFMUstateSize makes are kept for the fmi2SerializeFMUstate that follows it.
  */
-#include "engine.h"
+#include "bridge.h"
 
 #include <stdlib.h>
 #include <string.h>

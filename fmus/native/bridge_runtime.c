@@ -1,5 +1,5 @@
 /*
- * wavecat FMI 2.0 engine: the Python runtime and the slave.
+ * wavecat FMI 2.0 bridge: the Python runtime and the slave.
  *
  * - Python is started here only if the process has none running (a C host), under the process's
  *   start-up lock that the loader holds (shared by every copy of this layer in the process:
@@ -9,9 +9,9 @@
  *   reclaims it.
  * - Every piece of Python work runs through py_run, the one place that takes and releases the GIL,
  *   turns an exception into one logged line and collects the slave's queued messages.
- * - The slave protocol: the methods of WC_SLAVE_METHODS (engine.h), looked up once per slave.
+ * - The slave protocol: the methods of WC_SLAVE_METHODS (bridge.h), looked up once per slave.
  */
-#include "engine.h"
+#include "bridge.h"
 
 #include <math.h>
 #include <stdio.h>

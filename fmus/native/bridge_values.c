@@ -1,5 +1,5 @@
 /*
- * wavecat FMI 2.0 engine: values and steps.
+ * wavecat FMI 2.0 bridge: values and steps.
  *
  * Arguments are checked before Python sees them: NULL arrays, Booleans other than
  * fmi2True/fmi2False, strings that are not UTF-8, doStep's communication point (finite) and step
@@ -9,7 +9,7 @@
  * the base step), so the FMU steps from its own state and takes the master's time. A getter's
  * value that is not finite, or does not fit its FMI type, is fmi2Error naming the variable.
  */
-#include "engine.h"
+#include "bridge.h"
 
 #include <math.h>
 #include <stdio.h>

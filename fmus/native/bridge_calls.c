@@ -1,18 +1,18 @@
 /*
- * wavecat FMI 2.0 engine: instances, the state machine and the call frame.
+ * wavecat FMI 2.0 bridge: instances, the state machine and the call frame.
  *
  * The FMU's binary (wavecat_fmi2_loader.c) finds a Python 3 runtime, loads it with global symbols
- * and then this library, which is compiled against that Python's headers. The engine is what
+ * and then this library, which is compiled against that Python's headers. The bridge is what
  * pythonfmu's C++ wrapper (libpythonfmu-export.so) was to the FMU, rewritten so that the FMI 2.0
  * contract holds call by call, whatever the host does:
  *
  * - A state machine after FMI 2.0 section 4.2.4 (instantiated, initialization mode, step
- *   complete, step failed, terminated, error), one table (WC_CALLS, engine.h) of the states each
+ *   complete, step failed, terminated, error), one table (WC_CALLS, bridge.h) of the states each
  *   function is allowed in. Every function is a BEGIN ... END frame: BEGIN checks the handle, the
  *   state and re-entrancy; END is the only place where an outcome changes the state, and the
  *   only place where the host is called (its logger). An illegal call gets fmi2Error and one log
  *   line, and changes nothing.
- * - Arguments are checked before Python sees them (engine_values.c, engine_state.c).
+ * - Arguments are checked before Python sees them (bridge_values.c, bridge_state.c).
  * - The slave never frees itself. A Python exception is caught, logged with the callback's name
  *   and becomes fmi2Error; the instance goes to the error state (get values, get/set FMU state,
  *   reset, free), never to a freed pointer.
@@ -30,7 +30,7 @@
  * - Threads: different instances may be used from different threads at once (the live registry
  *   is locked, Python work holds the GIL); one instance is used by one thread at a time (FMI 2.0).
  */
-#include "engine.h"
+#include "bridge.h"
 #include "wavecat_util.h"
 
 #include <math.h>
