@@ -72,6 +72,7 @@ def test_the_archive_runs_as_the_loose_ssd_bit_for_bit(archives, systems_dir, na
         assert np.array_equal(loose[col], packed[col]), col
 
 
+@pytest.mark.hosts  # third-party hosts: make test-hosts
 @pytest.mark.parametrize("engine", ["libcosim", "ecos"])
 def test_the_archive_runs_in_libcosim_and_ecos_as_the_loose_ssd(archives, systems_dir, engine):
     cols = ["vessel.zs_ddot", "vessel.zu", "pontoon.F", "controller.U_cmd"]

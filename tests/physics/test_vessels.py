@@ -127,7 +127,7 @@ def eq3_by_quadrature(model, K, delays):
                        for lo, hi in ((0, 50), (50, 1e3), (1e3, np.inf))))  # fmt: skip
 
 
-@pytest.mark.parametrize("kind", ["half", "whole"])
+@pytest.mark.parametrize("kind", ["half", pytest.param("whole", marks=pytest.mark.long)])
 def test_eq3_rms_with_the_ends_delays_agrees_with_the_frequency_domain(kind):
     m = VesselModel(kind, layout=dataclasses.replace(Layout(), pitch_gyradius=0.45), points=[Point("bow", 1.2)])
     tau = eq3_delays(m, W)

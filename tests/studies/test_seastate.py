@@ -319,6 +319,7 @@ def test_every_study_puts_the_craft_on_its_own_pontoon(systems_dir):
         assert np.all(F >= -c.weight - 1e-9) and np.all(np.isfinite(F))
 
 
+@pytest.mark.long
 def test_the_whole_vessel_in_a_bow_quartering_sea_by_hand(systems_dir):
     """seastate --vessel whole: the meter on the crew seat, each indicator the root mean square over the four ends,
     the time in the air the mean over the ends and the take-offs their sum, every validity ratio the worst end's

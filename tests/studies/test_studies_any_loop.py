@@ -92,6 +92,7 @@ def test_the_analytic_ga_on_the_whole_vessel_is_the_vessel_fitness(tmp_path):
     assert "whole vessel" in md and "K: 4 × " in md and "not modelled" in md
 
 
+@pytest.mark.long
 def test_the_lag_study_on_the_half_vessel_is_the_comparison_with_its_ideal_actuator(systems_dir):
     from wavecat.orchestrator.studies.compare import compare_systems, pair_names
     from wavecat.orchestrator.studies.lag import actuator_lag_study
