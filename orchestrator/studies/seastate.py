@@ -1,18 +1,10 @@
-"""A sea state met at a speed and heading: passive vs LQR by plain RMS, ISO 2631-1 comfort and the time in the air.
+"""``wavecat seastate``: each sea state met at a speed and heading, passive vs LQR by plain RMS, ISO 2631-1 comfort and
+the time in the air (`run_seastate`).
 
-`seastate_study` co-simulates ``passive_comfort.ssd`` and ``semi_active_comfort.ssd`` (wave, pontoon,
-vessel, (controller,) and the ComfortMeter FMU on the cabin acceleration) in one irregular sea
-(`wavecat.waves.SpectralSea`: a sea state code at full scale, Froude-scaled to the model), with
-the same wave record for every run, three times: passive, the LQR with the paper's weights, and
-the LQR with the project's co-simulated GA optimum (`wavecat.presets.TUNED_WEIGHTS`). For each it
-reports the plain RMS of the paper's indicators (model scale), the ISO 2631-1 measures at full
-scale (from the ComfortMeter's weighted outputs after the transient, `wavecat.indicators`), how
-often and how long the pontoon is past its contact with the water (zu - w above its static
-deflection), and the result's validity (`wavecat.indicators.validity`: where the run leaves the
-model that made it). ``water`` chooses the water under the pontoon: ``linear``, the paper's
-spring (bilateral: past the contact it pulls), or ``floating`` (`wavecat.pontoon.WaterPontoon`:
-buoyancy that only pushes, radiation, diffraction, water entry; past the contact the pontoon flies).
-The rows are `sea_study`'s, the tables and files `seastate_tables`'.
+The rows are `sea_study`'s (one sea state co-simulated: the comfort systems on one wave record, the water under the
+pontoon linear or floating, the validity of each run); their tables and files are `seastate_tables`'; with
+``--operability`` the speed each suspension holds is `operability`'s, with several headings `headings` runs them all.
+The table of all states goes into ``seastates.md`` and, with ``--readme``, between the README's seastate markers.
 """
 
 from __future__ import annotations
