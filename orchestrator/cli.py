@@ -188,6 +188,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # values that pass each option's own check but not the model together: the numbers are the cause
         print(f"{said} the model cannot be solved for these values: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader stopped reading (wavecat systems | head): no error line, as a pipe's tools
+        import os  # do; stdout to /dev/null, so that the flush at exit says nothing either
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{said} {where}{exc.strerror or exc}", file=sys.stderr)

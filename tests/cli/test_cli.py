@@ -166,3 +166,13 @@ def test_version_and_help_import_no_study_and_no_scipy(argv):
     )
     r = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip().splitlines()[-1] == "[]", r.stdout + r.stderr
+
+
+def test_a_reader_that_stops_reading_gets_no_error_line():
+    """`wavecat systems | head -1`: when the reader closes the pipe, the command says nothing on stderr (no 'Broken
+    pipe' line, no traceback) and exits 1, as a pipe's tools do."""
+    exe = Path(sys.executable).with_name("wavecat")
+    proc = subprocess.Popen([str(exe), "systems"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the command writes: its first write meets a closed pipe
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 1 and err == "", err
