@@ -33,7 +33,7 @@ def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
     source = _tracked_copy(repo, tmp_path / "source")
     build_before = sorted(p.name for p in (repo / "build").iterdir()) if (repo / "build").is_dir() else []
     wheels = tmp_path / "wheels"
-    subprocess.run(
+    wheel_build = subprocess.run(
         [
             sys.executable,
             "-m",
@@ -48,8 +48,12 @@ def test_normal_install_holds_one_namespace(repo: Path, tmp_path: Path):
         ],
         check=True,
         cwd=tmp_path,
+        capture_output=True,
+        text=True,
     )
     (wheel,) = wheels.glob("wavecat-*.whl")
+    built = wheel_build.stdout + wheel_build.stderr  # setuptools says nothing: each data folder is a named package
+    assert "would be ignored" not in built and "absent from the `packages`" not in built, built
     names = set(zipfile.ZipFile(wheel).namelist())
     for required in (
         "wavecat/__init__.py",
