@@ -195,7 +195,11 @@ def test_a_pontoon_without_a_table_is_refused_naming_the_tables():
 @pytest.mark.long
 def test_the_solver_table_is_what_the_build_computes(tmp_path):
     """make radiation again for the model's pontoon without the refinement study (Capytaine, about 20-40 s): the
-    same table to 1e-9 and the same fit."""
+    same table and the same fit, to what the solver reproduces across environments. The stored table came from
+    an earlier venv; a fresh one (capytaine 3.0.0, numpy 2.4.6, scipy 1.17.1; one thread or two, with the study or
+    without) gives the added mass within 9e-7 and the damping within 8.2e-6 of it (December 2026), A_inf to
+    1e-14. The tolerance, 1e-4, is a hundredth of the table's own mesh error (0.16-0.55 %, the refinement study)
+    and far below what a change of mesh, frequencies or draft does (1e-3 and more)."""
     out = tmp_path / "coefficients.py"
     cmd = [sys.executable, "-m", "wavecat.hydro_bem", "--only", "model", "--no-study", "--out", str(out)]
     subprocess.run(cmd, check=True, capture_output=True)
@@ -203,6 +207,6 @@ def test_the_solver_table_is_what_the_build_computes(tmp_path):
     exec(out.read_text(), scope)
     new = RadiationModel.from_dict(scope["TABLES"]["model"]["radiation"])
     old = pontoon_radiation()
-    assert np.allclose(new.added_mass, old.added_mass, rtol=1e-9) and np.allclose(new.damping, old.damping, rtol=1e-9)
+    assert np.allclose(new.added_mass, old.added_mass, rtol=1e-4) and np.allclose(new.damping, old.damping, rtol=1e-4)
     assert new.A_inf == pytest.approx(old.A_inf, rel=1e-9)
-    assert np.allclose(new.fitted_damping(old.omega), old.fitted_damping(old.omega), rtol=1e-6, atol=1e-9)
+    assert np.allclose(new.fitted_damping(old.omega), old.fitted_damping(old.omega), rtol=1e-4, atol=1e-6)
