@@ -248,7 +248,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     native = fmu_build.build_native(args.out / "native")
 
-    def members(ssd: Path, source: str) -> Path | None:  # the shipped systems' FMUs: those of --out
+    # the shipped systems' FMUs: those of --out alone (not fmu_home.shipped_source, which falls back to the
+    # installation's FMUs, and which pack may not import: fmu_home builds the packed FMUs through this module)
+    def members(ssd: Path, source: str) -> Path | None:
         name = shipped_name(ssd, source)
         return None if name is None else args.out / f"{name}.fmu"
 
