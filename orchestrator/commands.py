@@ -149,7 +149,7 @@ def commands() -> list[Command]:
                 "16-17)", "Co-simulate passive.ssd and semi_active.ssd with a preset's parameters and the same wave "
                 "seed; print the RMS table and reductions beside the exact predictions; write JSON, CSV and Figures "
                 "16-17 (PNG).", ("preset", "vessel", "feedback", "force_at", "strut_actuator", "systems", "stop_time",
-                                 "transient", "seed", *run, "force"),
+                                 "transient", "seed", "workers", *run, "force"),
                 helps={"seed": "wave seed (default: the systems')", "systems": "folder with passive.ssd, "
                        "semi_active.ssd (half and whole: <vessel>_passive.ssd, <vessel>_semi_active.ssd; default: "
                        "the shipped ones)"}),
@@ -196,7 +196,7 @@ def commands() -> list[Command]:
                 "(Figure 13)", "Co-simulate passive and LQR with the ideal actuator and the pneumatic actuator at "
                 "several valve conductances, on one wave; table, CSV, JSON and a plot.",
                 ("preset", "mode", "conductances", "weights", "deadband", "stop_time", "seed", "vessel", "systems",
-                 "out", "json", "force")),
+                 "workers", "out", "json", "force")),
         Command("seastate", "seastate:run_seastate", "passive vs LQR in an irregular sea: plain RMS, ISO 2631-1 "
                 "comfort, motion sickness, time in the air", "Co-simulate the comfort systems (wave, pontoon, vessel, "
                 "controller, ComfortMeter FMUs) in a sea state met at a speed and heading (full scale, Froude-scaled "

@@ -49,6 +49,7 @@ class RunBars:
         self._bar, self._key, self._done = None, None, 0
         self._started = self._said = 0.0
         self._spoke = False
+        self.worker = False  #: a worker process's lines name it (`in_worker`)
 
     def __call__(self, name: str, done: int, total: int) -> None:
         if self.lines:
@@ -83,10 +84,21 @@ class RunBars:
                 left = seconds * (total - done) / done if done else float("nan")
                 text = (f"co-simulating {name}: {100 * done / total:.0f} % ({done}/{total} steps, {seconds:.0f} s, "
                         f"about {left:.0f} s left)")  # fmt: skip
+            if self.worker:
+                text = f"[worker {os.getpid()}] {text}"
             print(text, file=self.file, flush=True)
             self._said, self._spoke = now, True
         if finished:
             self._key = None
+
+    def in_worker(self) -> RunBars | None:
+        """What a worker process reports its runs with (`studies.executors.map_tasks`): plain lines, each naming
+        the worker (bars of several processes would overwrite each other on one terminal); None when silenced."""
+        if not (self.enabled or self.lines):
+            return None
+        worker = RunBars(False, self.file, self.every, self._clock)
+        worker.lines, worker.worker = True, True
+        return worker
 
     def close(self) -> None:
         if self._bar is not None:

@@ -21,7 +21,6 @@ import csv
 import json
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -33,6 +32,7 @@ from wavecat.spectra import KNOT
 from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .operability import judged
+from .processes import map_tasks
 from .result import StudyResult
 
 __all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
@@ -89,12 +89,12 @@ class ActuatorStudy(NamedTuple):
 
 
 def _one(task: tuple) -> Any:
-    """One row in a worker (numpy's BLAS on one thread, `cosim_fitness.one_blas_thread`), and with operability
+    """One row in a worker (numpy's BLAS on one thread, `processes.one_blas_thread`), and with operability
     the speed its suspension holds (`operability.held_speeds`, the row's study of one row)."""
     from wavecat.waves import SpectralSea
 
-    from .cosim_fitness import one_blas_thread
     from .operability import held_speeds
+    from .processes import one_blas_thread
     from .sea_study import SeaStateStudy, run_row, sea_scale, study_loops
 
     case, code, s, systems, e = task
@@ -150,11 +150,7 @@ def actuator_study(states: Sequence[int], *, preset: str = "wamv-12m", water: st
     settings["weights"] = {label: list(e) for label, e in weights.items()}
     keys = [(int(c), case) for c in states for case in (PASSIVE, *cases)]
     tasks = [(case, c, settings, str(systems or SYSTEMS_DIR), weights.get(case.label)) for c, case in keys]
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            done = list(pool.map(_one, tasks))
-    else:
-        done = [_one(t) for t in tasks]
+    done = map_tasks(_one, tasks, workers)
     rows = {(c, case.label): row for (c, case), (row, _) in zip(keys, done, strict=True)}
     held = {(c, case.label): h for (c, case), (_, h) in zip(keys, done, strict=True)} if operability else None
     return ActuatorStudy(rows, settings, held)

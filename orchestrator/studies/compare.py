@@ -32,6 +32,7 @@ from ..cosim import CosimResult, RunFailed, simulate_system
 from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .loops import LoopPair
+from .processes import map_tasks
 from .result import StudyResult
 from .roles import Roles, end_signals, loop_contact, loop_rms, pontoon_water
 from .shipped_systems import WAVE_SEED, merge_values, strut_actuator_values, system_name
@@ -162,6 +163,7 @@ def compare_systems(
     overrides: dict[str, dict[str, Any]] | None = None,
     passive_overrides: dict[str, dict[str, Any]] | None = None,
     sea: WaveModel | None = None,
+    workers: int = 1,
 ) -> Comparison:
     """Co-simulate the passive and the semi-active system with `scenario`'s parameters on the same wave.
 
@@ -181,21 +183,27 @@ def compare_systems(
     overrides, passive_overrides : dict, optional
         Start values {component: {variable: value}} for both systems; `passive_overrides`, if
         given, replaces them for the passive one.
+    workers : int
+        Local processes that co-simulate the two systems side by side (`processes.map_tasks`; the same result).
     """
     options.check_window(transient, stop_time)
+    options.check(workers=workers)
     sc = scenario if scenario is not None else PRESETS[DEFAULT_PRESET]
     loops = loops if loops is not None else LoopPair.read()
     runs: dict[str, CosimResult] = {}
     waters: dict[str, str] = {}
     started: dict[str, dict[str, dict[str, Any]]] = {}
+    tasks = []
     for key, controlled in (("passive", False), ("controlled", True)):
         chosen = overrides if controlled or passive_overrides is None else passive_overrides
         values = started[key] = loops.start_values(sc, controlled, seed=seed, overrides=chosen, sea=sea)
         system = loops.system(controlled)
         waters[key] = pontoon_water(system, loops.roles(controlled), values)
-        runs[key] = simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
-        if runs[key].error:
-            raise RunFailed(system.name, runs[key].error)
+        tasks.append((system, stop_time, schedule, values))
+    for key, run in zip(("passive", "controlled"), map_tasks(_simulate_task, tasks, workers), strict=True):
+        runs[key] = run
+        if run.error:
+            raise RunFailed(run.system, run.error)
     roles = {"passive": loops.roles(False), "controlled": loops.roles(True)}
     damper = bool(started["controlled"].get(roles["controlled"].controller, {}).get("dissipative", False))
     passive, controlled = (indicator_rms(runs[k].data, transient, roles[k]) for k in ("passive", "controlled"))
@@ -223,6 +231,11 @@ def compare_systems(
                       {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles, int(seed),
                       points, loops.feedback, loops.force_at, "dissipative" if damper else "active",
                       "" if loops.own_controller else loops.controller_name)  # fmt: skip
+
+
+def _simulate_task(task: tuple) -> CosimResult:
+    system, stop_time, schedule, values = task
+    return simulate_system(system, stop_time=stop_time, schedule=schedule, start_values=values)
 
 
 def _points(loops: LoopPair, sc: Scenario, runs: dict[str, CosimResult], roles: dict[str, Roles],
@@ -321,9 +334,10 @@ def pair_names(vessel: str, feedback: str = "state", force_at: str = "pontoon") 
 
 def run_compare(*, preset: str = DEFAULT_PRESET, vessel: str = "quarter", feedback: str = "state",
                 force_at: str = "pontoon", strut_actuator: str = "active", systems: Path | None = None,
-                stop_time: float = 300.0,
-                transient: float = 5.0, seed: int | None = None, set: Sequence[str] = (),  # noqa: A002
-                schedule: str = "zero-delay", out: Path = Path("results")) -> StudyResult:  # fmt: skip
+                stop_time: float = 300.0, transient: float = 5.0, seed: int | None = None,
+                set: Sequence[str] = (),  # noqa: A002
+                schedule: str = "zero-delay", out: Path = Path("results"),
+                workers: int = 1) -> StudyResult:  # fmt: skip
     """``wavecat compare``: passive vs semi-active co-simulated with a preset on one wave; JSON, CSV, Figures 16-17.
 
     Parameters
@@ -347,18 +361,20 @@ def run_compare(*, preset: str = DEFAULT_PRESET, vessel: str = "quarter", feedba
         ``COMPONENT.VARIABLE=VALUE`` start values for both systems.
     schedule : str
     out : path
+    workers : int
+        Local processes: 2 co-simulate the passive and the semi-active system side by side (the same result).
     """
     from .systems import design_notes, start_values
 
     options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule,
-                  strut_actuator=strut_actuator)  # fmt: skip
+                  strut_actuator=strut_actuator, workers=workers)  # fmt: skip
     damper = strut_actuator_values(strut_actuator, force_at)
     loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel, feedback, force_at))
     given = start_values(loops.controlled, set, loops.roles())
     overrides = merge_values(damper, given)
     seeded = {} if seed is None else {"seed": seed}
     cmp = compare_systems(get_preset(preset), loops=loops, stop_time=stop_time, transient=transient,
-                          schedule=schedule, overrides=overrides, **seeded)  # fmt: skip
+                          schedule=schedule, overrides=overrides, workers=workers, **seeded)  # fmt: skip
     cmp = cmp._replace(notes=tuple(design_notes(loops.controlled, given, loops.roles())))
     paths = write_comparison(cmp, out)
     return StudyResult(cmp.as_dict(), comparison_text(cmp), paths, None, cmp)

@@ -49,6 +49,7 @@ from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
 from .loops import LoopPair
+from .processes import one_blas_thread
 from .roles import Roles, end_signals, loop_rms
 from .shipped_systems import strut_actuator_values, vessel_model
 
@@ -65,7 +66,6 @@ __all__ = [
     "close_backends",
     "cosim_baseline",
     "evaluate_chunk",
-    "one_blas_thread",
 ]
 
 BACKENDS = options.OPTIONS["fitness"].valid
@@ -340,18 +340,6 @@ class FitnessSpec:
         if self.backend == "analytic":
             return analytic_backend(self.scenario, self.cosim)
         return CosimFitness(self.scenario, self.cosim, self.passive)
-
-
-def one_blas_thread():
-    """A context in which numpy's BLAS (OpenBLAS) uses one thread.
-
-    The FMUs call numpy on 4x4 matrices every step; an idle OpenBLAS pool per process spins on
-    the cores, so that two worker processes on two cores each ran 1.7x slower than one alone
-    (measured: 2 workers gave 0.9x the speed of 1; with one BLAS thread, 1.96x).
-    """
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 _BACKEND: dict[FitnessSpec, Any] = {}

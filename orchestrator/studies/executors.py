@@ -1,33 +1,25 @@
-"""Where the GA's candidates are evaluated: in process, local worker processes, or a Dask cluster.
-
-In process (``workers=1``), local processes (``workers=N``, fork), or a Dask distributed cluster
-(``scheduler="tcp://HOST:PORT"``). A worker builds its backend once, on its first chunk of
-candidates (for ``cosim``: extracts and instantiates the FMUs), keeps it for the whole run and
-resets the FMUs between candidates. Results do not depend on the executor. Workers run with one
-BLAS thread, ignore SIGINT (Ctrl-C is the parent's: `Interrupted`), end with their parent, and
-remove their FMU extractions on SIGTERM.
+"""Where the GA's candidates are evaluated: in process (``workers=1``), local processes (``workers=N``,
+fork), or a Dask distributed cluster (``scheduler="tcp://HOST:PORT"``). A worker builds its backend once,
+on its first chunk of candidates (for ``cosim``: extracts and instantiates the FMUs), keeps it for the whole
+run and resets the FMUs between candidates. Results do not depend on the executor. The local workers are
+`processes`' (one BLAS thread; Ctrl-C is the parent's: `Interrupted`; they end with their parent).
 """
 
 from __future__ import annotations
 
-import ctypes
 import math
-import multiprocessing
-import os
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from multiprocessing.connection import wait as wait_ready
+from concurrent.futures import FIRST_COMPLETED, wait
 
 import numpy as np
 
-from wavecat.params import InvalidValue
-
 from ..cosim import RunFailed
-from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk, one_blas_thread
+from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk
+from .processes import MAX_WORKERS, check_workers, start_pool, stop_workers
 
 __all__ = ["ANALYTIC_SECONDS", "GRACE", "MAX_WORKERS", "Executor", "Interrupted", "Sigint", "Stuck", "batch_deadline"]
 
@@ -84,60 +76,11 @@ class Sigint:
             raise Interrupted
 
 
-MAX_WORKERS = 256
-"""The most local worker processes (each holds its own FMU instances)."""
-
-
-def _worker_init(parent: int | None = None) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
-    signal.signal(signal.SIGTERM, _terminate_worker)
-    _die_with_parent(parent)
-
-
-def _terminate_worker(*_) -> None:
-    """SIGTERM in a worker (its parent died, or the pool ends): remove the FMU extractions, then exit at once."""
-    from ..cosim import remove_extractions
-
-    remove_extractions()
-    os._exit(1)
-
-
-def _die_with_parent(parent: int | None) -> None:
-    """Linux: SIGTERM when the parent dies (even by SIGKILL), so no worker outlives it holding its output."""
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-    except (OSError, AttributeError):  # not Linux: the pool's own shutdown is all there is
-        return
-    if parent is not None and os.getppid() != parent:  # the parent died before prctl took effect
-        os._exit(1)
-    one_blas_thread()  # for the life of the worker process
-
-
-def _stop_workers(procs: list, grace: float = 2.0) -> None:
-    """Stop a stuck pool's workers: SIGTERM (they remove their FMU extractions), then SIGKILL those that hang.
-
-    A worker's end is read from its sentinel, never from `join`: the pool's manager thread reaps the
-    workers of a broken pool itself, and a second `waitpid` on a reaped child reports it as running.
-    """
-    for stop in ("terminate", "kill"):
-        for proc in procs:  # a worker not yet exited is not reaped either: its pid is still its own
-            getattr(proc, stop)()
-        ends = time.monotonic() + grace
-        while procs and time.monotonic() < ends:
-            ended = wait_ready([p.sentinel for p in procs], timeout=max(0.0, ends - time.monotonic()))
-            procs = [p for p in procs if p.sentinel not in ended]
-        if not procs:
-            return
-
-
 class Executor:
     """Evaluates a batch of candidates in chunks, in order, on one of three kinds of workers."""
 
     def __init__(self, workers: int = 1, scheduler: str | None = None):
-        if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
-            raise InvalidValue("workers", workers, f"an integer in [1, {MAX_WORKERS}]")
+        check_workers(workers)
         self.workers, self.scheduler = workers, scheduler
         self.pool = self.client = None
         self._stuck = False  #: a batch ran out of time: the pool's workers are stopped, not joined
@@ -152,9 +95,7 @@ class Executor:
                 raise ValueError(f"scheduler = {scheduler!r}: cannot connect ({exc})") from None
             self.workers = max(1, sum(self.client.nthreads().values()))
         elif workers > 1:
-            ctx = multiprocessing.get_context("fork")
-            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                            initargs=(os.getpid(),))  # fmt: skip
+            self.pool = start_pool(workers)
 
     def evaluate(self, spec: FitnessSpec, E: np.ndarray, sigint: Sigint, on_done: Callable[[int], None],
                  deadline: float | None = None) -> list:  # fmt: skip
@@ -210,7 +151,7 @@ class Executor:
     def close(self) -> None:
         if self.pool is not None:
             if self._stuck:
-                _stop_workers(list(getattr(self.pool, "_processes", {}).values()))
+                stop_workers(list(getattr(self.pool, "_processes", {}).values()))
             self.pool.shutdown(wait=not self._stuck, cancel_futures=not self._stuck)
             self.pool = None
         if self.client is not None:

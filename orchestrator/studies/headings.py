@@ -18,7 +18,6 @@ import csv
 import json
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -27,6 +26,7 @@ from wavecat.spectra import HEADINGS, KNOT
 
 from ..fmubuild import SYSTEMS_DIR
 from .operability import CRITERION, judged
+from .processes import map_tasks
 from .result import StudyResult
 
 __all__ = ["HEADING_BEGIN", "HEADING_END", "HeadingStudies", "heading_studies", "headings_markdown",
@@ -48,11 +48,11 @@ class HeadingStudies(NamedTuple):
 def _one(task: tuple) -> Any:
     """One study in a worker: run it, write its files, return it without its records (they stay in the files).
 
-    numpy's BLAS gets one thread (`cosim_fitness.one_blas_thread`): the FMUs call it on small matrices every
+    numpy's BLAS gets one thread (`processes.one_blas_thread`): the FMUs call it on small matrices every
     step, and an idle OpenBLAS pool per process spins on the cores the other workers need.
     """
-    from .cosim_fitness import one_blas_thread
     from .operability import held_speeds
+    from .processes import one_blas_thread
     from .sea_study import seastate_study, study_loops
     from .seastate_tables import write_seastate
 
@@ -87,11 +87,7 @@ def heading_studies(states: Sequence[int], headings: Sequence[float], *, vessel:
     control = (feedback, force_at)
     tasks = [(k, c, h, kw, operability, criterion, str(systems or SYSTEMS_DIR), str(out), control)
              for k, c, h in keys]  # fmt: skip
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            done = list(pool.map(_one, tasks))
-    else:
-        done = [_one(t) for t in tasks]
+    done = map_tasks(_one, tasks, workers)
     found: dict[str, dict] = {k: {} for k in ("quarter", vessel)}
     for (k, c, h), study in zip(keys, done, strict=True):
         found[k][(c, h)] = study

@@ -33,6 +33,7 @@ from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .compare import pair_names
 from .loops import LoopPair
+from .processes import map_tasks
 from .result import StudyResult
 from .roles import Roles, loop_rms
 
@@ -68,45 +69,66 @@ def actuator_lag_study(
     transient: float = 5.0,
     seed: int = 1,
     deadband: float = 0.0,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Reductions vs valve conductance (see the module docstring); returns rows and the passive RMS.
 
     `scenario` (default: the `paper-as-printed` preset) gives the vessel, the wave and the LQR
-    weights; `loops` the two systems (default: the shipped ones).
+    weights; `loops` the two systems (default: the shipped ones); `workers` local processes run the
+    settings side by side (`processes.map_tasks`; the same result).
     """
     options.check(stop_time=stop_time, transient=transient, conductances=list(conductances), mode=mode,
-                  deadband=deadband, seed=seed)  # fmt: skip
+                  deadband=deadband, seed=seed, workers=workers)  # fmt: skip
     sc = scenario if scenario is not None else PRESETS[DEFAULT_PRESET]
     loops = loops if loops is not None else LoopPair.read()
     mode_only = {"pontoon": {"mode": mode}}
-    roles = loops.roles(False)
-    with Simulation(loops.passive, record=roles.record) as sim:
-        r = sim.run(stop_time=stop_time, start_values=loops.start_values(sc, False, seed=seed, overrides=mode_only))
-    if r.error:
-        raise RunFailed("passive", r.error)
-    passive = loop_rms(r.data, roles, transient)
-    rows: list[LagRow] = []
-    settings = [("ideal", math.nan)] + [("pneumatic", float(c)) for c in conductances]
-    roles = loops.roles(True)
+    passive_roles, roles = loops.roles(False), loops.roles(True)
     forces = _forces(roles)
-    with Simulation(loops.controlled, record=[*roles.record, *(act for _, act in forces)]) as sim:
-        for actuator, c in settings:
-            pontoon = {"mode": mode, "actuator": actuator}
-            if actuator == "pneumatic":
-                pontoon.update(valve_conductance=c, valve_deadband=float(deadband))
-            values = loops.start_values(sc, True, seed=seed, overrides={"pontoon": pontoon})
-            r = sim.run(stop_time=stop_time, start_values=values)
-            if r.error:
-                raise RunFailed(f"{actuator} (C = {c:g})", r.error)
-            rms = loop_rms(r.data, roles, transient)
-            keep = after_transient(r.data["time"], transient)
-            u_cmd, u_act = (np.concatenate([r.data[f[i]][keep] for f in forces]) for i in (0, 1))
-            ru = float(np.sqrt(np.mean(u_cmd**2)))
-            rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),
-                               float(np.sqrt(np.mean((u_act - u_cmd) ** 2))) / ru))  # fmt: skip
+    settings = [("ideal", math.nan)] + [("pneumatic", float(c)) for c in conductances]
+    runs = [("passive", False, loops.start_values(sc, False, seed=seed, overrides=mode_only))]
+    for actuator, c in settings:
+        pontoon = {"mode": mode, "actuator": actuator}
+        if actuator == "pneumatic":
+            pontoon.update(valve_conductance=c, valve_deadband=float(deadband))
+        values = loops.start_values(sc, True, seed=seed, overrides={"pontoon": pontoon})
+        runs.append((f"{actuator} (C = {c:g})", True, values))
+    record = {False: passive_roles.record, True: [*roles.record, *(act for _, act in forces)]}
+    size = math.ceil(len(runs) / workers)  # contiguous chunks, one per worker: each loads its systems once
+    chunks = [(loops, record, stop_time, runs[i : i + size]) for i in range(0, len(runs), size)]
+    results = [r for chunk in map_tasks(_runs_task, chunks, workers) for r in chunk]
+    for (label, _, _), r in zip(runs, results, strict=True):
+        if r.error:
+            raise RunFailed(label, r.error)
+    passive = loop_rms(results[0].data, passive_roles, transient)
+    rows: list[LagRow] = []
+    for (actuator, c), r in zip(settings, results[1:], strict=True):
+        rms = loop_rms(r.data, roles, transient)
+        keep = after_transient(r.data["time"], transient)
+        u_cmd, u_act = (np.concatenate([r.data[f[i]][keep] for f in forces]) for i in (0, 1))
+        ru = float(np.sqrt(np.mean(u_cmd**2)))
+        rows.append(LagRow(actuator, c, reduction_pct(passive, rms), ru, float(np.sqrt(np.mean(u_act**2))),
+                           float(np.sqrt(np.mean((u_act - u_cmd) ** 2))) / ru))  # fmt: skip
     return {"preset": sc.name, "vessel": roles.kind, "mode": mode, "stop_time": stop_time, "transient": transient,
             "seed": seed, "weights": list(sc.weights.e), "deadband": deadband,
             "passive": passive._asdict(), "rows": rows}  # fmt: skip
+
+
+def _runs_task(task: tuple) -> list:
+    """Runs of one chunk of the study in one process, each system loaded once (`Simulation`); it stops at the
+    first run that fails (the caller says which)."""
+    loops, record, stop_time, runs = task
+    sims, out = {}, []
+    try:
+        for _, controlled, values in runs:
+            if controlled not in sims:
+                sims[controlled] = Simulation(loops.system(controlled), record=record[controlled])
+            out.append(sims[controlled].run(stop_time=stop_time, start_values=values))
+            if out[-1].error:
+                break
+    finally:
+        for sim in sims.values():
+            sim.close()
+    return out
 
 
 def lag_markdown(study: dict[str, Any]) -> str:
@@ -152,20 +174,20 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
 def run_lag_study(*, preset: str = DEFAULT_PRESET, mode: str = "gas", conductances: Sequence[float] | None = None,
                   weights: Sequence[float] | None = None, deadband: float = 0.0, stop_time: float = 120.0,
                   seed: int = 1, vessel: str = "quarter", systems: Path | None = None,
-                  out: Path = Path("results")) -> StudyResult:  # fmt: skip
+                  out: Path = Path("results"), workers: int = 1) -> StudyResult:  # fmt: skip
     """``wavecat pontoon lag-study``: the reductions against the valve's conductance; table, CSV, JSON, plot in `out`.
 
     The transient left out of the RMS is 5 s, or a tenth of a shorter run.
     """
     options.check(preset=preset, mode=mode, conductances=conductances, weights=weights, deadband=deadband,
-                  stop_time=stop_time, seed=seed, vessel=vessel)  # fmt: skip
+                  stop_time=stop_time, seed=seed, vessel=vessel, workers=workers)  # fmt: skip
     loops = LoopPair.read(systems or SYSTEMS_DIR, names=pair_names(vessel))
     sc = get_preset(preset)
     if weights:
         sc = sc.replace(e1=weights[0], e2=weights[1], e3=weights[2])
     study = actuator_lag_study(sc, tuple(conductances or DEFAULT_CONDUCTANCES), mode=mode, loops=loops,
                                stop_time=stop_time, transient=min(5.0, 0.1 * stop_time), seed=seed,
-                               deadband=deadband)  # fmt: skip
+                               deadband=deadband, workers=workers)  # fmt: skip
     paths = write_lag_study(study, out)
     which = "" if vessel == "quarter" else f"{vessel} vessel, "
     head = (f"Actuator lag ({study['preset']}, {which}{study['mode']} pontoon, {study['stop_time']:g} s, wave seed "

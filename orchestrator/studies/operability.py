@@ -28,7 +28,8 @@ from wavecat.spectra import KNOT
 from wavecat.vessel_analysis import mimo_lqr
 from wavecat.vessel_analysis import record_rms as vessel_record_rms
 
-__all__ = ["CRITERION", "speed_grid", "HeldSpeed", "held_speeds", "operability_markdown", "plot_operability"]
+__all__ = ["CRITERION", "speed_grid", "HeldSpeed", "held_speeds", "held_speeds_of", "operability_markdown",
+           "plot_operability"]  # fmt: skip
 
 CRITERION = 0.2 * G
 """RMS vertical acceleration a crew doing light manual work bears [m/s²]: 0.2 g (NORDFORSK 1987)."""
@@ -63,35 +64,51 @@ class HeldSpeed(NamedTuple):
                 "linear": {f"{k:g}": v for k, v in sorted(self.linear.items())}, "there": there}  # fmt: skip
 
 
-def held_speeds(study, *, criterion: float = CRITERION, loops=None) -> list[HeldSpeed]:
+def held_speeds(study, *, criterion: float = CRITERION, loops=None, workers: int = 1) -> list[HeldSpeed]:
     """For each suspension of `study` (a `SeaStateStudy`, its speed the top of the grid): the speed it holds.
 
     The study's own rows are the runs at its speed; other speeds are co-simulated with the same
-    scenario, sea state, heading, seed, water and times (`sea_study.run_row`).
+    scenario, sea state, heading, seed, water and times (`sea_study.run_row`); `workers` processes search
+    the rows side by side (`held_speeds_of`).
     """
+    return held_speeds_of([study], criterion=criterion, loops=loops, workers=workers)[0]
+
+
+def held_speeds_of(studies, *, criterion: float = CRITERION, loops=None, workers: int = 1) -> list[list[HeldSpeed]]:
+    """`held_speeds` of every study of `studies`, each row's search one task of `workers` processes
+    (`processes.map_tasks`: each search is that row's alone, so the speeds do not depend on `workers`)."""
     from .loops import LoopPair
-    from .sea_study import SYSTEMS, run_row
+    from .processes import map_tasks
+    from .sea_study import SYSTEMS
 
     loops = loops if loops is not None else LoopPair.read(names=SYSTEMS)
+    light = [s._replace(runs={}) for s in studies]  # a task carries its study's rows, not its records
+    done = iter(map_tasks(_held_task, [(s, i, criterion, loops) for s in light for i in range(len(s.rows))],
+                          workers))  # fmt: skip
+    return [[next(done) for _ in s.rows] for s in light]
+
+
+def _held_task(task: tuple) -> HeldSpeed:
+    """The speed one row of a study holds (`held_speeds`)."""
+    from .sea_study import run_row
+
+    study, i, criterion, loops = task
+    row = study.rows[i]
     grid = speed_grid(study.sea.speed / KNOT)
     seas = {kn: dataclasses.replace(study.sea, speed=kn * KNOT) for kn in grid}
     linear_rms = _linear(study, loops)
-    out = []
-    for row in study.rows:
-        linear = {kn: linear_rms(sea, row.e) for kn, sea in seas.items()}
-        rows = {grid[0]: row}
+    linear = {kn: linear_rms(sea, row.e) for kn, sea in seas.items()}
+    rows = {grid[0]: row}
 
-        def run(kn: float, row=row, rows=rows) -> float:
-            rows[kn], _ = run_row(seas[kn], study.scenario, row.label, row.e, loops=loops,
-                                  stop_time=study.stop_time, transient=study.transient, seed=study.seed,
-                                  water=study.water, stops=study.stops,
-                                  force_limit=study.force_limit,
-                                  strut_actuator=study.strut_actuator)  # fmt: skip
-            return judged(rows[kn])
+    def run(kn: float) -> float:
+        rows[kn], _ = run_row(seas[kn], study.scenario, row.label, row.e, loops=loops,
+                              stop_time=study.stop_time, transient=study.transient, seed=study.seed,
+                              water=study.water, stops=study.stops, force_limit=study.force_limit,
+                              strut_actuator=study.strut_actuator)  # fmt: skip
+        return judged(rows[kn])
 
-        held = _search(row.label, grid, linear, {grid[0]: judged(row)}, run, criterion)
-        out.append(held._replace(row=rows[held.speed_kn if held.speed_kn is not None else grid[-1]]))
-    return out
+    held = _search(row.label, grid, linear, {grid[0]: judged(row)}, run, criterion)
+    return held._replace(row=rows[held.speed_kn if held.speed_kn is not None else grid[-1]])
 
 
 def judged(row) -> float:

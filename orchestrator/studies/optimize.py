@@ -47,9 +47,9 @@ from .cosim_fitness import (
     analytic_backend,
     cosim_baseline,
     design_limits,
-    one_blas_thread,
 )
 from .executors import Executor, Interrupted, Sigint
+from .processes import one_blas_thread
 
 __all__ = ["METHODS", "OptimizeConfig", "OptimizeResult", "OptimizeRun", "generation_line", "run_optimize"]
 

@@ -40,6 +40,7 @@ from ..cosim import SCHEDULES, StartValueError
 from . import option_helps as helps
 from .option_types import PARSE as _PARSE
 from .option_types import finite
+from .processes import MAX_WORKERS
 
 __all__ = ["MAX_SWEEP_POINTS", "MAX_TIME", "MODEL", "OPTIONS", "SPRING", "Option", "Unsolvable", "add", "check",
            "check_bounds", "check_folder", "check_window", "describe", "finite"]  # fmt: skip
@@ -294,7 +295,7 @@ OPTIONS: dict[str, Option] = {
         Option("max_generations", "generations after the initial one", "int", flag="--generations"),
         Option("max_stall_generations", "generations of the stall test", "int", flag="--stall-generations"),
         Option("function_tolerance", "tolerance of the stall test"),
-        Option("workers", "local worker processes", "int", _closed(1, 1024)),
+        Option("workers", "local worker processes", "int", _closed(1, MAX_WORKERS)),
         Option("scheduler", "run the evaluations on a Dask cluster", "text", metavar="tcp://HOST:PORT"),
         Option(
             "resume",

@@ -18,6 +18,7 @@ Its tables and files are `seastate_tables`'; the command is `seastate.run_seasta
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -36,11 +37,13 @@ from ..cosim import CosimResult, RunFailed, simulate_system
 from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .loops import LoopPair
+from .processes import map_tasks
 from .roles import Roles, loop_contact, loop_rms
 from .shipped_systems import merge_values, strut_actuator_values, system_name
 
 __all__ = ["CRAFT_BASE_STEP", "MOTIONS", "SYSTEMS", "SeaStateRow", "SeaStateStudy", "clip_values", "comfort_pair",
-           "dose_curve", "run_row", "sea_scale", "seastate_study", "study_loops"]  # fmt: skip
+           "dose_curve", "run_row", "sea_scale", "seastate_studies", "seastate_study",
+           "study_loops"]  # fmt: skip
 
 MOTIONS = ("heave", "pitch", "roll", "acc_centre", "acc_bow", "acc_seat")
 """The half and whole vessel's motions a row reports (the vessel FMU's outputs): heave [m], pitch and roll [rad],
@@ -158,6 +161,7 @@ def seastate_study(
     stops: str = "craft",
     force_limit: float | None = None,
     strut_actuator: str = "active",
+    workers: int = 1,
 ) -> SeaStateStudy:
     """Passive vs LQR in sea state `code` met at `speed_kn` (full scale) and `heading` [deg].
 
@@ -186,14 +190,28 @@ def seastate_study(
         limit, the paper's force as the LQR asks for it).
     strut_actuator : {"active", "dissipative"}
         With the force in the strut: any force, or a controllable damper's (`shipped_systems.strut_actuator_values`).
+    workers : int
+        Local processes that co-simulate the rows side by side (`processes.map_tasks`; the result is the same).
     """
-    options.check(stop_time=stop_time, transient=transient, speed_kn=speed_kn, heading=heading, scale=scale,
-                  seed=seed, water=water, stops=stops, force_limit=force_limit,
-                  strut_actuator=strut_actuator)  # fmt: skip
+    return seastate_studies((code,), speed_kn=speed_kn, heading=heading, scale=scale, scenario=scenario, loops=loops,
+                            stop_time=stop_time, transient=transient, seed=seed, weights=weights, water=water,
+                            stops=stops, force_limit=force_limit, strut_actuator=strut_actuator,
+                            workers=workers)[0]  # fmt: skip
+
+
+def seastate_studies(codes: Sequence[int], *, speed_kn: float = 30.0, heading: float = 180.0,
+                     scale: float | None = None, scenario: Scenario | None = None, loops: LoopPair | None = None,
+                     stop_time: float = 300.0, transient: float = 10.0, seed: int = 1,
+                     weights: dict[str, tuple[float, float, float]] | None = None, water: str = "linear",
+                     stops: str = "craft", force_limit: float | None = None, strut_actuator: str = "active",
+                     workers: int = 1) -> list[SeaStateStudy]:  # fmt: skip
+    """`seastate_study` of each sea state of `codes` (its parameters), every row of every state one task of
+    `workers` processes (`processes.map_tasks`): the studies are those of one state at a time, in order."""
+    options.check(state=list(codes), stop_time=stop_time, transient=transient, speed_kn=speed_kn, heading=heading,
+                  scale=scale, seed=seed, water=water, stops=stops, force_limit=force_limit,
+                  strut_actuator=strut_actuator, workers=workers)  # fmt: skip
     sc = scenario if scenario is not None else PRESETS[DEFAULT_PRESET]
     craft = get_craft(sc.name)
-    sea = SpectralSea.from_sea_state(code, speed=float(speed_kn) * KNOT, heading=float(heading),
-                                     **sea_scale(sc.name, scale))  # fmt: skip
     loops = loops if loops is not None else study_loops(SYSTEMS_DIR, sc.name)
     if weights is None and not loops.own_controller:  # a user's controller: one row, its own gains
         weights = {f"{loops.controller_name} (a user's controller)": sc.weights.e}
@@ -203,15 +221,27 @@ def seastate_study(
         if sc.name in TUNED_WEIGHTS or craft is None:
             weights[f"{law}, GA optimum"] = TUNED_WEIGHTS.get(sc.name, TUNED_WEIGHTS[DEFAULT_PRESET])
     cases = [("passive", None)] + list(weights.items())
-    rows, runs = [], {}
-    for label, e in cases:
-        row, runs[label] = run_row(sea, sc, label, e, loops=loops, stop_time=stop_time, transient=transient,
-                                   seed=seed, water=water, stops=stops, force_limit=force_limit,
-                                   strut_actuator=strut_actuator)  # fmt: skip
-        rows.append(row)
-    return SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water, roles=loops.roles(),
-                         stops=stops, force_limit=force_limit, feedback=loops.feedback,
-                         force_at=loops.force_at, strut_actuator=strut_actuator)  # fmt: skip
+    seas = [SpectralSea.from_sea_state(int(code), speed=float(speed_kn) * KNOT, heading=float(heading),
+                                       **sea_scale(sc.name, scale)) for code in codes]  # fmt: skip
+    kw = {"loops": loops, "stop_time": stop_time, "transient": transient, "seed": seed, "water": water,
+          "stops": stops, "force_limit": force_limit, "strut_actuator": strut_actuator}  # fmt: skip
+    done = iter(map_tasks(_row_task, [(sea, sc, label, e, kw) for sea in seas for label, e in cases], workers))
+    studies = []
+    for code, sea in zip(codes, seas, strict=True):
+        rows, runs = [], {}
+        for label, _ in cases:
+            row, runs[label] = next(done)
+            rows.append(row)
+        studies.append(SeaStateStudy(int(code), sea, sc, stop_time, transient, seed, rows, runs, water,
+                                     roles=loops.roles(), stops=stops, force_limit=force_limit,
+                                     feedback=loops.feedback, force_at=loops.force_at,
+                                     strut_actuator=strut_actuator))  # fmt: skip
+    return studies
+
+
+def _row_task(task: tuple) -> tuple[SeaStateRow, CosimResult]:
+    sea, scenario, label, e, kw = task
+    return run_row(sea, scenario, label, e, **kw)
 
 
 def study_loops(folder: Path, preset: str, vessel: str = "quarter", feedback: str = "state",

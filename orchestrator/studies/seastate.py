@@ -16,10 +16,10 @@ from wavecat.presets import DEFAULT_PRESET, PRESETS
 
 from ..fmubuild import SYSTEMS_DIR
 from . import options
-from .operability import CRITERION, held_speeds, operability_markdown, plot_operability
+from .operability import CRITERION, held_speeds_of, operability_markdown, plot_operability
 from .readme import read_readme, replace_block
 from .result import StudyResult
-from .sea_study import sea_scale, seastate_study, study_loops
+from .sea_study import sea_scale, seastate_studies, study_loops
 from .seastate_tables import sea_states_markdown, seastate_markdown, write_seastate
 from .shipped_systems import strut_actuator_values
 
@@ -46,7 +46,8 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
 
     The JSON (`StudyResult.data`) is the study's `as_dict` for one state; for several, ``{"states": [...]}``,
     each with its own files. With several `headings`, `headings.run_headings` (every state in every heading,
-    the half and whole vessel with the quarter beside it; `workers` processes). `feedback`: the controller's,
+    the half and whole vessel with the quarter beside it). `workers` local processes co-simulate the rows (and
+    search the speeds held) side by side, the result the same (`processes.map_tasks`). `feedback`: the controller's,
     state (the paper's) or output (the LQG on the craft's sensors, at every end of the half and whole vessel, its
     filter designed for each sea's variance: `wavecat.estimator.design_wave`). `force_at`: where the controller's
     force acts, the pontoon (the paper's) or the strut.
@@ -69,15 +70,15 @@ def run_seastate(*, state: Sequence[int] = (4,), speed_kn: float = 30.0, heading
     text = read_readme(readme, README_BEGIN, README_END, "seastate")
     loops = study_loops(systems or SYSTEMS_DIR, preset, vessel, feedback, force_at)
     scenario = PRESETS[preset]
-    studies, files, parts, each = [], {}, [], []
-    for code in state:
-        study = seastate_study(code, speed_kn=speed_kn, heading=heading, scale=scale, scenario=scenario,
-                               loops=loops, stop_time=stop_time, transient=transient, seed=seed,
-                               water=water, stops=stops, force_limit=force_limit,
-                               strut_actuator=strut_actuator)  # fmt: skip
-        if operability:
-            study = study._replace(held=held_speeds(study, criterion=criterion, loops=loops))
-        studies.append(study)
+    files, parts, each = {}, [], []
+    studies = seastate_studies(state, speed_kn=speed_kn, heading=heading, scale=scale, scenario=scenario,
+                               loops=loops, stop_time=stop_time, transient=transient, seed=seed, water=water,
+                               stops=stops, force_limit=force_limit, strut_actuator=strut_actuator,
+                               workers=workers)  # fmt: skip
+    if operability:
+        held = held_speeds_of(studies, criterion=criterion, loops=loops, workers=workers)
+        studies = [s._replace(held=h) for s, h in zip(studies, held, strict=True)]
+    for code, study in zip(state, studies, strict=True):
         paths = write_seastate(study, out)
         files.update({f"{key}_{code}" if len(state) > 1 else key: p for key, p in paths.items()})
         each.append({**study.as_dict(), "files": {k: str(p) for k, p in paths.items()}})

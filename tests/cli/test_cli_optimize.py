@@ -70,7 +70,7 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(cli, 
         (["--population", "1"], "--population 1: must be in [2, 100000]"),
         (["--population", "10", "--elite", "10"], "--elite 10: must be in [0, population_size - 1 = 9]"),
         (["--bounds", "10", "1"], "--bounds 10 1: must be 0 <= LO < HI"),
-        (["--workers", "0"], "--workers 0: must be an integer in [1, 1024]"),
+        (["--workers", "0"], "--workers 0: must be an integer in [1, 256]"),
         (["--space", "log"], "--space log: must be one of linear, log10"),
         (["--stop-time", "1", "--transient", "2"], "--transient 2: must be in [0, stop_time = 1.0 s)"),
         (
