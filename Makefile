@@ -4,7 +4,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 OUT    ?= results
-WORKERS ?= 2
+WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
+# Each phase of make run timed (.ci/phase): its seconds into $(OUT)/run-phases.tsv, the table at the end.
+PHASE := ./.ci/phase $(OUT)/run-phases.tsv
 
 FMU_DIR := build/fmus
 # The FMUs and the packed systems: the rows of orchestrator/fmubuild/registry.py, as the registry itself lists them
@@ -50,7 +52,9 @@ fmus-portable: venv fmus
 
 # Two pytest workers, one per core of the machines it runs on; a file's tests stay in one worker (its
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
-TEST_WORKERS ?= 2
+TEST_WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
+# Each phase of make run timed (.ci/phase): its seconds into $(OUT)/run-phases.tsv, the table at the end.
+PHASE := ./.ci/phase $(OUT)/run-phases.tsv
 test: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
@@ -81,26 +85,24 @@ test-hosts: venv fmus
 # writes that table into README.md), and the shipped systems as
 # self-contained .ssp archives (SSP 1.0, FMUs inside). How long each phase takes: README.md.
 run: venv fmus
-	$(VENV)/bin/wavecat analyze --preset paper-as-printed
-	$(VENV)/bin/wavecat analyze --preset paper-reported
-	$(VENV)/bin/wavecat kp-sweep --out $(OUT)
-	$(VENV)/bin/wavecat compare --preset paper-as-printed --out $(OUT)
-	$(VENV)/bin/wavecat compare --preset paper-reported --out $(OUT)
-	$(VENV)/bin/wavecat optimize --preset paper-as-printed --workers $(WORKERS) --force --out $(OUT)/optimize-paper-as-printed
-	$(VENV)/bin/wavecat optimize --preset paper-reported --workers $(WORKERS) --force --out $(OUT)/optimize-paper-reported
-	$(VENV)/bin/wavecat pontoon curves --out $(OUT)
-	$(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
-	$(VENV)/bin/wavecat pontoon lag-study --out $(OUT)
-	$(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --out $(OUT)
-	$(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --water floating --out $(OUT)/floating
-	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating \
-		--operability --out $(OUT)/wamv-12m
-	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
-	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
-	$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp
-	$(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp
-	$(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp
-	$(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp
+	@rm -f $(OUT)/run-phases.tsv
+	@$(PHASE) 'analyze paper-as-printed' $(VENV)/bin/wavecat analyze --preset paper-as-printed
+	@$(PHASE) 'analyze paper-reported' $(VENV)/bin/wavecat analyze --preset paper-reported
+	@$(PHASE) 'kp-sweep' $(VENV)/bin/wavecat kp-sweep --out $(OUT)
+	@$(PHASE) 'compare paper-as-printed' $(VENV)/bin/wavecat compare --preset paper-as-printed --workers $(WORKERS) --out $(OUT)
+	@$(PHASE) 'compare paper-reported' $(VENV)/bin/wavecat compare --preset paper-reported --workers $(WORKERS) --out $(OUT)
+	@$(PHASE) 'optimize paper-as-printed' $(VENV)/bin/wavecat optimize --preset paper-as-printed --workers $(WORKERS) --force --out $(OUT)/optimize-paper-as-printed
+	@$(PHASE) 'optimize paper-reported' $(VENV)/bin/wavecat optimize --preset paper-reported --workers $(WORKERS) --force --out $(OUT)/optimize-paper-reported
+	@$(PHASE) 'pontoon curves' $(VENV)/bin/wavecat pontoon curves --out $(OUT)
+	@$(PHASE) 'pontoon compare' $(VENV)/bin/wavecat pontoon compare --measured docs/data/compression_test_synthetic.csv --out $(OUT)
+	@$(PHASE) 'pontoon lag-study' $(VENV)/bin/wavecat pontoon lag-study --workers $(WORKERS) --out $(OUT)
+	@$(PHASE) 'seastate linear' $(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --workers $(WORKERS) --out $(OUT)
+	@$(PHASE) 'seastate floating' $(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --water floating --workers $(WORKERS) --out $(OUT)/floating
+	@$(PHASE) 'seastate wamv-12m' $(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m
+	@$(PHASE) 'seastate wamv-12m whole' $(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
+	@$(PHASE) 'actuators wamv-12m' $(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
+	@$(PHASE) 'export .ssp' sh -c '$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp && $(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp && $(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp && $(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp'
+	@$(PHASE) --table $(OUT)/run-phases.tsv
 
 # The weights of the actuator table's controllers, tuned by the GA over co-simulations of the 12 m craft
 # (orchestrator/studies/actuator_tuning.py; about 25 min on two cores): writes orchestrator/studies/tuned.py.
@@ -121,7 +123,7 @@ test-long: venv fmus
 # is checked by make test). make test-readme checks the three tables, two at a time (40 min and more on 2 cores;
 # CI leaves it out to keep within its time).
 readme: venv fmus
-	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --out $(OUT)/readme --readme README.md
+	$(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --workers $(WORKERS) --out $(OUT)/readme --readme README.md
 	$(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/readme-whole --readme README.md
 	$(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/readme-actuators --readme README.md
 

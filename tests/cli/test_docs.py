@@ -80,7 +80,8 @@ def test_readme_sea_state_table_is_what_make_readme_writes(repo, fmu_dir, tmp_pa
     from wavecat.orchestrator.studies.readme import replace_block
     from wavecat.orchestrator.studies.seastate import README_BEGIN, README_END
 
-    cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_SEASTATE, "--out", str(tmp_path)]
+    cmd = [sys.executable, "-m", "wavecat.orchestrator.cli", *MAKE_README_SEASTATE, "--workers", "2", "--out",
+           str(tmp_path)]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "WAVECAT_FMU_DIR": str(fmu_dir)})
     assert proc.returncode == 0, proc.stderr
     readme = (repo / "README.md").read_text()
@@ -129,11 +130,13 @@ def test_readme_actuator_table_is_what_make_readme_writes(repo, fmu_dir, tmp_pat
 def test_make_readme_runs_the_command_of_this_test(repo):
     makefile = (repo / "Makefile").read_text()
     # its own folder: the manifest of make run's seastate (no --readme) stays the run's
-    assert f"wavecat {' '.join(MAKE_README_SEASTATE)} --out $(OUT)/readme --readme README.md" in makefile
+    seastate = f"wavecat {' '.join(MAKE_README_SEASTATE)} --workers $(WORKERS) --out $(OUT)"
+    assert f"{seastate}/readme --readme README.md" in makefile
     assert (f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/readme-whole --readme "
             "README.md") in makefile  # fmt: skip
     run = makefile.split("\nrun:", 1)[1].split("\n\n", 1)[0]
     assert "--readme" not in run  # make run writes into results/ only
+    assert f"{seastate}/wamv-12m\n" in run
     assert f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-whole" in run
     assert (f"wavecat {' '.join(MAKE_README_ACTUATORS)} --workers $(WORKERS) --out $(OUT)/readme-actuators --readme "
             "README.md") in makefile  # fmt: skip
