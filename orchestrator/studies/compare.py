@@ -34,7 +34,7 @@ from . import options
 from .loops import LoopPair
 from .processes import map_tasks
 from .result import StudyResult
-from .roles import Roles, end_signals, loop_contact, loop_rms, pontoon_water
+from .roles import Roles, end_signals, free_stroke, loop_contact, loop_rms, pontoon_water
 from .shipped_systems import WAVE_SEED, merge_values, strut_actuator_values, system_name
 
 __all__ = [
@@ -111,9 +111,7 @@ class Comparison(NamedTuple):
             "wall_seconds": {k: r.wall_seconds for k, r in self.runs.items()},
             "sea": None if self.sea is None else {"model": self.sea.kind, **self.sea.parameters()},
             "air": None if self.air is None else {k: a._asdict() for k, a in self.air.items()},
-            "validity": None
-            if self.validity is None
-            else {k: {**v._asdict(), "problems": list(v.problems), "ok": v.ok} for k, v in self.validity.items()},
+            "validity": None if self.validity is None else {k: v.as_dict() for k, v in self.validity.items()},
             "overrides": {c: dict(vs) for c, vs in (self.overrides or {}).items()},
             "vessel": self.kind,
             "points": self.points,
@@ -225,7 +223,9 @@ def compare_systems(
         floating = waters[k] == "floating"
         threshold = indicators.contact_threshold(sc.vessel, "floating" if floating else "linear",
                                                  craft.section() if craft is not None else None)  # fmt: skip
-        air[k], valid[k] = loop_contact(r.data, roles[k], transient, threshold, weight, unilateral=floating)
+        air[k], valid[k] = loop_contact(r.data, roles[k], transient, threshold, weight, unilateral=floating,
+                                        stroke=free_stroke(loops.system(k == "controlled"), roles[k],
+                                                           started[k]))  # fmt: skip
     return Comparison(name or sc.name, schedule, stop_time, transient, passive, controlled, reductions,
                       continuous, exact, runs, sc.weights.e, sea, air,
                       {c: dict(vs) for c, vs in (overrides or {}).items()}, valid, roles, int(seed),

@@ -185,18 +185,24 @@ def headings_markdown(hs: HeadingStudies) -> str:
 
 def plot_headings(hs: HeadingStudies, out: Path) -> Path:
     """RMS acceleration at the crew seat (the quarter vessel's cabin dashed) against the heading, a panel per sea
-    state, a line per suspension. Returns the PNG's path."""
-    from .plots import plt
+    state, a line per suspension; a red ring round a run outside its model's validity. Returns the PNG's path."""
+    from .plots import INVALID, plt
 
     codes = sorted({c for c, _ in hs.studies})
     fig, axes = plt.subplots(1, len(codes), figsize=(4.2 * len(codes), 3.8), sharey=True, squeeze=False)
     for ax, code in zip(axes[0], codes, strict=True):
+        ringed = False
         keys = sorted((k for k in hs.studies if k[0] == code), key=lambda k: -k[1])
         labels = [r.label for r in hs.studies[keys[0]].rows]
         for i, label in enumerate(labels):
             hd = [k[1] for k in keys]
-            ax.plot(hd, [judged(hs.studies[k].rows[i]) for k in keys], "o-", color=f"C{i}",
-                    label=f"{hs.vessel}: {label}")  # fmt: skip
+            rows = [hs.studies[k].rows[i] for k in keys]
+            ax.plot(hd, [judged(r) for r in rows], "o-", color=f"C{i}", label=f"{hs.vessel}: {label}")
+            bad = [(h, judged(r)) for h, r in zip(hd, rows, strict=True) if not r.validity.ok]
+            if bad:  # a red ring round every run outside its model's validity
+                ax.plot(*zip(*bad, strict=True), "o", ms=11, markerfacecolor="none", markeredgecolor=INVALID,
+                        markeredgewidth=1.5, label=None if ringed else "outside validity")  # fmt: skip
+                ringed = True
             if hs.quarter:
                 ax.plot(hd, [hs.quarter[k].rows[i].rms.acc for k in keys], "s--", color=f"C{i}", alpha=0.6,
                         label=f"quarter: {label}")  # fmt: skip

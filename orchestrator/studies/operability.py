@@ -57,8 +57,7 @@ class HeldSpeed(NamedTuple):
     def as_dict(self) -> dict[str, Any]:
         r = self.row
         there = None if r is None else {"comfort": r.comfort._asdict(), "air": r.air._asdict(),
-                                        "validity": {**r.validity._asdict(), "problems": list(r.validity.problems),
-                                                     "ok": r.validity.ok}}  # fmt: skip
+                                        "validity": r.validity.as_dict()}  # fmt: skip
         return {"label": self.label, "speed_kn": self.speed_kn, "acc": self.acc,
                 "tried": {f"{k:g}": v for k, v in sorted(self.tried.items())},
                 "linear": {f"{k:g}": v for k, v in sorted(self.linear.items())}, "there": there}  # fmt: skip
@@ -196,11 +195,13 @@ def operability_markdown(studies, criterion: float = CRITERION) -> str:
 
 def plot_operability(studies, out, criterion: float = CRITERION):
     """RMS cabin acceleration vs speed, per sea state and suspension: co-simulated points, the linear model's
-    curve, the criterion; the speed held marked. Returns the PNG's path."""
-    from .plots import plt
+    curve, the criterion; the speed held marked (a hollow red star, and the limits in the legend, where that run is
+    outside its model's validity). Returns the PNG's path."""
+    from .plots import INVALID, invalid_words, plt
 
     path = out / "operability.png"
-    fig, axes = plt.subplots(1, len(studies), figsize=(4.2 * len(studies), 4), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, len(studies), figsize=(max(6.5, 4.2 * len(studies)), 4.4), sharey=True,
+                             squeeze=False)  # fmt: skip
     for ax, st in zip(axes[0], studies, strict=True):
         for i, h in enumerate(st.held):
             c = f"C{i}"
@@ -208,17 +209,20 @@ def plot_operability(studies, out, criterion: float = CRITERION):
             ax.plot(ks, [h.linear[k] for k in ks], color=c, ls=":", lw=1)
             kt = sorted(h.tried)
             held = f"{h.speed_kn:g} kn" if h.speed_kn is not None else "none"
-            ax.plot(kt, [h.tried[k] for k in kt], "o-", color=c, label=f"{h.label}: {held}")
-            if h.speed_kn is not None:
-                ax.plot([h.speed_kn], [h.acc], "*", color=c, ms=14)
+            there = None if h.row is None else h.row.validity  # the run at the speed held (or the lowest tried)
+            ax.plot(kt, [h.tried[k] for k in kt], "o-", color=c, label=f"{h.label}: {held}{invalid_words(there)}")
+            if h.speed_kn is not None:  # a hollow star in red: that run is outside its model's validity
+                bad = there is not None and not there.ok
+                ax.plot([h.speed_kn], [h.acc], "*", ms=14, color=c, markerfacecolor="none" if bad else c,
+                        markeredgecolor=INVALID if bad else c)  # fmt: skip
         ax.axhline(criterion, color="k", lw=1, ls="--")
         ax.set_title(f"sea state {st.code} (Hs {st.sea.Hs:g} m, Tp {st.sea.Tp:g} s)", fontsize=10)
         ax.set_xlabel(f"speed [kn], heading {st.sea.heading:g}°" + (" (head seas)" if st.sea.heading == 180 else ""))
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, title="speed held", title_fontsize=8)
     axes[0][0].set_ylabel("RMS cabin acceleration [m/s²]\n(points: co-simulated; dotted: linear model)")
-    fig.suptitle(f"Operability: the speed held at RMS zs'' ≤ {criterion:.3g} m/s² ({criterion_words(criterion)}), "
-                 "dashed", fontsize=10)  # fmt: skip
+    fig.suptitle(f"Operability: the speed held at RMS zs'' ≤ {criterion:.3g} m/s² (dashed)\n"
+                 f"{criterion_words(criterion)}", fontsize=10)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -116,8 +116,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
                               seed=cfg.cosim.wave_seed, overrides=cfg.cosim.overrides_for(True),
                               passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea(sc))  # fmt: skip
         report["figures_air"] = {"stop_time": report_stop_time, **{k: a._asdict() for k, a in cmp.air.items()}}
-        report["figures_validity"] = {k: {**v._asdict(), "problems": list(v.problems), "ok": v.ok}
-                                      for k, v in cmp.validity.items()}  # fmt: skip
+        report["figures_validity"] = {k: v.as_dict() for k, v in cmp.validity.items()}
     paths["json"].write_text(json.dumps(report, indent=2))
     paths["markdown"].write_text(report_markdown(report))
     plot_convergence(result.best, result.mean_feasible, paths["figure15"], penalty=PENALTY,

@@ -14,7 +14,7 @@ from wavecat.analysis import KpSweep, after_transient  # noqa: E402
 from wavecat.indicators import EQ19, INDICATORS  # noqa: E402
 from wavecat.spectra import KNOT  # noqa: E402
 
-__all__ = ["plot_kp_sweep", "plot_seastate"]
+__all__ = ["INVALID", "invalid_words", "mark_invalid", "plot_kp_sweep", "plot_seastate"]
 
 
 def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, title: str = "") -> Path:
@@ -222,8 +222,31 @@ def plot_lag_study(study: dict, path: Path) -> Path:
     return Path(path)
 
 
+INVALID = "#b2182b"
+"""The colour of a run outside its model's validity (`mark_invalid`)."""
+
+
+def invalid_words(validity) -> str:
+    """A legend's note of a run outside `wavecat.indicators.validity`: "" inside, else the limits that fail."""
+    return "" if validity is None or validity.ok else f" (outside validity: {validity.words})"
+
+
+def mark_invalid(ax, validity) -> None:
+    """Say on an axes whose run is outside `wavecat.indicators.validity` that it is, and why: a red frame and
+    the limits that fail in its corner; nothing for a valid run."""
+    if validity is None or validity.ok:
+        return
+    for side in ax.spines.values():
+        side.set_edgecolor(INVALID)
+        side.set_linewidth(1.5)
+    box = {"facecolor": "white", "edgecolor": INVALID, "alpha": 0.85}
+    ax.text(0.01, 0.97, f"outside validity: {validity.words}", transform=ax.transAxes, va="top", ha="left",
+            fontsize=8, color=INVALID, bbox=box)  # fmt: skip
+
+
 def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str, Path]:
-    """The sea-state plots: the spectrum at encounter frequency, weighted vs raw acceleration, MSDV over time."""
+    """The sea-state plots: the spectrum at encounter frequency, weighted vs raw acceleration, MSDV over time; a run
+    outside its model's validity is marked (`mark_invalid`: a red frame and why; a dashed dose curve)."""
     import numpy as np
 
     sea = study.sea
@@ -238,7 +261,7 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
     ax.plot(mid, absolute, color="0.5", ls="--", label="wave spectrum, absolute frequency")
     ax.plot(mid, dens, color="C0", label=f"met at {sea.speed / KNOT:.0f} kn, heading {sea.heading:g}°")
     ax.set_xlabel("frequency at full scale [Hz]")
-    ax.set_ylabel("elevation spectrum at the pontoon [m²/Hz] (full scale)")
+    ax.set_ylabel("elevation spectrum at the pontoon\n[m²/Hz, full scale]")
     ax.set_title(f"Sea state {study.code}: Hs {sea.Hs:g} m, Tp {sea.Tp:g} s, "
                  f"{'Pierson-Moskowitz' if sea.gamma == 1 else f'JONSWAP γ = {sea.gamma:g}'}; met at "
                  f"{sea.speed / KNOT:.0f} kn, heading {sea.heading:g}°", fontsize=10)  # fmt: skip
@@ -261,6 +284,7 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
         ax.set_ylabel(f"{label}\n[m/s²]", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
+        mark_invalid(ax, next(r.validity for r in study.rows if r.label == label))
     np.atleast_1d(axes)[-1].set_xlabel("time at full scale [s]")
     fig.suptitle(f"Cabin acceleration, raw and ISO 2631-1 weighted (full scale): {where}", fontsize=10)
     fig.tight_layout()
@@ -273,7 +297,8 @@ def plot_seastate(study, out: Path, stem: str, window: float = 10.0) -> dict[str
 
     for r in study.rows:
         t, dose = dose_curve(study, r.label)
-        ax.plot(t / 60.0, dose, label=f"{r.label}: MSDV {r.comfort.msdv:.3g}, MSI 2 h {r.comfort.msi:.1f} %")
+        label = f"{r.label}: MSDV {r.comfort.msdv:.3g}, MSI 2 h {r.comfort.msi:.1f} %{invalid_words(r.validity)}"
+        ax.plot(t / 60.0, dose, ls="-" if r.validity.ok else "--", label=label)
     ax.set_xlabel(f"time at full scale after the {study.transient * ts:.3g} s transient [min]")
     ax.set_ylabel("MSDV_z [m/s^1.5]")
     ax.set_title(f"Motion sickness dose (ISO 2631-1, Wf): {where}", fontsize=10)

@@ -31,8 +31,8 @@ from wavecat.vessels import VesselModel
 
 from ..cosim import System, SystemDescriptionError
 
-__all__ = ["PLANTS", "ROLE_NAMES", "Roles", "roles_of", "end_signals", "loop_rms", "loop_contact", "vessel_parameters",
-           "pontoon_water"]  # fmt: skip
+__all__ = ["PLANTS", "ROLE_NAMES", "Roles", "roles_of", "end_signals", "loop_rms", "loop_contact", "free_stroke",
+           "vessel_parameters", "pontoon_water"]  # fmt: skip
 
 PLANTS = {"VesselPlant": "quarter", "HalfVesselPlant": "half", "WholeVesselPlant": "whole"}
 """The vessel FMUs by modelIdentifier, and the vessel of section 2.1 each is."""
@@ -212,12 +212,15 @@ def loop_rms(data: np.ndarray, roles: Roles, transient: float) -> RmsResult:
 
 
 def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: float, weight: float,
-                 msi: float = math.nan, unilateral: bool = False) -> tuple[AirTime, Validity]:  # fmt: skip
+                 msi: float = math.nan, unilateral: bool = False, *, stroke: float | None = None,
+                 crest: float = math.nan) -> tuple[AirTime, Validity]:  # fmt: skip
     """The time in the air and the validity of a record after `transient`, over the loop's ends.
 
-    One end: `wavecat.indicators.air_time` and `validity` of its zu - w and U. Several: the share of the time
-    in the air is the mean over the ends and the take-offs their sum; the validity is that of the worst end
-    (every ratio its largest over the ends), each problem naming its end, for a limit must hold at every end.
+    One end: `wavecat.indicators.air_time` and `validity` of its zu - w, U and strut travel (against `stroke`,
+    the struts' stroke when the loop has no end stops at it, `free_stroke`; `crest`, the comfort meter's).
+    Several: the share of the time in the air is the mean over the ends and the take-offs their sum; the
+    validity is that of the worst end (every ratio its largest over the ends), each problem naming its end,
+    for a limit must hold at every end.
     """
     airs, valids = [], {}
     for end, s in end_signals(data, roles).items():
@@ -225,31 +228,31 @@ def loop_contact(data: np.ndarray, roles: Roles, transient: float, threshold: fl
         gap = (s["zu"] - s["w"])[keep]
         airs.append(indicators.air_time(gap, threshold))
         valids[end] = indicators.validity(gap, threshold, s["U"][keep] if "U" in s else None, weight, msi, unilateral,
-                                          s["stop"][keep] if "stop" in s else None, roles.force_at)  # fmt: skip
+                                          s["stop"][keep] if "stop" in s else None, roles.force_at,
+                                          travel=s["travel"][keep], stroke=stroke, crest=crest)  # fmt: skip
     if len(airs) == 1:
         return airs[0], valids["end"]
     air = AirTime(float(np.mean([a.fraction for a in airs])), sum(a.events for a in airs), airs[0].static_deflection)
-    # each limit once: as the end that is furthest past it says it (the problems of one limit share their opening)
-    problems: dict[str, tuple[float, str]] = {}
-    for end, v in valids.items():
-        for p in v.problems:
-            kind, size = p.split(" is ")[0].split(" pulls ")[0], _first_number(p)
-            if kind not in problems or size > problems[kind][0]:
-                problems[kind] = (size, f"{p} (at {end.replace('_', ' ')}, the worst of {len(valids)} ends)")
-    worst = next(iter(valids.values()))._replace(
-        **{k: max(getattr(v, k) for v in valids.values()) for k in ("contact_ratio", "beyond_contact", "force_ratio",
-                                                                     "peak_force_ratio", "on_stops")},
-        problems=tuple(text for _, text in problems.values()))  # fmt: skip
-    return air, worst
+    ratios = ("contact_ratio", "beyond_contact", "force_ratio", "peak_force_ratio", "on_stops", "past_stroke",
+              "emergence")  # fmt: skip
+    worst = next(iter(valids.values()))._replace(**{k: max(getattr(v, k) for v in valids.values()) for k in ratios})
+    failed = [k for k in indicators.VALIDITY_LIMITS if any(k in v.failed for v in valids.values())]
+    problems = []
+    for key in failed:  # each limit once: as the end furthest past it says it
+        end, v = max(((e, v) for e, v in valids.items() if key in v.failed), key=lambda ev: getattr(ev[1], key))
+        problems.append(f"{v.problems[v.failed.index(key)]} (at {end.replace('_', ' ')}, the worst of {len(valids)} "
+                        "ends)")  # fmt: skip
+    return air, worst._replace(problems=tuple(problems), failed=tuple(failed))
 
 
-def _first_number(text: str) -> float:
-    for word in text.replace("%", " ").split():
-        try:
-            return float(word)
-        except ValueError:
-            continue
-    return 0.0
+def free_stroke(system: System, roles: Roles, values: dict[str, dict[str, Any]] | None = None) -> float | None:
+    """The struts' stroke [m] when the loop's vessel has no end stops at it (eq 2's suspension: `validity` holds its
+    travel to it), None when it has them (their contacts are modelled: `validity`'s ``on_stops``). From the start
+    `values`, else the system's bindings, else the vessel FMU's starts; None for a vessel without a stroke."""
+    given = {**vessel_parameters(system, roles), **(values or {}).get(roles.vessel, {})}
+    if "stroke" not in given or str(given.get("end_stops", False)).lower() in ("true", "1"):
+        return None
+    return float(given["stroke"])
 
 
 def vessel_parameters(system: System, roles: Roles) -> dict[str, Any]:

@@ -38,7 +38,7 @@ from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .loops import LoopPair
 from .processes import map_tasks
-from .roles import Roles, loop_contact, loop_rms
+from .roles import Roles, free_stroke, loop_contact, loop_rms
 from .shipped_systems import merge_values, strut_actuator_values, system_name
 
 __all__ = ["CRAFT_BASE_STEP", "MOTIONS", "SYSTEMS", "SeaStateRow", "SeaStateStudy", "clip_values", "comfort_pair",
@@ -136,7 +136,7 @@ class SeaStateStudy(NamedTuple):
                     "rms": r.rms._asdict(),
                     "comfort": r.comfort._asdict(),
                     "air": r.air._asdict(),
-                    "validity": {**r.validity._asdict(), "problems": list(r.validity.problems), "ok": r.validity.ok},
+                    "validity": r.validity.as_dict(),
                     "motions": r.motions,
                 }
                 for r in self.rows
@@ -292,7 +292,8 @@ def run_row(sea: SpectralSea, scenario: Scenario, label: str, e: tuple[float, fl
     h_full = system.base_step * sea.time_scale
     meter = roles.comfort
     comfort = indicators.weighted_comfort(d[f"{meter}.a_wk"][keep], d[f"{meter}.a_wf"][keep], h_full)
-    air, valid = loop_contact(d, roles, transient, threshold, weight, comfort.msi, unilateral=water == "floating")
+    air, valid = loop_contact(d, roles, transient, threshold, weight, comfort.msi, unilateral=water == "floating",
+                              stroke=free_stroke(system, roles, values), crest=comfort.crest)  # fmt: skip
     cols = {m: f"{roles.vessel}.{m}" for m in MOTIONS if f"{roles.vessel}.{m}" in d.dtype.names}
     motions = (
         {m: float(np.sqrt(np.mean(d[c][keep] ** 2))) for m, c in cols.items()} if roles.kind != "quarter" else None

@@ -85,10 +85,12 @@ WATER_WORDS = {
 LIMIT_WORDS = {
     "linear": "x_s: the static deflection; W: the weight on the pontoon; U: the force the LQR asks for. valid: "
     "inside the model's limits (RMS(zu−w) < x_s / 3, the spring pulling < 1 % of the time, RMS U < W / 3, MSI < "
-    "100 %, on the end stops < 1 % of the time; `wavecat.indicators.validity`).",
-    "floating": "x_s: the draft (past it the pontoon is in the air: modelled, no fault); W: the weight on the "
-    "pontoon; U: the force the LQR asks for. valid: inside the model's limits (RMS U < W / 3, MSI < 100 %, on the "
-    "end stops < 1 % of the time; `wavecat.indicators.validity`).",
+    "100 %, on the end stops, or past a stroke without them, < 1 % of the time, the crest factor ≤ 9; "
+    "`wavecat.indicators.validity`).",
+    "floating": "x_s: the draft (past it the pontoon is in the air); W: the weight on the pontoon; U: the force the "
+    "LQR asks for. valid: inside the model's limits (take-offs in < 3 % of the cycles, RMS U < W / 3, MSI < 100 %, "
+    "on the end stops, or past a stroke without them, < 1 % of the time, the crest factor ≤ 9; "
+    "`wavecat.indicators.validity`).",
 }
 
 
@@ -123,15 +125,8 @@ def stroke_words(study: SeaStateStudy) -> str:
 
 
 def valid_cell(v: Validity) -> str:
-    """The table's validity cell: yes, or no and what fails, in a few words."""
-    if v.ok:
-        return "yes"
-    short = []
-    for p in v.problems:
-        short.append("contact" if p.startswith("RMS(zu") else "pulls" if "pulls" in p else "U > W/3"
-                     if p.startswith("RMS U") else "MSI" if p.startswith("MSI") else "stops" if "end stops" in p
-                     else p)  # fmt: skip
-    return "**no**: " + ", ".join(short)
+    """The table's validity cell: yes, or no and the limits that fail, a word each (`Validity.words`)."""
+    return "yes" if v.ok else "**no**: " + v.words
 
 
 def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
@@ -188,13 +183,14 @@ def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dic
         # the units of the Markdown table (mm for the displacements, % for the time in the air)
         w.writerow(["suspension", *(f"rms_{k} [{u}]" for k, u in zip((*EQ19, "U"), CSV_RMS_UNITS, strict=True)),
                     *(f"{f} [{COMFORT_UNITS[f]}]" for f in Comfort._fields), "air [%]", "air_events [1]",
-                    "on_stops [%]", "contact_ratio [1]", "force_ratio [1]", "peak_force_ratio [1]", "valid [1]",
-                    "problems"])  # fmt: skip
+                    "on_stops [%]", "past_stroke [%]", "emergence [1]", "contact_ratio [1]", "force_ratio [1]",
+                    "peak_force_ratio [1]", "valid [1]", "problems"])  # fmt: skip
         for r in study.rows:
             v = r.validity
             w.writerow([r.label, *(f"{v * s:.6g}" for v, s in zip(r.rms, CSV_RMS_SCALE, strict=True)),
                         *(f"{v:.6g}" for v in r.comfort), f"{100 * r.air.fraction:.6g}", r.air.events,
-                        f"{100 * v.on_stops:.6g}", f"{v.contact_ratio:.6g}", f"{v.force_ratio:.6g}",
+                        f"{100 * v.on_stops:.6g}", f"{100 * v.past_stroke:.6g}", f"{v.emergence:.6g}",
+                        f"{v.contact_ratio:.6g}", f"{v.force_ratio:.6g}",
                         f"{v.peak_force_ratio:.6g}", int(v.ok), "; ".join(v.problems)])  # fmt: skip
     paths.update(plot_seastate(study, out, stem, window=window))
     return paths

@@ -56,8 +56,8 @@ from .analysis import RmsResult, after_transient
 from .params import G, InvalidValue, VesselParams
 from .plant import OUTPUTS
 
-__all__ = ["Indicator", "INDICATORS", "EQ19", "series", "rms", "Comfort", "comfort", "AirTime",
-           "air_time", "static_deflection", "MSI_KM", "EXPOSURE", "RunningComfort",
+__all__ = ["Indicator", "INDICATORS", "EQ19", "series", "rms", "Comfort", "comfort", "AirTime", "air_time",
+           "emergences_per_cycle", "VALIDITY_WORDS", "static_deflection", "MSI_KM", "EXPOSURE", "RunningComfort",
            "weighted_comfort", "Validity", "validity", "VALIDITY_LIMITS", "contact_threshold"]  # fmt: skip
 
 
@@ -268,8 +268,12 @@ def air_time(pontoon, threshold: float) -> AirTime:
 
 
 VALIDITY_LIMITS = {"contact_ratio": 1.0 / 3.0, "beyond_contact": 0.01, "force_ratio": 1.0 / 3.0, "msi": 100.0,
-                   "on_stops": 0.01}  # fmt: skip
-"""Where a sea-state result leaves the model it comes from (see `validity`)."""
+                   "on_stops": 0.01, "past_stroke": 0.01, "emergence": 0.03, "crest": 9.0}  # fmt: skip
+"""Where a sea-state result leaves the model it comes from (see `validity`): each key a field of `Validity`."""
+
+VALIDITY_WORDS = {"contact_ratio": "contact", "beyond_contact": "pulls", "force_ratio": "U > W/3", "msi": "MSI",
+               "on_stops": "stops", "past_stroke": "stroke", "emergence": "flights", "crest": "crest"}  # fmt: skip
+"""A word for each limit of `VALIDITY_LIMITS`, for a table's cell."""
 
 
 class Validity(NamedTuple):
@@ -283,10 +287,23 @@ class Validity(NamedTuple):
     unilateral: bool  #: the water model only pushes (flights are modelled, not a fault)
     problems: tuple[str, ...]  #: what is outside `VALIDITY_LIMITS`, in words; () when the row is valid
     on_stops: float = 0.0  #: share of the time the strut is on an end stop (`wavecat.stops`; 0 without stops)
+    past_stroke: float = 0.0  #: share of the time the travel is past a stroke the model has no stops at [1]
+    emergence: float = math.nan  #: take-offs per cycle of zu - w (the water only pushes; NaN: not measured) [1]
+    crest: float = math.nan  #: the crest factor of the Wk-weighted acceleration (NaN: no comfort measured) [1]
+    failed: tuple[str, ...] = ()  #: the keys of `VALIDITY_LIMITS` of `problems`, in their order
 
     @property
     def ok(self) -> bool:
         return not self.problems
+
+    @property
+    def words(self) -> str:
+        """The limits that fail, a word each (`VALIDITY_WORDS`): "" when the row is valid."""
+        return ", ".join(VALIDITY_WORDS[k] for k in self.failed)
+
+    def as_dict(self) -> dict:
+        """The fields for JSON: ``problems`` and ``failed`` as lists, and ``ok``."""
+        return {**self._asdict(), "problems": list(self.problems), "failed": list(self.failed), "ok": self.ok}
 
 
 def on_stops_share(stop) -> float:
@@ -296,8 +313,24 @@ def on_stops_share(stop) -> float:
     return float(np.mean(x != 0.0)) if x.size else math.nan
 
 
+def emergences_per_cycle(pontoon, threshold: float) -> float:
+    """Take-offs per cycle of a pontoon record zu - w: the times it passes `threshold` upwards over the times it
+    crosses its own mean upwards (the probability of emergence per encounter of seakeeping; for a narrow-band
+    Gaussian record of standard deviation sigma it is exp(-(threshold - mean)^2 / (2 sigma^2)), Rayleigh's crests).
+    NaN for a record without a cycle."""
+    x = np.asarray(pontoon, dtype=float)
+    if x.size < 2:
+        return math.nan
+    y = x - np.mean(x)
+    cycles = int(np.count_nonzero((y[1:] > 0) & (y[:-1] <= 0)))
+    up = x > threshold
+    takeoffs = int(up[0]) + int(np.count_nonzero(up[1:] & ~up[:-1]))
+    return takeoffs / cycles if cycles else math.nan
+
+
 def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi: float = math.nan,
-             unilateral: bool = False, stop=None, force_at: str = "pontoon") -> Validity:  # fmt: skip
+             unilateral: bool = False, stop=None, force_at: str = "pontoon", *, travel=None,
+             stroke: float | None = None, crest: float = math.nan) -> Validity:  # fmt: skip
     """The validity figures of one sea-state run: its pontoon record zu - w [m], the semi-active force U [N].
 
     - ``contact_ratio`` RMS(zu - w) / static deflection. The paper's pontoon is a linear spring on the
@@ -307,6 +340,12 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
     - ``beyond_contact``: the share of the time zu - w exceeds the static deflection: the linear spring
       is in tension there (the water would pull: outside the model above 1 %), or, with a water
       that only pushes (`unilateral`), the pontoon is in the air (modelled: reported, not a fault).
+    - ``emergence`` (a water that only pushes): the take-offs per cycle of zu - w (`emergences_per_cycle`).
+      The floating pontoon's flights and re-entries are modelled, but as the whole pontoon at once (one
+      wave elevation along its length), its radiation and diffraction linear about its wetted section, its
+      slam Wagner's early stage (`wavecat.hydro`). Where more than 3 % of the cycles end in a flight the ride
+      is the slams' and the result is outside what that model can say; NORDFORSK 1987 puts a craft's
+      slamming limit at the same 3 % of the encounters (below 100 m).
     - ``force_ratio``: RMS(U) / the weight. A pontoon that cannot pull on the water cannot give a
       downward force larger than its load for long; above 1/3 (3 sigma past the weight) the ideal
       actuator of the paper is outside what a pontoon can do. A force in the strut (``force_at="strut"``)
@@ -318,10 +357,17 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
       damper: where the stops shape the ride it is another suspension, and each contact is a shock in
       the structure. Above 1 % of the time (a choice: a Gaussian travel passes 3 sigma 0.27 % of the
       time, 2.6 sigma 1 %) the row is outside the suspension's model; the stops' forces are modelled.
+    - ``past_stroke``: with a `stroke` the model has no stops at (eq 2's suspension: the paper's model, or a
+      craft run without its stops), the share of the time the strut's `travel` [m] is past it: the strut
+      would be on a stop the run does not have. Above 1 % (the rule of ``on_stops``) the row is outside.
+    - ``crest``: the crest factor of the Wk-weighted acceleration (`comfort`). ISO 2631-1 6.2.1: above 9 the
+      basic (RMS) method underestimates the shocks: the row's comfort is then the VDV's to read.
     """
     x = np.asarray(pontoon, dtype=float)
     if not (math.isfinite(static_deflection) and static_deflection > 0):
         raise InvalidValue("static_deflection", static_deflection, "a finite number > 0", "m")
+    if stroke is not None and not (math.isfinite(stroke) and stroke > 0):
+        raise InvalidValue("stroke", stroke, "a finite number > 0, or None (the model has stops)", "m")
     ratio = float(np.sqrt(np.mean(x * x)) / static_deflection) if x.size else math.nan
     beyond = float(np.mean(x > static_deflection)) if x.size else math.nan
     if u is None:
@@ -330,20 +376,37 @@ def validity(pontoon, static_deflection: float, u=None, weight: float = 1.0, msi
         uu = np.asarray(u, dtype=float)
         f_rms = float(np.sqrt(np.mean(uu * uu)) / weight) if uu.size else math.nan
         f_peak = float(np.max(np.abs(uu)) / weight) if uu.size else math.nan
-    lim = VALIDITY_LIMITS
-    problems = []
-    if not unilateral and ratio >= lim["contact_ratio"]:
-        problems.append(f"RMS(zu - w) is {ratio:.3g} of the static deflection (a linear contact needs < 1/3)")
-    if not unilateral and beyond > lim["beyond_contact"]:
-        problems.append(f"the spring pulls the pontoon down {100 * beyond:.1f} % of the time")
-    if f_rms > lim["force_ratio"] and force_at == "pontoon":
-        problems.append(f"RMS U is {f_rms:.3g} of the weight (a pontoon that cannot pull gives < 1/3)")
-    if math.isfinite(msi) and msi >= lim["msi"]:
-        problems.append(f"MSI {msi:.0f} % is beyond the Annex D formula's range")
     on = 0.0 if stop is None else on_stops_share(stop)
+    past = 0.0
+    if stroke is not None and travel is not None:
+        t = np.asarray(travel, dtype=float)
+        past = float(np.mean(np.abs(t) > stroke)) if t.size else math.nan
+    emergence = emergences_per_cycle(x, static_deflection) if unilateral else math.nan
+    lim = VALIDITY_LIMITS
+    found = []
+    if not unilateral and ratio >= lim["contact_ratio"]:
+        found.append(("contact_ratio", f"RMS(zu - w) is {ratio:.3g} of the static deflection (a linear contact "
+                      "needs < 1/3)"))  # fmt: skip
+    if not unilateral and beyond > lim["beyond_contact"]:
+        found.append(("beyond_contact", f"the spring pulls the pontoon down {100 * beyond:.1f} % of the time"))
+    if unilateral and emergence > lim["emergence"]:
+        found.append(("emergence", f"the pontoon takes off in {100 * emergence:.0f} % of its cycles (the model's "
+                      "flights and slams are the whole pontoon's at once: < 3 %)"))  # fmt: skip
+    if f_rms > lim["force_ratio"] and force_at == "pontoon":
+        found.append(("force_ratio", f"RMS U is {f_rms:.3g} of the weight (a pontoon that cannot pull gives < 1/3)"))
+    if math.isfinite(msi) and msi >= lim["msi"]:
+        found.append(("msi", f"MSI {msi:.0f} % is beyond the Annex D formula's range"))
     if on > lim["on_stops"]:
-        problems.append(f"the strut is on its end stops {100 * on:.1f} % of the time (a linear suspension: < 1 %)")
-    return Validity(ratio, beyond, f_rms, f_peak, float(msi), bool(unilateral), tuple(problems), on)
+        found.append(("on_stops", f"the strut is on its end stops {100 * on:.1f} % of the time (a linear "
+                      "suspension: < 1 %)"))  # fmt: skip
+    if past > lim["past_stroke"]:
+        found.append(("past_stroke", f"the strut travels past its stroke of {stroke:.3g} m {100 * past:.1f} % of "
+                      "the time, with no stops there (< 1 %)"))  # fmt: skip
+    if math.isfinite(crest) and crest > lim["crest"]:
+        found.append(("crest", f"the crest factor is {crest:.3g} (ISO 2631-1: above 9 the RMS underestimates the "
+                      "shocks: read the VDV)"))  # fmt: skip
+    return Validity(ratio, beyond, f_rms, f_peak, float(msi), bool(unilateral), tuple(t for _, t in found), on,
+                    past, emergence, float(crest), tuple(k for k, _ in found))  # fmt: skip
 
 
 class RunningComfort:

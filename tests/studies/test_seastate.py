@@ -150,11 +150,15 @@ def test_compare_in_a_sea_state_reports_the_time_in_the_air(systems_dir):
     assert cmp.as_dict()["sea"]["model"] == "spectral" and flights > 0  # sea state 3 lifts this small pontoon
 
 
-def test_every_row_carries_its_validity_computed_by_hand(study):
-    """RMS(zu - w) over the static deflection, the time the linear spring pulls, RMS U over the weight: from
-    the record, against the limits the table states."""
+def test_every_row_carries_its_validity_computed_by_hand(study, comfort_loops):
+    """RMS(zu - w) over the static deflection, the time the linear spring pulls, RMS U over the weight, the time
+    the strut travels past the stroke it has no stops at (the vessel FMU's own `stroke`), the comfort's crest
+    factor: from the record, against the limits the table states."""
     weight = (13.5 + 36.0) * 9.80665
     x_s = weight / 16000.0
+    vessel = comfort_loops.passive.components["vessel"].model_description
+    stroke = next(float(v.start) for v in vessel.modelVariables if v.name == "stroke")
+    assert next(v.start for v in vessel.modelVariables if v.name == "end_stops") in (False, "false")
     for r in study.rows:
         d = study.runs[r.label].data
         keep = d["time"] >= study.transient
@@ -162,18 +166,23 @@ def test_every_row_carries_its_validity_computed_by_hand(study):
         v = r.validity
         assert v.contact_ratio == pytest.approx(math.sqrt(np.mean(x**2)) / x_s, rel=1e-12)
         assert v.beyond_contact == pytest.approx(np.mean(x > x_s))
+        assert v.past_stroke == pytest.approx(np.mean(np.abs(d["vessel.travel"][keep]) > stroke), abs=1e-15)
+        a_wk = d["comfort.a_wk"][keep]
+        assert v.crest == pytest.approx(np.max(np.abs(a_wk)) / math.sqrt(np.mean(a_wk**2)), rel=1e-12)
+        assert math.isnan(v.emergence)  # the linear water: its contact is the two ratios above
         if r.e is not None:
             u = d["controller.U_cmd"][keep]
             assert v.force_ratio == pytest.approx(math.sqrt(np.mean(u**2)) / weight, rel=1e-12)
             assert v.peak_force_ratio == pytest.approx(np.max(np.abs(u)) / weight, rel=1e-12)
         assert v.ok == (v.contact_ratio < 1 / 3 and v.beyond_contact <= 0.01 and v.force_ratio <= 1 / 3
-                        and v.msi < 100)  # fmt: skip
+                        and v.msi < 100 and v.past_stroke <= 0.01 and v.crest <= 9)  # fmt: skip
+        assert [indicators.VALIDITY_WORDS[k] for k in v.failed] == v.words.split(", ") if v.failed else v.ok
     # sea state 4 at 30 kn is far outside the paper's linear contact: every row says so
     assert not any(r.validity.ok for r in study.rows)
 
 
 @pytest.mark.long
-def test_a_floating_pontoon_in_the_sea_only_pushes_and_its_flights_are_no_fault(comfort_loops):
+def test_a_floating_pontoon_in_the_sea_only_pushes_and_its_flights_are_held_to_the_take_off_limit(comfort_loops):
     from wavecat.orchestrator.studies.sea_study import seastate_study
     from wavecat.orchestrator.studies.seastate_tables import seastate_markdown
     from wavecat.pontoon import ActuatedPontoon
@@ -187,6 +196,8 @@ def test_a_floating_pontoon_in_the_sea_only_pushes_and_its_flights_are_no_fault(
         x = (d["vessel.zu"] - d["wave.w"])[keep]
         assert r.air.static_deflection == draft and r.air.fraction == pytest.approx(np.mean(x > draft))
         assert r.validity.unilateral and not any("pulls" in p or "RMS(zu" in p for p in r.validity.problems)
+        assert r.validity.emergence == indicators.emergences_per_cycle(x, draft)  # take-offs per cycle, not time
+        assert ("emergence" in r.validity.failed) is (r.validity.emergence > 0.03)
         assert np.all(d["pontoon.F"] >= -(13.5 + 36.0) * 9.80665 - 1e-9)  # never below free fall
     assert st.rows[0].air.fraction > 0.01  # the passive pontoon flies in this sea
     text = seastate_markdown(st)
@@ -213,6 +224,39 @@ def test_validity_of_a_gaussian_record_against_its_closed_form(sigma):
     assert any("MSI 150 %" in p for p in v.problems)
     quiet = indicators.validity(0.1 * x, 1.0)
     assert quiet.ok and quiet.force_ratio == 0.0
+    # the travel past a stroke without stops: the share of |travel| above it, 2 erfc-tails
+    travel = indicators.validity(0.1 * x, 1.0, travel=x, stroke=1.5)
+    assert travel.past_stroke == pytest.approx(erfc(1.5 / (sigma * math.sqrt(2))), abs=2 / n)
+    assert travel.ok == (travel.past_stroke <= 0.01) and ("past_stroke" in travel.failed) is not travel.ok
+    assert indicators.validity(0.1 * x, 1.0, travel=x).past_stroke == 0.0  # stops modelled: on_stops' rule
+
+
+def test_emergences_per_cycle_of_a_sine_and_of_a_narrow_band_gaussian_record():
+    """A sine above its threshold takes off once a cycle; a Gaussian record of standard deviation sigma passes T
+    upwards in exp(-T^2 / (2 sigma^2)) of its mean up-crossings (Rice's formula, any spectrum: about 6000 cycles
+    here, 270 take-offs at 2.5 sigma: 6 % of sampling noise), and only a water that only pushes is held to the
+    3 % limit."""
+    t = np.arange(0.0, 100.0, 1e-3)
+    sine = 0.5 + np.sin(2 * np.pi * 1.0 * t)  # 100 cycles about a mean of 0.5
+    assert indicators.emergences_per_cycle(sine, 1.2) == pytest.approx(1.0, abs=0.011)
+    assert indicators.emergences_per_cycle(sine, 1.6) == 0.0
+    rng = np.random.default_rng(7)
+    f = rng.uniform(0.5, 1.5, 100)
+    t = np.arange(0.0, 6000.0, 0.02)
+    x = sum(np.cos(2 * np.pi * fi * t + rng.uniform(0, 2 * np.pi)) for fi in f) / math.sqrt(50.0)  # sigma 1
+    for T in (1.5, 2.0, 2.5):
+        assert indicators.emergences_per_cycle(x, T) == pytest.approx(math.exp(-T * T / 2), rel=0.1)
+    flying = indicators.validity(x, 1.5, unilateral=True)
+    assert "emergence" in flying.failed and flying.emergence > 0.03
+    assert math.isnan(indicators.validity(x, 1.5).emergence)  # a linear water: its own two rules
+    assert "emergence" not in indicators.validity(x, 3.5, unilateral=True).failed  # exp(-6.1) = 0.2 %
+
+
+def test_a_crest_factor_above_nine_is_outside_the_rms_method():
+    base = np.sin(np.linspace(0, 20 * np.pi, 2001)) * 0.01
+    assert indicators.validity(base, 1.0, crest=9.0).ok
+    high = indicators.validity(base, 1.0, crest=12.5)
+    assert high.failed == ("crest",) and "12.5" in high.problems[0] and high.words == "crest"
 
 
 @pytest.mark.long
@@ -379,3 +423,24 @@ def test_the_whole_vessel_holds_its_speed_by_the_acceleration_at_the_crew_seat(s
         for kn, value in h.linear.items():
             sea = SpectralSea.from_sea_state(4, speed=kn * 1852.0 / 3600.0, heading=135.0)  # a knot
             assert value == pytest.approx(record_rms(model, sea, study.seed, K)["acc_seat"], rel=1e-9), kn
+
+
+def test_a_figure_marks_a_run_outside_validity_and_says_why():
+    """`plots.mark_invalid`: a red frame and the limits that fail on the axes of an invalid run, nothing on a valid
+    one; the legends' note the same words (`plots.invalid_words`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from wavecat.orchestrator.studies.plots import INVALID, invalid_words, mark_invalid, plt
+
+    x = np.sin(np.linspace(0, 20 * np.pi, 2001))
+    valid, invalid = indicators.validity(0.01 * x, 1.0), indicators.validity(0.01 * x, 1.0, crest=12.0, msi=150.0)
+    fig, (a, b) = plt.subplots(2)
+    mark_invalid(a, valid)
+    mark_invalid(b, invalid)
+    assert not a.texts and b.texts[0].get_text() == "outside validity: MSI, crest"
+    assert invalid_words(invalid) == " (outside validity: MSI, crest)"
+    assert matplotlib.colors.same_color(b.spines["left"].get_edgecolor(), INVALID)
+    assert not matplotlib.colors.same_color(a.spines["left"].get_edgecolor(), INVALID)
+    assert invalid_words(valid) == "" and invalid_words(None) == ""
+    plt.close(fig)
