@@ -14,7 +14,8 @@ from wavecat.analysis import KpSweep, after_transient  # noqa: E402
 from wavecat.indicators import EQ19, INDICATORS  # noqa: E402
 from wavecat.spectra import KNOT  # noqa: E402
 
-__all__ = ["INVALID", "invalid_words", "mark_invalid", "plot_kp_sweep", "plot_seastate"]
+__all__ = ["INVALID", "comparison_bars_figure", "convergence_figure", "invalid_words", "mark_invalid", "plot_kp_sweep",
+           "plot_seastate"]  # fmt: skip
 
 
 def plot_kp_sweep(sweep: KpSweep, path: Path, kp_nominal: float | None = None, title: str = "") -> Path:
@@ -64,44 +65,68 @@ def plot_time_histories(passive: dict, controlled: dict, path: Path, window=(5.0
 
 
 def plot_comparison_bars(cmp, path: Path) -> Path:
-    """Figure 17: RMS of the indicators, semi-active relative to passive, beside the exact predictions."""
-    keys = list(_LABELS)
-    cosim = [1 - cmp.reduction_pct[k] / 100 for k in keys]
-    lyap = [1 - cmp.lyapunov["reduction_pct"][k] / 100 for k in keys]
-    import numpy as np
-
-    x = np.arange(len(keys))
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    ax.bar(x - 0.27, [1, 1, 1], 0.18, label="passive", color="0.7")
-    ax.bar(x - 0.09, cosim, 0.18, label="semi-active, co-simulation")
-    if cmp.discrete is not None:  # the quarter vessel's sampled loop (the half and whole vessel's is not modelled)
-        disc = [1 - cmp.discrete["reduction_pct"][k] / 100 for k in keys]
-        ax.bar(x + 0.09, disc, 0.18, label="semi-active, exact co-simulated loop")
-    ax.bar(x + 0.27, lyap, 0.18, label="semi-active, continuous model (Lyapunov)")
-    for xi, v in zip(x, cosim, strict=True):
-        if np.isfinite(v) and v <= 1.35:
-            ax.text(xi - 0.09, v + 0.02, f"−{100 * (1 - v):.1f}%", ha="center", fontsize=8)
-        else:  # a loop that diverged in the co-simulation: the bar leaves the axes, the label stays on them
-            shown = f"{v:.3g}×" if np.isfinite(v) else "not finite"
-            ax.text(xi - 0.09, 1.37, shown, ha="center", fontsize=8, color="C3")
-    ax.set_xticks(x, [_LABELS[k][0] for k in keys], fontsize=9)
-    ax.set_ylabel("RMS relative to passive")
-    ax.set_ylim(0, 1.45)
-    ax.legend(fontsize=8, loc="upper center", ncol=2)
-    vessel = "" if getattr(cmp, "kind", "quarter") == "quarter" else f"{cmp.kind} vessel, RMS over its ends, "
-    ax.set_title(f"Figure 17 ({cmp.preset}, {vessel}{cmp.weights_label}): semi-active vs passive", fontsize=10)
-    fig.tight_layout()
+    """Figure 17 (`comparison_bars_figure`) into `path`."""
+    fig = comparison_bars_figure(cmp)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
 
 
+def comparison_bars_figure(cmp):
+    """Figure 17: RMS of the indicators, semi-active relative to passive, beside the exact predictions and, for the
+    paper's model (`wavecat.presets.PAPER_PRESETS`, the quarter vessel), the paper's own reductions (section 5)."""
+    import numpy as np
+
+    from wavecat.presets import PAPER_PRESETS, REPORTED_REDUCTION_PCT
+
+    keys = list(_LABELS)
+    cosim = [1 - cmp.reduction_pct[k] / 100 for k in keys]
+    series = [("passive", [1.0] * len(keys), "0.7"), ("semi-active, co-simulation", cosim, "C0")]
+    if cmp.discrete is not None:  # the quarter vessel's sampled loop (the half and whole vessel's is not modelled)
+        series.append(("semi-active, exact co-simulated loop", [1 - cmp.discrete["reduction_pct"][k] / 100
+                                                                 for k in keys], "C1"))  # fmt: skip
+    series.append(("semi-active, continuous model (Lyapunov)", [1 - cmp.lyapunov["reduction_pct"][k] / 100
+                                                                for k in keys], "C2"))  # fmt: skip
+    quarter = getattr(cmp, "kind", "quarter") == "quarter"
+    if cmp.preset in PAPER_PRESETS and quarter:
+        series.append(("the paper (section 5: its GA optimum, as reported)", [1 - REPORTED_REDUCTION_PCT[k] / 100
+                                                                               for k in keys], "k"))  # fmt: skip
+    x = np.arange(len(keys))
+    width = 0.84 / len(series)
+    offsets = [(i - (len(series) - 1) / 2) * width for i in range(len(series))]
+    fig, ax = plt.subplots(figsize=(8.5, 4.8))
+    for (label, heights, color), dx in zip(series, offsets, strict=True):
+        ax.bar(x + dx, heights, width, label=label, color=color, alpha=0.85 if color == "k" else 1.0)
+    for xi, v in zip(x, cosim, strict=True):
+        if np.isfinite(v) and v <= 1.35:
+            ax.text(xi + offsets[1], v + 0.02, f"−{100 * (1 - v):.1f}%", ha="center", fontsize=8)
+        else:  # a loop that diverged in the co-simulation: the bar leaves the axes, the label stays on them
+            shown = f"{v:.3g}×" if np.isfinite(v) else "not finite"
+            ax.text(xi + offsets[1], 1.37, shown, ha="center", fontsize=8, color="C3")
+    ax.set_xticks(x, [_LABELS[k][0] for k in keys], fontsize=9)
+    ax.set_ylabel("RMS relative to passive")
+    ax.set_ylim(0, 1.6)
+    ax.legend(fontsize=8, loc="upper center", ncol=2)
+    vessel = "" if quarter else f"{cmp.kind} vessel, RMS over its ends, "
+    ax.set_title(f"Figure 17 ({cmp.preset}, {vessel}{cmp.weights_label}): semi-active vs passive", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def plot_convergence(best, mean_feasible, path: Path, title: str = "", penalty: float = 10.0) -> Path:
+    """Figure 15 (`convergence_figure`) into `path`."""
+    fig = convergence_figure(best, mean_feasible, title, penalty)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def convergence_figure(best, mean_feasible, title: str = "", penalty: float = 10.0):
     """Figure 15: best fitness (eq 19) per generation, and the mean over the feasible members.
 
     Generations whose best candidate is penalised (fitness >= `penalty`: no feasible member, for
-    example when every candidate's loop diverged) are marked along the axis instead of plotted, so
-    that the feasible values keep a readable scale.
+    example when every candidate's loop diverged) are shaded and marked at the top edge (worse than
+    every value drawn) instead of plotted, so that the feasible values keep a readable scale.
     """
     import numpy as np
 
@@ -112,22 +137,24 @@ def plot_convergence(best, mean_feasible, path: Path, title: str = "", penalty: 
     m = np.isfinite(mean)
     ax.plot(g[m], mean[m], "s--", label="mean of the feasible members", color="C1", alpha=0.8)
     ax.plot(g[ok], best[ok], "o-", label="best", color="C0")
-    if not ok.all():  # along the bottom edge (axes coordinates), not at a fitness value it never had
-        ax.plot(g[~ok], np.full((~ok).sum(), 0.03), "x", color="C3", ms=8, transform=ax.get_xaxis_transform(),
-                clip_on=False, label="no feasible candidate (all penalised)")  # fmt: skip
+    if not ok.all():  # above the scale (the fitness is worse than every value drawn), not at one it never had
+        for gi in g[~ok]:
+            ax.axvspan(gi - 0.5, gi + 0.5, color="C3", alpha=0.08, lw=0)
+        ax.plot(g[~ok], np.full((~ok).sum(), 0.97), "^", color="C3", ms=8, transform=ax.get_xaxis_transform(),
+                clip_on=False, label=f"no feasible candidate: all penalised (fitness ≥ {penalty:g}, above the "
+                "scale)")  # fmt: skip
     ax.set_xlabel("generation")
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("fitness O, eq (19)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    if ok.any():
-        ax.annotate(f"best {best[-1]:.5f}", (g[-1], best[-1]), textcoords="offset points", xytext=(-6, 8),
+    if ok.any():  # the last feasible best: the run's answer
+        last = g[ok][-1]
+        ax.annotate(f"best {best[last]:.5f}", (last, best[last]), textcoords="offset points", xytext=(-6, 8),
                     ha="right", va="bottom", fontsize=8)  # fmt: skip
     ax.set_title(title or "Figure 15: fitness value")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return fig
 
 
 def plot_gas_spring(xs, F, k, p0s, k_eq, k_fixed, eq, load, path8: Path, path12: Path, spring) -> tuple[Path, Path]:
