@@ -34,6 +34,7 @@ from . import options
 from .operability import judged
 from .processes import map_tasks
 from .result import StudyResult
+from .units import csv_record, units_of
 
 __all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
            "actuators_markdown", "run_actuators", "tuned_weights", "write_actuators", "TUNING", "TUNING_SEED",
@@ -250,11 +251,12 @@ def write_actuators(study: ActuatorStudy, out: Path) -> dict[str, Path]:
              "png": out / "actuators.png"}  # fmt: skip
     paths["table"].write_text(actuators_markdown(study) + "\n")
     records = _records(study)
-    with paths["csv"].open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+    with paths["csv"].open("w", newline="") as fh:  # SI, each column's unit in its name (`units`)
+        w = csv.DictWriter(fh, fieldnames=list(csv_record(records[0])))
         w.writeheader()
-        w.writerows(records)
-    paths["json"].write_text(json.dumps({"settings": study.settings, "rows": records}, indent=1,
+        w.writerows(csv_record(rec) for rec in records)
+    paths["json"].write_text(json.dumps({"settings": study.settings, "rows": records,
+                                         "units": units_of(records[0])}, indent=1,
                                         default=lambda v: None if v != v else v))  # fmt: skip
     _plot(study, paths["png"])
     return paths

@@ -28,6 +28,7 @@ from ..fmubuild import SYSTEMS_DIR
 from .operability import CRITERION, judged
 from .processes import map_tasks
 from .result import StudyResult
+from .units import csv_record, units_of
 
 __all__ = ["HEADING_BEGIN", "HEADING_END", "HeadingStudies", "heading_studies", "headings_markdown",
            "plot_headings", "run_headings", "write_headings"]  # fmt: skip
@@ -237,11 +238,12 @@ def write_headings(hs: HeadingStudies, out: Path) -> dict[str, Path]:
                         "quarter_rms_acc": None if qr is None else qr.rms.acc,
                         "quarter_msi": None if qr is None else qr.comfort.msi,
                         "quarter_held_kn": None if qheld is None else qheld.speed_kn})  # fmt: skip
-    with paths["csv"].open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+    with paths["csv"].open("w", newline="") as fh:  # SI, each column's unit in its name (`units`)
+        w = csv.DictWriter(fh, fieldnames=list(csv_record(records[0])))
         w.writeheader()
-        w.writerows(records)
-    paths["json"].write_text(json.dumps({"vessel": hs.vessel, "criterion": hs.criterion, "rows": records}, indent=1,
+        w.writerows(csv_record(rec) for rec in records)
+    paths["json"].write_text(json.dumps({"vessel": hs.vessel, "criterion": hs.criterion, "rows": records,
+                                         "units": {"criterion": "m/s2", **units_of(records[0])}}, indent=1,
                                         default=lambda v: None if v != v else v))  # fmt: skip
     paths["png"] = plot_headings(hs, out)
     return paths

@@ -16,9 +16,11 @@ from wavecat.indicators import EQ19, Comfort, Validity
 from wavecat.spectra import KNOT
 
 from .sea_study import MOTIONS, SeaStateStudy
+from .units import UNITS, csv_record
 
-__all__ = ["write_seastate", "motions_markdown", "seastate_markdown", "sea_states_markdown", "scale_words",
-           "stroke_words", "valid_cell", "WATER_WORDS", "LIMIT_WORDS"]  # fmt: skip
+__all__ = ["ROW_UNITS", "seastate_record", "write_seastate", "motions_markdown", "seastate_markdown",
+           "sea_states_markdown", "scale_words", "stroke_words", "valid_cell", "WATER_WORDS",
+           "LIMIT_WORDS"]  # fmt: skip
 
 
 def motions_markdown(study: SeaStateStudy) -> str:
@@ -163,10 +165,22 @@ def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
     return "\n".join(lines)
 
 
-CSV_RMS_UNITS = ("m/s2", "mm", "mm", "N")  #: rms_acc, rms_travel, rms_pontoon, rms_U in the CSV (as the table)
-CSV_RMS_SCALE = (1.0, 1e3, 1e3, 1.0)
-COMFORT_UNITS = {"wrms": "m/s2", "crest": "1", "vdv": "m/s1.75", "wrms_f": "m/s2", "msdv": "m/s1.5", "msi": "%",
-                 "duration": "s", "exposure": "s"}  # fmt: skip
+ROW_UNITS = {**{f"rms.{k}": UNITS[f"rms_{k}"] for k in (*EQ19, "U")},
+             **{f"comfort.{f}": UNITS[f] for f in Comfort._fields},
+             "air.fraction": "1", "air.events": "1", "air.static_deflection": "m",
+             **{f"validity.{f}": UNITS.get(f, "1") for f in Validity._fields if f not in ("problems", "failed")},
+             **{f"motions.{m}": UNITS[f"rms_{m}"] for m in MOTIONS}}  # fmt: skip
+"""The units of a row of the JSON (`SeaStateStudy.as_dict`), by the dotted path of each figure in it."""
+
+
+def seastate_record(r) -> dict:
+    """A row of the study for its CSV: SI values, keyed as `units.UNITS`."""
+    v = r.validity
+    return {"suspension": r.label, **{f"rms_{k}": x for k, x in zip((*EQ19, "U"), r.rms, strict=True)},
+            **r.comfort._asdict(), "air": r.air.fraction, "air_events": r.air.events, "on_stops": v.on_stops,
+            "past_stroke": v.past_stroke, "emergence": v.emergence, "contact_ratio": v.contact_ratio,
+            "force_ratio": v.force_ratio, "peak_force_ratio": v.peak_force_ratio, "valid": int(v.ok),
+            "problems": "; ".join(v.problems)}  # fmt: skip
 
 
 def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dict[str, Path]:
@@ -176,21 +190,13 @@ def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dic
     out.mkdir(parents=True, exist_ok=True)
     stem = f"seastate{study.code}_{study.sea.speed / KNOT:g}kn_{study.sea.heading:g}deg"
     paths = {"json": out / f"{stem}.json", "csv": out / f"{stem}.csv", "md": out / f"{stem}.md"}
-    paths["json"].write_text(json.dumps(study.as_dict(), indent=2, default=lambda v: None if v != v else v))
+    paths["json"].write_text(json.dumps({**study.as_dict(), "units": ROW_UNITS}, indent=2,
+                                        default=lambda v: None if v != v else v))  # fmt: skip
     paths["md"].write_text(seastate_markdown(study) + "\n")
-    with paths["csv"].open("w", newline="") as fh:
-        w = csv.writer(fh)
-        # the units of the Markdown table (mm for the displacements, % for the time in the air)
-        w.writerow(["suspension", *(f"rms_{k} [{u}]" for k, u in zip((*EQ19, "U"), CSV_RMS_UNITS, strict=True)),
-                    *(f"{f} [{COMFORT_UNITS[f]}]" for f in Comfort._fields), "air [%]", "air_events [1]",
-                    "on_stops [%]", "past_stroke [%]", "emergence [1]", "contact_ratio [1]", "force_ratio [1]",
-                    "peak_force_ratio [1]", "valid [1]", "problems"])  # fmt: skip
-        for r in study.rows:
-            v = r.validity
-            w.writerow([r.label, *(f"{v * s:.6g}" for v, s in zip(r.rms, CSV_RMS_SCALE, strict=True)),
-                        *(f"{v:.6g}" for v in r.comfort), f"{100 * r.air.fraction:.6g}", r.air.events,
-                        f"{100 * v.on_stops:.6g}", f"{100 * v.past_stroke:.6g}", f"{v.emergence:.6g}",
-                        f"{v.contact_ratio:.6g}", f"{v.force_ratio:.6g}",
-                        f"{v.peak_force_ratio:.6g}", int(v.ok), "; ".join(v.problems)])  # fmt: skip
+    records = [seastate_record(r) for r in study.rows]
+    with paths["csv"].open("w", newline="") as fh:  # SI, each column's unit in its name (`units`)
+        w = csv.DictWriter(fh, fieldnames=list(csv_record(records[0])))
+        w.writeheader()
+        w.writerows(csv_record(rec) for rec in records)
     paths.update(plot_seastate(study, out, stem, window=window))
     return paths

@@ -1,6 +1,7 @@
 """Sea states in co-simulation: the WaveSource and ComfortMeter FMUs against the library they wrap, study, CLI."""
 
 import csv
+import json
 import math
 
 import numpy as np
@@ -67,7 +68,7 @@ def test_study_rows_are_the_indicators_of_their_runs(study):
     assert rows["LQR, paper's e"].rms.acc < rows["passive"].rms.acc
 
 
-def test_the_dose_curves_end_at_the_tables_msdv_and_the_csv_has_the_tables_units(study, tmp_path):
+def test_the_dose_curves_end_at_the_tables_msdv_and_the_files_are_si_with_their_units(study, tmp_path):
     from wavecat.orchestrator.studies.sea_study import dose_curve
     from wavecat.orchestrator.studies.seastate_tables import write_seastate
 
@@ -78,9 +79,15 @@ def test_the_dose_curves_end_at_the_tables_msdv_and_the_csv_has_the_tables_units
     paths = write_seastate(study, tmp_path)
     rows = list(csv.DictReader(paths["csv"].open()))
     first = study.rows[0]
-    assert float(rows[0]["rms_travel [mm]"]) == pytest.approx(1e3 * first.rms.travel, rel=1e-5)
-    assert float(rows[0]["air [%]"]) == pytest.approx(100 * first.air.fraction, rel=1e-5, abs=1e-9)
-    assert float(rows[0]["msdv [m/s1.5]"]) == pytest.approx(first.comfort.msdv, rel=1e-5)
+    assert float(rows[0]["rms_travel [m]"]) == pytest.approx(first.rms.travel, rel=1e-15)
+    assert float(rows[0]["air [1]"]) == pytest.approx(first.air.fraction, rel=1e-15, abs=1e-300)
+    assert float(rows[0]["msdv [m/s1.5]"]) == pytest.approx(first.comfort.msdv, rel=1e-15)
+    assert all(k.endswith("]") for k in rows[0] if k not in ("suspension", "problems"))  # every figure its unit
+    data = json.loads(paths["json"].read_text())
+    assert data["rows"][0]["rms"]["travel"] == first.rms.travel and data["units"]["rms.travel"] == "m"
+    assert data["units"]["air.fraction"] == "1" and data["units"]["comfort.msi"] == "%"
+    table = paths["md"].read_text()  # the table for people: mm and % of the time, said in its head
+    assert "RMS zs−zu [mm]" in table and "spring pulls [%]" in table
 
 
 def test_the_controlled_runs_differ_only_by_the_weights(study):
