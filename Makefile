@@ -119,7 +119,7 @@ test-long: venv fmus
 	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m long
 
 # The README's tables from the code: the sea-state table (the 12 m craft, as make run's results/wamv-12m, about 8 min)
-# and the results table (python -m wavecat.orchestrator.studies.report writes docs/ga.md's; the README's
+# and the results table (python -m wavecat.orchestrator.studies.paper_tables writes docs/ga.md's; the README's
 # is checked by make test). make test-readme checks the three tables, two at a time (40 min and more on 2 cores;
 # CI leaves it out to keep within its time).
 readme: venv fmus

@@ -123,26 +123,28 @@ def commands() -> list[Command]:
                 "Passive (U = 0) RMS of zs'', zs-zu, zu-w and of the dynamic pontoon force kp (zu-w) against the "
                 "pontoon stiffness kp.", ("preset", Table("MODEL", ("kp",)), "kp_min", "kp_max", "points", "out",
                                           "json", "force")),
-        Command("simulate", "systems:run_simulate", "co-simulate an SSP system of FMUs (multi-rate)",
+        Command("simulate", "system_commands:run_simulate", "co-simulate an SSP system of FMUs (multi-rate)",
                 "Co-simulate an SSP 1.0 system (.ssd or .ssp) with the multi-rate master; writes the recorded outputs "
                 "as CSV (fmpy's format).", ("system", "stop_time", "output_interval", *run, "force"),
                 helps={"stop_time": "stop time (default: the system's)", "output_interval": "recording interval "
                        "(default: the base step)"}),
-        Command("export", "systems:run_export", "write a system as one self-contained .ssp (SSP 1.0 archive with its "
-                "FMUs)", "Write an SSP system as a self-contained .ssp: SystemStructure.ssd with every component's "
-                "source in resources/ and its type, the parameter bindings inline, the OSP step-size annotations and "
-                "the default experiment, and the FMUs. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's "
-                "name (any of orchestrator/systems/, e.g. semi_active or whole_semi_active_comfort; an unknown "
-                "name lists them; needs make fmus). --for omsimulator writes no String parameter (OMSimulator 3.0 "
-                "passes none) and says which it leaves out.", ("system", "output", "flavour"),
+        Command("export", "system_commands:run_export",
+                "write a system as one self-contained .ssp (SSP 1.0 archive with its FMUs)",
+                "Write an SSP system as a self-contained .ssp: SystemStructure.ssd with every component's source in "
+                "resources/ and its type, the parameter bindings inline, the OSP step-size annotations and the "
+                "default experiment, and the FMUs. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name "
+                "(any of orchestrator/systems/, e.g. semi_active or whole_semi_active_comfort; an unknown name lists "
+                "them; needs make fmus). --for omsimulator writes no String parameter (OMSimulator 3.0 passes none) "
+                "and says which it leaves out.", ("system", "output", "flavour"),
                 helps={"output": "the .ssp to write (default results/<name>.ssp)"}),
-        Command("pack", "systems:run_pack", "build one FMI 2.0 Co-Simulation FMU from a whole system (the closed loop "
-                "as one FMU)", "Build one FMU from an SSP system: inside, the multi-rate master runs the member FMUs "
-                "with their own step sizes (the String parameter schedule, zero-delay by default); outside, every "
-                "member parameter and output as component.variable, the undriven member inputs as inputs, and the "
-                "system's default experiment. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name. "
-                "From an installed wheel it needs nothing more (the native layer comes precompiled); from a checkout "
-                "or an sdist without its build, gcc and the Python headers (as make fmus).",
+        Command("pack", "system_commands:run_pack",
+                "build one FMI 2.0 Co-Simulation FMU from a whole system (the closed loop as one FMU)",
+                "Build one FMU from an SSP system: inside, the multi-rate master runs the member FMUs with their own "
+                "step sizes (the String parameter schedule, zero-delay by default); outside, every member parameter "
+                "and output as component.variable, the undriven member inputs as inputs, and the system's default "
+                "experiment. SYSTEM is a file (.ssd, .ssp, a folder) or a shipped system's name. From an installed "
+                "wheel it needs nothing more (the native layer comes precompiled); from a checkout or an sdist "
+                "without its build, gcc and the Python headers (as make fmus).",
                 ("system", "output", "name", "schedule"), required=("output",),
                 helps={"output": "the .fmu to write", "schedule": "start value of the schedule parameter"}),
         Command("compare", "compare:run_compare", "passive vs semi-active co-simulation on the same wave (Figures "
@@ -153,12 +155,12 @@ def commands() -> list[Command]:
                 helps={"seed": "wave seed (default: the systems')", "systems": "folder with passive.ssd, "
                        "semi_active.ssd (half and whole: <vessel>_passive.ssd, <vessel>_semi_active.ssd; default: "
                        "the shipped ones)"}),
-        Command("systems", "systems:run_systems", "list the shipped systems (the names a SYSTEM may be)",
+        Command("systems", "system_commands:run_systems", "list the shipped systems (the names a SYSTEM may be)",
                 "The shipped systems of orchestrator/systems/, one row each: the vessel (quarter, half, whole), the "
                 "controller (passive, or the LQR's step, what it feeds back and where its force acts), the sea and "
                 "whether a ComfortMeter measures the crew's comfort. Any of them is a SYSTEM of simulate, export and "
                 "pack.", ("json",)),
-        Command("fmus", "systems:run_fmus", "print the folder of this installation's FMUs (built on first use)",
+        Command("fmus", "system_commands:run_fmus", "print the folder of this installation's FMUs (built on first use)",
                 'Print the folder that holds the FMUs the commands use, for other tools (fmpy simulate '
                 '"$(wavecat fmus)/VesselPlant.fmu"): $WAVECAT_FMU_DIR if set; in a source checkout its build/fmus '
                 "(make fmus); from an installed package a per-user cache, built on first use (WAVECAT_CACHE moves "

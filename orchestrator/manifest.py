@@ -122,8 +122,20 @@ def provenance() -> dict[str, Any]:
     return {"commit": commit, "changed": changed, "fmus": fmus}
 
 
+def blas_kernels() -> list[dict[str, Any]]:
+    """numpy's BLAS libraries: their API, version, the kernels' architecture and threads (threadpoolctl). The
+    kernels decide the last bits of a product, and a GA's path through a flat minimum follows them: on one
+    numpy and scipy, OpenBLAS's Haswell kernels give the analytic GA fitness 0.993303, its generic (Prescott)
+    ones 0.993331 (README)."""
+    from threadpoolctl import threadpool_info
+
+    keys = ("internal_api", "version", "architecture", "num_threads")
+    return [{k: lib.get(k) for k in keys} for lib in threadpool_info() if lib.get("user_api") == "blas"]
+
+
 def record(folder: Path, command: str, settings: dict[str, Any], argv: Sequence[str], seconds: float) -> Path:
     """Add this run's entry to ``folder/manifest.json`` (replacing an entry of the same identity)."""
+    import control
     import fmpy
     import numpy
     import scipy
@@ -138,7 +150,8 @@ def record(folder: Path, command: str, settings: dict[str, Any], argv: Sequence[
         "settings": settings,
         "argv": ["wavecat", *argv],
         "versions": {"wavecat": wavecat.__version__, "python": sys.version.split()[0], "fmpy": fmpy.__version__,
-                     "numpy": numpy.__version__, "scipy": scipy.__version__},
+                     "numpy": numpy.__version__, "scipy": scipy.__version__, "control": control.__version__},
+        "blas": blas_kernels(),
         **provenance(),
         "platform": platform.platform(),
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

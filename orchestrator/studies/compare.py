@@ -78,7 +78,7 @@ class Comparison(NamedTuple):
     force_at: str = "pontoon"  #: where the controller's force acts: "pontoon" (the paper's) or "strut"
     strut_actuator: str = "active"  #: the strut's actuator: "active" or "dissipative" (a controllable damper)
     controller: str = ""  #: a user's controller FMU's modelIdentifier ("" for wavecat's LQR)
-    notes: tuple[str, ...] = ()  #: what the start values set leave unsaid (`systems.design_notes`)
+    notes: tuple[str, ...] = ()  #: what the start values set leave unsaid (`system_commands.design_notes`)
 
     @property
     def kind(self) -> str:
@@ -364,7 +364,7 @@ def run_compare(*, preset: str = DEFAULT_PRESET, vessel: str = "quarter", feedba
     workers : int
         Local processes: 2 co-simulate the passive and the semi-active system side by side (the same result).
     """
-    from .systems import design_notes, start_values
+    from .system_commands import design_notes, start_values
 
     options.check(preset=preset, vessel=vessel, stop_time=stop_time, transient=transient, seed=seed, schedule=schedule,
                   strut_actuator=strut_actuator, workers=workers)  # fmt: skip

@@ -323,7 +323,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
 
     from ..cosim import RUN_PROGRESS
     from .executors import Interrupted, Stuck
-    from .systems import design_notes, start_values
+    from .system_commands import design_notes, start_values
 
     ga_fields = {f.name for f in dataclasses.fields(GaOptions)}
     cosim_fields = {"base_step", "controller_step", "stop_time", "transient", "wave_seed", "schedule", "timeout"}

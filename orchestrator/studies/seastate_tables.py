@@ -165,12 +165,13 @@ def sea_states_markdown(studies: list[SeaStateStudy]) -> str:
     return "\n".join(lines)
 
 
-ROW_UNITS = {**{f"rms.{k}": UNITS[f"rms_{k}"] for k in (*EQ19, "U")},
-             **{f"comfort.{f}": UNITS[f] for f in Comfort._fields},
-             "air.fraction": "1", "air.events": "1", "air.static_deflection": "m",
-             **{f"validity.{f}": UNITS.get(f, "1") for f in Validity._fields if f not in ("problems", "failed")},
-             **{f"motions.{m}": UNITS[f"rms_{m}"] for m in MOTIONS}}  # fmt: skip
-"""The units of a row of the JSON (`SeaStateStudy.as_dict`), by the dotted path of each figure in it."""
+ROW_UNITS = {**{f"rms/{k}": UNITS[f"rms_{k}"] for k in (*EQ19, "U")},
+             **{f"comfort/{f}": UNITS[f] for f in Comfort._fields},
+             "air/fraction": "1", "air/events": "1", "air/static_deflection": "m",
+             **{f"validity/{f}": UNITS.get(f, "1") for f in Validity._fields if f not in ("problems", "failed")},
+             **{f"motions/{m}": UNITS[f"rms_{m}"] for m in MOTIONS}}  # fmt: skip
+"""The units of a row of the JSON (`SeaStateStudy.as_dict`), by the path of each figure in the row (JSON Pointer's
+``/`` between the keys)."""
 
 
 def seastate_record(r) -> dict:

@@ -74,7 +74,7 @@ def test_a_plant_value_set_alone_is_told_and_set_with_the_design_it_is_not(cli, 
     and its JSON, and names the --set that moves both; with the controller's kp set too it says nothing, and the
     controlled run then differs (the LQR is designed for the stiffer pontoon)."""
     from wavecat.orchestrator.studies.loops import LoopPair
-    from wavecat.orchestrator.studies.systems import design_notes, start_values
+    from wavecat.orchestrator.studies.system_commands import design_notes, start_values
 
     loops = LoopPair.read(systems_dir, names=("passive", "semi_active"))
     alone = start_values(loops.controlled, ["pontoon.kp=30000", "vessel.bs=900", "wave.seed=3"], loops.roles())

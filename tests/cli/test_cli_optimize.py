@@ -59,7 +59,7 @@ def test_cli_killed_or_interrupted_run_resumes_to_the_uninterrupted_result(cli, 
     a, b = json.loads(full.out), json.loads(resumed.out)
     assert a["best"] == b["best"] and a["fitness"] == b["fitness"] and a["evaluations"] == b["evaluations"] == 8 + 3 * 7
     assert set(a) == {"best", "fitness", "reduction_pct", "evaluations", "seconds", "files", "notes"}
-    assert a["notes"] == []  # no plant value set without its design value (systems.design_notes)
+    assert a["notes"] == []  # no plant value set without its design value (system_commands.design_notes)
     assert b["files"]["folder"] == str(out) and b["files"]["checkpoint"] == str(out / "checkpoint.json")
     assert set(a["reduction_pct"]) == {"acc", "travel", "pontoon"} and set(a["best"]) == {"e1", "e2", "e3"}
 

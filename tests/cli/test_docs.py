@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from wavecat.orchestrator.studies.report import results_markdown
+from wavecat.orchestrator.studies.paper_tables import results_markdown
 
 MAKE_README_SEASTATE = ["seastate", "--preset", "wamv-12m", "--state", "3", "4", "5", "--speed-kn", "30", "--heading",
                         "head", "--water", "floating", "--operability"]  # fmt: skip
@@ -26,7 +26,7 @@ def test_readme_results_table_is_current(repo):
     text = (repo / "README.md").read_text()
     block = text.split("<!-- results:begin -->\n", 1)[1].split("\n<!-- results:end -->", 1)[0]
     expected = results_markdown()
-    assert block == expected, "README results are stale; regenerate with: python -m wavecat.orchestrator.studies.report"
+    assert block == expected, "README results are stale: python -m wavecat.orchestrator.studies.paper_tables"
 
 
 def test_readme_equation_map_names_real_objects(repo):
@@ -57,19 +57,19 @@ def test_fmu_datasheets_are_current(repo):
 
 
 def test_coupling_table_is_current(repo):
-    from wavecat.orchestrator.studies.report import coupling_markdown
+    from wavecat.orchestrator.studies.paper_tables import coupling_markdown
 
     text = (repo / "docs" / "coupling.md").read_text()
-    assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.studies.report"
+    assert coupling_markdown() in text, "docs/coupling.md is stale: python -m wavecat.orchestrator.studies.paper_tables"
 
 
 @pytest.mark.long
 def test_ga_tables_are_current(repo):
-    from wavecat.orchestrator.studies.report import ga_markdown
+    from wavecat.orchestrator.studies.paper_tables import ga_markdown
 
     text = (repo / "docs" / "ga.md").read_text()
     block = text.split("<!-- ga-tables:begin -->\n", 1)[1].split("\n<!-- ga-tables:end -->", 1)[0]
-    assert block == ga_markdown(), "docs/ga.md is stale: python -m wavecat.orchestrator.studies.report"
+    assert block == ga_markdown(), "docs/ga.md is stale: python -m wavecat.orchestrator.studies.paper_tables"
 
 
 @pytest.mark.readme

@@ -20,9 +20,12 @@ def test_a_run_is_recorded_and_another_configuration_under_the_same_names_is_ref
     (run,) = json.loads((tmp_path / "r" / "manifest.json").read_text())["runs"]
     assert run["command"] == "kp-sweep" and run["argv"] == ["wavecat", "kp-sweep", "--points", "3", "--out", "r"]
     assert run["settings"]["points"] == 3 and run["settings"]["kp_max"] == 64000.0
-    assert run["versions"]["wavecat"] == wavecat.__version__ and {"fmpy", "numpy", "scipy", "python"} <= set(
-        run["versions"]
-    )
+    assert run["versions"]["wavecat"] == wavecat.__version__ and {"fmpy", "numpy", "scipy", "python",
+                                                                    "control"} <= set(run["versions"])  # fmt: skip
+    assert run["blas"] and all(
+        b["internal_api"] in ("openblas", "mkl", "blis") and b["architecture"] and b["num_threads"] >= 1
+        for b in run["blas"]
+    )  # the kernels the GA's path follows
     import hashlib
     import subprocess
 

@@ -100,9 +100,8 @@ def _tracked_copy(repo: Path, target: Path) -> Path:
 
 
 @pytest.fixture(scope="module")
-def installed(repo: Path, tmp_path_factory):
-    """An sdist of the checkout, a wheel built from it in a fresh venv, installed there with the pins:
-    (venv bin folder, a run helper with PATH = that folder only, HOME = a temporary one)."""
+def built(repo: Path, tmp_path_factory):
+    """An sdist of the checkout and a wheel built from it in a fresh venv: (the folder, the venv's pip, the wheel)."""
     tmp = tmp_path_factory.mktemp("install")
     source = _tracked_copy(repo, tmp / "source")
     run = functools.partial(subprocess.run, capture_output=True, text=True, check=True)
@@ -122,7 +121,17 @@ def installed(repo: Path, tmp_path_factory):
     names = zipfile.ZipFile(wheel).namelist()
     assert "wavecat/fmus/native/prebuilt/wavecat_fmi2_python.so" in names and "wavecat/fmus/wavecat_fmu_lqr.py" in names
     assert not any(n.endswith(".fmu") for n in names)
-    run([*pip, "install", "-c", str(repo / "constraints.txt"), str(wheel)], cwd=tmp)
+    return tmp, pip, wheel
+
+
+@pytest.fixture(scope="module")
+def installed(repo: Path, built):
+    """The wheel installed in its venv with the pins: (venv bin folder, a run helper with PATH = that folder
+    only, HOME = a temporary one)."""
+    tmp, pip, wheel = built
+    venv = tmp / "venv"
+    subprocess.run([*pip, "install", "-c", str(repo / "constraints.txt"), str(wheel)], cwd=tmp, capture_output=True,
+                   text=True, check=True)  # fmt: skip
     home, work = tmp / "home", tmp / "work"
     home.mkdir()
     work.mkdir()
@@ -296,3 +305,42 @@ def test_a_users_controller_fmu_runs_in_the_loop_from_the_installed_package(inst
     sea = wavecat("seastate", "--feedback", "output", "--force-at", "strut", "--systems", "mine", "--stop-time", "6",
                   "--transient", "1", "--out", "usea")  # fmt: skip
     assert sea.returncode == 0 and "TravelDamper (a user's controller)" in sea.stdout, sea.stderr
+
+
+def _avx2() -> bool:
+    try:
+        return " avx2 " in Path("/proc/cpuinfo").read_text().split("flags", 1)[1].split("\n", 1)[0] + " "
+    except (OSError, IndexError):
+        return False
+
+
+@pytest.mark.install
+@pytest.mark.skipif(not _avx2(), reason="the README's GA figure is OpenBLAS's Haswell kernels' (AVX2): none here")
+def test_a_plain_pip_install_reproduces_the_readmes_ga_figure(repo: Path, built):
+    """The wheel in a fresh venv with a plain `pip install` (the index's newest numpy, scipy, python-control: no
+    constraint file) gives the README's analytic GA fitness to the digit, on the kernels the README's was made with
+    (OpenBLAS's Haswell: the GA's path through its flat minimum follows the last bits of the products, the generic
+    kernels give 0.993331). If this fails, the index has a newer numerical stack than constraints.txt: raise the
+    pins and refresh the README's figures (constraints.txt says how)."""
+    import re
+
+    tmp, pip, wheel = built
+    venv = tmp / "plain"
+    subprocess.run([sys._base_executable, "-m", "venv", str(venv)], check=True)
+    plain = [str(venv / "bin" / "python"), *pip[1:]]
+    done = subprocess.run([*plain, "install", str(wheel)], capture_output=True, text=True, cwd=tmp)
+    assert done.returncode == 0, done.stderr
+    readme = (repo / "README.md").read_text()
+    want = re.search(r"the analytic\s+GA's optimum has fitness (\d\.\d+)", readme)
+    assert want, "the README no longer states the analytic GA's fitness"
+    home = tmp / "plain-home"
+    home.mkdir()
+    env = {"PATH": str(venv / "bin"), "HOME": str(home), "LANG": "C.UTF-8", "OPENBLAS_CORETYPE": "Haswell"}
+    ga = subprocess.run([str(venv / "bin" / "wavecat"), "optimize", "--fitness", "analytic", "--no-figures", "--json",
+                         "--out", str(tmp / "plain-ga")], capture_output=True, text=True, cwd=tmp, env=env,
+                        timeout=600)  # fmt: skip
+    assert ga.returncode == 0, ga.stderr
+    fitness = json.loads(ga.stdout.splitlines()[-1])["fitness"]
+    assert f"{fitness:.6f}" == want.group(1), (fitness, want.group(1))
+    versions = json.loads((tmp / "plain-ga" / "manifest.json").read_text())["runs"][-1]
+    assert versions["blas"][0]["architecture"] == "Haswell"

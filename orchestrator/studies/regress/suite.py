@@ -53,7 +53,7 @@ def judge(run: CaseRun, reference: np.ndarray) -> CaseVerdict:
 def _check_options(workers: int, junit: Path | None, report: Path | None) -> None:
     options.check(workers=workers)
     if junit is not None:
-        from ..systems import check_output_file
+        from ..system_commands import check_output_file
 
         check_output_file(Path(junit), ".xml")
     if report is not None:

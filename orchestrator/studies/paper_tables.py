@@ -1,4 +1,7 @@
-"""Markdown result tables (README, docs). ``python -m wavecat.orchestrator.studies.report`` prints them."""
+"""The tables that set the project beside the paper (README, docs/ga.md, docs/coupling.md).
+
+``python -m wavecat.orchestrator.studies.paper_tables`` prints them.
+"""
 
 from __future__ import annotations
 
