@@ -133,10 +133,10 @@ class PackedSystem(TableSlave):
         sim = self._sim
         self._member_vr = {}
         for vr, (comp, var) in self._member.items():
-            inst = sim.instance(comp)
+            inst = sim.driven.instance(comp)
             self._member_vr[vr] = (inst, inst.vars[var].valueReference)
         by_inst: dict[int, tuple[Any, list[int], list[str]]] = {}
-        self._other_inputs = [(sim.instance(self._member[vr][0]), self._member[vr][1], self.vars[vr].name)
+        self._other_inputs = [(sim.driven.instance(self._member[vr][0]), self._member[vr][1], self.vars[vr].name)
                               for vr in self._inputs if self.vars[vr].__class__.__name__ != "Real"]  # fmt: skip
         for vr in self._inputs:
             if self.vars[vr].__class__.__name__ != "Real":
@@ -179,7 +179,7 @@ class PackedSystem(TableSlave):
             return
         try:
             sim = self._simulation()
-            sim.start(start_time=self._start_time, stop_time=self._stop_time, start_values=self._start_values())
+            sim.driven.start(start_time=self._start_time, stop_time=self._stop_time, start_values=self._start_values())
             self._bind()
         except (CosimError, ValueError) as exc:
             self._fail("entering initialization", exc)
@@ -190,7 +190,7 @@ class PackedSystem(TableSlave):
             return
         try:
             self._set_inputs()
-            self._sim.initialize()
+            self._sim.driven.initialize()
         except (CosimError, RuntimeError) as exc:
             self._fail("leaving initialization", exc)
             return
@@ -222,7 +222,7 @@ class PackedSystem(TableSlave):
             return False
         try:
             self._set_inputs()
-            self._sim.advance(n)
+            self._sim.driven.advance(n)
         except (CosimError, RuntimeError, ValueError) as exc:
             self._fail(f"doStep(t = {current_time!r} s, h = {step_size!r} s)", exc)
             return False
@@ -238,9 +238,9 @@ class PackedSystem(TableSlave):
                 buf[j] = getattr(self, name)
             status = inst.set_real(inst.c, refs, n, buf)
             if status > 1:
-                inst.check(status, self._sim.time, "fmi2SetReal")
+                inst.check(status, self._sim.driven.time, "fmi2SetReal")
         for inst, var, name in self._other_inputs:  # Integer, Boolean, String inputs (none in the shipped systems)
-            inst.set_values({var: getattr(self, name)}, self._sim.time)
+            inst.set_values({var: getattr(self, name)}, self._sim.driven.time)
 
     # -- values -----------------------------------------------------------------------------------
     def get_real(self, vrs):
@@ -253,10 +253,10 @@ class PackedSystem(TableSlave):
             self._picks[key] = pick
         row = None
         if self._running:  # the outputs the master read after its last step (in the same call into its kernel)
-            row = self._sim.probe
+            row = self._sim.driven.probe
         elif any(name is None for name, _ in pick):  # initialization mode, or after a failure: read them now
             try:
-                row = self._sim.read_probe()
+                row = self._sim.driven.read_probe()
             except (CosimError, RuntimeError) as exc:
                 self.reject(f"{self.instance_name}: reading the members' outputs: {exc}")
                 return [0.0] * len(key)
@@ -314,7 +314,7 @@ class PackedSystem(TableSlave):
             name = self.vars[vr].name
             comp, var = self._member[vr]
             try:
-                self._sim.instance(comp).set_values({var: getattr(self, name)}, self._start_time)
+                self._sim.driven.instance(comp).set_values({var: getattr(self, name)}, self._start_time)
             except CosimError as exc:
                 setattr(self, name, before[vr])
                 self._fail(f"setting {name}", exc)
@@ -326,7 +326,7 @@ class PackedSystem(TableSlave):
         state["running"] = self._running
         state["time"] = [self._start_time, self._stop_time]
         if self._sim is not None and self._member_vr:
-            run = self._sim.save_state()
+            run = self._sim.driven.save_state()
             run["fmus"] = {k: base64.b64encode(v).decode("ascii") for k, v in run["fmus"].items()}
             state["run"] = run
         return state
@@ -338,7 +338,7 @@ class PackedSystem(TableSlave):
                 raise RuntimeError("this state was taken after fmi2EnterInitializationMode: enter initialization "
                                    "before restoring it")  # fmt: skip
             run = {**run, "fmus": {k: base64.b64decode(v) for k, v in run["fmus"].items()}}
-            self._sim.restore_state(run)
+            self._sim.driven.restore_state(run)
         for name, value in state["vars"].items():
             setattr(self, name, value)
         self.initialized = state["initialized"]

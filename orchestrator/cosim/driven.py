@@ -1,16 +1,20 @@
-"""A run driven by its caller: `CallerDriven`, the part of `Simulation` that the packed FMU's slave uses.
+"""A run driven by its caller: `DrivenRun`, a `Simulation`'s ``driven`` (the packed FMU's slave uses it).
 
 `start` instantiates (or resets) the FMUs and enters initialization mode, `initialize` ends it,
 `advance` goes on by whole base steps through the kernel's one ``advance`` (the same calls a
 recorded `Simulation.run` makes), `probe` holds the recorded columns after the last advance, and
 `save_state` / `restore_state` hold the whole state: every FMU's serialized state, the step count and
-the kernel's value buffers.
+the kernel's coupling state.
+
+A DrivenRun holds its host (the `Simulation`) by the interface `RunHost` states: the system, the order and
+the recorded columns, and the four steps a run shares with a recorded `Simulation.run`; the kernels by
+theirs (`coupling_state`, `set_coupling_state`, `initialize`, `advance`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -19,17 +23,49 @@ from .fmu_instance import FmuInstance
 from .kernel import CachedKernel, DirectKernel
 from .observer import Recorder
 
-__all__ = ["CallerDriven"]
+__all__ = ["DrivenRun", "RunHost"]
 
 MAX_ADVANCE = 10**9
-"""The most base steps of one `CallerDriven.advance`."""
+"""The most base steps of one `DrivenRun.advance`."""
 
 
-class CallerDriven:
-    """The caller-driven run of a `Simulation` (its `system`, `order`, `columns` and FMU handling are the
-    Simulation's)."""
+class RunHost(Protocol):
+    """What a `DrivenRun` needs of its host (a `Simulation`): the steps a recorded run makes too."""
 
-    _live: _Live | None
+    system: Any  #: the `System`
+    order: list[str]  #: the components in the order of the instances
+    columns: list[str]  #: the recorded ``component.variable`` columns
+
+    def check_start_values(self, start_values: dict[str, dict[str, Any]] | None) -> dict[str, dict[str, Any]]: ...
+
+    def enter_initialization(self, t0: float, stop: float | None, overrides: dict) -> list[FmuInstance]: ...
+
+    def new_kernel(self, instances: list[FmuInstance]) -> DirectKernel | CachedKernel: ...
+
+    def new_recorder(self, kernel: DirectKernel | CachedKernel, instances: list[FmuInstance]) -> Recorder: ...
+
+
+class DrivenRun:
+    """The caller-driven run of a `Simulation` (``sim.driven``): one run at a time, begun by `start`.
+
+    Parameters
+    ----------
+    host : RunHost
+        The Simulation whose FMUs, order and columns the run uses.
+    """
+
+    def __init__(self, host: RunHost):
+        self.host = host
+        self._live: _Live | None = None
+
+    def stop(self) -> None:
+        """Forget the run (the host's FMUs are the host's: it resets or frees them)."""
+        self._live = None
+
+    @property
+    def columns(self) -> list[str]:
+        """The recorded columns of the probe (the host's)."""
+        return self.host.columns
 
     def start(
         self,
@@ -56,14 +92,14 @@ class CallerDriven:
         CosimError
             If an FMU rejects the set-up or a start value (the instances stay, for `start` again).
         """
-        t0 = self.system.start_time if start_time is None else float(start_time)
+        t0 = self.host.system.start_time if start_time is None else float(start_time)
         if not math.isfinite(t0):
             raise InvalidValue("start_time", start_time, "finite", "s")
         if stop_time is not None and not (math.isfinite(stop_time) and stop_time > t0):
             raise InvalidValue("stop_time", stop_time, f"finite and after {t0!r} s", "s")
-        overrides = self._checked_overrides(start_values)
+        overrides = self.host.check_start_values(start_values)
         self._live = None
-        instances = self._enter_initialization(t0, stop_time, overrides)
+        instances = self.host.enter_initialization(t0, stop_time, overrides)
         live = self._live = _Live(t0, instances)
         live.probe = np.zeros((1, len(self.columns) + 1))
 
@@ -76,7 +112,7 @@ class CallerDriven:
     def instance(self, name: str) -> FmuInstance:
         """The live instance of component `name` (after `start`)."""
         live = self._running("instance")
-        return live.instances[self.order.index(name)]
+        return live.instances[self.host.order.index(name)]
 
     def initialize(self) -> None:
         """End initialization: every FMU leaves initialization mode and the schedule's initial exchange runs.
@@ -97,8 +133,8 @@ class CallerDriven:
 
     def _bind(self, live: _Live) -> None:
         """The caller-driven run's kernel, and its recorder of the probe (one row, after each advance)."""
-        live.kernel = self._kernel(live.instances)
-        live.recorder = self._recorder(live.kernel, live.instances)
+        live.kernel = self.host.new_kernel(live.instances)
+        live.recorder = self.host.new_recorder(live.kernel, live.instances)
 
     @property
     def probe(self) -> np.ndarray:
@@ -118,7 +154,7 @@ class CallerDriven:
         live = self._running("read_probe")
         if live.recorder is None:  # in initialization mode: no kernel yet
             live.recorder = Recorder(self.columns, live.instances)
-        live.recorder.record_all(live.probe, 0, live.t0 + live.k * self.system.base_step)
+        live.recorder.record_all(live.probe, 0, live.t0 + live.k * self.host.system.base_step)
         return live.probe[0]
 
     @property
@@ -130,7 +166,7 @@ class CallerDriven:
     def time(self) -> float:
         """The time the caller-driven run stands at (start time + steps * base step)."""
         live = self._running("time")
-        return live.t0 + live.k * self.system.base_step
+        return live.t0 + live.k * self.host.system.base_step
 
     def advance(self, n_steps: int) -> None:
         """Advance the caller-driven run by `n_steps` base steps (the calls `run` makes for them).
@@ -168,18 +204,11 @@ class CallerDriven:
                 fmus[inst.name] = bytes(inst.slave.serializeFMUstate(state))
             finally:
                 inst.slave.freeFMUstate(state)
-        coupling = live.kernel
-        return {
-            "t0": live.t0,
-            "k": live.k,
-            "initialized": coupling is not None,
-            "fmus": fmus,
-            "buffers": [list(b) for b in coupling.buffers()] if coupling is not None else [],
-            "pending": list(getattr(coupling, "pending", [])),
-        }
+        coupling = live.kernel.coupling_state() if live.kernel is not None else {"buffers": [], "pending": []}
+        return {"t0": live.t0, "k": live.k, "initialized": live.kernel is not None, "fmus": fmus, **coupling}
 
     def restore_state(self, state: dict[str, Any]) -> None:
-        """Return the caller-driven run to a state of `save_state` (of this Simulation's system).
+        """Return the caller-driven run to a state of `save_state` (of its host's system).
 
         Raises
         ------
@@ -190,7 +219,8 @@ class CallerDriven:
         """
         live = self._running("restore_state")
         if set(state["fmus"]) != {inst.name for inst in live.instances}:
-            raise ValueError(f"the state holds components {sorted(state['fmus'])}, not those of {self.system.name}")
+            raise ValueError(f"the state holds components {sorted(state['fmus'])}, not those of "
+                             f"{self.host.system.name}")  # fmt: skip
         for inst in live.instances:
             try:
                 fmu_state = inst.slave.deSerializeFMUstate(state["fmus"][inst.name])
@@ -199,20 +229,14 @@ class CallerDriven:
                 finally:
                     inst.slave.freeFMUstate(fmu_state)
             except Exception as exc:  # noqa: BLE001 - fmpy raises FMICallException
-                raise CosimError(inst.name, live.t0 + live.k * self.system.base_step, "fmi2SetFMUstate",
+                raise CosimError(inst.name, live.t0 + live.k * self.host.system.base_step, "fmi2SetFMUstate",
                                  inst.last_error or str(exc)) from None  # fmt: skip
             inst.failed = False
             inst.initialized = state["initialized"]
         if state["initialized"]:
             if live.kernel is None:
                 self._bind(live)
-            buffers = live.kernel.buffers()
-            if [len(b) for b in buffers] != [len(b) for b in state["buffers"]]:
-                raise ValueError("the state's coupling buffers do not fit this system and schedule")
-            for buf, values in zip(buffers, state["buffers"], strict=True):
-                buf[:] = [float(v) for v in values]
-            if hasattr(live.kernel, "pending"):
-                live.kernel.pending[:] = [bool(p) for p in state["pending"]]
+            live.kernel.set_coupling_state(state)
         else:
             live.kernel, live.recorder = None, None
         live.t0, live.k, live.failed = float(state["t0"]), int(state["k"]), False

@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .algorithm import plan
-from .driven import CallerDriven
+from .driven import DrivenRun
 from .errors import CosimError, InvalidValue, RunFailed
 from .fmu_instance import FmuInstance
 from .kernel import KERNELS, CachedKernel, DirectKernel, make_kernel
@@ -55,7 +55,7 @@ class CosimResult(NamedTuple):
     error: str | None  #: None, or the CosimError message that stopped the run
 
 
-class Simulation(CallerDriven):
+class Simulation:
     """A system whose FMUs stay loaded between runs: extracted and instantiated once, reset after.
 
     `simulate_system` is one run of a Simulation. Repeated runs, as an optimiser makes them, cost
@@ -83,9 +83,10 @@ class Simulation(CallerDriven):
         The recorder copies what the kernel's leading gets fetched (default); False fetches every
         recorded column itself (the benchmark compares the two).
 
-    A run is either `run` (from the start time to a stop time, recorded) or driven by the caller:
-    `start`, then `initialize`, then `advance` by whole base steps, with `save_state` and
-    `restore_state` between steps (what the packed FMU of `wavecat pack` does). Both make the same
+    A run is either `run` (from the start time to a stop time, recorded) or driven by the caller
+    through ``driven`` (a `DrivenRun`): `start`, then `initialize`, then `advance` by whole base
+    steps, with `save_state` and `restore_state` between steps (what the packed FMU of `wavecat
+    pack` does). Both make the same
     FMI calls in the same order, so their results are bit-identical.
 
     Examples
@@ -129,7 +130,7 @@ class Simulation(CallerDriven):
         self._dirs: dict[str, str] = {}  # FMU source -> extraction, shared by its instances
         self._given_dirs = {str(k): str(v) for k, v in (extracted or {}).items()}  # never removed here
         self._on_log = on_log
-        self._live = None  # the run that `start` began (the caller advances it; `CallerDriven`)
+        self.driven = DrivenRun(self)  #: the caller-driven run (`DrivenRun`: start, initialize, advance, ...)
 
     def __enter__(self) -> Simulation:
         return self
@@ -161,7 +162,7 @@ class Simulation(CallerDriven):
 
     def close(self) -> None:
         """Free every instance and remove the extracted FMUs."""
-        self._live = None
+        self.driven.stop()
         self._free()
         for d in self._dirs.values():
             shutil.rmtree(d, ignore_errors=True)
@@ -220,17 +221,17 @@ class Simulation(CallerDriven):
             )
         if timeout is not None and not timeout > 0:
             raise InvalidValue("timeout", timeout, "> 0", "s")
-        overrides = self._checked_overrides(start_values)
+        overrides = self.check_start_values(start_values)
         columns = self.columns
         started = _time.perf_counter()
         rows = np.empty((-(-n_steps // every) + 1, len(columns) + 1))
         n_rows, k, error, setup, loop_started = 0, 0, None, 0.0, 0.0
-        self._live = None
+        self.driven.stop()
         try:
-            instances = self._enter_initialization(t0, stop, overrides)
-            kernel = self._kernel(instances)
+            instances = self.enter_initialization(t0, stop, overrides)
+            kernel = self.new_kernel(instances)
             kernel.initialize(t0)
-            rec = self._recorder(kernel, instances)
+            rec = self.new_recorder(kernel, instances)
             n_rows = rec.record_all(rows, 0, t0)
             setup = _time.perf_counter() - started
             loop_started = _time.perf_counter()
@@ -273,8 +274,8 @@ class Simulation(CallerDriven):
         loop = _time.perf_counter() - loop_started if loop_started else 0.0
         return CosimResult(data, system.name, self.schedule, k, loop, setup if loop_started else 0.0, error)
 
-    # -- shared by run() and the caller-driven run -------------------------------------------------
-    def _checked_overrides(self, start_values: dict[str, dict[str, Any]] | None) -> dict[str, dict[str, Any]]:
+    # -- shared by run() and the caller-driven run (`driven.RunHost`) ---------------------------------
+    def check_start_values(self, start_values: dict[str, dict[str, Any]] | None) -> dict[str, dict[str, Any]]:
         overrides = start_values or {}
         system = self.system
         for comp, values in overrides.items():
@@ -287,7 +288,7 @@ class Simulation(CallerDriven):
                     raise ValueError(f"{comp} has no variable {name!r}")
         return overrides
 
-    def _enter_initialization(self, t0: float, stop: float | None, overrides: dict) -> list[FmuInstance]:
+    def enter_initialization(self, t0: float, stop: float | None, overrides: dict) -> list[FmuInstance]:
         """Instantiate (first run) or reset every FMU, set up the experiment, apply the start values
         (the system's bindings, then `overrides`) and enter initialization mode."""
         if self._instances is None:
@@ -301,10 +302,10 @@ class Simulation(CallerDriven):
                                                  **overrides.get(inst.name, {})})  # fmt: skip
         return self._instances
 
-    def _kernel(self, instances: list[FmuInstance]) -> DirectKernel | CachedKernel:
+    def new_kernel(self, instances: list[FmuInstance]) -> DirectKernel | CachedKernel:
         return make_kernel(self.plan, instances, self.system.base_step, self.kernel)
 
-    def _recorder(self, kernel: DirectKernel | CachedKernel, instances: list[FmuInstance]) -> Recorder:
+    def new_recorder(self, kernel: DirectKernel | CachedKernel, instances: list[FmuInstance]) -> Recorder:
         if isinstance(kernel, DirectKernel):
             return Recorder(self.columns, instances, self.plan, kernel.out_buf, share=self.share)
         return Recorder(self.columns, instances)

@@ -51,6 +51,14 @@ class DirectKernel:
         """The value buffers (the master's own state between steps)."""
         return [*(b for bufs in self.out_buf for b in bufs), *self.in_buf]
 
+    def coupling_state(self) -> dict[str, list]:
+        """The master's state between steps (a caller-driven run's `save_state`): its value buffers."""
+        return {"buffers": [list(b) for b in self.buffers()], "pending": []}
+
+    def set_coupling_state(self, state: dict[str, list]) -> None:
+        """Back to a `coupling_state`; ValueError if it is another system's or schedule's."""
+        _load_buffers(self.buffers(), state["buffers"])
+
     def initialize(self, t0: float) -> None:
         for inst in self.instances:
             inst.exit_initialization(t0)
@@ -267,6 +275,17 @@ class CachedKernel:
         """The value caches (the master's own state between steps)."""
         return [*self.out_cache, *self.in_cache]
 
+    def coupling_state(self) -> dict[str, list]:
+        """The master's state between steps: its value caches and which inputs are still to be set."""
+        return {"buffers": [list(b) for b in self.buffers()], "pending": list(self.pending)}
+
+    def set_coupling_state(self, state: dict[str, list]) -> None:
+        """Back to a `coupling_state`; ValueError if it is another system's or schedule's."""
+        _load_buffers(self.buffers(), state["buffers"])
+        if len(state["pending"]) != len(self.pending):
+            raise ValueError("the state's coupling buffers do not fit this system and schedule")
+        self.pending[:] = [bool(p) for p in state["pending"]]
+
     def _read(self, i: int, t: float) -> None:
         inst, names = self.instances[i], self.plan.outputs[i]
         if names:
@@ -348,3 +367,10 @@ def make_kernel(plan: DirectPlan | CachedPlan, instances: list[FmuInstance], bas
         raise InvalidValue("kernel", kernel, "auto or python here: the C kernel is unavailable (no C compiler, and "
                            "none compiled into this installation)")  # fmt: skip
     return k
+
+
+def _load_buffers(buffers: list, values: list) -> None:
+    if [len(b) for b in buffers] != [len(v) for v in values]:
+        raise ValueError("the state's coupling buffers do not fit this system and schedule")
+    for buf, vals in zip(buffers, values, strict=True):
+        buf[:] = [float(v) for v in vals]
