@@ -302,8 +302,10 @@ class Validity(NamedTuple):
         return ", ".join(VALIDITY_WORDS[k] for k in self.failed)
 
     def as_dict(self) -> dict:
-        """The fields for JSON: ``problems`` and ``failed`` as lists, and ``ok``."""
-        return {**self._asdict(), "problems": list(self.problems), "failed": list(self.failed), "ok": self.ok}
+        """The fields for JSON: a figure not measured (NaN) as None, ``problems`` and ``failed`` as lists, and
+        ``ok``."""
+        plain = {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in self._asdict().items()}
+        return {**plain, "problems": list(self.problems), "failed": list(self.failed), "ok": self.ok}
 
 
 def on_stops_share(stop) -> float:

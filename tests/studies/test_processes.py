@@ -64,14 +64,14 @@ def test_seastate_rows_and_speeds_held_on_two_workers_are_the_one_workers(system
     for a, b in zip(one, two, strict=True):
         assert [r.label for r in a.rows] == [r.label for r in b.rows] == ["passive", "LQR, paper's e",
                                                                          "LQR, GA optimum"]  # fmt: skip
-        assert a.rows == b.rows
+        np.testing.assert_equal(a.rows, b.rows)  # NaN equal to NaN (a figure the linear water does not measure)
         for label in a.runs:
             assert np.array_equal(a.runs[label].data, b.runs[label].data)
     assert one[0].rows[0].rms != one[1].rows[0].rms  # two seas, not one twice
     held_one = held_speeds_of(one[:1], criterion=0.5, loops=loops, workers=1)
     held_two = held_speeds_of(one[:1], criterion=0.5, loops=loops, workers=2)
-    assert [[h._replace(row=None) for h in s] for s in held_one] == [[h._replace(row=None) for h in s]
-                                                                     for s in held_two]  # fmt: skip
+    np.testing.assert_equal([[h._replace(row=None) for h in s] for s in held_one],
+                            [[h._replace(row=None) for h in s] for s in held_two])  # fmt: skip
     assert all(len(h.tried) >= 1 for s in held_two for h in s)
 
 
@@ -84,6 +84,7 @@ def test_compare_and_the_lag_study_on_two_workers_are_the_one_workers(systems_di
     one = compare_systems(loops=loops, stop_time=3.0, transient=0.5, workers=1)
     two = compare_systems(loops=loops, stop_time=3.0, transient=0.5, workers=2)
     assert one.passive == two.passive and one.controlled == two.controlled
+    np.testing.assert_equal(one.validity, two.validity)
     assert np.array_equal(one.runs["controlled"].data, two.runs["controlled"].data)
     kw = {"loops": loops, "stop_time": 2.0, "transient": 0.5, "conductances": (1e-6, 1e-7, 1e-8)}
     lag_one, lag_two = actuator_lag_study(workers=1, **kw), actuator_lag_study(workers=2, **kw)

@@ -83,7 +83,9 @@ def test_the_dose_curves_end_at_the_tables_msdv_and_the_files_are_si_with_their_
     assert float(rows[0]["air [1]"]) == pytest.approx(first.air.fraction, rel=1e-15, abs=1e-300)
     assert float(rows[0]["msdv [m/s1.5]"]) == pytest.approx(first.comfort.msdv, rel=1e-15)
     assert all(k.endswith("]") for k in rows[0] if k not in ("suspension", "problems"))  # every figure its unit
+    assert "NaN" not in paths["json"].read_text()  # strict JSON: a figure not measured is null
     data = json.loads(paths["json"].read_text())
+    assert data["rows"][0]["validity"]["emergence"] is None  # the linear water has no take-offs to count
     assert data["rows"][0]["rms"]["travel"] == first.rms.travel and data["units"]["rms/travel"] == "m"
     assert data["units"]["air/fraction"] == "1" and data["units"]["comfort/msi"] == "%"
     table = paths["md"].read_text()  # the table for people: mm and % of the time, said in its head
