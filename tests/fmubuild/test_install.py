@@ -99,6 +99,11 @@ def _tracked_copy(repo: Path, target: Path) -> Path:
     return target
 
 
+HANG = 1800
+"""[s] A command of the installed package that runs longer has hung: a guard, not a measure of speed (the whole
+vessel's sea state with its speeds held took more than 600 s on a 2-core machine shared with another study)."""
+
+
 @pytest.fixture(scope="module")
 def built(repo: Path, tmp_path_factory):
     """An sdist of the checkout and a wheel built from it in a fresh venv: (the folder, the venv's pip, the wheel)."""
@@ -140,7 +145,7 @@ def installed(repo: Path, built):
 
     def wavecat(*args: str, extra: dict | None = None, tool: str = "wavecat") -> subprocess.CompletedProcess:
         return subprocess.run([str(venv / "bin" / tool), *args], capture_output=True, text=True, cwd=work,
-                              env={**env, **(extra or {})}, timeout=600)  # fmt: skip
+                              env={**env, **(extra or {})}, timeout=HANG)  # fmt: skip
 
     return venv, wavecat, home, work
 
@@ -216,7 +221,8 @@ def test_the_installed_package_runs_the_studies_on_the_whole_vessel(installed):
     assert cmp.returncode == 0, cmp.stderr
     assert json.loads(cmp.stdout)["vessel"] == "whole"
     sea = wavecat("seastate", "--vessel", "whole", "--preset", "wamv-12m", "--water", "floating", "--state", "3",
-                  "--stop-time", "30", "--transient", "5", "--operability", "--out", "wsea")  # fmt: skip
+                  "--stop-time", "30", "--transient", "5", "--operability", "--workers", "2",
+                  "--out", "wsea")  # fmt: skip
     assert sea.returncode == 0 and "seat" in sea.stdout, sea.stderr
     lag = wavecat("pontoon", "lag-study", "--vessel", "whole", "--stop-time", "2", "--conductances", "1e-6",
                   "--out", "wlag")  # fmt: skip
@@ -338,7 +344,7 @@ def test_a_plain_pip_install_reproduces_the_readmes_ga_figure(repo: Path, built)
     env = {"PATH": str(venv / "bin"), "HOME": str(home), "LANG": "C.UTF-8", "OPENBLAS_CORETYPE": "Haswell"}
     ga = subprocess.run([str(venv / "bin" / "wavecat"), "optimize", "--fitness", "analytic", "--no-figures", "--json",
                          "--out", str(tmp / "plain-ga")], capture_output=True, text=True, cwd=tmp, env=env,
-                        timeout=600)  # fmt: skip
+                        timeout=HANG)  # fmt: skip
     assert ga.returncode == 0, ga.stderr
     fitness = json.loads(ga.stdout.splitlines()[-1])["fitness"]
     assert f"{fitness:.6f}" == want.group(1), (fitness, want.group(1))
