@@ -23,7 +23,7 @@ from wavecat.params import InvalidValue
 
 from ..cosim import RUN_PROGRESS
 
-__all__ = ["MAX_WORKERS", "check_workers", "map_tasks", "one_blas_thread", "start_pool", "stop_workers"]
+__all__ = ["MAX_WORKERS", "check_workers", "map_tasks", "one_blas_thread", "start_pool", "stop_pool", "stop_workers"]
 
 MAX_WORKERS = 256
 """The most local worker processes (each holds its own FMU instances)."""
