@@ -86,6 +86,7 @@ test-hosts: venv fmus
 # self-contained .ssp archives (SSP 1.0, FMUs inside). How long each phase takes: README.md.
 run: venv fmus
 	@rm -f $(OUT)/run-phases.tsv
+	@./.ci/phase --probe $(OUT)/run-phases.tsv
 	@$(PHASE) 'analyze paper-as-printed' $(VENV)/bin/wavecat analyze --preset paper-as-printed
 	@$(PHASE) 'analyze paper-reported' $(VENV)/bin/wavecat analyze --preset paper-reported
 	@$(PHASE) 'kp-sweep' $(VENV)/bin/wavecat kp-sweep --out $(OUT)
@@ -102,6 +103,7 @@ run: venv fmus
 	@$(PHASE) 'seastate wamv-12m whole' $(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
 	@$(PHASE) 'actuators wamv-12m' $(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
 	@$(PHASE) 'export .ssp' sh -c '$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp && $(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp && $(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp && $(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp'
+	@./.ci/phase --probe $(OUT)/run-phases.tsv
 	@$(PHASE) --table $(OUT)/run-phases.tsv
 
 # The weights of the actuator table's controllers, tuned by the GA over co-simulations of the 12 m craft

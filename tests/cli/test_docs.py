@@ -193,3 +193,28 @@ def test_a_bare_pytest_selects_what_make_test_runs(repo):
     assert "pytest" in recipe and not re.search(r" -m (?!pytest\b)", recipe), recipe
     for marker in declared:  # each marker has the target that runs it
         assert f"-m {marker}" in make or f'-m "{marker}' in make, marker
+
+
+def test_the_phase_timer_logs_each_phase_passes_its_status_on_and_sums_them(repo, tmp_path):
+    """`.ci/phase` (make run's timer, issue 35): a line per phase with its seconds and exit status, the command's
+    status as its own, and a table whose sum is the phases' and which lists the CPU probes beside them."""
+    phase, log = str(repo / ".ci" / "phase"), tmp_path / "phases.tsv"
+
+    def run(*args):
+        return subprocess.run([phase, *map(str, args)], capture_output=True, text=True, timeout=120)
+
+    assert run("--probe", log).returncode == 0
+    assert run(log, "quick one", "true").returncode == 0
+    assert run(log, "slow one", "sh", "-c", "sleep 1.2; exit 3").returncode == 3
+    table = run("--table", log)
+    assert table.returncode == 0
+    rows = [line.split("\t") for line in log.read_text().splitlines()]
+    probe, quick, slow = rows
+    assert probe[0] == "#probe" and 0 < float(probe[1]) < 120
+    assert quick[0] == "quick one" and quick[2] == "0" and float(quick[1]) < 5
+    assert slow[0] == "slow one" and slow[2] == "3" and 1.2 <= float(slow[1]) < 10
+    total = round(float(quick[1]) + float(slow[1]))
+    assert f"| slow one | {round(float(slow[1]))} | 3 |" in table.stdout
+    assert f"| **all** | **{total}**" in table.stdout and "quick one" in table.stdout
+    assert f"CPU probe (10^7 squares in CPython on one core; 1.0 s on a quiet machine): {probe[1]} s" in table.stdout
+    assert (tmp_path / "phases.md").read_text() == table.stdout
