@@ -15,7 +15,7 @@ FMU_NAMES := $(shell $(PYTHON) orchestrator/fmubuild/registry.py plain)
 FMUS := $(FMU_NAMES:%=$(FMU_DIR)/%.fmu)
 PACKED_NAMES := $(shell $(PYTHON) orchestrator/fmubuild/registry.py packed)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
-FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*.c fmus/native/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/fmubuild/fmu_build.py orchestrator/fmubuild/fmu_home.py pyproject.toml
+FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*/*.c fmus/native/*/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/fmubuild/fmu_build.py orchestrator/fmubuild/fmu_home.py pyproject.toml
 
 .PHONY: venv fmus fmus-portable list-fmus tune test test-hosts test-install test-readme test-long readme run bench lint clean regression regression-update modelica fuzz radiation
 

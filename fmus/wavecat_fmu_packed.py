@@ -346,7 +346,7 @@ class PackedSystem(TableSlave):
         self._start_time, self._stop_time = state["time"]
         self._stale = False
 
-    # -- bridge hooks (fmus/native/bridge.h: HOOK_RESET, HOOK_RELEASE, MAX_STEP) ------------------
+    # -- bridge hooks (fmus/native/bridge/bridge.h: HOOK_RESET, HOOK_RELEASE, MAX_STEP) ------------------
     def _wavecat_reset(self) -> None:
         """fmi2Reset: start values back, the members kept (reset at the next initialization)."""
         for var in self.VARIABLES:

@@ -5,7 +5,7 @@ description, start, direct feedthrough). That table drives the variables pythonf
 checks at initialization and at each step, and the modelDescription.xml post-processing at build
 time (`wavecat.orchestrator.fmubuild.fmu_build`). No physics here: the slaves call `wavecat`.
 
-Status rule (see fmus/native/bridge_*.c, the bridge that calls these methods): a
+Status rule (see fmus/native/bridge/bridge_*.c, the bridge that calls these methods): a
 rejected value is logged once, with Fmi2Status.error, naming the variable, its value and the
 valid range; the callback then returns without raising, and the bridge makes the call fmi2Error.
 

@@ -3,7 +3,7 @@
 Installed as an extraction's ``binaries/linux64/wavecat_worker`` (the real one beside it as ``wavecat_worker.real``),
 it starts the real worker on a socket of its own and relays every frame between it and the host (fd 3), except
 where $WAVECAT_HOSTILE (``MODE`` or ``MODE:OP``) says to misbehave; OP is a wire operation number
-(fmus/native/wavecat_wire.h: 2 fmi2Instantiate, 10 fmi2GetReal, 24 fmi2DoStep):
+(fmus/native/remote/wavecat_wire.h: 2 fmi2Instantiate, 10 fmi2GetReal, 24 fmi2DoStep):
 
 ``hello-garbage``  the first frame announces 0x7fffff00 bytes of garbage
 ``hello-silent``   no first frame at all (the host's start-up bound must end the wait)
@@ -19,7 +19,7 @@ where $WAVECAT_HOSTILE (``MODE`` or ``MODE:OP``) says to misbehave; OP is a wire
 ``shrink``         the relay tries to shrink the channel's memory file to nothing, then relays faithfully (the
                    file is sealed: a host that mapped it must never fault on it)
 
-With $WAVECAT_HOSTILE_CHANNEL=1 the relay speaks the host's shared-memory channel (fmus/native/wavecat_channel.h:
+With $WAVECAT_HOSTILE_CHANNEL=1 the relay speaks the host's shared-memory channel (fmus/native/remote/wavecat_channel.h:
 it maps fd 4 and says so in the hello) instead of the socket, and misbehaves there; the real worker behind it
 always speaks the socket. With $WAVECAT_HOSTILE_REPORT set the relay appends what it did to that file (the channel
 mapped and its capacity; the shrink's outcome).

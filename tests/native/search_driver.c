@@ -1,9 +1,9 @@
-/* wc_find_runtime (fmus/native/wavecat_search.c) from the command line, for tests/native/test_runtime_search.py:
+/* wc_find_runtime (fmus/native/loader/wavecat_search.c) from the command line, for tests/native/test_runtime_search.py:
  *   search_driver VERSION LIBRARY MODULES   (the environment says where to look)
  * prints "found LABEL|HOME|LIBRARY|PATH" or "none", then "tried NOTES". */
 #include <stdio.h>
 
-#include "wavecat_search.h"
+#include "loader/wavecat_search.h"
 
 int main(int argc, char **argv) {
     if (argc != 4) return 2;

@@ -1,4 +1,4 @@
-"""Out-of-process execution (fmus/native/wavecat_remote.c, wavecat_worker.c): the FMUs run wherever
+"""Out-of-process execution (fmus/native/remote/wavecat_remote.c, wavecat_worker.c): the FMUs run wherever
 FMI runs, in Python hosts of other versions or without the packages, and in a worker process on request.
 
 The other Pythons are found on this machine (pyenv's, or python3.X on PATH); a venv with only fmpy

@@ -1,4 +1,4 @@
-"""A C host with no variable set finds a suitable Python in the usual places (fmus/native/wavecat_search.c):
+"""A C host with no variable set finds a suitable Python in the usual places (fmus/native/loader/wavecat_search.c):
 the FMU records what it needs (the Python version and library, the modules its slave imports), not only
 the build's paths, which are a hint that holds on the build's machine."""
 
@@ -21,7 +21,7 @@ def driver(tmp_path_factory) -> Path:
     exe = tmp_path_factory.mktemp("search") / "search_driver"
     subprocess.run(["gcc", "-g", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation", *SANITIZE,
                     f"-I{NATIVE_SOURCES}", "-o", str(exe), str(HERE / "search_driver.c"),
-                    str(NATIVE_SOURCES / "wavecat_search.c")], check=True)  # fmt: skip
+                    str(NATIVE_SOURCES / "loader" / "wavecat_search.c")], check=True)  # fmt: skip
     return exe
 
 

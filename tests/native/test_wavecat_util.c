@@ -1,5 +1,5 @@
 /*
- * Unit tests of the native layer's pure C helpers (fmus/native/wavecat_util.c): URI decoding, the
+ * Unit tests of the native layer's pure C helpers (fmus/native/common/wavecat_util.c): URI decoding, the
  * UTF-8 check, '%' escaping and the serialized state's header. Compiled with the helpers (under the
  * sanitizers by tests/native/test_native_hostile.py) and run; prints one line per failed check and
  * "checks N failed M", exit status 1 if any failed.
@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 
 static int checks, failed;
 

@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 
 static const char *status_category(fmi2Status status) {
     switch (status) {

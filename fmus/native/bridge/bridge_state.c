@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 
 static WcState *find_state(Inst *c, fmi2FMUstate p) {
     for (WcState *s = c->states; s; s = s->next)

@@ -40,10 +40,10 @@
 #include <sys/stat.h>
 
 #include "fmi2Functions.h"
-#include "wavecat_fmi2.h"
-#include "wavecat_remote.h"
+#include "common/wavecat_fmi2.h"
+#include "remote/wavecat_remote.h"
 #include "wavecat_search.h"
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 
 #define ENGINE_FILE "wavecat_fmi2_python.so"
 #define PROCESS_FILE "wavecat_process.so"

@@ -16,7 +16,7 @@
 #define _GNU_SOURCE
 #include <pthread.h>
 
-#include "wavecat_fmi2.h"
+#include "common/wavecat_fmi2.h"
 
 __attribute__((visibility("default"))) WcProcess wavecat_process_v1 = {WC_PROCESS_VERSION, PTHREAD_MUTEX_INITIALIZER,
                                                            PTHREAD_RECURSIVE_MUTEX_INITIALIZER_NP};

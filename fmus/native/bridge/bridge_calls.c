@@ -31,7 +31,7 @@
  *   is locked, Python work holds the GIL); one instance is used by one thread at a time (FMI 2.0).
  */
 #include "bridge.h"
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -16,7 +16,7 @@
 
 #include <stdint.h>
 
-#include "wavecat_fmi2.h"
+#include "common/wavecat_fmi2.h"
 
 #define EXPORT __attribute__((visibility("default")))
 

@@ -43,7 +43,7 @@
 #include <unistd.h>
 
 #include "wavecat_channel.h"
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 #include "wavecat_wire.h"
 
 extern char **environ;

@@ -15,7 +15,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "wavecat_util.h"
+#include "common/wavecat_util.h"
 
 typedef struct {
     const fmi2ValueReference *vr;
