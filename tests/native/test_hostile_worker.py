@@ -1,11 +1,11 @@
-"""Out of process, the host does not trust its worker (fmus/native/remote/wavecat_remote.c): a worker that answers wrongly,
-floods, stalls at start-up or dies is refused at once, within the stated bounds, never with fmi2OK and values left
-unwritten; and an argument the bridge refuses in process is refused on the host's side, the instance going on.
+"""Out of process, the host does not trust its worker (fmus/native/remote/wavecat_remote.c): a worker that answers
+wrongly, floods, stalls at start-up or dies is refused at once, within the stated bounds, never with fmi2OK and values
+left unwritten; and an argument the bridge refuses in process is refused on the host's side, the instance going on.
 
 The misbehaving worker is the FMU's own behind a relay (tests/native/hostile_worker.py), in a C host (no Python in
 the process, env -i) and in a Python host, both forced out of process (WAVECAT_PROCESS=out), over both ways a frame
-crosses: the socket, and the shared-memory channel (fmus/native/remote/wavecat_channel.h) where the relay, as any worker,
-can write into the host's memory file at any time and try to shrink it.
+crosses: the socket, and the shared-memory channel (fmus/native/remote/wavecat_channel.h) where the relay, as any
+worker, can write into the host's memory file at any time and try to shrink it.
 """
 
 from __future__ import annotations

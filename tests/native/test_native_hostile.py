@@ -228,8 +228,8 @@ def test_the_c_helpers(tmp_path):
     under AddressSanitizer and UndefinedBehaviorSanitizer."""
     exe = tmp_path / "test_wavecat_util"
     subprocess.run(["gcc", "-g", "-Wall", "-Wextra", "-Werror", *SANITIZE, f"-I{NATIVE_SOURCES}", "-o", str(exe),
-                    str(HERE / "test_wavecat_util.c"), str(NATIVE_SOURCES / "common" / "wavecat_util.c"), "-lm", "-pthread"],
-                   check=True)  # fmt: skip
+                    str(HERE / "test_wavecat_util.c"), str(NATIVE_SOURCES / "common" / "wavecat_util.c"), "-lm",
+                    "-pthread"], check=True)  # fmt: skip
     proc = _run([str(exe)], timeout=60)
     assert proc.returncode == 0 and re.search(r"checks (\d+) failed 0", proc.stdout), proc.stdout + proc.stderr
     assert int(re.search(r"checks (\d+)", proc.stdout).group(1)) > 100
