@@ -114,7 +114,8 @@ def built(repo: Path, tmp_path_factory):
     (sdist,) = (tmp / "dist").glob("wavecat-*.tar.gz")
     members = tarfile.open(sdist).getnames()
     for needed in ("setup.py", "fmus/native/loader/wavecat_fmi2_loader.c", "fmus/native/build.json",
-                   "fmus/wavecat_fmu_lqr.py", "docs/data/compression_test_synthetic.csv", "orchestrator/systems/semi_active.ssd"):  # fmt: skip
+                   "fmus/wavecat_fmu_lqr.py", "docs/data/compression_test_synthetic.csv",
+                   "orchestrator/systems/semi_active.ssd"):  # fmt: skip
         assert any(m.endswith("/" + needed) for m in members), needed
     venv = tmp / "venv"
     run([sys._base_executable, "-m", "venv", str(venv)])
