@@ -139,6 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .progress import run_progress
     from .studies import options
     from .studies.executors import Interrupted
+    from .studies.processes import Terminated, sigterm_unwinds
     from .studies.regress.files import MalformedCase
     from .studies.result import to_json
 
@@ -158,7 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if kept:
             claim(out, cmd.name, settings_of(args), force=args.force)
         started = time.perf_counter()
-        with run_progress(False if args.quiet else (True if args.progress else None)):
+        with sigterm_unwinds(), run_progress(False if args.quiet else (True if args.progress else None)):
             result = cmd.run(kwargs)
         shown = to_json(result.as_dict()) if getattr(args, "json", False) else _plain(result.markdown())
         if shown:
@@ -197,6 +198,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{said} {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
+    except Terminated as exc:  # SIGTERM: everything unwound (instances closed, extractions removed), 128 + 15
+        print(f"wavecat {cmd.name}: {exc or 'terminated'}", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"wavecat {cmd.name}: interrupted", file=sys.stderr)
         return 130

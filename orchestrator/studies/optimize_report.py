@@ -316,6 +316,9 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
     ------
     Interrupted
         Ctrl-C or `stop_after`: the checkpoint is kept; the message says how to resume.
+    Terminated
+        SIGTERM: the run stops at once, the checkpoint of the last finished generation kept (the message says how
+        to resume).
     RunFailed
         A co-simulation the run needs whole failed (the passive baseline), or a worker is stuck.
     """
@@ -323,6 +326,7 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
 
     from ..cosim import RUN_PROGRESS
     from .executors import Interrupted, Stuck
+    from .processes import Terminated
     from .system_commands import design_notes, start_values
 
     ga_fields = {f.name for f in dataclasses.fields(GaOptions)}
@@ -367,6 +371,8 @@ def run_optimize_study(*, method: str = "ga", fitness: str = "cosim", preset: st
                               progress=progress, stop_after=stop_after)  # fmt: skip
     except Interrupted:
         raise Interrupted(f"interrupted; the checkpoint is kept: wavecat optimize --resume {where}") from None
+    except Terminated:
+        raise Terminated(f"terminated; the checkpoint is kept: wavecat optimize --resume {where}") from None
     except Stuck as exc:
         raise Stuck(exc.what, f"{exc.error}; resume it: wavecat optimize --resume {where}") from None
     finally:

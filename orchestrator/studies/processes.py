@@ -4,7 +4,8 @@ A worker is forked, runs numpy's BLAS on one thread (`one_blas_thread`), ignores
 parent's), gets SIGTERM when its parent dies (Linux's parent-death signal, so that none outlives a killed
 run holding its output), and removes its FMU extractions on SIGTERM. The GA's `executors.Executor` and the
 studies' `map_tasks` (the rows of a sea-state table, a comparison's two runs, the lag study's valves, the
-headings' studies) start theirs here.
+headings' studies) start theirs here. The command line's own process, on SIGTERM, unwinds as on Ctrl-C
+(`sigterm_unwinds`: `Terminated`), so that it too closes its instances and removes its extractions.
 """
 
 from __future__ import annotations
@@ -13,8 +14,10 @@ import ctypes
 import multiprocessing
 import os
 import signal
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from multiprocessing.connection import wait as wait_ready
 from typing import Any
@@ -23,10 +26,34 @@ from wavecat.params import InvalidValue
 
 from ..cosim import RUN_PROGRESS
 
-__all__ = ["MAX_WORKERS", "check_workers", "map_tasks", "one_blas_thread", "start_pool", "stop_pool", "stop_workers"]
+__all__ = ["MAX_WORKERS", "Terminated", "check_workers", "map_tasks", "one_blas_thread", "sigterm_unwinds", "start_pool",
+           "stop_pool", "stop_workers"]  # fmt: skip
 
 MAX_WORKERS = 256
 """The most local worker processes (each holds its own FMU instances)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a `kill`, a CI job's timeout, a service stopped) in the main process: the run unwinds as on a
+    second Ctrl-C: its instances are closed, its extractions and workers removed, a GA's last checkpoint kept."""
+
+
+@contextmanager
+def sigterm_unwinds() -> Iterator[None]:
+    """While active (in the main thread), SIGTERM raises `Terminated` in the main thread; the handler before is
+    restored after. Python's default on SIGTERM is to die at once, leaving every FMU extraction behind."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _raise(signum, frame):
+        raise Terminated
+
+    old = signal.signal(signal.SIGTERM, _raise)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def check_workers(workers: int) -> None:

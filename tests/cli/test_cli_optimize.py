@@ -177,3 +177,27 @@ def test_a_resumed_run_keeps_the_figures_its_first_command_chose(cli, systems_di
     resumed = cli("optimize", "--resume", out, "--json", "--no-progress")  # no --no-figures here
     assert resumed.code == 0, resumed.err
     assert not (out / "figure16.png").exists() and (out / "figure15.png").is_file()
+
+
+def test_sigterm_stops_the_run_keeps_its_checkpoint_and_leaves_nothing_behind(systems_dir, tmp_path):
+    """SIGTERM (a `kill`, a CI job's timeout) is a second Ctrl-C, not a death: exit 143 with the resume line, the
+    checkpoint of a finished generation kept, no worker left and no FMU extraction left in the run's own TMPDIR
+    (the command's and its workers': Python's default on SIGTERM would have left the command's there)."""
+    out, tmp = tmp_path / "run", tmp_path / "tmp"
+    tmp.mkdir()
+    args = [*CLI_RUN, "--generations", "20", "--systems", str(systems_dir), "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator", "optimize", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "TMPDIR": str(tmp)})  # fmt: skip
+    _wait_for_generation(proc, out / "checkpoint.json", 1)
+    children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
+    assert children and any(tmp.iterdir()), "the run should have workers and extractions"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == f"wavecat optimize: terminated; the checkpoint is kept: wavecat optimize " \
+                                           f"--resume {out}"  # fmt: skip
+    assert "Traceback" not in err
+    assert 1 <= json.loads((out / "checkpoint.json").read_text())["state"]["generation"] < 20
+    assert all_gone(children, within=10), "workers outlived the run"
+    assert sorted(p.name for p in tmp.iterdir()) == []
