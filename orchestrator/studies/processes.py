@@ -17,8 +17,8 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
 from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from multiprocessing.connection import wait as wait_ready
 from typing import Any
 
@@ -26,8 +26,8 @@ from wavecat.params import InvalidValue
 
 from ..cosim import RUN_PROGRESS
 
-__all__ = ["MAX_WORKERS", "Terminated", "check_workers", "map_tasks", "one_blas_thread", "sigterm_unwinds", "start_pool",
-           "stop_pool", "stop_workers"]  # fmt: skip
+__all__ = ["MAX_WORKERS", "Terminated", "check_workers", "map_tasks", "one_blas_thread", "sigterm_unwinds",
+           "start_pool", "stop_pool", "stop_workers"]  # fmt: skip
 
 MAX_WORKERS = 256
 """The most local worker processes (each holds its own FMU instances)."""
