@@ -33,7 +33,7 @@ from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .operability import judged
 from .processes import map_tasks
-from .result import StudyResult
+from .result import StudyResult, write_json
 from .units import csv_record, units_of
 
 __all__ = ["ACTUATORS_BEGIN", "ACTUATORS_END", "CASES", "Case", "ActuatorStudy", "actuator_study",
@@ -255,9 +255,7 @@ def write_actuators(study: ActuatorStudy, out: Path) -> dict[str, Path]:
         w = csv.DictWriter(fh, fieldnames=list(csv_record(records[0])))
         w.writeheader()
         w.writerows(csv_record(rec) for rec in records)
-    paths["json"].write_text(json.dumps({"settings": study.settings, "rows": records,
-                                         "units": units_of(records[0])}, indent=1,
-                                        default=lambda v: None if v != v else v))  # fmt: skip
+    write_json(paths["json"], {"settings": study.settings, "rows": records, "units": units_of(records[0])}, indent=1)
     _plot(study, paths["png"])
     return paths
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import platform
 import time
 from pathlib import Path
@@ -25,6 +24,7 @@ from wavecat.timedomain import long_run_rms, propagate, zoh_matrices
 from wavecat.waves import WaveGenerator, step_coefficients
 
 from .bench_engine import cosim_speed, fmu_costs, fmu_io, median_seconds, packed_speed, recorder_speed
+from .result import write_json
 
 __all__ = ["fitness_noise", "ga_speed", "main", "run", "to_markdown"]
 
@@ -428,7 +428,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     report = run(args.quick, args.fmus)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench.json").write_text(json.dumps(report, indent=2))
+    write_json(args.out / "bench.json", report)
     md = to_markdown(report)
     (args.out / "bench.md").write_text(md)
     print(md)

@@ -12,7 +12,6 @@ transient, the reductions, and beside them the two exact predictions:
 from __future__ import annotations
 
 import csv
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,7 +32,7 @@ from ..fmubuild import SYSTEMS_DIR
 from . import options
 from .loops import LoopPair
 from .processes import map_tasks
-from .result import StudyResult
+from .result import StudyResult, write_json
 from .roles import Roles, end_signals, free_stroke, loop_contact, loop_rms, pontoon_water
 from .shipped_systems import WAVE_SEED, merge_values, strut_actuator_values, system_name
 
@@ -271,7 +270,7 @@ def write_comparison(cmp: Comparison, out: Path, window: float = 10.0) -> dict[s
         "figure16": out / f"figure16_{cmp.preset}.png",
         "figure17": out / f"figure17_{cmp.preset}.png",
     }
-    paths["json"].write_text(json.dumps(cmp.as_dict(), indent=2))
+    write_json(paths["json"], cmp.as_dict())
     p, c = (indicator_series(cmp.runs[k].data, (cmp.roles or {}).get(k)) for k in ("passive", "controlled"))
     with paths["csv"].open("w", newline="") as fh:
         w = csv.writer(fh)

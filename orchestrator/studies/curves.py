@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -23,7 +22,7 @@ from wavecat.pontoon import default_static_load
 
 from ..cosim import TooLarge, read_bounded
 from . import options
-from .result import StudyResult
+from .result import StudyResult, write_json
 
 __all__ = ["REPORT_COMPRESSIONS_MM", "CompressionFileError", "pontoon_curves", "read_compression_test",
            "read_test_header", "CompressionTestHeader", "spring_label",
@@ -221,7 +220,7 @@ def write_measured_comparison(spring: GasSpring, cmp: MeasuredComparison, out: P
     label = f"synthetic test data (not a measurement): {name}" if synthetic else f"measured: {name}"
     plot_measured_comparison(xs, [spring.force(x) for x in xs], cmp, paths["figure11"], label=label,
                              model_label=f"model, eqs (5)-(13), {spring_label(spring)}")  # fmt: skip
-    paths["json"].write_text(json.dumps(measured_dict(cmp, spring, synthetic), indent=2))
+    write_json(paths["json"], measured_dict(cmp, spring, synthetic))
     return paths
 
 

@@ -27,7 +27,7 @@ from wavecat.spectra import HEADINGS, KNOT
 from ..fmubuild import SYSTEMS_DIR
 from .operability import CRITERION, judged
 from .processes import map_tasks
-from .result import StudyResult
+from .result import StudyResult, write_json
 from .units import csv_record, units_of
 
 __all__ = ["HEADING_BEGIN", "HEADING_END", "HeadingStudies", "heading_studies", "headings_markdown",
@@ -242,9 +242,8 @@ def write_headings(hs: HeadingStudies, out: Path) -> dict[str, Path]:
         w = csv.DictWriter(fh, fieldnames=list(csv_record(records[0])))
         w.writeheader()
         w.writerows(csv_record(rec) for rec in records)
-    paths["json"].write_text(json.dumps({"vessel": hs.vessel, "criterion": hs.criterion, "rows": records,
-                                         "units": {"criterion": "m/s2", **units_of(records[0])}}, indent=1,
-                                        default=lambda v: None if v != v else v))  # fmt: skip
+    write_json(paths["json"], {"vessel": hs.vessel, "criterion": hs.criterion, "rows": records,
+                               "units": {"criterion": "m/s2", **units_of(records[0])}}, indent=1)  # fmt: skip
     paths["png"] = plot_headings(hs, out)
     return paths
 

@@ -15,7 +15,6 @@ tracking error are taken over every end's samples together.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,7 +33,7 @@ from . import options
 from .compare import pair_names
 from .loops import LoopPair
 from .processes import map_tasks
-from .result import StudyResult
+from .result import StudyResult, write_json
 from .roles import Roles, loop_rms
 
 __all__ = ["DEFAULT_CONDUCTANCES", "LagRow", "actuator_lag_study", "lag_markdown", "run_lag_study", "write_lag_study"]
@@ -165,7 +164,7 @@ def write_lag_study(study: dict[str, Any], out: Path) -> dict[str, Path]:
             w.writerow([r.actuator, repr(r.conductance), *(f"{r.reduction_pct[k]:.6g}" for k in EQ19),
                         f"{r.rms_u_cmd:.6g}", f"{r.rms_u_act:.6g}", f"{r.tracking:.6g}"])  # fmt: skip
     d = {**study, "rows": [r._asdict() for r in study["rows"]]}
-    paths["json"].write_text(json.dumps(d, indent=2, default=lambda v: None if v != v else v))
+    write_json(paths["json"], d)
     paths["md"].write_text(lag_markdown(study) + "\n")
     plot_lag_study(study, paths["png"])
     return paths

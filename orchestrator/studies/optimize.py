@@ -50,6 +50,7 @@ from .cosim_fitness import (
 )
 from .executors import Executor, Interrupted, Sigint
 from .processes import one_blas_thread
+from .result import write_json
 
 __all__ = ["METHODS", "OptimizeConfig", "OptimizeResult", "OptimizeRun", "generation_line", "run_optimize"]
 
@@ -199,7 +200,7 @@ class _RunFiles:
             w = csv.DictWriter(fh, fieldnames=_GEN_FIELDS)
             w.writeheader()
             w.writerows(rows)
-        _write_atomic(self.generations_json, json.dumps(rows, indent=1))
+        write_json(self.generations_json, rows, indent=1, atomic=True)  # a result file: NaN (no feasible one) null
 
 
 def _baseline(config: OptimizeConfig) -> Baseline:

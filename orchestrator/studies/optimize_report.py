@@ -8,7 +8,6 @@ Markdown.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,7 +30,7 @@ from .compare import pair_names
 from .cosim_fitness import CosimSettings, VesselAnalytic, design_limits
 from .loops import LoopPair
 from .optimize import OptimizeConfig, OptimizeResult, run_optimize
-from .result import StudyResult
+from .result import StudyResult, write_json
 
 __all__ = ["report_markdown", "run_optimize_study", "write_report"]
 
@@ -117,7 +116,7 @@ def write_report(result: OptimizeResult, *, report_stop_time: float = 300.0, fig
                               passive_overrides=cfg.cosim.overrides_for(False), sea=cfg.cosim.sea(sc))  # fmt: skip
         report["figures_air"] = {"stop_time": report_stop_time, **{k: a._asdict() for k, a in cmp.air.items()}}
         report["figures_validity"] = {k: v.as_dict() for k, v in cmp.validity.items()}
-    paths["json"].write_text(json.dumps(report, indent=2))
+    write_json(paths["json"], report)
     paths["markdown"].write_text(report_markdown(report))
     plot_convergence(result.best, result.mean_feasible, paths["figure15"], penalty=PENALTY,
                      title=f"Figure 15 ({cfg.method}, {cfg.fitness} fitness, {cfg.preset}, {cfg.space})")  # fmt: skip

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any, NamedTuple
 
-__all__ = ["StudyResult", "to_json"]
+__all__ = ["StudyResult", "to_json", "write_json"]
 
 
 class StudyResult(NamedTuple):
@@ -54,6 +55,21 @@ def to_json(data: Any) -> str:
     """One line of strict JSON: NaN (a quantity that does not apply, e.g. an ideal valve's conductance) and
     infinities as null, paths as text, named tuples as objects."""
     return json.dumps(_plain(data), allow_nan=False)
+
+
+def write_json(path: Path, data: Any, indent: int = 2, atomic: bool = False) -> Path:
+    """Write a result file as strict JSON (the one writer of every study's JSON file): what `to_json` prints, indented,
+    with a final newline. A figure that does not apply or was not measured (NaN) is null, never the ``NaN`` that
+    strict readers (browsers, jq, most languages' parsers) refuse. With `atomic`, through a temporary file beside it
+    (a file a long run rewrites as it goes: a reader never sees half of it)."""
+    text = json.dumps(_plain(data), indent=indent, allow_nan=False) + "\n"
+    if not atomic:
+        path.write_text(text)
+        return path
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
 
 
 def _plain(obj: Any) -> Any:

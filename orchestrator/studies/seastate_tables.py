@@ -6,7 +6,6 @@ weighted vs the raw acceleration, and the MSDV over time)."""
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from wavecat.craft import get_craft
 from wavecat.indicators import EQ19, Comfort, Validity
 from wavecat.spectra import KNOT
 
+from .result import write_json
 from .sea_study import MOTIONS, SeaStateStudy
 from .units import UNITS, csv_record
 
@@ -191,8 +191,7 @@ def write_seastate(study: SeaStateStudy, out: Path, window: float = 10.0) -> dic
     out.mkdir(parents=True, exist_ok=True)
     stem = f"seastate{study.code}_{study.sea.speed / KNOT:g}kn_{study.sea.heading:g}deg"
     paths = {"json": out / f"{stem}.json", "csv": out / f"{stem}.csv", "md": out / f"{stem}.md"}
-    paths["json"].write_text(json.dumps({**study.as_dict(), "units": ROW_UNITS}, indent=2,
-                                        default=lambda v: None if v != v else v))  # fmt: skip
+    write_json(paths["json"], {**study.as_dict(), "units": ROW_UNITS})
     paths["md"].write_text(seastate_markdown(study) + "\n")
     records = [seastate_record(r) for r in study.rows]
     with paths["csv"].open("w", newline="") as fh:  # SI, each column's unit in its name (`units`)

@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import datetime
-import json
 import math
 import platform
 import socket
@@ -25,6 +24,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..result import write_json
 from .rules import Outcome
 
 __all__ = ["CaseVerdict", "VariableVerdict", "environment", "verdict_line", "write_junit", "write_report"]
@@ -188,5 +188,5 @@ def write_report(folder: Path, verdicts: Sequence[CaseVerdict], data: dict[str, 
     md = folder / "report.md"
     md.write_text("\n".join(lines) + "\n")
     js = folder / "report.json"
-    js.write_text(json.dumps({"cases": str(cases_folder), "environment": env, "results": rows}, indent=1) + "\n")
+    write_json(js, {"cases": str(cases_folder), "environment": env, "results": rows}, indent=1)
     return {"report": md, "report_json": js, **{f"plot {k}": p for k, p in written.items()}}
