@@ -19,7 +19,7 @@ import numpy as np
 
 from ..cosim import RunFailed
 from .cosim_fitness import FitnessSpec, close_backends, evaluate_chunk
-from .processes import MAX_WORKERS, check_workers, start_pool, stop_workers
+from .processes import MAX_WORKERS, check_workers, start_pool, stop_pool
 
 __all__ = ["ANALYTIC_SECONDS", "GRACE", "MAX_WORKERS", "Executor", "Interrupted", "Sigint", "Stuck", "batch_deadline"]
 
@@ -150,9 +150,10 @@ class Executor:
 
     def close(self) -> None:
         if self.pool is not None:
-            if self._stuck:
-                stop_workers(list(getattr(self.pool, "_processes", {}).values()))
-            self.pool.shutdown(wait=not self._stuck, cancel_futures=not self._stuck)
+            if self._stuck:  # its workers do not answer: stopped, not joined
+                stop_pool(self.pool)
+            else:
+                self.pool.shutdown(cancel_futures=True)
             self.pool = None
         if self.client is not None:
             self.client.close()
