@@ -218,3 +218,54 @@ def test_the_phase_timer_logs_each_phase_passes_its_status_on_and_sums_them(repo
     assert f"| **all** | **{total}**" in table.stdout and "quick one" in table.stdout
     assert f"CPU probe (10^7 squares in CPython on one core; 1.0 s on a quiet machine): {probe[1]} s" in table.stdout
     assert (tmp_path / "phases.md").read_text() == table.stdout
+
+
+def _layout_paths(repo):
+    """The paths docs/architecture.md's layout names (its block "one line per file": a line's indent nests it in
+    the folder above; "a, b" names two; {a,b} and * expand)."""
+    text = (repo / "docs" / "architecture.md").read_text()
+    block = text.split("## The layout, one line per file", 1)[1].split("```", 2)[1]
+    names, stack = set(), []
+    for line in block.splitlines()[1:]:
+        indent = len(line) - len(line.lstrip())
+        if not line.strip() or indent >= 30:  # a description's second line
+            continue
+        name = re.split(r"\s{2,}", line.strip(), maxsplit=1)[0]
+        while stack and stack[-1][0] >= indent:
+            stack.pop()
+        for part in name.split(", "):
+            words = [""]
+            for piece in re.split(r"(\{[^}]*\})", part):
+                alts = piece[1:-1].split(",") if piece.startswith("{") else [piece]
+                words = [w + a for w in words for a in alts]
+            names.update("".join(p for _, p in stack) + w for w in words)
+        if name.endswith("/"):
+            stack.append((indent, name))
+    return names
+
+
+def test_the_architecture_layout_names_every_source_file_and_only_files_that_exist(repo):
+    """docs/architecture.md describes the tree as it is (issue 33): every module of the library, the FMUs, the native
+    layer and the orchestrator has its line (a package's __init__ its folder's, a header its source's), every
+    folder of tests/ too, and every line names what exists."""
+    listed = _layout_paths(repo)
+    expanded = set()
+    for name in listed:
+        found = [p for p in repo.glob(name.rstrip("/"))]
+        assert found, f"docs/architecture.md names {name}, which does not exist"
+        expanded.update(str(p.relative_to(repo)) + ("/" if p.is_dir() else "") for p in found)
+    sources = [*repo.glob("pysrc/wavecat/*.py"), *repo.glob("fmus/*.py"), *repo.glob("fmus/native/*/*.[ch]"),
+               *repo.glob("fmus/native/*.json"), *repo.glob("orchestrator/**/*.py"), *repo.glob("orchestrator/**/*.c"),
+               *repo.glob("tests/*.py")]  # fmt: skip
+    missing = []
+    for path in sources:
+        rel = str(path.relative_to(repo))
+        folder = str(path.parent.relative_to(repo)) + "/"
+        sibling = str(path.with_suffix(".c").relative_to(repo))
+        covered = (rel in expanded or (path.name == "__init__.py" and folder in expanded)
+                   or (path.suffix == ".h" and (sibling in expanded or folder in expanded)))  # fmt: skip
+        if not covered:
+            missing.append(rel)
+    folders = [p for p in (repo / "tests").iterdir() if p.is_dir() and p.name != "__pycache__"]
+    missing += [f"{p.relative_to(repo)}/" for p in folders if f"{p.relative_to(repo)}/" not in expanded]
+    assert missing == [], missing
