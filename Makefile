@@ -53,10 +53,9 @@ fmus-portable: venv fmus
 # Two pytest workers, one per core of the machines it runs on; a file's tests stay in one worker (its
 # module fixtures run once). TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
-# Each phase of make run timed (.ci/phase): its seconds into $(OUT)/run-phases.tsv, the table at the end.
-PHASE := ./.ci/phase $(OUT)/run-phases.tsv
+# The 15 slowest tests are listed at the end (what to move out when make test nears its 8 minutes).
 test: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # The package as a user installs it: an sdist of the tracked files, a wheel built from it in a fresh venv
 # (the native layer compiled in), installed with the pins; then, with only that venv on PATH (no gcc) and
