@@ -17,7 +17,7 @@ PACKED_NAMES := $(shell $(PYTHON) orchestrator/fmubuild/registry.py packed)
 PACKED := $(PACKED_NAMES:%=$(FMU_DIR)/%.fmu)
 FMU_SOURCES := $(wildcard fmus/*.py fmus/native/*/*.c fmus/native/*/*.h fmus/native/build.json pysrc/wavecat/*.py) orchestrator/fmubuild/fmu_build.py orchestrator/fmubuild/fmu_home.py pyproject.toml
 
-.PHONY: venv fmus fmus-portable list-fmus tune test test-hosts test-install test-readme test-long readme run bench lint clean regression regression-update modelica fuzz radiation
+.PHONY: venv fmus fmus-portable list-fmus tune test test-hosts test-install test-readme test-long readme run studies bench lint clean regression regression-update modelica fuzz radiation
 
 venv: $(STAMP)
 
@@ -82,7 +82,8 @@ test-hosts: venv fmus
 # ($(OUT)/floating: buoyancy that only pushes, radiation, water entry; docs/seas.md), the 12 m craft at
 # full scale on the floating pontoon with the speed each suspension holds ($(OUT)/wamv-12m; make readme
 # writes that table into README.md), and the shipped systems as
-# self-contained .ssp archives (SSP 1.0, FMUs inside). How long each phase takes: README.md.
+# self-contained .ssp archives (SSP 1.0, FMUs inside). How long each phase takes: README.md. The two long
+# studies of the whole 12 m craft are make studies' (below).
 run: venv fmus
 	@rm -f $(OUT)/run-phases.tsv
 	@./.ci/phase --probe $(OUT)/run-phases.tsv
@@ -99,11 +100,22 @@ run: venv fmus
 	@$(PHASE) 'seastate linear' $(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --workers $(WORKERS) --out $(OUT)
 	@$(PHASE) 'seastate floating' $(VENV)/bin/wavecat seastate --state 3 4 5 --speed-kn 30 --heading head --water floating --workers $(WORKERS) --out $(OUT)/floating
 	@$(PHASE) 'seastate wamv-12m' $(VENV)/bin/wavecat seastate --preset wamv-12m --state 3 4 5 --speed-kn 30 --heading head --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m
-	@$(PHASE) 'seastate wamv-12m whole' $(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
-	@$(PHASE) 'actuators wamv-12m' $(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
 	@$(PHASE) 'export .ssp' sh -c '$(VENV)/bin/wavecat export passive -o $(OUT)/passive.ssp && $(VENV)/bin/wavecat export semi_active -o $(OUT)/semi_active.ssp && $(VENV)/bin/wavecat export semi_active_single_rate -o $(OUT)/semi_active_single_rate.ssp && $(VENV)/bin/wavecat export semi_active_comfort -o $(OUT)/semi_active_comfort.ssp'
 	@./.ci/phase --probe $(OUT)/run-phases.tsv
 	@$(PHASE) --table $(OUT)/run-phases.tsv
+
+# The long studies of the 12 m craft, into $(OUT)/ with manifests (make readme writes the same tables into
+# README.md): the whole vessel of section 2.1 in head, bow and beam seas with the speed each suspension holds
+# (18 studies, the quarter vessel beside each), and the actuator table (six controllers, each row with its speed
+# held). Timed as make run is: $(OUT)/studies-phases.md. An hour and more on 2 cores: README.md.
+STUDY_PHASE := ./.ci/phase $(OUT)/studies-phases.tsv
+studies: venv fmus
+	@rm -f $(OUT)/studies-phases.tsv
+	@./.ci/phase --probe $(OUT)/studies-phases.tsv
+	@$(STUDY_PHASE) 'seastate wamv-12m whole' $(VENV)/bin/wavecat seastate --preset wamv-12m --vessel whole --state 3 4 5 --speed-kn 30 --heading head bow beam --water floating --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-whole
+	@$(STUDY_PHASE) 'actuators wamv-12m' $(VENV)/bin/wavecat actuators --preset wamv-12m --state 3 4 5 --operability --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators
+	@./.ci/phase --probe $(OUT)/studies-phases.tsv
+	@$(STUDY_PHASE) --table $(OUT)/studies-phases.tsv
 
 # The weights of the actuator table's controllers, tuned by the GA over co-simulations of the 12 m craft
 # (orchestrator/studies/actuator_tuning.py; about 25 min on two cores): writes orchestrator/studies/tuned.py.

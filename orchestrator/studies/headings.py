@@ -33,7 +33,7 @@ from .units import csv_record, units_of
 __all__ = ["HEADING_BEGIN", "HEADING_END", "HeadingStudies", "heading_studies", "headings_markdown",
            "plot_headings", "run_headings", "write_headings"]  # fmt: skip
 
-HEADING_BEGIN = "<!-- wavecat seastate headings: begin (make run writes this table) -->"
+HEADING_BEGIN = "<!-- wavecat seastate headings: begin (make readme writes this table) -->"
 HEADING_END = "<!-- wavecat seastate headings: end -->"
 
 

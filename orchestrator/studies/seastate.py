@@ -25,7 +25,7 @@ from .shipped_systems import strut_actuator_values
 
 __all__ = ["README_BEGIN", "README_END", "run_seastate"]
 
-README_BEGIN = "<!-- wavecat seastate: begin (make run writes this table) -->"
+README_BEGIN = "<!-- wavecat seastate: begin (make readme writes this table) -->"
 README_END = "<!-- wavecat seastate: end -->"
 
 

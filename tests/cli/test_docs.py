@@ -16,10 +16,10 @@ MAKE_README_SEASTATE = ["seastate", "--preset", "wamv-12m", "--state", "3", "4",
 at full scale on the floating water, with the speed each suspension holds."""
 MAKE_README_HEADINGS = ["seastate", "--preset", "wamv-12m", "--vessel", "whole", "--state", "3", "4", "5", "--speed-kn",
                         "30", "--heading", "head", "bow", "beam", "--water", "floating", "--operability"]  # fmt: skip
-"""What `make readme` runs for the README's whole-vessel table (and `make run` into results/wamv-12m-whole): the same
-craft as the whole vessel of section 2.1 in head, bow-quartering and beam seas, the quarter vessel beside it."""
+"""What `make readme` runs for the README's whole-vessel table (and `make studies` into results/wamv-12m-whole): the
+same craft as the whole vessel of section 2.1 in head, bow-quartering and beam seas, the quarter vessel beside it."""
 MAKE_README_ACTUATORS = ["actuators", "--preset", "wamv-12m", "--state", "3", "4", "5", "--operability"]
-"""What `make readme` runs for the README's actuator table (and `make run` into results/wamv-12m-actuators)."""
+"""What `make readme` runs for the README's actuator table (and `make studies` into results/wamv-12m-actuators)."""
 
 
 def test_readme_results_table_is_current(repo):
@@ -137,10 +137,12 @@ def test_make_readme_runs_the_command_of_this_test(repo):
     run = makefile.split("\nrun:", 1)[1].split("\n\n", 1)[0]
     assert "--readme" not in run  # make run writes into results/ only
     assert f"{seastate}/wamv-12m\n" in run
-    assert f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-whole" in run
+    studies = makefile.split("\nstudies:", 1)[1].split("\n\n", 1)[0]  # the long studies: make studies, not make run
+    assert "--readme" not in studies and "--vessel whole" not in run and "wavecat actuators" not in run
+    assert f"wavecat {' '.join(MAKE_README_HEADINGS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-whole" in studies
     assert (f"wavecat {' '.join(MAKE_README_ACTUATORS)} --workers $(WORKERS) --out $(OUT)/readme-actuators --readme "
             "README.md") in makefile  # fmt: skip
-    assert f"wavecat {' '.join(MAKE_README_ACTUATORS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators" in run
+    assert f"wavecat {' '.join(MAKE_README_ACTUATORS)} --workers $(WORKERS) --out $(OUT)/wamv-12m-actuators" in studies
 
 
 def test_the_analytic_ga_figures_of_docs_ga_md_are_the_codes(repo):
