@@ -66,10 +66,12 @@ test-install: venv fmus
 
 # The FMUs in Python hosts of other versions (venvs of pyenv's 3.12, 3.13 and a bare 3.11 with only
 # fmpy, made once per run), the portable packed FMU in a 3.12 host with the build Python hidden, and
-# regression references out of process, and libcosim and Ecos on the same files (CI runs it after make test;
-# about 4 min).
+# regression references out of process, libcosim and Ecos on the same files, and the hostile hosts: the
+# native layer from many threads and re-entrant loggers, the FMUs out of process and behind a hostile worker,
+# the bounded fuzz of every FMU in a Python and a C host (CI runs it after make test; about 8 min). The tests
+# also marked long stay make test-long's.
 test-hosts: venv fmus
-	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m hosts
+	WAVECAT_FMU_DIR=$(abspath $(FMU_DIR)) $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "hosts and not long" --durations=15
 
 # The main job on embedded defaults, into $(OUT)/ only (each folder gets a manifest.json): passive vs
 # LQR table (section 5) for both presets from the analytic model, the Figure-3 sweep, and the FMU

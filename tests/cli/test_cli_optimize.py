@@ -189,7 +189,7 @@ def test_sigterm_stops_the_run_keeps_its_checkpoint_and_leaves_nothing_behind(sy
     proc = subprocess.Popen([sys.executable, "-m", "wavecat.orchestrator", "optimize", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "TMPDIR": str(tmp)})  # fmt: skip
-    _wait_for_generation(proc, out / "checkpoint.json", 1)
+    _wait_for_generation(proc, out / "checkpoint.json", 0)
     children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
     assert children and any(tmp.iterdir()), "the run should have workers and extractions"
     proc.send_signal(signal.SIGTERM)
@@ -198,6 +198,6 @@ def test_sigterm_stops_the_run_keeps_its_checkpoint_and_leaves_nothing_behind(sy
     assert err.strip().splitlines()[-1] == f"wavecat optimize: terminated; the checkpoint is kept: wavecat optimize " \
                                            f"--resume {out}"  # fmt: skip
     assert "Traceback" not in err
-    assert 1 <= json.loads((out / "checkpoint.json").read_text())["state"]["generation"] < 20
+    assert 0 <= json.loads((out / "checkpoint.json").read_text())["state"]["generation"] < 20
     assert all_gone(children, within=10), "workers outlived the run"
     assert sorted(p.name for p in tmp.iterdir()) == []

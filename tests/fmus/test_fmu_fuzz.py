@@ -35,6 +35,9 @@ from hypothesis import strategies as st
 
 from wavecat.orchestrator.fmubuild.registry import FMUS
 
+# The fuzz of every FMU in a Python and a C host, each trial in a subprocess: make test-hosts, which CI runs.
+pytestmark = pytest.mark.hosts
+
 FMU_NAMES = tuple(FMUS)
 
 EXAMPLES = int(os.environ.get("WAVECAT_FUZZ_EXAMPLES", "20"))

@@ -21,6 +21,9 @@ from pathlib import Path
 import pytest
 from fuzz_harness import FmuUnderTest, compile_c_host, load_fmu
 
+# A hostile worker out of process: make test-hosts (CI runs it after make test).
+pytestmark = pytest.mark.hosts
+
 HERE = Path(__file__).resolve().parent
 HOSTS = ("c", "python")
 TRANSPORTS = {"socket": {}, "channel": {"WAVECAT_HOSTILE_CHANNEL": "1"}}

@@ -24,6 +24,9 @@ from wavecat.orchestrator.fmubuild.fmu_build import sanitized_fmu
 from wavecat.orchestrator.fmubuild.native import NATIVE_SOURCES, SANITIZE, build_host, sanitizer_env
 from wavecat.orchestrator.fmubuild.registry import FMUS
 
+# The native layer under hostile hosts (threads, re-entrant loggers, sanitizers): make test-hosts, which CI runs.
+pytestmark = pytest.mark.hosts
+
 HERE = Path(__file__).resolve().parent
 SANITIZED = os.environ.get("WAVECAT_SANITIZE") == "1"
 ROUNDS = int(os.environ.get("WAVECAT_THREAD_ROUNDS", "3"))

@@ -23,6 +23,9 @@ from fuzz_harness import FmuUnderTest, Server, classify, compile_c_host, load_fm
 from wavecat.orchestrator.fmubuild.native import build_host
 from wavecat.orchestrator.fmubuild.registry import FMUS
 
+# The FMUs out of process, in C and Python hosts: make test-hosts, which CI runs.
+pytestmark = pytest.mark.hosts
+
 HERE = Path(__file__).resolve().parent
 PACKED = ("SemiActiveCatamaran", "PassiveCatamaran")
 MANY = int(os.environ.get("WAVECAT_MANY", "3"))
@@ -41,7 +44,6 @@ def _simulate(fmpy_cli: Path | str, fmu: Path, out: Path, env: dict | None = Non
                           text=True, timeout=600, env=env or dict(os.environ, TMPDIR=str(out.parent)))  # fmt: skip
 
 
-@pytest.mark.hosts
 def test_fmpy_simulate_in_other_pythons_equals_the_in_process_run(other_hosts, fmu_dir, packed_dir, tmp_path):
     """`fmpy simulate` of every FMU and both packed FMUs in Python 3.12, 3.13 and a 3.11 without
     numpy/scipy/control: exit 0, a warning that says why it runs out of process, and the CSV of
@@ -74,7 +76,6 @@ def test_fmpy_simulate_in_other_pythons_equals_the_in_process_run(other_hosts, f
             assert theirs == mine, (host, fmu.stem)
 
 
-@pytest.mark.hosts
 def test_a_refused_in_process_load_says_why(other_hosts, fmu_dir, tmp_path):
     """What was found, what is needed, and that the worker process is used."""
     proc = _simulate(other_hosts["3.12"], fmu_dir / "LqrController.fmu", tmp_path / "a.csv")
@@ -203,7 +204,6 @@ def test_random_call_sequences_out_of_process(extracted, tmp_path, kind):
     assert set(outcomes) <= {"ok", "error"}, outcomes
 
 
-@pytest.mark.hosts
 def test_regression_references_out_of_process(fmu_dir, tmp_path):
     """The regression scenarios (FMUs alone and the closed loops, through the project's master) with
     every FMU in a worker process: the stored references (make test: the wave alone and the
