@@ -18,7 +18,6 @@ import io
 import json
 import logging
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -50,7 +49,7 @@ from .cosim_fitness import (
 )
 from .executors import Executor, Interrupted, Sigint
 from .processes import one_blas_thread
-from .result import write_json
+from .result import write_atomic, write_json
 
 __all__ = ["METHODS", "OptimizeConfig", "OptimizeResult", "OptimizeRun", "generation_line", "run_optimize"]
 
@@ -137,12 +136,6 @@ _GEN_FIELDS = ["generation", "evaluations", "best", "mean", "mean_feasible", "e1
                "failed", "seconds"]  # fmt: skip
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 class _RunFiles:
     """The run folder: config, baseline, checkpoint, per-generation and per-candidate logs."""
 
@@ -155,7 +148,7 @@ class _RunFiles:
     def start(self, config: OptimizeConfig, baseline: Baseline) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
         saved = {"config": config.to_dict(), "passive": baseline.rms._asdict(), "passive_measure": baseline.measure}
-        _write_atomic(self.config, json.dumps(saved, indent=2))
+        write_atomic(self.config, json.dumps(saved, indent=2))
         with self.evaluations_csv.open("w", newline="") as fh:
             csv.writer(fh).writerow(_EVAL_FIELDS)
 
@@ -191,7 +184,7 @@ class _RunFiles:
                             *(repr(r) for r in f.ratios), f"{ev.seconds:.4f}", ev.error or ""])  # fmt: skip
 
     def save(self, state: GaState, rows: list[dict], seconds: float) -> None:
-        _write_atomic(self.checkpoint, json.dumps({"state": json.loads(state.to_json()), "log": rows,
+        write_atomic(self.checkpoint, json.dumps({"state": json.loads(state.to_json()), "log": rows,
                                                    "seconds": seconds}))  # fmt: skip
         self.write_log(rows)
 

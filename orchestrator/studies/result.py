@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Any, NamedTuple
 
-__all__ = ["StudyResult", "to_json", "write_json"]
+__all__ = ["StudyResult", "to_json", "write_atomic", "write_json"]
 
 
 class StudyResult(NamedTuple):
@@ -63,13 +63,19 @@ def write_json(path: Path, data: Any, indent: int = 2, atomic: bool = False) -> 
     strict readers (browsers, jq, most languages' parsers) refuse. With `atomic`, through a temporary file beside it
     (a file a long run rewrites as it goes: a reader never sees half of it)."""
     text = json.dumps(_plain(data), indent=indent, allow_nan=False) + "\n"
-    if not atomic:
+    if atomic:
+        write_atomic(path, text)
+    else:
         path.write_text(text)
-        return path
+    return path
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write `text` through a temporary file beside `path`, then rename it: a reader sees the old file or the new one
+    whole (a run's checkpoint and the files it rewrites as it goes)."""
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
-    return path
 
 
 def _plain(obj: Any) -> Any:

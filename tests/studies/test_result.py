@@ -32,8 +32,8 @@ def test_write_json_writes_what_to_json_prints_nan_and_infinities_as_null(tmp_pa
     assert (tmp_path / "r.json").read_text().endswith("}\n")
 
 
-STATE_FILES = {("optimize.py", "_write_atomic(self.config, json.dumps(saved, indent=2))"),
-               ("optimize.py", "_write_atomic(self.checkpoint, json.dumps({'state': json.loads(state.to_json()), "
+STATE_FILES = {("optimize.py", "write_atomic(self.config, json.dumps(saved, indent=2))"),
+               ("optimize.py", "write_atomic(self.checkpoint, json.dumps({'state': json.loads(state.to_json()), "
                                "'log': rows, 'seconds': seconds}))"),
                ("regress/runner.py", "spec.write_text(json.dumps(case.spec()))")}  # fmt: skip
 """What is written by hand: the GA's own state, read back by `--resume` (its config and checkpoint: Python reads
@@ -50,7 +50,7 @@ def test_no_study_writes_a_json_file_but_through_write_json():
                 continue
             dumps = any(isinstance(a, ast.Call) and ast.unparse(a.func) == "json.dumps" for a in node.args)
             writes = isinstance(node.func, ast.Attribute) and node.func.attr == "write_text" or \
-                ast.unparse(node.func) in ("_write_atomic", "json.dump")  # fmt: skip
+                ast.unparse(node.func) in ("write_atomic", "json.dump")  # fmt: skip
             if writes and (dumps or ast.unparse(node.func) == "json.dump"):
                 found.add((str(path.relative_to(STUDIES)), ast.unparse(node)))
     assert found == STATE_FILES
